@@ -1,0 +1,4 @@
+use godot::prelude::*;
+struct SphFluid;
+#[gdextension]
+unsafe impl ExtensionLibrary for SphFluid {}

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Makes sure Godot >= 4.6, Xvfb, Vulkan (lavapipe) and glslangValidator can run, and the Python
+# lint tools exist. Idempotent: a second run only checks markers.
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+
+bootstrap_userland() {
+    [[ -f "$USERLAND_READY" && "$(cat "$USERLAND_READY")" == "$USERLAND_VERSION" ]] && return 0
+    if [[ "$(id -u)" != 0 ]]; then
+        die "no Godot >= 4.6 found (set GODOT=/path/to/godot or put 'godot' on PATH).
+  Without root this script cannot build its private Debian userland. Install Godot 4.6+,
+  a Vulkan driver (mesa-vulkan-drivers), xvfb, xauth and glslang-tools, then run again."
+    fi
+    log "bootstrapping a private Debian unstable userland in $USERLAND (once; about 2 minutes)"
+    if ! command -v debootstrap >/dev/null; then
+        apt-get update -qq
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq debootstrap >/dev/null
+    fi
+    # A half-made userland from an interrupted run is not trusted: start again.
+    rm -rf "$USERLAND"
+    mkdir -p "$CACHE_DIR"
+    debootstrap --variant=minbase sid "$USERLAND" >"$CACHE_DIR/debootstrap.log" 2>&1 \
+        || die "debootstrap failed; see $CACHE_DIR/debootstrap.log"
+    cp /etc/resolv.conf "$USERLAND/etc/resolv.conf"
+    # The mirror serves a dated snapshot whose Release file may be 'expired'.
+    chroot "$USERLAND" apt-get -qq -o Acquire::Check-Valid-Until=false update
+    chroot "$USERLAND" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+        --no-install-recommends $USERLAND_PACKAGES >"$CACHE_DIR/apt.log" 2>&1 \
+        || die "installing $USERLAND_PACKAGES in the userland failed; see $CACHE_DIR/apt.log"
+    chroot "$USERLAND" apt-get clean
+    echo "$USERLAND_VERSION" >"$USERLAND_READY"
+    log "userland ready: $(chroot "$USERLAND" godot --version 2>/dev/null | head -n1)"
+}
+
+bootstrap_python_tools() {
+    [[ -x "$VENV/bin/gdlint" ]] && return 0
+    log "installing gdtoolkit into $VENV"
+    python3 -m venv "$VENV"
+    "$VENV/bin/pip" install -q "gdtoolkit==4.*"
+}
+
+find_host_godot
+if [[ -z "$HOST_GODOT" ]]; then
+    bootstrap_userland
+elif ! command -v glslangValidator >/dev/null || ! command -v xvfb-run >/dev/null; then
+    log "using $HOST_GODOT; glslangValidator and xvfb-run also need to be installed (Debian: glslang-tools xvfb)"
+fi
+bootstrap_python_tools

@@ -1,0 +1,41 @@
+# Shared settings for the project's scripts; sourced, never run.
+# Everything slow to make (the Debian userland, Python tools, the cargo build) lives in a cache
+# outside the clone, so a fresh clone on the same machine reuses it.
+set -euo pipefail
+
+ROOT_DIR="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+CACHE_DIR="${SPH_FLUID_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/sph_fluid}"
+USERLAND="$CACHE_DIR/debian-sid"
+USERLAND_READY="$USERLAND/.sph_fluid_ready"
+VENV="$CACHE_DIR/venv"
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$CACHE_DIR/cargo-target}"
+# Packages the userland needs; bump USERLAND_VERSION when this list changes.
+USERLAND_PACKAGES="godot mesa-vulkan-drivers libvulkan1 xvfb xauth glslang-tools"
+USERLAND_VERSION=1
+GODOT_MIN_MAJOR=4
+GODOT_MIN_MINOR=6
+
+log() { printf '\033[1m[sph_fluid]\033[0m %s\n' "$*" >&2; }
+die() { printf '\033[1;31m[sph_fluid] error:\033[0m %s\n' "$*" >&2; exit 1; }
+
+# True when "$1 --version" reports Godot >= 4.6.
+godot_is_recent() {
+    local v major minor
+    v="$("$1" --version 2>/dev/null | head -n1)" || return 1
+    major="${v%%.*}"; minor="${v#*.}"; minor="${minor%%.*}"
+    [[ "$major" =~ ^[0-9]+$ && "$minor" =~ ^[0-9]+$ ]] || return 1
+    (( major > GODOT_MIN_MAJOR || (major == GODOT_MIN_MAJOR && minor >= GODOT_MIN_MINOR) ))
+}
+
+# Sets HOST_GODOT to a usable Godot on this machine, or empty.
+find_host_godot() {
+    HOST_GODOT=""
+    local candidate
+    for candidate in "${GODOT:-}" "$(command -v godot 2>/dev/null || true)" "$(command -v godot4 2>/dev/null || true)"; do
+        if [[ -n "$candidate" ]] && godot_is_recent "$candidate"; then
+            HOST_GODOT="$candidate"
+            return 0
+        fi
+    done
+    [[ -z "${GODOT:-}" ]] || log "GODOT=$GODOT does not report Godot >= $GODOT_MIN_MAJOR.$GODOT_MIN_MINOR; ignoring it"
+}
