@@ -1,0 +1,186 @@
+//! SPH smoothing kernels with support radius `h`.
+//!
+//! Every kernel is a function of the distance `d` between two particles, zero
+//! for `d >= h`, and normalised so that it integrates to 1 over its support in
+//! the dimension of the [`Space`] (the constants live on the `Space` impls):
+//!
+//! | kernel | 2D | 3D |
+//! |---|---|---|
+//! | spiky² (density) | `6 (h-d)² / (π h⁴)` | `15 (h-d)² / (2π h⁵)` |
+//! | spiky³ (near density) | `10 (h-d)³ / (π h⁵)` | `15 (h-d)³ / (π h⁶)` |
+//! | poly6 (viscosity) | `4 (h²-d²)³ / (π h⁸)` | `315 (h²-d²)³ / (64π h⁹)` |
+
+use std::marker::PhantomData;
+
+use crate::space::Space;
+
+/// The kernels for one support radius, with the `h`-dependent scale factors
+/// computed once so the per-pair evaluation is a few multiplications.
+#[derive(Clone, Copy, Debug)]
+pub struct Kernels<S: Space> {
+    h: f64,
+    spiky2_scale: f64,
+    spiky3_scale: f64,
+    poly6_scale: f64,
+    space: PhantomData<S>,
+}
+
+impl<S: Space> Kernels<S> {
+    /// Kernels with support radius `h` (must be positive).
+    pub fn new(h: f64) -> Self {
+        let dim = S::DIM as i32;
+        Self {
+            h,
+            spiky2_scale: S::SPIKY2_NORM / h.powi(dim + 2),
+            spiky3_scale: S::SPIKY3_NORM / h.powi(dim + 3),
+            poly6_scale: S::POLY6_NORM / h.powi(dim + 6),
+            space: PhantomData,
+        }
+    }
+
+    /// The support radius.
+    pub fn radius(&self) -> f64 {
+        self.h
+    }
+
+    /// Spiky² kernel, used for the density.
+    pub fn spiky2(&self, d: f64) -> f64 {
+        if d >= self.h {
+            return 0.0;
+        }
+        let q = self.h - d;
+        self.spiky2_scale * q * q
+    }
+
+    /// d/dd of [`Self::spiky2`] (negative inside the support).
+    pub fn spiky2_derivative(&self, d: f64) -> f64 {
+        if d >= self.h {
+            return 0.0;
+        }
+        -2.0 * self.spiky2_scale * (self.h - d)
+    }
+
+    /// Spiky³ kernel, used for the near density.
+    pub fn spiky3(&self, d: f64) -> f64 {
+        if d >= self.h {
+            return 0.0;
+        }
+        let q = self.h - d;
+        self.spiky3_scale * q * q * q
+    }
+
+    /// d/dd of [`Self::spiky3`] (negative inside the support).
+    pub fn spiky3_derivative(&self, d: f64) -> f64 {
+        if d >= self.h {
+            return 0.0;
+        }
+        let q = self.h - d;
+        -3.0 * self.spiky3_scale * q * q
+    }
+
+    /// Poly6 kernel, used as the viscosity weight.
+    pub fn poly6(&self, d: f64) -> f64 {
+        if d >= self.h {
+            return 0.0;
+        }
+        let q = self.h * self.h - d * d;
+        self.poly6_scale * q * q * q
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::space::{Space2, Space3};
+    use std::f64::consts::PI;
+
+    /// Integral of a radial function over the ball of radius `h`
+    /// (composite Simpson in r; the integrands are polynomials of degree <= 8,
+    /// so a few thousand intervals are far below the 1e-6 tolerance).
+    fn radial_integral(dim: usize, h: f64, f: impl Fn(f64) -> f64) -> f64 {
+        let n = 4000;
+        let dr = h / n as f64;
+        let shell = |r: f64| match dim {
+            2 => 2.0 * PI * r,
+            _ => 4.0 * PI * r * r,
+        };
+        let g = |r: f64| f(r) * shell(r);
+        let mut sum = g(0.0) + g(h);
+        for k in 1..n {
+            let w = if k % 2 == 1 { 4.0 } else { 2.0 };
+            sum += w * g(k as f64 * dr);
+        }
+        sum * dr / 3.0
+    }
+
+    fn check_normalised<S: Space>() {
+        for h in [0.7, 1.0, 16.0] {
+            let k = Kernels::<S>::new(h);
+            for (name, integral) in [
+                ("spiky2", radial_integral(S::DIM, h, |d| k.spiky2(d))),
+                ("spiky3", radial_integral(S::DIM, h, |d| k.spiky3(d))),
+                ("poly6", radial_integral(S::DIM, h, |d| k.poly6(d))),
+            ] {
+                assert!(
+                    (integral - 1.0).abs() < 1e-6,
+                    "{name} in {}D with h = {h} integrates to {integral}",
+                    S::DIM
+                );
+            }
+        }
+    }
+
+    fn check_derivatives<S: Space>() {
+        let h = 2.5;
+        let k = Kernels::<S>::new(h);
+        let eps = 1e-6;
+        for i in 1..50 {
+            let d = h * i as f64 / 50.0;
+            let fd2 = (k.spiky2(d + eps) - k.spiky2(d - eps)) / (2.0 * eps);
+            let fd3 = (k.spiky3(d + eps) - k.spiky3(d - eps)) / (2.0 * eps);
+            let scale2 = k.spiky2(0.0) / h;
+            let scale3 = k.spiky3(0.0) / h;
+            assert!((fd2 - k.spiky2_derivative(d)).abs() < 1e-6 * scale2, "d = {d}");
+            assert!((fd3 - k.spiky3_derivative(d)).abs() < 1e-6 * scale3, "d = {d}");
+        }
+    }
+
+    #[test]
+    fn kernels_integrate_to_one_2d() {
+        check_normalised::<Space2>();
+    }
+
+    #[test]
+    fn kernels_integrate_to_one_3d() {
+        check_normalised::<Space3>();
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences() {
+        check_derivatives::<Space2>();
+        check_derivatives::<Space3>();
+    }
+
+    #[test]
+    fn kernels_vanish_outside_support() {
+        let k = Kernels::<Space3>::new(1.0);
+        for d in [1.0, 1.5] {
+            assert_eq!(k.spiky2(d), 0.0);
+            assert_eq!(k.spiky3(d), 0.0);
+            assert_eq!(k.poly6(d), 0.0);
+            assert_eq!(k.spiky2_derivative(d), 0.0);
+            assert_eq!(k.spiky3_derivative(d), 0.0);
+        }
+    }
+
+    #[test]
+    fn closed_forms_match_the_documented_formulas() {
+        let (h, d) = (2.0, 0.5);
+        let k2 = Kernels::<Space2>::new(h);
+        assert!((k2.spiky2_derivative(d) - (-12.0 * (h - d) / (PI * h.powi(4)))).abs() < 1e-15);
+        assert!((k2.spiky3_derivative(d) - (-30.0 * (h - d).powi(2) / (PI * h.powi(5)))).abs() < 1e-15);
+        let k3 = Kernels::<Space3>::new(h);
+        assert!((k3.spiky2_derivative(d) - (-15.0 * (h - d) / (PI * h.powi(5)))).abs() < 1e-15);
+        assert!((k3.spiky3_derivative(d) - (-45.0 * (h - d).powi(2) / (PI * h.powi(6)))).abs() < 1e-15);
+    }
+}
