@@ -1,1 +1,28 @@
-pub fn placeholder() {}
+//! SPH fluid physics without engine types: the reference the GPU plugin follows.
+//!
+//! Pipeline of one substep ([`CpuSolver::step`]):
+//! 1. predict: gravity and pointer interaction change the velocities, and the
+//!    positions are predicted one step ahead;
+//! 2. the spatial hash ([`hash`]) is built on the predicted positions;
+//! 3. density and near density are summed with the spiky kernels ([`kernels`]);
+//! 4. pressure, near pressure and viscosity update the velocities;
+//! 5. positions are integrated and clamped to the bounds.
+//!
+//! Everything is generic over the dimension ([`Space2`], [`Space3`]); particles
+//! come from a [`SpawnSpec`] and parameters from [`FluidParams`].
+
+#![warn(missing_docs)]
+
+pub mod hash;
+pub mod kernels;
+pub mod params;
+pub mod solver;
+pub mod space;
+pub mod spawn;
+
+pub use hash::{table_size, NeighbourSearch, Neighbours, SpatialHash, EMPTY, HASH_PRIMES};
+pub use kernels::Kernels;
+pub use params::FluidParams;
+pub use solver::CpuSolver;
+pub use space::{Space, Space2, Space3};
+pub use spawn::{Amount, Region, SpawnData, SpawnSpec};

@@ -1,0 +1,104 @@
+//! Simulation parameters and presets.
+//!
+//! Units: lengths in world units (2D presets: Godot pixels, y grows down),
+//! time in seconds, mass in arbitrary mass units (the presets use `m = 1`, so
+//! densities are particle counts per unit area).
+
+use glam::DVec2;
+
+use crate::space::{Space, Space2};
+
+/// Everything the SPH step needs besides the particle state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FluidParams<S: Space> {
+    /// Smoothing radius `h` (length): kernel support and hash cell edge.
+    pub smoothing_radius: f64,
+    /// Rest density `rho0` (mass / length^DIM). Matches the spawn spacing `s`
+    /// when `rho0 = m / s^DIM`.
+    pub target_density: f64,
+    /// Pressure stiffness `k`: `P = k (rho - rho0)`. The sound speed is about
+    /// `c = sqrt(acceleration_scale * k * rho0 / m)` (length / time).
+    pub pressure_multiplier: f64,
+    /// Near-pressure stiffness `kn`: `Pn = kn * near_density`. Purely
+    /// repulsive at short range; keeps particles from pairing up.
+    pub near_pressure_multiplier: f64,
+    /// Viscosity strength `mu` (length^DIM / time): velocity change per second
+    /// is `mu * sum_j (v_j - v_i) poly6(d_ij)`. Relative velocities relax at
+    /// roughly `mu * rho0 / m` per second.
+    pub viscosity_strength: f64,
+    /// Factor `s_a` applied to the external and pressure accelerations
+    /// (not to viscosity); the seed paper's 0.0005, 1 for the water preset.
+    pub acceleration_scale: f64,
+    /// Mass `m` of every particle.
+    pub particle_mass: f64,
+    /// Gravity (length / time²); before `acceleration_scale`.
+    pub gravity: S::Vector,
+    /// Lower corner of the box the particles are kept in (length).
+    pub bounds_min: S::Vector,
+    /// Upper corner of the box the particles are kept in (length).
+    pub bounds_max: S::Vector,
+    /// Fraction of the normal speed kept when bouncing off a wall (0..1).
+    pub collision_damping: f64,
+    /// Duration of one substep (seconds).
+    pub time_step: f64,
+    /// Substeps per frame: one frame advances `substeps * time_step` seconds.
+    pub substeps: u32,
+    /// Centre of the pointer interaction (length).
+    pub interaction_point: S::Vector,
+    /// Radius of the pointer interaction (length).
+    pub interaction_radius: f64,
+    /// Acceleration towards the interaction point at its centre, falling
+    /// linearly to 0 at the radius (length / time², before
+    /// `acceleration_scale`); negative pushes away, 0 turns it off.
+    pub interaction_strength: f64,
+}
+
+/// Particle spacing (px) the 2D presets assume for their rest density.
+pub const WATER_SPACING_2D: f64 = 6.4;
+
+impl FluidParams<Space2> {
+    /// Water in a Godot 2D scene: pixels, y down, `g = 980 px/s²`, an
+    /// 800 x 500 px tank, particles spawned [`WATER_SPACING_2D`] apart.
+    pub fn water() -> Self {
+        let spacing = WATER_SPACING_2D;
+        let target_density = 1.0 / (spacing * spacing);
+        Self {
+            smoothing_radius: 2.5 * spacing,
+            target_density,
+            pressure_multiplier: 1.5e9,
+            near_pressure_multiplier: 1.5e8,
+            viscosity_strength: 120.0,
+            acceleration_scale: 1.0,
+            particle_mass: 1.0,
+            gravity: DVec2::new(0.0, 980.0),
+            bounds_min: DVec2::ZERO,
+            bounds_max: DVec2::new(800.0, 500.0),
+            collision_damping: 0.5,
+            time_step: 1.0 / 960.0,
+            substeps: 16,
+            interaction_point: DVec2::ZERO,
+            interaction_radius: 100.0,
+            interaction_strength: 0.0,
+        }
+    }
+
+    /// The seed paper's settings: `acceleration_scale = 0.0005` and
+    /// `viscosity_strength = 0.06`, everything else as [`Self::water`].
+    ///
+    /// Gravity and pressure are both scaled by `s_a`, so this is water in slow
+    /// motion (time stretched by `1 / sqrt(s_a)`, about 45x) with almost no
+    /// viscosity.
+    pub fn seed() -> Self {
+        Self {
+            acceleration_scale: 0.0005,
+            viscosity_strength: 0.06,
+            ..Self::water()
+        }
+    }
+}
+
+impl Default for FluidParams<Space2> {
+    fn default() -> Self {
+        Self::water()
+    }
+}
