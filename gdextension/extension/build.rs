@@ -1,0 +1,35 @@
+//! Embeds every file under `shaders/` into the library, so shaders behave the same in the editor,
+//! in an exported game and in tests (no resource import, no `res://` path to get wrong).
+use std::{env, fs, path::Path};
+
+fn collect(dir: &Path, root: &Path, out: &mut Vec<(String, String)>) {
+    let mut entries: Vec<_> = fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", dir.display()))
+        .map(|e| e.expect("readable dir entry").path())
+        .collect();
+    entries.sort();
+    for path in entries {
+        if path.is_dir() {
+            collect(&path, root, out);
+        } else if path.extension().is_some_and(|ext| ext == "glsl") {
+            let name = path.strip_prefix(root).unwrap().to_string_lossy().replace('\\', "/");
+            out.push((name, path.canonicalize().unwrap().to_string_lossy().into_owned()));
+        }
+    }
+}
+
+fn main() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shaders");
+    println!("cargo:rerun-if-changed={}", root.display());
+    let mut files = Vec::new();
+    collect(&root, &root, &mut files);
+    let mut code = String::from("/// Every shader source file, by its path relative to `shaders/`.\n");
+    code.push_str("pub static SHADER_FILES: &[(&str, &str)] = &[\n");
+    for (name, path) in &files {
+        println!("cargo:rerun-if-changed={path}");
+        code.push_str(&format!("    ({name:?}, include_str!({path:?})),\n"));
+    }
+    code.push_str("];\n");
+    let out = Path::new(&env::var("OUT_DIR").unwrap()).join("shader_files.rs");
+    fs::write(out, code).unwrap();
+}

@@ -1,0 +1,99 @@
+// Shared by every 2D fluid pass: the parameter block, the particle buffers, the SPH kernels of the
+// seed paper (eqs. 1, 2, 5, 7) normalised for 2D, and the spatial hash. The CPU reference
+// (gdextension/core) implements the same maths in f64.
+#ifndef SPH_COMMON
+#define SPH_COMMON
+
+#include "generated/layout.glsl"
+
+layout(local_size_x = WORKGROUP_SIZE) in;
+
+layout(set = 0, binding = BINDING_PARAMS, std430) readonly buffer ParamsBuffer { SimParams2D params; };
+layout(set = 0, binding = BINDING_POSITIONS, std430) buffer PositionsBuffer { vec2 positions[]; };
+layout(set = 0, binding = BINDING_VELOCITIES, std430) buffer VelocitiesBuffer { vec2 velocities[]; };
+layout(set = 0, binding = BINDING_PREDICTED, std430) buffer PredictedBuffer { vec2 predicted[]; };
+layout(set = 0, binding = BINDING_VELOCITIES_NEXT, std430) buffer VelocitiesNextBuffer { vec2 velocities_next[]; };
+layout(set = 0, binding = BINDING_SORT_ENTRIES, std430) buffer SortEntriesBuffer { uvec2 sort_entries[]; };
+layout(set = 0, binding = BINDING_CELL_START, std430) buffer CellStartBuffer { uint cell_start[]; };
+layout(set = 0, binding = BINDING_VIEW_PREDICTED, std430) buffer ViewPredictedBuffer { vec2 view_predicted[]; };
+layout(set = 0, binding = BINDING_VIEW_VELOCITIES, std430) buffer ViewVelocitiesBuffer { vec2 view_velocities[]; };
+layout(set = 0, binding = BINDING_VIEW_IDS, std430) buffer ViewIdsBuffer { uint view_ids[]; };
+layout(set = 0, binding = BINDING_VIEW_DENSITIES, std430) buffer ViewDensitiesBuffer { vec2 view_densities[]; };
+
+const float PI = 3.14159265358979323846;
+
+// Density kernel (seed eq. 1): 6 (h-d)^2 / (pi h^4).
+float spiky2(float d, float h) {
+    float v = max(h - d, 0.0);
+    return 6.0 * v * v / (PI * h * h * h * h);
+}
+
+// Near-density kernel (seed eq. 2, with the cube that eq. 5 differentiates): 10 (h-d)^3 / (pi h^5).
+float spiky3(float d, float h) {
+    float v = max(h - d, 0.0);
+    return 10.0 * v * v * v / (PI * h * h * h * h * h);
+}
+
+// d/dd of spiky2: the pressure term of seed eq. 5 before halving the shared pressure.
+float spiky2_derivative(float d, float h) {
+    float v = max(h - d, 0.0);
+    return -12.0 * v / (PI * h * h * h * h);
+}
+
+// d/dd of spiky3: the near-pressure term of seed eq. 5.
+float spiky3_derivative(float d, float h) {
+    float v = max(h - d, 0.0);
+    return -30.0 * v * v / (PI * h * h * h * h * h);
+}
+
+// Viscosity weight (seed eq. 7): 4 (h^2-d^2)^3 / (pi h^8).
+float poly6(float d, float h) {
+    float v = max(h * h - d * d, 0.0);
+    float h4 = h * h * h * h;
+    return 4.0 * v * v * v / (PI * h4 * h4);
+}
+
+ivec2 cell_of(vec2 p) {
+    return ivec2(floor(p / params.smoothing_radius));
+}
+
+// Wrapping u32 arithmetic, as the CPU's `Space2::cell_hash`.
+uint cell_key(ivec2 cell) {
+    return (uint(cell.x) * HASH_PRIME_X + uint(cell.y) * HASH_PRIME_Y) & params.table_mask;
+}
+
+// PCG hash (Jarzynski and Olano 2020), as the CPU's `pcg_hash`.
+uint pcg_hash(uint x) {
+    uint state = x * 747796405u + 2891336453u;
+    uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return (word >> 22u) ^ word;
+}
+
+// Direction between two particles at the same point: deterministic, and exactly opposite for the
+// swapped pair, so the pair's forces still cancel (no NaN from 0/0).
+vec2 coincident_direction(uint i, uint j) {
+    uint lo = min(i, j);
+    uint hi = max(i, j);
+    float angle = float(pcg_hash(lo ^ pcg_hash(hi))) * (6.28318530717958647692 / 4294967296.0);
+    return vec2(cos(angle), sin(angle)) * (i < j ? 1.0 : -1.0);
+}
+
+// Visits every slot j of the neighbour-search order whose particle may lie within h of `pos`,
+// in the order the CPU reference uses. Hash mode walks the 3x3 cells around `pos`, skipping
+// entries of other cells that share a key; brute force visits every particle.
+#if NEIGHBOUR_SEARCH_HASH
+#define FOR_EACH_NEIGHBOUR(pos, j)                                                              \
+    ivec2 centre_cell_ = cell_of(pos);                                                          \
+    for (int oy_ = -1; oy_ <= 1; ++oy_)                                                         \
+        for (int ox_ = -1; ox_ <= 1; ++ox_) {                                                   \
+            ivec2 cell_ = centre_cell_ + ivec2(ox_, oy_);                                       \
+            uint key_ = cell_key(cell_);                                                        \
+            for (uint j = cell_start[key_]; j < params.particle_count && sort_entries[j].x == key_; ++j) { \
+                if (cell_of(view_predicted[j]) != cell_) continue;
+#define END_FOR_EACH_NEIGHBOUR }}
+#else
+#define FOR_EACH_NEIGHBOUR(pos, j) for (uint j = 0u; j < params.particle_count; ++j) {
+#define END_FOR_EACH_NEIGHBOUR }
+#endif
+
+#endif

@@ -1,0 +1,48 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Step 4: pressures (seed eqs. 3, 4), the symmetric shared-pressure force (eq. 5), acceleration
+// (eq. 6) and viscosity (eq. 7), then the velocity update (eq. 8). Reads every velocity before
+// any is written (Jacobi), so the result does not depend on thread order.
+#include "../common.glsl"
+
+float pressure(float density) {
+    return params.pressure_multiplier * (density - params.target_density);
+}
+
+float near_pressure(float near_density) {
+    return params.near_pressure_multiplier * near_density;
+}
+
+void main() {
+    uint s = gl_GlobalInvocationID.x;
+    if (s >= params.particle_count) {
+        return;
+    }
+    float h = params.smoothing_radius;
+    float coincident2 = h * h * 1e-12;
+    vec2 p = view_predicted[s];
+    vec2 v = view_velocities[s];
+    uint id = view_ids[s];
+    vec2 own = view_densities[s];
+    float own_pressure = pressure(own.x);
+    float own_near_pressure = near_pressure(own.y);
+    vec2 force = vec2(0.0);
+    vec2 viscosity = vec2(0.0);
+    FOR_EACH_NEIGHBOUR(p, j)
+        vec2 offset = view_predicted[j] - p;
+        float d2 = dot(offset, offset);
+        if (j == s || d2 >= h * h) {
+            continue;
+        }
+        float d = sqrt(d2);
+        vec2 dir = d2 < coincident2 ? coincident_direction(id, view_ids[j]) : offset / d;
+        vec2 other = view_densities[j];
+        float shared_pressure = (own_pressure + pressure(other.x)) * 0.5;
+        float shared_near_pressure = (own_near_pressure + near_pressure(other.y)) * 0.5;
+        force += dir * (spiky2_derivative(d, h) * shared_pressure + spiky3_derivative(d, h) * shared_near_pressure);
+        viscosity += (view_velocities[j] - v) * poly6(d, h);
+    END_FOR_EACH_NEIGHBOUR
+    float dt = params.time_step;
+    vec2 acceleration = force / max(own.x, 1e-30);
+    velocities_next[id] = v + params.acceleration_scale * acceleration * dt + params.viscosity_strength * viscosity * dt;
+}

@@ -1,0 +1,24 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Step 5: move, and bounce off the tank walls losing part of the speed.
+#include "../common.glsl"
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= params.particle_count) {
+        return;
+    }
+    vec2 v = velocities_next[i];
+    vec2 x = positions[i] + v * params.time_step;
+    for (int axis = 0; axis < 2; ++axis) {
+        if (x[axis] < params.bounds_min[axis]) {
+            x[axis] = params.bounds_min[axis];
+            v[axis] = abs(v[axis]) * params.collision_damping;
+        } else if (x[axis] > params.bounds_max[axis]) {
+            x[axis] = params.bounds_max[axis];
+            v[axis] = -abs(v[axis]) * params.collision_damping;
+        }
+    }
+    positions[i] = x;
+    velocities[i] = v;
+}

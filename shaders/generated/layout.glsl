@@ -1,0 +1,51 @@
+// Generated from gdextension/extension/src/gpu/layout.rs: do not edit.
+// `UPDATE_GENERATED=1 cargo test` rewrites it; a test fails while it is stale.
+#ifndef SPH_GENERATED_LAYOUT
+#define SPH_GENERATED_LAYOUT
+
+#define WORKGROUP_SIZE 64
+#define GRADIENT_SAMPLES 64
+#define EMPTY_CELL 0xFFFFFFFFu
+#define INSTANCE_FLOATS_2D 12
+#define HASH_PRIME_X 15823u
+#define HASH_PRIME_Y 9737333u
+#define HASH_PRIME_Z 440817757u
+
+#define BINDING_PARAMS 0
+#define BINDING_POSITIONS 1
+#define BINDING_VELOCITIES 2
+#define BINDING_PREDICTED 3
+#define BINDING_VELOCITIES_NEXT 4
+#define BINDING_SORT_ENTRIES 5
+#define BINDING_CELL_START 6
+#define BINDING_VIEW_PREDICTED 7
+#define BINDING_VIEW_VELOCITIES 8
+#define BINDING_VIEW_IDS 9
+#define BINDING_VIEW_DENSITIES 10
+#define BINDING_INSTANCES 11
+#define BINDING_GRADIENT 12
+
+struct SimParams2D {
+    vec2 gravity;
+    vec2 bounds_min;
+    vec2 bounds_max;
+    vec2 interaction_point;
+    float smoothing_radius;
+    float target_density;
+    float pressure_multiplier;
+    float near_pressure_multiplier;
+    float viscosity_strength;
+    float acceleration_scale;
+    float particle_mass;
+    float collision_damping;
+    float time_step;
+    float interaction_radius;
+    float interaction_strength;
+    float particle_size;
+    float speed_range;
+    uint particle_count;
+    uint sort_count;
+    uint table_mask;
+};
+
+#endif
