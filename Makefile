@@ -1,0 +1,12 @@
+# The two commands of this project (each sets up what it needs, once, in a cache outside the clone):
+#   make demo   runs the dam-break demo (in a window, or rendered to files where there is no display)
+#   make test   runs every test: lint, cargo test, Godot integration tests, meta-tests
+.PHONY: demo test build bootstrap
+demo:
+	@tools/demo.sh
+test:
+	@tools/test.sh
+build: bootstrap
+	@tools/build.sh
+bootstrap:
+	@tools/bootstrap.sh

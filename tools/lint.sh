@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Lint: rustfmt, clippy (warnings are errors), gdtoolkit on GDScript, glslangValidator on every
+# compute shader in each variant the library compiles. Prints `lint: N passed, N failed`.
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+cd "$ROOT_DIR"
+
+passed=0 failed=0
+check() {
+    local name="$1"; shift
+    if "$@" >"$CACHE_DIR/lint.log" 2>&1; then
+        passed=$((passed + 1)); log "lint ok: $name"
+    else
+        failed=$((failed + 1)); log "lint FAILED: $name"; cat "$CACHE_DIR/lint.log" >&2
+    fi
+}
+
+check "cargo fmt --check" bash -c "cd gdextension && cargo fmt --all --check"
+check "cargo clippy -D warnings" bash -c "cd gdextension && cargo clippy --workspace --all-targets --locked -- -D warnings"
+
+# The meta-test fixtures are broken on purpose (one does not even parse).
+mapfile -t gd_files < <(git ls-files --cached --others --exclude-standard '*.gd' | grep -v '^tests/meta/fixtures/')
+check "gdformat --check" "$VENV/bin/gdformat" --check "${gd_files[@]}"
+check "gdlint" "$VENV/bin/gdlint" "${gd_files[@]}"
+
+validate_shaders() {
+    local f variant status=0
+    for f in shaders/*.glsl shaders/*/*.glsl; do
+        # Files without main() are includes, validated through the passes that include them.
+        grep -q 'void main()' "$f" || continue
+        for variant in 0 1; do
+            tools/run_in_env.sh glslangValidator -V --target-env vulkan1.1 -S comp \
+                -DNEIGHBOUR_SEARCH_HASH=$variant -o /dev/null "$f" || { echo "in $f"; status=1; }
+        done
+    done
+    return $status
+}
+check "glslangValidator" validate_shaders
+
+echo "lint: $passed passed, $failed failed"
+[[ -z "${SPH_RESULTS_FILE:-}" ]] || echo "lint $passed $failed" >>"$SPH_RESULTS_FILE"
+(( failed == 0 ))
