@@ -82,7 +82,7 @@ if line="$(grep -m1 -E "$errors_re" <<<"$text")"; then
     reasons+=("GDScript error in the output: $line")
 fi
 if line="$(grep -m1 -E "$leaks_re" <<<"$text")"; then
-    reasons+=("leak reported at exit: $line")
+    reasons+=("leak reported: $line")
 fi
 # Every reason so far is not a test's own failure: one extra failed for all of them.
 test_failed=$failed
