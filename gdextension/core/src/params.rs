@@ -14,7 +14,7 @@ pub struct FluidParams<S: Space> {
     /// Smoothing radius `h` (length): kernel support and hash cell edge.
     pub smoothing_radius: f64,
     /// Rest density `rho0` (mass / length^DIM). Matches the spawn spacing `s`
-    /// when `rho0 = m / s^DIM`.
+    /// when `rho0` is about `m / s^DIM` (see [`FluidParams::water`]).
     pub target_density: f64,
     /// Pressure stiffness `k`: `P = k (rho - rho0)`. The sound speed is about
     /// `c = sqrt(acceleration_scale * k * rho0 / m)` (length / time).
@@ -59,23 +59,35 @@ pub const WATER_SPACING_2D: f64 = 6.4;
 impl FluidParams<Space2> {
     /// Water in a Godot 2D scene: pixels, y down, `g = 980 px/s²`, an
     /// 800 x 500 px tank, particles spawned [`WATER_SPACING_2D`] apart.
+    ///
+    /// * `h = 2.5 s = 16 px`: about 20 neighbours per particle.
+    /// * `rho0 = 0.026 px⁻²`: the spiky² sum of a square lattice of spacing
+    ///   `s` is `1.052 / s²`; the near pressure acts as a background pressure
+    ///   that settles the fluid about 1.6% below `rho0`, so this puts the
+    ///   settled fluid at the spawn spacing and the spawn starts at rest.
+    /// * `k = 1.5e9`: sound speed `c = sqrt(k rho0) ≈ 6200 px/s`, about 7x the
+    ///   fastest bulk flow of a 400 px dam break (`sqrt(2 g H) ≈ 890 px/s`),
+    ///   so density varies by about 2%.
+    /// * `kn = 3e7` (2% of `k`): enough to stop particles pairing up.
+    /// * `mu = 500 px²/s`: relative velocities relax at about 13/s; a dam
+    ///   break in the tank calms down within about 10 s.
+    /// * `dt = 1/1200 s`, 20 substeps (one 60 Hz frame): `dt ≈ 0.16 h / c`;
+    ///   the step blows up between 2x and 2.5x this `dt`.
     pub fn water() -> Self {
-        let spacing = WATER_SPACING_2D;
-        let target_density = 1.0 / (spacing * spacing);
         Self {
-            smoothing_radius: 2.5 * spacing,
-            target_density,
+            smoothing_radius: 2.5 * WATER_SPACING_2D,
+            target_density: 0.026,
             pressure_multiplier: 1.5e9,
-            near_pressure_multiplier: 1.5e8,
-            viscosity_strength: 120.0,
+            near_pressure_multiplier: 3e7,
+            viscosity_strength: 500.0,
             acceleration_scale: 1.0,
             particle_mass: 1.0,
             gravity: DVec2::new(0.0, 980.0),
             bounds_min: DVec2::ZERO,
             bounds_max: DVec2::new(800.0, 500.0),
-            collision_damping: 0.5,
-            time_step: 1.0 / 960.0,
-            substeps: 16,
+            collision_damping: 0.3,
+            time_step: 1.0 / 1200.0,
+            substeps: 20,
             interaction_point: DVec2::ZERO,
             interaction_radius: 100.0,
             interaction_strength: 0.0,

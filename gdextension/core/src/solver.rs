@@ -233,6 +233,23 @@ impl<S: Space> CpuSolver<S> {
         self.densities.iter().sum::<f64>() / self.len() as f64
     }
 
+    /// Mean of the last step's densities over the particles whose position
+    /// lies in the box `[min, max]` (0 if none does). Used to measure the
+    /// interior of a body of fluid, away from its under-dense free surface.
+    pub fn mean_density_within(&self, min: S::Vector, max: S::Vector) -> f64 {
+        let inside = |p: &S::Vector| (0..S::DIM).all(|a| p[a] >= min[a] && p[a] <= max[a]);
+        let (sum, count) = self
+            .positions
+            .iter()
+            .zip(&self.densities)
+            .filter(|(p, _)| inside(p))
+            .fold((0.0, 0usize), |(s, c), (_, &rho)| (s + rho, c + 1));
+        if count == 0 {
+            return 0.0;
+        }
+        sum / count as f64
+    }
+
     /// Kinetic energy `0.5 m sum v²`.
     pub fn kinetic_energy(&self, particle_mass: f64) -> f64 {
         0.5 * particle_mass * self.velocities.iter().map(|&v| S::dot(v, v)).sum::<f64>()
@@ -262,5 +279,331 @@ impl<S: Space> CpuSolver<S> {
             .iter()
             .map(|p| p[0])
             .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::WATER_SPACING_2D;
+    use crate::space::{Space2, Space3};
+    use crate::spawn::{Amount, Region, SpawnSpec};
+    use glam::{DVec2, DVec3};
+
+    /// Water at rest in a `column` wide and high column at the left of the
+    /// `tank`, on its floor (y grows down).
+    fn dam_break(
+        tank: DVec2,
+        column: DVec2,
+        seed: u64,
+    ) -> (FluidParams<Space2>, CpuSolver<Space2>) {
+        let params = FluidParams {
+            bounds_max: tank,
+            ..FluidParams::water()
+        };
+        let spec = SpawnSpec {
+            regions: vec![Region {
+                min: DVec2::new(0.0, tank.y - column.y),
+                max: DVec2::new(column.x, tank.y),
+            }],
+            amount: Amount::Spacing(WATER_SPACING_2D),
+            initial_velocity: DVec2::ZERO,
+            jitter: 0.1 * WATER_SPACING_2D,
+            seed,
+        };
+        (params, CpuSolver::new(spec.spawn()))
+    }
+
+    /// A solver with the densities and neighbours of `positions` computed.
+    fn prepared<S: Space>(params: &FluidParams<S>, positions: Vec<S::Vector>) -> CpuSolver<S> {
+        let velocities = vec![S::splat(0.0); positions.len()];
+        let mut solver = CpuSolver::new(SpawnData {
+            positions,
+            velocities,
+        });
+        solver.predict(params, 0.0);
+        solver
+            .neighbours
+            .build(&solver.predicted, params.smoothing_radius);
+        solver.compute_densities(params);
+        solver
+    }
+
+    fn pair_params<S: Space>() -> FluidParams<S> {
+        FluidParams {
+            smoothing_radius: 1.0,
+            // Rest density 0: the pair is compressed, so the pressure is positive.
+            target_density: 0.0,
+            pressure_multiplier: 3.0,
+            near_pressure_multiplier: 0.5,
+            viscosity_strength: 0.0,
+            acceleration_scale: 1.0,
+            particle_mass: 1.0,
+            gravity: S::splat(0.0),
+            bounds_min: S::splat(-10.0),
+            bounds_max: S::splat(10.0),
+            collision_damping: 0.5,
+            time_step: 0.01,
+            substeps: 1,
+            interaction_point: S::splat(0.0),
+            interaction_radius: 1.0,
+            interaction_strength: 0.0,
+        }
+    }
+
+    fn check_pair<S: Space>(a: S::Vector, b: S::Vector) {
+        let params = pair_params::<S>();
+        let solver = prepared(&params, vec![a, b]);
+        let kernels = Kernels::<S>::new(params.smoothing_radius);
+        let (f0, _) = solver.forces_on(&params, &kernels, 0);
+        let (f1, _) = solver.forces_on(&params, &kernels, 1);
+        assert_eq!(f0, -f1, "{}D pair {a:?} {b:?}", S::DIM);
+        assert!(S::dot(f0, f0).is_finite() && S::dot(f0, f0) > 0.0);
+        let offset = b - a;
+        // Coincident pairs push along their hashed direction instead.
+        if S::dot(offset, offset).sqrt() > COINCIDENT_FRACTION * params.smoothing_radius {
+            assert!(S::dot(f0, offset) < 0.0, "positive pressure repels");
+        }
+    }
+
+    #[test]
+    fn pair_pressure_forces_are_equal_and_opposite() {
+        check_pair::<Space2>(DVec2::new(0.1, 0.2), DVec2::new(0.5, -0.1));
+        check_pair::<Space2>(DVec2::new(0.3, 0.3), DVec2::new(0.3, 0.3));
+        check_pair::<Space2>(DVec2::new(0.3, 0.3), DVec2::new(0.3, 0.3 + 1e-9));
+        check_pair::<Space3>(DVec3::new(0.1, 0.2, 0.3), DVec3::new(-0.4, 0.1, 0.5));
+        check_pair::<Space3>(DVec3::splat(-2.0), DVec3::splat(-2.0));
+    }
+
+    #[test]
+    fn interaction_pulls_towards_the_point_inside_its_radius() {
+        let params = FluidParams {
+            interaction_point: DVec2::new(100.0, 100.0),
+            interaction_radius: 50.0,
+            interaction_strength: 200.0,
+            ..FluidParams::water()
+        };
+        let a = interaction_acceleration(&params, DVec2::new(75.0, 100.0));
+        assert!((a - DVec2::new(100.0, 0.0)).length() < 1e-12);
+        assert_eq!(
+            interaction_acceleration(&params, DVec2::new(100.0, 160.0)),
+            DVec2::ZERO
+        );
+        assert_eq!(
+            interaction_acceleration(&params, params.interaction_point),
+            DVec2::ZERO
+        );
+    }
+
+    fn bits<S: Space>(solver: &CpuSolver<S>) -> Vec<u64> {
+        let vectors = solver.positions().iter().chain(solver.velocities());
+        vectors
+            .flat_map(|v| (0..S::DIM).map(move |a| v[a].to_bits()))
+            .chain(solver.densities().iter().map(|d| d.to_bits()))
+            .collect()
+    }
+
+    fn run_in_pool<S: Space>(
+        threads: usize,
+        params: &FluidParams<S>,
+        mut solver: CpuSolver<S>,
+        steps: usize,
+    ) -> Vec<u64> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            for _ in 0..steps {
+                solver.step(params, params.time_step);
+            }
+        });
+        bits(&solver)
+    }
+
+    #[test]
+    fn thread_count_does_not_change_the_result() {
+        let (params, solver) = dam_break(DVec2::new(300.0, 200.0), DVec2::new(120.0, 150.0), 3);
+        let one = run_in_pool(1, &params, solver.clone(), 40);
+        let four = run_in_pool(4, &params, solver, 40);
+        assert!(one == four, "2D state differs between 1 and 4 threads");
+
+        let params3 = FluidParams::<Space3> {
+            smoothing_radius: 1.0,
+            target_density: 8.0,
+            pressure_multiplier: 20.0,
+            near_pressure_multiplier: 1.0,
+            viscosity_strength: 0.1,
+            gravity: DVec3::new(0.0, -9.8, 0.0),
+            bounds_min: DVec3::ZERO,
+            bounds_max: DVec3::splat(4.0),
+            time_step: 0.005,
+            ..pair_params::<Space3>()
+        };
+        let spawn = SpawnSpec::<Space3> {
+            regions: vec![Region {
+                min: DVec3::ZERO,
+                max: DVec3::new(2.0, 3.0, 2.0),
+            }],
+            amount: Amount::Count(600),
+            initial_velocity: DVec3::new(1.0, 0.0, 0.0),
+            jitter: 0.05,
+            seed: 5,
+        }
+        .spawn();
+        let solver3 = CpuSolver::new(spawn);
+        let one = run_in_pool(1, &params3, solver3.clone(), 20);
+        let four = run_in_pool(4, &params3, solver3, 20);
+        assert!(one == four, "3D state differs between 1 and 4 threads");
+    }
+
+    fn check_hash_densities_match_brute_force<S: Space>(
+        params: &FluidParams<S>,
+        spawn: SpawnData<S>,
+    ) {
+        let mut hashed = CpuSolver::new(spawn.clone());
+        let mut brute = CpuSolver::new(spawn);
+        brute.set_neighbour_search(NeighbourSearch::BruteForce);
+        hashed.step(params, params.time_step);
+        brute.step(params, params.time_step);
+        for (a, b) in hashed.densities().iter().zip(brute.densities()) {
+            assert!((a - b).abs() <= 1e-12 * b.abs(), "{a} vs {b}");
+        }
+        for (a, b) in hashed.near_densities().iter().zip(brute.near_densities()) {
+            assert!((a - b).abs() <= 1e-12 * b.abs(), "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn hash_and_brute_force_give_the_same_densities() {
+        let (params, solver) = dam_break(DVec2::new(300.0, 200.0), DVec2::new(150.0, 150.0), 8);
+        let spawn = SpawnData {
+            positions: solver.positions().to_vec(),
+            velocities: solver.velocities().to_vec(),
+        };
+        check_hash_densities_match_brute_force(&params, spawn);
+        let spawn3 = SpawnSpec::<Space3> {
+            regions: vec![Region {
+                min: DVec3::splat(-1.0),
+                max: DVec3::new(1.0, 2.0, 1.5),
+            }],
+            amount: Amount::Spacing(0.4),
+            initial_velocity: DVec3::ZERO,
+            jitter: 0.1,
+            seed: 2,
+        }
+        .spawn();
+        let params3 = FluidParams::<Space3> {
+            target_density: 15.0,
+            bounds_min: DVec3::splat(-1.0),
+            bounds_max: DVec3::splat(2.0),
+            ..pair_params::<Space3>()
+        };
+        check_hash_densities_match_brute_force(&params3, spawn3);
+    }
+}
+
+#[cfg(test)]
+mod dam_break_tests {
+    use super::*;
+    use crate::params::WATER_SPACING_2D;
+    use crate::space::Space2;
+    use crate::spawn::{Amount, Region, SpawnSpec};
+    use glam::DVec2;
+
+    /// Mean kinetic energy over `frames` frames.
+    fn mean_energy(
+        solver: &mut CpuSolver<Space2>,
+        params: &FluidParams<Space2>,
+        frames: usize,
+    ) -> f64 {
+        let mut sum = 0.0;
+        for _ in 0..frames {
+            solver.step_frame(params);
+            sum += solver.kinetic_energy(params.particle_mass);
+        }
+        sum / frames as f64
+    }
+
+    /// The water preset in a 400 x 300 px tank: a 160 x 280 px column
+    /// (1075 particles) collapses, sloshes and calms down within 3 s
+    /// (3600 steps; a few hundred steps is only the first 0.3 s of the fall).
+    #[test]
+    fn dam_break_collapses_and_settles() {
+        let tank = DVec2::new(400.0, 300.0);
+        let params = FluidParams {
+            bounds_max: tank,
+            ..FluidParams::water()
+        };
+        let spec = SpawnSpec {
+            regions: vec![Region {
+                min: DVec2::new(0.0, tank.y - 280.0),
+                max: DVec2::new(160.0, tank.y),
+            }],
+            amount: Amount::Spacing(WATER_SPACING_2D),
+            initial_velocity: DVec2::ZERO,
+            jitter: 0.1 * WATER_SPACING_2D,
+            seed: 11,
+        };
+        let mut solver = CpuSolver::new(spec.spawn());
+        assert_eq!(solver.len(), 1075);
+        let sound_speed = (params.pressure_multiplier * params.target_density).sqrt();
+        let mut energies = Vec::new();
+        for _ in 0..6 {
+            energies.push(mean_energy(&mut solver, &params, 30));
+            let inside = solver.positions().iter().all(|p| {
+                p.is_finite()
+                    && p.cmpge(params.bounds_min).all()
+                    && p.cmple(params.bounds_max).all()
+            });
+            assert!(inside, "a particle left the tank or is not finite");
+            assert!(
+                solver.max_speed() < 0.5 * sound_speed,
+                "blow-up: {}",
+                solver.max_speed()
+            );
+        }
+        // First 0.5 s (collapse) against 2.5..3 s; measured ratio about 0.05.
+        let (early, late) = (energies[0], energies[5]);
+        assert!(late < 0.2 * early, "kinetic energy {energies:?}");
+        assert!(
+            solver.front_position() > 350.0,
+            "the water reached the far wall"
+        );
+
+        // Interior: 2h below the free surface (5th percentile of y) and 2h
+        // from the walls and floor. Measured 1.6% under rho0, as documented.
+        let h = params.smoothing_radius;
+        let mut ys: Vec<f64> = solver.positions().iter().map(|p| p.y).collect();
+        ys.sort_by(f64::total_cmp);
+        let surface = ys[ys.len() / 20];
+        let interior = solver.mean_density_within(
+            DVec2::new(2.0 * h, surface + 2.0 * h),
+            DVec2::new(tank.x - 2.0 * h, tank.y - 2.0 * h),
+        );
+        let error = interior / params.target_density - 1.0;
+        assert!(error.abs() < 0.03, "interior density off by {error}");
+    }
+
+    /// The seed preset (tiny acceleration scale) stays finite and in bounds.
+    #[test]
+    fn seed_preset_is_stable() {
+        let params = FluidParams::seed();
+        let spec = SpawnSpec {
+            regions: vec![Region {
+                min: DVec2::new(0.0, 300.0),
+                max: DVec2::new(200.0, 500.0),
+            }],
+            amount: Amount::Count(900),
+            initial_velocity: DVec2::new(50.0, 0.0),
+            jitter: 0.5,
+            seed: 1,
+        };
+        let mut solver = CpuSolver::new(spec.spawn());
+        for _ in 0..10 {
+            solver.step_frame(&params);
+        }
+        assert!(solver.positions().iter().all(|p| p.is_finite()));
+        assert!(solver.max_speed() < 100.0);
     }
 }
