@@ -4,7 +4,8 @@
 # Godot prints script errors and leaks but goes on and exits 0.
 #   tools/godot_tests.sh [--dir=res://tests] [--timeout=SECONDS] [--filter=SUBSTRING]
 # Fails (non-zero, one "godot: FAILED: ..." line) on failed tests, a missing closing line (crash,
-# early quit), a non-zero exit or signal, the time-out, a GDScript error or a leak in the output.
+# early quit), a non-zero exit or signal, the time-out, a GDScript error, the extension not
+# loading or a leak in the output.
 # Prints "godot: N passed, N failed" and appends "godot N N" to $SPH_RESULTS_FILE when set; a
 # failure that is not a test's (crash, time-out, error, leak) counts as one extra failed.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
@@ -56,6 +57,7 @@ elapsed=$((SECONDS - start))
 # "ERROR:"/"WARNING:" prefixes so that a test's print() or an assert's text cannot trigger them.
 text="$(sed 's/\x1b\[[0-9;]*m//g' "$log_file")"  # no colour codes
 errors_re='^SCRIPT ERROR: |^ERROR: (Failed to load script|Internal script error|\[panic )'
+extension_re='^ERROR: (GDExtension dynamic library not found|Error loading extension)'
 leaks_re='^(ERROR|WARNING): .*(leaked at exit|RIDs? of type .* (was|were) leaked|still in use at exit'
 leaks_re+='|Pages in use exist at exit|cache instance\(s\) still in use|additional .*leak of)'
 leaks_re+='|^(Leaked instance|Orphan StringName|StringName: [0-9]+ unclaimed)'
@@ -80,6 +82,9 @@ elif ((rc != 0 && !(rc == 1 && failed > 0))); then
 fi
 if line="$(grep -m1 -E "$errors_re" <<<"$text")"; then
     reasons+=("GDScript error in the output: $line")
+fi
+if line="$(grep -m1 -E "$extension_re" <<<"$text")"; then
+    reasons+=("the GDExtension did not load: $line")
 fi
 if line="$(grep -m1 -E "$leaks_re" <<<"$text")"; then
     reasons+=("leak reported: $line")
