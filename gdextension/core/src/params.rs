@@ -63,7 +63,7 @@ impl FluidParams<Space2> {
     /// * `h = 2.5 s = 16 px`: about 20 neighbours per particle.
     /// * `rho0 = 0.026 px⁻²`: the spiky² sum of a square lattice of spacing
     ///   `s` is `1.052 / s²`; the near pressure acts as a background pressure
-    ///   that settles the fluid about 1.6% below `rho0`, so this puts the
+    ///   that settles the fluid about 1.6-1.8% below `rho0`, so this puts the
     ///   settled fluid at the spawn spacing and the spawn starts at rest.
     /// * `k = 1.5e9`: sound speed `c = sqrt(k rho0) ≈ 6200 px/s`, about 7x the
     ///   fastest bulk flow of a 400 px dam break (`sqrt(2 g H) ≈ 890 px/s`),

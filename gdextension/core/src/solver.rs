@@ -563,8 +563,9 @@ mod dam_break_tests {
                 solver.max_speed()
             );
         }
-        // First 0.5 s (collapse) against 2.5..3 s; measured ratio about 0.05.
-        let (early, late) = (energies[0], energies[5]);
+        // The collapse (the more energetic of the 0.5 s windows in the first
+        // second) against 2.5..3 s; measured ratio 0.08..0.09 over 5 seeds.
+        let (early, late) = (energies[0].max(energies[1]), energies[5]);
         assert!(late < 0.2 * early, "kinetic energy {energies:?}");
         assert!(
             solver.front_position() > 350.0,
@@ -572,7 +573,8 @@ mod dam_break_tests {
         );
 
         // Interior: 2h below the free surface (5th percentile of y) and 2h
-        // from the walls and floor. Measured 1.6% under rho0, as documented.
+        // from the walls and floor. Measured 1.7..1.8% under rho0 (5 seeds),
+        // the near pressure's background pressure documented on the preset.
         let h = params.smoothing_radius;
         let mut ys: Vec<f64> = solver.positions().iter().map(|p| p.y).collect();
         ys.sort_by(f64::total_cmp);
