@@ -7,6 +7,7 @@ use godot::prelude::*;
 
 pub mod gpu;
 pub mod nodes;
+pub mod sim;
 
 struct SphFluidExtension;
 

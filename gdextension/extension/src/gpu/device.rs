@@ -181,8 +181,10 @@ impl Drop for UniformSet {
     }
 }
 
-/// Records dispatches into one compute list, with a barrier after each so every pass sees the
-/// previous pass's writes.
+/// Records dispatches, each in a compute list of its own, so Godot's render graph orders them by
+/// the buffers they touch and every pass sees the previous pass's writes. (Godot 4.6's
+/// `compute_list_add_barrier` restores the previous pass's push constants onto the next
+/// pipeline, which fails for a pass without them.)
 pub struct ComputeList {
     rd: Gd<RenderingDevice>,
     list: i64,
@@ -207,7 +209,8 @@ impl ComputeList {
             self.rd.compute_list_set_push_constant(self.list, &PackedByteArray::from(bytes), bytes.len() as u32);
         }
         self.rd.compute_list_dispatch(self.list, groups, 1, 1);
-        self.rd.compute_list_add_barrier(self.list);
+        self.rd.compute_list_end();
+        self.list = self.rd.compute_list_begin();
     }
 
     /// Ends the list.

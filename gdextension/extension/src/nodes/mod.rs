@@ -1,3 +1,7 @@
-//! The classes a Godot user sees; thin wiring over `sph_core` and `gpu`.
+//! The classes a Godot user sees; thin wiring over `sph_core` and `sim`.
 
 pub mod device_check;
+pub mod fluid_simulation_2d;
+pub mod parameters;
+pub mod spawner;
+mod validate;

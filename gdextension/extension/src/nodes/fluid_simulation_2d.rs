@@ -1,0 +1,430 @@
+use std::collections::HashSet;
+
+use godot::classes::mesh::PrimitiveType;
+use godot::classes::multi_mesh::TransformFormat;
+use godot::classes::rendering_server::ArrayType;
+use godot::classes::{ArrayMesh, Engine, Gradient, INode2D, Mesh, MultiMesh, Node2D, RenderingServer};
+use godot::prelude::*;
+use sph_core::{FluidParams, NeighbourSearch, Space2, SpawnSpec};
+
+use super::parameters::FluidParameters2D;
+use super::spawner::ParticleSpawner2D;
+use super::validate::Validator;
+use crate::gpu::layout::GRADIENT_SAMPLES;
+use crate::sim::gpu_fluid_2d::GpuFluid2D;
+use crate::sim::{sim_params_2d, Backend2D, RenderSettings};
+
+/// How the simulation finds each particle's neighbours.
+#[derive(GodotConvert, Var, Export, Clone, Copy, Debug, PartialEq, Eq)]
+#[godot(via = i64)]
+pub enum NeighbourSearchMode {
+    /// Spatial hash on the GPU: O(N) per step. The normal choice.
+    Hash = 0,
+    /// Every pair, O(N^2): the seed's method, kept as the benchmark baseline and test oracle.
+    BruteForce = 1,
+}
+
+impl From<NeighbourSearchMode> for NeighbourSearch {
+    fn from(m: NeighbourSearchMode) -> Self {
+        match m {
+            NeighbourSearchMode::Hash => NeighbourSearch::Hash,
+            NeighbourSearchMode::BruteForce => NeighbourSearch::BruteForce,
+        }
+    }
+}
+
+/// A running simulation and what draws it.
+struct Running {
+    backend: Box<dyn Backend2D>,
+    multimesh: Gd<MultiMesh>,
+    spawn: SpawnSpec<Space2>,
+    gradient: Vec<[f32; 4]>,
+}
+
+/// A 2D SPH particle fluid (the seed paper's equations) simulated in compute shaders and drawn
+/// as one MultiMesh, with no GPU-to-CPU copy per frame. Drop it in a scene, press play.
+/// Lengths are in this node's local units (pixels at scale 1), times in seconds.
+#[derive(GodotClass)]
+#[class(tool, base = Node2D)]
+pub struct FluidSimulation2D {
+    /// Physical parameters (a resource: save presets as .tres; `water`, `seed` and `viscous`
+    /// ship in addons/sph_fluid/presets/). Changes apply live.
+    #[export]
+    parameters: Option<Gd<FluidParameters2D>>,
+
+    /// Where particles start. Changing it while running restarts the simulation.
+    #[export_group(name = "Spawn")]
+    #[export]
+    spawner: Option<Gd<ParticleSpawner2D>>,
+
+    /// The tank (px, local coordinates): particles bounce off its walls.
+    #[export_group(name = "Bounds")]
+    #[export]
+    bounds: Rect2,
+    /// Draw the tank's outline (and, in the editor, the spawn regions and particles to come).
+    #[export]
+    show_bounds: bool,
+
+    /// Neighbour search: Hash (O(N)) or BruteForce (O(N^2), the baseline).
+    #[export_group(name = "Simulation")]
+    #[export]
+    neighbour_search: NeighbourSearchMode,
+    /// Stops stepping; drawing and readback go on.
+    #[export]
+    paused: bool,
+
+    /// Point (px, local) the user pushes or pulls the fluid at.
+    #[export_group(name = "Interaction")]
+    #[export]
+    interaction_point: Vector2,
+    /// Pull towards `interaction_point` (px/s^2 at its centre; negative pushes, 0 is off).
+    /// Range -1e6 to 1e6.
+    #[export(range = (-1000000.0, 1000000.0, 1.0, suffix = "px/s²"))]
+    interaction_strength: f64,
+    /// Reach of the interaction (px, 0 to 10000).
+    #[export(range = (0.0, 10000.0, 0.1, suffix = "px"))]
+    interaction_radius: f64,
+
+    /// Drawn radius of a particle (px, 0 to 100).
+    #[export_group(name = "Rendering")]
+    #[export(range = (0.0, 100.0, 0.01, suffix = "px"))]
+    particle_size: f64,
+    /// Speed (px/s, 0.001 to 1e6) at the end of `gradient`; slower particles take colours
+    /// from its start.
+    #[export(range = (0.001, 1000000.0, 0.1, exp, suffix = "px/s"))]
+    speed_range: f64,
+    /// Colour by speed, from still (offset 0) to `speed_range` (offset 1).
+    #[export]
+    gradient: Option<Gd<Gradient>>,
+    /// Mesh of one particle, scaled by `particle_size`; empty draws a small circle.
+    #[export]
+    mesh: Option<Gd<Mesh>>,
+
+    running: Option<Running>,
+    failed: Option<String>,
+    warned: HashSet<String>,
+    circle: Option<Gd<ArrayMesh>>,
+    base: Base<Node2D>,
+}
+
+#[godot_api]
+impl INode2D for FluidSimulation2D {
+    fn init(base: Base<Node2D>) -> Self {
+        FluidSimulation2D {
+            parameters: Some(FluidParameters2D::new_gd()),
+            spawner: Some(ParticleSpawner2D::new_gd()),
+            bounds: Rect2::new(Vector2::ZERO, Vector2::new(800.0, 500.0)),
+            show_bounds: true,
+            neighbour_search: NeighbourSearchMode::Hash,
+            paused: false,
+            interaction_point: Vector2::ZERO,
+            interaction_strength: 0.0,
+            interaction_radius: 100.0,
+            particle_size: 3.0,
+            speed_range: 600.0,
+            gradient: Some(default_gradient()),
+            mesh: None,
+            running: None,
+            failed: None,
+            warned: HashSet::new(),
+            circle: None,
+            base,
+        }
+    }
+
+    fn process(&mut self, _delta: f64) {
+        if Engine::singleton().is_editor_hint() {
+            // The editor preview follows every inspector edit.
+            self.base_mut().queue_redraw();
+        }
+    }
+
+    fn physics_process(&mut self, _delta: f64) {
+        if Engine::singleton().is_editor_hint() || self.paused {
+            return;
+        }
+        self.advance(1);
+    }
+
+    fn exit_tree(&mut self) {
+        self.stop();
+    }
+
+    fn draw(&mut self) {
+        let editor = Engine::singleton().is_editor_hint();
+        if let Some(multimesh) = self.running.as_ref().map(|r| r.multimesh.clone()) {
+            self.base_mut().draw_multimesh(&multimesh, Gd::null_arg());
+        }
+        if !self.show_bounds {
+            return;
+        }
+        let bounds = self.bounds.abs();
+        self.base_mut().draw_rect_ex(bounds, Color::from_rgba(0.8, 0.85, 0.9, 0.9)).filled(false).width(2.0).done();
+        if editor {
+            self.draw_spawn_preview();
+        }
+    }
+}
+
+#[godot_api]
+impl FluidSimulation2D {
+    /// Respawns the particles and starts again.
+    #[func]
+    fn reset(&mut self) {
+        self.stop();
+        self.failed = None;
+        self.start();
+    }
+
+    /// Advances `frames` physics frames now (each `substeps` substeps), even while paused.
+    #[func]
+    fn step(&mut self, frames: i32) {
+        self.advance(frames.max(0) as u32);
+    }
+
+    /// Number of simulated particles (0 before the first frame or after a failure).
+    #[func]
+    fn get_particle_count(&self) -> i32 {
+        self.running.as_ref().map_or(0, |r| r.backend.len() as i32)
+    }
+
+    /// `"gpu"` or `"cpu"` while running, `""` otherwise.
+    #[func]
+    fn get_backend(&self) -> GString {
+        self.running.as_ref().map_or("", |r| r.backend.kind()).into()
+    }
+
+    /// Why the simulation stopped, or `""`.
+    #[func]
+    fn get_failure(&self) -> GString {
+        GString::from(self.failed.as_deref().unwrap_or(""))
+    }
+
+    /// Positions (px, local) by particle id. Reads the GPU back: call it when needed, not every
+    /// frame.
+    #[func]
+    fn get_positions(&self) -> PackedVector2Array {
+        self.read(|b| b.positions())
+    }
+
+    /// Velocities (px/s) by particle id. Reads the GPU back.
+    #[func]
+    fn get_velocities(&self) -> PackedVector2Array {
+        self.read(|b| b.velocities())
+    }
+
+    /// `Vector2(density, near density)` by particle id, as of the last step. Reads the GPU back.
+    #[func]
+    fn get_densities(&self) -> PackedVector2Array {
+        self.read(|b| b.densities())
+    }
+
+    /// The MultiMesh that draws the particles (one instance per particle), or null.
+    #[func]
+    fn get_multimesh(&self) -> Option<Gd<MultiMesh>> {
+        self.running.as_ref().map(|r| r.multimesh.clone())
+    }
+}
+
+impl FluidSimulation2D {
+    fn read(&self, f: impl Fn(&dyn Backend2D) -> Vec<[f32; 2]>) -> PackedVector2Array {
+        let Some(running) = &self.running else {
+            return PackedVector2Array::new();
+        };
+        f(running.backend.as_ref()).iter().map(|v| Vector2::new(v[0], v[1])).collect()
+    }
+
+    /// Validated physics and spawn settings; each new complaint is reported once.
+    fn settings(&mut self) -> (FluidParams<Space2>, SpawnSpec<Space2>, RenderSettings) {
+        let mut params = FluidParams::<Space2>::water();
+        let mut v = Validator::new("FluidParameters2D");
+        match &self.parameters {
+            Some(p) => p.bind().to_core(&mut params, &mut v),
+            None => self.warn_once("FluidSimulation2D.parameters is empty: using the water preset".into()),
+        }
+        let mut messages = std::mem::take(&mut v.messages);
+        let mut v = Validator::new("ParticleSpawner2D");
+        let spawn = match &self.spawner {
+            Some(s) => s.bind().spec(&mut v),
+            None => ParticleSpawner2D::new_gd().bind().spec(&mut v),
+        };
+        messages.append(&mut v.messages);
+        let mut v = Validator::new("FluidSimulation2D");
+        let bounds = self.bounds.abs();
+        params.bounds_min = glam::DVec2::new(bounds.position.x as f64, bounds.position.y as f64);
+        params.bounds_max = glam::DVec2::new(bounds.end().x as f64, bounds.end().y as f64);
+        let point = v.check_vector("interaction_point", self.interaction_point, Vector2::ZERO);
+        params.interaction_point = glam::DVec2::new(point.x as f64, point.y as f64);
+        params.interaction_strength = v.check("interaction_strength", self.interaction_strength, 0.0);
+        params.interaction_radius = v.check("interaction_radius", self.interaction_radius, 0.0);
+        let render = RenderSettings {
+            particle_size: v.check("particle_size", self.particle_size, 3.0) as f32,
+            speed_range: v.check("speed_range", self.speed_range, 600.0) as f32,
+        };
+        messages.append(&mut v.messages);
+        for m in messages {
+            self.warn_once(m);
+        }
+        (params, spawn, render)
+    }
+
+    fn warn_once(&mut self, message: String) {
+        if self.warned.insert(message.clone()) {
+            godot_warn!("{message}");
+        }
+    }
+
+    fn gradient_table(&self) -> Vec<[f32; 4]> {
+        let mut gradient = self.gradient.clone().unwrap_or_else(default_gradient);
+        (0..GRADIENT_SAMPLES)
+            .map(|i| {
+                let c = gradient.sample(i as f32 / (GRADIENT_SAMPLES - 1) as f32);
+                [c.r, c.g, c.b, c.a]
+            })
+            .collect()
+    }
+
+    fn particle_mesh(&mut self) -> Gd<Mesh> {
+        if let Some(mesh) = &self.mesh {
+            return mesh.clone();
+        }
+        self.circle.get_or_insert_with(unit_circle).clone().upcast()
+    }
+
+    fn start(&mut self) {
+        let (params, spawn, render) = self.settings();
+        let data = spawn.spawn();
+        let positions: Vec<[f32; 2]> = data.positions.iter().map(|p| [p.x as f32, p.y as f32]).collect();
+        let velocities: Vec<[f32; 2]> = data.velocities.iter().map(|v| [v.x as f32, v.y as f32]).collect();
+        let n = positions.len();
+
+        let mut multimesh = MultiMesh::new_gd();
+        multimesh.set_transform_format(TransformFormat::TRANSFORM_2D);
+        multimesh.set_use_colors(true);
+        multimesh.set_mesh(&self.particle_mesh());
+        multimesh.set_instance_count(n as i32);
+        // The GPU writes the instances, so Godot cannot compute their bounds: give the tank's.
+        let margin = render.particle_size.max(1.0);
+        let b = self.bounds.abs().grow(margin);
+        multimesh.set_custom_aabb(Aabb::new(Vector3::new(b.position.x, b.position.y, -1.0), Vector3::new(b.size.x, b.size.y, 2.0)));
+
+        let backend: Result<Box<dyn Backend2D>, String> = match RenderingServer::singleton().get_rendering_device() {
+            Some(rd) => GpuFluid2D::new(rd, sim_params_2d(&params, render, n as u32), &positions, &velocities)
+                .map(|b| Box::new(b) as Box<dyn Backend2D>)
+                .map_err(|e| e.to_string()),
+            None => Err("no RenderingDevice (headless or Compatibility renderer)".into()),
+        };
+        let mut backend = match backend {
+            Ok(b) => b,
+            Err(e) => return self.fail(e),
+        };
+        if n > 0 {
+            if let Err(e) = backend.attach_multimesh(multimesh.get_rid()) {
+                return self.fail(e);
+            }
+        }
+        let gradient = self.gradient_table();
+        backend.set_gradient(&gradient);
+        backend.set_params(&params, render);
+        // Draw the spawn state before the first step.
+        backend.run_frame(0, self.neighbour_search.into());
+        self.running = Some(Running { backend, multimesh, spawn, gradient });
+        self.base_mut().queue_redraw();
+    }
+
+    fn fail(&mut self, reason: String) {
+        godot_error!("FluidSimulation2D '{}' stopped: {reason}", self.base().get_name());
+        self.failed = Some(reason);
+    }
+
+    fn stop(&mut self) {
+        if let Some(running) = self.running.take() {
+            // The canvas must forget the MultiMesh before it is freed.
+            let item = self.base().get_canvas_item();
+            RenderingServer::singleton().canvas_item_clear(item);
+            drop(running);
+            self.base_mut().queue_redraw();
+        }
+    }
+
+    fn advance(&mut self, frames: u32) {
+        if self.failed.is_some() {
+            return;
+        }
+        let (params, spawn, render) = self.settings();
+        if self.running.as_ref().is_some_and(|r| r.spawn != spawn) {
+            self.stop();
+        }
+        if self.running.is_none() {
+            self.start();
+        }
+        let gradient = self.gradient_table();
+        let search = self.neighbour_search.into();
+        let Some(running) = &mut self.running else {
+            return;
+        };
+        if running.gradient != gradient {
+            running.backend.set_gradient(&gradient);
+            running.gradient = gradient;
+        }
+        running.backend.set_params(&params, render);
+        for _ in 0..frames {
+            running.backend.run_frame(params.substeps, search);
+        }
+    }
+
+    fn draw_spawn_preview(&mut self) {
+        let Some(spawner) = self.spawner.clone() else {
+            return;
+        };
+        let spec = spawner.bind().spec(&mut Validator::new("ParticleSpawner2D"));
+        for region in &spec.regions {
+            let rect = Rect2::new(
+                Vector2::new(region.min.x as f32, region.min.y as f32),
+                Vector2::new((region.max.x - region.min.x) as f32, (region.max.y - region.min.y) as f32),
+            );
+            self.base_mut().draw_rect(rect, Color::from_rgba(0.2, 0.5, 1.0, 0.15));
+        }
+        // A preview of where the particles start, while it stays cheap to draw.
+        let data = spec.spawn();
+        if data.positions.len() <= 20_000 {
+            let radius = (self.particle_size as f32).max(0.5);
+            let colour = Color::from_rgba(0.3, 0.6, 1.0, 0.8);
+            for p in &data.positions {
+                self.base_mut().draw_circle(Vector2::new(p.x as f32, p.y as f32), radius, colour);
+            }
+        }
+    }
+}
+
+fn default_gradient() -> Gd<Gradient> {
+    let mut g = Gradient::new_gd();
+    g.set_offsets(&PackedFloat32Array::from(&[0.0, 0.35, 0.7, 1.0][..]));
+    g.set_colors(&PackedColorArray::from(
+        &[
+            Color::from_rgb(0.08, 0.25, 0.85),
+            Color::from_rgb(0.2, 0.75, 1.0),
+            Color::from_rgb(1.0, 0.9, 0.3),
+            Color::from_rgb(1.0, 0.25, 0.1),
+        ][..],
+    ));
+    g
+}
+
+/// A circle of radius 1 as a triangle fan (12 segments: small particles need no more).
+fn unit_circle() -> Gd<ArrayMesh> {
+    const SEGMENTS: usize = 12;
+    let mut vertices = PackedVector2Array::new();
+    for k in 0..SEGMENTS {
+        let angle = |k: usize| std::f32::consts::TAU * k as f32 / SEGMENTS as f32;
+        vertices.push(Vector2::ZERO);
+        vertices.push(Vector2::new(angle(k).cos(), angle(k).sin()));
+        vertices.push(Vector2::new(angle(k + 1).cos(), angle(k + 1).sin()));
+    }
+    let mut arrays = VarArray::new();
+    arrays.resize(ArrayType::MAX.ord() as usize, &Variant::nil());
+    arrays.set(ArrayType::VERTEX.ord() as usize, &vertices.to_variant());
+    let mut mesh = ArrayMesh::new_gd();
+    mesh.add_surface_from_arrays(PrimitiveType::TRIANGLES, &arrays);
+    mesh
+}

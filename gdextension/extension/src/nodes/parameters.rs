@@ -1,0 +1,135 @@
+use godot::prelude::*;
+use sph_core::{FluidParams, Space2};
+
+use super::validate::Validator;
+
+/// The physical parameters of a 2D fluid, as a resource so that presets can be saved as `.tres`
+/// and shared between scenes. Lengths are in the node's local 2D units (pixels at scale 1, y
+/// down), times in seconds. The equations are the seed paper's (eqs. 1-8). Changes apply live
+/// while the simulation runs.
+#[derive(GodotClass)]
+#[class(tool, base = Resource)]
+pub struct FluidParameters2D {
+    /// Smoothing radius h (px): how far a particle feels its neighbours; also the spatial-hash
+    /// cell size. Larger is smoother and slower. Range 1 to 200 px.
+    #[export_group(name = "Fluid")]
+    #[export(range = (1.0, 200.0, 0.01, suffix = "px"))]
+    smoothing_radius: f64,
+    /// Rest density rho0 (mass/px^2) that pressure pushes towards (seed eq. 3). With mass 1 it is
+    /// the number of particles per px^2: 1/spacing^2 for particles spawned at a grid spacing.
+    /// Range 0 to 10.
+    #[export(range = (0.0, 10.0, 0.00001))]
+    target_density: f64,
+    /// Mass of one particle (mass units); scales density (eqs. 1, 2). Range 0.001 to 1000.
+    #[export(range = (0.001, 1000.0, 0.001, exp))]
+    particle_mass: f64,
+    /// Gravity (px/s^2). Godot's own 2D default is (0, 980): y points down.
+    #[export]
+    gravity: Vector2,
+    /// Scales every acceleration in the velocity update (seed eq. 8's constant 0.0005; 1 for
+    /// real-time water). Dimensionless, range 0 to 10.
+    #[export(range = (0.0, 10.0, 0.00001))]
+    acceleration_scale: f64,
+
+    /// Pressure multiplier k ((px/s)^2 px^2 per mass, seed eq. 3): stiffness against
+    /// compression. Too low and the water compresses; too high needs a smaller time step.
+    /// Range 0 to 1e11.
+    #[export_group(name = "Pressure")]
+    #[export(range = (0.0, 100000000000.0, 1.0))]
+    pressure_multiplier: f64,
+    /// Near-pressure multiplier (same unit as the pressure multiplier, seed eq. 4): a
+    /// short-range repulsion that keeps particles from clumping. Range 0 to 1e11.
+    #[export(range = (0.0, 100000000000.0, 1.0))]
+    near_pressure_multiplier: f64,
+
+    /// Viscosity strength (px^2/s, seed eq. 8's constant 0.06): how fast neighbours' velocities
+    /// even out. Range 0 to 100000.
+    #[export_group(name = "Viscosity")]
+    #[export(range = (0.0, 100000.0, 0.001))]
+    viscosity_strength: f64,
+
+    /// Share of the speed kept when a particle bounces off the bounds (0 = stops, 1 = elastic).
+    #[export_group(name = "Bounds")]
+    #[export(range = (0.0, 1.0, 0.01))]
+    collision_damping: f64,
+
+    /// Length of one substep (s). Smaller is more stable and more costly. Range 1e-5 to 0.05 s.
+    #[export_group(name = "Time")]
+    #[export(range = (0.00001, 0.05, 0.00001, suffix = "s"))]
+    time_step: f64,
+    /// Substeps per physics frame (1 to 64): the simulated time per frame is
+    /// substeps * time_step.
+    #[export(range = (1.0, 64.0, 1.0))]
+    substeps: i32,
+
+    base: Base<Resource>,
+}
+
+#[godot_api]
+impl IResource for FluidParameters2D {
+    fn init(base: Base<Resource>) -> Self {
+        Self::from_core(base, &FluidParams::water())
+    }
+}
+
+#[godot_api]
+impl FluidParameters2D {
+    /// A new resource holding a named preset: `"water"`, `"seed"` (the seed paper's constants)
+    /// or `"viscous"`; null (with an error) for an unknown name.
+    #[func]
+    fn preset(name: GString) -> Option<Gd<Self>> {
+        let Some(params) = preset_params(&name.to_string()) else {
+            godot_error!("FluidParameters2D.preset: unknown preset '{name}' (known: water, seed, viscous)");
+            return None;
+        };
+        Some(Gd::from_init_fn(|base| Self::from_core(base, &params)))
+    }
+}
+
+/// The physics of a named preset.
+pub fn preset_params(name: &str) -> Option<FluidParams<Space2>> {
+    match name {
+        "water" => Some(FluidParams::water()),
+        "seed" => Some(FluidParams::seed()),
+        "viscous" => Some(FluidParams::viscous()),
+        _ => None,
+    }
+}
+
+impl FluidParameters2D {
+    fn from_core(base: Base<Resource>, p: &FluidParams<Space2>) -> Self {
+        FluidParameters2D {
+            smoothing_radius: p.smoothing_radius,
+            target_density: p.target_density,
+            particle_mass: p.particle_mass,
+            gravity: Vector2::new(p.gravity.x as f32, p.gravity.y as f32),
+            acceleration_scale: p.acceleration_scale,
+            pressure_multiplier: p.pressure_multiplier,
+            near_pressure_multiplier: p.near_pressure_multiplier,
+            viscosity_strength: p.viscosity_strength,
+            collision_damping: p.collision_damping,
+            time_step: p.time_step,
+            substeps: p.substeps as i32,
+            base,
+        }
+    }
+
+    /// The parameters as the solvers take them, out-of-range values clamped; `validator`
+    /// collects a message for each. Bounds and interaction are the node's and stay as in `into`.
+    pub fn to_core(&self, into: &mut FluidParams<Space2>, v: &mut Validator) {
+        let d = FluidParams::<Space2>::water();
+        into.smoothing_radius = v.check("smoothing_radius", self.smoothing_radius, d.smoothing_radius);
+        into.target_density = v.check("target_density", self.target_density, d.target_density);
+        into.particle_mass = v.check("particle_mass", self.particle_mass, d.particle_mass);
+        let g = v.check_vector("gravity", self.gravity, Vector2::new(d.gravity.x as f32, d.gravity.y as f32));
+        into.gravity = glam::DVec2::new(g.x as f64, g.y as f64);
+        into.acceleration_scale = v.check("acceleration_scale", self.acceleration_scale, d.acceleration_scale);
+        into.pressure_multiplier = v.check("pressure_multiplier", self.pressure_multiplier, d.pressure_multiplier);
+        into.near_pressure_multiplier =
+            v.check("near_pressure_multiplier", self.near_pressure_multiplier, d.near_pressure_multiplier);
+        into.viscosity_strength = v.check("viscosity_strength", self.viscosity_strength, d.viscosity_strength);
+        into.collision_damping = v.check("collision_damping", self.collision_damping, d.collision_damping);
+        into.time_step = v.check("time_step", self.time_step, d.time_step);
+        into.substeps = v.check("substeps", self.substeps as f64, d.substeps as f64) as u32;
+    }
+}

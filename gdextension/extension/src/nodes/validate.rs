@@ -1,0 +1,87 @@
+//! Rejects or clamps out-of-range parameters with a message naming the parameter. The ranges are
+//! the ones exported to the inspector (`#[export(range = ...)]`), read back from Godot's class
+//! database, so the inspector and the validation cannot disagree.
+
+use std::collections::HashMap;
+
+use godot::classes::ClassDb;
+use godot::register::info::PropertyHint;
+use godot::prelude::*;
+
+#[derive(Clone, Copy, Debug)]
+struct Range {
+    min: f64,
+    max: f64,
+    or_greater: bool,
+    or_less: bool,
+}
+
+/// Range-checks the numeric properties of one class.
+pub struct Validator {
+    class: &'static str,
+    ranges: HashMap<String, Range>,
+    /// What was clamped or replaced, one message per parameter.
+    pub messages: Vec<String>,
+}
+
+impl Validator {
+    /// Reads the exported ranges of `class`.
+    pub fn new(class: &'static str) -> Self {
+        let mut ranges = HashMap::new();
+        for prop in ClassDb::singleton().class_get_property_list(class).iter_shared() {
+            let hint = prop.get("hint").map(|v| v.to::<i64>()).unwrap_or(0);
+            if hint != PropertyHint::RANGE.ord() as i64 {
+                continue;
+            }
+            let name = prop.get("name").map(|v| v.to_string()).unwrap_or_default();
+            let hint_string = prop.get("hint_string").map(|v| v.to_string()).unwrap_or_default();
+            let parts: Vec<&str> = hint_string.split(',').map(str::trim).collect();
+            let (Some(min), Some(max)) = (
+                parts.first().and_then(|s| s.parse().ok()),
+                parts.get(1).and_then(|s| s.parse().ok()),
+            ) else {
+                continue;
+            };
+            ranges.insert(
+                name,
+                Range { min, max, or_greater: parts.contains(&"or_greater"), or_less: parts.contains(&"or_less") },
+            );
+        }
+        Validator { class, ranges, messages: Vec::new() }
+    }
+
+    /// `value` if finite and in range; otherwise the nearest bound (or `fallback` for NaN/Inf),
+    /// with a message.
+    pub fn check(&mut self, name: &str, value: f64, fallback: f64) -> f64 {
+        if !value.is_finite() {
+            self.messages.push(format!("{}.{name} = {value} is not a finite number: using {fallback}", self.class));
+            return fallback;
+        }
+        let Some(r) = self.ranges.get(name).copied() else {
+            return value;
+        };
+        let clamped = if value < r.min && !r.or_less {
+            r.min
+        } else if value > r.max && !r.or_greater {
+            r.max
+        } else {
+            value
+        };
+        if clamped != value {
+            self.messages.push(format!(
+                "{}.{name} = {value} is outside its range [{}, {}]: clamped to {clamped}",
+                self.class, r.min, r.max
+            ));
+        }
+        clamped
+    }
+
+    /// A vector whose components must be finite.
+    pub fn check_vector(&mut self, name: &str, value: Vector2, fallback: Vector2) -> Vector2 {
+        if value.x.is_finite() && value.y.is_finite() {
+            return value;
+        }
+        self.messages.push(format!("{}.{name} = {value} is not finite: using {fallback}", self.class));
+        fallback
+    }
+}

@@ -1,0 +1,374 @@
+//! The 2D step as an ordered list of compute passes (the file names in `shaders/fluid2d/` follow
+//! the same order): predict -> hash -> sort -> clear cells -> cell offsets -> reorder -> density
+//! -> forces -> integrate, then write instances for drawing. State stays on the GPU; reading it
+//! back happens only when asked for.
+
+use godot::classes::{RenderingDevice, RenderingServer};
+use godot::prelude::*;
+use sph_core::{FluidParams, NeighbourSearch, Space2};
+
+use super::{sim_params_2d, Backend2D, RenderSettings};
+
+use crate::gpu::device::{
+    bindings, groups_for, ComputeList, ComputePipeline, LocalDevice, StorageBuffer, UniformSet,
+};
+use crate::gpu::layout::{Binding, SimParams2D, GRADIENT_SAMPLES};
+use crate::gpu::source::{ExpandedSource, ShaderError};
+
+/// The compiled passes of the 2D step.
+struct Pipelines {
+    predict: ComputePipeline,
+    hash: ComputePipeline,
+    sort: ComputePipeline,
+    clear_cells: ComputePipeline,
+    cell_offsets: ComputePipeline,
+    reorder: ComputePipeline,
+    density_hash: ComputePipeline,
+    forces_hash: ComputePipeline,
+    density_brute: ComputePipeline,
+    forces_brute: ComputePipeline,
+    integrate: ComputePipeline,
+    write_instances: ComputePipeline,
+}
+
+impl Pipelines {
+    fn compile(rd: &Gd<RenderingDevice>) -> Result<Self, ShaderError> {
+        let pass = |file: &str, hash: bool| -> Result<ComputePipeline, ShaderError> {
+            let defines = [("NEIGHBOUR_SEARCH_HASH", u32::from(hash).to_string())];
+            ComputePipeline::new(rd, &ExpandedSource::embedded(&format!("fluid2d/{file}.glsl"), &defines)?)
+        };
+        Ok(Pipelines {
+            predict: pass("10_predict", true)?,
+            hash: pass("20_hash", true)?,
+            sort: pass("30_sort", true)?,
+            clear_cells: pass("40_clear_cells", true)?,
+            cell_offsets: pass("50_cell_offsets", true)?,
+            reorder: pass("60_reorder", true)?,
+            density_hash: pass("70_density", true)?,
+            forces_hash: pass("80_forces", true)?,
+            density_brute: pass("70_density", false)?,
+            forces_brute: pass("80_forces", false)?,
+            integrate: pass("90_integrate", true)?,
+            write_instances: pass("95_write_instances", true)?,
+        })
+    }
+}
+
+/// Particle state and scratch buffers.
+struct Buffers {
+    params: StorageBuffer,
+    positions: StorageBuffer,
+    velocities: StorageBuffer,
+    predicted: StorageBuffer,
+    velocities_next: StorageBuffer,
+    sort_entries: StorageBuffer,
+    cell_start: StorageBuffer,
+    sorted_predicted: StorageBuffer,
+    sorted_velocities: StorageBuffer,
+    sorted_ids: StorageBuffer,
+    identity_ids: StorageBuffer,
+    densities: StorageBuffer,
+    gradient: StorageBuffer,
+}
+
+impl Buffers {
+    fn new(rd: &Gd<RenderingDevice>, params: &SimParams2D, positions: &[[f32; 2]], velocities: &[[f32; 2]]) -> Result<Self, String> {
+        let n = positions.len();
+        let vec2s = n * 8;
+        let ids: Vec<u32> = (0..n as u32).collect();
+        Ok(Buffers {
+            params: StorageBuffer::with_data(rd, bytemuck::bytes_of(params))?,
+            positions: StorageBuffer::with_data(rd, bytemuck::cast_slice(positions))?,
+            velocities: StorageBuffer::with_data(rd, bytemuck::cast_slice(velocities))?,
+            predicted: StorageBuffer::with_data(rd, bytemuck::cast_slice(positions))?,
+            velocities_next: StorageBuffer::zeroed(rd, vec2s)?,
+            sort_entries: StorageBuffer::zeroed(rd, params.sort_count as usize * 8)?,
+            cell_start: StorageBuffer::zeroed(rd, (params.table_mask as usize + 1) * 4)?,
+            sorted_predicted: StorageBuffer::zeroed(rd, vec2s)?,
+            sorted_velocities: StorageBuffer::zeroed(rd, vec2s)?,
+            sorted_ids: StorageBuffer::with_data(rd, bytemuck::cast_slice(&ids))?,
+            identity_ids: StorageBuffer::with_data(rd, bytemuck::cast_slice(&ids))?,
+            densities: StorageBuffer::zeroed(rd, vec2s)?,
+            gradient: StorageBuffer::zeroed(rd, GRADIENT_SAMPLES as usize * 16)?,
+        })
+    }
+
+    /// Every binding of set 0; the neighbour-search view is the sorted copy in hash mode and the
+    /// id-ordered state itself in brute-force mode.
+    fn bindings(&self, search: NeighbourSearch) -> Vec<(u32, Rid)> {
+        let (view_predicted, view_velocities, view_ids) = match search {
+            NeighbourSearch::Hash => (&self.sorted_predicted, &self.sorted_velocities, &self.sorted_ids),
+            NeighbourSearch::BruteForce => (&self.predicted, &self.velocities, &self.identity_ids),
+        };
+        bindings(&[
+            (Binding::Params, self.params.rid()),
+            (Binding::Positions, self.positions.rid()),
+            (Binding::Velocities, self.velocities.rid()),
+            (Binding::Predicted, self.predicted.rid()),
+            (Binding::VelocitiesNext, self.velocities_next.rid()),
+            (Binding::SortEntries, self.sort_entries.rid()),
+            (Binding::CellStart, self.cell_start.rid()),
+            (Binding::ViewPredicted, view_predicted.rid()),
+            (Binding::ViewVelocities, view_velocities.rid()),
+            (Binding::ViewIds, view_ids.rid()),
+            (Binding::ViewDensities, self.densities.rid()),
+            (Binding::Gradient, self.gradient.rid()),
+        ])
+    }
+}
+
+/// One uniform set per pass that a mode runs.
+struct PassSets {
+    predict: UniformSet,
+    hash: UniformSet,
+    sort: UniformSet,
+    clear_cells: UniformSet,
+    cell_offsets: UniformSet,
+    reorder: UniformSet,
+    density_hash: UniformSet,
+    forces_hash: UniformSet,
+    density_brute: UniformSet,
+    forces_brute: UniformSet,
+    integrate: UniformSet,
+}
+
+impl PassSets {
+    fn new(p: &Pipelines, b: &Buffers) -> Result<Self, String> {
+        let hash = b.bindings(NeighbourSearch::Hash);
+        let brute = b.bindings(NeighbourSearch::BruteForce);
+        Ok(PassSets {
+            predict: p.predict.uniform_set(&hash)?,
+            hash: p.hash.uniform_set(&hash)?,
+            sort: p.sort.uniform_set(&hash)?,
+            clear_cells: p.clear_cells.uniform_set(&hash)?,
+            cell_offsets: p.cell_offsets.uniform_set(&hash)?,
+            reorder: p.reorder.uniform_set(&hash)?,
+            density_hash: p.density_hash.uniform_set(&hash)?,
+            forces_hash: p.forces_hash.uniform_set(&hash)?,
+            density_brute: p.density_brute.uniform_set(&brute)?,
+            forces_brute: p.forces_brute.uniform_set(&brute)?,
+            integrate: p.integrate.uniform_set(&hash)?,
+        })
+    }
+}
+
+/// Why the GPU simulation could not be made.
+#[derive(Debug)]
+pub enum GpuError {
+    /// A shader failed to compile.
+    Shader(ShaderError),
+    /// The device refused a resource.
+    Device(String),
+}
+
+impl std::fmt::Display for GpuError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GpuError::Shader(e) => write!(f, "shader error: {e}"),
+            GpuError::Device(e) => write!(f, "device error: {e}"),
+        }
+    }
+}
+
+/// The 2D fluid on a RenderingDevice. Fields drop in order: uniform sets, pipelines, buffers,
+/// then the local device if it owns one.
+pub struct GpuFluid2D {
+    sets: PassSets,
+    instance_set: Option<UniformSet>,
+    pipelines: Pipelines,
+    buffers: Buffers,
+    rd: Gd<RenderingDevice>,
+    params: SimParams2D,
+    last_search: NeighbourSearch,
+    local: Option<LocalDevice>,
+}
+
+impl GpuFluid2D {
+    /// Makes the simulation on `rd` (the main device, for drawing) from initial state.
+    pub fn new(rd: Gd<RenderingDevice>, params: SimParams2D, positions: &[[f32; 2]], velocities: &[[f32; 2]]) -> Result<Self, GpuError> {
+        Self::build(rd, None, params, positions, velocities)
+    }
+
+    /// Makes the simulation on a device of its own (tests, benchmarks); each frame is submitted
+    /// and waited for.
+    pub fn new_local(params: SimParams2D, positions: &[[f32; 2]], velocities: &[[f32; 2]]) -> Result<Self, GpuError> {
+        let local = LocalDevice::new().map_err(GpuError::Device)?;
+        Self::build(local.rd(), Some(local), params, positions, velocities)
+    }
+
+    fn build(
+        rd: Gd<RenderingDevice>,
+        local: Option<LocalDevice>,
+        params: SimParams2D,
+        positions: &[[f32; 2]],
+        velocities: &[[f32; 2]],
+    ) -> Result<Self, GpuError> {
+        let pipelines = Pipelines::compile(&rd).map_err(GpuError::Shader)?;
+        let buffers = Buffers::new(&rd, &params, positions, velocities).map_err(GpuError::Device)?;
+        let sets = PassSets::new(&pipelines, &buffers).map_err(GpuError::Device)?;
+        Ok(GpuFluid2D {
+            sets,
+            instance_set: None,
+            pipelines,
+            buffers,
+            rd,
+            params,
+            last_search: NeighbourSearch::Hash,
+            local,
+        })
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.params.particle_count as usize
+    }
+
+    /// True without particles.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Uploads the parameter block (the particle count and table sizes stay as built).
+    pub fn set_params(&mut self, mut params: SimParams2D) {
+        params.particle_count = self.params.particle_count;
+        params.sort_count = self.params.sort_count;
+        params.table_mask = self.params.table_mask;
+        if params != self.params {
+            self.params = params;
+            self.buffers.params.write(bytemuck::bytes_of(&params));
+        }
+    }
+
+    /// Uploads the speed-colour table (`GRADIENT_SAMPLES` RGBA entries).
+    pub fn set_gradient(&mut self, colours: &[[f32; 4]]) {
+        self.buffers.gradient.write(bytemuck::cast_slice(colours));
+    }
+
+    /// Where the instance pass writes: a MultiMesh buffer on the same device, with
+    /// `INSTANCE_FLOATS_2D` floats per particle.
+    pub fn set_instance_buffer(&mut self, rid: Rid) -> Result<(), GpuError> {
+        let mut all = self.buffers.bindings(NeighbourSearch::Hash);
+        all.push((Binding::Instances as u32, rid));
+        self.instance_set = Some(self.pipelines.write_instances.uniform_set(&all).map_err(GpuError::Device)?);
+        Ok(())
+    }
+
+    /// Records `substeps` steps and, when an instance buffer is set, the instance pass; on a
+    /// local device, submits and waits.
+    pub fn run_frame(&mut self, substeps: u32, search: NeighbourSearch) {
+        let n = self.params.particle_count;
+        if n == 0 {
+            return;
+        }
+        let mut list = ComputeList::begin(&self.rd);
+        for _ in 0..substeps {
+            self.record_step(&mut list, search);
+        }
+        if let Some(set) = &self.instance_set {
+            list.dispatch(&self.pipelines.write_instances, set, groups_for(n), None);
+        }
+        list.end();
+        self.last_search = search;
+        if self.local.is_some() {
+            self.rd.submit();
+            self.rd.sync();
+        }
+    }
+
+    fn record_step(&self, list: &mut ComputeList, search: NeighbourSearch) {
+        let (p, s) = (&self.pipelines, &self.sets);
+        let n = groups_for(self.params.particle_count);
+        list.dispatch(&p.predict, &s.predict, n, None);
+        match search {
+            NeighbourSearch::Hash => {
+                let sort_count = self.params.sort_count;
+                list.dispatch(&p.hash, &s.hash, groups_for(sort_count), None);
+                let mut block = 2;
+                while block <= sort_count {
+                    let mut span = block / 2;
+                    while span > 0 {
+                        let stage = [block, span, 0, 0];
+                        list.dispatch(&p.sort, &s.sort, groups_for(sort_count / 2), Some(bytemuck::cast_slice(&stage)));
+                        span /= 2;
+                    }
+                    block *= 2;
+                }
+                list.dispatch(&p.clear_cells, &s.clear_cells, groups_for(self.params.table_mask + 1), None);
+                list.dispatch(&p.cell_offsets, &s.cell_offsets, n, None);
+                list.dispatch(&p.reorder, &s.reorder, n, None);
+                list.dispatch(&p.density_hash, &s.density_hash, n, None);
+                list.dispatch(&p.forces_hash, &s.forces_hash, n, None);
+            }
+            NeighbourSearch::BruteForce => {
+                list.dispatch(&p.density_brute, &s.density_brute, n, None);
+                list.dispatch(&p.forces_brute, &s.forces_brute, n, None);
+            }
+        }
+        list.dispatch(&p.integrate, &s.integrate, n, None);
+    }
+
+    fn read_vec2(&self, buffer: &StorageBuffer) -> Vec<[f32; 2]> {
+        let bytes = buffer.read();
+        bytemuck::pod_collect_to_vec::<u8, [f32; 2]>(&bytes.as_slice()[..self.len() * 8])
+    }
+
+    /// Positions by particle id (a readback: on request only).
+    pub fn positions(&self) -> Vec<[f32; 2]> {
+        self.read_vec2(&self.buffers.positions)
+    }
+
+    /// Velocities by particle id (a readback).
+    pub fn velocities(&self) -> Vec<[f32; 2]> {
+        self.read_vec2(&self.buffers.velocities)
+    }
+
+    /// `[density, near density]` by particle id, as of the last step (a readback).
+    pub fn densities(&self) -> Vec<[f32; 2]> {
+        let by_slot = self.read_vec2(&self.buffers.densities);
+        let ids_buffer = match self.last_search {
+            NeighbourSearch::Hash => &self.buffers.sorted_ids,
+            NeighbourSearch::BruteForce => &self.buffers.identity_ids,
+        };
+        let bytes = ids_buffer.read();
+        let ids = bytemuck::pod_collect_to_vec::<u8, u32>(&bytes.as_slice()[..self.len() * 4]);
+        let mut by_id = vec![[0.0; 2]; self.len()];
+        for (slot, &id) in ids.iter().enumerate() {
+            by_id[id as usize] = by_slot[slot];
+        }
+        by_id
+    }
+}
+
+impl Backend2D for GpuFluid2D {
+    fn kind(&self) -> &'static str {
+        "gpu"
+    }
+    fn len(&self) -> usize {
+        GpuFluid2D::len(self)
+    }
+    fn set_params(&mut self, params: &FluidParams<Space2>, render: RenderSettings) {
+        GpuFluid2D::set_params(self, sim_params_2d(params, render, self.params.particle_count));
+    }
+    fn set_gradient(&mut self, colours: &[[f32; 4]]) {
+        GpuFluid2D::set_gradient(self, colours);
+    }
+    fn attach_multimesh(&mut self, multimesh: Rid) -> Result<(), String> {
+        let buffer = RenderingServer::singleton().multimesh_get_buffer_rd_rid(multimesh);
+        if !buffer.is_valid() {
+            return Err("the MultiMesh has no buffer on the rendering device".into());
+        }
+        self.set_instance_buffer(buffer).map_err(|e| e.to_string())
+    }
+    fn run_frame(&mut self, substeps: u32, search: NeighbourSearch) {
+        GpuFluid2D::run_frame(self, substeps, search);
+    }
+    fn positions(&self) -> Vec<[f32; 2]> {
+        GpuFluid2D::positions(self)
+    }
+    fn velocities(&self) -> Vec<[f32; 2]> {
+        GpuFluid2D::velocities(self)
+    }
+    fn densities(&self) -> Vec<[f32; 2]> {
+        GpuFluid2D::densities(self)
+    }
+}

@@ -1,0 +1,67 @@
+//! The 2D simulation backends the node drives: the GPU pipeline, and the CPU reference solver as
+//! the fallback. Neither knows about nodes.
+
+pub mod gpu_fluid_2d;
+
+use godot::prelude::Rid;
+use sph_core::{FluidParams, NeighbourSearch, Space2};
+
+use crate::gpu::layout::SimParams2D;
+
+/// Drawing settings that the instance pass needs beside the physics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Drawn radius of a particle (units).
+    pub particle_size: f32,
+    /// Speed mapped to the end of the colour gradient (units/s).
+    pub speed_range: f32,
+}
+
+/// The parameter block of a 2D step, as the shaders read it.
+pub fn sim_params_2d(p: &FluidParams<Space2>, render: RenderSettings, particle_count: u32) -> SimParams2D {
+    let v2 = |v: glam::DVec2| [v.x as f32, v.y as f32];
+    SimParams2D {
+        gravity: v2(p.gravity),
+        bounds_min: v2(p.bounds_min),
+        bounds_max: v2(p.bounds_max),
+        interaction_point: v2(p.interaction_point),
+        smoothing_radius: p.smoothing_radius as f32,
+        target_density: p.target_density as f32,
+        pressure_multiplier: p.pressure_multiplier as f32,
+        near_pressure_multiplier: p.near_pressure_multiplier as f32,
+        viscosity_strength: p.viscosity_strength as f32,
+        acceleration_scale: p.acceleration_scale as f32,
+        particle_mass: p.particle_mass as f32,
+        collision_damping: p.collision_damping as f32,
+        time_step: p.time_step as f32,
+        interaction_radius: p.interaction_radius as f32,
+        interaction_strength: p.interaction_strength as f32,
+        particle_size: render.particle_size,
+        speed_range: render.speed_range,
+        particle_count,
+        sort_count: particle_count.max(1).next_power_of_two(),
+        table_mask: sph_core::table_size(particle_count as usize) - 1,
+    }
+}
+
+/// What the node needs from a 2D simulation, whichever device runs it.
+pub trait Backend2D {
+    /// `"gpu"` or `"cpu"`.
+    fn kind(&self) -> &'static str;
+    /// Number of particles.
+    fn len(&self) -> usize;
+    /// Takes the parameters for the next frames.
+    fn set_params(&mut self, params: &FluidParams<Space2>, render: RenderSettings);
+    /// Takes the speed-colour table (`GRADIENT_SAMPLES` RGBA entries).
+    fn set_gradient(&mut self, colours: &[[f32; 4]]);
+    /// Draws into this MultiMesh (2D transforms with colours, one instance per particle).
+    fn attach_multimesh(&mut self, multimesh: Rid) -> Result<(), String>;
+    /// Advances `substeps` substeps and updates the MultiMesh.
+    fn run_frame(&mut self, substeps: u32, search: NeighbourSearch);
+    /// Positions by particle id.
+    fn positions(&self) -> Vec<[f32; 2]>;
+    /// Velocities by particle id.
+    fn velocities(&self) -> Vec<[f32; 2]>;
+    /// `[density, near density]` by particle id, as of the last step.
+    fn densities(&self) -> Vec<[f32; 2]>;
+}
