@@ -219,6 +219,14 @@ impl FluidSimulation2D {
         self.read(|b| b.densities())
     }
 
+    /// Milliseconds one substep took, averaged over the last measured frame (GPU timestamps on
+    /// the GPU backend, which arrive a few frames late); -1 while unknown.
+    #[func]
+    fn get_step_ms(&self) -> f64 {
+        let substeps = self.parameters.as_ref().map_or(1, |p| p.bind().substeps.max(1)) as f64;
+        self.running.as_ref().and_then(|r| r.backend.last_frame_ms()).map_or(-1.0, |ms| ms / substeps)
+    }
+
     /// The MultiMesh that draws the particles (one instance per particle), or null.
     #[func]
     fn get_multimesh(&self) -> Option<Gd<MultiMesh>> {

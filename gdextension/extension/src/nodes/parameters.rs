@@ -60,7 +60,7 @@ pub struct FluidParameters2D {
     /// Substeps per physics frame (1 to 64): the simulated time per frame is
     /// substeps * time_step.
     #[export(range = (1.0, 64.0, 1.0))]
-    substeps: i32,
+    pub(crate) substeps: i32,
 
     base: Base<Resource>,
 }

@@ -180,8 +180,13 @@ pub struct GpuFluid2D {
     rd: Gd<RenderingDevice>,
     params: SimParams2D,
     last_search: NeighbourSearch,
+    timestamp_names: [GString; 2],
+    last_frame_ms: Option<f64>,
     local: Option<LocalDevice>,
 }
+
+/// Tells simulations apart in the device's timestamp list.
+static NEXT_ID: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
 
 impl GpuFluid2D {
     /// Makes the simulation on `rd` (the main device, for drawing) from initial state.
@@ -214,6 +219,11 @@ impl GpuFluid2D {
             rd,
             params,
             last_search: NeighbourSearch::Hash,
+            timestamp_names: {
+                let id = NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                [GString::from(&format!("sph_fluid_{id}_begin")), GString::from(&format!("sph_fluid_{id}_end"))]
+            },
+            last_frame_ms: None,
             local,
         })
     }
@@ -260,6 +270,10 @@ impl GpuFluid2D {
         if n == 0 {
             return;
         }
+        self.read_timestamps();
+        if substeps > 0 {
+            self.rd.capture_timestamp(&self.timestamp_names[0]);
+        }
         let mut list = ComputeList::begin(&self.rd);
         for _ in 0..substeps {
             self.record_step(&mut list, search);
@@ -268,6 +282,9 @@ impl GpuFluid2D {
             list.dispatch(&self.pipelines.write_instances, set, groups_for(n), None);
         }
         list.end();
+        if substeps > 0 {
+            self.rd.capture_timestamp(&self.timestamp_names[1]);
+        }
         self.last_search = search;
         if self.local.is_some() {
             self.rd.submit();
@@ -305,6 +322,29 @@ impl GpuFluid2D {
             }
         }
         list.dispatch(&p.integrate, &s.integrate, n, None);
+    }
+
+    /// GPU time of the last measured frame's steps, in milliseconds (from the device's
+    /// timestamps, which arrive a few frames late; none until then).
+    pub fn last_frame_ms(&self) -> Option<f64> {
+        self.last_frame_ms
+    }
+
+    fn read_timestamps(&mut self) {
+        let count = self.rd.get_captured_timestamps_count();
+        let mut begin = None;
+        for i in 0..count {
+            let name = self.rd.get_captured_timestamp_name(i);
+            if name == self.timestamp_names[0] {
+                begin = Some(self.rd.get_captured_timestamp_gpu_time(i));
+            } else if name == self.timestamp_names[1] {
+                if let Some(begin) = begin {
+                    let end = self.rd.get_captured_timestamp_gpu_time(i);
+                    // Godot reports GPU timestamps in nanoseconds.
+                    self.last_frame_ms = Some(end.saturating_sub(begin) as f64 / 1.0e6);
+                }
+            }
+        }
     }
 
     fn read_vec2(&self, buffer: &StorageBuffer) -> Vec<[f32; 2]> {
@@ -370,5 +410,8 @@ impl Backend2D for GpuFluid2D {
     }
     fn densities(&self) -> Vec<[f32; 2]> {
         GpuFluid2D::densities(self)
+    }
+    fn last_frame_ms(&self) -> Option<f64> {
+        GpuFluid2D::last_frame_ms(self)
     }
 }

@@ -64,4 +64,6 @@ pub trait Backend2D {
     fn velocities(&self) -> Vec<[f32; 2]>;
     /// `[density, near density]` by particle id, as of the last step.
     fn densities(&self) -> Vec<[f32; 2]>;
+    /// Time the last measured frame's steps took (ms), if known.
+    fn last_frame_ms(&self) -> Option<f64>;
 }
