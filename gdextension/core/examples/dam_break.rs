@@ -15,13 +15,8 @@ fn main() {
             (key.to_owned(), value.parse().expect("a number"))
         })
         .collect();
-    let arg =
-        |key: &str, default: f64| args.iter().find(|(k, _)| k == key).map_or(default, |a| a.1);
-    let (seconds, width, height) = (
-        arg("seconds", 6.0),
-        arg("width", 800.0),
-        arg("height", 500.0),
-    );
+    let arg = |key: &str, default: f64| args.iter().find(|(k, _)| k == key).map_or(default, |a| a.1);
+    let (seconds, width, height) = (arg("seconds", 6.0), arg("width", 800.0), arg("height", 500.0));
     let (column_w, column_h) = (arg("column_w", 300.0), arg("column_h", 400.0));
     let water = FluidParams::water();
     let mut params = FluidParams {
@@ -53,9 +48,7 @@ fn main() {
         "{} particles, h = {h}, dt = {:.3e}, c = {:.0}",
         solver.len(),
         params.time_step,
-        (params.acceleration_scale * params.pressure_multiplier * params.target_density
-            / params.particle_mass)
-            .sqrt()
+        (params.acceleration_scale * params.pressure_multiplier * params.target_density / params.particle_mass).sqrt()
     );
     println!("t      KE          vmax    front   rho/rho0  interior  close_pairs");
     let frames = (seconds / frame).round() as usize;
@@ -67,10 +60,7 @@ fn main() {
             continue;
         }
         let p = solver.positions();
-        assert!(
-            p.iter().all(|q| q.is_finite()),
-            "non-finite state at t = {t}"
-        );
+        assert!(p.iter().all(|q| q.is_finite()), "non-finite state at t = {t}");
         let mut ys: Vec<f64> = p.iter().map(|q| q.y).collect();
         ys.sort_by(f64::total_cmp);
         let surface = ys[ys.len() / 100];

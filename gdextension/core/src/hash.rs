@@ -108,12 +108,7 @@ impl<S: Space> SpatialHash<S> {
     /// Calls `f(j, p_j - p_i, |p_j - p_i|²)` for every `j` (including `i`)
     /// within the cell size of particle `i`, in the contract order.
     /// `positions` must be the ones the hash was built on.
-    pub fn for_each_neighbour(
-        &self,
-        positions: &[S::Vector],
-        i: usize,
-        mut f: impl FnMut(usize, S::Vector, f64),
-    ) {
+    pub fn for_each_neighbour(&self, positions: &[S::Vector], i: usize, mut f: impl FnMut(usize, S::Vector, f64)) {
         let pi = positions[i];
         let h2 = self.cell_size * self.cell_size;
         let home = self.cells[i];
@@ -186,12 +181,7 @@ impl<S: Space> Neighbours<S> {
     /// Calls `f(j, p_j - p_i, |p_j - p_i|²)` for every `j` (including `i`)
     /// with `|p_j - p_i|² < radius²`: in the hash contract order, or in id
     /// order for brute force. `positions` must be the ones last built on.
-    pub fn for_each(
-        &self,
-        positions: &[S::Vector],
-        i: usize,
-        mut f: impl FnMut(usize, S::Vector, f64),
-    ) {
+    pub fn for_each(&self, positions: &[S::Vector], i: usize, mut f: impl FnMut(usize, S::Vector, f64)) {
         match self.search {
             NeighbourSearch::Hash => self.hash.for_each_neighbour(positions, i, f),
             NeighbourSearch::BruteForce => {
@@ -242,11 +232,7 @@ mod tests {
         points
     }
 
-    fn neighbour_sets<S: Space>(
-        points: &[S::Vector],
-        h: f64,
-        search: NeighbourSearch,
-    ) -> Vec<Vec<usize>> {
+    fn neighbour_sets<S: Space>(points: &[S::Vector], h: f64, search: NeighbourSearch) -> Vec<Vec<usize>> {
         let mut n = Neighbours::<S>::new(search);
         n.build(points, h);
         (0..points.len())
@@ -316,12 +302,7 @@ mod tests {
         let a = DVec2::new(0.5, 0.5);
         let far = (1..100)
             .map(|k| DVec2::new(0.5 + 2.0 * k as f64, 0.5))
-            .find(|&b| {
-                (Space2::cell_hash(Space2::cell_of(a, h))
-                    ^ Space2::cell_hash(Space2::cell_of(b, h)))
-                    & 3
-                    == 0
-            })
+            .find(|&b| (Space2::cell_hash(Space2::cell_of(a, h)) ^ Space2::cell_hash(Space2::cell_of(b, h))) & 3 == 0)
             .expect("some cell collides in a 4-slot table");
         let points = [a, far];
         let sets = neighbour_sets::<Space2>(&points, h, NeighbourSearch::Hash);

@@ -140,14 +140,8 @@ mod tests {
             let fd3 = (k.spiky3(d + eps) - k.spiky3(d - eps)) / (2.0 * eps);
             let scale2 = k.spiky2(0.0) / h;
             let scale3 = k.spiky3(0.0) / h;
-            assert!(
-                (fd2 - k.spiky2_derivative(d)).abs() < 1e-6 * scale2,
-                "d = {d}"
-            );
-            assert!(
-                (fd3 - k.spiky3_derivative(d)).abs() < 1e-6 * scale3,
-                "d = {d}"
-            );
+            assert!((fd2 - k.spiky2_derivative(d)).abs() < 1e-6 * scale2, "d = {d}");
+            assert!((fd3 - k.spiky3_derivative(d)).abs() < 1e-6 * scale3, "d = {d}");
         }
     }
 
@@ -184,13 +178,9 @@ mod tests {
         let (h, d) = (2.0, 0.5);
         let k2 = Kernels::<Space2>::new(h);
         assert!((k2.spiky2_derivative(d) - (-12.0 * (h - d) / (PI * h.powi(4)))).abs() < 1e-15);
-        assert!(
-            (k2.spiky3_derivative(d) - (-30.0 * (h - d).powi(2) / (PI * h.powi(5)))).abs() < 1e-15
-        );
+        assert!((k2.spiky3_derivative(d) - (-30.0 * (h - d).powi(2) / (PI * h.powi(5)))).abs() < 1e-15);
         let k3 = Kernels::<Space3>::new(h);
         assert!((k3.spiky2_derivative(d) - (-15.0 * (h - d) / (PI * h.powi(5)))).abs() < 1e-15);
-        assert!(
-            (k3.spiky3_derivative(d) - (-45.0 * (h - d).powi(2) / (PI * h.powi(6)))).abs() < 1e-15
-        );
+        assert!((k3.spiky3_derivative(d) - (-45.0 * (h - d).powi(2) / (PI * h.powi(6)))).abs() < 1e-15);
     }
 }

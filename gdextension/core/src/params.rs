@@ -118,6 +118,10 @@ impl Default for FluidParams<Space2> {
 impl FluidParams<Space2> {
     /// Honey-like: the water preset with strong viscosity and a soft bounce.
     pub fn viscous() -> Self {
-        Self { viscosity_strength: 4000.0, collision_damping: 0.2, ..Self::water() }
+        Self {
+            viscosity_strength: 4000.0,
+            collision_damping: 0.2,
+            ..Self::water()
+        }
     }
 }

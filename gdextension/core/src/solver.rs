@@ -112,8 +112,7 @@ impl<S: Space> CpuSolver<S> {
     /// Advances one substep of `dt` seconds.
     pub fn step(&mut self, params: &FluidParams<S>, dt: f64) {
         self.predict(params, dt);
-        self.neighbours
-            .build(&self.predicted, params.smoothing_radius);
+        self.neighbours.build(&self.predicted, params.smoothing_radius);
         self.compute_densities(params);
         self.apply_forces(params, dt);
         self.integrate(params, dt);
@@ -153,36 +152,29 @@ impl<S: Space> CpuSolver<S> {
     }
 
     /// Pressure force and viscosity sum on particle `i` (steps d and e).
-    fn forces_on(
-        &self,
-        params: &FluidParams<S>,
-        kernels: &Kernels<S>,
-        i: usize,
-    ) -> (S::Vector, S::Vector) {
+    fn forces_on(&self, params: &FluidParams<S>, kernels: &Kernels<S>, i: usize) -> (S::Vector, S::Vector) {
         let h = params.smoothing_radius;
         let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
-        let pressure =
-            |k: usize| params.pressure_multiplier * (self.densities[k] - params.target_density);
+        let pressure = |k: usize| params.pressure_multiplier * (self.densities[k] - params.target_density);
         let near_pressure = |k: usize| params.near_pressure_multiplier * self.near_densities[k];
         let (p_i, pn_i, v_i) = (pressure(i), near_pressure(i), self.velocities[i]);
         let mut force = S::splat(0.0);
         let mut viscosity = S::splat(0.0);
-        self.neighbours
-            .for_each(&self.predicted, i, |j, offset, d2| {
-                if j == i {
-                    return;
-                }
-                let d = d2.sqrt();
-                let dir = if d2 < coincident2 {
-                    S::coincident_direction(i as u32, j as u32)
-                } else {
-                    offset / d
-                };
-                let shared = kernels.spiky2_derivative(d) * (p_i + pressure(j)) * 0.5
-                    + kernels.spiky3_derivative(d) * (pn_i + near_pressure(j)) * 0.5;
-                force += dir * shared;
-                viscosity += (self.velocities[j] - v_i) * kernels.poly6(d);
-            });
+        self.neighbours.for_each(&self.predicted, i, |j, offset, d2| {
+            if j == i {
+                return;
+            }
+            let d = d2.sqrt();
+            let dir = if d2 < coincident2 {
+                S::coincident_direction(i as u32, j as u32)
+            } else {
+                offset / d
+            };
+            let shared = kernels.spiky2_derivative(d) * (p_i + pressure(j)) * 0.5
+                + kernels.spiky3_derivative(d) * (pn_i + near_pressure(j)) * 0.5;
+            force += dir * shared;
+            viscosity += (self.velocities[j] - v_i) * kernels.poly6(d);
+        });
         (force, viscosity)
     }
 
@@ -197,9 +189,7 @@ impl<S: Space> CpuSolver<S> {
             .map(|i| {
                 let (force, viscosity) = this.forces_on(params, &kernels, i);
                 let a = force / this.densities[i].max(MIN_DENSITY);
-                this.velocities[i]
-                    + a * (params.acceleration_scale * dt)
-                    + viscosity * (params.viscosity_strength * dt)
+                this.velocities[i] + a * (params.acceleration_scale * dt) + viscosity * (params.viscosity_strength * dt)
             })
             .collect_into_vec(&mut next);
         self.next_velocities = std::mem::replace(&mut self.velocities, next);
@@ -266,19 +256,12 @@ impl<S: Space> CpuSolver<S> {
 
     /// Largest particle speed.
     pub fn max_speed(&self) -> f64 {
-        self.velocities
-            .iter()
-            .map(|&v| S::dot(v, v))
-            .fold(0.0, f64::max)
-            .sqrt()
+        self.velocities.iter().map(|&v| S::dot(v, v)).fold(0.0, f64::max).sqrt()
     }
 
     /// Largest x coordinate (how far a dam break has run; -inf without particles).
     pub fn front_position(&self) -> f64 {
-        self.positions
-            .iter()
-            .map(|p| p[0])
-            .fold(f64::NEG_INFINITY, f64::max)
+        self.positions.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max)
     }
 }
 
@@ -292,11 +275,7 @@ mod tests {
 
     /// Water at rest in a `column` wide and high column at the left of the
     /// `tank`, on its floor (y grows down).
-    fn dam_break(
-        tank: DVec2,
-        column: DVec2,
-        seed: u64,
-    ) -> (FluidParams<Space2>, CpuSolver<Space2>) {
+    fn dam_break(tank: DVec2, column: DVec2, seed: u64) -> (FluidParams<Space2>, CpuSolver<Space2>) {
         let params = FluidParams {
             bounds_max: tank,
             ..FluidParams::water()
@@ -317,14 +296,9 @@ mod tests {
     /// A solver with the densities and neighbours of `positions` computed.
     fn prepared<S: Space>(params: &FluidParams<S>, positions: Vec<S::Vector>) -> CpuSolver<S> {
         let velocities = vec![S::splat(0.0); positions.len()];
-        let mut solver = CpuSolver::new(SpawnData {
-            positions,
-            velocities,
-        });
+        let mut solver = CpuSolver::new(SpawnData { positions, velocities });
         solver.predict(params, 0.0);
-        solver
-            .neighbours
-            .build(&solver.predicted, params.smoothing_radius);
+        solver.neighbours.build(&solver.predicted, params.smoothing_radius);
         solver.compute_densities(params);
         solver
     }
@@ -385,14 +359,8 @@ mod tests {
         };
         let a = interaction_acceleration(&params, DVec2::new(75.0, 100.0));
         assert!((a - DVec2::new(100.0, 0.0)).length() < 1e-12);
-        assert_eq!(
-            interaction_acceleration(&params, DVec2::new(100.0, 160.0)),
-            DVec2::ZERO
-        );
-        assert_eq!(
-            interaction_acceleration(&params, params.interaction_point),
-            DVec2::ZERO
-        );
+        assert_eq!(interaction_acceleration(&params, DVec2::new(100.0, 160.0)), DVec2::ZERO);
+        assert_eq!(interaction_acceleration(&params, params.interaction_point), DVec2::ZERO);
     }
 
     fn bits<S: Space>(solver: &CpuSolver<S>) -> Vec<u64> {
@@ -409,10 +377,7 @@ mod tests {
         mut solver: CpuSolver<S>,
         steps: usize,
     ) -> Vec<u64> {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             for _ in 0..steps {
                 solver.step(params, params.time_step);
@@ -457,10 +422,7 @@ mod tests {
         assert!(one == four, "3D state differs between 1 and 4 threads");
     }
 
-    fn check_hash_densities_match_brute_force<S: Space>(
-        params: &FluidParams<S>,
-        spawn: SpawnData<S>,
-    ) {
+    fn check_hash_densities_match_brute_force<S: Space>(params: &FluidParams<S>, spawn: SpawnData<S>) {
         let mut hashed = CpuSolver::new(spawn.clone());
         let mut brute = CpuSolver::new(spawn);
         brute.set_neighbour_search(NeighbourSearch::BruteForce);
@@ -512,11 +474,7 @@ mod dam_break_tests {
     use glam::DVec2;
 
     /// Mean kinetic energy over `frames` frames.
-    fn mean_energy(
-        solver: &mut CpuSolver<Space2>,
-        params: &FluidParams<Space2>,
-        frames: usize,
-    ) -> f64 {
+    fn mean_energy(solver: &mut CpuSolver<Space2>, params: &FluidParams<Space2>, frames: usize) -> f64 {
         let mut sum = 0.0;
         for _ in 0..frames {
             solver.step_frame(params);
@@ -551,11 +509,10 @@ mod dam_break_tests {
         let mut energies = Vec::new();
         for _ in 0..6 {
             energies.push(mean_energy(&mut solver, &params, 30));
-            let inside = solver.positions().iter().all(|p| {
-                p.is_finite()
-                    && p.cmpge(params.bounds_min).all()
-                    && p.cmple(params.bounds_max).all()
-            });
+            let inside = solver
+                .positions()
+                .iter()
+                .all(|p| p.is_finite() && p.cmpge(params.bounds_min).all() && p.cmple(params.bounds_max).all());
             assert!(inside, "a particle left the tank or is not finite");
             assert!(
                 solver.max_speed() < 0.5 * sound_speed,
@@ -567,10 +524,7 @@ mod dam_break_tests {
         // second) against 2.5..3 s; measured ratio 0.08..0.09 over 5 seeds.
         let (early, late) = (energies[0].max(energies[1]), energies[5]);
         assert!(late < 0.2 * early, "kinetic energy {energies:?}");
-        assert!(
-            solver.front_position() > 350.0,
-            "the water reached the far wall"
-        );
+        assert!(solver.front_position() > 350.0, "the water reached the far wall");
 
         // Interior: 2h below the free surface (5th percentile of y) and 2h
         // from the walls and floor. Measured 1.7..1.8% under rho0 (5 seeds),

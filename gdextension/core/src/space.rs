@@ -239,18 +239,9 @@ mod tests {
 
     #[test]
     fn cells_floor_including_negative_and_borders() {
-        assert_eq!(
-            Space2::cell_of(DVec2::new(-0.5, 2.0), 2.0),
-            IVec2::new(-1, 1)
-        );
-        assert_eq!(
-            Space2::cell_of(DVec2::new(-2.0, 0.0), 2.0),
-            IVec2::new(-1, 0)
-        );
-        assert_eq!(
-            Space3::cell_of(DVec3::new(3.9, -4.0, -4.1), 2.0),
-            IVec3::new(1, -2, -3)
-        );
+        assert_eq!(Space2::cell_of(DVec2::new(-0.5, 2.0), 2.0), IVec2::new(-1, 1));
+        assert_eq!(Space2::cell_of(DVec2::new(-2.0, 0.0), 2.0), IVec2::new(-1, 0));
+        assert_eq!(Space3::cell_of(DVec3::new(3.9, -4.0, -4.1), 2.0), IVec3::new(1, -2, -3));
     }
 
     #[test]
@@ -273,9 +264,6 @@ mod tests {
             assert_eq!(b, -Space3::coincident_direction(j, i));
             assert!((b.length() - 1.0).abs() < 1e-12);
         }
-        assert_ne!(
-            Space2::coincident_direction(0, 1),
-            Space2::coincident_direction(0, 2)
-        );
+        assert_ne!(Space2::coincident_direction(0, 1), Space2::coincident_direction(0, 2));
     }
 }

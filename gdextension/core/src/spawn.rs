@@ -102,11 +102,7 @@ fn count_grid<S: Space>(region: &Region<S>, n: usize) -> Grid<S> {
         step[axis] = region.extent(axis) / counts[axis] as f64;
         first[axis] += 0.5 * step[axis];
     }
-    Grid {
-        first,
-        step,
-        counts,
-    }
+    Grid { first, step, counts }
 }
 
 /// A grid of the given spacing centred in `region`.
@@ -157,10 +153,7 @@ impl<S: Space> SpawnSpec<S> {
             }
         }
         let velocities = vec![self.initial_velocity; positions.len()];
-        SpawnData {
-            positions,
-            velocities,
-        }
+        SpawnData { positions, velocities }
     }
 
     /// Splits `total` over the regions by size.
@@ -217,10 +210,7 @@ mod tests {
 
     fn inside(regions: &[Region<Space2>], p: DVec2, margin: f64) -> bool {
         regions.iter().any(|r| {
-            p.x >= r.min.x - margin
-                && p.x <= r.max.x + margin
-                && p.y >= r.min.y - margin
-                && p.y <= r.max.y + margin
+            p.x >= r.min.x - margin && p.x <= r.max.x + margin && p.y >= r.min.y - margin && p.y <= r.max.y + margin
         })
     }
 
@@ -325,9 +315,6 @@ mod tests {
         let p = spec.spawn().positions;
         assert_eq!(p.len(), 3);
         assert!(p.iter().all(|q| q.x > 0.0 && q.x < 1000.0 && q.y == 0.5));
-        assert!(
-            (p[2].x - p[0].x) > 600.0,
-            "spread over the whole length: {p:?}"
-        );
+        assert!((p[2].x - p[0].x) > 600.0, "spread over the whole length: {p:?}");
     }
 }

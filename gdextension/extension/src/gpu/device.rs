@@ -59,11 +59,21 @@ impl StorageBuffer {
         let size = u32::try_from(size).map_err(|_| format!("buffer of {size} bytes is too large"))?;
         let mut bytes = data.to_vec();
         bytes.resize(size as usize, 0);
-        let rid = rd.clone().storage_buffer_create_ex(size).data(&PackedByteArray::from(bytes)).done();
+        let rid = rd
+            .clone()
+            .storage_buffer_create_ex(size)
+            .data(&PackedByteArray::from(bytes))
+            .done();
         if !rid.is_valid() {
-            return Err(format!("the device could not allocate a storage buffer of {size} bytes"));
+            return Err(format!(
+                "the device could not allocate a storage buffer of {size} bytes"
+            ));
         }
-        Ok(StorageBuffer { rd: rd.clone(), rid, size })
+        Ok(StorageBuffer {
+            rd: rd.clone(),
+            rid,
+            size,
+        })
     }
 
     /// A zeroed buffer of `size` bytes.
@@ -79,7 +89,9 @@ impl StorageBuffer {
     /// Overwrites the start of the buffer (a CPU to GPU copy).
     pub fn write(&self, data: &[u8]) {
         let len = (data.len() as u32).min(self.size);
-        self.rd.clone().buffer_update(self.rid, 0, len, &PackedByteArray::from(&data[..len as usize]));
+        self.rd
+            .clone()
+            .buffer_update(self.rid, 0, len, &PackedByteArray::from(&data[..len as usize]));
     }
 
     /// Reads the whole buffer back (stalls until the GPU is done: on request only).
@@ -135,7 +147,12 @@ impl ComputePipeline {
                 message: "the device could not create a compute pipeline".into(),
             });
         }
-        Ok(ComputePipeline { rd, shader, pipeline, name: source.name.clone() })
+        Ok(ComputePipeline {
+            rd,
+            shader,
+            pipeline,
+            name: source.name.clone(),
+        })
     }
 
     /// Binds `buffers` (binding, buffer RID) as set 0 of this pipeline's shader.
@@ -152,7 +169,10 @@ impl ComputePipeline {
         if !rid.is_valid() {
             return Err(format!("could not bind the buffers of shader {}", self.name));
         }
-        Ok(UniformSet { rd: self.rd.clone(), rid })
+        Ok(UniformSet {
+            rd: self.rd.clone(),
+            rid,
+        })
     }
 }
 
@@ -206,7 +226,8 @@ impl ComputeList {
         self.rd.compute_list_bind_compute_pipeline(self.list, pipeline.pipeline);
         self.rd.compute_list_bind_uniform_set(self.list, set.rid, 0);
         if let Some(bytes) = push {
-            self.rd.compute_list_set_push_constant(self.list, &PackedByteArray::from(bytes), bytes.len() as u32);
+            self.rd
+                .compute_list_set_push_constant(self.list, &PackedByteArray::from(bytes), bytes.len() as u32);
         }
         self.rd.compute_list_dispatch(self.list, groups, 1, 1);
         self.rd.compute_list_end();

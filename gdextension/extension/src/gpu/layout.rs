@@ -266,6 +266,6 @@ mod tests {
     #[test]
     fn binding_names() {
         assert_eq!(Binding::ViewPredicted.glsl_name(), "BINDING_VIEW_PREDICTED");
-        assert_eq!(Binding::ALL.iter().enumerate().all(|(i, b)| *b as usize == i), true);
+        assert!(Binding::ALL.iter().enumerate().all(|(i, b)| *b as usize == i));
     }
 }

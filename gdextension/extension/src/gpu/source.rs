@@ -60,7 +60,11 @@ impl ExpandedSource {
 
     /// Expands a source given as text; its `#include`s resolve against the embedded files.
     pub fn from_text(name: &str, text: &str, defines: &[(&str, String)]) -> Result<Self, ShaderError> {
-        let mut out = ExpandedSource { text: String::new(), name: name.to_owned(), origins: Vec::new() };
+        let mut out = ExpandedSource {
+            text: String::new(),
+            name: name.to_owned(),
+            origins: Vec::new(),
+        };
         let mut included = HashSet::new();
         out.append(name, text, defines, &mut included)?;
         Ok(out)
@@ -69,7 +73,10 @@ impl ExpandedSource {
     fn push_line(&mut self, text: &str, file: &str, line: u32) {
         self.text.push_str(text);
         self.text.push('\n');
-        self.origins.push(Origin { file: file.to_owned(), line });
+        self.origins.push(Origin {
+            file: file.to_owned(),
+            line,
+        });
     }
 
     fn append(
@@ -123,8 +130,7 @@ impl ExpandedSource {
             };
             // glslang writes "ERROR: <string>:<line>: <message>".
             let mut parts = rest.splitn(3, ':');
-            let (Some(_string), Some(line), Some(message)) = (parts.next(), parts.next(), parts.next())
-            else {
+            let (Some(_string), Some(line), Some(message)) = (parts.next(), parts.next(), parts.next()) else {
                 continue;
             };
             let Ok(line) = line.trim().parse::<usize>() else {
@@ -134,10 +140,21 @@ impl ExpandedSource {
                 .checked_sub(1)
                 .and_then(|i| self.origins.get(i))
                 .cloned()
-                .unwrap_or(Origin { file: self.name.clone(), line: 0 });
-            return ShaderError { file: origin.file, line: origin.line, message: message.trim().to_owned() };
+                .unwrap_or(Origin {
+                    file: self.name.clone(),
+                    line: 0,
+                });
+            return ShaderError {
+                file: origin.file,
+                line: origin.line,
+                message: message.trim().to_owned(),
+            };
         }
-        ShaderError { file: self.name.clone(), line: 0, message: compiler_output.trim().to_owned() }
+        ShaderError {
+            file: self.name.clone(),
+            line: 0,
+            message: compiler_output.trim().to_owned(),
+        }
     }
 }
 
@@ -169,7 +186,10 @@ mod tests {
     #[test]
     fn includes_resolve_relative_and_once() {
         assert_eq!(resolve("fluid/10_predict.glsl", "../common.glsl"), "common.glsl");
-        assert_eq!(resolve("smoke_test.glsl", "generated/layout.glsl"), "generated/layout.glsl");
+        assert_eq!(
+            resolve("smoke_test.glsl", "generated/layout.glsl"),
+            "generated/layout.glsl"
+        );
         let text = "#version 450\n#extension GL_GOOGLE_include_directive : require\n\
                     #include \"common.glsl\"\n#include \"common.glsl\"\nvoid main() {}\n";
         let src = ExpandedSource::from_text("probe.glsl", text, &[("FLAG", "1".into())]).unwrap();
@@ -192,7 +212,14 @@ mod tests {
         let common_line = src.text.lines().position(|l| l.contains("float spiky2(")).unwrap() + 1;
         let err = src.locate_error(&format!("ERROR: 0:{common_line}: boom"));
         assert_eq!(err.file, "common.glsl");
-        assert_eq!(shader_file("common.glsl").unwrap().lines().nth(err.line as usize - 1).map(|l| l.contains("float spiky2(")), Some(true));
+        assert_eq!(
+            shader_file("common.glsl")
+                .unwrap()
+                .lines()
+                .nth(err.line as usize - 1)
+                .map(|l| l.contains("float spiky2(")),
+            Some(true)
+        );
     }
 
     #[test]

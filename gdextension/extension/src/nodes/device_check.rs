@@ -49,8 +49,10 @@ impl FluidDeviceCheck {
     /// given `#define`s (name -> value).
     #[func]
     fn compile_embedded(&mut self, file_name: GString, defines: VarDictionary) -> bool {
-        let defines: Vec<(String, String)> =
-            defines.iter_shared().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+        let defines: Vec<(String, String)> = defines
+            .iter_shared()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
         let defines: Vec<(&str, String)> = defines.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
         ExpandedSource::embedded(&file_name.to_string(), &defines)
             .and_then(|src| compile_on_local_device(&src))
@@ -84,7 +86,11 @@ impl FluidDeviceCheck {
 }
 
 fn compile_on_local_device(src: &ExpandedSource) -> Result<(), ShaderError> {
-    let device = LocalDevice::new().map_err(|message| ShaderError { file: src.name.clone(), line: 0, message })?;
+    let device = LocalDevice::new().map_err(|message| ShaderError {
+        file: src.name.clone(),
+        line: 0,
+        message,
+    })?;
     ComputePipeline::new(&device.rd(), src).map(drop)
 }
 
@@ -96,7 +102,12 @@ fn smoke_test(src: &ExpandedSource, values: &[f32]) -> Result<Vec<f32>, String> 
     let set = pipeline.uniform_set(&[(0, buffer.rid())])?;
     let count = values.len() as u32;
     let mut list = ComputeList::begin(&rd);
-    list.dispatch(&pipeline, &set, groups_for(count), Some(bytemuck::cast_slice(&[count, 0, 0, 0])));
+    list.dispatch(
+        &pipeline,
+        &set,
+        groups_for(count),
+        Some(bytemuck::cast_slice(&[count, 0, 0, 0])),
+    );
     list.end();
     rd.submit();
     rd.sync();

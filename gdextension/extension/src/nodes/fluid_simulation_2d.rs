@@ -5,12 +5,13 @@ use godot::classes::multi_mesh::TransformFormat;
 use godot::classes::rendering_server::ArrayType;
 use godot::classes::{ArrayMesh, Engine, Gradient, INode2D, Mesh, MultiMesh, Node2D, RenderingServer};
 use godot::prelude::*;
-use sph_core::{FluidParams, NeighbourSearch, Space2, SpawnSpec};
+use sph_core::{FluidParams, NeighbourSearch, Space2, SpawnData, SpawnSpec};
 
 use super::parameters::FluidParameters2D;
 use super::spawner::ParticleSpawner2D;
 use super::validate::Validator;
 use crate::gpu::layout::GRADIENT_SAMPLES;
+use crate::sim::cpu_fluid_2d::CpuFluid2D;
 use crate::sim::gpu_fluid_2d::GpuFluid2D;
 use crate::sim::{sim_params_2d, Backend2D, RenderSettings};
 
@@ -72,6 +73,10 @@ pub struct FluidSimulation2D {
     /// Stops stepping; drawing and readback go on.
     #[export]
     paused: bool,
+    /// Run the f64 CPU reference solver instead of the GPU (also the automatic fallback where
+    /// there is no RenderingDevice). Takes effect on `reset()`.
+    #[export]
+    force_cpu: bool,
 
     /// Point (px, local) the user pushes or pulls the fluid at.
     #[export_group(name = "Interaction")]
@@ -117,6 +122,7 @@ impl INode2D for FluidSimulation2D {
             show_bounds: true,
             neighbour_search: NeighbourSearchMode::Hash,
             paused: false,
+            force_cpu: false,
             interaction_point: Vector2::ZERO,
             interaction_strength: 0.0,
             interaction_radius: 100.0,
@@ -159,7 +165,11 @@ impl INode2D for FluidSimulation2D {
             return;
         }
         let bounds = self.bounds.abs();
-        self.base_mut().draw_rect_ex(bounds, Color::from_rgba(0.8, 0.85, 0.9, 0.9)).filled(false).width(2.0).done();
+        self.base_mut()
+            .draw_rect_ex(bounds, Color::from_rgba(0.8, 0.85, 0.9, 0.9))
+            .filled(false)
+            .width(2.0)
+            .done();
         if editor {
             self.draw_spawn_preview();
         }
@@ -185,7 +195,7 @@ impl FluidSimulation2D {
     /// Number of simulated particles (0 before the first frame or after a failure).
     #[func]
     fn get_particle_count(&self) -> i32 {
-        self.running.as_ref().map_or(0, |r| r.backend.len() as i32)
+        self.running.as_ref().map_or(0, |r| r.backend.particle_count() as i32)
     }
 
     /// `"gpu"` or `"cpu"` while running, `""` otherwise.
@@ -224,7 +234,10 @@ impl FluidSimulation2D {
     #[func]
     fn get_step_ms(&self) -> f64 {
         let substeps = self.parameters.as_ref().map_or(1, |p| p.bind().substeps.max(1)) as f64;
-        self.running.as_ref().and_then(|r| r.backend.last_frame_ms()).map_or(-1.0, |ms| ms / substeps)
+        self.running
+            .as_ref()
+            .and_then(|r| r.backend.last_frame_ms())
+            .map_or(-1.0, |ms| ms / substeps)
     }
 
     /// The MultiMesh that draws the particles (one instance per particle), or null.
@@ -239,7 +252,10 @@ impl FluidSimulation2D {
         let Some(running) = &self.running else {
             return PackedVector2Array::new();
         };
-        f(running.backend.as_ref()).iter().map(|v| Vector2::new(v[0], v[1])).collect()
+        f(running.backend.as_ref())
+            .iter()
+            .map(|v| Vector2::new(v[0], v[1]))
+            .collect()
     }
 
     /// Validated physics and spawn settings; each new complaint is reported once.
@@ -314,18 +330,12 @@ impl FluidSimulation2D {
         // The GPU writes the instances, so Godot cannot compute their bounds: give the tank's.
         let margin = render.particle_size.max(1.0);
         let b = self.bounds.abs().grow(margin);
-        multimesh.set_custom_aabb(Aabb::new(Vector3::new(b.position.x, b.position.y, -1.0), Vector3::new(b.size.x, b.size.y, 2.0)));
+        multimesh.set_custom_aabb(Aabb::new(
+            Vector3::new(b.position.x, b.position.y, -1.0),
+            Vector3::new(b.size.x, b.size.y, 2.0),
+        ));
 
-        let backend: Result<Box<dyn Backend2D>, String> = match RenderingServer::singleton().get_rendering_device() {
-            Some(rd) => GpuFluid2D::new(rd, sim_params_2d(&params, render, n as u32), &positions, &velocities)
-                .map(|b| Box::new(b) as Box<dyn Backend2D>)
-                .map_err(|e| e.to_string()),
-            None => Err("no RenderingDevice (headless or Compatibility renderer)".into()),
-        };
-        let mut backend = match backend {
-            Ok(b) => b,
-            Err(e) => return self.fail(e),
-        };
+        let mut backend = self.make_backend(&params, render, data, &positions, &velocities);
         if n > 0 {
             if let Err(e) = backend.attach_multimesh(multimesh.get_rid()) {
                 return self.fail(e);
@@ -336,8 +346,45 @@ impl FluidSimulation2D {
         backend.set_params(&params, render);
         // Draw the spawn state before the first step.
         backend.run_frame(0, self.neighbour_search.into());
-        self.running = Some(Running { backend, multimesh, spawn, gradient });
+        self.running = Some(Running {
+            backend,
+            multimesh,
+            spawn,
+            gradient,
+        });
         self.base_mut().queue_redraw();
+    }
+
+    /// The GPU backend where it can run, else the CPU solver with one warning saying why.
+    fn make_backend(
+        &mut self,
+        params: &FluidParams<Space2>,
+        render: RenderSettings,
+        data: SpawnData<Space2>,
+        positions: &[[f32; 2]],
+        velocities: &[[f32; 2]],
+    ) -> Box<dyn Backend2D> {
+        if !self.force_cpu {
+            let reason = match RenderingServer::singleton().get_rendering_device() {
+                Some(rd) => {
+                    match GpuFluid2D::new(
+                        rd,
+                        sim_params_2d(params, render, positions.len() as u32),
+                        positions,
+                        velocities,
+                    ) {
+                        Ok(gpu) => return Box::new(gpu),
+                        Err(e) => e.to_string(),
+                    }
+                }
+                None => "there is no RenderingDevice (headless, or the Compatibility renderer)".to_owned(),
+            };
+            let name = self.base().get_name();
+            self.warn_once(format!(
+                "FluidSimulation2D '{name}': {reason}; running the CPU reference solver instead"
+            ));
+        }
+        Box::new(CpuFluid2D::new(data, *params, render))
     }
 
     fn fail(&mut self, reason: String) {
@@ -389,7 +436,10 @@ impl FluidSimulation2D {
         for region in &spec.regions {
             let rect = Rect2::new(
                 Vector2::new(region.min.x as f32, region.min.y as f32),
-                Vector2::new((region.max.x - region.min.x) as f32, (region.max.y - region.min.y) as f32),
+                Vector2::new(
+                    (region.max.x - region.min.x) as f32,
+                    (region.max.y - region.min.y) as f32,
+                ),
             );
             self.base_mut().draw_rect(rect, Color::from_rgba(0.2, 0.5, 1.0, 0.15));
         }
@@ -399,7 +449,8 @@ impl FluidSimulation2D {
             let radius = (self.particle_size as f32).max(0.5);
             let colour = Color::from_rgba(0.3, 0.6, 1.0, 0.8);
             for p in &data.positions {
-                self.base_mut().draw_circle(Vector2::new(p.x as f32, p.y as f32), radius, colour);
+                self.base_mut()
+                    .draw_circle(Vector2::new(p.x as f32, p.y as f32), radius, colour);
             }
         }
     }

@@ -121,12 +121,19 @@ impl FluidParameters2D {
         into.smoothing_radius = v.check("smoothing_radius", self.smoothing_radius, d.smoothing_radius);
         into.target_density = v.check("target_density", self.target_density, d.target_density);
         into.particle_mass = v.check("particle_mass", self.particle_mass, d.particle_mass);
-        let g = v.check_vector("gravity", self.gravity, Vector2::new(d.gravity.x as f32, d.gravity.y as f32));
+        let g = v.check_vector(
+            "gravity",
+            self.gravity,
+            Vector2::new(d.gravity.x as f32, d.gravity.y as f32),
+        );
         into.gravity = glam::DVec2::new(g.x as f64, g.y as f64);
         into.acceleration_scale = v.check("acceleration_scale", self.acceleration_scale, d.acceleration_scale);
         into.pressure_multiplier = v.check("pressure_multiplier", self.pressure_multiplier, d.pressure_multiplier);
-        into.near_pressure_multiplier =
-            v.check("near_pressure_multiplier", self.near_pressure_multiplier, d.near_pressure_multiplier);
+        into.near_pressure_multiplier = v.check(
+            "near_pressure_multiplier",
+            self.near_pressure_multiplier,
+            d.near_pressure_multiplier,
+        );
         into.viscosity_strength = v.check("viscosity_strength", self.viscosity_strength, d.viscosity_strength);
         into.collision_damping = v.check("collision_damping", self.collision_damping, d.collision_damping);
         into.time_step = v.check("time_step", self.time_step, d.time_step);

@@ -74,7 +74,10 @@ impl ParticleSpawner2D {
             .iter_shared()
             .map(|r| {
                 let r = r.abs();
-                Region { min: glam::DVec2::new(r.position.x as f64, r.position.y as f64), max: glam::DVec2::new(r.end().x as f64, r.end().y as f64) }
+                Region {
+                    min: glam::DVec2::new(r.position.x as f64, r.position.y as f64),
+                    max: glam::DVec2::new(r.end().x as f64, r.end().y as f64),
+                }
             })
             .collect();
         let spacing = v.check("spacing", self.spacing, 0.0);

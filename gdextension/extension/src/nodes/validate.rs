@@ -5,8 +5,8 @@
 use std::collections::HashMap;
 
 use godot::classes::ClassDb;
-use godot::register::info::PropertyHint;
 use godot::prelude::*;
+use godot::register::info::PropertyHint;
 
 #[derive(Clone, Copy, Debug)]
 struct Range {
@@ -44,17 +44,29 @@ impl Validator {
             };
             ranges.insert(
                 name,
-                Range { min, max, or_greater: parts.contains(&"or_greater"), or_less: parts.contains(&"or_less") },
+                Range {
+                    min,
+                    max,
+                    or_greater: parts.contains(&"or_greater"),
+                    or_less: parts.contains(&"or_less"),
+                },
             );
         }
-        Validator { class, ranges, messages: Vec::new() }
+        Validator {
+            class,
+            ranges,
+            messages: Vec::new(),
+        }
     }
 
     /// `value` if finite and in range; otherwise the nearest bound (or `fallback` for NaN/Inf),
     /// with a message.
     pub fn check(&mut self, name: &str, value: f64, fallback: f64) -> f64 {
         if !value.is_finite() {
-            self.messages.push(format!("{}.{name} = {value} is not a finite number: using {fallback}", self.class));
+            self.messages.push(format!(
+                "{}.{name} = {value} is not a finite number: using {fallback}",
+                self.class
+            ));
             return fallback;
         }
         let Some(r) = self.ranges.get(name).copied() else {
@@ -81,7 +93,10 @@ impl Validator {
         if value.x.is_finite() && value.y.is_finite() {
             return value;
         }
-        self.messages.push(format!("{}.{name} = {value} is not finite: using {fallback}", self.class));
+        self.messages.push(format!(
+            "{}.{name} = {value} is not finite: using {fallback}",
+            self.class
+        ));
         fallback
     }
 }

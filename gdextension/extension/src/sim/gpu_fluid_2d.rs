@@ -9,9 +9,7 @@ use sph_core::{FluidParams, NeighbourSearch, Space2};
 
 use super::{sim_params_2d, Backend2D, RenderSettings};
 
-use crate::gpu::device::{
-    bindings, groups_for, ComputeList, ComputePipeline, LocalDevice, StorageBuffer, UniformSet,
-};
+use crate::gpu::device::{bindings, groups_for, ComputeList, ComputePipeline, LocalDevice, StorageBuffer, UniformSet};
 use crate::gpu::layout::{Binding, SimParams2D, GRADIENT_SAMPLES};
 use crate::gpu::source::{ExpandedSource, ShaderError};
 
@@ -35,7 +33,10 @@ impl Pipelines {
     fn compile(rd: &Gd<RenderingDevice>) -> Result<Self, ShaderError> {
         let pass = |file: &str, hash: bool| -> Result<ComputePipeline, ShaderError> {
             let defines = [("NEIGHBOUR_SEARCH_HASH", u32::from(hash).to_string())];
-            ComputePipeline::new(rd, &ExpandedSource::embedded(&format!("fluid2d/{file}.glsl"), &defines)?)
+            ComputePipeline::new(
+                rd,
+                &ExpandedSource::embedded(&format!("fluid2d/{file}.glsl"), &defines)?,
+            )
         };
         Ok(Pipelines {
             predict: pass("10_predict", true)?,
@@ -72,7 +73,12 @@ struct Buffers {
 }
 
 impl Buffers {
-    fn new(rd: &Gd<RenderingDevice>, params: &SimParams2D, positions: &[[f32; 2]], velocities: &[[f32; 2]]) -> Result<Self, String> {
+    fn new(
+        rd: &Gd<RenderingDevice>,
+        params: &SimParams2D,
+        positions: &[[f32; 2]],
+        velocities: &[[f32; 2]],
+    ) -> Result<Self, String> {
         let n = positions.len();
         let vec2s = n * 8;
         let ids: Vec<u32> = (0..n as u32).collect();
@@ -190,7 +196,12 @@ static NEXT_ID: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new
 
 impl GpuFluid2D {
     /// Makes the simulation on `rd` (the main device, for drawing) from initial state.
-    pub fn new(rd: Gd<RenderingDevice>, params: SimParams2D, positions: &[[f32; 2]], velocities: &[[f32; 2]]) -> Result<Self, GpuError> {
+    pub fn new(
+        rd: Gd<RenderingDevice>,
+        params: SimParams2D,
+        positions: &[[f32; 2]],
+        velocities: &[[f32; 2]],
+    ) -> Result<Self, GpuError> {
         Self::build(rd, None, params, positions, velocities)
     }
 
@@ -221,7 +232,10 @@ impl GpuFluid2D {
             last_search: NeighbourSearch::Hash,
             timestamp_names: {
                 let id = NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                [GString::from(&format!("sph_fluid_{id}_begin")), GString::from(&format!("sph_fluid_{id}_end"))]
+                [
+                    GString::from(&format!("sph_fluid_{id}_begin")),
+                    GString::from(&format!("sph_fluid_{id}_end")),
+                ]
             },
             last_frame_ms: None,
             local,
@@ -259,7 +273,12 @@ impl GpuFluid2D {
     pub fn set_instance_buffer(&mut self, rid: Rid) -> Result<(), GpuError> {
         let mut all = self.buffers.bindings(NeighbourSearch::Hash);
         all.push((Binding::Instances as u32, rid));
-        self.instance_set = Some(self.pipelines.write_instances.uniform_set(&all).map_err(GpuError::Device)?);
+        self.instance_set = Some(
+            self.pipelines
+                .write_instances
+                .uniform_set(&all)
+                .map_err(GpuError::Device)?,
+        );
         Ok(())
     }
 
@@ -305,12 +324,22 @@ impl GpuFluid2D {
                     let mut span = block / 2;
                     while span > 0 {
                         let stage = [block, span, 0, 0];
-                        list.dispatch(&p.sort, &s.sort, groups_for(sort_count / 2), Some(bytemuck::cast_slice(&stage)));
+                        list.dispatch(
+                            &p.sort,
+                            &s.sort,
+                            groups_for(sort_count / 2),
+                            Some(bytemuck::cast_slice(&stage)),
+                        );
                         span /= 2;
                     }
                     block *= 2;
                 }
-                list.dispatch(&p.clear_cells, &s.clear_cells, groups_for(self.params.table_mask + 1), None);
+                list.dispatch(
+                    &p.clear_cells,
+                    &s.clear_cells,
+                    groups_for(self.params.table_mask + 1),
+                    None,
+                );
                 list.dispatch(&p.cell_offsets, &s.cell_offsets, n, None);
                 list.dispatch(&p.reorder, &s.reorder, n, None);
                 list.dispatch(&p.density_hash, &s.density_hash, n, None);
@@ -383,8 +412,8 @@ impl Backend2D for GpuFluid2D {
     fn kind(&self) -> &'static str {
         "gpu"
     }
-    fn len(&self) -> usize {
-        GpuFluid2D::len(self)
+    fn particle_count(&self) -> usize {
+        self.len()
     }
     fn set_params(&mut self, params: &FluidParams<Space2>, render: RenderSettings) {
         GpuFluid2D::set_params(self, sim_params_2d(params, render, self.params.particle_count));

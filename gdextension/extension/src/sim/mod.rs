@@ -1,6 +1,7 @@
 //! The 2D simulation backends the node drives: the GPU pipeline, and the CPU reference solver as
 //! the fallback. Neither knows about nodes.
 
+pub mod cpu_fluid_2d;
 pub mod gpu_fluid_2d;
 
 use godot::prelude::Rid;
@@ -49,7 +50,7 @@ pub trait Backend2D {
     /// `"gpu"` or `"cpu"`.
     fn kind(&self) -> &'static str;
     /// Number of particles.
-    fn len(&self) -> usize;
+    fn particle_count(&self) -> usize;
     /// Takes the parameters for the next frames.
     fn set_params(&mut self, params: &FluidParams<Space2>, render: RenderSettings);
     /// Takes the speed-colour table (`GRADIENT_SAMPLES` RGBA entries).
