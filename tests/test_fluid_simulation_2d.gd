@@ -1,0 +1,595 @@
+extends "res://tests/framework/test_case.gd"
+## FluidSimulation2D on the GPU (lavapipe in CI, so the counts stay small): physics sanity of a
+## dam break, hash vs brute force, the MultiMesh written by the GPU, live parameters, the node's
+## life cycle, bad input and edge counts.
+##
+## Every simulation here is `paused` and advanced with step(), so that physics frames of the
+## runner cannot add steps behind the test's back; only the tests of `paused` itself unpause.
+
+const WATER_SPACING := 6.4
+const H := 16.0  # the water preset's smoothing radius (px)
+const FRAME_S := 1.0 / 60.0  # simulated time of one frame: 20 substeps of 1/1200 s
+
+## Floats per MultiMesh instance in Godot's TRANSFORM_2D + colour layout:
+## [x.x, y.x, pad, origin.x, x.y, y.y, pad, origin.y, r, g, b, a].
+const INSTANCE_FLOATS := 12
+
+
+## Logs the engine's warnings while attached with OS.add_logger().
+class WarningLog:
+	extends Logger
+
+	var messages: PackedStringArray = []
+	var _mutex := Mutex.new()
+
+	func _log_error(
+		_function: String,
+		_file: String,
+		_line: int,
+		code: String,
+		rationale: String,
+		_editor_notify: bool,
+		error_type: int,
+		_script_backtraces: Array[ScriptBacktrace]
+	) -> void:
+		if error_type == ERROR_TYPE_WARNING:
+			_mutex.lock()
+			messages.append(rationale if rationale != "" else code)
+			_mutex.unlock()
+
+	func joined() -> String:
+		_mutex.lock()
+		var text := "\n".join(messages)
+		_mutex.unlock()
+		return text
+
+
+## A paused simulation in the tree (not started yet: it starts on the first step()).
+func _make_sim(
+	bounds: Rect2, regions: Array[Rect2], spacing := WATER_SPACING, jitter := 0.5
+) -> FluidSimulation2D:
+	var sim := FluidSimulation2D.new()
+	sim.paused = true
+	sim.bounds = bounds
+	var spawner := ParticleSpawner2D.new()
+	spawner.regions = regions
+	spawner.spacing = spacing
+	spawner.jitter = jitter
+	spawner.random_seed = 7
+	sim.spawner = spawner
+	add_child(sim)
+	return sim
+
+
+## The number of particles whose position or velocity is NaN or infinite.
+func _count_non_finite(values: PackedVector2Array) -> int:
+	var bad := 0
+	for v in values:
+		if not (is_finite(v.x) and is_finite(v.y)):
+			bad += 1
+	return bad
+
+
+## The number of positions outside `bounds` grown by `tolerance`.
+func _count_outside(positions: PackedVector2Array, bounds: Rect2, tolerance: float) -> int:
+	var grown := bounds.grow(tolerance)
+	var outside := 0
+	for p in positions:
+		if p.x < grown.position.x or p.y < grown.position.y:
+			outside += 1
+		elif p.x > grown.end.x or p.y > grown.end.y:
+			outside += 1
+	return outside
+
+
+## Mean kinetic energy per particle (mass 1): 0.5 |v|^2, (px/s)^2.
+func _mean_kinetic_energy(velocities: PackedVector2Array) -> float:
+	var sum := 0.0
+	for v in velocities:
+		sum += 0.5 * v.length_squared()
+	return sum / maxi(velocities.size(), 1)
+
+
+func _sci(value: float) -> String:
+	return String.num_scientific(value)
+
+
+func _centroid(positions: PackedVector2Array) -> Vector2:
+	var sum := Vector2.ZERO
+	for p in positions:
+		sum += p
+	return sum / maxi(positions.size(), 1)
+
+
+## The 2D density kernel of seed eq. 1 (common.glsl's spiky2), in f64.
+func _spiky2(d: float, h: float) -> float:
+	var v := maxf(h - d, 0.0)
+	return 6.0 * v * v / (PI * pow(h, 4.0))
+
+
+func _spiky3(d: float, h: float) -> float:
+	var v := maxf(h - d, 0.0)
+	return 10.0 * v * v * v / (PI * pow(h, 5.0))
+
+
+# --- dam break -------------------------------------------------------------------------------
+
+
+## A water column of 1680 particles (35 x 48 at 6.4 px) collapses in a 420 x 320 px tank for
+## 240 frames = 4800 substeps = 4 s simulated. Checked every 10 frames: no NaN/Inf, every
+## particle inside the tank. At the end: interior density near the rest density, and the
+## kinetic energy well below the collapse peak.
+func test_dam_break_stays_finite_bounded_and_settles() -> void:
+	var bounds := Rect2(0, 0, 420, 320)
+	var sim := _make_sim(bounds, [Rect2(2, 12, 224, 307)])
+	sim.step(0)
+	var n := sim.get_particle_count()
+	assert_between(n, 1500, 2500, "a dam break of 1500-2500 particles")
+	assert_eq(sim.get_backend(), "gpu")
+	var target: float = sim.parameters.target_density
+	var energies: PackedFloat64Array = []
+	var non_finite := 0
+	var outside := 0
+	var started := Time.get_ticks_msec()
+	for chunk in 24:
+		sim.step(10)
+		var positions := sim.get_positions()
+		var velocities := sim.get_velocities()
+		non_finite += _count_non_finite(positions) + _count_non_finite(velocities)
+		outside += _count_outside(positions, bounds, 1e-3)
+		energies.append(_mean_kinetic_energy(velocities))
+	var elapsed_s := (Time.get_ticks_msec() - started) / 1000.0
+	assert_eq(sim.get_failure(), "")
+	assert_eq(non_finite, 0, "no NaN/Inf in any position or velocity, at any check")
+	assert_eq(outside, 0, "every particle inside the tank (1e-3 px) at every check")
+
+	# Interior: more than 2h from the walls and below the settled surface by 2h, where a particle
+	# has a full neighbourhood. The surface of a fluid at rest is where N particles of spacing^2
+	# each fill the tank's width from the floor.
+	var surface_y := bounds.end.y - n * WATER_SPACING * WATER_SPACING / bounds.size.x
+	var interior := Rect2(
+		Vector2(bounds.position.x + 2.0 * H, surface_y + 2.0 * H),
+		Vector2(bounds.size.x - 4.0 * H, bounds.end.y - 2.0 * H - (surface_y + 2.0 * H))
+	)
+	var positions := sim.get_positions()
+	var densities := sim.get_densities()
+	var interior_sum := 0.0
+	var interior_count := 0
+	for i in positions.size():
+		if interior.has_point(positions[i]):
+			interior_sum += densities[i].x
+			interior_count += 1
+	assert_gt(interior_count, 200, "enough interior particles to average")
+	var interior_mean := interior_sum / maxi(interior_count, 1)
+	# The water preset settles 1.6-1.8% below rho0 (its near pressure acts as a background
+	# pressure, see FluidParams::water), and after 4 s the tank still sloshes a little, which
+	# changes the hydrostatic column by about 1%: 4% covers both with a margin, while a broken
+	# pressure (no incompressibility, or a kernel off by a factor) misses it by far.
+	assert_almost_eq(interior_mean, target, 0.04 * target, "interior mean density near rho0")
+
+	# Energy: the collapse peaks in the first second (frames 0-60); the last 0.5 s (frames
+	# 210-240) must hold at most a fifth of that peak: viscosity and the wall damping drain it.
+	var peak := 0.0
+	for k in 6:
+		peak = maxf(peak, energies[k])
+	var late := (energies[21] + energies[22] + energies[23]) / 3.0
+	assert_gt(peak, 1000.0, "the column did collapse (mean KE per particle, (px/s)^2)")
+	assert_lt(late, peak / 5.0, "kinetic energy decays once settled")
+	print(
+		(
+			(
+				"  dam break: N=%d, %.1f s for 240 frames; interior %d particles, mean density %.5f"
+				+ " (target %.5f, %+.2f%%); KE peak %.0f, late %.0f (ratio %.1f)"
+			)
+			% [
+				n,
+				elapsed_s,
+				interior_count,
+				interior_mean,
+				target,
+				100.0 * (interior_mean / target - 1.0),
+				peak,
+				late,
+				peak / maxf(late, 1e-9)
+			]
+		)
+	)
+	print("  KE per 10 frames: ", energies)
+	sim.free()
+
+
+# --- neighbour search ------------------------------------------------------------------------
+
+
+## Hash and brute force give the same densities for the same state. Two simulations start from
+## the same spawn and run 30 hash frames (a flowing, irregular state; identical in both, the
+## step being deterministic); then one switches to brute force and both take one substep.
+## Only the order of the neighbour sums differs, so the densities agree to f32 rounding:
+## relative 1e-4 is ~1000 ulps of a sum of ~20 terms.
+func test_hash_and_brute_force_agree_on_densities() -> void:
+	var bounds := Rect2(0, 0, 300, 200)
+	var regions: Array[Rect2] = [Rect2(2, 40, 160, 158)]
+	var a := _make_sim(bounds, regions)
+	var b := _make_sim(bounds, regions)
+	a.step(30)
+	b.step(30)
+	var pa := a.get_positions()
+	var pb := b.get_positions()
+	assert_gt(pa.size(), 500)
+	assert_eq(pa, pb, "the same spawn and steps give bit-identical states")
+	var moved := 0.0
+	var spawn: PackedVector2Array = a.spawner.get_spawn_data()["positions"]
+	for i in pa.size():
+		moved = maxf(moved, pa[i].distance_to(spawn[i]))
+	assert_gt(moved, H, "the state compared is not the spawn lattice any more")
+
+	a.parameters.substeps = 1
+	b.parameters.substeps = 1
+	b.neighbour_search = 1  # BruteForce
+	a.step(1)
+	b.step(1)
+	var da := a.get_densities()
+	var db := b.get_densities()
+	assert_eq(da.size(), db.size())
+	var worst := 0.0
+	var worst_near := 0.0
+	var zero := 0
+	for i in mini(da.size(), db.size()):
+		if da[i].x <= 0.0:
+			zero += 1
+		worst = maxf(worst, absf(da[i].x - db[i].x) / maxf(absf(db[i].x), 1e-12))
+		worst_near = maxf(worst_near, absf(da[i].y - db[i].y) / maxf(absf(db[i].y), 1e-12))
+	assert_eq(zero, 0, "every particle counts itself at least")
+	assert_lt(worst, 1e-4, "density: hash vs brute force, worst relative difference")
+	assert_lt(worst_near, 1e-4, "near density: hash vs brute force, worst relative difference")
+	# The forces too: after the one substep, positions agree to well under a micro-pixel scale
+	# of the tank (f32 at 300 px is ~3e-5 px per ulp).
+	var worst_position := 0.0
+	pa = a.get_positions()
+	pb = b.get_positions()
+	for i in pa.size():
+		worst_position = maxf(worst_position, pa[i].distance_to(pb[i]))
+	assert_lt(worst_position, 1e-3, "positions after a substep agree (px)")
+	print(
+		(
+			"  hash vs brute: N=%d, worst relative density %s, near %s, position %s px"
+			% [da.size(), _sci(worst), _sci(worst_near), _sci(worst_position)]
+		)
+	)
+	a.free()
+	b.free()
+
+
+## The densities are seed eq. 1 and 2 evaluated at the right positions, in id order: at rest,
+## without gravity, the first substep predicts the spawn positions themselves, and an f64 sum
+## over every pair in GDScript must match the GPU to f32 rounding (relative 1e-4).
+func test_densities_match_kernel_sums_in_spawn_order() -> void:
+	var sim := _make_sim(Rect2(0, 0, 200, 200), [Rect2(20, 20, 140, 120)], WATER_SPACING, 1.5)
+	sim.parameters.gravity = Vector2.ZERO
+	sim.parameters.substeps = 1
+	sim.step(1)
+	var spawn: PackedVector2Array = sim.spawner.get_spawn_data()["positions"]
+	var densities := sim.get_densities()
+	assert_eq(densities.size(), spawn.size())
+	var mass: float = sim.parameters.particle_mass
+	var worst := 0.0
+	var worst_near := 0.0
+	for i in mini(spawn.size(), densities.size()):
+		var density := 0.0
+		var near := 0.0
+		for j in spawn.size():
+			var d := spawn[i].distance_to(spawn[j])
+			if d < H:
+				density += _spiky2(d, H)
+				near += _spiky3(d, H)
+		worst = maxf(worst, absf(densities[i].x - mass * density) / (mass * density))
+		worst_near = maxf(worst_near, absf(densities[i].y - mass * near) / (mass * near))
+	assert_lt(worst, 1e-4, "density vs the f64 kernel sum, worst relative difference")
+	assert_lt(worst_near, 1e-4, "near density vs the f64 kernel sum")
+	print(
+		(
+			"  kernel sums: N=%d, worst relative density %s, near %s"
+			% [spawn.size(), _sci(worst), _sci(worst_near)]
+		)
+	)
+	sim.free()
+
+
+# --- rendering -------------------------------------------------------------------------------
+
+
+## The MultiMesh has one instance per particle, and the buffer the GPU writes holds the
+## positions as the transforms' origins, the particle size as the scale and colours in [0, 1].
+## Godot's own getters (which read the same buffer) must see the same, which checks the layout.
+func test_multimesh_instances_follow_positions() -> void:
+	var sim := _make_sim(Rect2(0, 0, 300, 200), [Rect2(2, 40, 120, 150)])
+	sim.particle_size = 2.5
+	sim.step(5)
+	var positions := sim.get_positions()
+	var n := positions.size()
+	var mm := sim.get_multimesh()
+	assert_not_null(mm)
+	if mm == null:
+		return
+	assert_eq(mm.instance_count, n, "one instance per particle")
+	assert_eq(mm.transform_format, MultiMesh.TRANSFORM_2D)
+	assert_true(mm.use_colors)
+	var buffer := RenderingServer.multimesh_get_buffer(mm.get_rid())
+	assert_eq(buffer.size(), n * INSTANCE_FLOATS, "12 floats per instance")
+	if buffer.size() != n * INSTANCE_FLOATS:
+		return
+	var wrong_origin := 0
+	var wrong_basis := 0
+	var bad_colour := 0
+	for i in n:
+		var at := i * INSTANCE_FLOATS
+		if buffer[at + 3] != positions[i].x or buffer[at + 7] != positions[i].y:
+			wrong_origin += 1
+		var basis := [buffer[at], buffer[at + 1], buffer[at + 4], buffer[at + 5]]
+		if basis != [2.5, 0.0, 0.0, 2.5]:
+			wrong_basis += 1
+		for c in range(at + 8, at + 12):
+			if not (buffer[c] >= 0.0 and buffer[c] <= 1.0):
+				bad_colour += 1
+	assert_eq(wrong_origin, 0, "origins equal get_positions() exactly (the same f32)")
+	assert_eq(wrong_basis, 0, "scale particle_size, no rotation")
+	assert_eq(bad_colour, 0, "colour channels in [0, 1]")
+	# What Godot expects: a MultiMesh written by Godot itself, through its own setters, with the
+	# same transforms and colours, must hold the very same buffer. (Not the getters of the
+	# simulation's MultiMesh: they read a CPU copy that Godot makes and that never sees the
+	# GPU's writes; see the report of this test file.)
+	var reference := MultiMesh.new()
+	reference.transform_format = MultiMesh.TRANSFORM_2D
+	reference.use_colors = true
+	reference.mesh = mm.mesh
+	reference.instance_count = n
+	for i in n:
+		var at := i * INSTANCE_FLOATS
+		var scale := Transform2D(0.0, Vector2(2.5, 2.5), 0.0, positions[i])
+		reference.set_instance_transform_2d(i, scale)
+		var colour := Color(buffer[at + 8], buffer[at + 9], buffer[at + 10], buffer[at + 11])
+		reference.set_instance_color(i, colour)
+	var expected := RenderingServer.multimesh_get_buffer(reference.get_rid())
+	assert_eq(expected.size(), buffer.size())
+	var differ := 0
+	for k in mini(expected.size(), buffer.size()):
+		if expected[k] != buffer[k]:
+			differ += 1
+			if differ <= 3:
+				fail_test("float %d: GPU %f, Godot %f" % [k, buffer[k], expected[k]])
+	assert_eq(differ, 0, "the GPU wrote exactly what Godot's setters would have")
+	# The layout itself, with a transform whose four basis entries differ.
+	reference.set_instance_transform_2d(0, Transform2D(Vector2(1, 2), Vector2(3, 4), Vector2(5, 6)))
+	var layout := RenderingServer.multimesh_get_buffer(reference.get_rid()).slice(0, 8)
+	assert_eq(
+		layout,
+		PackedFloat32Array([1, 3, 0, 5, 2, 4, 0, 6]),
+		"Godot's 2D layout: x.x, y.x, pad, origin.x, x.y, y.y, pad, origin.y"
+	)
+	reference = null
+	mm = null
+	sim.free()
+
+
+# --- live parameters -------------------------------------------------------------------------
+
+
+## Gravity turned sideways while running takes effect at the next frame, without a restart.
+## Two identical simulations fall 10 frames; then B's gravity points +x for 12 frames more.
+func test_gravity_change_applies_live_without_reset() -> void:
+	var bounds := Rect2(0, 0, 300, 200)
+	var regions: Array[Rect2] = [Rect2(80, 20, 120, 100)]
+	var a := _make_sim(bounds, regions)
+	var b := _make_sim(bounds, regions)
+	a.step(10)
+	b.step(10)
+	var before := b.get_positions()
+	b.parameters.gravity = Vector2(980, 0)
+	a.step(1)
+	b.step(1)
+	var after := b.get_positions()
+	var jump := 0.0
+	for i in before.size():
+		jump = maxf(jump, before[i].distance_to(after[i]))
+	# A frame moves a particle by at most its speed (< ~300 px/s here) times 1/60 s; a restart
+	# would put it back at its spawn point, 10 frames of fall (~14 px) away.
+	assert_lt(jump, 6.0, "no particle jumped: the simulation went on, it did not respawn")
+	a.step(11)
+	b.step(11)
+	var shift := _centroid(b.get_positions()).x - _centroid(a.get_positions()).x
+	var vx := 0.0
+	for v in b.get_velocities():
+		vx += v.x
+	vx /= maxi(b.get_particle_count(), 1)
+	# Free fall sideways for 0.2 s is 0.5 g t^2 = 19.6 px and 196 px/s; the walls and the
+	# pressure take part of it.
+	assert_gt(shift, 5.0, "B's centroid moved +x relative to A (px)")
+	assert_gt(vx, 30.0, "B flows +x (mean px/s)")
+	print("  gravity sideways: centroid shift %.1f px, mean vx %.1f px/s" % [shift, vx])
+	a.free()
+	b.free()
+
+
+## Viscosity changed live changes the flow: two identical dam breaks, one switched to 40x the
+## viscosity after 5 frames, differ in kinetic energy 20 frames later.
+func test_viscosity_change_applies_live() -> void:
+	var bounds := Rect2(0, 0, 300, 200)
+	var regions: Array[Rect2] = [Rect2(2, 20, 120, 178)]
+	var a := _make_sim(bounds, regions)
+	var b := _make_sim(bounds, regions)
+	a.step(5)
+	b.step(5)
+	b.parameters.viscosity_strength = 20000.0
+	a.step(20)
+	b.step(20)
+	var ke_a := _mean_kinetic_energy(a.get_velocities())
+	var ke_b := _mean_kinetic_energy(b.get_velocities())
+	assert_eq(_count_non_finite(b.get_velocities()), 0)
+	assert_lt(ke_b, 0.8 * ke_a, "the more viscous flow has less kinetic energy")
+	print("  viscosity 500 -> 20000 live: KE %.0f vs %.0f" % [ke_b, ke_a])
+	a.free()
+	b.free()
+
+
+## `paused` stops the physics frames from stepping; step() still steps.
+func test_paused_stops_physics_frames_but_not_step() -> void:
+	var sim := _make_sim(Rect2(0, 0, 200, 200), [Rect2(20, 20, 60, 60)])
+	sim.step(0)
+	var spawn := sim.get_positions()
+	await wait_physics_frames(3)
+	assert_eq(sim.get_positions(), spawn, "paused: physics frames do not step")
+	sim.step(1)
+	assert_ne(sim.get_positions(), spawn, "step() steps while paused")
+	var stepped := sim.get_positions()
+	sim.paused = false
+	await wait_physics_frames(3)
+	assert_ne(sim.get_positions(), stepped, "unpaused: physics frames step")
+	sim.free()
+
+
+# --- life cycle ------------------------------------------------------------------------------
+
+
+## A running simulation freed, then a new one made and run: the second works (the first left
+## nothing behind that breaks it), and the GPU buffer memory returns to what it was.
+func test_free_running_sim_then_new_one_works() -> void:
+	var rd := RenderingServer.get_rendering_device()
+	# The first simulation drawn makes the canvas renderer allocate buffers of its own, once:
+	# measure the baseline after a first simulation came and went.
+	var warm_up := _make_sim(Rect2(0, 0, 300, 200), [Rect2(2, 40, 120, 150)])
+	warm_up.step(1)
+	await wait_frames(2)
+	warm_up.free()
+	await wait_frames(4)
+	var baseline := rd.get_memory_usage(RenderingDevice.MEMORY_BUFFERS)
+	var first := _make_sim(Rect2(0, 0, 300, 200), [Rect2(2, 40, 120, 150)])
+	first.step(3)
+	await wait_frames(2)
+	var n := first.get_particle_count()
+	assert_gt(n, 0)
+	var running_memory := rd.get_memory_usage(RenderingDevice.MEMORY_BUFFERS)
+	# At least the positions, velocities, predicted positions (8 bytes each per particle) and
+	# the 48-byte instances.
+	assert_gt(running_memory - baseline, n * (3 * 8 + 48), "the simulation holds GPU buffers")
+	first.free()
+	# The device frees resources once the frames that used them are done.
+	await wait_frames(4)
+	var after_free := rd.get_memory_usage(RenderingDevice.MEMORY_BUFFERS)
+	assert_eq(after_free, baseline, "every GPU buffer released (bytes)")
+	print(
+		"  buffer memory: %d before, %d running, %d freed" % [baseline, running_memory, after_free]
+	)
+
+	var second := _make_sim(Rect2(0, 0, 300, 200), [Rect2(2, 40, 120, 150)])
+	second.step(3)
+	assert_eq(second.get_failure(), "")
+	assert_gt(second.get_particle_count(), 0)
+	assert_eq(_count_non_finite(second.get_positions()), 0)
+	assert_gt(_centroid(second.get_positions()).y, _centroid(_spawn_of(second)).y, "it falls")
+	second.queue_free()
+	await wait_frames(1)
+
+
+func _spawn_of(sim: FluidSimulation2D) -> PackedVector2Array:
+	return sim.spawner.get_spawn_data()["positions"]
+
+
+## Leaving the tree stops the simulation (and frees its GPU state); entering again restarts it
+## from the spawn.
+func test_remove_from_tree_and_readd_restarts() -> void:
+	var sim := _make_sim(Rect2(0, 0, 300, 200), [Rect2(2, 40, 120, 150)])
+	sim.step(5)
+	var n := sim.get_particle_count()
+	assert_gt(n, 0)
+	remove_child(sim)
+	assert_eq(sim.get_particle_count(), 0, "stopped when out of the tree")
+	assert_null(sim.get_multimesh(), "its MultiMesh released")
+	assert_eq(sim.get_positions().size(), 0)
+	await wait_frames(2)
+	add_child(sim)
+	sim.step(0)
+	assert_eq(sim.get_particle_count(), n, "running again")
+	assert_eq(sim.get_positions(), _spawn_of(sim), "restarted from the spawn")
+	sim.step(3)
+	assert_eq(_count_non_finite(sim.get_positions()), 0)
+	assert_eq(sim.get_failure(), "")
+	# reset() restarts in place too.
+	sim.reset()
+	assert_eq(sim.get_positions(), _spawn_of(sim), "reset() respawns")
+	sim.free()
+
+
+# --- bad input and edge counts ---------------------------------------------------------------
+
+
+## A negative smoothing radius is clamped to its range's minimum (1 px) and a NaN gravity is
+## replaced by the default (0, 980), each with a warning; the state stays finite.
+func test_bad_parameters_are_clamped_with_warnings() -> void:
+	var warning_log := WarningLog.new()
+	OS.add_logger(warning_log)
+	var sim := _make_sim(Rect2(0, 0, 200, 400), [Rect2(20, 20, 100, 60)])
+	sim.parameters.smoothing_radius = -5.0
+	sim.parameters.gravity = Vector2(NAN, 0.0)
+	sim.step(10)
+	OS.remove_logger(warning_log)
+	var warnings := warning_log.joined()
+	assert_has(warnings, "smoothing_radius", "warned about the smoothing radius")
+	assert_has(warnings, "gravity", "warned about the gravity")
+	assert_eq(sim.get_failure(), "")
+	var positions := sim.get_positions()
+	var velocities := sim.get_velocities()
+	assert_gt(positions.size(), 0)
+	assert_eq(_count_non_finite(positions) + _count_non_finite(velocities), 0, "finite state")
+	# h = 1 px is below the spacing: every particle is alone, its density its own kernel value
+	# 6 / (pi h^2) at h = 1, and it falls freely at 980 px/s^2: after 10 frames (1/6 s) its
+	# velocity is (0, 163.3) (nothing reaches the floor 300 px below).
+	var densities := sim.get_densities()
+	var lone_density := 6.0 / PI
+	var worst_density := 0.0
+	var worst_velocity := 0.0
+	for i in positions.size():
+		worst_density = maxf(worst_density, absf(densities[i].x - lone_density))
+		worst_velocity = maxf(worst_velocity, velocities[i].distance_to(Vector2(0, 980.0 / 6.0)))
+	assert_lt(worst_density, 1e-4 * lone_density, "h clamped to exactly 1 px")
+	assert_lt(worst_velocity, 0.05, "gravity replaced by (0, 980) px/s^2")
+	sim.free()
+
+
+## No particles at all (no regions): runs, draws and reads back empty arrays, without error.
+func test_zero_particles_run() -> void:
+	var sim := _make_sim(Rect2(0, 0, 200, 200), [])
+	sim.step(5)
+	assert_eq(sim.get_failure(), "")
+	assert_eq(sim.get_particle_count(), 0)
+	assert_eq(sim.get_positions().size(), 0)
+	assert_eq(sim.get_velocities().size(), 0)
+	assert_eq(sim.get_densities().size(), 0)
+	var mm := sim.get_multimesh()
+	assert_true(mm == null or mm.instance_count == 0, "nothing to draw")
+	mm = null
+	sim.paused = false
+	await wait_physics_frames(2)
+	await wait_frames(1)
+	assert_eq(sim.get_particle_count(), 0)
+	sim.free()
+
+
+## One particle: alone (its density is its own kernel value 6 / (pi h^2)), it falls and lands
+## inside the tank.
+func test_one_particle_runs() -> void:
+	var bounds := Rect2(0, 0, 100, 100)
+	var sim := _make_sim(bounds, [Rect2(40, 10, 20, 20)], 0.0)
+	sim.spawner.particle_count = 1
+	sim.step(60)
+	assert_eq(sim.get_failure(), "")
+	assert_eq(sim.get_particle_count(), 1)
+	var positions := sim.get_positions()
+	assert_eq(positions.size(), 1)
+	assert_eq(_count_non_finite(positions) + _count_non_finite(sim.get_velocities()), 0)
+	assert_eq(_count_outside(positions, bounds, 1e-3), 0, "inside the tank")
+	if positions.size() == 1:
+		assert_almost_eq(positions[0].y, bounds.end.y, 1.0, "it fell to the floor in 1 s")
+	var densities := sim.get_densities()
+	if densities.size() == 1:
+		assert_almost_eq(densities[0].x, 6.0 / (PI * H * H), 1e-7, "only itself in its density")
+	sim.free()
