@@ -1,0 +1,94 @@
+extends "res://tests/framework/test_case.gd"
+## The shipped presets: FluidParameters2D.preset(name) and the .tres files of
+## addons/sph_fluid/presets/ hold the same values, and the seed preset has the seed paper's
+## constants exactly.
+
+const PRESET_DIR := "res://addons/sph_fluid/presets/"
+const PRESETS: PackedStringArray = ["water", "seed", "viscous"]
+
+
+## Names of the stored physical properties of FluidParameters2D (not Resource's own).
+func _parameter_names() -> PackedStringArray:
+	var names: PackedStringArray = []
+	for property in ClassDB.class_get_property_list("FluidParameters2D", true):
+		if property["usage"] & PROPERTY_USAGE_STORAGE:
+			names.append(property["name"])
+	return names
+
+
+## "name: a != b" for every property that differs.
+func _differences(a: FluidParameters2D, b: FluidParameters2D) -> PackedStringArray:
+	var out: PackedStringArray = []
+	for property in _parameter_names():
+		if a.get(property) != b.get(property):
+			out.append("%s: %s != %s" % [property, a.get(property), b.get(property)])
+	return out
+
+
+func test_parameter_list_is_complete() -> void:
+	var names := _parameter_names()
+	for expected in [
+		"smoothing_radius",
+		"target_density",
+		"particle_mass",
+		"gravity",
+		"acceleration_scale",
+		"pressure_multiplier",
+		"near_pressure_multiplier",
+		"viscosity_strength",
+		"collision_damping",
+		"time_step",
+		"substeps",
+	]:
+		assert_has(names, expected, "a stored property the comparisons below cover")
+
+
+func test_seed_preset_has_the_papers_constants_exactly() -> void:
+	var from_code := FluidParameters2D.preset("seed")
+	var from_file := load(PRESET_DIR + "seed.tres") as FluidParameters2D
+	assert_not_null(from_code)
+	assert_not_null(from_file)
+	if from_code == null or from_file == null:
+		return
+	for params: FluidParameters2D in [from_code, from_file]:
+		assert_eq(params.acceleration_scale, 0.0005, "seed eq. 8's acceleration scale, exactly")
+		assert_eq(params.viscosity_strength, 0.06, "seed eq. 8's viscosity constant, exactly")
+	# Everything else is the water preset's.
+	var water := FluidParameters2D.preset("water")
+	var others := _differences(from_code, water)
+	assert_eq(others.size(), 2, "seed differs from water in exactly two values: %s" % [others])
+
+
+func test_every_tres_equals_its_preset() -> void:
+	for preset_name in PRESETS:
+		var path := PRESET_DIR + preset_name + ".tres"
+		assert_true(ResourceLoader.exists(path), path + " ships")
+		var from_file := load(path) as FluidParameters2D
+		var from_code := FluidParameters2D.preset(preset_name)
+		assert_not_null(from_file, path + " is a FluidParameters2D")
+		assert_not_null(from_code)
+		if from_file == null or from_code == null:
+			continue
+		var differences := _differences(from_file, from_code)
+		assert_eq(differences.size(), 0, "%s.tres vs preset: %s" % [preset_name, differences])
+
+
+func test_water_is_the_default_and_presets_are_distinct() -> void:
+	var water := FluidParameters2D.preset("water")
+	var default_params := FluidParameters2D.new()
+	assert_eq(_differences(default_params, water).size(), 0, "a new resource holds water")
+	assert_eq(water.smoothing_radius, 16.0)
+	assert_eq(water.target_density, 0.026)
+	assert_eq(water.time_step, 1.0 / 1200.0)
+	assert_eq(water.substeps, 20)
+	assert_eq(water.gravity, Vector2(0, 980))
+	var viscous := FluidParameters2D.preset("viscous")
+	assert_gt(viscous.viscosity_strength, water.viscosity_strength, "viscous is more viscous")
+	# Each call makes a new resource: editing one leaves the next preset untouched.
+	water.gravity = Vector2.ZERO
+	assert_eq(FluidParameters2D.preset("water").gravity, Vector2(0, 980))
+
+
+func test_unknown_preset_is_null() -> void:
+	# Also push_errors "unknown preset" (an engine ERROR line in the log, expected).
+	assert_null(FluidParameters2D.preset("lava"))
