@@ -318,6 +318,11 @@ func test_multimesh_instances_follow_positions() -> void:
 	assert_eq(buffer.size(), n * INSTANCE_FLOATS, "12 floats per instance")
 	if buffer.size() != n * INSTANCE_FLOATS:
 		return
+	# The same bytes as the RenderingDevice buffer the compute pass writes.
+	var rd := RenderingServer.get_rendering_device()
+	var rd_buffer := RenderingServer.multimesh_get_buffer_rd_rid(mm.get_rid())
+	var raw := rd.buffer_get_data(rd_buffer).to_float32_array()
+	assert_eq(raw.slice(0, buffer.size()) == buffer, true, "multimesh_get_buffer reads the GPU")
 	var wrong_origin := 0
 	var wrong_basis := 0
 	var bad_colour := 0
@@ -336,8 +341,9 @@ func test_multimesh_instances_follow_positions() -> void:
 	assert_eq(bad_colour, 0, "colour channels in [0, 1]")
 	# What Godot expects: a MultiMesh written by Godot itself, through its own setters, with the
 	# same transforms and colours, must hold the very same buffer. (Not the getters of the
-	# simulation's MultiMesh: they read a CPU copy that Godot makes and that never sees the
-	# GPU's writes; see the report of this test file.)
+	# simulation's MultiMesh: in Godot 4.6, get_instance_transform_2d() on it returns zeros and
+	# makes a CPU copy, which multimesh_get_buffer() returns from then on instead of what the
+	# GPU writes; the drawing itself is not affected.)
 	var reference := MultiMesh.new()
 	reference.transform_format = MultiMesh.TRANSFORM_2D
 	reference.use_colors = true
@@ -429,6 +435,73 @@ func test_viscosity_change_applies_live() -> void:
 	print("  viscosity 500 -> 20000 live: KE %.0f vs %.0f" % [ke_b, ke_a])
 	a.free()
 	b.free()
+
+
+## The interaction point pulls the fluid live: with gravity off, a strong pull at the right of
+## the block moves the block's centroid towards it.
+func test_interaction_pulls_towards_the_point() -> void:
+	var sim := _make_sim(Rect2(0, 0, 300, 200), [Rect2(40, 60, 80, 80)])
+	sim.parameters.gravity = Vector2.ZERO
+	sim.step(0)
+	var start := _centroid(sim.get_positions())
+	sim.interaction_point = Vector2(200, 100)
+	sim.interaction_radius = 200.0
+	sim.interaction_strength = 3000.0
+	sim.step(10)
+	var moved := _centroid(sim.get_positions()) - start
+	# 3000 px/s^2 at the centre, about a third of it at the block: ~1000 px/s^2 for 1/6 s is
+	# ~14 px; the pull must win by far over any drift (there is no other force here).
+	assert_gt(moved.x, 5.0, "pulled towards +x (px)")
+	assert_lt(absf(moved.y), 0.5 * moved.x, "mostly along the line to the point")
+	print("  interaction: centroid moved %s px" % moved)
+	sim.free()
+
+
+## Bounds changed while running apply at the next step: every particle is inside the new,
+## smaller tank right after it.
+func test_bounds_shrunk_live_contain_the_particles() -> void:
+	var sim := _make_sim(Rect2(0, 0, 300, 200), [Rect2(2, 40, 120, 150)])
+	sim.step(3)
+	var smaller := Rect2(20, 60, 80, 120)
+	sim.bounds = smaller
+	sim.step(1)
+	assert_eq(_count_outside(sim.get_positions(), smaller, 1e-3), 0, "inside the new bounds")
+	assert_eq(_count_non_finite(sim.get_velocities()), 0)
+	sim.free()
+
+
+## A new spawner while running restarts the simulation with the new particles.
+func test_changing_the_spawner_restarts() -> void:
+	var sim := _make_sim(Rect2(0, 0, 300, 200), [Rect2(2, 40, 120, 150)])
+	sim.step(2)
+	var before := sim.get_particle_count()
+	var spawner := ParticleSpawner2D.new()
+	spawner.regions = [Rect2(150, 20, 40, 40)]
+	spawner.spacing = WATER_SPACING
+	sim.spawner = spawner
+	sim.step(0)
+	assert_ne(sim.get_particle_count(), before)
+	assert_eq(sim.get_particle_count(), spawner.get_spawn_data()["positions"].size())
+	assert_eq(sim.get_positions(), spawner.get_spawn_data()["positions"], "the new spawn")
+	sim.free()
+
+
+## Unpaused, drawn frames go by and the GPU timestamps give a step time.
+func test_step_time_is_measured() -> void:
+	var sim := _make_sim(Rect2(0, 0, 300, 200), [Rect2(2, 40, 120, 150)])
+	assert_eq(sim.get_step_ms(), -1.0, "unknown before the start")
+	sim.paused = false
+	# The timestamps arrive a few frames late: wait for them, up to 60 frames.
+	var ms := -1.0
+	for attempt in 60:
+		await wait_physics_frames(1)
+		ms = sim.get_step_ms()
+		if ms > 0.0:
+			break
+	assert_gt(ms, 0.0, "a positive time per substep (ms)")
+	assert_lt(ms, 1000.0, "and a sane one")
+	print("  step time: %.3f ms per substep (lavapipe)" % ms)
+	sim.free()
 
 
 ## `paused` stops the physics frames from stepping; step() still steps.
