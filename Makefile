@@ -10,3 +10,7 @@ build: bootstrap
 	@tools/build.sh
 bootstrap:
 	@tools/bootstrap.sh
+# Not one of the two commands: benchmarks for the README (minutes, not run by CI).
+.PHONY: bench
+bench:
+	@tools/bench.sh

@@ -3,7 +3,7 @@
 //! -> forces -> integrate, then write instances for drawing. State stays on the GPU; reading it
 //! back happens only when asked for.
 
-use godot::classes::{RenderingDevice, RenderingServer};
+use godot::classes::{Engine, RenderingDevice, RenderingServer};
 use godot::prelude::*;
 use sph_core::{FluidParams, NeighbourSearch, Space2};
 
@@ -187,6 +187,8 @@ pub struct GpuFluid2D {
     params: SimParams2D,
     last_search: NeighbourSearch,
     timestamp_names: [GString; 2],
+    /// The engine frame whose first run is being timed (the device holds few timestamps).
+    timed_frame: Option<u64>,
     last_frame_ms: Option<f64>,
     local: Option<LocalDevice>,
 }
@@ -237,6 +239,7 @@ impl GpuFluid2D {
                     GString::from(&format!("sph_fluid_{id}_end")),
                 ]
             },
+            timed_frame: None,
             last_frame_ms: None,
             local,
         })
@@ -289,8 +292,11 @@ impl GpuFluid2D {
         if n == 0 {
             return;
         }
-        self.read_timestamps();
-        if substeps > 0 {
+        let frame = Engine::singleton().get_process_frames();
+        let timed = substeps > 0 && self.timed_frame != Some(frame);
+        if timed {
+            self.read_timestamps();
+            self.timed_frame = Some(frame);
             self.rd.capture_timestamp(&self.timestamp_names[0]);
         }
         let mut list = ComputeList::begin(&self.rd);
@@ -301,7 +307,7 @@ impl GpuFluid2D {
             list.dispatch(&self.pipelines.write_instances, set, groups_for(n), None);
         }
         list.end();
-        if substeps > 0 {
+        if timed {
             self.rd.capture_timestamp(&self.timestamp_names[1]);
         }
         self.last_search = search;
@@ -353,7 +359,7 @@ impl GpuFluid2D {
         list.dispatch(&p.integrate, &s.integrate, n, None);
     }
 
-    /// GPU time of the last measured frame's steps, in milliseconds (from the device's
+    /// GPU time of the first run of the last measured engine frame, in milliseconds (from the device's
     /// timestamps, which arrive a few frames late; none until then).
     pub fn last_frame_ms(&self) -> Option<f64> {
         self.last_frame_ms

@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Benchmarks (not tests): ms per substep for the README, measured in one run.
+#   tools/bench.sh [--sizes=4096,16384,65536] [--frames=4] [--substeps=2] [--out=res://...]
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+cd "$ROOT_DIR"
+tools/bootstrap.sh
+tools/build.sh
+[[ -f .godot/extension_list.cfg ]] || tools/run_in_env.sh godot --headless --path . --import >/dev/null 2>&1
+tools/run_in_env.sh godot --path . -s res://bench/bench_2d.gd -- "$@"
