@@ -2,7 +2,8 @@
 # The Godot phase of the tests: runs tests/framework/runner.gd (with Vulkan, not --headless: GPU
 # tests need a RenderingDevice) and judges the whole run, not only the runner's counts, since
 # Godot prints script errors and leaks but goes on and exits 0.
-#   tools/godot_tests.sh [--dir=res://tests] [--timeout=SECONDS] [--filter=SUBSTRING]
+#   tools/godot_tests.sh [--dir=res://tests] [--timeout=SECONDS] [--filter=SUBSTRING] [--headless]
+# --headless runs Godot without a RenderingDevice (the CPU-fallback suite, tests/headless/).
 # Fails (non-zero, one "godot: FAILED: ..." line) on failed tests, a missing closing line (crash,
 # early quit), a non-zero exit or signal, the time-out, a GDScript error, the extension not
 # loading or a leak in the output.
@@ -14,12 +15,14 @@ cd "$ROOT_DIR"
 dir=res://tests
 timeout_s=900
 filter_args=()
+headless_args=()
 for arg in "$@"; do
     case "$arg" in
         --dir=*) dir="${arg#--dir=}" ;;
         --timeout=*) timeout_s="${arg#--timeout=}" ;;
         --filter=*) filter_args=("$arg") ;;
-        *) die "unknown argument '$arg' (usage: $0 [--dir=res://tests] [--timeout=SECONDS] [--filter=S])" ;;
+        --headless) headless_args=(--headless) ;;
+        *) die "unknown argument '$arg' (usage: $0 [--dir=res://tests] [--timeout=SECONDS] [--filter=S] [--headless])" ;;
     esac
 done
 [[ "$timeout_s" =~ ^[0-9]+$ ]] || die "--timeout wants whole seconds, got '$timeout_s'"
@@ -27,7 +30,7 @@ done
 logs=build/test-logs
 mkdir -p "$logs"
 slug="$(printf '%s' "${dir#res://}" | tr -c 'A-Za-z0-9' _)"
-log_file="$logs/godot-${slug:-root}.log"
+log_file="$logs/godot-${slug:-root}${headless_args:+-headless}.log"
 
 # GDExtensions load only once the import wrote .godot/extension_list.cfg (a fresh clone has no
 # .godot/); redo it when the .gdextension or the library is newer. The import leaves the file
@@ -47,7 +50,7 @@ fi
 log "running the GDScript tests in $dir (time-out ${timeout_s} s, log: $log_file)"
 start=$SECONDS
 set +e
-timeout -k 10 "$timeout_s" tools/run_in_env.sh godot --path "$ROOT_DIR" \
+timeout -k 10 "$timeout_s" tools/run_in_env.sh godot "${headless_args[@]}" --path "$ROOT_DIR" \
     -s res://tests/framework/runner.gd -- --dir="$dir" "${filter_args[@]}" 2>&1 | tee "$log_file"
 rc=${PIPESTATUS[0]}
 set -e

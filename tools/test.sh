@@ -28,6 +28,7 @@ read -r cargo_passed cargo_failed < <(awk '/^test result:/ { p += $4; f += $6 } 
 echo "cargo $cargo_passed $cargo_failed" >>"$SPH_RESULTS_FILE"
 
 tools/godot_tests.sh || status=1
+tools/godot_tests.sh --headless --dir=res://tests/headless || status=1
 tools/meta_tests.sh || status=1
 
 read -r passed failed < <(awk '{ p += $2; f += $3 } END { print p + 0, f + 0 }' "$SPH_RESULTS_FILE")

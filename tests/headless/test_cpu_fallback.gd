@@ -1,0 +1,28 @@
+extends "res://tests/support/fluid_checks.gd"
+## Run under --headless (tools/test.sh does), where Godot has no RenderingDevice: the node must
+## fall back to the CPU reference solver, say why once, and keep the same physical invariants as
+## the GPU (the dam break of tests/support/fluid_checks.gd). The main run skips this folder.
+
+
+func test_headless_has_no_rendering_device() -> void:
+	assert_null(RenderingServer.get_rendering_device(), "this suite only means something headless")
+
+
+func test_fallback_warns_once_naming_the_reason() -> void:
+	var warnings := WarningLog.new()
+	OS.add_logger(warnings)
+	var sim := _make_sim(Rect2(0, 0, 200, 200), [Rect2(10, 10, 60, 60)])
+	sim.step(3)
+	OS.remove_logger(warnings)
+	assert_eq(sim.get_backend(), "cpu")
+	assert_eq(sim.get_failure(), "", "a fallback is not a failure")
+	var text := warnings.joined()
+	assert_true(text.contains("no RenderingDevice"), "the warning names the reason: " + text)
+	assert_eq(text.count("CPU reference solver"), 1, "one warning, not one per frame")
+	assert_gt(sim.get_particle_count(), 0)
+	assert_eq(sim.get_multimesh().instance_count, sim.get_particle_count(), "drawn as on the GPU")
+	sim.free()
+
+
+func test_dam_break_on_the_cpu_fallback() -> void:
+	check_dam_break("cpu")

@@ -1,0 +1,194 @@
+extends "res://tests/framework/test_case.gd"
+## What the fluid tests share: making a paused simulation, state checks, and the dam break whose
+## physical invariants must hold on either backend (tests/test_fluid_simulation_2d.gd runs it on
+## the GPU, tests/headless/test_cpu_fallback.gd on the CPU fallback under --headless).
+
+const WATER_SPACING := 6.4
+const H := 16.0  # the water preset's smoothing radius (px)
+const FRAME_S := 1.0 / 60.0  # simulated time of one frame: 20 substeps of 1/1200 s
+
+## Floats per MultiMesh instance in Godot's TRANSFORM_2D + colour layout:
+## [x.x, y.x, pad, origin.x, x.y, y.y, pad, origin.y, r, g, b, a].
+const INSTANCE_FLOATS := 12
+
+
+## Logs the engine's warnings while attached with OS.add_logger().
+class WarningLog:
+	extends Logger
+
+	var messages: PackedStringArray = []
+	var _mutex := Mutex.new()
+
+	func _log_error(
+		_function: String,
+		_file: String,
+		_line: int,
+		code: String,
+		rationale: String,
+		_editor_notify: bool,
+		error_type: int,
+		_script_backtraces: Array[ScriptBacktrace]
+	) -> void:
+		if error_type == ERROR_TYPE_WARNING:
+			_mutex.lock()
+			messages.append(rationale if rationale != "" else code)
+			_mutex.unlock()
+
+	func joined() -> String:
+		_mutex.lock()
+		var text := "\n".join(messages)
+		_mutex.unlock()
+		return text
+
+
+## A paused simulation in the tree (not started yet: it starts on the first step()).
+func _make_sim(
+	bounds: Rect2, regions: Array[Rect2], spacing := WATER_SPACING, jitter := 0.5
+) -> FluidSimulation2D:
+	var sim := FluidSimulation2D.new()
+	sim.paused = true
+	sim.bounds = bounds
+	var spawner := ParticleSpawner2D.new()
+	spawner.regions = regions
+	spawner.spacing = spacing
+	spawner.jitter = jitter
+	spawner.random_seed = 7
+	sim.spawner = spawner
+	add_child(sim)
+	return sim
+
+
+## The number of particles whose position or velocity is NaN or infinite.
+func _count_non_finite(values: PackedVector2Array) -> int:
+	var bad := 0
+	for v in values:
+		if not (is_finite(v.x) and is_finite(v.y)):
+			bad += 1
+	return bad
+
+
+## The number of positions outside `bounds` grown by `tolerance`.
+func _count_outside(positions: PackedVector2Array, bounds: Rect2, tolerance: float) -> int:
+	var grown := bounds.grow(tolerance)
+	var outside := 0
+	for p in positions:
+		if p.x < grown.position.x or p.y < grown.position.y:
+			outside += 1
+		elif p.x > grown.end.x or p.y > grown.end.y:
+			outside += 1
+	return outside
+
+
+## Mean kinetic energy per particle (mass 1): 0.5 |v|^2, (px/s)^2.
+func _mean_kinetic_energy(velocities: PackedVector2Array) -> float:
+	var sum := 0.0
+	for v in velocities:
+		sum += 0.5 * v.length_squared()
+	return sum / maxi(velocities.size(), 1)
+
+
+func _sci(value: float) -> String:
+	return String.num_scientific(value)
+
+
+func _centroid(positions: PackedVector2Array) -> Vector2:
+	var sum := Vector2.ZERO
+	for p in positions:
+		sum += p
+	return sum / maxi(positions.size(), 1)
+
+
+## The 2D density kernel of seed eq. 1 (common.glsl's spiky2), in f64.
+func _spiky2(d: float, h: float) -> float:
+	var v := maxf(h - d, 0.0)
+	return 6.0 * v * v / (PI * pow(h, 4.0))
+
+
+func _spiky3(d: float, h: float) -> float:
+	var v := maxf(h - d, 0.0)
+	return 10.0 * v * v * v / (PI * pow(h, 5.0))
+
+
+## A water column of 1680 particles (35 x 48 at 6.4 px) collapses in a 420 x 320 px tank for
+## 240 frames = 4800 substeps = 4 s simulated. Checked every 10 frames: no NaN/Inf, every
+## particle inside the tank. At the end: interior density near the rest density, and the
+## kinetic energy well below the collapse peak.
+func check_dam_break(backend: String) -> void:
+	var bounds := Rect2(0, 0, 420, 320)
+	var sim := _make_sim(bounds, [Rect2(2, 12, 224, 307)])
+	sim.force_cpu = backend == "cpu"
+	sim.step(0)
+	var n := sim.get_particle_count()
+	assert_between(n, 1500, 2500, "a dam break of 1500-2500 particles")
+	assert_eq(sim.get_backend(), backend)
+	var target: float = sim.parameters.target_density
+	var energies: PackedFloat64Array = []
+	var non_finite := 0
+	var outside := 0
+	var started := Time.get_ticks_msec()
+	for chunk in 24:
+		sim.step(10)
+		var positions := sim.get_positions()
+		var velocities := sim.get_velocities()
+		non_finite += _count_non_finite(positions) + _count_non_finite(velocities)
+		outside += _count_outside(positions, bounds, 1e-3)
+		energies.append(_mean_kinetic_energy(velocities))
+	var elapsed_s := (Time.get_ticks_msec() - started) / 1000.0
+	assert_eq(sim.get_failure(), "")
+	assert_eq(non_finite, 0, "no NaN/Inf in any position or velocity, at any check")
+	assert_eq(outside, 0, "every particle inside the tank (1e-3 px) at every check")
+
+	# Interior: more than 2h from the walls and below the settled surface by 2h, where a particle
+	# has a full neighbourhood. The surface of a fluid at rest is where N particles of spacing^2
+	# each fill the tank's width from the floor.
+	var surface_y := bounds.end.y - n * WATER_SPACING * WATER_SPACING / bounds.size.x
+	var interior := Rect2(
+		Vector2(bounds.position.x + 2.0 * H, surface_y + 2.0 * H),
+		Vector2(bounds.size.x - 4.0 * H, bounds.end.y - 2.0 * H - (surface_y + 2.0 * H))
+	)
+	var positions := sim.get_positions()
+	var densities := sim.get_densities()
+	var interior_sum := 0.0
+	var interior_count := 0
+	for i in positions.size():
+		if interior.has_point(positions[i]):
+			interior_sum += densities[i].x
+			interior_count += 1
+	assert_gt(interior_count, 200, "enough interior particles to average")
+	var interior_mean := interior_sum / maxi(interior_count, 1)
+	# The water preset settles 1.6-1.8% below rho0 (its near pressure acts as a background
+	# pressure, see FluidParams::water), and after 4 s the tank still sloshes a little, which
+	# changes the hydrostatic column by about 1%: 4% covers both with a margin, while a broken
+	# pressure (no incompressibility, or a kernel off by a factor) misses it by far.
+	assert_almost_eq(interior_mean, target, 0.04 * target, "interior mean density near rho0")
+
+	# Energy: the collapse peaks in the first second (frames 0-60); the last 0.5 s (frames
+	# 210-240) must hold at most a fifth of that peak: viscosity and the wall damping drain it.
+	var peak := 0.0
+	for k in 6:
+		peak = maxf(peak, energies[k])
+	var late := (energies[21] + energies[22] + energies[23]) / 3.0
+	assert_gt(peak, 1000.0, "the column did collapse (mean KE per particle, (px/s)^2)")
+	assert_lt(late, peak / 5.0, "kinetic energy decays once settled")
+	print(
+		(
+			(
+				"  dam break (%s): N=%d, %.1f s for 240 frames; interior %d particles, mean density %.5f"
+				+ " (target %.5f, %+.2f%%); KE peak %.0f, late %.0f (ratio %.1f)"
+			)
+			% [
+				backend,
+				n,
+				elapsed_s,
+				interior_count,
+				interior_mean,
+				target,
+				100.0 * (interior_mean / target - 1.0),
+				peak,
+				late,
+				peak / maxf(late, 1e-9)
+			]
+		)
+	)
+	print("  KE per 10 frames: ", energies)
+	sim.free()

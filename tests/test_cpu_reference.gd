@@ -1,0 +1,125 @@
+extends "res://tests/support/fluid_checks.gd"
+## The GPU (f32) against the CPU reference solver (f64, the oracle) from one spawned state:
+## per particle after one substep, and on statistics of a dam break after K substeps.
+
+const F32_EPS := 1.1920929e-07  # 2^-23
+const DAM_BOUNDS := Rect2(0, 0, 400, 300)
+
+
+## Two paused twins, one per backend, from the same spawn and parameters, one substep a frame.
+func _make_twins() -> Array[FluidSimulation2D]:
+	var twins: Array[FluidSimulation2D] = []
+	for backend in ["gpu", "cpu"]:
+		var sim := _make_sim(DAM_BOUNDS, [Rect2(10, 20, 160, 270)])
+		sim.force_cpu = backend == "cpu"
+		sim.parameters.substeps = 1
+		sim.step(0)
+		assert_eq(sim.get_backend(), backend)
+		twins.append(sim)
+	return twins
+
+
+func _max_distance(a: PackedVector2Array, b: PackedVector2Array) -> float:
+	var worst := 0.0
+	for i in a.size():
+		worst = maxf(worst, a[i].distance_to(b[i]))
+	return worst
+
+
+func _max_length(values: PackedVector2Array) -> float:
+	var worst := 0.0
+	for v in values:
+		worst = maxf(worst, v.length())
+	return worst
+
+
+## One substep from the spawn. Tolerances from f32 (eps = 2^-23) against f64:
+## - density: a sum of ~30 positive terms, each rounded: relative n * eps = 4e-6; allow 1e-5.
+## - velocity: the force sums ~30 pressure terms that mostly cancel, so its f32 error is eps
+##   times the sum of their magnitudes, up to ~20x the net force in a lattice at rest: allow
+##   1e-4 of the largest speed the step produced (~800 eps).
+## - position: the GPU stores positions in f32, so a position is off by up to half an ulp of
+##   its magnitude (|x| < 512 px: 3e-5 px); allow 4 ulps plus dt times the velocity tolerance.
+func test_one_substep_agrees_per_particle() -> void:
+	var twins := _make_twins()
+	for sim in twins:
+		sim.step(1)
+	var gpu := twins[0]
+	var cpu := twins[1]
+	var dg := gpu.get_densities()
+	var dc := cpu.get_densities()
+	var worst_density := 0.0
+	for i in dc.size():
+		worst_density = maxf(worst_density, absf(dg[i].x - dc[i].x) / dc[i].x)
+	var vmax := _max_length(cpu.get_velocities())
+	var v_tol := 1e-4 * vmax
+	var dv := _max_distance(gpu.get_velocities(), cpu.get_velocities())
+	var ulp := 512.0 * F32_EPS
+	var x_tol := 4.0 * ulp + gpu.parameters.time_step * v_tol
+	var dx := _max_distance(gpu.get_positions(), cpu.get_positions())
+	assert_lt(worst_density, 1e-5, "density, relative")
+	assert_lt(dv, v_tol, "velocity (px/s), largest speed %.1f px/s" % vmax)
+	assert_lt(dx, x_tol, "position (px)")
+	print(
+		(
+			"  1 substep, N=%d: density %s rel, velocity %s px/s (of %.0f), position %s px"
+			% [dc.size(), _sci(worst_density), _sci(dv), vmax, _sci(dx)]
+		)
+	)
+	for sim in twins:
+		sim.free()
+
+
+func _stats(sim: FluidSimulation2D) -> Dictionary:
+	var positions := sim.get_positions()
+	var densities := sim.get_densities()
+	var front := 0.0
+	var mean_density := 0.0
+	for i in positions.size():
+		front = maxf(front, positions[i].x)
+		mean_density += densities[i].x
+	return {
+		"mean_density": mean_density / positions.size(),
+		"centre": _centroid(positions),
+		"energy": _mean_kinetic_energy(sim.get_velocities()),
+		"front": front,
+	}
+
+
+## A dam break run K substeps on both: the trajectories part (SPH is chaotic: f32 rounding
+## grows), but the statistics that matter stay together. Tolerances: mean density 0.5%,
+## centre of mass 1 px, kinetic energy 5%, front position 2 px (a third of the spacing). The
+## per-particle divergence is printed for each K: it grows with K, which is the point.
+func test_dam_break_statistics_agree_after_k_substeps() -> void:
+	var twins := _make_twins()
+	var done := 0
+	for k in [10, 50, 200, 400]:
+		for sim in twins:
+			sim.step(k - done)
+		done = k
+		var g := _stats(twins[0])
+		var c := _stats(twins[1])
+		var label := "K=%d: " % k
+		assert_almost_eq(g.mean_density, c.mean_density, 0.005 * c.mean_density, label + "density")
+		assert_lt(g.centre.distance_to(c.centre), 1.0, label + "centre of mass (px)")
+		assert_almost_eq(g.energy, c.energy, 0.05 * c.energy, label + "kinetic energy")
+		assert_almost_eq(g.front, c.front, 2.0, label + "front (px)")
+		var dx := _max_distance(twins[0].get_positions(), twins[1].get_positions())
+		print(
+			(
+				(
+					"  K=%d: max particle divergence %s px; density %s rel, centre %s px,"
+					+ " energy %s rel, front %s px"
+				)
+				% [
+					k,
+					dx,
+					absf(g.mean_density / c.mean_density - 1.0),
+					g.centre.distance_to(c.centre),
+					absf(g.energy / c.energy - 1.0),
+					absf(g.front - c.front),
+				]
+			)
+		)
+	for sim in twins:
+		sim.free()
