@@ -5,5 +5,5 @@ source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 cd "$ROOT_DIR"
 tools/bootstrap.sh
 tools/build.sh
-[[ -f .godot/extension_list.cfg ]] || tools/run_in_env.sh godot --headless --path . --import >/dev/null 2>&1
+ensure_imported build/bench/import.log
 tools/run_in_env.sh godot --path . -s res://bench/bench_2d.gd -- "$@"

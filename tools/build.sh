@@ -17,5 +17,6 @@ for lib in libsph_fluid.so libsph_fluid.dylib sph_fluid.dll; do
     src="$CARGO_TARGET_DIR/$dir/$lib"
     dst="$ROOT_DIR/addons/sph_fluid/bin/$lib"
     [[ -f "$src" ]] || continue
-    cmp -s "$src" "$dst" 2>/dev/null || cp "$src" "$dst"
+    # Replace by rename: a running Godot keeps its mapping of the old file intact.
+    cmp -s "$src" "$dst" 2>/dev/null || { cp "$src" "$dst.tmp" && mv -f "$dst.tmp" "$dst"; }
 done

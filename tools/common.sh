@@ -39,3 +39,21 @@ find_host_godot() {
     done
     [[ -z "${GODOT:-}" ]] || log "GODOT=$GODOT does not report Godot >= $GODOT_MIN_MAJOR.$GODOT_MIN_MINOR; ignoring it"
 }
+
+# GDExtensions load only once an import wrote .godot/extension_list.cfg (a fresh clone has no
+# .godot/); redo it when the .gdextension or the library is newer. The import leaves the file
+# untouched when its content is unchanged, so touch it to keep this check cheap afterwards.
+#   ensure_imported LOG_FILE
+ensure_imported() {
+    local ext_cfg="$ROOT_DIR/.godot/extension_list.cfg"
+    local gdext="$ROOT_DIR/addons/sph_fluid/sph_fluid.gdextension"
+    local lib="$ROOT_DIR/addons/sph_fluid/bin/libsph_fluid.so"
+    if [[ -f "$ext_cfg" && ! "$gdext" -nt "$ext_cfg" && ! "$lib" -nt "$ext_cfg" ]]; then
+        return 0
+    fi
+    log "importing the project (log: $1)"
+    mkdir -p "$(dirname "$1")"
+    timeout -k 10 600 "$ROOT_DIR/tools/run_in_env.sh" godot --path "$ROOT_DIR" --import >"$1" 2>&1 \
+        || die "the import failed (exit $?), see $1"
+    if [[ -f "$ext_cfg" ]]; then touch "$ext_cfg"; else log "warning: the import wrote no $ext_cfg"; fi
+}

@@ -11,19 +11,10 @@ cd "$ROOT_DIR"
 "$ROOT_DIR/tools/bootstrap.sh"
 "$ROOT_DIR/tools/build.sh"
 
-# GDExtensions load only once the import wrote .godot/extension_list.cfg (as in godot_tests.sh).
-ext_cfg=.godot/extension_list.cfg
-gdext=addons/sph_fluid/sph_fluid.gdextension
-lib=addons/sph_fluid/bin/libsph_fluid.so
 out=build/demo
 mkdir -p "$out"
 touch "$out/.gdignore"  # keeps Godot's import from picking up the still
-if [[ ! -f "$ext_cfg" || "$gdext" -nt "$ext_cfg" || "$lib" -nt "$ext_cfg" ]]; then
-    log "importing the project (log: $out/import.log)"
-    timeout -k 10 600 tools/run_in_env.sh godot --path "$ROOT_DIR" --import >"$out/import.log" 2>&1 \
-        || die "the import failed (exit $?), see $out/import.log"
-    [[ -f "$ext_cfg" ]] && touch "$ext_cfg"
-fi
+ensure_imported "$out/import.log"
 
 if [[ -n "${DISPLAY:-}" && -z "${CI:-}" && "${SPH_FLUID_FORCE_XVFB:-0}" != 1 ]]; then
     # Only a Godot on this machine can open a window; the private userland's runs under Xvfb.

@@ -32,18 +32,7 @@ mkdir -p "$logs"
 slug="$(printf '%s' "${dir#res://}" | tr -c 'A-Za-z0-9' _)"
 log_file="$logs/godot-${slug:-root}${headless_args:+-headless}.log"
 
-# GDExtensions load only once the import wrote .godot/extension_list.cfg (a fresh clone has no
-# .godot/); redo it when the .gdextension or the library is newer. The import leaves the file
-# untouched when its content is unchanged, so touch it to keep this check cheap afterwards.
-ext_cfg=.godot/extension_list.cfg
-gdext=addons/sph_fluid/sph_fluid.gdextension
-lib=addons/sph_fluid/bin/libsph_fluid.so
-if [[ ! -f "$ext_cfg" || "$gdext" -nt "$ext_cfg" || "$lib" -nt "$ext_cfg" ]]; then
-    log "importing the project (log: $logs/import.log)"
-    timeout -k 10 600 tools/run_in_env.sh godot --path "$ROOT_DIR" --import >"$logs/import.log" 2>&1 \
-        || die "the import failed (exit $?), see $logs/import.log"
-    if [[ -f "$ext_cfg" ]]; then touch "$ext_cfg"; else log "warning: the import wrote no $ext_cfg"; fi
-fi
+ensure_imported "$logs/import.log"
 
 # The runner under a time-out (TERM, then KILL 10 s later: an endless GDScript loop may ignore
 # TERM); all output to the log and the terminal. timeout signals its whole process group.

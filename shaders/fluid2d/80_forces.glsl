@@ -19,7 +19,7 @@ void main() {
         return;
     }
     float h = params.smoothing_radius;
-    float coincident2 = h * h * 1e-12;
+    float coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
     vec2 p = view_predicted[s];
     vec2 v = view_velocities[s];
     uint id = view_ids[s];
@@ -43,6 +43,6 @@ void main() {
         viscosity += (view_velocities[j] - v) * poly6(d, h);
     END_FOR_EACH_NEIGHBOUR
     float dt = params.time_step;
-    vec2 acceleration = force / max(own.x, 1e-30);
+    vec2 acceleration = force / max(own.x, MIN_DENSITY);
     velocities_next[id] = v + params.acceleration_scale * acceleration * dt + params.viscosity_strength * viscosity * dt;
 }

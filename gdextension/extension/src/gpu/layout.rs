@@ -5,6 +5,7 @@
 //! broke on exactly such a mismatch.
 
 use sph_core::hash::HASH_PRIMES;
+use sph_core::solver::{COINCIDENT_FRACTION, MIN_DENSITY};
 
 /// Threads per compute workgroup in every pass.
 pub const WORKGROUP_SIZE: u32 = 64;
@@ -213,6 +214,9 @@ pub fn generated_header() -> String {
     s.push_str(&format!("#define GRADIENT_SAMPLES {GRADIENT_SAMPLES}\n"));
     s.push_str(&format!("#define EMPTY_CELL 0x{EMPTY_CELL:X}u\n"));
     s.push_str(&format!("#define INSTANCE_FLOATS_2D {INSTANCE_FLOATS_2D}\n"));
+    // The solver's guards, shared with the CPU reference.
+    s.push_str(&format!("#define MIN_DENSITY {MIN_DENSITY:e}\n"));
+    s.push_str(&format!("#define COINCIDENT_FRACTION {COINCIDENT_FRACTION:e}\n"));
     for (axis, prime) in ["X", "Y", "Z"].iter().zip(HASH_PRIMES) {
         s.push_str(&format!("#define HASH_PRIME_{axis} {prime}u\n"));
     }
