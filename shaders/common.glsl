@@ -19,6 +19,14 @@ layout(set = 0, binding = BINDING_VIEW_PREDICTED, std430) buffer ViewPredictedBu
 layout(set = 0, binding = BINDING_VIEW_VELOCITIES, std430) buffer ViewVelocitiesBuffer { vec2 view_velocities[]; };
 layout(set = 0, binding = BINDING_VIEW_IDS, std430) buffer ViewIdsBuffer { uint view_ids[]; };
 layout(set = 0, binding = BINDING_VIEW_DENSITIES, std430) buffer ViewDensitiesBuffer { vec2 view_densities[]; };
+// Read back a few frames late for the adaptive substeps (and on request); positive floats keep
+// their order as uint bits, so atomicMax works on them.
+layout(set = 0, binding = BINDING_STATS, std430) buffer StatsBuffer {
+    uint rejected;
+    uint max_speed_bits;
+    uint max_acceleration_bits;
+    uint unused;
+} stats;
 
 const float PI = 3.14159265358979323846;
 

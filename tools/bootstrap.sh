@@ -38,6 +38,16 @@ bootstrap_python_tools() {
     "$VENV/bin/pip" install -q "gdtoolkit==4.*"
 }
 
+bootstrap_rust_tools() {
+    command -v cargo >/dev/null || die "cargo not found: install Rust 1.94+ (https://rustup.rs), then run again"
+    if ! cargo fmt --version >/dev/null 2>&1 || ! cargo clippy --version >/dev/null 2>&1; then
+        command -v rustup >/dev/null || die "cargo fmt / cargo clippy missing: install rustfmt and clippy"
+        log "adding the rustfmt and clippy components"
+        rustup component add rustfmt clippy
+    fi
+}
+
+bootstrap_rust_tools
 find_host_godot
 if [[ -z "$HOST_GODOT" ]]; then
     bootstrap_userland

@@ -43,6 +43,11 @@ void main() {
         viscosity += (view_velocities[j] - v) * poly6(d, h);
     END_FOR_EACH_NEIGHBOUR
     float dt = params.time_step;
-    vec2 acceleration = force / max(own.x, MIN_DENSITY);
-    velocities_next[id] = v + params.acceleration_scale * acceleration * dt + params.viscosity_strength * viscosity * dt;
+    vec2 dv = params.acceleration_scale * force / max(own.x, MIN_DENSITY) + params.viscosity_strength * viscosity;
+    velocities_next[id] = v + dv * dt;
+    // The whole acceleration of the step, gravity included, for the adaptive bound.
+    float total = length(dv + params.acceleration_scale * params.gravity);
+    if (!isnan(total)) {
+        atomicMax(stats.max_acceleration_bits, floatBitsToUint(total));
+    }
 }

@@ -1,6 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Step 5: move, and bounce off the tank walls losing part of the speed.
+// Step 5: clamp the speed, move, and bounce off the tank walls losing part of the speed. A
+// particle whose new state is not finite keeps its position and stops, and is counted.
 #include "../common.glsl"
 
 void main() {
@@ -9,6 +10,10 @@ void main() {
         return;
     }
     vec2 v = velocities_next[i];
+    float speed = length(v);
+    if (speed > params.max_speed) {
+        v *= params.max_speed / speed;
+    }
     vec2 x = positions[i] + v * params.time_step;
     for (int axis = 0; axis < 2; ++axis) {
         if (x[axis] < params.bounds_min[axis]) {
@@ -19,6 +24,12 @@ void main() {
             v[axis] = -abs(v[axis]) * params.collision_damping;
         }
     }
+    if (any(isnan(x)) || any(isinf(x)) || any(isnan(v)) || any(isinf(v))) {
+        velocities[i] = vec2(0.0);
+        atomicAdd(stats.rejected, 1u);
+        return;
+    }
     positions[i] = x;
     velocities[i] = v;
+    atomicMax(stats.max_speed_bits, floatBitsToUint(length(v)));
 }

@@ -26,6 +26,7 @@
 #define BINDING_VIEW_DENSITIES 10
 #define BINDING_INSTANCES 11
 #define BINDING_GRADIENT 12
+#define BINDING_STATS 13
 
 struct SimParams2D {
     vec2 gravity;
@@ -45,9 +46,11 @@ struct SimParams2D {
     float interaction_strength;
     float particle_size;
     float speed_range;
+    float max_speed;
     uint particle_count;
     uint sort_count;
     uint table_mask;
+    uint padding;
 };
 
 #endif

@@ -19,6 +19,7 @@ pub mod params;
 pub mod solver;
 pub mod space;
 pub mod spawn;
+pub mod timestep;
 
 pub use hash::{table_size, NeighbourSearch, Neighbours, SpatialHash, EMPTY, HASH_PRIMES};
 pub use kernels::Kernels;
@@ -26,3 +27,4 @@ pub use params::FluidParams;
 pub use solver::CpuSolver;
 pub use space::{Space, Space2, Space3};
 pub use spawn::{Amount, Region, SpawnData, SpawnSpec};
+pub use timestep::{plan_substeps, SubstepPlan};

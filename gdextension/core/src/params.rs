@@ -51,6 +51,18 @@ pub struct FluidParams<S: Space> {
     /// linearly to 0 at the radius (length / time², before
     /// `acceleration_scale`); negative pushes away, 0 turns it off.
     pub interaction_strength: f64,
+    /// Speed limit (length / time): every velocity is clamped to this length
+    /// each substep, so that one bad step cannot fling particles arbitrarily far.
+    pub max_speed: f64,
+    /// Choose each frame's substeps from the frame time and the CFL bounds of
+    /// [`crate::timestep::plan_substeps`] instead of `substeps` of `time_step`.
+    pub adaptive_substeps: bool,
+    /// Safety factor `C` of the adaptive bounds `dt <= C h / v_max` and
+    /// `dt <= C sqrt(h / a_max)` (dimensionless, 0..1).
+    pub cfl_number: f64,
+    /// Most substeps an adaptive frame may take; past it the frame simulates
+    /// less time than it lasted (the fluid slows down rather than explodes).
+    pub max_substeps: u32,
 }
 
 /// Particle spacing (px) the 2D presets assume for their rest density.
@@ -91,6 +103,12 @@ impl FluidParams<Space2> {
             interaction_point: DVec2::ZERO,
             interaction_radius: 100.0,
             interaction_strength: 0.0,
+            // Five times the fastest jets of a dam break (~2000 px/s), about half
+            // the CFL speed h / time_step = 19200 px/s.
+            max_speed: 10000.0,
+            adaptive_substeps: false,
+            cfl_number: 0.4,
+            max_substeps: 64,
         }
     }
 

@@ -28,6 +28,10 @@ pub struct CpuSolver<S: Space> {
     /// Velocities being written by the force pass while the old ones are read.
     next_velocities: Vec<S::Vector>,
     neighbours: Neighbours<S>,
+    /// Particle-steps whose new state was not finite and was rejected.
+    rejected: u64,
+    /// Largest acceleration of the last step (length / time²).
+    max_acceleration: f64,
 }
 
 /// Acceleration from the pointer interaction at `x` (before `acceleration_scale`).
@@ -54,6 +58,8 @@ impl<S: Space> CpuSolver<S> {
             near_densities: vec![0.0; n],
             next_velocities: Vec::with_capacity(n),
             neighbours: Neighbours::new(NeighbourSearch::Hash),
+            rejected: 0,
+            max_acceleration: 0.0,
         }
     }
 
@@ -184,35 +190,66 @@ impl<S: Space> CpuSolver<S> {
         let kernels = Kernels::<S>::new(params.smoothing_radius);
         let mut next = std::mem::take(&mut self.next_velocities);
         let this = &*self;
+        let mut accelerations = Vec::new();
         (0..this.len())
             .into_par_iter()
             .map(|i| {
                 let (force, viscosity) = this.forces_on(params, &kernels, i);
                 let a = force / this.densities[i].max(MIN_DENSITY);
-                this.velocities[i] + a * (params.acceleration_scale * dt) + viscosity * (params.viscosity_strength * dt)
+                let dv = a * params.acceleration_scale + viscosity * params.viscosity_strength;
+                // The whole acceleration of the step, gravity included, for the adaptive bound.
+                let total = dv + params.gravity * params.acceleration_scale;
+                (this.velocities[i] + dv * dt, S::dot(total, total))
             })
-            .collect_into_vec(&mut next);
+            .unzip_into_vecs(&mut next, &mut accelerations);
+        self.max_acceleration = accelerations.into_iter().fold(0.0, f64::max).sqrt();
         self.next_velocities = std::mem::replace(&mut self.velocities, next);
     }
 
-    /// Step f: move and keep inside the bounds.
+    /// Step f: clamp the speed, move, and keep inside the bounds. A particle whose new state is
+    /// not finite keeps its position and stops (the step is rejected for it, and counted).
     fn integrate(&mut self, params: &FluidParams<S>, dt: f64) {
         let damping = params.collision_damping;
-        self.positions
+        let rejected: u64 = self
+            .positions
             .par_iter_mut()
             .zip(self.velocities.par_iter_mut())
-            .for_each(|(x, v)| {
-                *x += *v * dt;
+            .map(|(x, v)| {
+                let speed = S::dot(*v, *v).sqrt();
+                let mut nv = if speed > params.max_speed {
+                    *v * (params.max_speed / speed)
+                } else {
+                    *v
+                };
+                let mut nx = *x + nv * dt;
                 for axis in 0..S::DIM {
-                    if x[axis] < params.bounds_min[axis] {
-                        x[axis] = params.bounds_min[axis];
-                        v[axis] = v[axis].abs() * damping;
-                    } else if x[axis] > params.bounds_max[axis] {
-                        x[axis] = params.bounds_max[axis];
-                        v[axis] = -v[axis].abs() * damping;
+                    if nx[axis] < params.bounds_min[axis] {
+                        nx[axis] = params.bounds_min[axis];
+                        nv[axis] = nv[axis].abs() * damping;
+                    } else if nx[axis] > params.bounds_max[axis] {
+                        nx[axis] = params.bounds_max[axis];
+                        nv[axis] = -nv[axis].abs() * damping;
                     }
                 }
-            });
+                if !(S::dot(nx, nx).is_finite() && S::dot(nv, nv).is_finite()) {
+                    *v = S::splat(0.0);
+                    return 1;
+                }
+                (*x, *v) = (nx, nv);
+                0
+            })
+            .sum();
+        self.rejected += rejected;
+    }
+
+    /// Particle-steps rejected because their new state was not finite, since the start.
+    pub fn rejected_count(&self) -> u64 {
+        self.rejected
+    }
+
+    /// Largest acceleration of the last step, gravity included (length / time²).
+    pub fn max_acceleration(&self) -> f64 {
+        self.max_acceleration
     }
 
     /// Mean of the last step's densities (0 without particles).
@@ -322,6 +359,10 @@ mod tests {
             interaction_point: S::splat(0.0),
             interaction_radius: 1.0,
             interaction_strength: 0.0,
+            max_speed: 1e6,
+            adaptive_substeps: false,
+            cfl_number: 0.4,
+            max_substeps: 64,
         }
     }
 
@@ -462,6 +503,30 @@ mod tests {
             ..pair_params::<Space3>()
         };
         check_hash_densities_match_brute_force(&params3, spawn3);
+    }
+
+    #[test]
+    fn speed_is_clamped_and_non_finite_steps_are_rejected() {
+        let mut params = pair_params::<Space2>();
+        params.max_speed = 5.0;
+        let spawn = SpawnData {
+            positions: vec![DVec2::ZERO],
+            velocities: vec![DVec2::new(300.0, -400.0)],
+        };
+        let mut solver = CpuSolver::new(spawn);
+        solver.integrate(&params, 0.01);
+        assert!(
+            (solver.velocities()[0].length() - 5.0).abs() < 1e-12,
+            "clamped to max_speed"
+        );
+        assert_eq!(solver.rejected_count(), 0);
+
+        solver.velocities[0] = DVec2::new(f64::NAN, 0.0);
+        let before = solver.positions()[0];
+        solver.integrate(&params, 0.01);
+        assert_eq!(solver.positions()[0], before, "a non-finite step keeps the position");
+        assert_eq!(solver.velocities()[0], DVec2::ZERO);
+        assert_eq!(solver.rejected_count(), 1);
     }
 }
 

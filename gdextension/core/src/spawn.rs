@@ -124,6 +124,25 @@ fn spacing_grid<S: Space>(region: &Region<S>, spacing: f64) -> Grid<S> {
 }
 
 impl<S: Space> SpawnSpec<S> {
+    /// How many particles [`Self::spawn`] makes, without making them (saturating), so that a
+    /// caller can refuse a spec that would not fit in memory before allocating it.
+    pub fn count(&self) -> u64 {
+        match self.amount {
+            Amount::Count(total) => self.shares(total as usize).iter().map(|&n| n as u64).sum(),
+            Amount::Spacing(spacing) if !(spacing.is_finite() && spacing > 0.0) => 0,
+            Amount::Spacing(spacing) => self
+                .regions
+                .iter()
+                .map(|r| {
+                    let grid = spacing_grid(r, spacing);
+                    grid.counts[..S::DIM]
+                        .iter()
+                        .fold(1u64, |acc, &c| acc.saturating_mul(c as u64))
+                })
+                .fold(0u64, u64::saturating_add),
+        }
+    }
+
     /// Generates the particles: regions in order, grid points row-major,
     /// then the jitter drawn per point and axis from `Pcg32(seed)`.
     pub fn spawn(&self) -> SpawnData<S> {
@@ -136,7 +155,7 @@ impl<S: Space> SpawnSpec<S> {
                     }
                 }
             }
-            Amount::Spacing(spacing) if spacing > 0.0 => {
+            Amount::Spacing(spacing) if spacing.is_finite() && spacing > 0.0 => {
                 for region in &self.regions {
                     spacing_grid(region, spacing).points(usize::MAX, &mut positions);
                 }
@@ -158,10 +177,15 @@ impl<S: Space> SpawnSpec<S> {
 
     /// Splits `total` over the regions by size.
     fn shares(&self, total: usize) -> Vec<usize> {
-        let measures: Vec<f64> = self.regions.iter().map(Region::measure).collect();
-        let sum: f64 = measures.iter().sum();
+        let mut measures: Vec<f64> = self.regions.iter().map(Region::measure).collect();
+        let mut sum: f64 = measures.iter().sum();
         if sum <= 0.0 {
-            return vec![0; self.regions.len()];
+            // Only points or lines: share equally (a point region stacks its particles there).
+            measures.fill(1.0);
+            sum = measures.len() as f64;
+        }
+        if sum <= 0.0 {
+            return Vec::new();
         }
         let mut shares: Vec<usize> = measures
             .iter()
@@ -285,17 +309,62 @@ mod tests {
     }
 
     #[test]
+    fn count_predicts_the_spawn() {
+        for amount in [
+            Amount::Count(0),
+            Amount::Count(1),
+            Amount::Count(777),
+            Amount::Spacing(6.4),
+            Amount::Spacing(3.0),
+        ] {
+            let spec = tank_spec(amount, 0.5, 3);
+            assert_eq!(spec.count(), spec.spawn().positions.len() as u64, "{amount:?}");
+        }
+        let huge = tank_spec(Amount::Spacing(1e-6), 0.0, 1);
+        assert!(
+            huge.count() > 1_000_000_000_000,
+            "a count far too large to spawn is still computed"
+        );
+    }
+
+    #[test]
     fn empty_inputs_give_empty_data() {
         let mut spec = tank_spec(Amount::Count(100), 1.0, 0);
         spec.regions.clear();
         assert!(spec.spawn().positions.is_empty());
-        spec.regions.push(Region {
-            min: DVec2::new(5.0, 5.0),
-            max: DVec2::new(5.0, 50.0),
-        });
-        assert!(spec.spawn().positions.is_empty());
         spec.amount = Amount::Spacing(0.0);
         assert!(spec.spawn().positions.is_empty());
+        assert_eq!(spec.count(), 0);
+    }
+
+    #[test]
+    fn degenerate_regions_stack_or_line_up_their_particles() {
+        let mut spec = tank_spec(Amount::Count(100), 0.0, 0);
+        spec.regions = vec![Region {
+            min: DVec2::new(5.0, 5.0),
+            max: DVec2::new(5.0, 5.0),
+        }];
+        let data = spec.spawn();
+        assert_eq!(data.positions.len(), 100);
+        assert!(
+            data.positions.iter().all(|&p| p == DVec2::new(5.0, 5.0)),
+            "a point region stacks them"
+        );
+        spec.regions = vec![Region {
+            min: DVec2::new(5.0, 5.0),
+            max: DVec2::new(5.0, 50.0),
+        }];
+        let data = spec.spawn();
+        assert_eq!(data.positions.len(), 100);
+        assert!(
+            data.positions.iter().all(|p| p.x == 5.0 && (5.0..=50.0).contains(&p.y)),
+            "a line region lines them up"
+        );
+        for spacing in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            spec.amount = Amount::Spacing(spacing);
+            assert!(spec.spawn().positions.is_empty(), "spacing {spacing}");
+            assert_eq!(spec.count(), 0);
+        }
         spec.amount = Amount::Count(0);
         assert_eq!(spec.spawn(), SpawnData::default());
     }

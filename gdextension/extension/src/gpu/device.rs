@@ -88,10 +88,15 @@ impl StorageBuffer {
 
     /// Overwrites the start of the buffer (a CPU to GPU copy).
     pub fn write(&self, data: &[u8]) {
-        let len = (data.len() as u32).min(self.size);
+        self.write_at(0, data);
+    }
+
+    /// Overwrites bytes from `offset` on (a CPU to GPU copy); what does not fit is dropped.
+    pub fn write_at(&self, offset: u32, data: &[u8]) {
+        let len = (data.len() as u32).min(self.size.saturating_sub(offset));
         self.rd
             .clone()
-            .buffer_update(self.rid, 0, len, &PackedByteArray::from(&data[..len as usize]));
+            .buffer_update(self.rid, offset, len, &PackedByteArray::from(&data[..len as usize]));
     }
 
     /// Reads the whole buffer back (stalls until the GPU is done: on request only).

@@ -131,12 +131,16 @@ gpu_struct! {
         pub particle_size: f32,
         /// Speed mapped to the end of the colour gradient.
         pub speed_range: f32,
+        /// Every velocity is clamped to this length.
+        pub max_speed: f32,
         /// Number of particles N.
         pub particle_count: u32,
         /// Length of the sort: the smallest power of two >= N.
         pub sort_count: u32,
         /// Hash table size - 1 (the size is a power of two).
         pub table_mask: u32,
+        /// Keeps the size a multiple of 8, the struct's std430 alignment.
+        pub padding: u32,
     }
 }
 
@@ -170,11 +174,13 @@ pub enum Binding {
     Instances,
     /// Speed-colour lookup table, `GRADIENT_SAMPLES` RGBA entries.
     Gradient,
+    /// `FrameStats`: rejected steps and the frame's largest speed and acceleration.
+    Stats,
 }
 
 impl Binding {
     /// Every binding, in order.
-    pub const ALL: [Binding; 13] = [
+    pub const ALL: [Binding; 14] = [
         Binding::Params,
         Binding::Positions,
         Binding::Velocities,
@@ -188,6 +194,7 @@ impl Binding {
         Binding::ViewDensities,
         Binding::Instances,
         Binding::Gradient,
+        Binding::Stats,
     ];
 
     fn glsl_name(self) -> String {

@@ -5,10 +5,10 @@ use godot::classes::multi_mesh::TransformFormat;
 use godot::classes::rendering_server::ArrayType;
 use godot::classes::{ArrayMesh, Engine, Gradient, INode2D, Mesh, MultiMesh, Node2D, RenderingServer};
 use godot::prelude::*;
-use sph_core::{FluidParams, NeighbourSearch, Space2, SpawnData, SpawnSpec};
+use sph_core::{plan_substeps, FluidParams, NeighbourSearch, Space2, SpawnData, SpawnSpec};
 
 use super::parameters::FluidParameters2D;
-use super::spawner::ParticleSpawner2D;
+use super::spawner::{ParticleSpawner2D, MAX_SPAWN_COUNT};
 use super::validate::Validator;
 use crate::gpu::layout::GRADIENT_SAMPLES;
 use crate::sim::cpu_fluid_2d::CpuFluid2D;
@@ -106,6 +106,7 @@ pub struct FluidSimulation2D {
     mesh: Option<Gd<Mesh>>,
 
     running: Option<Running>,
+    last_substeps: u32,
     failed: Option<String>,
     warned: HashSet<String>,
     circle: Option<Gd<ArrayMesh>>,
@@ -131,6 +132,7 @@ impl INode2D for FluidSimulation2D {
             gradient: Some(default_gradient()),
             mesh: None,
             running: None,
+            last_substeps: 0,
             failed: None,
             warned: HashSet::new(),
             circle: None,
@@ -145,11 +147,11 @@ impl INode2D for FluidSimulation2D {
         }
     }
 
-    fn physics_process(&mut self, _delta: f64) {
+    fn physics_process(&mut self, delta: f64) {
         if Engine::singleton().is_editor_hint() || self.paused {
             return;
         }
-        self.advance(1);
+        self.advance(delta, 1);
     }
 
     fn exit_tree(&mut self) {
@@ -189,7 +191,48 @@ impl FluidSimulation2D {
     /// Advances `frames` physics frames now (each `substeps` substeps), even while paused.
     #[func]
     fn step(&mut self, frames: i32) {
-        self.advance(frames.max(0) as u32);
+        let tick = 1.0 / Engine::singleton().get_physics_ticks_per_second().max(1) as f64;
+        self.advance(tick, frames.max(0) as u32);
+    }
+
+    /// Advances one frame of `delta` seconds now, even while paused. Adaptive mode covers
+    /// `delta`; fixed mode runs `substeps` of `time_step` whatever `delta` is. A negative or
+    /// non-finite `delta` is rejected with a warning.
+    #[func]
+    fn simulate(&mut self, delta: f64) {
+        if !(delta.is_finite() && delta >= 0.0) {
+            self.warn_once(format!(
+                "FluidSimulation2D.simulate: delta = {delta} is not a finite time >= 0: no step"
+            ));
+            return;
+        }
+        self.advance(delta, 1);
+    }
+
+    /// Substeps the last frame ran.
+    #[func]
+    fn get_last_substeps(&self) -> i32 {
+        self.last_substeps as i32
+    }
+
+    /// Particle-substeps whose new state was NaN or infinite and was rejected (the particle kept
+    /// its position and stopped), since the start. Reads the GPU back.
+    #[func]
+    fn get_rejected_count(&self) -> i64 {
+        self.running.as_ref().map_or(0, |r| r.backend.rejected_count() as i64)
+    }
+
+    /// The most particles this node can simulate here: on the GPU, what the device's dispatch
+    /// limit allows; on the CPU, what a spawner allows (4194304).
+    #[func]
+    fn get_max_particles(&self) -> i64 {
+        let cpu = MAX_SPAWN_COUNT;
+        if self.force_cpu {
+            return cpu as i64;
+        }
+        RenderingServer::singleton()
+            .get_rendering_device()
+            .map_or(cpu, |rd| GpuFluid2D::max_particles(&rd).min(cpu)) as i64
     }
 
     /// Number of simulated particles (0 before the first frame or after a failure).
@@ -274,7 +317,9 @@ impl FluidSimulation2D {
         };
         messages.append(&mut v.messages);
         let mut v = Validator::new("FluidSimulation2D");
-        let bounds = self.bounds.abs();
+        let corner = v.check_vector("bounds.position", self.bounds.position, Vector2::ZERO);
+        let size = v.check_vector("bounds.size", self.bounds.size, Vector2::new(800.0, 500.0));
+        let bounds = Rect2::new(corner, size).abs();
         params.bounds_min = glam::DVec2::new(bounds.position.x as f64, bounds.position.y as f64);
         params.bounds_max = glam::DVec2::new(bounds.end().x as f64, bounds.end().y as f64);
         let point = v.check_vector("interaction_point", self.interaction_point, Vector2::ZERO);
@@ -317,10 +362,24 @@ impl FluidSimulation2D {
 
     fn start(&mut self) {
         let (params, spawn, render) = self.settings();
+        // Refuse before allocating: a tiny spacing in a big region asks for billions.
+        let requested = spawn.count();
+        let max = self.get_max_particles() as u64;
+        if requested > max {
+            return self.fail(format!(
+                "the spawner asks for {requested} particles, more than the {max} this device allows"
+            ));
+        }
         let data = spawn.spawn();
         let positions: Vec<[f32; 2]> = data.positions.iter().map(|p| [p.x as f32, p.y as f32]).collect();
         let velocities: Vec<[f32; 2]> = data.velocities.iter().map(|v| [v.x as f32, v.y as f32]).collect();
         let n = positions.len();
+        let max = self.get_max_particles() as usize;
+        if n > max {
+            return self.fail(format!(
+                "the spawner asks for {n} particles, more than the {max} this device allows"
+            ));
+        }
 
         let mut multimesh = MultiMesh::new_gd();
         multimesh.set_transform_format(TransformFormat::TRANSFORM_2D);
@@ -402,7 +461,7 @@ impl FluidSimulation2D {
         }
     }
 
-    fn advance(&mut self, frames: u32) {
+    fn advance(&mut self, frame_time: f64, frames: u32) {
         if self.failed.is_some() {
             return;
         }
@@ -422,9 +481,28 @@ impl FluidSimulation2D {
             running.backend.set_gradient(&gradient);
             running.gradient = gradient;
         }
-        running.backend.set_params(&params, render);
+        let mut capped = false;
         for _ in 0..frames {
-            running.backend.run_frame(params.substeps, search);
+            let seen = running.backend.frame_stats();
+            let plan = plan_substeps(&params, frame_time, seen.max_speed, seen.max_acceleration);
+            capped |= plan.capped;
+            running.backend.set_params(
+                &FluidParams {
+                    time_step: plan.dt,
+                    ..params
+                },
+                render,
+            );
+            running.backend.run_frame(plan.count, search);
+            self.last_substeps = plan.count;
+        }
+        if capped {
+            let name = self.base().get_name();
+            self.warn_once(format!(
+                "FluidSimulation2D '{name}': a frame needed more than max_substeps = {} adaptive substeps; \
+                 the fluid now runs slower than real time",
+                params.max_substeps
+            ));
         }
     }
 

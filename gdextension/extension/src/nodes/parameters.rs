@@ -57,10 +57,28 @@ pub struct FluidParameters2D {
     #[export_group(name = "Time")]
     #[export(range = (0.00001, 0.05, 0.00001, suffix = "s"))]
     time_step: f64,
-    /// Substeps per physics frame (1 to 64): the simulated time per frame is
-    /// substeps * time_step.
+    /// Substeps per physics frame (1 to 64) in fixed mode: the simulated time per frame is
+    /// substeps * time_step, whatever the frame's length (deterministic).
     #[export(range = (1.0, 64.0, 1.0))]
     pub(crate) substeps: i32,
+
+    /// Speed limit (px/s, 1 to 1e6): every velocity is clamped to this length each substep, so
+    /// one bad step cannot fling particles across the scene.
+    #[export_group(name = "Stability")]
+    #[export(range = (1.0, 1000000.0, 1.0, suffix = "px/s"))]
+    max_speed: f64,
+    /// Adaptive mode: each frame covers its real length with the fewest substeps that keep
+    /// dt <= time_step, dt <= cfl_number * h / v_max and dt <= cfl_number * sqrt(h / a_max)
+    /// (v_max and a_max from a recent frame), at most max_substeps.
+    #[export]
+    adaptive_substeps: bool,
+    /// Safety factor of the adaptive bounds (0.01 to 1; smaller is safer and slower).
+    #[export(range = (0.01, 1.0, 0.01))]
+    cfl_number: f64,
+    /// Most substeps an adaptive frame may take (1 to 256). Past it the frame simulates less
+    /// time than it lasted (the fluid slows down instead of exploding) and a warning says so.
+    #[export(range = (1.0, 256.0, 1.0))]
+    max_substeps: i32,
 
     base: Base<Resource>,
 }
@@ -110,6 +128,10 @@ impl FluidParameters2D {
             collision_damping: p.collision_damping,
             time_step: p.time_step,
             substeps: p.substeps as i32,
+            max_speed: p.max_speed,
+            adaptive_substeps: p.adaptive_substeps,
+            cfl_number: p.cfl_number,
+            max_substeps: p.max_substeps as i32,
             base,
         }
     }
@@ -138,5 +160,9 @@ impl FluidParameters2D {
         into.collision_damping = v.check("collision_damping", self.collision_damping, d.collision_damping);
         into.time_step = v.check("time_step", self.time_step, d.time_step);
         into.substeps = v.check("substeps", self.substeps as f64, d.substeps as f64) as u32;
+        into.max_speed = v.check("max_speed", self.max_speed, d.max_speed);
+        into.adaptive_substeps = self.adaptive_substeps;
+        into.cfl_number = v.check("cfl_number", self.cfl_number, d.cfl_number);
+        into.max_substeps = v.check("max_substeps", self.max_substeps as f64, d.max_substeps as f64) as u32;
     }
 }

@@ -7,7 +7,7 @@ use godot::classes::RenderingServer;
 use godot::prelude::*;
 use sph_core::{CpuSolver, FluidParams, NeighbourSearch, Space2, SpawnData};
 
-use super::{Backend2D, RenderSettings};
+use super::{Backend2D, FrameStats, RenderSettings};
 use crate::gpu::layout::{GRADIENT_SAMPLES, INSTANCE_FLOATS_2D};
 
 /// The 2D fluid on the CPU.
@@ -18,6 +18,7 @@ pub struct CpuFluid2D {
     gradient: Vec<[f32; 4]>,
     multimesh: Option<Rid>,
     last_frame_ms: Option<f64>,
+    stats: FrameStats,
 }
 
 impl CpuFluid2D {
@@ -30,6 +31,7 @@ impl CpuFluid2D {
             gradient: vec![[1.0; 4]; GRADIENT_SAMPLES as usize],
             multimesh: None,
             last_frame_ms: None,
+            stats: FrameStats::default(),
         }
     }
 
@@ -83,10 +85,16 @@ impl Backend2D for CpuFluid2D {
         if substeps > 0 {
             let start = Instant::now();
             self.solver.set_neighbour_search(search);
+            let mut max_acceleration: f64 = 0.0;
             for _ in 0..substeps {
                 self.solver.step(&self.params, self.params.time_step);
+                max_acceleration = max_acceleration.max(self.solver.max_acceleration());
             }
             self.last_frame_ms = Some(start.elapsed().as_secs_f64() * 1000.0);
+            self.stats = FrameStats {
+                max_speed: self.solver.max_speed(),
+                max_acceleration,
+            };
         }
         if let Some(multimesh) = self.multimesh {
             self.write_instances(multimesh);
@@ -108,5 +116,11 @@ impl Backend2D for CpuFluid2D {
     }
     fn last_frame_ms(&self) -> Option<f64> {
         self.last_frame_ms
+    }
+    fn frame_stats(&self) -> FrameStats {
+        self.stats
+    }
+    fn rejected_count(&self) -> u64 {
+        self.solver.rejected_count()
     }
 }

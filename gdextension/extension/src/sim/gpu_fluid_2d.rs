@@ -3,14 +3,18 @@
 //! -> forces -> integrate, then write instances for drawing. State stays on the GPU; reading it
 //! back happens only when asked for.
 
+use godot::classes::rendering_device::Limit;
 use godot::classes::{Engine, RenderingDevice, RenderingServer};
 use godot::prelude::*;
 use sph_core::{FluidParams, NeighbourSearch, Space2};
 
-use super::{sim_params_2d, Backend2D, RenderSettings};
+use std::cell::Cell;
+use std::rc::Rc;
 
-use crate::gpu::device::{bindings, groups_for, ComputeList, ComputePipeline, LocalDevice, StorageBuffer, UniformSet};
-use crate::gpu::layout::{Binding, SimParams2D, GRADIENT_SAMPLES};
+use super::{sim_params_2d, Backend2D, FrameStats, RenderSettings};
+
+use crate::gpu::device::{bindings, groups_for, ComputeList, ComputePipeline, StorageBuffer, UniformSet};
+use crate::gpu::layout::{Binding, SimParams2D, GRADIENT_SAMPLES, WORKGROUP_SIZE};
 use crate::gpu::source::{ExpandedSource, ShaderError};
 
 /// The compiled passes of the 2D step.
@@ -70,6 +74,7 @@ struct Buffers {
     identity_ids: StorageBuffer,
     densities: StorageBuffer,
     gradient: StorageBuffer,
+    stats: StorageBuffer,
 }
 
 impl Buffers {
@@ -96,6 +101,7 @@ impl Buffers {
             identity_ids: StorageBuffer::with_data(rd, bytemuck::cast_slice(&ids))?,
             densities: StorageBuffer::zeroed(rd, vec2s)?,
             gradient: StorageBuffer::zeroed(rd, GRADIENT_SAMPLES as usize * 16)?,
+            stats: StorageBuffer::zeroed(rd, 16)?,
         })
     }
 
@@ -119,6 +125,7 @@ impl Buffers {
             (Binding::ViewIds, view_ids.rid()),
             (Binding::ViewDensities, self.densities.rid()),
             (Binding::Gradient, self.gradient.rid()),
+            (Binding::Stats, self.stats.rid()),
         ])
     }
 }
@@ -176,8 +183,8 @@ impl std::fmt::Display for GpuError {
     }
 }
 
-/// The 2D fluid on a RenderingDevice. Fields drop in order: uniform sets, pipelines, buffers,
-/// then the local device if it owns one.
+/// The 2D fluid on the main RenderingDevice (the one that draws). Fields drop in order: uniform
+/// sets, pipelines, buffers.
 pub struct GpuFluid2D {
     sets: PassSets,
     instance_set: Option<UniformSet>,
@@ -190,7 +197,9 @@ pub struct GpuFluid2D {
     /// The engine frame whose first run is being timed (the device holds few timestamps).
     timed_frame: Option<u64>,
     last_frame_ms: Option<f64>,
-    local: Option<LocalDevice>,
+    /// The latest frame statistics, filled by asynchronous readbacks a few frames late.
+    stats: Rc<Cell<FrameStats>>,
+    stats_callback: Callable,
 }
 
 /// Tells simulations apart in the device's timestamp list.
@@ -204,26 +213,17 @@ impl GpuFluid2D {
         positions: &[[f32; 2]],
         velocities: &[[f32; 2]],
     ) -> Result<Self, GpuError> {
-        Self::build(rd, None, params, positions, velocities)
-    }
-
-    /// Makes the simulation on a device of its own (tests, benchmarks); each frame is submitted
-    /// and waited for.
-    pub fn new_local(params: SimParams2D, positions: &[[f32; 2]], velocities: &[[f32; 2]]) -> Result<Self, GpuError> {
-        let local = LocalDevice::new().map_err(GpuError::Device)?;
-        Self::build(local.rd(), Some(local), params, positions, velocities)
-    }
-
-    fn build(
-        rd: Gd<RenderingDevice>,
-        local: Option<LocalDevice>,
-        params: SimParams2D,
-        positions: &[[f32; 2]],
-        velocities: &[[f32; 2]],
-    ) -> Result<Self, GpuError> {
+        let count = positions.len() as u64;
+        let max = Self::max_particles(&rd);
+        if count > max {
+            return Err(GpuError::Device(format!(
+                "{count} particles exceed this device's maximum of {max} (its compute dispatch limit)"
+            )));
+        }
         let pipelines = Pipelines::compile(&rd).map_err(GpuError::Shader)?;
         let buffers = Buffers::new(&rd, &params, positions, velocities).map_err(GpuError::Device)?;
         let sets = PassSets::new(&pipelines, &buffers).map_err(GpuError::Device)?;
+        let stats = Rc::new(Cell::new(FrameStats::default()));
         Ok(GpuFluid2D {
             sets,
             instance_set: None,
@@ -241,7 +241,8 @@ impl GpuFluid2D {
             },
             timed_frame: None,
             last_frame_ms: None,
-            local,
+            stats_callback: stats_callback(&stats),
+            stats,
         })
     }
 
@@ -285,13 +286,27 @@ impl GpuFluid2D {
         Ok(())
     }
 
-    /// Records `substeps` steps and, when an instance buffer is set, the instance pass; on a
-    /// local device, submits and waits.
+    /// The most particles a simulation on `rd` may have: the largest dispatch (the hash table,
+    /// a power of two of at least 2N cells) must fit the device's workgroup count limit.
+    pub fn max_particles(rd: &Gd<RenderingDevice>) -> u64 {
+        let threads = rd.limit_get(Limit::MAX_COMPUTE_WORKGROUP_COUNT_X) * WORKGROUP_SIZE as u64;
+        let table = if threads == 0 {
+            0
+        } else {
+            1u64 << (63 - threads.leading_zeros())
+        };
+        table / 2
+    }
+
+    /// Records `substeps` steps and, when an instance buffer is set, the instance pass; then asks
+    /// for the frame's statistics, which arrive a few frames later without stalling.
     pub fn run_frame(&mut self, substeps: u32, search: NeighbourSearch) {
         let n = self.params.particle_count;
         if n == 0 {
             return;
         }
+        // A new frame's maxima; the rejected count (first word) accumulates.
+        self.buffers.stats.write_at(4, &[0u8; 8]);
         let frame = Engine::singleton().get_process_frames();
         let timed = substeps > 0 && self.timed_frame != Some(frame);
         if timed {
@@ -311,10 +326,15 @@ impl GpuFluid2D {
             self.rd.capture_timestamp(&self.timestamp_names[1]);
         }
         self.last_search = search;
-        if self.local.is_some() {
-            self.rd.submit();
-            self.rd.sync();
+        if substeps > 0 {
+            self.rd
+                .buffer_get_data_async(self.buffers.stats.rid(), &self.stats_callback);
         }
+    }
+
+    /// Particle-substeps rejected since the start (a readback: on request only).
+    pub fn rejected_count(&self) -> u64 {
+        parse_stats(&self.buffers.stats.read()).0
     }
 
     fn record_step(&self, list: &mut ComputeList, search: NeighbourSearch) {
@@ -449,4 +469,31 @@ impl Backend2D for GpuFluid2D {
     fn last_frame_ms(&self) -> Option<f64> {
         GpuFluid2D::last_frame_ms(self)
     }
+    fn frame_stats(&self) -> FrameStats {
+        self.stats.get()
+    }
+    fn rejected_count(&self) -> u64 {
+        GpuFluid2D::rejected_count(self)
+    }
+}
+
+/// The stats buffer: (rejected count, that frame's statistics).
+fn parse_stats(bytes: &PackedByteArray) -> (u64, FrameStats) {
+    let words: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes.as_slice()[..16.min(bytes.len())]);
+    let word = |i: usize| words.get(i).copied().unwrap_or(0);
+    let stats = FrameStats {
+        max_speed: f32::from_bits(word(1)) as f64,
+        max_acceleration: f32::from_bits(word(2)) as f64,
+    };
+    (word(0) as u64, stats)
+}
+
+/// The callback of the asynchronous stats readback: keeps the latest statistics in `cell`.
+fn stats_callback(cell: &Rc<Cell<FrameStats>>) -> Callable {
+    let cell = Rc::clone(cell);
+    Callable::from_fn("sph_fluid_frame_stats", move |args: &[&Variant]| {
+        if let Some(bytes) = args.first().and_then(|v| v.try_to::<PackedByteArray>().ok()) {
+            cell.set(parse_stats(&bytes).1);
+        }
+    })
 }

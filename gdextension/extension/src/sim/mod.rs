@@ -39,10 +39,21 @@ pub fn sim_params_2d(p: &FluidParams<Space2>, render: RenderSettings, particle_c
         interaction_strength: p.interaction_strength as f32,
         particle_size: render.particle_size,
         speed_range: render.speed_range,
+        max_speed: p.max_speed as f32,
         particle_count,
         sort_count: particle_count.max(1).next_power_of_two(),
         table_mask: sph_core::table_size(particle_count as usize) - 1,
+        padding: 0,
     }
+}
+
+/// What a backend saw in a recent frame, for the adaptive substeps.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameStats {
+    /// Largest particle speed (units/s).
+    pub max_speed: f64,
+    /// Largest particle acceleration, gravity included (units/s^2).
+    pub max_acceleration: f64,
 }
 
 /// What the node needs from a 2D simulation, whichever device runs it.
@@ -67,4 +78,8 @@ pub trait Backend2D {
     fn densities(&self) -> Vec<[f32; 2]>;
     /// Time the last measured frame's steps took (ms), if known.
     fn last_frame_ms(&self) -> Option<f64>;
+    /// The latest known frame statistics (on the GPU a few frames old: no stall to get them).
+    fn frame_stats(&self) -> FrameStats;
+    /// Particle-substeps rejected because their new state was not finite, since the start.
+    fn rejected_count(&self) -> u64;
 }
