@@ -17,6 +17,10 @@ use crate::gpu::device::{bindings, groups_for, ComputeList, ComputePipeline, Sto
 use crate::gpu::layout::{Binding, SimParams2D, GRADIENT_SAMPLES, WORKGROUP_SIZE};
 use crate::gpu::source::{ExpandedSource, ShaderError};
 
+/// Environment variable naming a pass (e.g. `10_predict`) to make fail to compile: tests use it
+/// to prove the CPU fallback.
+pub const SHADER_FAULT_VARIABLE: &str = "SPH_FLUID_INJECT_SHADER_FAULT";
+
 /// The compiled passes of the 2D step.
 struct Pipelines {
     predict: ComputePipeline,
@@ -35,8 +39,15 @@ struct Pipelines {
 
 impl Pipelines {
     fn compile(rd: &Gd<RenderingDevice>) -> Result<Self, ShaderError> {
+        // Fault injection for tests of the fallback: a pass compiled with this variable set gets
+        // a line that does not compile, so the real error path runs.
+        let fault = std::env::var(SHADER_FAULT_VARIABLE).ok().filter(|v| !v.is_empty());
         let pass = |file: &str, hash: bool| -> Result<ComputePipeline, ShaderError> {
-            let defines = [("NEIGHBOUR_SEARCH_HASH", u32::from(hash).to_string())];
+            let mut defines = vec![("NEIGHBOUR_SEARCH_HASH", u32::from(hash).to_string())];
+            if fault.as_deref() == Some(file) {
+                // A malformed macro: a preprocessor error on the line of `#version`.
+                defines.push(("SPH_FLUID_INJECTED_FAULT(", String::new()));
+            }
             ComputePipeline::new(
                 rd,
                 &ExpandedSource::embedded(&format!("fluid2d/{file}.glsl"), &defines)?,
