@@ -165,6 +165,8 @@ func test_change_scene_with_a_simulation() -> void:
 	await wait_frames(2)
 	assert_false(is_instance_valid(sims[0]), "unloaded")
 	assert_null(tree.current_scene)
+	# A node whose class defaults hold objects makes Godot warn on every pack: none must.
+	assert_eq(pack_warnings, 0, "packing warned: " + log.joined())
 	print(
 		(
 			"  scene changes A -> B -> A: counts %s; %d engine warnings while packing: %s"

@@ -49,11 +49,13 @@ struct Running {
 #[class(tool, base = Node2D)]
 pub struct FluidSimulation2D {
     /// Physical parameters (a resource: save presets as .tres; `water`, `seed` and `viscous`
-    /// ship in addons/sph_fluid/presets/). Changes apply live.
+    /// ship in addons/sph_fluid/presets/). Changes apply live. Empty until the node enters the
+    /// tree, which then gives it the water preset.
     #[export]
     parameters: Option<Gd<FluidParameters2D>>,
 
-    /// Where particles start. Changing it while running restarts the simulation.
+    /// Where particles start. Changing it while running restarts the simulation. Empty until
+    /// the node enters the tree, which then gives it a default column of water.
     #[export_group(name = "Spawn")]
     #[export]
     spawner: Option<Gd<ParticleSpawner2D>>,
@@ -98,7 +100,8 @@ pub struct FluidSimulation2D {
     /// from its start.
     #[export(range = (0.001, 1000000.0, 0.1, exp, suffix = "px/s"))]
     speed_range: f64,
-    /// Colour by speed, from still (offset 0) to `speed_range` (offset 1).
+    /// Colour by speed, from still (offset 0) to `speed_range` (offset 1); blue to red when
+    /// empty (and given on entering the tree).
     #[export]
     gradient: Option<Gd<Gradient>>,
     /// Mesh of one particle, scaled by `particle_size`; empty draws a small circle.
@@ -117,8 +120,10 @@ pub struct FluidSimulation2D {
 impl INode2D for FluidSimulation2D {
     fn init(base: Base<Node2D>) -> Self {
         FluidSimulation2D {
-            parameters: Some(FluidParameters2D::new_gd()),
-            spawner: Some(ParticleSpawner2D::new_gd()),
+            // Filled in on entering the tree: an object as a class default makes Godot warn
+            // whenever a scene holding the node is packed.
+            parameters: None,
+            spawner: None,
             bounds: Rect2::new(Vector2::ZERO, Vector2::new(800.0, 500.0)),
             show_bounds: true,
             neighbour_search: NeighbourSearchMode::Hash,
@@ -129,7 +134,7 @@ impl INode2D for FluidSimulation2D {
             interaction_radius: 100.0,
             particle_size: 3.0,
             speed_range: 600.0,
-            gradient: Some(default_gradient()),
+            gradient: None,
             mesh: None,
             running: None,
             last_substeps: 0,
@@ -152,6 +157,14 @@ impl INode2D for FluidSimulation2D {
             return;
         }
         self.advance(delta, 1);
+    }
+
+    fn enter_tree(&mut self) {
+        // A node added without resources gets the water preset and a default spawner, in the
+        // editor too, so its inspector shows what it will simulate.
+        self.parameters.get_or_insert_with(FluidParameters2D::new_gd);
+        self.spawner.get_or_insert_with(ParticleSpawner2D::new_gd);
+        self.gradient.get_or_insert_with(default_gradient);
     }
 
     fn exit_tree(&mut self) {
