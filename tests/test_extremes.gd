@@ -19,32 +19,6 @@ func _make_counted(bounds: Rect2, region: Rect2, count: int) -> FluidSimulation2
 	return sim
 
 
-## The invariants every case must keep. Returns the numbers worth printing.
-func _check_state(sim: FluidSimulation2D, label: String) -> Dictionary:
-	var positions := sim.get_positions()
-	var velocities := sim.get_velocities()
-	var max_speed: float = sim.parameters.max_speed
-	var top := 0.0
-	for v in velocities:
-		top = maxf(top, v.length())
-	var energy := _mean_kinetic_energy(velocities)
-	assert_eq(sim.get_failure(), "", label + ": no failure")
-	assert_eq(
-		_count_non_finite(positions) + _count_non_finite(velocities), 0, label + ": no NaN/Inf"
-	)
-	assert_eq(_count_outside(positions, sim.bounds.abs(), 1e-3), 0, label + ": inside the bounds")
-	assert_lt(top, max_speed * (1.0 + 1e-5), label + ": no speed above max_speed (px/s)")
-	# (All at the speed limit would be 0.5 max_speed^2, to f32 rounding.)
-	var energy_cap := 0.5 * max_speed * max_speed * (1.0 + 1e-5)
-	assert_lt(energy, energy_cap, label + ": mean KE at most 0.5 max_speed^2")
-	return {
-		"n": positions.size(),
-		"top": top,
-		"ke": energy,
-		"rejected": sim.get_rejected_count(),
-	}
-
-
 func _summary(label: String, s: Dictionary) -> String:
 	return (
 		"  %s: N=%d, top speed %.1f px/s, mean KE %s, rejected %d"
@@ -88,7 +62,7 @@ func test_adaptive_frame_deltas() -> void:
 		counts.append(n)
 		# At least delta / time_step; more where the CFL bounds of the last frame ask for it.
 		assert_between(n, ceili(delta / 0.01), 256, "delta %s: substeps" % delta)
-		_check_state(sim, "adaptive delta %s" % delta)
+		check_sound_state(sim, "adaptive delta %s" % delta)
 	var early_warnings := _count_containing(log.messages, "max_substeps")
 	if counts.max() < 256:
 		assert_eq(early_warnings, 0, "no cap warning while under the cap")
@@ -101,7 +75,7 @@ func test_adaptive_frame_deltas() -> void:
 	assert_eq(sim.get_last_substeps(), 256)
 	OS.remove_logger(log)
 	assert_eq(_count_containing(log.messages, "max_substeps"), 1, "one cap warning")
-	var s := _check_state(sim, "adaptive delta 1 s capped")
+	var s := check_sound_state(sim, "adaptive delta 1 s capped")
 	print(
 		(
 			"  adaptive substeps for 0, 1e-6, 1/30, 0.25 s: %s (cap warnings so far %d); 1 s: %d"
@@ -127,7 +101,7 @@ func test_negative_and_non_finite_deltas_are_rejected() -> void:
 	OS.remove_logger(log)
 	assert_eq(sim.get_positions(), before, "no step taken")
 	assert_gt(_count_containing(log.messages, "simulate"), 0, "a warning names simulate")
-	_check_state(sim, "after bad deltas")
+	check_sound_state(sim, "after bad deltas")
 	sim.free()
 
 
@@ -150,7 +124,7 @@ func test_fixed_mode_ignores_the_delta() -> void:
 		a.parameters.substeps = substeps
 		a.simulate(1.0)
 		assert_eq(a.get_last_substeps(), substeps, "substeps %d" % substeps)
-		_check_state(a, "fixed, substeps %d" % substeps)
+		check_sound_state(a, "fixed, substeps %d" % substeps)
 	a.free()
 	b.free()
 
@@ -179,7 +153,7 @@ func test_force_parameters_at_their_extremes() -> void:
 		sim.parameters.set(c[0], c[1])
 		sim.step(5)
 		var label := "%s = %s" % [c[0], c[1]]
-		print(_summary(label, _check_state(sim, label)))
+		print(_summary(label, check_sound_state(sim, label)))
 		sim.free()
 	OS.remove_logger(log)
 	assert_eq(_count_containing(log.messages, "FluidParameters2D."), 0, "in range: no warning")
@@ -193,7 +167,7 @@ func test_smoothing_radius_at_its_extremes() -> void:
 		sim.parameters.smoothing_radius = h
 		sim.step(5)
 		var label := "smoothing_radius %s" % h
-		print(_summary(label, _check_state(sim, label)))
+		print(_summary(label, check_sound_state(sim, label)))
 		sim.free()
 
 
@@ -221,9 +195,9 @@ func test_coincident_particles() -> void:
 		assert_gt(at_point, 100, "many start exactly at the one point")
 		assert_lt(spawn_spread, 2.0 * ULP_1024, "all within 1 ulp per axis")
 		sim.step(1)
-		_check_state(sim, "coincident, search %d, 1 frame" % search)
+		check_sound_state(sim, "coincident, search %d, 1 frame" % search)
 		sim.step(9)
-		var s := _check_state(sim, "coincident, search %d, 10 frames" % search)
+		var s := check_sound_state(sim, "coincident, search %d, 10 frames" % search)
 		var spread := 0.0
 		for p in sim.get_positions():
 			spread = maxf(spread, p.distance_to(point))
@@ -245,7 +219,7 @@ func test_coincident_particles() -> void:
 		stacked += 1 if p == point else 0
 	assert_eq(stacked, 500, "a zero-size region: all 500 exactly at its point")
 	empty.step(10)
-	var s := _check_state(empty, "zero-size region, 10 frames")
+	var s := check_sound_state(empty, "zero-size region, 10 frames")
 	print(_summary("zero-size region (%d stacked at the start)" % stacked, s))
 	empty.free()
 
@@ -260,9 +234,9 @@ func test_spawned_outside_the_bounds() -> void:
 	var outside := _count_outside(sim.get_positions(), bounds, 1e-3)
 	assert_gt(outside, 100, "the spawn is (mostly) outside")
 	sim.step(1)
-	var s := _check_state(sim, "spawned outside, 1 frame")
+	var s := check_sound_state(sim, "spawned outside, 1 frame")
 	sim.step(5)
-	_check_state(sim, "spawned outside, 6 frames")
+	check_sound_state(sim, "spawned outside, 6 frames")
 	print(_summary("spawned outside (%d of them)" % outside, s))
 	sim.free()
 
@@ -272,7 +246,7 @@ func test_bounds_smaller_than_a_cell() -> void:
 	var bounds := Rect2(50, 50, 5, 5)
 	var sim := _make_counted(bounds, Rect2(50, 50, 5, 5), 100)
 	sim.step(5)
-	var s := _check_state(sim, "5 x 5 px bounds")
+	var s := check_sound_state(sim, "5 x 5 px bounds")
 	assert_eq(s["n"], 100)
 	print(_summary("5 x 5 px bounds, h 16", s))
 	sim.free()
@@ -297,7 +271,7 @@ func test_zero_one_two_particles() -> void:
 				sim.simulate(delta)
 			sim.step(10)
 			var label := "N=%d in %s, adaptive %s" % [c[0], c[1], adaptive]
-			var s := _check_state(sim, label)
+			var s := check_sound_state(sim, label)
 			assert_eq(s["n"], c[0], label + ": count")
 			assert_eq(sim.get_particle_count(), c[0])
 			sim.free()
@@ -326,7 +300,7 @@ func test_largest_particle_count_and_one_more() -> void:
 	var frame_s := (Time.get_ticks_msec() - started) / 1000.0
 	assert_eq(sim.get_particle_count(), max_n, "all of them run")
 	assert_eq(positions.size(), max_n)
-	var s := _check_state(sim, "N = get_max_particles()")
+	var s := check_sound_state(sim, "N = get_max_particles()")
 	print(
 		(
 			_summary("largest N", s)

@@ -13,15 +13,8 @@ func _buffer_memory() -> int:
 
 
 func _check_state(sim: FluidSimulation2D, label: String) -> void:
-	var positions := sim.get_positions()
-	assert_eq(sim.get_failure(), "", label + ": no failure")
-	assert_gt(positions.size(), 0, label + ": running")
-	assert_eq(
-		_count_non_finite(positions) + _count_non_finite(sim.get_velocities()),
-		0,
-		label + ": no NaN/Inf"
-	)
-	assert_eq(_count_outside(positions, sim.bounds, 1e-3), 0, label + ": inside the bounds")
+	assert_gt(sim.get_particle_count(), 0, label + ": running")
+	check_sound_state(sim, label)
 
 
 ## Unpaused simulations freed mid-run: queue_free() while physics frames step it, free() right

@@ -192,3 +192,31 @@ func check_dam_break(backend: String) -> void:
 	)
 	print("  KE per 10 frames: ", energies)
 	sim.free()
+
+
+## The invariants any run must keep, however extreme its settings: no failure, no NaN/Inf, every
+## particle inside the bounds, no speed above max_speed, mean kinetic energy at most
+## 0.5 max_speed^2. Returns the numbers worth printing.
+func check_sound_state(sim: FluidSimulation2D, label: String) -> Dictionary:
+	var positions := sim.get_positions()
+	var velocities := sim.get_velocities()
+	var max_speed: float = sim.parameters.max_speed
+	var top := 0.0
+	for v in velocities:
+		top = maxf(top, v.length())
+	var energy := _mean_kinetic_energy(velocities)
+	assert_eq(sim.get_failure(), "", label + ": no failure")
+	assert_eq(
+		_count_non_finite(positions) + _count_non_finite(velocities), 0, label + ": no NaN/Inf"
+	)
+	assert_eq(_count_outside(positions, sim.bounds.abs(), 1e-3), 0, label + ": inside the bounds")
+	assert_lt(top, max_speed * (1.0 + 1e-5), label + ": no speed above max_speed (px/s)")
+	# (All at the speed limit would be 0.5 max_speed^2, to f32 rounding.)
+	var energy_cap := 0.5 * max_speed * max_speed * (1.0 + 1e-5)
+	assert_lt(energy, energy_cap, label + ": mean KE at most 0.5 max_speed^2")
+	return {
+		"n": positions.size(),
+		"top": top,
+		"ke": energy,
+		"rejected": sim.get_rejected_count(),
+	}
