@@ -6,6 +6,18 @@
 
 #include "generated/layout.glsl"
 
+// Variants the library compiles (see Features in gpu_fluid_2d.rs); a feature that is off is
+// compiled out. The defaults are what glslangValidator sees without -D.
+#ifndef NEIGHBOUR_SEARCH_HASH
+#define NEIGHBOUR_SEARCH_HASH 1
+#endif
+#ifndef NEAR_PRESSURE
+#define NEAR_PRESSURE 1
+#endif
+#ifndef VISCOSITY
+#define VISCOSITY 1
+#endif
+
 layout(local_size_x = WORKGROUP_SIZE) in;
 
 layout(set = 0, binding = BINDING_PARAMS, std430) readonly buffer ParamsBuffer { SimParams2D params; };

@@ -123,3 +123,32 @@ func test_dam_break_statistics_agree_after_k_substeps() -> void:
 		)
 	for sim in twins:
 		sim.free()
+
+
+## The GPU compiles near pressure and viscosity out of its hot loop when their multipliers are 0
+## (the CPU computes every term always). Each variant must still match the reference: 5
+## substeps from the spawn (the first substep has uniform velocities, so viscosity acts from the
+## second on), velocities within 1e-3 of the largest speed (five substeps of the one-substep
+## bound, with room for their growth). And switching a feature off must change the flow by far
+## more than that tolerance, or a variant that ignored its switch would pass unseen.
+func test_compiled_out_features_match_the_reference() -> void:
+	var cpu_velocities := {}
+	for variant in [[3e7, 500.0], [0.0, 500.0], [3e7, 0.0], [0.0, 0.0]]:
+		var twins := _make_twins()
+		for sim in twins:
+			sim.parameters.near_pressure_multiplier = variant[0]
+			sim.parameters.viscosity_strength = variant[1]
+			sim.step(5)
+		var reference := twins[1].get_velocities()
+		var vmax := _max_length(reference)
+		var dv := _max_distance(twins[0].get_velocities(), reference)
+		assert_lt(dv, 1e-3 * vmax, "near %s, viscosity %s: velocity (px/s)" % variant)
+		cpu_velocities[str(variant)] = reference
+		for sim in twins:
+			sim.free()
+	var all_on: PackedVector2Array = cpu_velocities[str([3e7, 500.0])]
+	for off in [[0.0, 500.0], [3e7, 0.0]]:
+		var changed := _max_distance(cpu_velocities[str(off)], all_on)
+		var tolerance := 1e-3 * _max_length(all_on)
+		assert_gt(changed, 10.0 * tolerance, "switching %s off changes the flow" % [off])
+		print("  switching %s off changes velocities by %.1f px/s" % [off, changed])

@@ -27,9 +27,11 @@ validate_shaders() {
     for f in shaders/*.glsl shaders/*/*.glsl; do
         # Files without main() are includes, validated through the passes that include them.
         grep -q 'void main()' "$f" || continue
-        for variant in 0 1; do
+        # Every variant the library compiles (Features in gpu_fluid_2d.rs).
+        for variant in 000 001 010 011 100 101 110 111; do
             tools/run_in_env.sh glslangValidator -V --target-env vulkan1.1 -S comp \
-                -DNEIGHBOUR_SEARCH_HASH=$variant -o /dev/null "$f" || { echo "in $f"; status=1; }
+                -DNEIGHBOUR_SEARCH_HASH="${variant:0:1}" -DNEAR_PRESSURE="${variant:1:1}" \
+                -DVISCOSITY="${variant:2:1}" -o /dev/null "$f" || { echo "in $f ($variant)"; status=1; }
         done
     done
     return $status

@@ -19,7 +19,9 @@ void main() {
         if (d2 < h * h) {
             float d = sqrt(d2);
             density += spiky2(d, h);
+#if NEAR_PRESSURE
             near_density += spiky3(d, h);
+#endif
         }
     END_FOR_EACH_NEIGHBOUR
     view_densities[s] = vec2(density, near_density) * params.particle_mass;

@@ -38,9 +38,15 @@ void main() {
         vec2 dir = d2 < coincident2 ? coincident_direction(id, view_ids[j]) : offset / d;
         vec2 other = view_densities[j];
         float shared_pressure = (own_pressure + pressure(other.x)) * 0.5;
+        float push = spiky2_derivative(d, h) * shared_pressure;
+#if NEAR_PRESSURE
         float shared_near_pressure = (own_near_pressure + near_pressure(other.y)) * 0.5;
-        force += dir * (spiky2_derivative(d, h) * shared_pressure + spiky3_derivative(d, h) * shared_near_pressure);
+        push += spiky3_derivative(d, h) * shared_near_pressure;
+#endif
+        force += dir * push;
+#if VISCOSITY
         viscosity += (view_velocities[j] - v) * poly6(d, h);
+#endif
     END_FOR_EACH_NEIGHBOUR
     float dt = params.time_step;
     vec2 dv = params.acceleration_scale * force / max(own.x, MIN_DENSITY) + params.viscosity_strength * viscosity;

@@ -26,7 +26,7 @@ pub fn table_size(n: usize) -> u32 {
 }
 
 /// How neighbours are found.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum NeighbourSearch {
     /// The spatial hash (the GPU's method), O(n) per step.
     #[default]

@@ -417,7 +417,9 @@ impl FluidSimulation2D {
         backend.set_gradient(&gradient);
         backend.set_params(&params, render);
         // Draw the spawn state before the first step.
-        backend.run_frame(0, self.neighbour_search.into());
+        if let Err(e) = backend.run_frame(0, self.neighbour_search.into()) {
+            return self.fail(e);
+        }
         self.running = Some(Running {
             backend,
             multimesh,
@@ -495,6 +497,7 @@ impl FluidSimulation2D {
             running.gradient = gradient;
         }
         let mut capped = false;
+        let mut error = None;
         for _ in 0..frames {
             let seen = running.backend.frame_stats();
             let plan = plan_substeps(&params, frame_time, seen.max_speed, seen.max_acceleration);
@@ -506,8 +509,15 @@ impl FluidSimulation2D {
                 },
                 render,
             );
-            running.backend.run_frame(plan.count, search);
+            if let Err(e) = running.backend.run_frame(plan.count, search) {
+                error = Some(e);
+                break;
+            }
             self.last_substeps = plan.count;
+        }
+        if let Some(e) = error {
+            self.stop();
+            return self.fail(e);
         }
         if capped {
             let name = self.base().get_name();

@@ -81,7 +81,7 @@ impl Backend2D for CpuFluid2D {
         self.multimesh = Some(multimesh);
         Ok(())
     }
-    fn run_frame(&mut self, substeps: u32, search: NeighbourSearch) {
+    fn run_frame(&mut self, substeps: u32, search: NeighbourSearch) -> Result<(), String> {
         if substeps > 0 {
             let start = Instant::now();
             self.solver.set_neighbour_search(search);
@@ -99,6 +99,7 @@ impl Backend2D for CpuFluid2D {
         if let Some(multimesh) = self.multimesh {
             self.write_instances(multimesh);
         }
+        Ok(())
     }
     fn positions(&self) -> Vec<[f32; 2]> {
         to_f32(self.solver.positions())

@@ -9,6 +9,7 @@ use godot::prelude::*;
 use sph_core::{FluidParams, NeighbourSearch, Space2};
 
 use std::cell::Cell;
+use std::collections::HashMap;
 use std::rc::Rc;
 
 use super::{sim_params_2d, Backend2D, FrameStats, RenderSettings};
@@ -29,43 +30,94 @@ struct Pipelines {
     clear_cells: ComputePipeline,
     cell_offsets: ComputePipeline,
     reorder: ComputePipeline,
-    density_hash: ComputePipeline,
-    forces_hash: ComputePipeline,
-    density_brute: ComputePipeline,
-    forces_brute: ComputePipeline,
     integrate: ComputePipeline,
     write_instances: ComputePipeline,
 }
 
 impl Pipelines {
     fn compile(rd: &Gd<RenderingDevice>) -> Result<Self, ShaderError> {
-        // Fault injection for tests of the fallback: a pass compiled with this variable set gets
-        // a line that does not compile, so the real error path runs.
-        let fault = std::env::var(SHADER_FAULT_VARIABLE).ok().filter(|v| !v.is_empty());
-        let pass = |file: &str, hash: bool| -> Result<ComputePipeline, ShaderError> {
-            let mut defines = vec![("NEIGHBOUR_SEARCH_HASH", u32::from(hash).to_string())];
-            if fault.as_deref() == Some(file) {
-                // A malformed macro: a preprocessor error on the line of `#version`.
-                defines.push(("SPH_FLUID_INJECTED_FAULT(", String::new()));
-            }
-            ComputePipeline::new(
-                rd,
-                &ExpandedSource::embedded(&format!("fluid2d/{file}.glsl"), &defines)?,
-            )
-        };
+        let pass = |file: &str| compile_pass(rd, file, Vec::new());
         Ok(Pipelines {
-            predict: pass("10_predict", true)?,
-            hash: pass("20_hash", true)?,
-            sort: pass("30_sort", true)?,
-            clear_cells: pass("40_clear_cells", true)?,
-            cell_offsets: pass("50_cell_offsets", true)?,
-            reorder: pass("60_reorder", true)?,
-            density_hash: pass("70_density", true)?,
-            forces_hash: pass("80_forces", true)?,
-            density_brute: pass("70_density", false)?,
-            forces_brute: pass("80_forces", false)?,
-            integrate: pass("90_integrate", true)?,
-            write_instances: pass("95_write_instances", true)?,
+            predict: pass("10_predict")?,
+            hash: pass("20_hash")?,
+            sort: pass("30_sort")?,
+            clear_cells: pass("40_clear_cells")?,
+            cell_offsets: pass("50_cell_offsets")?,
+            reorder: pass("60_reorder")?,
+            integrate: pass("90_integrate")?,
+            write_instances: pass("95_write_instances")?,
+        })
+    }
+}
+
+/// Compiles `shaders/fluid2d/<file>.glsl` with `defines`.
+fn compile_pass(
+    rd: &Gd<RenderingDevice>,
+    file: &str,
+    mut defines: Vec<(&'static str, String)>,
+) -> Result<ComputePipeline, ShaderError> {
+    // Fault injection for tests of the fallback: the pass named by this variable gets a
+    // malformed macro, a preprocessor error on its `#version` line, so the real error path runs.
+    if std::env::var(SHADER_FAULT_VARIABLE).is_ok_and(|v| v == file) {
+        defines.push(("SPH_FLUID_INJECTED_FAULT(", String::new()));
+    }
+    ComputePipeline::new(
+        rd,
+        &ExpandedSource::embedded(&format!("fluid2d/{file}.glsl"), &defines)?,
+    )
+}
+
+/// Which variant of the neighbour passes (density, forces) a frame runs. A feature that is off is
+/// compiled out of the hot loop, so it costs nothing; each variant is compiled on first use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Features {
+    /// Spatial hash or brute force.
+    pub search: NeighbourSearch,
+    /// Near density and near pressure (off when the near-pressure multiplier is 0).
+    pub near_pressure: bool,
+    /// Viscosity (off when its strength is 0).
+    pub viscosity: bool,
+}
+
+impl Features {
+    /// The variant `params` need.
+    pub fn of(params: &SimParams2D, search: NeighbourSearch) -> Self {
+        Features {
+            search,
+            near_pressure: params.near_pressure_multiplier != 0.0,
+            viscosity: params.viscosity_strength != 0.0,
+        }
+    }
+
+    fn defines(self) -> Vec<(&'static str, String)> {
+        let flag = |on: bool| u32::from(on).to_string();
+        vec![
+            ("NEIGHBOUR_SEARCH_HASH", flag(self.search == NeighbourSearch::Hash)),
+            ("NEAR_PRESSURE", flag(self.near_pressure)),
+            ("VISCOSITY", flag(self.viscosity)),
+        ]
+    }
+}
+
+/// The density and force passes of one variant. The sets come first so that they drop before
+/// the pipelines they were made for.
+struct NeighbourPasses {
+    density_set: UniformSet,
+    forces_set: UniformSet,
+    density: ComputePipeline,
+    forces: ComputePipeline,
+}
+
+impl NeighbourPasses {
+    fn new(rd: &Gd<RenderingDevice>, features: Features, buffers: &Buffers) -> Result<Self, GpuError> {
+        let density = compile_pass(rd, "70_density", features.defines()).map_err(GpuError::Shader)?;
+        let forces = compile_pass(rd, "80_forces", features.defines()).map_err(GpuError::Shader)?;
+        let bindings = buffers.bindings(features.search);
+        Ok(NeighbourPasses {
+            density_set: density.uniform_set(&bindings).map_err(GpuError::Device)?,
+            forces_set: forces.uniform_set(&bindings).map_err(GpuError::Device)?,
+            density,
+            forces,
         })
     }
 }
@@ -149,17 +201,12 @@ struct PassSets {
     clear_cells: UniformSet,
     cell_offsets: UniformSet,
     reorder: UniformSet,
-    density_hash: UniformSet,
-    forces_hash: UniformSet,
-    density_brute: UniformSet,
-    forces_brute: UniformSet,
     integrate: UniformSet,
 }
 
 impl PassSets {
     fn new(p: &Pipelines, b: &Buffers) -> Result<Self, String> {
         let hash = b.bindings(NeighbourSearch::Hash);
-        let brute = b.bindings(NeighbourSearch::BruteForce);
         Ok(PassSets {
             predict: p.predict.uniform_set(&hash)?,
             hash: p.hash.uniform_set(&hash)?,
@@ -167,10 +214,6 @@ impl PassSets {
             clear_cells: p.clear_cells.uniform_set(&hash)?,
             cell_offsets: p.cell_offsets.uniform_set(&hash)?,
             reorder: p.reorder.uniform_set(&hash)?,
-            density_hash: p.density_hash.uniform_set(&hash)?,
-            forces_hash: p.forces_hash.uniform_set(&hash)?,
-            density_brute: p.density_brute.uniform_set(&brute)?,
-            forces_brute: p.forces_brute.uniform_set(&brute)?,
             integrate: p.integrate.uniform_set(&hash)?,
         })
     }
@@ -198,6 +241,7 @@ impl std::fmt::Display for GpuError {
 /// sets, pipelines, buffers.
 pub struct GpuFluid2D {
     sets: PassSets,
+    neighbour_passes: HashMap<Features, NeighbourPasses>,
     instance_set: Option<UniformSet>,
     pipelines: Pipelines,
     buffers: Buffers,
@@ -235,8 +279,9 @@ impl GpuFluid2D {
         let buffers = Buffers::new(&rd, &params, positions, velocities).map_err(GpuError::Device)?;
         let sets = PassSets::new(&pipelines, &buffers).map_err(GpuError::Device)?;
         let stats = Rc::new(Cell::new(FrameStats::default()));
-        Ok(GpuFluid2D {
+        let mut fluid = GpuFluid2D {
             sets,
+            neighbour_passes: HashMap::new(),
             instance_set: None,
             pipelines,
             buffers,
@@ -254,7 +299,10 @@ impl GpuFluid2D {
             last_frame_ms: None,
             stats_callback: stats_callback(&stats),
             stats,
-        })
+        };
+        // The variant of the starting parameters now, so that a broken shader shows at once.
+        fluid.prepare(Features::of(&params, NeighbourSearch::Hash))?;
+        Ok(fluid)
     }
 
     /// Number of particles.
@@ -309,13 +357,24 @@ impl GpuFluid2D {
         table / 2
     }
 
+    /// Compiles the neighbour passes of `features` unless done before.
+    fn prepare(&mut self, features: Features) -> Result<(), GpuError> {
+        if !self.neighbour_passes.contains_key(&features) {
+            let passes = NeighbourPasses::new(&self.rd, features, &self.buffers)?;
+            self.neighbour_passes.insert(features, passes);
+        }
+        Ok(())
+    }
+
     /// Records `substeps` steps and, when an instance buffer is set, the instance pass; then asks
     /// for the frame's statistics, which arrive a few frames later without stalling.
-    pub fn run_frame(&mut self, substeps: u32, search: NeighbourSearch) {
+    pub fn run_frame(&mut self, substeps: u32, search: NeighbourSearch) -> Result<(), GpuError> {
         let n = self.params.particle_count;
         if n == 0 {
-            return;
+            return Ok(());
         }
+        let features = Features::of(&self.params, search);
+        self.prepare(features)?;
         // A new frame's maxima; the rejected count (first word) accumulates.
         self.buffers.stats.write_at(4, &[0u8; 8]);
         let frame = Engine::singleton().get_process_frames();
@@ -327,7 +386,7 @@ impl GpuFluid2D {
         }
         let mut list = ComputeList::begin(&self.rd);
         for _ in 0..substeps {
-            self.record_step(&mut list, search);
+            self.record_step(&mut list, &self.neighbour_passes[&features], search);
         }
         if let Some(set) = &self.instance_set {
             list.dispatch(&self.pipelines.write_instances, set, groups_for(n), None);
@@ -341,6 +400,7 @@ impl GpuFluid2D {
             self.rd
                 .buffer_get_data_async(self.buffers.stats.rid(), &self.stats_callback);
         }
+        Ok(())
     }
 
     /// Particle-substeps rejected since the start (a readback: on request only).
@@ -348,7 +408,7 @@ impl GpuFluid2D {
         parse_stats(&self.buffers.stats.read()).0
     }
 
-    fn record_step(&self, list: &mut ComputeList, search: NeighbourSearch) {
+    fn record_step(&self, list: &mut ComputeList, neighbours: &NeighbourPasses, search: NeighbourSearch) {
         let (p, s) = (&self.pipelines, &self.sets);
         let n = groups_for(self.params.particle_count);
         list.dispatch(&p.predict, &s.predict, n, None);
@@ -379,14 +439,12 @@ impl GpuFluid2D {
                 );
                 list.dispatch(&p.cell_offsets, &s.cell_offsets, n, None);
                 list.dispatch(&p.reorder, &s.reorder, n, None);
-                list.dispatch(&p.density_hash, &s.density_hash, n, None);
-                list.dispatch(&p.forces_hash, &s.forces_hash, n, None);
             }
-            NeighbourSearch::BruteForce => {
-                list.dispatch(&p.density_brute, &s.density_brute, n, None);
-                list.dispatch(&p.forces_brute, &s.forces_brute, n, None);
-            }
+            // Brute force reads the id-ordered state directly: nothing to sort.
+            NeighbourSearch::BruteForce => {}
         }
+        list.dispatch(&neighbours.density, &neighbours.density_set, n, None);
+        list.dispatch(&neighbours.forces, &neighbours.forces_set, n, None);
         list.dispatch(&p.integrate, &s.integrate, n, None);
     }
 
@@ -465,8 +523,8 @@ impl Backend2D for GpuFluid2D {
         }
         self.set_instance_buffer(buffer).map_err(|e| e.to_string())
     }
-    fn run_frame(&mut self, substeps: u32, search: NeighbourSearch) {
-        GpuFluid2D::run_frame(self, substeps, search);
+    fn run_frame(&mut self, substeps: u32, search: NeighbourSearch) -> Result<(), String> {
+        GpuFluid2D::run_frame(self, substeps, search).map_err(|e| e.to_string())
     }
     fn positions(&self) -> Vec<[f32; 2]> {
         GpuFluid2D::positions(self)

@@ -68,8 +68,8 @@ pub trait Backend2D {
     fn set_gradient(&mut self, colours: &[[f32; 4]]);
     /// Draws into this MultiMesh (2D transforms with colours, one instance per particle).
     fn attach_multimesh(&mut self, multimesh: Rid) -> Result<(), String>;
-    /// Advances `substeps` substeps and updates the MultiMesh.
-    fn run_frame(&mut self, substeps: u32, search: NeighbourSearch);
+    /// Advances `substeps` substeps and updates the MultiMesh; an error stops the simulation.
+    fn run_frame(&mut self, substeps: u32, search: NeighbourSearch) -> Result<(), String>;
     /// Positions by particle id.
     fn positions(&self) -> Vec<[f32; 2]>;
     /// Velocities by particle id.
