@@ -64,7 +64,7 @@ func _run() -> void:
 			"Soak, %s: the dam break (%d particles, 420 x 320 px, water preset) for %d substeps"
 			+ " (%.0f s simulated) on the %s backend, %s, in %.0f s wall time. Checked every %d"
 			+ " frames: %d non-finite positions, %d outside the bounds, %d rejected steps, largest"
-			+ " speed seen %.0f px/s.\n"
+			+ " speed at a check %.0f px/s.\n"
 		)
 		% [
 			Time.get_date_string_from_system(),
