@@ -31,6 +31,34 @@ func test_a_shader_that_fails_to_compile_falls_back_to_the_cpu() -> void:
 	sim.free()
 
 
+## A GPU error while running (here: a variant compiled on first use fails) stops the node,
+## reports why once, frees its GPU resources, and the game runs on; reset() starts it again.
+func test_a_gpu_error_while_running_stops_the_node_and_reports_once() -> void:
+	var errors := WarningLog.new(Logger.ERROR_TYPE_ERROR)
+	OS.add_logger(errors)
+	var sim := _make_sim(Rect2(0, 0, 300, 200), [Rect2(10, 40, 100, 150)])
+	sim.step(2)
+	assert_eq(sim.get_backend(), "gpu")
+	OS.set_environment(FAULT_VARIABLE, "80_forces")
+	sim.parameters.viscosity_strength = 0.0  # needs the variant without viscosity
+	sim.step(3)
+	OS.unset_environment(FAULT_VARIABLE)
+	OS.remove_logger(errors)
+	var failure := sim.get_failure()
+	assert_true(
+		failure.contains("fluid2d/80_forces.glsl"), "the reason names the shader: " + failure
+	)
+	assert_eq(sim.get_particle_count(), 0, "stopped, its GPU resources freed")
+	assert_eq(errors.joined().count("stopped"), 1, "reported once: " + errors.joined())
+	await wait_frames(2)
+	assert_true(is_instance_valid(sim), "the game runs on")
+	sim.reset()
+	sim.step(1)
+	assert_eq(sim.get_failure(), "", "reset() starts it again")
+	assert_gt(sim.get_particle_count(), 0)
+	sim.free()
+
+
 func test_without_the_fault_the_gpu_runs_again() -> void:
 	var sim := _make_sim(Rect2(0, 0, 300, 200), [Rect2(10, 40, 100, 150)])
 	sim.step(1)

@@ -12,12 +12,18 @@ const FRAME_S := 1.0 / 60.0  # simulated time of one frame: 20 substeps of 1/120
 const INSTANCE_FLOATS := 12
 
 
-## Logs the engine's warnings while attached with OS.add_logger().
+## Logs the engine's messages of one kind (warnings by default) while attached with
+## OS.add_logger().
 class WarningLog:
 	extends Logger
 
 	var messages: PackedStringArray = []
+	var _kind: int
 	var _mutex := Mutex.new()
+
+	## Logs messages of `kind` (a Logger.ErrorType): warnings unless told otherwise.
+	func _init(kind := ERROR_TYPE_WARNING) -> void:
+		_kind = kind
 
 	func _log_error(
 		_function: String,
@@ -29,7 +35,7 @@ class WarningLog:
 		error_type: int,
 		_script_backtraces: Array[ScriptBacktrace]
 	) -> void:
-		if error_type == ERROR_TYPE_WARNING:
+		if error_type == _kind:
 			_mutex.lock()
 			messages.append(rationale if rationale != "" else code)
 			_mutex.unlock()
