@@ -1,0 +1,582 @@
+# The benchmark and validation suite behind `make bench` (benchmarks, not tests): speed against
+# N (hash vs brute force, GPU vs CPU), feature costs, a dam break against Martin & Moyce (1952),
+# a hydrostatic tank, GPU vs f64 CPU divergence, and the cost/error trade table. Everything is
+# measured in this one run and written as raw numbers to <out>/benchmarks.json; bench/report.py
+# turns that into docs/benchmarks.md and the plots. Arguments after `--`:
+#   --out=res://docs  --smoke (tiny N, few steps: same code paths, for CI)
+#   --speed-budget=200 (s of wall clock for the N sweep)  --max-step-ms=2000
+extends SceneTree
+
+const PX_SPACING := 6.4
+# SI water in centimetres: the node clamps smoothing_radius to >= 1 and target_density to <= 10,
+# so lengths are given in cm (1 px = 1 cm, the px water preset is exactly this water) and
+# reported in metres. Values at spacing S0, scaled by (s / S0)^2.
+const CM := 100.0
+const S0 := 6.4
+const K0 := 1.5e9
+const KN0 := 3e7
+const MU0 := 500.0
+const G := 981.0
+const A := 100.0
+const TANK := 8.0
+const TANK_H := 2.5
+const HYDRO_W := 200.0
+const HYDRO_D := 100.0
+const HYDRO_H := 150.0
+
+var _args := {
+	"out": "res://docs",
+	"smoke": "false",
+	"speed-budget": "200",
+	"max-step-ms": "2000",
+}
+var _smoke := false
+var _case := 0
+var _cases := 0
+var _started := 0
+
+
+func _initialize() -> void:
+	for arg in OS.get_cmdline_user_args():
+		var parts: PackedStringArray = arg.trim_prefix("--").split("=", true, 1)
+		if _args.has(parts[0]):
+			_args[parts[0]] = parts[1] if parts.size() == 2 else "true"
+	_smoke = _args["smoke"] == "true"
+	_run.call_deferred()
+
+
+func _run() -> void:
+	_started = Time.get_ticks_msec()
+	var rd := RenderingServer.get_rendering_device()
+	var result := {
+		"device":
+		{
+			"gpu": rd.get_device_name() if rd else "none",
+			"cpu": OS.get_processor_name(),
+			"threads": OS.get_processor_count(),
+			"godot": Engine.get_version_info().string,
+		},
+		"date": Time.get_datetime_string_from_system(true) + "Z",
+		"smoke": _smoke,
+	}
+	var sizes: Array[int] = []
+	var n := 1024
+	var top := 4096 if _smoke else 4194304
+	while n <= top:
+		sizes.append(n)
+		n *= 2
+	var trade := _trade_settings()
+	_cases = sizes.size() * 4 + 10 + trade.size() * 2 + 1
+	result["speed"] = await _speed(sizes)
+	result["features"] = await _features()
+	result["trade"] = []
+	for setting in trade:
+		var dam := await _dam_break(setting)
+		var hydro := await _hydrostatic(setting)
+		result["trade"].append({"setting": setting, "dam_break": dam, "hydrostatic": hydro})
+	result["divergence"] = await _divergence()
+	result["experiment"] = _martin_moyce()
+	result["wall_s"] = (Time.get_ticks_msec() - _started) / 1000.0
+	var dir := ProjectSettings.globalize_path(_args["out"])
+	DirAccess.make_dir_recursive_absolute(dir)
+	var file := FileAccess.open(dir.path_join("benchmarks.json"), FileAccess.WRITE)
+	file.store_string(JSON.stringify(result, "  "))
+	file.close()
+	print("wrote ", dir.path_join("benchmarks.json"), " in %.0f s" % result["wall_s"])
+	quit(0)
+
+
+func _progress(label: String, started_ms: int) -> void:
+	_case += 1
+	print(
+		(
+			"[%d/%d] %s ... %.1f s"
+			% [_case, _cases, label, (Time.get_ticks_msec() - started_ms) / 1000.0]
+		)
+	)
+
+
+# --- speed ---------------------------------------------------------------------------------
+
+
+func _speed(sizes: Array[int]) -> Array:
+	var rows := []
+	var budget_ms := float(_args["speed-budget"]) * 1000.0
+	var limit := float(_args["max-step-ms"])
+	var began := Time.get_ticks_msec()
+	for backend in ["gpu", "cpu"]:
+		for mode in ["hash", "brute"]:
+			var last := 0.0
+			var stop := false
+			for n in sizes:
+				var label := "speed %s %s N=%d" % [backend, mode, n]
+				var t0 := Time.get_ticks_msec()
+				# Stop a series when its next size would pass the per-substep limit (brute force
+				# grows about 4x per doubling, the hash about 2x) or the sweep's budget is spent.
+				var growth := 4.0 if mode == "brute" else 2.0
+				var spent := Time.get_ticks_msec() - began
+				if stop or last * growth > limit or spent > budget_ms:
+					stop = true
+					_progress(label + " skipped", t0)
+					continue
+				var row := await _measure_speed(n, backend == "cpu", mode == "brute", {})
+				if row["ms_per_step"] <= 0.0 or row["particles"] < n:
+					# Past the largest count the backend takes (get_max_particles).
+					stop = true
+					_progress(label + " skipped (%d particles taken)" % row["particles"], t0)
+					continue
+				row["backend"] = backend
+				row["search"] = mode
+				rows.append(row)
+				last = row["ms_per_step"]
+				_progress(label + " %.2f ms/substep" % last, t0)
+	return rows
+
+
+func _block_sim(n: int, cpu: bool, brute: bool, overrides: Dictionary) -> FluidSimulation2D:
+	var side := sqrt(float(n)) * PX_SPACING
+	var sim := FluidSimulation2D.new()
+	sim.force_cpu = cpu
+	sim.neighbour_search = 1 if brute else 0
+	sim.bounds = Rect2(0, 0, side * 1.6, side * 1.2)
+	sim.show_bounds = false
+	sim.visible = false
+	var spawner := ParticleSpawner2D.new()
+	var regions: Array[Rect2] = [Rect2(PX_SPACING * 0.5, side * 0.2 - PX_SPACING * 0.5, side, side)]
+	spawner.regions = regions
+	spawner.spacing = 0.0
+	spawner.particle_count = n
+	sim.spawner = spawner
+	var params := FluidParameters2D.preset("water")
+	params.substeps = 1
+	for key in overrides:
+		params.set(key, overrides[key])
+	sim.parameters = params
+	sim.paused = true
+	root.add_child(sim)
+	return sim
+
+
+# GPU timestamps arrive a few frames after the work: step once per frame and keep the readings
+# once they appear (the CPU backend reports its wall clock the same way).
+func _measure_speed(n: int, cpu: bool, brute: bool, overrides: Dictionary) -> Dictionary:
+	var sim := _block_sim(n, cpu, brute, overrides)
+	var wanted := 2 if _smoke else 3
+	var samples: Array[float] = []
+	var wall0 := Time.get_ticks_usec()
+	var frames := 0
+	for frame in wanted + 6:
+		sim.step(1)
+		frames += 1
+		await process_frame
+		var ms: float = sim.get_step_ms()
+		if frame >= 2 and ms > 0.0:
+			samples.append(ms)
+			if samples.size() >= wanted:
+				break
+	var wall_ms := (Time.get_ticks_usec() - wall0) / 1000.0
+	var ms_step := _median(samples)
+	var substeps: int = sim.parameters.substeps
+	var row := {
+		"requested": n,
+		"particles": sim.get_particle_count(),
+		"backend_name": sim.get_backend(),
+		"ms_per_step": ms_step,
+		"ms_per_frame": ms_step * substeps,
+		"substeps": substeps,
+		"particle_steps_per_s":
+		sim.get_particle_count() * 1000.0 / ms_step if ms_step > 0 else -1.0,
+		"samples": samples,
+		"wall_ms_per_frame": wall_ms / frames,
+	}
+	sim.free()
+	await process_frame
+	return row
+
+
+func _features() -> Array:
+	var n := 2048 if _smoke else 16384
+	var cases := [
+		["water preset", {}],
+		["viscosity off", {"viscosity_strength": 0.0}],
+		["near pressure off", {"near_pressure_multiplier": 0.0}],
+		["viscosity and near off", {"viscosity_strength": 0.0, "near_pressure_multiplier": 0.0}],
+		["substeps 2", {"substeps": 2}],
+		["substeps 4", {"substeps": 4}],
+	]
+	var rows := []
+	for backend in ["gpu", "cpu"]:
+		# The CPU ratios are cheap context; the GPU ones are the point.
+		var list := cases if backend == "gpu" else cases.slice(0, 4)
+		for c in list:
+			var t0 := Time.get_ticks_msec()
+			var row := await _measure_speed(n, backend == "cpu", false, c[1])
+			row["backend"] = backend
+			row["case"] = c[0]
+			rows.append(row)
+			_progress(
+				"feature %s %s N=%d %.2f ms/substep" % [backend, c[0], n, row.ms_per_step], t0
+			)
+	return rows
+
+
+# --- accuracy ------------------------------------------------------------------------------
+
+
+func _trade_settings() -> Array:
+	var base := {"label": "baseline", "spacing": S0, "dt": 1.0 / 1200.0, "k_scale": 1.0}
+	var list := [base]
+	if _smoke:
+		base["spacing"] = 12.8
+		list.append(_with(base, {"label": "dt 1/600", "dt": 1.0 / 600.0}))
+		return list
+	list.append(_with(base, {"label": "dt 1/2400", "dt": 1.0 / 2400.0}))
+	list.append(_with(base, {"label": "dt 1/600", "dt": 1.0 / 600.0}))
+	list.append(_with(base, {"label": "spacing 0.045 m", "spacing": 4.5}))
+	list.append(_with(base, {"label": "spacing 0.032 m", "spacing": 3.2}))
+	list.append(_with(base, {"label": "k 0.25x", "k_scale": 0.25}))
+	list.append(_with(base, {"label": "k 4x", "k_scale": 4.0}))
+	return list
+
+
+func _with(base: Dictionary, changes: Dictionary) -> Dictionary:
+	var d := base.duplicate()
+	d.merge(changes, true)
+	return d
+
+
+# SI water at the setting's spacing: h = 2.5 s, rho0 = 1.065 / s^2, the sound speed and viscous
+# relaxation of the s = 0.064 m values kept (k, kn, mu scale by s^2), one frame = 1/60 s.
+func _si_params(setting: Dictionary) -> FluidParameters2D:
+	var s: float = setting["spacing"]
+	var r2 := (s / S0) * (s / S0)
+	var p := FluidParameters2D.preset("water")
+	p.smoothing_radius = 2.5 * s
+	p.target_density = 1.065 / (s * s)
+	p.particle_mass = 1.0
+	p.pressure_multiplier = K0 * r2 * setting["k_scale"]
+	p.near_pressure_multiplier = KN0 * r2
+	p.viscosity_strength = MU0 * r2
+	p.gravity = Vector2(0, G)
+	p.max_speed = 100.0 * CM
+	p.acceleration_scale = 1.0
+	p.adaptive_substeps = false
+	p.time_step = setting["dt"]
+	p.substeps = maxi(1, roundi(1.0 / 60.0 / setting["dt"]))
+	return p
+
+
+func _si_sim(setting: Dictionary, bounds: Rect2, region: Rect2, cpu: bool) -> FluidSimulation2D:
+	var sim := FluidSimulation2D.new()
+	sim.force_cpu = cpu
+	sim.bounds = bounds
+	sim.show_bounds = false
+	sim.visible = false
+	var spawner := ParticleSpawner2D.new()
+	var regions: Array[Rect2] = [region]
+	spawner.regions = regions
+	spawner.spacing = setting["spacing"]
+	spawner.jitter = setting["spacing"] * 0.05
+	spawner.random_seed = 1
+	sim.spawner = spawner
+	sim.parameters = _si_params(setting)
+	sim.paused = true
+	root.add_child(sim)
+	return sim
+
+
+# The front: the largest x among particles within 3 spacings of the floor (airborne droplets
+# do not count), plus half a spacing (the particle's own extent, so the column starts at z = a).
+func _front(positions: PackedVector2Array, floor_y: float, s: float) -> float:
+	var front := 0.0
+	for p in positions:
+		if p.y > floor_y - 3.0 * s and p.x > front:
+			front = p.x
+	return front + 0.5 * s
+
+
+func _dam_break(setting: Dictionary) -> Dictionary:
+	var t0 := Time.get_ticks_msec()
+	var s: float = setting["spacing"]
+	var floor_y := TANK_H * A
+	var sim := _si_sim(
+		setting, Rect2(0, 0, TANK * A, TANK_H * A), Rect2(0, floor_y - 2.0 * A, A, 2.0 * A), false
+	)
+	var frame_t: float = sim.parameters.substeps * sim.parameters.time_step
+	var t_end := 0.25 if _smoke else 1.2
+	var frames := ceili(t_end / frame_t)
+	var scale := sqrt(2.0 * G / A)
+	var curve_t: Array[float] = [0.0]
+	# At T = 0 the front is the column's edge, z = a.
+	var curve_z: Array[float] = [1.0]
+	var ms_samples: Array[float] = []
+	var wall0 := Time.get_ticks_usec()
+	# The first frames (T < 0.5, before the experiment's first point) time the step from GPU
+	# timestamps; reading positions back every frame after that hides the timestamps.
+	var timed := mini(frames, ceili(0.5 / scale / frame_t))
+	for frame in frames:
+		sim.step(1)
+		await process_frame
+		if frame < timed:
+			var ms: float = sim.get_step_ms()
+			if frame >= 2 and ms > 0.0:
+				ms_samples.append(ms)
+			continue
+		curve_t.append((frame + 1) * frame_t * scale)
+		curve_z.append(_front(sim.get_positions(), floor_y, s) / A)
+	var wall_s := (Time.get_ticks_usec() - wall0) / 1e6
+	var finite := _all_finite(sim.get_positions())
+	var out := {
+		"particles": sim.get_particle_count(),
+		"backend": sim.get_backend(),
+		"substeps": sim.parameters.substeps,
+		"time_step": sim.parameters.time_step,
+		"simulated_s": frames * frame_t,
+		"ms_per_step": _median(ms_samples),
+		"ms_per_sim_s": _median(ms_samples) * sim.parameters.substeps / frame_t,
+		"wall_s": wall_s,
+		"wall_ms_per_step": wall_s * 1000.0 / (frames * sim.parameters.substeps),
+		"rejected": sim.get_rejected_count(),
+		"finite": finite,
+		"T": curve_t,
+		"Z": curve_z,
+		"front_definition":
+		"max x of particles within 3 spacings of the floor, plus half a spacing",
+	}
+	out.merge(_compare(curve_t, curve_z))
+	sim.free()
+	await process_frame
+	_progress(
+		(
+			"dam break %s (N=%d) RMS Z %.3f over %d points"
+			% [setting["label"], out.particles, out.rms_z, out.compared]
+		),
+		t0
+	)
+	return out
+
+
+# RMS of Z over the experiment's points that lie inside the simulated time and away from the
+# far wall (Z < tank length / a - 0.5).
+func _compare(curve_t: Array[float], curve_z: Array[float]) -> Dictionary:
+	var sum := 0.0
+	var count := 0
+	var errors := []
+	for point in _martin_moyce():
+		var t: float = point[0]
+		if t > curve_t[-1] or point[1] > TANK - 0.5:
+			continue
+		var i := curve_t.bsearch(t)
+		i = clampi(i, 1, curve_t.size() - 1)
+		var f := (t - curve_t[i - 1]) / (curve_t[i] - curve_t[i - 1])
+		var z := lerpf(curve_z[i - 1], curve_z[i], f)
+		errors.append([t, point[1], z])
+		sum += (z - point[1]) * (z - point[1])
+		count += 1
+	return {"rms_z": sqrt(sum / count) if count > 0 else -1.0, "compared": count, "points": errors}
+
+
+func _hydrostatic(setting: Dictionary) -> Dictionary:
+	var t0 := Time.get_ticks_msec()
+	var s: float = setting["spacing"]
+	var sim := _si_sim(
+		setting, Rect2(0, 0, HYDRO_W, HYDRO_H), Rect2(0, HYDRO_H - HYDRO_D, HYDRO_W, HYDRO_D), false
+	)
+	var params := sim.parameters
+	var frame_t := params.substeps * params.time_step
+	var settle := 0.1 if _smoke else 3.0
+	var frames := ceili(settle / frame_t)
+	var done := 0
+	while done < frames:
+		var chunk := mini(30, frames - done)
+		sim.step(chunk)
+		done += chunk
+		await process_frame
+	var positions := sim.get_positions()
+	var densities := sim.get_densities()
+	var velocities := sim.get_velocities()
+	var h := params.smoothing_radius
+	var rho0 := params.target_density
+	var surface := HYDRO_H
+	for p in positions:
+		surface = minf(surface, p.y)
+	var depth: Array[float] = []
+	var pressure: Array[float] = []
+	var err_max := 0.0
+	var err_sum := 0.0
+	var speed_max := 0.0
+	var speed_sum := 0.0
+	for i in positions.size():
+		var p := positions[i]
+		var v := velocities[i].length()
+		speed_max = maxf(speed_max, v)
+		speed_sum += v
+		# Interior: at least one smoothing radius from the walls, the floor and the surface.
+		if p.x < h or p.x > HYDRO_W - h or p.y > HYDRO_H - h or p.y - surface < h:
+			continue
+		var rho := densities[i].x
+		var err := absf(rho - rho0) / rho0
+		err_max = maxf(err_max, err)
+		err_sum += err
+		depth.append((p.y - surface) / CM)
+		pressure.append(params.pressure_multiplier * (rho - rho0))
+	var fit := _line_fit(depth, pressure)
+	var n := depth.size()
+	var out := {
+		"particles": sim.get_particle_count(),
+		"settle_s": frames * frame_t,
+		"interior": n,
+		"density_error_max": err_max,
+		"density_error_mean": err_sum / n if n > 0 else -1.0,
+		# Slopes per metre of depth, pressure in the model's units (k (rho - rho0)).
+		"pressure_slope": fit[0],
+		"slope_over_m_g": fit[0] / (params.particle_mass * G * CM),
+		"slope_over_rho0_g": fit[0] / (rho0 * params.particle_mass * G * CM),
+		"pressure_intercept": fit[1],
+		"predicted_slope_rho_g": rho0 * params.particle_mass * G * CM,
+		"predicted_slope_m_g": params.particle_mass * G * CM,
+		"mean_speed": speed_sum / maxi(1, positions.size()),
+		"max_speed": speed_max,
+		"rejected": sim.get_rejected_count(),
+		"depth": _thin(depth),
+		"pressure": _thin(pressure),
+	}
+	sim.free()
+	await process_frame
+	_progress(
+		(
+			"hydrostatic %s (N=%d) density error max %.4f mean %.4f, dP/ddepth / (m g) %.2f"
+			% [
+				setting["label"],
+				out.particles,
+				err_max,
+				out.density_error_mean,
+				fit[0] / (params.particle_mass * G * CM)
+			]
+		),
+		t0
+	)
+	return out
+
+
+func _divergence() -> Dictionary:
+	var t0 := Time.get_ticks_msec()
+	var setting := {"spacing": 12.8 if _smoke else S0, "dt": 1.0 / 1200.0, "k_scale": 1.0}
+	var bounds := Rect2(0, 0, TANK * A, TANK_H * A)
+	var region := Rect2(0, TANK_H * A - 2.0 * A, A, 2.0 * A)
+	var gpu := _si_sim(setting, bounds, region, false)
+	var cpu := _si_sim(setting, bounds, region, true)
+	gpu.parameters.substeps = 1
+	cpu.parameters.substeps = 1
+	var rho0: float = gpu.parameters.target_density
+	var rows := []
+	var done := 0
+	var marks := [1, 10, 100] if _smoke else [1, 10, 100, 1000]
+	for k in marks:
+		gpu.step(k - done)
+		cpu.step(k - done)
+		done = k
+		await process_frame
+		var pg := gpu.get_positions()
+		var pc := cpu.get_positions()
+		var dg := gpu.get_densities()
+		var dc := cpu.get_densities()
+		var max_d := 0.0
+		var sum_d := 0.0
+		var sum_rho := 0.0
+		for i in mini(pg.size(), pc.size()):
+			var d := pg[i].distance_to(pc[i])
+			max_d = maxf(max_d, d)
+			sum_d += d
+			sum_rho += absf(dg[i].x - dc[i].x) / rho0
+		var m := maxi(1, mini(pg.size(), pc.size()))
+		(
+			rows
+			. append(
+				{
+					"K": k,
+					"max_position_m": max_d / CM,
+					"mean_position_m": sum_d / m / CM,
+					"mean_density_rel": sum_rho / m,
+				}
+			)
+		)
+	var out := {
+		"particles": gpu.get_particle_count(),
+		"backends": [gpu.get_backend(), cpu.get_backend()],
+		"spacing_m": setting["spacing"] / CM,
+		"rows": rows,
+	}
+	gpu.free()
+	cpu.free()
+	await process_frame
+	_progress("divergence GPU vs CPU (N=%d) K=%s" % [out.particles, str(marks)], t0)
+	return out
+
+
+# Martin & Moyce (1952) Fig. 3, n^2 = 2, as digitised in PySPH's dam-break validation data:
+# (T = t sqrt(2g/a), Z = z/a).
+func _martin_moyce() -> Array:
+	return [
+		[0.832, 1.217],
+		[1.219, 1.474],
+		[1.997, 2.292],
+		[2.547, 2.995],
+		[3.345, 4.134],
+		[4.034, 4.944],
+		[4.418, 5.881],
+		[5.091, 6.980],
+		[5.685, 7.945],
+		[6.306, 8.966],
+		[6.822, 9.986],
+		[7.439, 10.963],
+		[8.031, 11.977],
+		[8.633, 13.005],
+		[9.237, 13.970],
+	]
+
+
+# --- helpers -------------------------------------------------------------------------------
+
+
+func _line_fit(xs: Array[float], ys: Array[float]) -> Array[float]:
+	var n := xs.size()
+	if n < 2:
+		return [0.0, 0.0]
+	var mx := 0.0
+	var my := 0.0
+	for i in n:
+		mx += xs[i]
+		my += ys[i]
+	mx /= n
+	my /= n
+	var sxy := 0.0
+	var sxx := 0.0
+	for i in n:
+		sxy += (xs[i] - mx) * (ys[i] - my)
+		sxx += (xs[i] - mx) * (xs[i] - mx)
+	var slope := sxy / sxx if sxx > 0.0 else 0.0
+	return [slope, my - slope * mx]
+
+
+func _thin(values: Array[float]) -> Array[float]:
+	var step := maxi(1, values.size() / 400)
+	var out: Array[float] = []
+	for i in range(0, values.size(), step):
+		out.append(values[i])
+	return out
+
+
+func _all_finite(positions: PackedVector2Array) -> bool:
+	for p in positions:
+		if not (is_finite(p.x) and is_finite(p.y)):
+			return false
+	return true
+
+
+func _median(values: Array[float]) -> float:
+	if values.is_empty():
+		return -1.0
+	var sorted := values.duplicate()
+	sorted.sort()
+	return sorted[sorted.size() / 2]
