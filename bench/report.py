@@ -148,8 +148,9 @@ def markdown(d, min_n):
 
     L.append("## Speed\n")
     L.append("ms per substep (particle-steps per second), water preset, a square block of N "
-             "particles. A series stops when its next size would pass 2 s per substep or the sweep "
-             "budget is spent.\n")
+             "particles. Every series is measured up to N = 65536; past that it stops when its next "
+             "size would pass 2 s per substep, the sweep budget is spent or the backend's particle "
+             "limit is reached.\n")
     sers = series(d)
     names = list(sers)
     ns = sorted({r["particles"] for r in d["speed"]})

@@ -5,6 +5,7 @@
 # turns that into docs/benchmarks.md and the plots. Arguments after `--`:
 #   --out=res://docs  --smoke (tiny N, few steps: same code paths, for CI)
 #   --speed-budget=200 (s of wall clock for the N sweep)  --max-step-ms=2000
+#   --measure-to=65536 (every series is measured at least up to this N, whatever its cost)
 extends SceneTree
 
 const PX_SPACING := 6.4
@@ -29,6 +30,7 @@ var _args := {
 	"smoke": "false",
 	"speed-budget": "200",
 	"max-step-ms": "2000",
+	"measure-to": "65536",
 }
 var _smoke := false
 var _case := 0
@@ -115,7 +117,8 @@ func _speed(sizes: Array[int]) -> Array:
 				# grows about 4x per doubling, the hash about 2x) or the sweep's budget is spent.
 				var growth := 4.0 if mode == "brute" else 2.0
 				var spent := Time.get_ticks_msec() - began
-				if stop or last * growth > limit or spent > budget_ms:
+				var wanted := n <= int(_args["measure-to"]) and not _smoke
+				if stop or (not wanted and (last * growth > limit or spent > budget_ms)):
 					stop = true
 					_progress(label + " skipped", t0)
 					continue

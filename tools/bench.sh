@@ -3,12 +3,10 @@
 #   1. bench/validate_2d.gd + bench/report.py: speed against N, feature costs, dam break against
 #      Martin & Moyce, hydrostatic tank, GPU vs f64 CPU, cost/error trade table, measured in one
 #      run -> docs/benchmarks.md, docs/benchmarks.json, docs/*.png
-#   2. bench/bench_2d.gd: the short speed table (docs/benchmarks_2d.md)
-#   3. bench/soak_2d.gd: the long soak (docs/soak_2d.md; SPH_FLUID_SOAK_SUBSTEPS, default 100000)
-# Arguments go to the speed table, except:
+#   2. bench/soak_2d.gd: the long soak (docs/soak_2d.md; SPH_FLUID_SOAK_SUBSTEPS, default 100000)
+# Other arguments go to the suite (see bench/validate_2d.gd), except:
 #   tools/bench.sh --smoke   the suite (1) only, tiny N and few steps, into build/bench-smoke/
 #                            (what tools/bench_smoke.sh checks; SPH_FLUID_BENCH_SMOKE=1 too)
-#   tools/bench.sh [--sizes=4096,16384,65536] [--frames=4] [--substeps=2] [--out=res://...]
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 cd "$ROOT_DIR"
 smoke="${SPH_FLUID_BENCH_SMOKE:-0}"
@@ -28,11 +26,9 @@ if [[ "$smoke" == 1 ]]; then
     "$VENV/bin/python" bench/report.py build/bench-smoke
     exit 0
 fi
-tools/run_in_env.sh godot --path . -s res://bench/validate_2d.gd -- --out=res://docs
+tools/run_in_env.sh godot --path . -s res://bench/validate_2d.gd -- --out=res://docs "${args[@]}"
 "$VENV/bin/python" bench/report.py docs
 log "suite: $((SECONDS - started)) s"
-tools/run_in_env.sh godot --path . -s res://bench/bench_2d.gd -- "${args[@]}"
-log "suite + speed table: $((SECONDS - started)) s"
 tools/run_in_env.sh godot --path . -s res://bench/soak_2d.gd -- \
     --substeps-total="${SPH_FLUID_SOAK_SUBSTEPS:-100000}" --out=res://docs/soak_2d.md
 log "make bench: $((SECONDS - started)) s"
