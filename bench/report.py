@@ -58,6 +58,18 @@ def fmt(x, digits=3):
     return "%.*g" % (digits, x)
 
 
+def save(plt, fig, ax, path, xlabel, ylabel, title, legend_size=8, grid_which="major"):
+    """Labels, legend and grid of a one-axes figure, then writes it to `path`."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=8)
+    ax.legend(fontsize=legend_size)
+    ax.grid(True, which=grid_which, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def plots(d, out_dir, min_n):
     import matplotlib
     matplotlib.use("Agg")
@@ -69,14 +81,8 @@ def plots(d, out_dir, min_n):
         slope, used = fitted(pts, min_n)
         ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o-",
                   label="%s (slope %.2f over N %d-%d)" % (name, slope, used[0][0], used[-1][0]))
-    ax.set_xlabel("N (particles)")
-    ax.set_ylabel("ms per substep")
-    ax.set_title("Speed, water preset block\n" + stamp, fontsize=8)
-    ax.legend(fontsize=8)
-    ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out_dir, "speed.png"), dpi=110)
-    plt.close(fig)
+    save(plt, fig, ax, os.path.join(out_dir, "speed.png"), "N (particles)", "ms per substep",
+         "Speed, water preset block\n" + stamp, grid_which="both")
 
     fig, ax = plt.subplots(figsize=(8, 5.5))
     for row in d["trade"]:
@@ -87,14 +93,8 @@ def plots(d, out_dir, min_n):
     ax.plot([p[0] for p in exp], [p[1] for p in exp], "ks", label="Martin & Moyce 1952, n^2 = 2")
     ax.set_xlim(0, max(max(r["dam_break"]["T"]) for r in d["trade"]) * 1.05)
     ax.set_ylim(0, 8.5)
-    ax.set_xlabel("T = t sqrt(2g/a)")
-    ax.set_ylabel("Z = z/a (surge front)")
-    ax.set_title("Dam break, a = 1 m, tank 8a\n" + stamp, fontsize=8)
-    ax.legend(fontsize=7)
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out_dir, "dam_break.png"), dpi=110)
-    plt.close(fig)
+    save(plt, fig, ax, os.path.join(out_dir, "dam_break.png"), "T = t sqrt(2g/a)",
+         "Z = z/a (surge front)", "Dam break, a = 1 m, tank 8a\n" + stamp, legend_size=7)
 
     base = d["trade"][0]["hydrostatic"]
     fig, ax = plt.subplots(figsize=(8, 5.5))
@@ -108,14 +108,8 @@ def plots(d, out_dir, min_n):
             label="rho0 g depth (slope %.3g)" % base["predicted_slope_rho_g"])
     lo, hi = min(base["pressure"] + [0]), max(base["pressure"] + [top * base["predicted_slope_m_g"]])
     ax.set_ylim(lo - 0.2 * (hi - lo + 1e-9), hi + 0.5 * (hi - lo + 1e-9))
-    ax.set_xlabel("depth below the free surface (m)")
-    ax.set_ylabel("pressure (model units)")
-    ax.set_title("Hydrostatic tank, baseline, interior particles\n" + stamp, fontsize=8)
-    ax.legend(fontsize=8)
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out_dir, "hydrostatic.png"), dpi=110)
-    plt.close(fig)
+    save(plt, fig, ax, os.path.join(out_dir, "hydrostatic.png"), "depth below the free surface (m)",
+         "pressure (model units)", "Hydrostatic tank, baseline, interior particles\n" + stamp)
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 5))
     for row in d["trade"]:
