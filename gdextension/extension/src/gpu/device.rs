@@ -8,11 +8,6 @@ use godot::prelude::*;
 use super::layout::{Binding, WORKGROUP_SIZE};
 use super::source::{ExpandedSource, ShaderError};
 
-/// Bytes of a slice of plain values.
-pub fn to_bytes<T: bytemuck::Pod>(values: &[T]) -> PackedByteArray {
-    PackedByteArray::from(bytemuck::cast_slice::<T, u8>(values))
-}
-
 /// Workgroups needed to cover `count` invocations.
 pub fn groups_for(count: u32) -> u32 {
     count.div_ceil(WORKGROUP_SIZE)
