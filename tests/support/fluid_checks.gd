@@ -5,7 +5,6 @@ extends "res://tests/framework/test_case.gd"
 
 const WATER_SPACING := 6.4
 const H := 16.0  # the water preset's smoothing radius (px)
-const FRAME_S := 1.0 / 60.0  # simulated time of one frame: 20 substeps of 1/1200 s
 
 ## Floats per MultiMesh instance in Godot's TRANSFORM_2D + colour layout:
 ## [x.x, y.x, pad, origin.x, x.y, y.y, pad, origin.y, r, g, b, a].
