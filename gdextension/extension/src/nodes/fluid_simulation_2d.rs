@@ -289,11 +289,10 @@ impl FluidSimulation2D {
     /// the GPU backend, which arrive a few frames late); -1 while unknown.
     #[func]
     fn get_step_ms(&self) -> f64 {
-        let substeps = self.parameters.as_ref().map_or(1, |p| p.bind().substeps.max(1)) as f64;
         self.running
             .as_ref()
-            .and_then(|r| r.backend.last_frame_ms())
-            .map_or(-1.0, |ms| ms / substeps)
+            .and_then(|r| r.backend.last_step_ms())
+            .unwrap_or(-1.0)
     }
 
     /// The MultiMesh that draws the particles (one instance per particle), or null.

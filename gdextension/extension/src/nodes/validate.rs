@@ -3,6 +3,7 @@
 //! database, so the inspector and the validation cannot disagree.
 
 use std::collections::HashMap;
+use std::rc::Rc;
 
 use godot::classes::ClassDb;
 use godot::prelude::*;
@@ -19,39 +20,27 @@ struct Range {
 /// Range-checks the numeric properties of one class.
 pub struct Validator {
     class: &'static str,
-    ranges: HashMap<String, Range>,
+    ranges: Rc<HashMap<String, Range>>,
     /// What was clamped or replaced, one message per parameter.
     pub messages: Vec<String>,
 }
 
+thread_local! {
+    /// Exported ranges by class: fixed once the classes are registered, and the node validates
+    /// every physics frame, so they are read from the class database once.
+    static RANGES: std::cell::RefCell<HashMap<&'static str, Rc<HashMap<String, Range>>>> = Default::default();
+}
+
 impl Validator {
-    /// Reads the exported ranges of `class`.
+    /// A validator with the exported ranges of `class`.
     pub fn new(class: &'static str) -> Self {
-        let mut ranges = HashMap::new();
-        for prop in ClassDb::singleton().class_get_property_list(class).iter_shared() {
-            let hint = prop.get("hint").map(|v| v.to::<i64>()).unwrap_or(0);
-            if hint != PropertyHint::RANGE.ord() as i64 {
-                continue;
-            }
-            let name = prop.get("name").map(|v| v.to_string()).unwrap_or_default();
-            let hint_string = prop.get("hint_string").map(|v| v.to_string()).unwrap_or_default();
-            let parts: Vec<&str> = hint_string.split(',').map(str::trim).collect();
-            let (Some(min), Some(max)) = (
-                parts.first().and_then(|s| s.parse().ok()),
-                parts.get(1).and_then(|s| s.parse().ok()),
-            ) else {
-                continue;
-            };
-            ranges.insert(
-                name,
-                Range {
-                    min,
-                    max,
-                    or_greater: parts.contains(&"or_greater"),
-                    or_less: parts.contains(&"or_less"),
-                },
-            );
-        }
+        let ranges = RANGES.with(|cache| {
+            cache
+                .borrow_mut()
+                .entry(class)
+                .or_insert_with(|| Rc::new(read_ranges(class)))
+                .clone()
+        });
         Validator {
             class,
             ranges,
@@ -99,4 +88,34 @@ impl Validator {
         ));
         fallback
     }
+}
+
+/// The `#[export(range = ...)]` ranges of `class`, by property name.
+fn read_ranges(class: &str) -> HashMap<String, Range> {
+    let mut ranges = HashMap::new();
+    for prop in ClassDb::singleton().class_get_property_list(class).iter_shared() {
+        let hint = prop.get("hint").map(|v| v.to::<i64>()).unwrap_or(0);
+        if hint != PropertyHint::RANGE.ord() as i64 {
+            continue;
+        }
+        let name = prop.get("name").map(|v| v.to_string()).unwrap_or_default();
+        let hint_string = prop.get("hint_string").map(|v| v.to_string()).unwrap_or_default();
+        let parts: Vec<&str> = hint_string.split(',').map(str::trim).collect();
+        let (Some(min), Some(max)) = (
+            parts.first().and_then(|s| s.parse().ok()),
+            parts.get(1).and_then(|s| s.parse().ok()),
+        ) else {
+            continue;
+        };
+        ranges.insert(
+            name,
+            Range {
+                min,
+                max,
+                or_greater: parts.contains(&"or_greater"),
+                or_less: parts.contains(&"or_less"),
+            },
+        );
+    }
+    ranges
 }

@@ -17,7 +17,7 @@ pub struct CpuFluid2D {
     render: RenderSettings,
     gradient: Vec<[f32; 4]>,
     multimesh: Option<Rid>,
-    last_frame_ms: Option<f64>,
+    last_step_ms: Option<f64>,
     stats: FrameStats,
 }
 
@@ -30,7 +30,7 @@ impl CpuFluid2D {
             render,
             gradient: vec![[1.0; 4]; GRADIENT_SAMPLES as usize],
             multimesh: None,
-            last_frame_ms: None,
+            last_step_ms: None,
             stats: FrameStats::default(),
         }
     }
@@ -90,7 +90,7 @@ impl Backend2D for CpuFluid2D {
                 self.solver.step(&self.params, self.params.time_step);
                 max_acceleration = max_acceleration.max(self.solver.max_acceleration());
             }
-            self.last_frame_ms = Some(start.elapsed().as_secs_f64() * 1000.0);
+            self.last_step_ms = Some(start.elapsed().as_secs_f64() * 1000.0 / substeps as f64);
             self.stats = FrameStats {
                 max_speed: self.solver.max_speed(),
                 max_acceleration,
@@ -115,8 +115,8 @@ impl Backend2D for CpuFluid2D {
             .map(|(&d, &n)| [d as f32, n as f32])
             .collect()
     }
-    fn last_frame_ms(&self) -> Option<f64> {
-        self.last_frame_ms
+    fn last_step_ms(&self) -> Option<f64> {
+        self.last_step_ms
     }
     fn frame_stats(&self) -> FrameStats {
         self.stats

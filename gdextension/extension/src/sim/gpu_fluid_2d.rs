@@ -248,10 +248,11 @@ pub struct GpuFluid2D {
     rd: Gd<RenderingDevice>,
     params: SimParams2D,
     last_search: NeighbourSearch,
-    timestamp_names: [GString; 2],
+    /// Names this simulation's timestamps start with; the end one carries the substep count.
+    timestamp_prefix: String,
     /// The engine frame whose first run is being timed (the device holds few timestamps).
     timed_frame: Option<u64>,
-    last_frame_ms: Option<f64>,
+    last_step_ms: Option<f64>,
     /// The latest frame statistics, filled by asynchronous readbacks a few frames late.
     stats: Rc<Cell<FrameStats>>,
     stats_callback: Callable,
@@ -288,15 +289,12 @@ impl GpuFluid2D {
             rd,
             params,
             last_search: NeighbourSearch::Hash,
-            timestamp_names: {
-                let id = NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                [
-                    GString::from(&format!("sph_fluid_{id}_begin")),
-                    GString::from(&format!("sph_fluid_{id}_end")),
-                ]
-            },
+            timestamp_prefix: format!(
+                "sph_fluid_{}_",
+                NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+            ),
             timed_frame: None,
-            last_frame_ms: None,
+            last_step_ms: None,
             stats_callback: stats_callback(&stats),
             stats,
         };
@@ -382,7 +380,7 @@ impl GpuFluid2D {
         if timed {
             self.read_timestamps();
             self.timed_frame = Some(frame);
-            self.rd.capture_timestamp(&self.timestamp_names[0]);
+            self.rd.capture_timestamp(&format!("{}begin", self.timestamp_prefix));
         }
         let mut list = ComputeList::begin(&self.rd);
         for _ in 0..substeps {
@@ -393,7 +391,8 @@ impl GpuFluid2D {
         }
         list.end();
         if timed {
-            self.rd.capture_timestamp(&self.timestamp_names[1]);
+            self.rd
+                .capture_timestamp(&format!("{}end {substeps}", self.timestamp_prefix));
         }
         self.last_search = search;
         if substeps > 0 {
@@ -448,25 +447,27 @@ impl GpuFluid2D {
         list.dispatch(&p.integrate, &s.integrate, n, None);
     }
 
-    /// GPU time of the first run of the last measured engine frame, in milliseconds (from the device's
-    /// timestamps, which arrive a few frames late; none until then).
-    pub fn last_frame_ms(&self) -> Option<f64> {
-        self.last_frame_ms
+    /// GPU time per substep of the first run of the last measured engine frame, in
+    /// milliseconds (from the device's timestamps, which arrive a few frames late; none until
+    /// then).
+    pub fn last_step_ms(&self) -> Option<f64> {
+        self.last_step_ms
     }
 
     fn read_timestamps(&mut self) {
-        let count = self.rd.get_captured_timestamps_count();
         let mut begin = None;
-        for i in 0..count {
-            let name = self.rd.get_captured_timestamp_name(i);
-            if name == self.timestamp_names[0] {
-                begin = Some(self.rd.get_captured_timestamp_gpu_time(i));
-            } else if name == self.timestamp_names[1] {
-                if let Some(begin) = begin {
-                    let end = self.rd.get_captured_timestamp_gpu_time(i);
-                    // Godot reports GPU timestamps in nanoseconds.
-                    self.last_frame_ms = Some(end.saturating_sub(begin) as f64 / 1.0e6);
-                }
+        for i in 0..self.rd.get_captured_timestamps_count() {
+            let name = self.rd.get_captured_timestamp_name(i).to_string();
+            let Some(what) = name.strip_prefix(&self.timestamp_prefix) else {
+                continue;
+            };
+            let time = self.rd.get_captured_timestamp_gpu_time(i);
+            if what == "begin" {
+                begin = Some(time);
+            } else if let (Some(begin), Some(Ok(substeps))) = (begin, what.strip_prefix("end ").map(str::parse::<u32>))
+            {
+                // Godot reports GPU timestamps in nanoseconds.
+                self.last_step_ms = Some(time.saturating_sub(begin) as f64 / 1.0e6 / substeps.max(1) as f64);
             }
         }
     }
@@ -535,8 +536,8 @@ impl Backend2D for GpuFluid2D {
     fn densities(&self) -> Vec<[f32; 2]> {
         GpuFluid2D::densities(self)
     }
-    fn last_frame_ms(&self) -> Option<f64> {
-        GpuFluid2D::last_frame_ms(self)
+    fn last_step_ms(&self) -> Option<f64> {
+        GpuFluid2D::last_step_ms(self)
     }
     fn frame_stats(&self) -> FrameStats {
         self.stats.get()

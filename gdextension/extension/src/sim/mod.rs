@@ -76,8 +76,8 @@ pub trait Backend2D {
     fn velocities(&self) -> Vec<[f32; 2]>;
     /// `[density, near density]` by particle id, as of the last step.
     fn densities(&self) -> Vec<[f32; 2]>;
-    /// Time the last measured frame's steps took (ms), if known.
-    fn last_frame_ms(&self) -> Option<f64>;
+    /// Milliseconds per substep in the last measured frame, if known.
+    fn last_step_ms(&self) -> Option<f64>;
     /// The latest known frame statistics (on the GPU a few frames old: no stall to get them).
     fn frame_stats(&self) -> FrameStats;
     /// Particle-substeps rejected because their new state was not finite, since the start.
