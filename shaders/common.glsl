@@ -25,12 +25,17 @@ layout(set = 0, binding = BINDING_POSITIONS, std430) buffer PositionsBuffer { ve
 layout(set = 0, binding = BINDING_VELOCITIES, std430) buffer VelocitiesBuffer { vec2 velocities[]; };
 layout(set = 0, binding = BINDING_PREDICTED, std430) buffer PredictedBuffer { vec2 predicted[]; };
 layout(set = 0, binding = BINDING_VELOCITIES_NEXT, std430) buffer VelocitiesNextBuffer { vec2 velocities_next[]; };
-layout(set = 0, binding = BINDING_SORT_ENTRIES, std430) buffer SortEntriesBuffer { uvec2 sort_entries[]; };
+layout(set = 0, binding = BINDING_CELL_KEYS, std430) buffer CellKeysBuffer { uvec4 cell_keys[]; };
+layout(set = 0, binding = BINDING_CELL_COUNT, std430) buffer CellCountBuffer { uint cell_count[]; };
 layout(set = 0, binding = BINDING_CELL_START, std430) buffer CellStartBuffer { uint cell_start[]; };
+layout(set = 0, binding = BINDING_BLOCK_TOTALS, std430) buffer BlockTotalsBuffer { uint block_totals[]; };
+layout(set = 0, binding = BINDING_ARRIVAL_IDS, std430) buffer ArrivalIdsBuffer { uint arrival_ids[]; };
 layout(set = 0, binding = BINDING_VIEW_PREDICTED, std430) buffer ViewPredictedBuffer { vec2 view_predicted[]; };
 layout(set = 0, binding = BINDING_VIEW_VELOCITIES, std430) buffer ViewVelocitiesBuffer { vec2 view_velocities[]; };
 layout(set = 0, binding = BINDING_VIEW_IDS, std430) buffer ViewIdsBuffer { uint view_ids[]; };
+layout(set = 0, binding = BINDING_VIEW_CELLS, std430) buffer ViewCellsBuffer { ivec2 view_cells[]; };
 layout(set = 0, binding = BINDING_VIEW_DENSITIES, std430) buffer ViewDensitiesBuffer { vec2 view_densities[]; };
+layout(set = 0, binding = BINDING_VIEW_CORRECTED, std430) buffer ViewCorrectedBuffer { vec2 view_corrected[]; };
 // Read back a few frames late for the adaptive substeps (and on request); positive floats keep
 // their order as uint bits, so atomicMax works on them.
 layout(set = 0, binding = BINDING_STATS, std430) buffer StatsBuffer {
@@ -98,21 +103,23 @@ vec2 coincident_direction(uint i, uint j) {
     return vec2(cos(angle), sin(angle)) * (i < j ? 1.0 : -1.0);
 }
 
-// Visits every slot j of the neighbour-search order whose particle may lie within h of `pos`,
-// in the order the CPU reference uses. Hash mode walks the 3x3 cells around `pos`, skipping
-// entries of other cells that share a key; brute force visits every particle.
+// Visits every slot j of the neighbour-search order whose particle may lie within h of slot s,
+// in the order the CPU reference uses. Hash mode walks the 3x3 cells around the cell slot s was
+// hashed in, skipping the entries of other cells that share a key (the integer cells stored at
+// hashing time, so rounding cannot drop a neighbour); brute force visits every particle.
 #if NEIGHBOUR_SEARCH_HASH
-#define FOR_EACH_NEIGHBOUR(pos, j)                                                              \
-    ivec2 centre_cell_ = cell_of(pos);                                                          \
+#define FOR_EACH_NEIGHBOUR(s, j)                                                                \
+    ivec2 centre_cell_ = view_cells[s];                                                         \
     for (int oy_ = -1; oy_ <= 1; ++oy_)                                                         \
         for (int ox_ = -1; ox_ <= 1; ++ox_) {                                                   \
             ivec2 cell_ = centre_cell_ + ivec2(ox_, oy_);                                       \
             uint key_ = cell_key(cell_);                                                        \
-            for (uint j = cell_start[key_]; j < params.particle_count && sort_entries[j].x == key_; ++j) { \
-                if (cell_of(view_predicted[j]) != cell_) continue;
+            uint end_ = cell_start[key_] + cell_count[key_];                                    \
+            for (uint j = cell_start[key_]; j < end_; ++j) {                                    \
+                if (view_cells[j] != cell_) continue;
 #define END_FOR_EACH_NEIGHBOUR }}
 #else
-#define FOR_EACH_NEIGHBOUR(pos, j) for (uint j = 0u; j < params.particle_count; ++j) {
+#define FOR_EACH_NEIGHBOUR(s, j) for (uint j = 0u; j < params.particle_count; ++j) {
 #define END_FOR_EACH_NEIGHBOUR }
 #endif
 

@@ -13,7 +13,7 @@ void main() {
     vec2 p = view_predicted[s];
     float density = 0.0;
     float near_density = 0.0;
-    FOR_EACH_NEIGHBOUR(p, j)
+    FOR_EACH_NEIGHBOUR(s, j)
         vec2 offset = view_predicted[j] - p;
         float d2 = dot(offset, offset);
         if (d2 < h * h) {

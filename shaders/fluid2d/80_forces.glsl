@@ -28,7 +28,7 @@ void main() {
     float own_near_pressure = near_pressure(own.y);
     vec2 force = vec2(0.0);
     vec2 viscosity = vec2(0.0);
-    FOR_EACH_NEIGHBOUR(p, j)
+    FOR_EACH_NEIGHBOUR(s, j)
         vec2 offset = view_predicted[j] - p;
         float d2 = dot(offset, offset);
         if (j == s || d2 >= h * h) {

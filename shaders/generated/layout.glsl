@@ -7,6 +7,8 @@
 #define GRADIENT_SAMPLES 64
 #define EMPTY_CELL 0xFFFFFFFFu
 #define INSTANCE_FLOATS_2D 12
+#define SCAN_ITEMS_PER_THREAD 16
+#define SCAN_BLOCK 1024
 #define MIN_DENSITY 1e-12
 #define COINCIDENT_FRACTION 1e-6
 #define HASH_PRIME_X 15823u
@@ -18,15 +20,20 @@
 #define BINDING_VELOCITIES 2
 #define BINDING_PREDICTED 3
 #define BINDING_VELOCITIES_NEXT 4
-#define BINDING_SORT_ENTRIES 5
-#define BINDING_CELL_START 6
-#define BINDING_VIEW_PREDICTED 7
-#define BINDING_VIEW_VELOCITIES 8
-#define BINDING_VIEW_IDS 9
-#define BINDING_VIEW_DENSITIES 10
-#define BINDING_INSTANCES 11
-#define BINDING_GRADIENT 12
-#define BINDING_STATS 13
+#define BINDING_CELL_KEYS 5
+#define BINDING_CELL_COUNT 6
+#define BINDING_CELL_START 7
+#define BINDING_BLOCK_TOTALS 8
+#define BINDING_ARRIVAL_IDS 9
+#define BINDING_VIEW_PREDICTED 10
+#define BINDING_VIEW_VELOCITIES 11
+#define BINDING_VIEW_IDS 12
+#define BINDING_VIEW_CELLS 13
+#define BINDING_VIEW_DENSITIES 14
+#define BINDING_VIEW_CORRECTED 15
+#define BINDING_INSTANCES 16
+#define BINDING_GRADIENT 17
+#define BINDING_STATS 18
 
 struct SimParams2D {
     vec2 gravity;
@@ -47,10 +54,10 @@ struct SimParams2D {
     float particle_size;
     float speed_range;
     float max_speed;
+    float relaxation;
     uint particle_count;
-    uint sort_count;
+    uint scan_blocks;
     uint table_mask;
-    uint padding;
 };
 
 #endif

@@ -15,6 +15,11 @@ pub const GRADIENT_SAMPLES: u32 = 64;
 pub const EMPTY_CELL: u32 = u32::MAX;
 /// Floats per MultiMesh instance in Godot's 2D layout with colours: a 2x4 transform and RGBA.
 pub const INSTANCE_FLOATS_2D: u32 = 12;
+/// Hash-table entries one workgroup of the prefix sum covers (`WORKGROUP_SIZE` threads with
+/// `SCAN_ITEMS_PER_THREAD` entries each).
+pub const SCAN_BLOCK: u32 = WORKGROUP_SIZE * SCAN_ITEMS_PER_THREAD;
+/// Consecutive table entries each prefix-sum thread adds up serially.
+pub const SCAN_ITEMS_PER_THREAD: u32 = 16;
 
 /// A GLSL type with its std430 alignment and size.
 pub trait GlslType {
@@ -133,14 +138,14 @@ gpu_struct! {
         pub speed_range: f32,
         /// Every velocity is clamped to this length.
         pub max_speed: f32,
+        /// Position-based solver: relaxation added to the constraint's denominator (units^-2).
+        pub relaxation: f32,
         /// Number of particles N.
         pub particle_count: u32,
-        /// Length of the sort: the smallest power of two >= N.
-        pub sort_count: u32,
+        /// Workgroups of the prefix sum over the hash table: table size / `SCAN_BLOCK`, rounded up.
+        pub scan_blocks: u32,
         /// Hash table size - 1 (the size is a power of two).
         pub table_mask: u32,
-        /// Keeps the size a multiple of 8, the struct's std430 alignment.
-        pub padding: u32,
     }
 }
 
@@ -156,20 +161,33 @@ pub enum Binding {
     Velocities,
     /// Predicted positions, by particle id.
     Predicted,
-    /// Velocities after the force pass, by particle id.
+    /// Velocities after the force pass (by particle id), or the position-based solver's
+    /// velocities before viscosity (by slot).
     VelocitiesNext,
-    /// `uvec2(cell key, particle id)`, sorted by the sort pass.
-    SortEntries,
-    /// First sorted entry of each hash key, or `EMPTY_CELL`.
+    /// `uvec4(hash key, arrival index within the key, cell x, cell y)`, by particle id.
+    CellKeys,
+    /// Particles per hash key.
+    CellCount,
+    /// First slot of each hash key's run in the neighbour-search order.
     CellStart,
+    /// Per prefix-sum workgroup: its total, then (after the second scan) its offset.
+    BlockTotals,
+    /// Particle ids in arrival order within each key's run (before ordering by id).
+    ArrivalIds,
     /// Predicted positions in neighbour-search order (sorted by cell, or by id in brute force).
     ViewPredicted,
     /// Velocities in neighbour-search order.
     ViewVelocities,
     /// Particle id of each slot of the neighbour-search order.
     ViewIds,
-    /// `vec2(density, near density)` in neighbour-search order.
+    /// The integer cell of each slot, as hashed (`ivec2`).
+    ViewCells,
+    /// `vec2(density, near density)`, or the position-based `vec2(density, lambda)`, in
+    /// neighbour-search order.
     ViewDensities,
+    /// Position-based solver: the positions a correction pass writes (ping-pong with
+    /// `ViewPredicted`).
+    ViewCorrected,
     /// The MultiMesh instance buffer.
     Instances,
     /// Speed-colour lookup table, `GRADIENT_SAMPLES` RGBA entries.
@@ -180,18 +198,23 @@ pub enum Binding {
 
 impl Binding {
     /// Every binding, in order.
-    pub const ALL: [Binding; 14] = [
+    pub const ALL: [Binding; 19] = [
         Binding::Params,
         Binding::Positions,
         Binding::Velocities,
         Binding::Predicted,
         Binding::VelocitiesNext,
-        Binding::SortEntries,
+        Binding::CellKeys,
+        Binding::CellCount,
         Binding::CellStart,
+        Binding::BlockTotals,
+        Binding::ArrivalIds,
         Binding::ViewPredicted,
         Binding::ViewVelocities,
         Binding::ViewIds,
+        Binding::ViewCells,
         Binding::ViewDensities,
+        Binding::ViewCorrected,
         Binding::Instances,
         Binding::Gradient,
         Binding::Stats,
@@ -221,6 +244,8 @@ pub fn generated_header() -> String {
     s.push_str(&format!("#define GRADIENT_SAMPLES {GRADIENT_SAMPLES}\n"));
     s.push_str(&format!("#define EMPTY_CELL 0x{EMPTY_CELL:X}u\n"));
     s.push_str(&format!("#define INSTANCE_FLOATS_2D {INSTANCE_FLOATS_2D}\n"));
+    s.push_str(&format!("#define SCAN_ITEMS_PER_THREAD {SCAN_ITEMS_PER_THREAD}\n"));
+    s.push_str(&format!("#define SCAN_BLOCK {SCAN_BLOCK}\n"));
     // The solver's guards, shared with the CPU reference.
     s.push_str(&format!("#define MIN_DENSITY {MIN_DENSITY:e}\n"));
     s.push_str(&format!("#define COINCIDENT_FRACTION {COINCIDENT_FRACTION:e}\n"));

@@ -1,7 +1,7 @@
 //! The 2D step as an ordered list of compute passes (the file names in `shaders/fluid2d/` follow
-//! the same order): predict -> hash -> sort -> clear cells -> cell offsets -> reorder -> density
-//! -> forces -> integrate, then write instances for drawing. State stays on the GPU; reading it
-//! back happens only when asked for.
+//! the same order): predict -> hash (a counting sort: clear, count, scan, scatter, reorder) ->
+//! density -> forces -> integrate, then write instances for drawing. State stays on the GPU;
+//! reading it back happens only when asked for.
 
 use godot::classes::rendering_device::Limit;
 use godot::classes::{Engine, RenderingDevice, RenderingServer};
@@ -25,10 +25,12 @@ pub const SHADER_FAULT_VARIABLE: &str = "SPH_FLUID_INJECT_SHADER_FAULT";
 /// The compiled passes of the 2D step.
 struct Pipelines {
     predict: ComputePipeline,
-    hash: ComputePipeline,
-    sort: ComputePipeline,
     clear_cells: ComputePipeline,
-    cell_offsets: ComputePipeline,
+    count_cells: ComputePipeline,
+    scan_blocks: ComputePipeline,
+    scan_totals: ComputePipeline,
+    add_block_offsets: ComputePipeline,
+    scatter: ComputePipeline,
     reorder: ComputePipeline,
     integrate: ComputePipeline,
     write_instances: ComputePipeline,
@@ -39,10 +41,12 @@ impl Pipelines {
         let pass = |file: &str| compile_pass(rd, file, Vec::new());
         Ok(Pipelines {
             predict: pass("10_predict")?,
-            hash: pass("20_hash")?,
-            sort: pass("30_sort")?,
-            clear_cells: pass("40_clear_cells")?,
-            cell_offsets: pass("50_cell_offsets")?,
+            clear_cells: pass("20_clear_cells")?,
+            count_cells: pass("22_count_cells")?,
+            scan_blocks: pass("30_scan_blocks")?,
+            scan_totals: pass("32_scan_totals")?,
+            add_block_offsets: pass("34_add_block_offsets")?,
+            scatter: pass("40_scatter")?,
             reorder: pass("60_reorder")?,
             integrate: pass("90_integrate")?,
             write_instances: pass("95_write_instances")?,
@@ -129,13 +133,18 @@ struct Buffers {
     velocities: StorageBuffer,
     predicted: StorageBuffer,
     velocities_next: StorageBuffer,
-    sort_entries: StorageBuffer,
+    cell_keys: StorageBuffer,
+    cell_count: StorageBuffer,
     cell_start: StorageBuffer,
+    block_totals: StorageBuffer,
+    arrival_ids: StorageBuffer,
     sorted_predicted: StorageBuffer,
     sorted_velocities: StorageBuffer,
     sorted_ids: StorageBuffer,
+    sorted_cells: StorageBuffer,
     identity_ids: StorageBuffer,
     densities: StorageBuffer,
+    corrected: StorageBuffer,
     gradient: StorageBuffer,
     stats: StorageBuffer,
 }
@@ -149,6 +158,7 @@ impl Buffers {
     ) -> Result<Self, String> {
         let n = positions.len();
         let vec2s = n * 8;
+        let table = params.table_mask as usize + 1;
         let ids: Vec<u32> = (0..n as u32).collect();
         Ok(Buffers {
             params: StorageBuffer::with_data(rd, bytemuck::bytes_of(params))?,
@@ -156,13 +166,18 @@ impl Buffers {
             velocities: StorageBuffer::with_data(rd, bytemuck::cast_slice(velocities))?,
             predicted: StorageBuffer::with_data(rd, bytemuck::cast_slice(positions))?,
             velocities_next: StorageBuffer::zeroed(rd, vec2s)?,
-            sort_entries: StorageBuffer::zeroed(rd, params.sort_count as usize * 8)?,
-            cell_start: StorageBuffer::zeroed(rd, (params.table_mask as usize + 1) * 4)?,
+            cell_keys: StorageBuffer::zeroed(rd, n * 16)?,
+            cell_count: StorageBuffer::zeroed(rd, table * 4)?,
+            cell_start: StorageBuffer::zeroed(rd, table * 4)?,
+            block_totals: StorageBuffer::zeroed(rd, params.scan_blocks as usize * 4)?,
+            arrival_ids: StorageBuffer::zeroed(rd, n * 4)?,
             sorted_predicted: StorageBuffer::zeroed(rd, vec2s)?,
             sorted_velocities: StorageBuffer::zeroed(rd, vec2s)?,
             sorted_ids: StorageBuffer::with_data(rd, bytemuck::cast_slice(&ids))?,
+            sorted_cells: StorageBuffer::zeroed(rd, vec2s)?,
             identity_ids: StorageBuffer::with_data(rd, bytemuck::cast_slice(&ids))?,
             densities: StorageBuffer::zeroed(rd, vec2s)?,
+            corrected: StorageBuffer::zeroed(rd, vec2s)?,
             gradient: StorageBuffer::zeroed(rd, GRADIENT_SAMPLES as usize * 16)?,
             stats: StorageBuffer::zeroed(rd, 16)?,
         })
@@ -181,12 +196,17 @@ impl Buffers {
             (Binding::Velocities, self.velocities.rid()),
             (Binding::Predicted, self.predicted.rid()),
             (Binding::VelocitiesNext, self.velocities_next.rid()),
-            (Binding::SortEntries, self.sort_entries.rid()),
+            (Binding::CellKeys, self.cell_keys.rid()),
+            (Binding::CellCount, self.cell_count.rid()),
             (Binding::CellStart, self.cell_start.rid()),
+            (Binding::BlockTotals, self.block_totals.rid()),
+            (Binding::ArrivalIds, self.arrival_ids.rid()),
             (Binding::ViewPredicted, view_predicted.rid()),
             (Binding::ViewVelocities, view_velocities.rid()),
             (Binding::ViewIds, view_ids.rid()),
+            (Binding::ViewCells, self.sorted_cells.rid()),
             (Binding::ViewDensities, self.densities.rid()),
+            (Binding::ViewCorrected, self.corrected.rid()),
             (Binding::Gradient, self.gradient.rid()),
             (Binding::Stats, self.stats.rid()),
         ])
@@ -196,10 +216,12 @@ impl Buffers {
 /// One uniform set per pass that a mode runs.
 struct PassSets {
     predict: UniformSet,
-    hash: UniformSet,
-    sort: UniformSet,
     clear_cells: UniformSet,
-    cell_offsets: UniformSet,
+    count_cells: UniformSet,
+    scan_blocks: UniformSet,
+    scan_totals: UniformSet,
+    add_block_offsets: UniformSet,
+    scatter: UniformSet,
     reorder: UniformSet,
     integrate: UniformSet,
 }
@@ -209,10 +231,12 @@ impl PassSets {
         let hash = b.bindings(NeighbourSearch::Hash);
         Ok(PassSets {
             predict: p.predict.uniform_set(&hash)?,
-            hash: p.hash.uniform_set(&hash)?,
-            sort: p.sort.uniform_set(&hash)?,
             clear_cells: p.clear_cells.uniform_set(&hash)?,
-            cell_offsets: p.cell_offsets.uniform_set(&hash)?,
+            count_cells: p.count_cells.uniform_set(&hash)?,
+            scan_blocks: p.scan_blocks.uniform_set(&hash)?,
+            scan_totals: p.scan_totals.uniform_set(&hash)?,
+            add_block_offsets: p.add_block_offsets.uniform_set(&hash)?,
+            scatter: p.scatter.uniform_set(&hash)?,
             reorder: p.reorder.uniform_set(&hash)?,
             integrate: p.integrate.uniform_set(&hash)?,
         })
@@ -316,7 +340,7 @@ impl GpuFluid2D {
     /// Uploads the parameter block (the particle count and table sizes stay as built).
     pub fn set_params(&mut self, mut params: SimParams2D) {
         params.particle_count = self.params.particle_count;
-        params.sort_count = self.params.sort_count;
+        params.scan_blocks = self.params.scan_blocks;
         params.table_mask = self.params.table_mask;
         if params != self.params {
             self.params = params;
@@ -413,30 +437,13 @@ impl GpuFluid2D {
         list.dispatch(&p.predict, &s.predict, n, None);
         match search {
             NeighbourSearch::Hash => {
-                let sort_count = self.params.sort_count;
-                list.dispatch(&p.hash, &s.hash, groups_for(sort_count), None);
-                let mut block = 2;
-                while block <= sort_count {
-                    let mut span = block / 2;
-                    while span > 0 {
-                        let stage = [block, span, 0, 0];
-                        list.dispatch(
-                            &p.sort,
-                            &s.sort,
-                            groups_for(sort_count / 2),
-                            Some(bytemuck::cast_slice(&stage)),
-                        );
-                        span /= 2;
-                    }
-                    block *= 2;
-                }
-                list.dispatch(
-                    &p.clear_cells,
-                    &s.clear_cells,
-                    groups_for(self.params.table_mask + 1),
-                    None,
-                );
-                list.dispatch(&p.cell_offsets, &s.cell_offsets, n, None);
+                let table = groups_for(self.params.table_mask + 1);
+                list.dispatch(&p.clear_cells, &s.clear_cells, table, None);
+                list.dispatch(&p.count_cells, &s.count_cells, n, None);
+                list.dispatch(&p.scan_blocks, &s.scan_blocks, self.params.scan_blocks, None);
+                list.dispatch(&p.scan_totals, &s.scan_totals, 1, None);
+                list.dispatch(&p.add_block_offsets, &s.add_block_offsets, table, None);
+                list.dispatch(&p.scatter, &s.scatter, n, None);
                 list.dispatch(&p.reorder, &s.reorder, n, None);
             }
             // Brute force reads the id-ordered state directly: nothing to sort.

@@ -7,7 +7,7 @@ pub mod gpu_fluid_2d;
 use godot::prelude::Rid;
 use sph_core::{FluidParams, NeighbourSearch, Space2};
 
-use crate::gpu::layout::SimParams2D;
+use crate::gpu::layout::{SimParams2D, SCAN_BLOCK};
 
 /// Drawing settings that the instance pass needs beside the physics.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -40,10 +40,10 @@ pub fn sim_params_2d(p: &FluidParams<Space2>, render: RenderSettings, particle_c
         particle_size: render.particle_size,
         speed_range: render.speed_range,
         max_speed: p.max_speed as f32,
+        relaxation: 0.0,
         particle_count,
-        sort_count: particle_count.max(1).next_power_of_two(),
+        scan_blocks: sph_core::table_size(particle_count as usize).div_ceil(SCAN_BLOCK),
         table_mask: sph_core::table_size(particle_count as usize) - 1,
-        padding: 0,
     }
 }
 

@@ -1,11 +1,11 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Step 2c: empty the hash table before the cell offsets are written.
+// Step 2a (hash, a counting sort): empty the per-key particle counts.
 #include "../common.glsl"
 
 void main() {
     uint k = gl_GlobalInvocationID.x;
     if (k <= params.table_mask) {
-        cell_start[k] = EMPTY_CELL;
+        cell_count[k] = 0u;
     }
 }

@@ -1,0 +1,13 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Step 2f: each particle id into its key's run, at its arrival index.
+#include "../common.glsl"
+
+void main() {
+    uint id = gl_GlobalInvocationID.x;
+    if (id >= params.particle_count) {
+        return;
+    }
+    uvec4 entry = cell_keys[id];
+    arrival_ids[cell_start[entry.x] + entry.y] = id;
+}
