@@ -35,6 +35,7 @@ layout(set = 0, binding = BINDING_VIEW_VELOCITIES, std430) buffer ViewVelocities
 layout(set = 0, binding = BINDING_VIEW_IDS, std430) buffer ViewIdsBuffer { uint view_ids[]; };
 layout(set = 0, binding = BINDING_VIEW_CELLS, std430) buffer ViewCellsBuffer { ivec2 view_cells[]; };
 layout(set = 0, binding = BINDING_VIEW_DENSITIES, std430) buffer ViewDensitiesBuffer { vec2 view_densities[]; };
+layout(set = 0, binding = BINDING_VIEW_LAMBDAS, std430) buffer ViewLambdasBuffer { float view_lambdas[]; };
 layout(set = 0, binding = BINDING_VIEW_CORRECTED, std430) buffer ViewCorrectedBuffer { vec2 view_corrected[]; };
 // Read back a few frames late for the adaptive substeps (and on request); positive floats keep
 // their order as uint bits, so atomicMax works on them.

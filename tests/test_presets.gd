@@ -4,7 +4,7 @@ extends "res://tests/framework/test_case.gd"
 ## constants exactly.
 
 const PRESET_DIR := "res://addons/sph_fluid/presets/"
-const PRESETS: PackedStringArray = ["water", "seed", "viscous"]
+const PRESETS: PackedStringArray = ["water", "realtime", "seed", "viscous"]
 
 
 ## Names of the stored physical properties of FluidParameters2D (not Resource's own).

@@ -1,7 +1,8 @@
 //! Runs a 2D dam break with the water preset and prints diagnostics, for
 //! tuning the defaults: `cargo run --release -p sph_core --example dam_break
 //! [key=value ...]` with keys `seconds width height column_w column_h`
-//! (scene, px) and `h rho0 k kn mu damping dt substeps` (parameter overrides).
+//! (scene, px) and `h rho0 k kn mu damping dt substeps` (parameter overrides), `pbf=1` for the
+//! position-based solver (the realtime preset) with `iterations relaxation`.
 
 use glam::DVec2;
 use sph_core::params::WATER_SPACING_2D;
@@ -18,7 +19,11 @@ fn main() {
     let arg = |key: &str, default: f64| args.iter().find(|(k, _)| k == key).map_or(default, |a| a.1);
     let (seconds, width, height) = (arg("seconds", 6.0), arg("width", 800.0), arg("height", 500.0));
     let (column_w, column_h) = (arg("column_w", 300.0), arg("column_h", 400.0));
-    let water = FluidParams::water();
+    let water = if arg("pbf", 0.0) != 0.0 {
+        FluidParams::realtime()
+    } else {
+        FluidParams::water()
+    };
     let mut params = FluidParams {
         smoothing_radius: arg("h", water.smoothing_radius),
         target_density: arg("rho0", water.target_density),
@@ -28,6 +33,8 @@ fn main() {
         collision_damping: arg("damping", water.collision_damping),
         time_step: arg("dt", water.time_step),
         substeps: arg("substeps", water.substeps as f64) as u32,
+        iterations: arg("iterations", water.iterations as f64) as u32,
+        relaxation: arg("relaxation", water.relaxation),
         ..water
     };
     params.bounds_max = DVec2::new(width, height);

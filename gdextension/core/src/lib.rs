@@ -23,7 +23,7 @@ pub mod timestep;
 
 pub use hash::{table_size, NeighbourSearch, Neighbours, SpatialHash, EMPTY, HASH_PRIMES};
 pub use kernels::Kernels;
-pub use params::FluidParams;
+pub use params::{FluidParams, Solver};
 pub use solver::CpuSolver;
 pub use space::{Space, Space2, Space3};
 pub use spawn::{Amount, Region, SpawnData, SpawnSpec};

@@ -8,6 +8,19 @@ use glam::DVec2;
 
 use crate::space::{Space, Space2};
 
+/// Which step advances the fluid.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Solver {
+    /// The seed paper's force-based SPH (pressure and near pressure from an equation of state,
+    /// explicit in time): accurate, but stiff water needs many small substeps.
+    #[default]
+    Forces,
+    /// Position Based Fluids (Macklin & Müller 2013) on the seed's density kernel: a few Jacobi
+    /// iterations per step project the particles towards the rest density, so it stays stable
+    /// at one or two steps per 60 Hz frame. Pressure and near pressure are not used.
+    PositionBased,
+}
+
 /// Everything the SPH step needs besides the particle state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FluidParams<S: Space> {
@@ -63,6 +76,14 @@ pub struct FluidParams<S: Space> {
     /// Most substeps an adaptive frame may take; past it the frame simulates
     /// less time than it lasted (the fluid slows down rather than explodes).
     pub max_substeps: u32,
+    /// Which step advances the fluid.
+    pub solver: Solver,
+    /// [`Solver::PositionBased`]: Jacobi iterations of the density constraint per step.
+    pub iterations: u32,
+    /// [`Solver::PositionBased`]: relaxation of the density constraint, relative to a full
+    /// neighbourhood's constraint gradient (dimensionless; the denominator gets `relaxation /
+    /// h²`). Larger is softer and more stable.
+    pub relaxation: f64,
 }
 
 /// Particle spacing (px) the 2D presets assume for their rest density.
@@ -109,6 +130,21 @@ impl FluidParams<Space2> {
             adaptive_substeps: false,
             cfl_number: 0.4,
             max_substeps: 64,
+            solver: Solver::Forces,
+            iterations: 3,
+            relaxation: 1.0,
+        }
+    }
+
+    /// Water for games: [`Self::water`] advanced by the position-based solver in two steps of
+    /// 1/120 s per 60 Hz frame, with three constraint iterations per step.
+    pub fn realtime() -> Self {
+        Self {
+            solver: Solver::PositionBased,
+            time_step: 1.0 / 120.0,
+            substeps: 2,
+            iterations: 3,
+            ..Self::water()
         }
     }
 

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use crate::hash::{NeighbourSearch, Neighbours};
 use crate::kernels::Kernels;
-use crate::params::FluidParams;
+use crate::params::{FluidParams, Solver};
 use crate::space::Space;
 use crate::spawn::SpawnData;
 
@@ -16,6 +16,11 @@ pub const MIN_DENSITY: f64 = 1e-12;
 /// Pairs closer than this fraction of `h` use
 /// [`Space::coincident_direction`] instead of their offset's direction.
 pub const COINCIDENT_FRACTION: f64 = 1e-6;
+
+/// Position-based solver: the longest move one iteration gives a particle, as a fraction of
+/// `h`. Jacobi iterations overshoot where many compressed neighbours push at once (a splash
+/// into a corner); without this cap that overshoot becomes a velocity of tens of `h` per second.
+pub const MAX_CORRECTION_FRACTION: f64 = 0.1;
 
 /// Particle state and the CPU SPH step.
 #[derive(Clone, Debug)]
@@ -27,6 +32,10 @@ pub struct CpuSolver<S: Space> {
     near_densities: Vec<f64>,
     /// Velocities being written by the force pass while the old ones are read.
     next_velocities: Vec<S::Vector>,
+    /// Position-based solver: the constraint multipliers of the last iteration.
+    lambdas: Vec<f64>,
+    /// Position-based solver: the positions an iteration writes while the old ones are read.
+    corrected: Vec<S::Vector>,
     neighbours: Neighbours<S>,
     /// Particle-steps whose new state was not finite and was rejected.
     rejected: u64,
@@ -57,6 +66,8 @@ impl<S: Space> CpuSolver<S> {
             densities: vec![0.0; n],
             near_densities: vec![0.0; n],
             next_velocities: Vec::with_capacity(n),
+            lambdas: vec![0.0; n],
+            corrected: Vec::with_capacity(n),
             neighbours: Neighbours::new(NeighbourSearch::Hash),
             rejected: 0,
             max_acceleration: 0.0,
@@ -115,8 +126,21 @@ impl<S: Space> CpuSolver<S> {
         }
     }
 
-    /// Advances one substep of `dt` seconds.
+    /// Position-based solver: the constraint multipliers (lambda) of the last iteration.
+    pub fn lambdas(&self) -> &[f64] {
+        &self.lambdas
+    }
+
+    /// Advances one substep of `dt` seconds with `params.solver`.
     pub fn step(&mut self, params: &FluidParams<S>, dt: f64) {
+        match params.solver {
+            Solver::Forces => self.step_forces(params, dt),
+            Solver::PositionBased => self.step_position_based(params, dt),
+        }
+    }
+
+    /// One force-based substep (the seed's eqs. 1-8).
+    fn step_forces(&mut self, params: &FluidParams<S>, dt: f64) {
         self.predict(params, dt);
         self.neighbours.build(&self.predicted, params.smoothing_radius);
         self.compute_densities(params);
@@ -242,6 +266,154 @@ impl<S: Space> CpuSolver<S> {
         self.rejected += rejected;
     }
 
+    /// One position-based step (Macklin & Müller 2013, Jacobi): predict, find neighbours once,
+    /// then `iterations` times compute each particle's density constraint multiplier and move
+    /// every particle by its neighbours' multipliers (kept inside the bounds); the velocity is
+    /// the distance moved over `dt`, then smoothed by viscosity (the seed's eq. 7 term). The
+    /// density kernel and its gradient are the seed's spiky² (eq. 1).
+    fn step_position_based(&mut self, params: &FluidParams<S>, dt: f64) {
+        self.predict(params, dt);
+        self.neighbours.build(&self.predicted, params.smoothing_radius);
+        let kernels = Kernels::<S>::new(params.smoothing_radius);
+        for _ in 0..params.iterations {
+            self.compute_lambdas(params, &kernels);
+            self.correct_positions(params, &kernels);
+        }
+        self.finish_position_based(params, &kernels, dt);
+    }
+
+    /// Density and constraint multiplier `lambda_i = -C_i / (sum_k |grad_k C_i|^2 + eps)` at the
+    /// current iterate, with `C_i = max(rho_i / rho0 - 1, 0)` (only compression is corrected, so
+    /// the free surface does not clump).
+    fn compute_lambdas(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>) {
+        let (neighbours, positions) = (&self.neighbours, &self.predicted);
+        let h = params.smoothing_radius;
+        let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
+        let m = params.particle_mass;
+        let rho0 = params.target_density.max(MIN_DENSITY);
+        let scale = m / rho0;
+        let eps = params.relaxation / (h * h);
+        (0..positions.len())
+            .into_par_iter()
+            .map(|i| {
+                let mut rho = 0.0;
+                let mut grad_i = S::splat(0.0);
+                let mut sum_sq = 0.0;
+                neighbours.for_each(positions, i, |j, offset, d2| {
+                    let d = d2.sqrt();
+                    rho += kernels.spiky2(d);
+                    if j != i {
+                        let dir = if d2 < coincident2 {
+                            S::coincident_direction(i as u32, j as u32)
+                        } else {
+                            offset / d
+                        };
+                        let g = scale * kernels.spiky2_derivative(d);
+                        grad_i -= dir * g;
+                        sum_sq += g * g;
+                    }
+                });
+                let rho = m * rho;
+                let c = (rho / rho0 - 1.0).max(0.0);
+                (rho, -c / (sum_sq + S::dot(grad_i, grad_i) + eps))
+            })
+            .unzip_into_vecs(&mut self.densities, &mut self.lambdas);
+        self.near_densities.iter_mut().for_each(|n| *n = 0.0);
+    }
+
+    /// Moves each particle by `-(m / rho0) sum_j (lambda_i + lambda_j) W'(d) dir_ij`, at most
+    /// [`MAX_CORRECTION_FRACTION`] `h`, reading the old iterate (Jacobi), and keeps it inside the
+    /// bounds.
+    fn correct_positions(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>) {
+        let (neighbours, positions, lambdas) = (&self.neighbours, &self.predicted, &self.lambdas);
+        let h = params.smoothing_radius;
+        let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
+        let scale = params.particle_mass / params.target_density.max(MIN_DENSITY);
+        let max_correction = MAX_CORRECTION_FRACTION * h;
+        (0..positions.len())
+            .into_par_iter()
+            .map(|i| {
+                let mut dp = S::splat(0.0);
+                neighbours.for_each(positions, i, |j, offset, d2| {
+                    if j == i {
+                        return;
+                    }
+                    let d = d2.sqrt();
+                    let dir = if d2 < coincident2 {
+                        S::coincident_direction(i as u32, j as u32)
+                    } else {
+                        offset / d
+                    };
+                    dp -= dir * ((lambdas[i] + lambdas[j]) * scale * kernels.spiky2_derivative(d));
+                });
+                let len = S::dot(dp, dp).sqrt();
+                if len > max_correction {
+                    dp = dp * (max_correction / len);
+                }
+                let mut p = positions[i] + dp;
+                for axis in 0..S::DIM {
+                    p[axis] = p[axis].clamp(params.bounds_min[axis], params.bounds_max[axis]);
+                }
+                p
+            })
+            .collect_into_vec(&mut self.corrected);
+        std::mem::swap(&mut self.predicted, &mut self.corrected);
+    }
+
+    /// Velocities from the distance moved, viscosity (Jacobi), the speed clamp and the wall
+    /// bounce; a particle whose new state is not finite keeps its position and stops (counted).
+    fn finish_position_based(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, dt: f64) {
+        let moved: Vec<S::Vector> = self
+            .predicted
+            .par_iter()
+            .zip(self.positions.par_iter())
+            .map(|(&p, &x)| (p - x) / dt)
+            .collect();
+        let (neighbours, positions) = (&self.neighbours, &self.predicted);
+        let h2 = params.smoothing_radius * params.smoothing_radius;
+        let viscous = params.viscosity_strength != 0.0;
+        let new_states: Vec<Option<(S::Vector, S::Vector)>> = (0..positions.len())
+            .into_par_iter()
+            .map(|i| {
+                let mut v = moved[i];
+                if viscous {
+                    let mut viscosity = S::splat(0.0);
+                    neighbours.for_each(positions, i, |j, _, d2| {
+                        if j != i && d2 < h2 {
+                            viscosity += (moved[j] - moved[i]) * kernels.poly6(d2.sqrt());
+                        }
+                    });
+                    v += viscosity * (params.viscosity_strength * dt);
+                }
+                let speed = S::dot(v, v).sqrt();
+                if speed > params.max_speed {
+                    v = v * (params.max_speed / speed);
+                }
+                let p = positions[i];
+                for axis in 0..S::DIM {
+                    if p[axis] <= params.bounds_min[axis] && v[axis] < 0.0 {
+                        v[axis] = -v[axis] * params.collision_damping;
+                    } else if p[axis] >= params.bounds_max[axis] && v[axis] > 0.0 {
+                        v[axis] = -v[axis] * params.collision_damping;
+                    }
+                }
+                (S::dot(p, p).is_finite() && S::dot(v, v).is_finite()).then_some((p, v))
+            })
+            .collect();
+        let mut rejected = 0;
+        for (i, state) in new_states.into_iter().enumerate() {
+            match state {
+                Some((p, v)) => (self.positions[i], self.velocities[i]) = (p, v),
+                None => {
+                    self.velocities[i] = S::splat(0.0);
+                    rejected += 1;
+                }
+            }
+        }
+        self.rejected += rejected;
+        self.max_acceleration = 0.0;
+    }
+
     /// Particle-steps rejected because their new state was not finite, since the start.
     pub fn rejected_count(&self) -> u64 {
         self.rejected
@@ -363,6 +535,9 @@ mod tests {
             adaptive_substeps: false,
             cfl_number: 0.4,
             max_substeps: 64,
+            solver: Solver::Forces,
+            iterations: 3,
+            relaxation: 1.0,
         }
     }
 
@@ -431,8 +606,15 @@ mod tests {
     fn thread_count_does_not_change_the_result() {
         let (params, solver) = dam_break(DVec2::new(300.0, 200.0), DVec2::new(120.0, 150.0), 3);
         let one = run_in_pool(1, &params, solver.clone(), 40);
-        let four = run_in_pool(4, &params, solver, 40);
+        let four = run_in_pool(4, &params, solver.clone(), 40);
         assert!(one == four, "2D state differs between 1 and 4 threads");
+        let position_based = FluidParams {
+            bounds_max: params.bounds_max,
+            ..FluidParams::realtime()
+        };
+        let one = run_in_pool(1, &position_based, solver.clone(), 10);
+        let four = run_in_pool(4, &position_based, solver, 10);
+        assert!(one == four, "position-based 2D state differs between 1 and 4 threads");
 
         let params3 = FluidParams::<Space3> {
             smoothing_radius: 1.0,
@@ -604,6 +786,65 @@ mod dam_break_tests {
         );
         let error = interior / params.target_density - 1.0;
         assert!(error.abs() < 0.03, "interior density off by {error}");
+    }
+
+    /// The position-based solver at two steps per frame: a dam break stays stable (nothing
+    /// rejected, no kinetic energy above the column's starting potential energy, speeds far
+    /// below the clamp), reaches the far wall, calms down, and its interior settles near rho0.
+    #[test]
+    fn position_based_dam_break_is_stable_and_settles() {
+        let tank = DVec2::new(400.0, 300.0);
+        let params = FluidParams {
+            bounds_max: tank,
+            ..FluidParams::realtime()
+        };
+        let spec = SpawnSpec {
+            regions: vec![Region {
+                min: DVec2::new(0.0, tank.y - 280.0),
+                max: DVec2::new(160.0, tank.y),
+            }],
+            amount: Amount::Spacing(WATER_SPACING_2D),
+            initial_velocity: DVec2::ZERO,
+            jitter: 0.1 * WATER_SPACING_2D,
+            seed: 11,
+        };
+        let mut solver = CpuSolver::new(spec.spawn());
+        let m = params.particle_mass;
+        let potential: f64 = solver.positions().iter().map(|p: &DVec2| m * params.gravity.y * (tank.y - p.y)).sum();
+        let mut energies = Vec::new();
+        let mut top_speed: f64 = 0.0;
+        for _ in 0..12 {
+            let mut sum = 0.0;
+            for _ in 0..15 {
+                solver.step_frame(&params);
+                let ke = solver.kinetic_energy(m);
+                assert!(ke <= potential, "kinetic energy {ke} above the starting potential {potential}");
+                top_speed = top_speed.max(solver.max_speed());
+                sum += ke;
+            }
+            energies.push(sum / 15.0);
+        }
+        assert_eq!(solver.rejected_count(), 0);
+        assert!(top_speed < 0.2 * params.max_speed, "top speed {top_speed}");
+        let inside = solver
+            .positions()
+            .iter()
+            .all(|p| p.is_finite() && p.cmpge(params.bounds_min).all() && p.cmple(params.bounds_max).all());
+        assert!(inside, "a particle left the tank or is not finite");
+        let early = energies[..4].iter().copied().fold(0.0, f64::max);
+        let late = energies[11];
+        assert!(late < 0.3 * early, "kinetic energy {energies:?}");
+        let h = params.smoothing_radius;
+        let mut ys: Vec<f64> = solver.positions().iter().map(|p| p.y).collect();
+        ys.sort_by(f64::total_cmp);
+        let surface = ys[ys.len() / 20];
+        let interior = solver.mean_density_within(
+            DVec2::new(2.0 * h, surface + 2.0 * h),
+            DVec2::new(tank.x - 2.0 * h, tank.y - 2.0 * h),
+        );
+        let error = interior / params.target_density - 1.0;
+        assert!(error.abs() < 0.03, "interior density off by {error}");
+        eprintln!("position-based dam break: energies {energies:?}, top speed {top_speed}, interior {error}");
     }
 
     /// The seed preset (tiny acceleration scale) stays finite and in bounds.

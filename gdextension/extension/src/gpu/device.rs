@@ -208,6 +208,7 @@ impl Drop for UniformSet {
 pub struct ComputeList {
     rd: Gd<RenderingDevice>,
     list: i64,
+    dispatches: u32,
 }
 
 impl ComputeList {
@@ -215,7 +216,12 @@ impl ComputeList {
     pub fn begin(rd: &Gd<RenderingDevice>) -> Self {
         let mut rd = rd.clone();
         let list = rd.compute_list_begin();
-        ComputeList { rd, list }
+        ComputeList { rd, list, dispatches: 0 }
+    }
+
+    /// Dispatches recorded so far.
+    pub fn dispatches(&self) -> u32 {
+        self.dispatches
     }
 
     /// Dispatches `pipeline` with `set` over `groups` workgroups, with optional push constants.
@@ -230,6 +236,7 @@ impl ComputeList {
                 .compute_list_set_push_constant(self.list, &PackedByteArray::from(bytes), bytes.len() as u32);
         }
         self.rd.compute_list_dispatch(self.list, groups, 1, 1);
+        self.dispatches += 1;
         self.rd.compute_list_end();
         self.list = self.rd.compute_list_begin();
     }

@@ -5,7 +5,7 @@
 //! broke on exactly such a mismatch.
 
 use sph_core::hash::HASH_PRIMES;
-use sph_core::solver::{COINCIDENT_FRACTION, MIN_DENSITY};
+use sph_core::solver::{COINCIDENT_FRACTION, MAX_CORRECTION_FRACTION, MIN_DENSITY};
 
 /// Threads per compute workgroup in every pass.
 pub const WORKGROUP_SIZE: u32 = 64;
@@ -182,9 +182,11 @@ pub enum Binding {
     ViewIds,
     /// The integer cell of each slot, as hashed (`ivec2`).
     ViewCells,
-    /// `vec2(density, near density)`, or the position-based `vec2(density, lambda)`, in
-    /// neighbour-search order.
+    /// `vec2(density, near density)` in neighbour-search order (the position-based solver has
+    /// no near density: 0).
     ViewDensities,
+    /// Position-based solver: each slot's density-constraint multiplier (lambda).
+    ViewLambdas,
     /// Position-based solver: the positions a correction pass writes (ping-pong with
     /// `ViewPredicted`).
     ViewCorrected,
@@ -198,7 +200,7 @@ pub enum Binding {
 
 impl Binding {
     /// Every binding, in order.
-    pub const ALL: [Binding; 19] = [
+    pub const ALL: [Binding; 20] = [
         Binding::Params,
         Binding::Positions,
         Binding::Velocities,
@@ -214,6 +216,7 @@ impl Binding {
         Binding::ViewIds,
         Binding::ViewCells,
         Binding::ViewDensities,
+        Binding::ViewLambdas,
         Binding::ViewCorrected,
         Binding::Instances,
         Binding::Gradient,
@@ -249,6 +252,7 @@ pub fn generated_header() -> String {
     // The solver's guards, shared with the CPU reference.
     s.push_str(&format!("#define MIN_DENSITY {MIN_DENSITY:e}\n"));
     s.push_str(&format!("#define COINCIDENT_FRACTION {COINCIDENT_FRACTION:e}\n"));
+    s.push_str(&format!("#define MAX_CORRECTION_FRACTION {MAX_CORRECTION_FRACTION:e}\n"));
     for (axis, prime) in ["X", "Y", "Z"].iter().zip(HASH_PRIMES) {
         s.push_str(&format!("#define HASH_PRIME_{axis} {prime}u\n"));
     }

@@ -79,6 +79,12 @@ pub struct FluidSimulation2D {
     /// there is no RenderingDevice). Takes effect on `reset()`.
     #[export]
     force_cpu: bool,
+    /// The frame budget: at most this many physics ticks (1 to 8) are simulated per rendered
+    /// frame. When a frame is late, Godot runs several physics ticks before the next draw;
+    /// past this budget the node skips them, so the fluid runs slower than real time instead
+    /// of making every following frame slower still (one warning says so).
+    #[export(range = (1.0, 8.0, 1.0))]
+    max_ticks_per_frame: i32,
 
     /// Point (px, local) the user pushes or pulls the fluid at.
     #[export_group(name = "Interaction")]
@@ -110,6 +116,12 @@ pub struct FluidSimulation2D {
 
     running: Option<Running>,
     last_substeps: u32,
+    /// Fluid seconds simulated since the start.
+    simulated_time: f64,
+    /// The rendered frame whose physics ticks are being counted, and how many ran in it.
+    budget_frame: u64,
+    ticks_in_frame: u32,
+    skipped_ticks: u64,
     failed: Option<String>,
     warned: HashSet<String>,
     circle: Option<Gd<ArrayMesh>>,
@@ -129,6 +141,7 @@ impl INode2D for FluidSimulation2D {
             neighbour_search: NeighbourSearchMode::Hash,
             paused: false,
             force_cpu: false,
+            max_ticks_per_frame: 1,
             interaction_point: Vector2::ZERO,
             interaction_strength: 0.0,
             interaction_radius: 100.0,
@@ -138,6 +151,10 @@ impl INode2D for FluidSimulation2D {
             mesh: None,
             running: None,
             last_substeps: 0,
+            simulated_time: 0.0,
+            budget_frame: u64::MAX,
+            ticks_in_frame: 0,
+            skipped_ticks: 0,
             failed: None,
             warned: HashSet::new(),
             circle: None,
@@ -154,6 +171,9 @@ impl INode2D for FluidSimulation2D {
 
     fn physics_process(&mut self, delta: f64) {
         if Engine::singleton().is_editor_hint() || self.paused {
+            return;
+        }
+        if !self.within_frame_budget() {
             return;
         }
         self.advance(delta, 1);
@@ -226,6 +246,26 @@ impl FluidSimulation2D {
     #[func]
     fn get_last_substeps(&self) -> i32 {
         self.last_substeps as i32
+    }
+
+    /// Fluid seconds simulated since the start or the last `reset()`. Against the wall clock it
+    /// tells whether the fluid keeps real time.
+    #[func]
+    fn get_simulated_time(&self) -> f64 {
+        self.simulated_time
+    }
+
+    /// Physics ticks skipped by the frame budget (`max_ticks_per_frame`) since the start.
+    #[func]
+    fn get_skipped_ticks(&self) -> i64 {
+        self.skipped_ticks as i64
+    }
+
+    /// Compute dispatches the GPU recorded in the last frame that simulated (the instance pass
+    /// included; 0 on the CPU backend).
+    #[func]
+    fn get_last_dispatches(&self) -> i64 {
+        self.running.as_ref().map_or(0, |r| r.backend.last_dispatches() as i64)
     }
 
     /// Particle-substeps whose new state was NaN or infinite and was rejected (the particle kept
@@ -303,6 +343,29 @@ impl FluidSimulation2D {
 }
 
 impl FluidSimulation2D {
+    /// Counts this physics tick against the rendered frame's budget; false (with one warning)
+    /// when the budget is spent and the tick is to be skipped.
+    fn within_frame_budget(&mut self) -> bool {
+        let frame = Engine::singleton().get_process_frames();
+        if frame != self.budget_frame {
+            self.budget_frame = frame;
+            self.ticks_in_frame = 0;
+        }
+        self.ticks_in_frame += 1;
+        let budget = self.max_ticks_per_frame.clamp(1, 8) as u32;
+        if self.ticks_in_frame <= budget {
+            return true;
+        }
+        self.skipped_ticks += 1;
+        let name = self.base().get_name();
+        self.warn_once(format!(
+            "FluidSimulation2D '{name}': frames take longer than the physics tick; at most \
+             max_ticks_per_frame = {budget} tick(s) are simulated per rendered frame, so the fluid \
+             now runs slower than real time"
+        ));
+        false
+    }
+
     fn read(&self, f: impl Fn(&dyn Backend2D) -> Vec<[f32; 2]>) -> PackedVector2Array {
         let Some(running) = &self.running else {
             return PackedVector2Array::new();
@@ -382,6 +445,7 @@ impl FluidSimulation2D {
                 "the spawner asks for {requested} particles, more than the {max} this device allows"
             ));
         }
+        self.simulated_time = 0.0;
         let data = spawn.spawn();
         let positions: Vec<[f32; 2]> = data.positions.iter().map(|p| [p.x as f32, p.y as f32]).collect();
         let velocities: Vec<[f32; 2]> = data.velocities.iter().map(|v| [v.x as f32, v.y as f32]).collect();
@@ -513,6 +577,7 @@ impl FluidSimulation2D {
                 break;
             }
             self.last_substeps = plan.count;
+            self.simulated_time += plan.count as f64 * plan.dt;
         }
         if let Some(e) = error {
             self.stop();

@@ -1,7 +1,38 @@
 use godot::prelude::*;
-use sph_core::{FluidParams, Space2};
+use sph_core::{FluidParams, Solver, Space2};
 
 use super::validate::Validator;
+
+/// Which step advances the fluid.
+#[derive(GodotConvert, Var, Export, Clone, Copy, Debug, PartialEq, Eq)]
+#[godot(via = i64)]
+pub enum FluidSolver {
+    /// The seed paper's force-based SPH: pressure and near pressure from an equation of state.
+    /// Accurate; stiff water needs many small substeps (the water preset runs 20 per frame).
+    Forces = 0,
+    /// Position Based Fluids (Macklin & Müller 2013) on the seed's density kernel: a few
+    /// constraint iterations per step keep the density near rest, stable at one or two steps
+    /// per 60 Hz frame (the realtime preset). Ignores the pressure multipliers.
+    PositionBased = 1,
+}
+
+impl From<FluidSolver> for Solver {
+    fn from(s: FluidSolver) -> Self {
+        match s {
+            FluidSolver::Forces => Solver::Forces,
+            FluidSolver::PositionBased => Solver::PositionBased,
+        }
+    }
+}
+
+impl From<Solver> for FluidSolver {
+    fn from(s: Solver) -> Self {
+        match s {
+            Solver::Forces => FluidSolver::Forces,
+            Solver::PositionBased => FluidSolver::PositionBased,
+        }
+    }
+}
 
 /// The physical parameters of a 2D fluid, as a resource so that presets can be saved as `.tres`
 /// and shared between scenes. Lengths are in the node's local 2D units (pixels at scale 1, y
@@ -10,6 +41,20 @@ use super::validate::Validator;
 #[derive(GodotClass)]
 #[class(tool, base = Resource)]
 pub struct FluidParameters2D {
+    /// The step: Forces (the seed's SPH, accurate, many substeps) or PositionBased (large steps
+    /// for games). Changes apply live.
+    #[export_group(name = "Solver")]
+    #[export]
+    solver: FluidSolver,
+    /// PositionBased: constraint iterations per step (1 to 20). More is stiffer and costs
+    /// about two neighbour passes each.
+    #[export(range = (1.0, 20.0, 1.0))]
+    iterations: i32,
+    /// PositionBased: softening of the density constraint (dimensionless, 0.01 to 100; 1 is a
+    /// full neighbourhood's own stiffness). Larger is softer: more compression, calmer splashes.
+    #[export(range = (0.01, 100.0, 0.01, exp))]
+    relaxation: f64,
+
     /// Smoothing radius h (px): how far a particle feels its neighbours; also the spatial-hash
     /// cell size. Larger is smoother and slower. Range 1 to 200 px.
     #[export_group(name = "Fluid")]
@@ -92,12 +137,13 @@ impl IResource for FluidParameters2D {
 
 #[godot_api]
 impl FluidParameters2D {
-    /// A new resource holding a named preset: `"water"`, `"seed"` (the seed paper's constants)
-    /// or `"viscous"`; null (with an error) for an unknown name.
+    /// A new resource holding a named preset: `"water"`, `"realtime"` (water with the
+    /// position-based solver at two steps per frame), `"seed"` (the seed paper's constants) or
+    /// `"viscous"`; null (with an error) for an unknown name.
     #[func]
     fn preset(name: GString) -> Option<Gd<Self>> {
         let Some(params) = preset_params(&name.to_string()) else {
-            godot_error!("FluidParameters2D.preset: unknown preset '{name}' (known: water, seed, viscous)");
+            godot_error!("FluidParameters2D.preset: unknown preset '{name}' (known: water, realtime, seed, viscous)");
             return None;
         };
         Some(Gd::from_init_fn(|base| Self::from_core(base, &params)))
@@ -108,6 +154,7 @@ impl FluidParameters2D {
 pub fn preset_params(name: &str) -> Option<FluidParams<Space2>> {
     match name {
         "water" => Some(FluidParams::water()),
+        "realtime" => Some(FluidParams::realtime()),
         "seed" => Some(FluidParams::seed()),
         "viscous" => Some(FluidParams::viscous()),
         _ => None,
@@ -117,6 +164,9 @@ pub fn preset_params(name: &str) -> Option<FluidParams<Space2>> {
 impl FluidParameters2D {
     fn from_core(base: Base<Resource>, p: &FluidParams<Space2>) -> Self {
         FluidParameters2D {
+            solver: p.solver.into(),
+            iterations: p.iterations as i32,
+            relaxation: p.relaxation,
             smoothing_radius: p.smoothing_radius,
             target_density: p.target_density,
             particle_mass: p.particle_mass,
@@ -140,6 +190,9 @@ impl FluidParameters2D {
     /// collects a message for each. Bounds and interaction are the node's and stay as in `into`.
     pub fn to_core(&self, into: &mut FluidParams<Space2>, v: &mut Validator) {
         let d = FluidParams::<Space2>::water();
+        into.solver = self.solver.into();
+        into.iterations = v.check("iterations", self.iterations as f64, d.iterations as f64) as u32;
+        into.relaxation = v.check("relaxation", self.relaxation, d.relaxation);
         into.smoothing_radius = v.check("smoothing_radius", self.smoothing_radius, d.smoothing_radius);
         into.target_density = v.check("target_density", self.target_density, d.target_density);
         into.particle_mass = v.check("particle_mass", self.particle_mass, d.particle_mass);

@@ -6,7 +6,7 @@
 use godot::classes::rendering_device::Limit;
 use godot::classes::{Engine, RenderingDevice, RenderingServer};
 use godot::prelude::*;
-use sph_core::{FluidParams, NeighbourSearch, Space2};
+use sph_core::{FluidParams, NeighbourSearch, Solver, Space2};
 
 use std::cell::Cell;
 use std::collections::HashMap;
@@ -71,13 +71,16 @@ fn compile_pass(
     )
 }
 
-/// Which variant of the neighbour passes (density, forces) a frame runs. A feature that is off is
-/// compiled out of the hot loop, so it costs nothing; each variant is compiled on first use.
+/// The step a frame runs and how it is compiled. A feature that is off is compiled out of the
+/// hot loop, so it costs nothing; each variant is compiled on first use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Features {
+    /// Force-based SPH or the position-based solver.
+    pub solver: Solver,
     /// Spatial hash or brute force.
     pub search: NeighbourSearch,
-    /// Near density and near pressure (off when the near-pressure multiplier is 0).
+    /// Near density and near pressure (off when the near-pressure multiplier is 0, and in the
+    /// position-based solver, which has none).
     pub near_pressure: bool,
     /// Viscosity (off when its strength is 0).
     pub viscosity: bool,
@@ -85,10 +88,11 @@ pub struct Features {
 
 impl Features {
     /// The variant `params` need.
-    pub fn of(params: &SimParams2D, search: NeighbourSearch) -> Self {
+    pub fn of(params: &SimParams2D, solver: Solver, search: NeighbourSearch) -> Self {
         Features {
+            solver,
             search,
-            near_pressure: params.near_pressure_multiplier != 0.0,
+            near_pressure: solver == Solver::Forces && params.near_pressure_multiplier != 0.0,
             viscosity: params.viscosity_strength != 0.0,
         }
     }
@@ -103,25 +107,69 @@ impl Features {
     }
 }
 
-/// The density and force passes of one variant. The sets come first so that they drop before
-/// the pipelines they were made for.
-struct NeighbourPasses {
-    density_set: UniformSet,
-    forces_set: UniformSet,
-    density: ComputePipeline,
-    forces: ComputePipeline,
+/// A pass of one variant with its uniform set, or its two sets where it reads the
+/// position-based iterate (one per side of the ping-pong). The sets come first so that they
+/// drop before the pipeline they were made for.
+struct VariantPass {
+    sets: Vec<UniformSet>,
+    pipeline: ComputePipeline,
 }
 
-impl NeighbourPasses {
+impl VariantPass {
+    fn new(
+        rd: &Gd<RenderingDevice>,
+        file: &str,
+        features: Features,
+        bindings: &[Vec<(u32, Rid)>],
+    ) -> Result<Self, GpuError> {
+        let pipeline = compile_pass(rd, file, features.defines()).map_err(GpuError::Shader)?;
+        let sets = bindings
+            .iter()
+            .map(|b| pipeline.uniform_set(b))
+            .collect::<Result<_, _>>()
+            .map_err(GpuError::Device)?;
+        Ok(VariantPass { sets, pipeline })
+    }
+
+    /// Records the pass over `groups` workgroups with the set of `side`.
+    fn dispatch(&self, list: &mut ComputeList, side: usize, groups: u32) {
+        list.dispatch(&self.pipeline, &self.sets[side.min(self.sets.len() - 1)], groups, None);
+    }
+}
+
+/// The solver passes of one variant, those that depend on the features.
+enum SolverPasses {
+    /// Density, then forces (the seed's eqs. 1-8); the shared integrate pass follows.
+    Forces { density: VariantPass, forces: VariantPass },
+    /// Per iteration the constraint, then the correction (ping-pong); then the velocity and
+    /// the integrate pass with viscosity.
+    PositionBased {
+        constraint: VariantPass,
+        correct: VariantPass,
+        velocity: VariantPass,
+        integrate: VariantPass,
+    },
+}
+
+impl SolverPasses {
     fn new(rd: &Gd<RenderingDevice>, features: Features, buffers: &Buffers) -> Result<Self, GpuError> {
-        let density = compile_pass(rd, "70_density", features.defines()).map_err(GpuError::Shader)?;
-        let forces = compile_pass(rd, "80_forces", features.defines()).map_err(GpuError::Shader)?;
-        let bindings = buffers.bindings(features.search);
-        Ok(NeighbourPasses {
-            density_set: density.uniform_set(&bindings).map_err(GpuError::Device)?,
-            forces_set: forces.uniform_set(&bindings).map_err(GpuError::Device)?,
-            density,
-            forces,
+        let plain = [buffers.bindings(features.search, false)];
+        let sides = [
+            buffers.bindings(features.search, false),
+            buffers.bindings(features.search, true),
+        ];
+        let pass = |file: &str, bindings: &[Vec<(u32, Rid)>]| VariantPass::new(rd, file, features, bindings);
+        Ok(match features.solver {
+            Solver::Forces => SolverPasses::Forces {
+                density: pass("70_density", &plain)?,
+                forces: pass("80_forces", &plain)?,
+            },
+            Solver::PositionBased => SolverPasses::PositionBased {
+                constraint: pass("72_pbf_constraint", &sides)?,
+                correct: pass("74_pbf_correct", &sides)?,
+                velocity: pass("92_pbf_velocity", &sides)?,
+                integrate: pass("94_pbf_integrate", &sides)?,
+            },
         })
     }
 }
@@ -144,6 +192,7 @@ struct Buffers {
     sorted_cells: StorageBuffer,
     identity_ids: StorageBuffer,
     densities: StorageBuffer,
+    lambdas: StorageBuffer,
     corrected: StorageBuffer,
     gradient: StorageBuffer,
     stats: StorageBuffer,
@@ -177,6 +226,7 @@ impl Buffers {
             sorted_cells: StorageBuffer::zeroed(rd, vec2s)?,
             identity_ids: StorageBuffer::with_data(rd, bytemuck::cast_slice(&ids))?,
             densities: StorageBuffer::zeroed(rd, vec2s)?,
+            lambdas: StorageBuffer::zeroed(rd, n * 4)?,
             corrected: StorageBuffer::zeroed(rd, vec2s)?,
             gradient: StorageBuffer::zeroed(rd, GRADIENT_SAMPLES as usize * 16)?,
             stats: StorageBuffer::zeroed(rd, 16)?,
@@ -184,12 +234,17 @@ impl Buffers {
     }
 
     /// Every binding of set 0; the neighbour-search view is the sorted copy in hash mode and the
-    /// id-ordered state itself in brute-force mode.
-    fn bindings(&self, search: NeighbourSearch) -> Vec<(u32, Rid)> {
-        let (view_predicted, view_velocities, view_ids) = match search {
+    /// id-ordered state itself in brute-force mode. `flipped` swaps the view's positions with
+    /// the buffer the position-based correction writes (the other side of its ping-pong).
+    fn bindings(&self, search: NeighbourSearch, flipped: bool) -> Vec<(u32, Rid)> {
+        let (mut view_predicted, view_velocities, view_ids) = match search {
             NeighbourSearch::Hash => (&self.sorted_predicted, &self.sorted_velocities, &self.sorted_ids),
             NeighbourSearch::BruteForce => (&self.predicted, &self.velocities, &self.identity_ids),
         };
+        let mut corrected = &self.corrected;
+        if flipped {
+            std::mem::swap(&mut view_predicted, &mut corrected);
+        }
         bindings(&[
             (Binding::Params, self.params.rid()),
             (Binding::Positions, self.positions.rid()),
@@ -206,7 +261,8 @@ impl Buffers {
             (Binding::ViewIds, view_ids.rid()),
             (Binding::ViewCells, self.sorted_cells.rid()),
             (Binding::ViewDensities, self.densities.rid()),
-            (Binding::ViewCorrected, self.corrected.rid()),
+            (Binding::ViewLambdas, self.lambdas.rid()),
+            (Binding::ViewCorrected, corrected.rid()),
             (Binding::Gradient, self.gradient.rid()),
             (Binding::Stats, self.stats.rid()),
         ])
@@ -228,7 +284,7 @@ struct PassSets {
 
 impl PassSets {
     fn new(p: &Pipelines, b: &Buffers) -> Result<Self, String> {
-        let hash = b.bindings(NeighbourSearch::Hash);
+        let hash = b.bindings(NeighbourSearch::Hash, false);
         Ok(PassSets {
             predict: p.predict.uniform_set(&hash)?,
             clear_cells: p.clear_cells.uniform_set(&hash)?,
@@ -265,13 +321,17 @@ impl std::fmt::Display for GpuError {
 /// sets, pipelines, buffers.
 pub struct GpuFluid2D {
     sets: PassSets,
-    neighbour_passes: HashMap<Features, NeighbourPasses>,
+    solver_passes: HashMap<Features, SolverPasses>,
     instance_set: Option<UniformSet>,
     pipelines: Pipelines,
     buffers: Buffers,
     rd: Gd<RenderingDevice>,
     params: SimParams2D,
+    solver: Solver,
+    iterations: u32,
     last_search: NeighbourSearch,
+    /// Dispatches recorded by the last frame that ran substeps.
+    last_dispatches: u32,
     /// Names this simulation's timestamps start with; the end one carries the substep count.
     timestamp_prefix: String,
     /// The engine frame whose first run is being timed (the device holds few timestamps).
@@ -306,13 +366,16 @@ impl GpuFluid2D {
         let stats = Rc::new(Cell::new(FrameStats::default()));
         let mut fluid = GpuFluid2D {
             sets,
-            neighbour_passes: HashMap::new(),
+            solver_passes: HashMap::new(),
             instance_set: None,
             pipelines,
             buffers,
             rd,
             params,
+            solver: Solver::Forces,
+            iterations: 1,
             last_search: NeighbourSearch::Hash,
+            last_dispatches: 0,
             timestamp_prefix: format!(
                 "sph_fluid_{}_",
                 NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
@@ -323,7 +386,7 @@ impl GpuFluid2D {
             stats,
         };
         // The variant of the starting parameters now, so that a broken shader shows at once.
-        fluid.prepare(Features::of(&params, NeighbourSearch::Hash))?;
+        fluid.prepare(Features::of(&params, Solver::Forces, NeighbourSearch::Hash))?;
         Ok(fluid)
     }
 
@@ -335,6 +398,18 @@ impl GpuFluid2D {
     /// True without particles.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// Chooses the step (from the next frame on) and, for the position-based solver, its
+    /// iterations per step.
+    pub fn set_solver(&mut self, solver: Solver, iterations: u32) {
+        self.solver = solver;
+        self.iterations = iterations.max(1);
+    }
+
+    /// Compute dispatches the last frame with substeps recorded (the instance pass included).
+    pub fn last_dispatches(&self) -> u32 {
+        self.last_dispatches
     }
 
     /// Uploads the parameter block (the particle count and table sizes stay as built).
@@ -356,7 +431,7 @@ impl GpuFluid2D {
     /// Where the instance pass writes: a MultiMesh buffer on the same device, with
     /// `INSTANCE_FLOATS_2D` floats per particle.
     pub fn set_instance_buffer(&mut self, rid: Rid) -> Result<(), GpuError> {
-        let mut all = self.buffers.bindings(NeighbourSearch::Hash);
+        let mut all = self.buffers.bindings(NeighbourSearch::Hash, false);
         all.push((Binding::Instances as u32, rid));
         self.instance_set = Some(
             self.pipelines
@@ -379,11 +454,11 @@ impl GpuFluid2D {
         table / 2
     }
 
-    /// Compiles the neighbour passes of `features` unless done before.
+    /// Compiles the solver passes of `features` unless done before.
     fn prepare(&mut self, features: Features) -> Result<(), GpuError> {
-        if !self.neighbour_passes.contains_key(&features) {
-            let passes = NeighbourPasses::new(&self.rd, features, &self.buffers)?;
-            self.neighbour_passes.insert(features, passes);
+        if !self.solver_passes.contains_key(&features) {
+            let passes = SolverPasses::new(&self.rd, features, &self.buffers)?;
+            self.solver_passes.insert(features, passes);
         }
         Ok(())
     }
@@ -395,7 +470,7 @@ impl GpuFluid2D {
         if n == 0 {
             return Ok(());
         }
-        let features = Features::of(&self.params, search);
+        let features = Features::of(&self.params, self.solver, search);
         self.prepare(features)?;
         // A new frame's maxima; the rejected count (first word) accumulates.
         self.buffers.stats.write_at(4, &[0u8; 8]);
@@ -408,10 +483,13 @@ impl GpuFluid2D {
         }
         let mut list = ComputeList::begin(&self.rd);
         for _ in 0..substeps {
-            self.record_step(&mut list, &self.neighbour_passes[&features], search);
+            self.record_step(&mut list, &self.solver_passes[&features], search);
         }
         if let Some(set) = &self.instance_set {
             list.dispatch(&self.pipelines.write_instances, set, groups_for(n), None);
+        }
+        if substeps > 0 {
+            self.last_dispatches = list.dispatches();
         }
         list.end();
         if timed {
@@ -431,7 +509,7 @@ impl GpuFluid2D {
         parse_stats(&self.buffers.stats.read()).0
     }
 
-    fn record_step(&self, list: &mut ComputeList, neighbours: &NeighbourPasses, search: NeighbourSearch) {
+    fn record_step(&self, list: &mut ComputeList, passes: &SolverPasses, search: NeighbourSearch) {
         let (p, s) = (&self.pipelines, &self.sets);
         let n = groups_for(self.params.particle_count);
         list.dispatch(&p.predict, &s.predict, n, None);
@@ -449,9 +527,29 @@ impl GpuFluid2D {
             // Brute force reads the id-ordered state directly: nothing to sort.
             NeighbourSearch::BruteForce => {}
         }
-        list.dispatch(&neighbours.density, &neighbours.density_set, n, None);
-        list.dispatch(&neighbours.forces, &neighbours.forces_set, n, None);
-        list.dispatch(&p.integrate, &s.integrate, n, None);
+        match passes {
+            SolverPasses::Forces { density, forces } => {
+                density.dispatch(list, 0, n);
+                forces.dispatch(list, 0, n);
+                list.dispatch(&p.integrate, &s.integrate, n, None);
+            }
+            SolverPasses::PositionBased {
+                constraint,
+                correct,
+                velocity,
+                integrate,
+            } => {
+                // Each correction writes the other side; the latest iterate ends on side
+                // `iterations % 2`.
+                for side in (0..self.iterations as usize).map(|k| k % 2) {
+                    constraint.dispatch(list, side, n);
+                    correct.dispatch(list, side, n);
+                }
+                let last = self.iterations as usize % 2;
+                velocity.dispatch(list, last, n);
+                integrate.dispatch(list, last, n);
+            }
+        }
     }
 
     /// GPU time per substep of the first run of the last measured engine frame, in
@@ -520,6 +618,7 @@ impl Backend2D for GpuFluid2D {
     }
     fn set_params(&mut self, params: &FluidParams<Space2>, render: RenderSettings) {
         GpuFluid2D::set_params(self, sim_params_2d(params, render, self.params.particle_count));
+        self.set_solver(params.solver, params.iterations);
     }
     fn set_gradient(&mut self, colours: &[[f32; 4]]) {
         GpuFluid2D::set_gradient(self, colours);
@@ -551,6 +650,9 @@ impl Backend2D for GpuFluid2D {
     }
     fn rejected_count(&self) -> u64 {
         GpuFluid2D::rejected_count(self)
+    }
+    fn last_dispatches(&self) -> u32 {
+        GpuFluid2D::last_dispatches(self)
     }
 }
 

@@ -40,7 +40,7 @@ pub fn sim_params_2d(p: &FluidParams<Space2>, render: RenderSettings, particle_c
         particle_size: render.particle_size,
         speed_range: render.speed_range,
         max_speed: p.max_speed as f32,
-        relaxation: 0.0,
+        relaxation: (p.relaxation / (p.smoothing_radius * p.smoothing_radius)) as f32,
         particle_count,
         scan_blocks: sph_core::table_size(particle_count as usize).div_ceil(SCAN_BLOCK),
         table_mask: sph_core::table_size(particle_count as usize) - 1,
@@ -82,4 +82,8 @@ pub trait Backend2D {
     fn frame_stats(&self) -> FrameStats;
     /// Particle-substeps rejected because their new state was not finite, since the start.
     fn rejected_count(&self) -> u64;
+    /// Compute dispatches the last frame with substeps recorded (0 on the CPU).
+    fn last_dispatches(&self) -> u32 {
+        0
+    }
 }

@@ -1,0 +1,41 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Position-based step 3 (one per iteration): density at the current iterate (seed eq. 1) and the
+// density constraint's multiplier lambda = -C / (sum |grad C|^2 + relaxation), with
+// C = max(density / rest density - 1, 0): only compression is corrected.
+#include "../common.glsl"
+
+void main() {
+    uint s = gl_GlobalInvocationID.x;
+    if (s >= params.particle_count) {
+        return;
+    }
+    float h = params.smoothing_radius;
+    float coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
+    float rest = max(params.target_density, MIN_DENSITY);
+    float scale = params.particle_mass / rest;
+    vec2 p = view_predicted[s];
+    uint id = view_ids[s];
+    float density = 0.0;
+    vec2 own_gradient = vec2(0.0);
+    float squares = 0.0;
+    FOR_EACH_NEIGHBOUR(s, j)
+        vec2 offset = view_predicted[j] - p;
+        float d2 = dot(offset, offset);
+        if (d2 >= h * h) {
+            continue;
+        }
+        float d = sqrt(d2);
+        density += spiky2(d, h);
+        if (j != s) {
+            vec2 dir = d2 < coincident2 ? coincident_direction(id, view_ids[j]) : offset / d;
+            float g = scale * spiky2_derivative(d, h);
+            own_gradient -= dir * g;
+            squares += g * g;
+        }
+    END_FOR_EACH_NEIGHBOUR
+    density *= params.particle_mass;
+    float c = max(density / rest - 1.0, 0.0);
+    view_densities[s] = vec2(density, 0.0);
+    view_lambdas[s] = -c / (squares + dot(own_gradient, own_gradient) + params.relaxation);
+}

@@ -1,0 +1,36 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Position-based step 4 (one per iteration): move each particle by its own and its neighbours'
+// multipliers, at most MAX_CORRECTION_FRACTION h, into the other buffer (Jacobi: every particle
+// reads the same iterate), kept inside the tank.
+#include "../common.glsl"
+
+void main() {
+    uint s = gl_GlobalInvocationID.x;
+    if (s >= params.particle_count) {
+        return;
+    }
+    float h = params.smoothing_radius;
+    float coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
+    float scale = params.particle_mass / max(params.target_density, MIN_DENSITY);
+    vec2 p = view_predicted[s];
+    uint id = view_ids[s];
+    float own_lambda = view_lambdas[s];
+    vec2 dp = vec2(0.0);
+    FOR_EACH_NEIGHBOUR(s, j)
+        vec2 offset = view_predicted[j] - p;
+        float d2 = dot(offset, offset);
+        if (j == s || d2 >= h * h) {
+            continue;
+        }
+        float d = sqrt(d2);
+        vec2 dir = d2 < coincident2 ? coincident_direction(id, view_ids[j]) : offset / d;
+        dp -= dir * ((own_lambda + view_lambdas[j]) * scale * spiky2_derivative(d, h));
+    END_FOR_EACH_NEIGHBOUR
+    float len = length(dp);
+    float max_correction = MAX_CORRECTION_FRACTION * h;
+    if (len > max_correction) {
+        dp *= max_correction / len;
+    }
+    view_corrected[s] = clamp(p + dp, params.bounds_min, params.bounds_max);
+}

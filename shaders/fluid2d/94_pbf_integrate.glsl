@@ -1,0 +1,48 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Position-based step 6: viscosity (the seed's eq. 7 term, Jacobi), the speed clamp and the wall
+// bounce, then the new state by particle id. A particle whose new state is not finite keeps its
+// position and stops, and is counted.
+#include "../common.glsl"
+
+void main() {
+    uint s = gl_GlobalInvocationID.x;
+    if (s >= params.particle_count) {
+        return;
+    }
+    uint id = view_ids[s];
+    vec2 p = view_predicted[s];
+    vec2 v = velocities_next[s];
+#if VISCOSITY
+    float h = params.smoothing_radius;
+    vec2 viscosity = vec2(0.0);
+    FOR_EACH_NEIGHBOUR(s, j)
+        vec2 offset = view_predicted[j] - p;
+        float d2 = dot(offset, offset);
+        if (j == s || d2 >= h * h) {
+            continue;
+        }
+        viscosity += (velocities_next[j] - velocities_next[s]) * poly6(sqrt(d2), h);
+    END_FOR_EACH_NEIGHBOUR
+    v += viscosity * (params.viscosity_strength * params.time_step);
+#endif
+    float speed = length(v);
+    if (speed > params.max_speed) {
+        v *= params.max_speed / speed;
+    }
+    for (int axis = 0; axis < 2; ++axis) {
+        if (p[axis] <= params.bounds_min[axis] && v[axis] < 0.0) {
+            v[axis] = -v[axis] * params.collision_damping;
+        } else if (p[axis] >= params.bounds_max[axis] && v[axis] > 0.0) {
+            v[axis] = -v[axis] * params.collision_damping;
+        }
+    }
+    if (any(isnan(p)) || any(isinf(p)) || any(isnan(v)) || any(isinf(v))) {
+        velocities[id] = vec2(0.0);
+        atomicAdd(stats.rejected, 1u);
+        return;
+    }
+    positions[id] = p;
+    velocities[id] = v;
+    atomicMax(stats.max_speed_bits, floatBitsToUint(length(v)));
+}

@@ -1,0 +1,193 @@
+extends "res://tests/support/fluid_checks.gd"
+## The position-based solver (the realtime preset) on the GPU (f32) against its CPU twin in
+## sph_core (f64, the oracle), per particle after one step and on statistics after K steps, for
+## each side of its ping-pong (odd and even iteration counts), both neighbour searches and the
+## viscosity variant; plus its own stability at the realtime preset's large steps.
+
+const DAM_BOUNDS := Rect2(0, 0, 400, 300)
+
+
+## Two paused twins, one per backend, with the realtime preset and one step a frame.
+func _make_twins(iterations := 3, brute := false) -> Array[FluidSimulation2D]:
+	var twins: Array[FluidSimulation2D] = []
+	for backend in ["gpu", "cpu"]:
+		var sim := _make_sim(DAM_BOUNDS, [Rect2(10, 20, 160, 270)])
+		sim.parameters = FluidParameters2D.preset("realtime")
+		sim.parameters.substeps = 1
+		sim.parameters.iterations = iterations
+		sim.neighbour_search = 1 if brute else 0
+		sim.force_cpu = backend == "cpu"
+		sim.step(0)
+		assert_eq(sim.get_backend(), backend)
+		twins.append(sim)
+	return twins
+
+
+func _max_distance(a: PackedVector2Array, b: PackedVector2Array) -> float:
+	var worst := 0.0
+	for i in a.size():
+		worst = maxf(worst, a[i].distance_to(b[i]))
+	return worst
+
+
+func _max_length(values: PackedVector2Array) -> float:
+	var worst := 0.0
+	for v in values:
+		worst = maxf(worst, v.length())
+	return worst
+
+
+## One step from the spawn, for 1, 2 and 3 iterations (the latest iterate ends on either side of
+## the ping-pong) and brute force. Tolerances from f32 against f64 (eps = 2^-23):
+## - position: f32 positions near 400 px hold half an ulp, 2.4e-5 px; each iteration adds a
+##   correction summed over ~20 neighbours whose terms mostly cancel, rounded at eps times their
+##   magnitudes (a few px): allow 1e-3 px.
+## - velocity: the distance moved over dt = 1/120 s carries the position error times 120, plus
+##   viscosity's sum: allow 0.2 px/s, against speeds of about 10 px/s after one step (gravity).
+## A solver that took the wrong side of the ping-pong would be off by a whole correction
+## (up to 1.6 px), far outside these.
+func test_one_step_agrees_per_particle() -> void:
+	for setting in [[1, false], [2, false], [3, false], [3, true]]:
+		var twins := _make_twins(setting[0], setting[1])
+		for sim in twins:
+			sim.step(1)
+		var label := "iterations %d, brute force %s: " % setting
+		var dx := _max_distance(twins[0].get_positions(), twins[1].get_positions())
+		var dv := _max_distance(twins[0].get_velocities(), twins[1].get_velocities())
+		var vmax := _max_length(twins[1].get_velocities())
+		assert_lt(dx, 1e-3, label + "position (px)")
+		assert_lt(dv, 0.2, label + "velocity (px/s)")
+		assert_eq(twins[0].get_rejected_count(), 0, label + "nothing rejected")
+		print(
+			(
+				"  %sposition %s px, velocity %s px/s (largest speed %.1f px/s)"
+				% [label, _sci(dx), _sci(dv), vmax]
+			)
+		)
+		for sim in twins:
+			sim.free()
+
+
+## The corrections must matter: the same step without any pressure response (iterations have
+## a constraint only where the fluid is compressed) moves particles by far more than the
+## tolerance above, so a GPU that skipped its correction passes could not pass unseen.
+func test_the_correction_moves_particles() -> void:
+	var twins := _make_twins(3)
+	var spawn := twins[1].get_positions()
+	for sim in twins:
+		sim.parameters.gravity = Vector2(0, 20000)
+		sim.step(1)
+	var gpu := twins[0].get_positions()
+	var free_fall := 20000.0 / 120.0 / 120.0
+	var worst := 0.0
+	for i in spawn.size():
+		worst = maxf(worst, absf((gpu[i].y - spawn[i].y) - free_fall))
+	assert_gt(worst, 0.05, "some particle moved otherwise than in free fall (px)")
+	var dx := _max_distance(gpu, twins[1].get_positions())
+	assert_lt(dx, 1e-2, "and the GPU matches the CPU there (px)")
+	print("  correction up to %s px; GPU vs CPU %s px" % [_sci(worst), _sci(dx)])
+	for sim in twins:
+		sim.free()
+
+
+func _stats(sim: FluidSimulation2D) -> Dictionary:
+	var positions := sim.get_positions()
+	var densities := sim.get_densities()
+	var front := 0.0
+	var mean_density := 0.0
+	for i in positions.size():
+		front = maxf(front, positions[i].x)
+		mean_density += densities[i].x
+	return {
+		"mean_density": mean_density / positions.size(),
+		"centre": _centroid(positions),
+		"energy": _mean_kinetic_energy(sim.get_velocities()),
+		"front": front,
+	}
+
+
+## A dam break K steps of 1/120 s (up to 2 s): trajectories part as f32 rounding grows, the
+## statistics stay together. Tolerances as the force solver's: mean density 0.5%, centre of
+## mass 1 px, kinetic energy 5%, front 2 px.
+func test_dam_break_statistics_agree_after_k_steps() -> void:
+	var twins := _make_twins(3)
+	var done := 0
+	for k in [10, 60, 240]:
+		for sim in twins:
+			sim.step(k - done)
+		done = k
+		var g := _stats(twins[0])
+		var c := _stats(twins[1])
+		var label := "K=%d: " % k
+		assert_almost_eq(g.mean_density, c.mean_density, 0.005 * c.mean_density, label + "density")
+		assert_lt(g.centre.distance_to(c.centre), 1.0, label + "centre of mass (px)")
+		assert_almost_eq(g.energy, c.energy, 0.05 * c.energy, label + "kinetic energy")
+		assert_almost_eq(g.front, c.front, 2.0, label + "front (px)")
+		print(
+			(
+				"  K=%d: max divergence %s px; density %s rel, centre %s px, energy %s rel"
+				% [
+					k,
+					_sci(_max_distance(twins[0].get_positions(), twins[1].get_positions())),
+					_sci(absf(g.mean_density / c.mean_density - 1.0)),
+					_sci(g.centre.distance_to(c.centre)),
+					_sci(absf(g.energy / c.energy - 1.0)),
+				]
+			)
+		)
+	for sim in twins:
+		sim.free()
+
+
+## Viscosity compiled out (strength 0) still matches the reference after 5 steps (0.05 px/s:
+## five times the one-step velocity error with room for its growth), and switching it off
+## changes the flow by more than ten times that tolerance.
+func test_viscosity_variant_matches_the_reference() -> void:
+	var reference := {}
+	for mu in [500.0, 0.0]:
+		var twins := _make_twins(3)
+		for sim in twins:
+			sim.parameters.viscosity_strength = mu
+			sim.step(5)
+		var dv := _max_distance(twins[0].get_velocities(), twins[1].get_velocities())
+		assert_lt(dv, 0.05, "viscosity %s: velocity (px/s)" % mu)
+		print("  viscosity %s: GPU vs CPU %s px/s" % [mu, _sci(dv)])
+		reference[mu] = twins[1].get_velocities()
+		for sim in twins:
+			sim.free()
+	var changed := _max_distance(reference[500.0], reference[0.0])
+	assert_gt(changed, 0.5, "switching viscosity off changes velocities (px/s)")
+	print("  switching viscosity off changes velocities by %.2f px/s" % changed)
+
+
+## The realtime preset at its own two steps per frame, 4 s of a dam break on the GPU: nothing
+## rejected, the top speed far below the clamp, kinetic energy never above the potential energy
+## the column started with, everything finite and in the tank.
+func test_realtime_dam_break_is_stable() -> void:
+	var sim := _make_sim(DAM_BOUNDS, [Rect2(0, 20, 160, 280)], WATER_SPACING, 0.1)
+	sim.parameters = FluidParameters2D.preset("realtime")
+	sim.step(0)
+	var start := sim.get_positions()
+	var g: float = sim.parameters.gravity.y
+	var potential := 0.0
+	for p in start:
+		potential += g * (DAM_BOUNDS.end.y - p.y)
+	potential /= start.size()
+	var top_speed := 0.0
+	var top_energy := 0.0
+	for frame in 24:
+		sim.step(10)
+		top_speed = maxf(top_speed, _max_length(sim.get_velocities()))
+		top_energy = maxf(top_energy, _mean_kinetic_energy(sim.get_velocities()))
+	var s := check_sound_state(sim, "realtime dam break")
+	assert_eq(sim.get_rejected_count(), 0, "nothing rejected")
+	assert_lt(top_speed, 0.2 * sim.parameters.max_speed, "top speed (px/s)")
+	assert_lt(top_energy, potential, "kinetic energy per particle below the starting potential")
+	assert_almost_eq(sim.get_simulated_time(), 240 * 2.0 / 120.0, 1e-9, "simulated time (s)")
+	print(
+		(
+			"  4 s: top speed %.0f px/s, top kinetic energy %.3f of the potential, %s"
+			% [top_speed, top_energy / potential, s]
+		)
+	)
+	sim.free()
