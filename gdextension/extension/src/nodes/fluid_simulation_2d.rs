@@ -79,12 +79,19 @@ pub struct FluidSimulation2D {
     /// there is no RenderingDevice). Takes effect on `reset()`.
     #[export]
     force_cpu: bool,
-    /// The frame budget: at most this many physics ticks (1 to 8) are simulated per rendered
-    /// frame. When a frame is late, Godot runs several physics ticks before the next draw;
-    /// past this budget the node skips them, so the fluid runs slower than real time instead
-    /// of making every following frame slower still (one warning says so).
+    /// The frame budget, in ticks: at most this many physics ticks (1 to 8) are simulated per
+    /// rendered frame. When a frame is late, Godot runs several physics ticks before the next
+    /// draw; past the budget the node skips them, so the fluid runs slower than real time
+    /// instead of making every following frame slower still (one warning says so).
+    #[export_group(name = "Frame budget")]
     #[export(range = (1.0, 8.0, 1.0))]
     max_ticks_per_frame: i32,
+    /// The frame budget, in time (ms of simulation per rendered frame, 0.1 to 1000): a tick
+    /// past the first of a rendered frame runs only while the ticks so far, at the measured
+    /// cost of one (`get_step_ms()` times its substeps), fit in it. The first tick always
+    /// runs.
+    #[export(range = (0.1, 1000.0, 0.1, suffix = "ms"))]
+    frame_budget_ms: f64,
 
     /// Point (px, local) the user pushes or pulls the fluid at.
     #[export_group(name = "Interaction")]
@@ -141,7 +148,8 @@ impl INode2D for FluidSimulation2D {
             neighbour_search: NeighbourSearchMode::Hash,
             paused: false,
             force_cpu: false,
-            max_ticks_per_frame: 1,
+            max_ticks_per_frame: 4,
+            frame_budget_ms: 16.0,
             interaction_point: Vector2::ZERO,
             interaction_strength: 0.0,
             interaction_radius: 100.0,
@@ -352,16 +360,28 @@ impl FluidSimulation2D {
             self.ticks_in_frame = 0;
         }
         self.ticks_in_frame += 1;
-        let budget = self.max_ticks_per_frame.clamp(1, 8) as u32;
-        if self.ticks_in_frame <= budget {
+        let ticks = self.ticks_in_frame;
+        let tick_ms = self
+            .running
+            .as_ref()
+            .and_then(|r| r.backend.last_step_ms())
+            .map(|ms| ms * self.last_substeps.max(1) as f64);
+        let mut v = Validator::new("FluidSimulation2D");
+        let max_ticks = v.check("max_ticks_per_frame", self.max_ticks_per_frame as f64, 4.0) as u32;
+        let budget_ms = v.check("frame_budget_ms", self.frame_budget_ms, 16.0);
+        for m in std::mem::take(&mut v.messages) {
+            self.warn_once(m);
+        }
+        let fits = tick_ms.is_none_or(|ms| ticks as f64 * ms <= budget_ms);
+        if ticks == 1 || (ticks <= max_ticks && fits) {
             return true;
         }
         self.skipped_ticks += 1;
         let name = self.base().get_name();
         self.warn_once(format!(
-            "FluidSimulation2D '{name}': frames take longer than the physics tick; at most \
-             max_ticks_per_frame = {budget} tick(s) are simulated per rendered frame, so the fluid \
-             now runs slower than real time"
+            "FluidSimulation2D '{name}': the simulation does not fit the frame budget \
+             (max_ticks_per_frame = {max_ticks}, frame_budget_ms = {budget_ms}); physics ticks \
+             past it are skipped, so the fluid now runs slower than real time"
         ));
         false
     }
