@@ -3,7 +3,9 @@ use std::collections::HashSet;
 use godot::classes::mesh::PrimitiveType;
 use godot::classes::multi_mesh::TransformFormat;
 use godot::classes::rendering_server::ArrayType;
-use godot::classes::{ArrayMesh, Engine, Gradient, INode2D, Mesh, MultiMesh, Node2D, RenderingServer};
+use godot::classes::{
+    ArrayMesh, Engine, Gradient, INode2D, Mesh, MultiMesh, Node2D, RenderingServer, Shader, ShaderMaterial,
+};
 use godot::prelude::*;
 use sph_core::{plan_substeps, FluidParams, NeighbourSearch, Space2, SpawnData, SpawnSpec};
 
@@ -34,8 +36,38 @@ impl From<NeighbourSearchMode> for NeighbourSearch {
     }
 }
 
-/// A running simulation and what draws it.
+/// The canvas item that draws the particles: a child of the node's own, so it follows the
+/// node's transform, visibility, modulate and z-index, with a material of its own (the disc cut)
+/// that leaves the node's `material` property to the user.
+struct ParticleLayer {
+    item: Rid,
+}
+
+impl ParticleLayer {
+    fn new(parent: Rid, multimesh: &Gd<MultiMesh>, material: Option<Rid>) -> Self {
+        let mut rs = RenderingServer::singleton();
+        let item = rs.canvas_item_create();
+        rs.canvas_item_set_parent(item, parent);
+        match material {
+            Some(material) => rs.canvas_item_set_material(item, material),
+            None => rs.canvas_item_set_use_parent_material(item, true),
+        }
+        rs.canvas_item_add_multimesh(item, multimesh.get_rid());
+        ParticleLayer { item }
+    }
+}
+
+impl Drop for ParticleLayer {
+    fn drop(&mut self) {
+        RenderingServer::singleton().free_rid(self.item);
+    }
+}
+
+/// A running simulation and what draws it (the layer first: the canvas must forget the
+/// MultiMesh before it is freed).
 struct Running {
+    /// Held for its `Drop`, which takes the particles off the canvas.
+    _layer: ParticleLayer,
     backend: Box<dyn Backend2D>,
     multimesh: Gd<MultiMesh>,
     spawn: SpawnSpec<Space2>,
@@ -117,7 +149,9 @@ pub struct FluidSimulation2D {
     /// empty (and given on entering the tree).
     #[export]
     gradient: Option<Gd<Gradient>>,
-    /// Mesh of one particle, scaled by `particle_size`; empty draws a small circle.
+    /// Mesh of one particle, scaled by `particle_size`; empty draws a disc (one quad per particle,
+    /// the disc cut in its fragment shader). A mesh of your own is drawn with the node's
+    /// `material`, as is the disc when the node has a material.
     #[export]
     mesh: Option<Gd<Mesh>>,
 
@@ -131,7 +165,8 @@ pub struct FluidSimulation2D {
     skipped_ticks: u64,
     failed: Option<String>,
     warned: HashSet<String>,
-    circle: Option<Gd<ArrayMesh>>,
+    quad: Option<Gd<ArrayMesh>>,
+    disc_material: Option<Gd<ShaderMaterial>>,
     base: Base<Node2D>,
 }
 
@@ -149,7 +184,7 @@ impl INode2D for FluidSimulation2D {
             paused: false,
             force_cpu: false,
             max_ticks_per_frame: 4,
-            frame_budget_ms: 16.0,
+            frame_budget_ms: 25.0,
             interaction_point: Vector2::ZERO,
             interaction_strength: 0.0,
             interaction_radius: 100.0,
@@ -165,7 +200,8 @@ impl INode2D for FluidSimulation2D {
             skipped_ticks: 0,
             failed: None,
             warned: HashSet::new(),
-            circle: None,
+            quad: None,
+            disc_material: None,
             base,
         }
     }
@@ -201,9 +237,6 @@ impl INode2D for FluidSimulation2D {
 
     fn draw(&mut self) {
         let editor = Engine::singleton().is_editor_hint();
-        if let Some(multimesh) = self.running.as_ref().map(|r| r.multimesh.clone()) {
-            self.base_mut().draw_multimesh(&multimesh, Gd::null_arg());
-        }
         if !self.show_bounds {
             return;
         }
@@ -368,7 +401,7 @@ impl FluidSimulation2D {
             .map(|ms| ms * self.last_substeps.max(1) as f64);
         let mut v = Validator::new("FluidSimulation2D");
         let max_ticks = v.check("max_ticks_per_frame", self.max_ticks_per_frame as f64, 4.0) as u32;
-        let budget_ms = v.check("frame_budget_ms", self.frame_budget_ms, 16.0);
+        let budget_ms = v.check("frame_budget_ms", self.frame_budget_ms, 25.0);
         for m in std::mem::take(&mut v.messages) {
             self.warn_once(m);
         }
@@ -452,7 +485,16 @@ impl FluidSimulation2D {
         if let Some(mesh) = &self.mesh {
             return mesh.clone();
         }
-        self.circle.get_or_insert_with(unit_circle).clone().upcast()
+        self.quad.get_or_insert_with(unit_quad).clone().upcast()
+    }
+
+    /// The disc material for the default quad, or none (the node's material applies) for a
+    /// mesh of the user's or when the node has a material.
+    fn particle_material(&mut self) -> Option<Rid> {
+        if self.mesh.is_some() || self.base().get_material().is_some() {
+            return None;
+        }
+        Some(self.disc_material.get_or_insert_with(disc_material).get_rid())
     }
 
     fn start(&mut self) {
@@ -503,7 +545,10 @@ impl FluidSimulation2D {
         if let Err(e) = backend.run_frame(0, self.neighbour_search.into()) {
             return self.fail(e);
         }
+        let material = self.particle_material();
+        let layer = ParticleLayer::new(self.base().get_canvas_item(), &multimesh, material);
         self.running = Some(Running {
+            _layer: layer,
             backend,
             multimesh,
             spawn,
@@ -551,9 +596,6 @@ impl FluidSimulation2D {
 
     fn stop(&mut self) {
         if let Some(running) = self.running.take() {
-            // The canvas must forget the MultiMesh before it is freed.
-            let item = self.base().get_canvas_item();
-            RenderingServer::singleton().canvas_item_clear(item);
             drop(running);
             self.base_mut().queue_redraw();
         }
@@ -655,20 +697,43 @@ fn default_gradient() -> Gd<Gradient> {
     g
 }
 
-/// A circle of radius 1 as a triangle fan (12 segments: small particles need no more).
-fn unit_circle() -> Gd<ArrayMesh> {
-    const SEGMENTS: usize = 12;
-    let mut vertices = PackedVector2Array::new();
-    for k in 0..SEGMENTS {
-        let angle = |k: usize| std::f32::consts::TAU * k as f32 / SEGMENTS as f32;
-        vertices.push(Vector2::ZERO);
-        vertices.push(Vector2::new(angle(k).cos(), angle(k).sin()));
-        vertices.push(Vector2::new(angle(k + 1).cos(), angle(k + 1).sin()));
-    }
+/// A square from -1 to 1 (two triangles) with UVs from 0 to 1: the disc material cuts the unit
+/// disc out of it, six vertices a particle instead of a polygon's dozens.
+fn unit_quad() -> Gd<ArrayMesh> {
+    let corners = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)];
+    let vertices: PackedVector2Array = corners.iter().map(|&(x, y)| Vector2::new(x, y)).collect();
+    let uvs: PackedVector2Array = corners
+        .iter()
+        .map(|&(x, y)| Vector2::new((x + 1.0) * 0.5, (y + 1.0) * 0.5))
+        .collect();
     let mut arrays = VarArray::new();
     arrays.resize(ArrayType::MAX.ord() as usize, &Variant::nil());
     arrays.set(ArrayType::VERTEX.ord() as usize, &vertices.to_variant());
+    arrays.set(ArrayType::TEX_UV.ord() as usize, &uvs.to_variant());
     let mut mesh = ArrayMesh::new_gd();
     mesh.add_surface_from_arrays(PrimitiveType::TRIANGLES, &arrays);
     mesh
+}
+
+/// Cuts the unit disc out of the quad, with an edge about a pixel wide for anti-aliasing; the
+/// colour is the instance's (speed) colour.
+const DISC_SHADER: &str = "shader_type canvas_item;
+
+void fragment() {
+    float r = length(UV * 2.0 - 1.0);
+    float edge = max(fwidth(r), 1e-4);
+    float coverage = clamp((1.0 - r) / edge + 0.5, 0.0, 1.0);
+    if (coverage <= 0.0) {
+        discard;
+    }
+    COLOR.a *= coverage;
+}
+";
+
+fn disc_material() -> Gd<ShaderMaterial> {
+    let mut shader = Shader::new_gd();
+    shader.set_code(DISC_SHADER);
+    let mut material = ShaderMaterial::new_gd();
+    material.set_shader(&shader);
+    material
 }

@@ -1,0 +1,67 @@
+extends "res://tests/support/fluid_checks.gd"
+## The GPU's counting sort and neighbour search against the CPU reference at scale: the density
+## and near density of every particle, at realistic neighbour counts (the water preset's h = 2.5
+## spacings, about 20 neighbours) and at counts that are not powers of two, up to a million
+## particles (a hash table of 2^21 keys: the block-total scan runs over several chunks). A
+## particle that the sort dropped, duplicated or misfiled would lose or gain at least its own
+## kernel term, a relative change of 5% or more, against f32 rounding of about 1e-6.
+
+## Relative tolerance per particle: f32 sums of ~60 terms at positions up to 6400 px, whose
+## half-ulp (2.4e-4 px) moves a density by about 1e-5 relative.
+const TOLERANCE := 2e-4
+
+
+## A still block of `n` particles at the water spacing (no gravity, so the hash is built on the
+## spawn positions themselves), stepped once on `backend`.
+func _block(n: int, cpu: bool, brute := false) -> FluidSimulation2D:
+	var side := sqrt(float(n)) * WATER_SPACING
+	var sim := _make_sim(
+		Rect2(0, 0, side + 40.0, side + 40.0), [Rect2(20, 20, side, side)], 0.0, 0.3
+	)
+	sim.spawner.particle_count = n
+	sim.parameters.gravity = Vector2.ZERO
+	sim.parameters.substeps = 1
+	sim.neighbour_search = 1 if brute else 0
+	sim.force_cpu = cpu
+	sim.step(1)
+	return sim
+
+
+## The largest relative difference of density and of near density, and how many particles
+## differ by more than the tolerance.
+func _compare(gpu: PackedVector2Array, cpu: PackedVector2Array) -> Dictionary:
+	var worst := 0.0
+	var bad := 0
+	for i in cpu.size():
+		var d := maxf(
+			absf(gpu[i].x - cpu[i].x) / cpu[i].x, absf(gpu[i].y - cpu[i].y) / maxf(cpu[i].y, 1e-30)
+		)
+		worst = maxf(worst, d)
+		if d > TOLERANCE:
+			bad += 1
+	return {"worst": worst, "bad": bad}
+
+
+func test_hash_densities_match_the_cpu_up_to_a_million() -> void:
+	for n in [1000, 65537, 1000003]:
+		var gpu := _block(n, false)
+		var cpu := _block(n, true)
+		assert_eq(gpu.get_backend(), "gpu")
+		assert_eq(gpu.get_particle_count(), n)
+		assert_eq(cpu.get_particle_count(), n)
+		var seen := _compare(gpu.get_densities(), cpu.get_densities())
+		assert_eq(seen.bad, 0, "N=%d: particles off by more than %s" % [n, TOLERANCE])
+		print("  N=%d: worst relative density difference %s" % [n, _sci(seen.worst)])
+		gpu.free()
+		cpu.free()
+
+
+## GPU brute force against the CPU's (every pair), where the sort plays no part.
+func test_brute_force_densities_match_the_cpu() -> void:
+	var gpu := _block(3001, false, true)
+	var cpu := _block(3001, true, true)
+	var seen := _compare(gpu.get_densities(), cpu.get_densities())
+	assert_eq(seen.bad, 0, "particles off by more than %s" % TOLERANCE)
+	print("  N=3001 brute force: worst relative density difference %s" % _sci(seen.worst))
+	gpu.free()
+	cpu.free()
