@@ -31,9 +31,9 @@ void main() {
         v *= params.max_speed / speed;
     }
     for (int axis = 0; axis < 2; ++axis) {
-        if (p[axis] <= params.bounds_min[axis] && v[axis] < 0.0) {
-            v[axis] = -v[axis] * params.collision_damping;
-        } else if (p[axis] >= params.bounds_max[axis] && v[axis] > 0.0) {
+        bool outwards = (p[axis] <= params.bounds_min[axis] && v[axis] < 0.0)
+            || (p[axis] >= params.bounds_max[axis] && v[axis] > 0.0);
+        if (outwards) {
             v[axis] = -v[axis] * params.collision_damping;
         }
     }

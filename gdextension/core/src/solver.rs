@@ -391,9 +391,9 @@ impl<S: Space> CpuSolver<S> {
                 }
                 let p = positions[i];
                 for axis in 0..S::DIM {
-                    if p[axis] <= params.bounds_min[axis] && v[axis] < 0.0 {
-                        v[axis] = -v[axis] * params.collision_damping;
-                    } else if p[axis] >= params.bounds_max[axis] && v[axis] > 0.0 {
+                    let outwards = (p[axis] <= params.bounds_min[axis] && v[axis] < 0.0)
+                        || (p[axis] >= params.bounds_max[axis] && v[axis] > 0.0);
+                    if outwards {
                         v[axis] = -v[axis] * params.collision_damping;
                     }
                 }
@@ -810,7 +810,11 @@ mod dam_break_tests {
         };
         let mut solver = CpuSolver::new(spec.spawn());
         let m = params.particle_mass;
-        let potential: f64 = solver.positions().iter().map(|p: &DVec2| m * params.gravity.y * (tank.y - p.y)).sum();
+        let potential: f64 = solver
+            .positions()
+            .iter()
+            .map(|p: &DVec2| m * params.gravity.y * (tank.y - p.y))
+            .sum();
         let mut energies = Vec::new();
         let mut top_speed: f64 = 0.0;
         for _ in 0..12 {
@@ -818,7 +822,10 @@ mod dam_break_tests {
             for _ in 0..15 {
                 solver.step_frame(&params);
                 let ke = solver.kinetic_energy(m);
-                assert!(ke <= potential, "kinetic energy {ke} above the starting potential {potential}");
+                assert!(
+                    ke <= potential,
+                    "kinetic energy {ke} above the starting potential {potential}"
+                );
                 top_speed = top_speed.max(solver.max_speed());
                 sum += ke;
             }

@@ -216,7 +216,11 @@ impl ComputeList {
     pub fn begin(rd: &Gd<RenderingDevice>) -> Self {
         let mut rd = rd.clone();
         let list = rd.compute_list_begin();
-        ComputeList { rd, list, dispatches: 0 }
+        ComputeList {
+            rd,
+            list,
+            dispatches: 0,
+        }
     }
 
     /// Dispatches recorded so far.

@@ -252,7 +252,9 @@ pub fn generated_header() -> String {
     // The solver's guards, shared with the CPU reference.
     s.push_str(&format!("#define MIN_DENSITY {MIN_DENSITY:e}\n"));
     s.push_str(&format!("#define COINCIDENT_FRACTION {COINCIDENT_FRACTION:e}\n"));
-    s.push_str(&format!("#define MAX_CORRECTION_FRACTION {MAX_CORRECTION_FRACTION:e}\n"));
+    s.push_str(&format!(
+        "#define MAX_CORRECTION_FRACTION {MAX_CORRECTION_FRACTION:e}\n"
+    ));
     for (axis, prime) in ["X", "Y", "Z"].iter().zip(HASH_PRIMES) {
         s.push_str(&format!("#define HASH_PRIME_{axis} {prime}u\n"));
     }

@@ -700,7 +700,14 @@ fn default_gradient() -> Gd<Gradient> {
 /// A square from -1 to 1 (two triangles) with UVs from 0 to 1: the disc material cuts the unit
 /// disc out of it, six vertices a particle instead of a polygon's dozens.
 fn unit_quad() -> Gd<ArrayMesh> {
-    let corners = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)];
+    let corners = [
+        (-1.0, -1.0),
+        (1.0, -1.0),
+        (1.0, 1.0),
+        (-1.0, -1.0),
+        (1.0, 1.0),
+        (-1.0, 1.0),
+    ];
     let vertices: PackedVector2Array = corners.iter().map(|&(x, y)| Vector2::new(x, y)).collect();
     let uvs: PackedVector2Array = corners
         .iter()
