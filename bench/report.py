@@ -16,7 +16,10 @@ MM_REF = (
     "n^2 = 2 (points as digitised in PySPH's dam-break validation data)"
 )
 PLOTS = ["speed.png", "dam_break.png", "hydrostatic.png", "trade.png"]
-KEYS = ["device", "date", "speed", "features", "trade", "divergence", "experiment", "wall_s"]
+KEYS = ["device", "date", "frame", "speed", "features", "trade", "divergence", "experiment",
+        "wall_s"]
+SOLVERS = ["FORCES", "POSITION_BASED"]
+FRAME_NUMBERS = ["fps", "fluid_per_wall", "step_ms", "substeps", "dispatches_per_substep"]
 
 
 def device_line(d):
@@ -130,6 +133,80 @@ def plots(d, out_dir, min_n):
     plt.close(fig)
 
 
+def solver_name(solver):
+    return SOLVERS[solver] if 0 <= solver < len(SOLVERS) else str(solver)
+
+
+def frame_section(d):
+    """The frame series (what a user sees), the demo row and the quality floor per solver."""
+    L = []
+    rows = [r for r in d.get("frame", []) if r["preset"] != "demo"]
+    demo = [r for r in d.get("frame", []) if r["preset"] == "demo"]
+    L.append("## Frame rate and real time\n")
+    if rows:
+        r0 = rows[0]
+        L.append("What a user sees: a dam break (a block of N particles at the left of the tank, "
+                 "0.8 of its height; the tank is 1800 x 900 px at N = 16384, scaled by "
+                 "sqrt(N / 16384)) drawn in the %dx%d window, in the real main loop: vsync off, no "
+                 "frame cap, %d physics ticks per second, the node's default frame budget (at "
+                 "most %d ticks and %g ms of simulation per rendered frame; ticks past it are "
+                 "skipped, so the fluid runs slower than real time when the simulation does not "
+                 "fit). About %.0f s of wall time after a warm-up: FPS = rendered frames / wall "
+                 "s; fluid s per wall s = simulated time / wall time (1 = real time); "
+                 "drawing-only FPS = the same scene paused; simulation share = 1 - FPS / "
+                 "drawing-only FPS. ms per substep from GPU timestamps.\n" % (
+                     r0["window"][0], r0["window"][1], r0["tick_hz"], r0["max_ticks_per_frame"],
+                     r0["frame_budget_ms"], r0["wall_s"]))
+        L.append("| N | preset (solver) | FPS | fluid s per wall s | drawing-only FPS | "
+                 "simulation share | ms per substep | substeps per frame | dispatches per "
+                 "substep | backend |")
+        L.append("|---:|---|---:|---:|---:|---:|---:|---:|---:|---|")
+        for r in rows:
+            L.append("| %d | %s (%s) | %.1f | %.3f | %.1f | %.0f%% | %s | %d | %.1f | %s |" % (
+                r["particles"], r["preset"], solver_name(r["solver"]), r["fps"],
+                r["fluid_per_wall"], r["fps_paused"], 100.0 * r["sim_share"],
+                "%.2f" % r["step_ms"] if r["step_ms"] > 0 else "n/a", r["substeps"],
+                r["dispatches_per_substep"], r["backend"]))
+        L.append("")
+    for r in demo:
+        L.append("The demo scene (res://demo/dam_break_2d.tscn, %d particles, %s solver, %s "
+                 "backend), measured the same way: %.1f FPS, %.3f fluid s per wall s.\n" % (
+                     r["particles"], solver_name(r["solver"]), r["backend"], r["fps"],
+                     r["fluid_per_wall"]))
+    L.append("The quality floor, from the dam break and hydrostatic tank below (SI water, one "
+             "frame = 1/60 s):\n")
+    L.append("| setting | solver | time step (s) | substeps per frame | iterations | front RMS "
+             "(Z) | hydrostatic mean density deviation | max | rejected steps |")
+    L.append("|---|---|---:|---:|---:|---:|---:|---:|---:|")
+    for row in d["trade"]:
+        st, db, hy = row["setting"], row["dam_break"], row["hydrostatic"]
+        solver = st.get("solver", 0)
+        if st["label"] != "baseline" and solver == 0:
+            continue
+        L.append("| %s | %s | 1/%.0f | %d | %s | %.3f | %.4f | %.4f | %d |" % (
+            st["label"], solver_name(solver), 1.0 / db["time_step"], db["substeps"],
+            st.get("iterations", "") if solver == 1 else "", db["rms_z"],
+            hy["density_error_mean"], hy["density_error_max"], db["rejected"] + hy["rejected"]))
+    L.append("")
+    L.extend("- " + s for s in frame_sentences(d))
+    L.append("")
+    return L
+
+
+def frame_sentences(d):
+    out = []
+    by = {(r["n"], r["preset"]): r for r in d.get("frame", [])}
+    for n in sorted({r["n"] for r in d.get("frame", []) if r["preset"] != "demo"}):
+        w, rt = by.get((n, "water")), by.get((n, "realtime"))
+        if w and rt:
+            out.append("At N = %d the realtime preset runs %.3f fluid s per wall s at %.1f FPS, "
+                       "the water preset %.3f at %.1f FPS (the simulation takes %.0f%% and %.0f%% "
+                       "of the frame)." % (
+                           rt["particles"], rt["fluid_per_wall"], rt["fps"], w["fluid_per_wall"],
+                           w["fps"], 100.0 * rt["sim_share"], 100.0 * w["sim_share"]))
+    return out
+
+
 def markdown(d, min_n):
     L = []
     stamp = device_line(d)
@@ -137,6 +214,7 @@ def markdown(d, min_n):
     L.append("Measured in one run by `make bench` (bench/validate_2d.gd, bench/report.py). %s. "
              "Suite wall clock %.0f s.%s\n" % (stamp, d["wall_s"],
                                              " SMOKE RUN: tiny N, not real numbers." if d["smoke"] else ""))
+    L.extend(frame_section(d))
     L.append("GPU times are device timestamps, CPU times the wall clock (the CPU solver uses every "
              "core); each is the median of a few frames of one substep.\n")
 
@@ -290,6 +368,8 @@ def sentences(d, slopes, ratios):
     cmp("spacing 0.032 m", "Finer particles (spacing 0.064 to 0.032 m, about 4x N)")
     cmp("k 0.25x", "A softer fluid (k / 4)")
     cmp("k 4x", "A stiffer fluid (4 k)")
+    cmp("realtime it 3", "The position-based solver (1/120 s steps, 2 per frame, 3 iterations)")
+    cmp("realtime it 6", "The position-based solver with 6 iterations")
     for name in ["gpu hash", "gpu brute", "cpu hash", "cpu brute"]:
         if name in slopes and math.isfinite(slopes[name]):
             out.append("%s scales as N^%.2f." % (name, slopes[name]))
@@ -333,6 +413,18 @@ def check(out_dir):
            d.get("speed") and all(r["ms_per_step"] > 0 for r in d["speed"]))
         ok("dam break compared with the experiment",
            d.get("trade") and all(r["dam_break"]["compared"] > 0 for r in d["trade"]))
+        frame = d.get("frame") or []
+        ok("frame series has the water, realtime and demo rows",
+           {"water", "realtime", "demo"} <= {r.get("preset") for r in frame})
+        ok("frame series numbers are finite, frames and fluid time measured",
+           frame and all(
+               all(isinstance(r.get(k), (int, float)) and math.isfinite(r[k])
+                   for k in FRAME_NUMBERS) and r["fps"] > 0 and r["fluid_per_wall"] > 0
+               and (r["preset"] == "demo" or (math.isfinite(r.get("fps_paused", float("nan")))
+                                              and r["fps_paused"] > 0))
+               for r in frame))
+        ok("trade table has a position-based row",
+           any(r["setting"].get("solver", 0) == 1 for r in d.get("trade", [])))
     for p in PLOTS:
         path = os.path.join(out_dir, p)
         ok("%s exists and is non-empty" % p, os.path.isfile(path) and os.path.getsize(path) > 0)
@@ -342,8 +434,8 @@ def check(out_dir):
             md = f.read()
     except OSError:
         pass
-    for section in ["## Speed", "## Feature costs", "## Dam break", "## Hydrostatic tank",
-                    "## GPU (f32)", "## Cost against error"]:
+    for section in ["## Frame rate and real time", "## Speed", "## Feature costs", "## Dam break",
+                    "## Hydrostatic tank", "## GPU (f32)", "## Cost against error"]:
         ok("benchmarks.md has '%s' with a table" % section,
            section in md and "|---" in md.split(section, 1)[1])
     passed = sum(results)

@@ -1,7 +1,11 @@
-# A long soak: the dam break for many substeps (default 100000), checking every few hundred
-# frames that the state stays finite and inside the bounds. Run by tools/bench.sh, not by CI.
+# A long soak: the dam break for many substeps (default 100000 of the water preset), checking
+# every few hundred frames that the state stays finite and inside the bounds; then the realtime
+# preset (the position-based solver) for the same simulated time, which is far fewer of its
+# larger steps. Run by tools/bench.sh, not by CI.
 #   --substeps-total=100000  --out=res://docs/soak_2d.md  --cpu (CPU backend instead of the GPU)
 extends SceneTree
+
+const CHUNK := 250
 
 var _args := {"substeps-total": "100000", "out": "res://docs/soak_2d.md", "cpu": "false"}
 
@@ -15,6 +19,56 @@ func _initialize() -> void:
 
 
 func _run() -> void:
+	var water := FluidParameters2D.preset("water")
+	var seconds := int(_args["substeps-total"]) / water.substeps * _frame_s(water)
+	var results := [await _soak("water", seconds), await _soak("realtime", seconds)]
+	var text := ""
+	var failed := false
+	for r in results:
+		text += (
+			(
+				"Soak, %s: the dam break (%d particles, 420 x 320 px, %s preset, %s solver) for %d"
+				+ " substeps (%.1f s simulated) on the %s backend, %s, in %.0f s wall time. Checked"
+				+ " every %d frames: %d non-finite positions, %d outside the bounds, %d rejected"
+				+ " steps, largest speed at a check %.0f px/s.\n\n"
+			)
+			% [
+				Time.get_date_string_from_system(),
+				r.particles,
+				r.preset,
+				r.solver,
+				r.substeps,
+				r.simulated_s,
+				r.backend,
+				_device_name(),
+				r.wall_s,
+				CHUNK,
+				r.non_finite,
+				r.outside,
+				r.rejected,
+				r.max_speed,
+			]
+		)
+		failed = failed or r.non_finite > 0 or r.outside > 0
+	text += (
+		"Rejected steps over the same %.1f s simulated: water %d, realtime %d.\n"
+		% [seconds, results[0].rejected, results[1].rejected]
+	)
+	print(text)
+	var file := FileAccess.open(_args["out"], FileAccess.WRITE)
+	file.store_string(text)
+	file.close()
+	quit(1 if failed else 0)
+
+
+# Simulated seconds one frame (one physics tick) covers.
+func _frame_s(params: FluidParameters2D) -> float:
+	if params.adaptive_substeps:
+		return 1.0 / Engine.physics_ticks_per_second
+	return params.substeps * params.time_step
+
+
+func _soak(preset: String, seconds: float) -> Dictionary:
 	var sim := FluidSimulation2D.new()
 	sim.paused = true
 	sim.force_cpu = _args["cpu"] == "true"
@@ -22,17 +76,20 @@ func _run() -> void:
 	var spawner := ParticleSpawner2D.new()
 	var regions: Array[Rect2] = [Rect2(2, 12, 224, 307)]
 	spawner.regions = regions
+	sim.spawner = spawner
+	sim.parameters = FluidParameters2D.preset(preset)
 	root.add_child(sim)
-	var per_frame: int = sim.parameters.substeps
-	var frames := int(_args["substeps-total"]) / per_frame
+	var frames := ceili(seconds / _frame_s(sim.parameters) - 1e-6)
 	var worst := {"non_finite": 0, "outside": 0, "max_speed": 0.0}
+	var substeps := 0
 	var started := Time.get_ticks_msec()
-	var chunk := 250
 	var done := 0
 	while done < frames:
-		var n := mini(chunk, frames - done)
+		var n := mini(CHUNK, frames - done)
 		sim.step(n)
 		done += n
+		# Exact in fixed mode; in adaptive mode the chunk's last frame stands for all of it.
+		substeps += n * sim.get_last_substeps()
 		await process_frame
 		var positions := sim.get_positions()
 		var bounds := sim.bounds.grow(1e-3)
@@ -48,10 +105,12 @@ func _run() -> void:
 			worst.max_speed = maxf(worst.max_speed, v.length())
 		print(
 			(
-				"soak: %d / %d substeps, %.0f s, non-finite %d, outside %d, rejected %d"
+				"soak %s: %d / %d frames, %d substeps, %.0f s, non-finite %d, outside %d, rejected %d"
 				% [
-					done * per_frame,
-					frames * per_frame,
+					preset,
+					done,
+					frames,
+					substeps,
 					(Time.get_ticks_msec() - started) / 1000.0,
 					worst.non_finite,
 					worst.outside,
@@ -59,35 +118,20 @@ func _run() -> void:
 				]
 			)
 		)
-	var text := (
-		(
-			"Soak, %s: the dam break (%d particles, 420 x 320 px, water preset) for %d substeps"
-			+ " (%.0f s simulated) on the %s backend, %s, in %.0f s wall time. Checked every %d"
-			+ " frames: %d non-finite positions, %d outside the bounds, %d rejected steps, largest"
-			+ " speed at a check %.0f px/s.\n"
-		)
-		% [
-			Time.get_date_string_from_system(),
-			sim.get_particle_count(),
-			frames * per_frame,
-			frames * per_frame * sim.parameters.time_step,
-			sim.get_backend(),
-			_device_name(),
-			(Time.get_ticks_msec() - started) / 1000.0,
-			chunk,
-			worst.non_finite,
-			worst.outside,
-			sim.get_rejected_count(),
-			worst.max_speed,
-		]
-	)
-	print(text)
-	var file := FileAccess.open(_args["out"], FileAccess.WRITE)
-	file.store_string(text)
-	file.close()
+	var out := {
+		"preset": preset,
+		"solver": ["FORCES", "POSITION_BASED"][sim.parameters.solver],
+		"particles": sim.get_particle_count(),
+		"substeps": substeps,
+		"simulated_s": sim.get_simulated_time(),
+		"backend": sim.get_backend(),
+		"wall_s": (Time.get_ticks_msec() - started) / 1000.0,
+		"rejected": sim.get_rejected_count(),
+	}
+	out.merge(worst)
 	sim.free()
 	await process_frame
-	quit(0 if worst.non_finite == 0 and worst.outside == 0 else 1)
+	return out
 
 
 func _device_name() -> String:

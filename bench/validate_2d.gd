@@ -1,5 +1,6 @@
-# The benchmark and validation suite behind `make bench` (benchmarks, not tests): speed against
-# N (hash vs brute force, GPU vs CPU), feature costs, a dam break against Martin & Moyce (1952),
+# The benchmark and validation suite behind `make bench` (benchmarks, not tests): frame rate and
+# fluid time per wall second in a rendered scene, speed against N (hash vs brute force, GPU vs
+# CPU), feature costs, a dam break against Martin & Moyce (1952),
 # a hydrostatic tank, GPU vs f64 CPU divergence, and the cost/error trade table. Everything is
 # measured in this one run and written as raw numbers to <out>/benchmarks.json; bench/report.py
 # turns that into docs/benchmarks.md and the plots. Arguments after `--`:
@@ -24,6 +25,10 @@ const TANK_H := 2.5
 const HYDRO_W := 200.0
 const HYDRO_D := 100.0
 const HYDRO_H := 150.0
+# The frame series: a tank of FRAME_TANK px at N = FRAME_N, scaled by sqrt(N / FRAME_N).
+const FRAME_N := 16384
+const FRAME_TANK := Vector2(1800, 900)
+const SOLVERS := ["FORCES", "POSITION_BASED"]
 
 var _args := {
 	"out": "res://docs",
@@ -68,7 +73,12 @@ func _run() -> void:
 		sizes.append(n)
 		n *= 2
 	var trade := _trade_settings()
-	_cases = sizes.size() * 4 + 10 + trade.size() * 2 + 1
+	var frame_sizes: Array[int] = [4096, 16384, 65536]
+	if _smoke:
+		frame_sizes = [1024]
+	_cases = frame_sizes.size() * 2 + 1 + sizes.size() * 4 + 10 + trade.size() * 2 + 1
+	# First: what a user sees, before anything else has warmed the device up.
+	result["frame"] = await _frame_series(frame_sizes)
 	result["speed"] = await _speed(sizes)
 	result["features"] = await _features()
 	result["trade"] = []
@@ -96,6 +106,145 @@ func _progress(label: String, started_ms: int) -> void:
 			% [_case, _cases, label, (Time.get_ticks_msec() - started_ms) / 1000.0]
 		)
 	)
+
+
+# --- frame rate ----------------------------------------------------------------------------
+
+
+# A rendered dam break in the real main loop (vsync off, no fps cap, the project's physics tick
+# rate), for each N and preset: frames per second and fluid seconds per wall second, then the
+# same scene paused (drawing only). Then the demo scene itself.
+func _frame_series(sizes: Array[int]) -> Array:
+	var vsync := DisplayServer.window_get_vsync_mode()
+	var max_fps := Engine.max_fps
+	DisplayServer.window_set_vsync_mode(DisplayServer.VSYNC_DISABLED)
+	Engine.max_fps = 0
+	var rows := []
+	for n in sizes:
+		for preset in ["water", "realtime"]:
+			var t0 := Time.get_ticks_msec()
+			var sim := _frame_sim(n, preset)
+			var run := await _frame_window(sim, true)
+			sim.paused = true
+			var still := await _frame_window(sim, false)
+			var row := {
+				"n": n,
+				"particles": sim.get_particle_count(),
+				"preset": preset,
+				"solver": sim.parameters.solver,
+				"iterations": sim.parameters.iterations,
+				"fps_paused": still["fps"],
+				"sim_share": 1.0 - run["fps"] / still["fps"] if still["fps"] > 0.0 else -1.0,
+				"backend": sim.get_backend(),
+				"tank": [sim.bounds.size.x, sim.bounds.size.y],
+				"window": [root.get_visible_rect().size.x, root.get_visible_rect().size.y],
+				"draw_scale": sim.scale.x,
+			}
+			row.merge(run)
+			rows.append(row)
+			sim.free()
+			await process_frame
+			_progress(
+				(
+					"frame %s N=%d %.1f fps, %.3f fluid s per wall s, %.1f fps drawing only"
+					% [preset, row.particles, row.fps, row.fluid_per_wall, row.fps_paused]
+				),
+				t0
+			)
+	var t0 := Time.get_ticks_msec()
+	var demo: Node = load("res://demo/dam_break_2d.tscn").instantiate()
+	root.add_child(demo)
+	var demo_sim: FluidSimulation2D = demo.get_node("Fluid")
+	var row := {"n": 0, "preset": "demo"}
+	row.merge(await _frame_window(demo_sim, true))
+	row["n"] = demo_sim.get_particle_count()
+	row["particles"] = demo_sim.get_particle_count()
+	row["solver"] = demo_sim.parameters.solver
+	row["iterations"] = demo_sim.parameters.iterations
+	row["backend"] = demo_sim.get_backend()
+	rows.append(row)
+	demo.free()
+	await process_frame
+	_progress(
+		(
+			"frame demo N=%d %.1f fps, %.3f fluid s per wall s"
+			% [row.particles, row.fps, row.fluid_per_wall]
+		),
+		t0
+	)
+	DisplayServer.window_set_vsync_mode(vsync)
+	Engine.max_fps = max_fps
+	return rows
+
+
+# A block of N particles (area N * 6.4^2 px^2, 0.8 of the tank high) at the left and bottom of
+# the tank, visible and scaled to fit the window, running (not paused).
+func _frame_sim(n: int, preset: String) -> FluidSimulation2D:
+	var tank := FRAME_TANK * sqrt(float(n) / FRAME_N)
+	var height := tank.y * 0.8
+	var width := n * PX_SPACING * PX_SPACING / height
+	var sim := FluidSimulation2D.new()
+	sim.bounds = Rect2(Vector2.ZERO, tank)
+	sim.show_bounds = true
+	var spawner := ParticleSpawner2D.new()
+	var regions: Array[Rect2] = [Rect2(0, tank.y - height, width, height)]
+	spawner.regions = regions
+	spawner.spacing = 0.0
+	spawner.particle_count = n
+	sim.spawner = spawner
+	sim.parameters = FluidParameters2D.preset(preset)
+	var view := root.get_visible_rect().size
+	var fit := minf(view.x / tank.x, view.y / tank.y) * 0.95
+	sim.scale = Vector2(fit, fit)
+	sim.position = (view - tank * fit) * 0.5
+	root.add_child(sim)
+	return sim
+
+
+# Warms up (shaders compile in the first frames), then counts rendered frames and fluid time over
+# a window of wall time. `running`: the simulation runs (else it is paused: drawing only).
+func _frame_window(sim: FluidSimulation2D, running: bool) -> Dictionary:
+	var warm_s := 1.0 if running else 0.5
+	var window_s := 3.0
+	if _smoke:
+		warm_s = 0.3 if running else 0.1
+		window_s = 0.5
+	var warm0 := Time.get_ticks_usec()
+	while Time.get_ticks_usec() - warm0 < warm_s * 1e6:
+		await process_frame
+	var wall0 := Time.get_ticks_usec()
+	var sim0: float = sim.get_simulated_time()
+	var skipped0: int = sim.get_skipped_ticks()
+	var frames := 0
+	var samples: Array[float] = []
+	var substeps := 0
+	var dispatches := 0
+	while Time.get_ticks_usec() - wall0 < window_s * 1e6:
+		await process_frame
+		frames += 1
+		var ms: float = sim.get_step_ms()
+		if ms > 0.0:
+			samples.append(ms)
+		if sim.get_last_substeps() > 0:
+			substeps = sim.get_last_substeps()
+			dispatches = sim.get_last_dispatches()
+	var wall_s := (Time.get_ticks_usec() - wall0) / 1e6
+	var fps := frames / wall_s
+	if not running:
+		return {"fps": fps}
+	return {
+		"fps": fps,
+		"fluid_per_wall": (sim.get_simulated_time() - sim0) / wall_s,
+		"step_ms": _median(samples),
+		"substeps": substeps,
+		"dispatches_per_substep": float(dispatches) / maxi(1, substeps),
+		"skipped_ticks": sim.get_skipped_ticks() - skipped0,
+		"frames": frames,
+		"wall_s": wall_s,
+		"tick_hz": Engine.physics_ticks_per_second,
+		"max_ticks_per_frame": sim.max_ticks_per_frame,
+		"frame_budget_ms": sim.frame_budget_ms,
+	}
 
 
 # --- speed ---------------------------------------------------------------------------------
@@ -229,10 +378,17 @@ func _features() -> Array:
 func _trade_settings() -> Array:
 	var base := {"label": "baseline", "spacing": S0, "dt": 1.0 / 1200.0, "k_scale": 1.0}
 	var list := [base]
+	# The realtime preset's position-based solver: 1/120 s steps, 2 per 1/60 s frame.
+	var pbf := _with(base, {"label": "realtime it 3", "solver": 1, "dt": 1.0 / 120.0})
+	pbf["iterations"] = 3
 	if _smoke:
 		base["spacing"] = 12.8
+		pbf["spacing"] = 12.8
 		list.append(_with(base, {"label": "dt 1/600", "dt": 1.0 / 600.0}))
+		list.append(pbf)
 		return list
+	list.append(pbf)
+	list.append(_with(pbf, {"label": "realtime it 6", "iterations": 6}))
 	list.append(_with(base, {"label": "dt 1/2400", "dt": 1.0 / 2400.0}))
 	list.append(_with(base, {"label": "dt 1/600", "dt": 1.0 / 600.0}))
 	list.append(_with(base, {"label": "spacing 0.045 m", "spacing": 4.5}))
@@ -250,18 +406,31 @@ func _with(base: Dictionary, changes: Dictionary) -> Dictionary:
 
 # SI water at the setting's spacing: h = 2.5 s, rho0 = 1.065 / s^2, the sound speed and viscous
 # relaxation of the s = 0.064 m values kept (k, kn, mu scale by s^2), one frame = 1/60 s.
+# A setting with "solver": 1 starts from the realtime preset (the position-based solver, in px,
+# which is cm here) and keeps its own h and rho0 (scaled with s), k, kn and mu (by s^2) and speed
+# limit, with "iterations".
 func _si_params(setting: Dictionary) -> FluidParameters2D:
 	var s: float = setting["spacing"]
 	var r2 := (s / S0) * (s / S0)
-	var p := FluidParameters2D.preset("water")
-	p.smoothing_radius = 2.5 * s
-	p.target_density = 1.065 / (s * s)
+	var solver: int = setting.get("solver", 0)
+	var p := FluidParameters2D.preset("realtime" if solver == 1 else "water")
 	p.particle_mass = 1.0
-	p.pressure_multiplier = K0 * r2 * setting["k_scale"]
-	p.near_pressure_multiplier = KN0 * r2
-	p.viscosity_strength = MU0 * r2
+	if solver == 1:
+		p.smoothing_radius *= s / S0
+		p.target_density /= r2
+		p.pressure_multiplier *= r2 * setting["k_scale"]
+		p.near_pressure_multiplier *= r2
+		p.viscosity_strength *= r2
+		p.iterations = setting["iterations"]
+	else:
+		p.smoothing_radius = 2.5 * s
+		p.target_density = 1.065 / (s * s)
+		p.pressure_multiplier = K0 * r2 * setting["k_scale"]
+		p.near_pressure_multiplier = KN0 * r2
+		p.viscosity_strength = MU0 * r2
+		p.max_speed = 100.0 * CM
+	p.solver = solver
 	p.gravity = Vector2(0, G)
-	p.max_speed = 100.0 * CM
 	p.acceleration_scale = 1.0
 	p.adaptive_substeps = false
 	p.time_step = setting["dt"]

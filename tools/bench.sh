@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Benchmarks (not tests), for the README. In order:
-#   1. bench/validate_2d.gd + bench/report.py: speed against N, feature costs, dam break against
-#      Martin & Moyce, hydrostatic tank, GPU vs f64 CPU, cost/error trade table, measured in one
-#      run -> docs/benchmarks.md, docs/benchmarks.json, docs/*.png
-#   2. bench/soak_2d.gd: the long soak (docs/soak_2d.md; SPH_FLUID_SOAK_SUBSTEPS, default 100000)
+#   1. bench/validate_2d.gd + bench/report.py: frame rate and fluid time per wall second in a
+#      rendered scene, speed against N, feature costs, dam break against Martin & Moyce,
+#      hydrostatic tank, GPU vs f64 CPU, cost/error trade table, measured in one run
+#      -> docs/benchmarks.md, docs/benchmarks.json, docs/*.png
+#   2. bench/soak_2d.gd: the long soak, water then realtime preset (docs/soak_2d.md;
+#      SPH_FLUID_SOAK_SUBSTEPS water substeps, default 100000)
 # Other arguments go to the suite (see bench/validate_2d.gd), except:
 #   tools/bench.sh --smoke   the suite (1) only, tiny N and few steps, into build/bench-smoke/
 #                            (what tools/bench_smoke.sh checks; SPH_FLUID_BENCH_SMOKE=1 too)
