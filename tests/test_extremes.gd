@@ -320,3 +320,17 @@ func test_largest_particle_count_and_one_more() -> void:
 	over.step(1)  # stepping a failed node is harmless
 	print("  N = %d: %s" % [max_n + 1, failure])
 	over.free()
+
+
+## A tiny spacing over a huge region asks for about 1e12 particles: get_spawn_data() answers at
+## once with empty arrays (and an error naming the count) instead of trying to build them.
+func test_spawn_data_of_a_huge_request_returns_at_once() -> void:
+	var spawner := ParticleSpawner2D.new()
+	spawner.regions = [Rect2(0, 0, 10000, 10000)]
+	spawner.spacing = 0.01
+	var started := Time.get_ticks_msec()
+	var data := spawner.get_spawn_data()
+	var took := Time.get_ticks_msec() - started
+	assert_eq(data["positions"].size(), 0, "nothing spawned")
+	assert_eq(data["velocities"].size(), 0)
+	assert_lt(took, 1000, "returned at once (ms)")

@@ -16,12 +16,18 @@ func _parameter_names() -> PackedStringArray:
 	return names
 
 
-## "name: a != b" for every property that differs.
+## "name: a != b" for every property that differs. Floats compare to 1e-12 relative: Godot's
+## .tres parser may read a decimal one ulp away from the nearest double (1/120 s does).
 func _differences(a: FluidParameters2D, b: FluidParameters2D) -> PackedStringArray:
 	var out: PackedStringArray = []
 	for property in _parameter_names():
-		if a.get(property) != b.get(property):
-			out.append("%s: %s != %s" % [property, a.get(property), b.get(property)])
+		var x: Variant = a.get(property)
+		var y: Variant = b.get(property)
+		var same: bool = x == y
+		if x is float and y is float:
+			same = absf(x - y) <= 1e-12 * maxf(absf(x), absf(y))
+		if not same:
+			out.append("%s: %s != %s" % [property, x, y])
 	return out
 
 
@@ -39,6 +45,9 @@ func test_parameter_list_is_complete() -> void:
 		"collision_damping",
 		"time_step",
 		"substeps",
+		"solver",
+		"iterations",
+		"relaxation",
 	]:
 		assert_has(names, expected, "a stored property the comparisons below cover")
 
@@ -87,6 +96,17 @@ func test_water_is_the_default_and_presets_are_distinct() -> void:
 	# Each call makes a new resource: editing one leaves the next preset untouched.
 	water.gravity = Vector2.ZERO
 	assert_eq(FluidParameters2D.preset("water").gravity, Vector2(0, 980))
+
+
+## The realtime preset is water advanced by the position-based solver in two steps of 1/120 s
+## per 60 Hz frame: it differs from water in exactly those three values.
+func test_realtime_is_water_with_large_position_based_steps() -> void:
+	var realtime := FluidParameters2D.preset("realtime")
+	assert_eq(realtime.solver, 1, "POSITION_BASED")
+	assert_eq(realtime.substeps, 2)
+	assert_almost_eq(realtime.time_step * realtime.substeps, 1.0 / 60.0, 1e-15, "one 60 Hz frame")
+	var others := _differences(realtime, FluidParameters2D.preset("water"))
+	assert_eq(others.size(), 3, "realtime differs from water in three values: %s" % [others])
 
 
 func test_unknown_preset_is_null() -> void:

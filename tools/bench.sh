@@ -22,15 +22,16 @@ ensure_imported build/bench/import.log
 # The report's plots need matplotlib in the project's venv (installed once).
 "$VENV/bin/python" -c "import matplotlib" 2>/dev/null || "$VENV/bin/pip" install -q matplotlib
 started=$SECONDS
+# A script error leaves a SceneTree script running instead of quitting: bound every run.
 if [[ "$smoke" == 1 ]]; then
-    tools/run_in_env.sh godot --path . -s res://bench/validate_2d.gd -- --smoke \
+    timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/validate_2d.gd -- --smoke \
         --out=res://build/bench-smoke
     "$VENV/bin/python" bench/report.py build/bench-smoke
     exit 0
 fi
-tools/run_in_env.sh godot --path . -s res://bench/validate_2d.gd -- --out=res://docs "${args[@]}"
+timeout -k 10 3600 tools/run_in_env.sh godot --path . -s res://bench/validate_2d.gd -- --out=res://docs "${args[@]}"
 "$VENV/bin/python" bench/report.py docs
 log "suite: $((SECONDS - started)) s"
-tools/run_in_env.sh godot --path . -s res://bench/soak_2d.gd -- \
+timeout -k 10 3600 tools/run_in_env.sh godot --path . -s res://bench/soak_2d.gd -- \
     --substeps-total="${SPH_FLUID_SOAK_SUBSTEPS:-100000}" --out=res://docs/soak_2d.md
 log "make bench: $((SECONDS - started)) s"

@@ -17,6 +17,9 @@ use crate::sim::cpu_fluid_2d::CpuFluid2D;
 use crate::sim::gpu_fluid_2d::GpuFluid2D;
 use crate::sim::{sim_params_2d, Backend2D, RenderSettings};
 
+/// The editor previews the spawned particles only up to this many (past it, only the regions).
+const PREVIEW_MAX_PARTICLES: u64 = 20_000;
+
 /// How the simulation finds each particle's neighbours.
 #[derive(GodotConvert, Var, Export, Clone, Copy, Debug, PartialEq, Eq)]
 #[godot(via = i64)]
@@ -217,10 +220,9 @@ impl INode2D for FluidSimulation2D {
         if Engine::singleton().is_editor_hint() || self.paused {
             return;
         }
-        if !self.within_frame_budget() {
-            return;
-        }
-        self.advance(delta, 1);
+        // A skipped tick still applies what changed (a new spawner restarts), without a step.
+        let frames = u32::from(self.within_frame_budget());
+        self.advance(delta, frames);
     }
 
     fn enter_tree(&mut self) {
@@ -465,8 +467,10 @@ impl FluidSimulation2D {
         (params, spawn, render)
     }
 
+    /// Prints `message` unless one of the same wording, numbers aside, was printed before (so
+    /// the set stays as small as the number of distinct warnings, whatever values come).
     fn warn_once(&mut self, message: String) {
-        if self.warned.insert(message.clone()) {
+        if self.warned.insert(warning_kind(&message)) {
             godot_warn!("{message}");
         }
     }
@@ -670,17 +674,40 @@ impl FluidSimulation2D {
             );
             self.base_mut().draw_rect(rect, Color::from_rgba(0.2, 0.5, 1.0, 0.15));
         }
-        // A preview of where the particles start, while it stays cheap to draw.
+        // A preview of where the particles start, while it stays cheap to draw: the count is
+        // known before anything is spawned (a tiny spacing over a big region asks for billions).
+        if spec.count() > PREVIEW_MAX_PARTICLES {
+            return;
+        }
         let data = spec.spawn();
-        if data.positions.len() <= 20_000 {
-            let radius = (self.particle_size as f32).max(0.5);
-            let colour = Color::from_rgba(0.3, 0.6, 1.0, 0.8);
-            for p in &data.positions {
-                self.base_mut()
-                    .draw_circle(Vector2::new(p.x as f32, p.y as f32), radius, colour);
-            }
+        let radius = (self.particle_size as f32).max(0.5);
+        let colour = Color::from_rgba(0.3, 0.6, 1.0, 0.8);
+        for p in &data.positions {
+            self.base_mut()
+                .draw_circle(Vector2::new(p.x as f32, p.y as f32), radius, colour);
         }
     }
+}
+
+/// A warning's wording with its numbers (signs, decimals and exponents included) left out: what
+/// `warn_once` remembers.
+fn warning_kind(message: &str) -> String {
+    let chars: Vec<char> = message.chars().collect();
+    let mut kind = String::with_capacity(message.len());
+    let mut in_number = false;
+    for (i, &c) in chars.iter().enumerate() {
+        let next_is_digit = chars.get(i + 1).is_some_and(char::is_ascii_digit);
+        let numeric = c.is_ascii_digit()
+            || (matches!(c, '-' | '+') && next_is_digit)
+            || (in_number && matches!(c, '.' | 'e' | '-' | '+'));
+        if !numeric {
+            kind.push(c);
+        } else if !in_number {
+            kind.push('#');
+        }
+        in_number = numeric;
+    }
+    kind
 }
 
 fn default_gradient() -> Gd<Gradient> {
@@ -743,4 +770,24 @@ fn disc_material() -> Gd<ShaderMaterial> {
     let mut material = ShaderMaterial::new_gd();
     material.set_shader(&shader);
     material
+}
+
+#[cfg(test)]
+mod tests {
+    use super::warning_kind;
+
+    #[test]
+    fn warnings_differing_only_in_numbers_are_one_kind() {
+        let a = warning_kind("FluidParameters2D.smoothing_radius = 0.5 is outside its range [1, 200]: clamped to 1");
+        let b = warning_kind("FluidParameters2D.smoothing_radius = -3e-7 is outside its range [1, 200]: clamped to 1");
+        assert_eq!(a, b);
+        assert_eq!(
+            a,
+            "FluidParameters#D.smoothing_radius = # is outside its range [#, #]: clamped to #"
+        );
+        assert_ne!(
+            a,
+            warning_kind("FluidParameters2D.target_density = 20 is outside its range [0, 10]: clamped to 10")
+        );
+    }
 }

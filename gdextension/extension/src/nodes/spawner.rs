@@ -54,14 +54,25 @@ impl IResource for ParticleSpawner2D {
 #[godot_api]
 impl ParticleSpawner2D {
     /// The spawn data (the seed's `GetSpawnData`): `{ "positions": PackedVector2Array,
-    /// "velocities": PackedVector2Array }`.
+    /// "velocities": PackedVector2Array }`. A spawner that asks for more than 4194304 particles
+    /// (a tiny spacing over a large region) gets an error and empty arrays, at once.
     #[func]
     fn get_spawn_data(&self) -> VarDictionary {
         let mut validator = Validator::new("ParticleSpawner2D");
-        let data = self.spec(&mut validator).spawn();
+        let spec = self.spec(&mut validator);
         for m in validator.messages {
             godot_warn!("{m}");
         }
+        let requested = spec.count();
+        if requested > MAX_SPAWN_COUNT {
+            godot_error!(
+                "ParticleSpawner2D.get_spawn_data: the spawner asks for {requested} particles, more than \
+                 the {MAX_SPAWN_COUNT} a spawner allows: nothing spawned (raise spacing or lower particle_count)"
+            );
+            let empty = PackedVector2Array::new();
+            return vdict! { "positions" => &empty, "velocities" => &empty };
+        }
+        let data = spec.spawn();
         let v2 = |v: &glam::DVec2| Vector2::new(v.x as f32, v.y as f32);
         let positions: PackedVector2Array = data.positions.iter().map(v2).collect();
         let velocities: PackedVector2Array = data.velocities.iter().map(v2).collect();
