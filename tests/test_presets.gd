@@ -109,6 +109,16 @@ func test_realtime_is_water_with_large_position_based_steps() -> void:
 	assert_eq(others.size(), 3, "realtime differs from water in three values: %s" % [others])
 
 
+func test_a_new_node_gets_the_realtime_preset() -> void:
+	var sim := FluidSimulation2D.new()
+	add_child(sim)
+	assert_not_null(sim.parameters)
+	if sim.parameters != null:
+		var others := _differences(sim.parameters, FluidParameters2D.preset("realtime"))
+		assert_eq(others.size(), 0, "a new node's parameters are the realtime preset: %s" % [others])
+	sim.free()
+
+
 func test_unknown_preset_is_null() -> void:
 	# Also push_errors "unknown preset" (an engine ERROR line in the log, expected).
 	assert_null(FluidParameters2D.preset("lava"))

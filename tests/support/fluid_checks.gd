@@ -46,11 +46,14 @@ class WarningLog:
 		return text
 
 
-## A paused simulation in the tree (not started yet: it starts on the first step()).
+## A paused simulation in the tree (not started yet: it starts on the first step()), with the
+## water preset: the force-based solver whose reference checks most tests make (a new node's own
+## default is the realtime preset, tested in test_presets.gd and test_position_based.gd).
 func _make_sim(
 	bounds: Rect2, regions: Array[Rect2], spacing := WATER_SPACING, jitter := 0.5
 ) -> FluidSimulation2D:
 	var sim := FluidSimulation2D.new()
+	sim.parameters = FluidParameters2D.preset("water")
 	sim.paused = true
 	sim.bounds = bounds
 	var spawner := ParticleSpawner2D.new()
@@ -116,8 +119,11 @@ func _spiky3(d: float, h: float) -> float:
 
 ## A water column of 1680 particles (35 x 48 at 6.4 px) collapses in a 420 x 320 px tank for
 ## 240 frames = 4800 substeps = 4 s simulated. Checked every 10 frames: no NaN/Inf, every
-## particle inside the tank. At the end: interior density near the rest density, and the
-## kinetic energy well below the collapse peak.
+## particle inside the tank, the top speed far below the clamp and the kinetic energy never above
+## the potential energy the column started with (the integrate pass's clamps and rejections
+## make the first two hold by construction; these two and no rejected step are what a stable run
+## shows). At the end: interior density near the rest density, and the kinetic energy well below
+## the collapse peak.
 func check_dam_break(backend: String) -> void:
 	var bounds := Rect2(0, 0, 420, 320)
 	var sim := _make_sim(bounds, [Rect2(2, 12, 224, 307)])
@@ -130,6 +136,12 @@ func check_dam_break(backend: String) -> void:
 	var energies: PackedFloat64Array = []
 	var non_finite := 0
 	var outside := 0
+	var potential := 0.0
+	for p in sim.get_positions():
+		potential += sim.parameters.gravity.y * (bounds.end.y - p.y)
+	potential /= n
+	var top_speed := 0.0
+	var top_energy := 0.0
 	var started := Time.get_ticks_msec()
 	for chunk in 24:
 		sim.step(10)
@@ -138,8 +150,15 @@ func check_dam_break(backend: String) -> void:
 		non_finite += _count_non_finite(positions) + _count_non_finite(velocities)
 		outside += _count_outside(positions, bounds, 1e-3)
 		energies.append(_mean_kinetic_energy(velocities))
+		top_energy = maxf(top_energy, energies[-1])
+		for v in velocities:
+			top_speed = maxf(top_speed, v.length())
 	var elapsed_s := (Time.get_ticks_msec() - started) / 1000.0
 	assert_eq(sim.get_failure(), "")
+	assert_eq(sim.get_rejected_count(), 0, "no step rejected")
+	# A 300 px column falls at most sqrt(2 g H) = 770 px/s; splashes reach about twice that.
+	assert_lt(top_speed, 0.3 * sim.parameters.max_speed, "top speed far below the clamp (px/s)")
+	assert_lt(top_energy, potential, "mean kinetic energy below the starting potential energy")
 	assert_eq(non_finite, 0, "no NaN/Inf in any position or velocity, at any check")
 	assert_eq(outside, 0, "every particle inside the tank (1e-3 px) at every check")
 
@@ -178,13 +197,16 @@ func check_dam_break(backend: String) -> void:
 	print(
 		(
 			(
-				"  dam break (%s): N=%d, %.1f s for 240 frames; interior %d particles, mean density %.5f"
+				"  dam break (%s): N=%d, %.1f s for 240 frames; top speed %.0f px/s, top KE %.2f"
+				+ " of the potential; interior %d particles, mean density %.5f"
 				+ " (target %.5f, %+.2f%%); KE peak %.0f, late %.0f (ratio %.1f)"
 			)
 			% [
 				backend,
 				n,
 				elapsed_s,
+				top_speed,
+				top_energy / potential,
 				interior_count,
 				interior_mean,
 				target,

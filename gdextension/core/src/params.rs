@@ -131,19 +131,21 @@ impl FluidParams<Space2> {
             cfl_number: 0.4,
             max_substeps: 64,
             solver: Solver::Forces,
-            iterations: 3,
+            iterations: 2,
             relaxation: 1.0,
         }
     }
 
     /// Water for games: [`Self::water`] advanced by the position-based solver in two steps of
-    /// 1/120 s per 60 Hz frame, with three constraint iterations per step.
+    /// 1/120 s per 60 Hz frame, with two constraint iterations per step. In `make bench` its
+    /// dam-break surge is far closer to Martin & Moyce's than the force-based preset's, its
+    /// hydrostatic density within about 1% of `rho0`, at a fifth of the neighbour passes per
+    /// frame. More iterations compress less (a deeper column needs more).
     pub fn realtime() -> Self {
         Self {
             solver: Solver::PositionBased,
             time_step: 1.0 / 120.0,
             substeps: 2,
-            iterations: 3,
             ..Self::water()
         }
     }

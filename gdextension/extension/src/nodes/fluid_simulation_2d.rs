@@ -1,4 +1,4 @@
-use std::collections::HashSet;
+use std::collections::HashMap;
 
 use godot::classes::mesh::PrimitiveType;
 use godot::classes::multi_mesh::TransformFormat;
@@ -83,9 +83,10 @@ struct Running {
 #[derive(GodotClass)]
 #[class(tool, base = Node2D)]
 pub struct FluidSimulation2D {
-    /// Physical parameters (a resource: save presets as .tres; `water`, `seed` and `viscous`
-    /// ship in addons/sph_fluid/presets/). Changes apply live. Empty until the node enters the
-    /// tree, which then gives it the water preset.
+    /// Physical parameters (a resource: save presets as .tres; `realtime`, `water`, `seed` and
+    /// `viscous` ship in addons/sph_fluid/presets/). Changes apply live. Empty until the node
+    /// enters the tree, which then gives it the realtime preset (water with the large-step
+    /// position-based solver); `water` is the force-based, many-substep reference.
     #[export]
     parameters: Option<Gd<FluidParameters2D>>,
 
@@ -167,7 +168,8 @@ pub struct FluidSimulation2D {
     ticks_in_frame: u32,
     skipped_ticks: u64,
     failed: Option<String>,
-    warned: HashSet<String>,
+    /// The last message printed of each kind of warning (see `warn_once`).
+    warned: HashMap<String, String>,
     quad: Option<Gd<ArrayMesh>>,
     disc_material: Option<Gd<ShaderMaterial>>,
     base: Base<Node2D>,
@@ -202,7 +204,7 @@ impl INode2D for FluidSimulation2D {
             ticks_in_frame: 0,
             skipped_ticks: 0,
             failed: None,
-            warned: HashSet::new(),
+            warned: HashMap::new(),
             quad: None,
             disc_material: None,
             base,
@@ -226,9 +228,10 @@ impl INode2D for FluidSimulation2D {
     }
 
     fn enter_tree(&mut self) {
-        // A node added without resources gets the water preset and a default spawner, in the
+        // A node added without resources gets the realtime preset and a default spawner, in the
         // editor too, so its inspector shows what it will simulate.
-        self.parameters.get_or_insert_with(FluidParameters2D::new_gd);
+        self.parameters
+            .get_or_insert_with(|| FluidParameters2D::from_params(&FluidParams::realtime()));
         self.spawner.get_or_insert_with(ParticleSpawner2D::new_gd);
         self.gradient.get_or_insert_with(default_gradient);
     }
@@ -467,11 +470,14 @@ impl FluidSimulation2D {
         (params, spawn, render)
     }
 
-    /// Prints `message` unless one of the same wording, numbers aside, was printed before (so
-    /// the set stays as small as the number of distinct warnings, whatever values come).
+    /// Prints `message` unless it is the last one printed of its kind (its wording, numbers
+    /// aside): a bad value warns once however many frames it stays, a new value warns again, and
+    /// what is remembered stays as small as the number of kinds.
     fn warn_once(&mut self, message: String) {
-        if self.warned.insert(warning_kind(&message)) {
+        let kind = warning_kind(&message);
+        if self.warned.get(&kind) != Some(&message) {
             godot_warn!("{message}");
+            self.warned.insert(kind, message);
         }
     }
 

@@ -146,7 +146,14 @@ impl FluidParameters2D {
             godot_error!("FluidParameters2D.preset: unknown preset '{name}' (known: water, realtime, seed, viscous)");
             return None;
         };
-        Some(Gd::from_init_fn(|base| Self::from_core(base, &params)))
+        Some(Self::from_params(&params))
+    }
+}
+
+impl FluidParameters2D {
+    /// A new resource holding `params`.
+    pub fn from_params(params: &FluidParams<Space2>) -> Gd<Self> {
+        Gd::from_init_fn(|base| Self::from_core(base, params))
     }
 }
 
