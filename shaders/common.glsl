@@ -79,6 +79,17 @@ float poly6(float d, float h) {
     return 4.0 * v * v * v / (PI * h4 * h4);
 }
 
+// The user's push or pull at x (before the acceleration scale): towards the interaction point,
+// falling linearly to 0 at its radius.
+vec2 interaction_acceleration(vec2 x) {
+    vec2 offset = params.interaction_point - x;
+    float d = length(offset);
+    if (params.interaction_strength == 0.0 || d <= 0.0 || d >= params.interaction_radius) {
+        return vec2(0.0);
+    }
+    return offset / d * (params.interaction_strength * (1.0 - d / params.interaction_radius));
+}
+
 ivec2 cell_of(vec2 p) {
     return ivec2(floor(p / params.smoothing_radius));
 }

@@ -4,15 +4,6 @@
 // density and force passes evaluate (seed section 2.2).
 #include "../common.glsl"
 
-vec2 interaction_acceleration(vec2 x) {
-    vec2 offset = params.interaction_point - x;
-    float d = length(offset);
-    if (params.interaction_strength == 0.0 || d <= 0.0 || d >= params.interaction_radius) {
-        return vec2(0.0);
-    }
-    return offset / d * (params.interaction_strength * (1.0 - d / params.interaction_radius));
-}
-
 void main() {
     uint i = gl_GlobalInvocationID.x;
     if (i >= params.particle_count) {

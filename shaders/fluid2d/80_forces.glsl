@@ -51,8 +51,10 @@ void main() {
     float dt = params.time_step;
     vec2 dv = params.acceleration_scale * force / max(own.x, MIN_DENSITY) + params.viscosity_strength * viscosity;
     velocities_next[id] = v + dv * dt;
-    // The whole acceleration of the step, gravity included, for the adaptive bound.
-    float total = length(dv + params.acceleration_scale * params.gravity);
+    // The whole acceleration of the step, gravity and the interaction included, for the adaptive
+    // bound.
+    vec2 external = params.gravity + interaction_acceleration(positions[id]);
+    float total = length(dv + params.acceleration_scale * external);
     if (!isnan(total)) {
         atomicMax(stats.max_acceleration_bits, floatBitsToUint(total));
     }

@@ -221,8 +221,10 @@ impl<S: Space> CpuSolver<S> {
                 let (force, viscosity) = this.forces_on(params, &kernels, i);
                 let a = force / this.densities[i].max(MIN_DENSITY);
                 let dv = a * params.acceleration_scale + viscosity * params.viscosity_strength;
-                // The whole acceleration of the step, gravity included, for the adaptive bound.
-                let total = dv + params.gravity * params.acceleration_scale;
+                // The whole acceleration of the step, gravity and the interaction included, for
+                // the adaptive bound.
+                let external = params.gravity + interaction_acceleration(params, this.positions[i]);
+                let total = dv + external * params.acceleration_scale;
                 (this.velocities[i] + dv * dt, S::dot(total, total))
             })
             .unzip_into_vecs(&mut next, &mut accelerations);
@@ -577,6 +579,25 @@ mod tests {
         assert!((a - DVec2::new(100.0, 0.0)).length() < 1e-12);
         assert_eq!(interaction_acceleration(&params, DVec2::new(100.0, 160.0)), DVec2::ZERO);
         assert_eq!(interaction_acceleration(&params, params.interaction_point), DVec2::ZERO);
+    }
+
+    /// The adaptive bound's largest acceleration counts the interaction too: a lone particle
+    /// (no pressure) without gravity feels exactly the pull.
+    #[test]
+    fn max_acceleration_includes_the_interaction() {
+        let params = FluidParams {
+            gravity: DVec2::ZERO,
+            interaction_point: DVec2::new(100.0, 100.0),
+            interaction_radius: 50.0,
+            interaction_strength: 2.0e5,
+            ..FluidParams::water()
+        };
+        let mut solver = CpuSolver::new(SpawnData {
+            positions: vec![DVec2::new(75.0, 100.0)],
+            velocities: vec![DVec2::ZERO],
+        });
+        solver.step(&params, params.time_step);
+        assert!((solver.max_acceleration() - 1.0e5).abs() < 1e-6, "{}", solver.max_acceleration());
     }
 
     fn bits<S: Space>(solver: &CpuSolver<S>) -> Vec<u64> {

@@ -85,16 +85,15 @@ impl Backend2D for CpuFluid2D {
         if substeps > 0 {
             let start = Instant::now();
             self.solver.set_neighbour_search(search);
-            let mut max_acceleration: f64 = 0.0;
+            // Maxima over every substep of the frame, as the GPU's atomics take them.
+            let mut stats = FrameStats::default();
             for _ in 0..substeps {
                 self.solver.step(&self.params, self.params.time_step);
-                max_acceleration = max_acceleration.max(self.solver.max_acceleration());
+                stats.max_acceleration = stats.max_acceleration.max(self.solver.max_acceleration());
+                stats.max_speed = stats.max_speed.max(self.solver.max_speed());
             }
             self.last_step_ms = Some(start.elapsed().as_secs_f64() * 1000.0 / substeps as f64);
-            self.stats = FrameStats {
-                max_speed: self.solver.max_speed(),
-                max_acceleration,
-            };
+            self.stats = stats;
         }
         if let Some(multimesh) = self.multimesh {
             self.write_instances(multimesh);
