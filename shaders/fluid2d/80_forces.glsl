@@ -53,8 +53,8 @@ void main() {
     velocities_next[id] = v + dv * dt;
     // The whole acceleration of the step, gravity and the interaction included, for the adaptive
     // bound.
-    vec2 external = params.gravity + interaction_acceleration(positions[id]);
-    float total = length(dv + params.acceleration_scale * external);
+    vec2 body = params.gravity + interaction_acceleration(positions[id]);
+    float total = length(dv + params.acceleration_scale * body);
     if (!isnan(total)) {
         atomicMax(stats.max_acceleration_bits, floatBitsToUint(total));
     }

@@ -223,8 +223,8 @@ impl<S: Space> CpuSolver<S> {
                 let dv = a * params.acceleration_scale + viscosity * params.viscosity_strength;
                 // The whole acceleration of the step, gravity and the interaction included, for
                 // the adaptive bound.
-                let external = params.gravity + interaction_acceleration(params, this.positions[i]);
-                let total = dv + external * params.acceleration_scale;
+                let body = params.gravity + interaction_acceleration(params, this.positions[i]);
+                let total = dv + body * params.acceleration_scale;
                 (this.velocities[i] + dv * dt, S::dot(total, total))
             })
             .unzip_into_vecs(&mut next, &mut accelerations);
