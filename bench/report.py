@@ -20,6 +20,8 @@ KEYS = ["device", "date", "frame", "speed", "features", "trade", "divergence", "
         "wall_s"]
 SOLVERS = ["FORCES", "POSITION_BASED"]
 FRAME_NUMBERS = ["fps", "fluid_per_wall", "step_ms", "substeps", "dispatches_per_substep"]
+HYDRO_NUMBERS = ["density_offset", "compressibility", "density_residual_rms", "column_depth_m"]
+PRESSURE_NUMBERS = ["pressure_slope", "predicted_slope", "slope_ratio", "pressure_accel_over_g"]
 
 
 def device_line(d):
@@ -96,23 +98,52 @@ def plots(d, out_dir, min_n):
     ax.plot([p[0] for p in exp], [p[1] for p in exp], "ks", label="Martin & Moyce 1952, n^2 = 2")
     ax.set_xlim(0, max(max(r["dam_break"]["T"]) for r in d["trade"]) * 1.05)
     ax.set_ylim(0, 8.5)
+    widths = sorted({round(r["dam_break"].get("a_m", 1.0), 3) for r in d["trade"]})
     save(plt, fig, ax, os.path.join(out_dir, "dam_break.png"), "T = t sqrt(2g/a)",
-         "Z = z/a (surge front)", "Dam break, a = 1 m, tank 8a\n" + stamp, legend_size=7)
+         "Z = z/a (surge front)", "Dam break, a = spawned column width (%s m), tank 8 m\n"
+         % ", ".join("%g" % w for w in widths) + stamp, legend_size=7)
 
     base = d["trade"][0]["hydrostatic"]
-    fig, ax = plt.subplots(figsize=(8, 5.5))
-    ax.plot(base["depth"], base["pressure"], ".", ms=3,
-            label="measured k (rho - rho0), N=%d (slope %.3g)" % (base["particles"],
-                                                                 base["pressure_slope"]))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5))
+    ax = axes[0]
     top = max(base["depth"]) if base["depth"] else 1.0
-    ax.plot([0, top], [0, top * base["predicted_slope_m_g"]], "g-",
-            label="m g depth (slope %.3g)" % base["predicted_slope_m_g"])
-    ax.plot([0, top], [0, top * base["predicted_slope_rho_g"]], "r--",
-            label="rho0 g depth (slope %.3g)" % base["predicted_slope_rho_g"])
-    lo, hi = min(base["pressure"] + [0]), max(base["pressure"] + [top * base["predicted_slope_m_g"]])
-    ax.set_ylim(lo - 0.2 * (hi - lo + 1e-9), hi + 0.5 * (hi - lo + 1e-9))
-    save(plt, fig, ax, os.path.join(out_dir, "hydrostatic.png"), "depth below the free surface (m)",
-         "pressure (model units)", "Hydrostatic tank, baseline, interior particles\n" + stamp)
+    if base.get("pressure_applicable") and base["pressure"]:
+        ax.plot(base["depth"], base["pressure"], ".", ms=3,
+                label="measured P + Pn, N=%d" % base["particles"])
+        ax.plot([0, top], [base["pressure_intercept"],
+                           base["pressure_intercept"] + top * base["pressure_slope"]], "b-",
+                label="fit (slope %.3g)" % base["pressure_slope"])
+        ax.plot([0, top], [base["pressure_intercept"],
+                           base["pressure_intercept"] + top * base["predicted_slope"]], "r--",
+                label="model's balance (slope %.3g)" % base["predicted_slope"])
+    ax.set_xlabel("depth below the free surface (m)")
+    ax.set_ylabel("P + Pn = k (rho - rho0) + kn rho_near (model units)")
+    ax.set_title("baseline, interior particles", fontsize=8)
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    ax = axes[1]
+    for row in d["trade"]:
+        hy, label = row["hydrostatic"], row["setting"]["label"]
+        if label != "baseline" and row["setting"].get("solver", 0) == 0 and \
+                not label.startswith("k "):
+            continue
+        if not hy.get("density_rel"):
+            continue
+        pts = ax.plot(hy["depth"], hy["density_rel"], ".", ms=2)
+        ax.plot([0, hy["column_depth_m"]], [hy["density_top_rel"], hy["density_bottom_rel"]], "-",
+                color=pts[0].get_color(),
+                label="%s: offset %+.4f, top to bottom %.4f" % (
+                    label, hy["density_offset"], hy["compressibility"]))
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xlabel("depth below the free surface (m)")
+    ax.set_ylabel("rho / rho0 - 1")
+    ax.set_title("interior density against depth, with the line fitted", fontsize=8)
+    ax.legend(fontsize=7)
+    ax.grid(True, alpha=0.3)
+    fig.suptitle("Hydrostatic tank\n" + stamp, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, "hydrostatic.png"), dpi=110)
+    plt.close(fig)
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 5))
     for row in d["trade"]:
@@ -120,9 +151,10 @@ def plots(d, out_dir, min_n):
         cost = db["ms_per_sim_s"] / 1000.0
         axes[0].plot(cost, db["rms_z"], "o")
         axes[0].annotate(row["setting"]["label"], (cost, db["rms_z"]), fontsize=7)
-        axes[1].plot(cost, hy["density_error_mean"], "o")
-        axes[1].annotate(row["setting"]["label"], (cost, hy["density_error_mean"]), fontsize=7)
-    for ax, label in zip(axes, ["dam-break front RMS (Z)", "hydrostatic mean |rho-rho0|/rho0"]):
+        axes[1].plot(cost, hy["compressibility"], "o")
+        axes[1].annotate(row["setting"]["label"], (cost, hy["compressibility"]), fontsize=7)
+    for ax, label in zip(axes, ["dam-break front RMS (Z)",
+                                "hydrostatic compressibility (rho_bottom - rho_top) / rho0"]):
         ax.set_xscale("log")
         ax.set_xlabel("cost: GPU s per simulated s (dam break)")
         ax.set_ylabel(label)
@@ -174,19 +206,22 @@ def frame_section(d):
                      r["particles"], solver_name(r["solver"]), r["backend"], r["fps"],
                      r["fluid_per_wall"]))
     L.append("The quality floor, from the dam break and hydrostatic tank below (SI water, one "
-             "frame = 1/60 s):\n")
+             "frame = 1/60 s). Density offset: the signed mean of (rho - rho0) / rho0 in the "
+             "settled tank's interior; compressibility: (rho_bottom - rho_top) / rho0 of the "
+             "1 m column, from a line fitted to density against depth.\n")
     L.append("| setting | solver | time step (s) | substeps per frame | iterations | front RMS "
-             "(Z) | hydrostatic mean density deviation | max | rejected steps |")
+             "(Z) | hydrostatic density offset | compressibility (top to bottom) | rejected "
+             "steps |")
     L.append("|---|---|---:|---:|---:|---:|---:|---:|---:|")
     for row in d["trade"]:
         st, db, hy = row["setting"], row["dam_break"], row["hydrostatic"]
         solver = st.get("solver", 0)
         if st["label"] != "baseline" and solver == 0:
             continue
-        L.append("| %s | %s | 1/%.0f | %d | %s | %.3f | %.4f | %.4f | %d |" % (
+        L.append("| %s | %s | 1/%.0f | %d | %s | %.3f | %+.4f | %.4f | %d |" % (
             st["label"], solver_name(solver), 1.0 / db["time_step"], db["substeps"],
             st.get("iterations", "") if solver == 1 else "", db["rms_z"],
-            hy["density_error_mean"], hy["density_error_max"], db["rejected"] + hy["rejected"]))
+            hy["density_offset"], hy["compressibility"], db["rejected"] + hy["rejected"]))
     L.append("")
     L.extend("- " + s for s in frame_sentences(d))
     L.append("")
@@ -267,51 +302,28 @@ def markdown(d, min_n):
     L.append("")
 
     L.append("## Dam break against Martin & Moyce (1952)\n")
-    L.append("Water column a = 1 m wide, 2a high, against the left wall of a tank 8a long "
-             "(g = 9.81 m/s^2; lengths are given to the node in cm, which is the px water preset "
-             "exactly, because the node clamps smoothing_radius >= 1 and target_density <= 10). "
-             "Front: the largest x among particles within 3 spacings of the floor (airborne "
-             "droplets excluded), plus half a spacing. Compared with %s, at the experiment's "
-             "points with Z < 7.5 inside the simulated time, by linear interpolation of the "
+    L.append("Water spawned on a grid in a region 1 m wide and 2 m high against the left wall of "
+             "a tank 8 m long (g = 9.81 m/s^2; lengths are given to the node in cm, which is the "
+             "px water preset exactly, because the node clamps smoothing_radius >= 1 and "
+             "target_density <= 10). The grid fits whole spacings, so the column's width a is "
+             "measured from the spawned particles: max x - min x plus one spacing (the width the "
+             "particles represent; 0.96 m at the 0.064 m spacing), and both Z = z/a and "
+             "T = t sqrt(2g/a) use it. Front: the largest x among particles within 3 spacings "
+             "of the floor (airborne droplets excluded), plus half a spacing; at T = 0 the "
+             "spawned column's edge. Compared with %s, at the experiment's points with Z < "
+             "(tank length)/a - 0.5 inside the simulated time, by linear interpolation of the "
              "per-frame front.\n" % MM_REF)
-    L.append("| setting | N | RMS of Z | points | max Z | rejected steps |")
-    L.append("|---|---:|---:|---:|---:|---:|")
+    L.append("| setting | N | a (m) | column height (m) | RMS of Z | points | max Z | rejected "
+             "steps |")
+    L.append("|---|---:|---:|---:|---:|---:|---:|---:|")
     for row in d["trade"]:
         db = row["dam_break"]
-        L.append("| %s | %d | %.3f | %d | %.2f | %d |" % (
-            row["setting"]["label"], db["particles"], db["rms_z"], db["compared"], max(db["Z"]),
-            db["rejected"]))
+        L.append("| %s | %d | %.3f | %.3f | %.3f | %d | %.2f | %d |" % (
+            row["setting"]["label"], db["particles"], db["a_m"], db["column_height_m"],
+            db["rms_z"], db["compared"], max(db["Z"]), db["rejected"]))
     L.append("\n![dam break](dam_break.png)\n")
 
-    L.append("## Hydrostatic tank\n")
-    hy0 = d["trade"][0]["hydrostatic"]
-    L.append("A 1 m deep column filling a 2 m wide tank, started at rest and settled for %.1f s "
-             "simulated. Interior: particles at least one smoothing radius from the walls, the "
-             "floor and the free surface (the topmost particle). Pressure P = k (rho - rho0).\n"
-             % hy0["settle_s"])
-    L.append("| setting | N | interior | max error | mean error | dP/d(depth) / (m g) | "
-             "dP/d(depth) / (rho0 g) | mean speed (m/s) | max speed (m/s) |")
-    L.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
-    for row in d["trade"]:
-        hy = row["hydrostatic"]
-        L.append("| %s | %d | %d | %.4f | %.4f | %.3f | %.5f | %.3f | %.3f |" % (
-            row["setting"]["label"], hy["particles"], hy["interior"], hy["density_error_max"],
-            hy["density_error_mean"], hy["slope_over_m_g"], hy["slope_over_rho0_g"],
-            hy["mean_speed"] / 100.0, hy["max_speed"] / 100.0))
-    L.append("")
-    L.append("The seed's pressure force, sum_j (P_i + P_j)/2 grad W_ij divided by rho_i, has no "
-             "m_j/rho_j factor: in the continuum limit it is n grad P / (2 rho) = grad P / (2 m) "
-             "(n the number density), so gravity is balanced at dP/d(depth) = 2 m g per particle "
-             "(m g if one ignores the symmetric average), not the continuum rho0 g. The two "
-             "predictions differ by the factor rho0, which depends on the length unit (here cm, "
-             "rho0 = 0.026 per cm^2), so only the ratio measured/prediction means something. "
-             "The near pressure k_near rho_near also carries part of the weight and is not in "
-             "P. Baseline measured slope of k (rho - rho0): %.2f x m g, %.1f x rho0 g (residual "
-             "motion: mean speed %.3f m/s after %.1f s); neither prediction holds closely, the "
-             "per-particle form (m g) is the nearer.\n" % (
-                 hy0["slope_over_m_g"], hy0["slope_over_rho0_g"], hy0["mean_speed"] / 100.0,
-                 hy0["settle_s"]))
-    L.append("![hydrostatic](hydrostatic.png)\n")
+    L.extend(hydrostatic_section(d))
 
     L.append("## GPU (f32) against the f64 CPU reference\n")
     dv = d["divergence"]
@@ -329,19 +341,151 @@ def markdown(d, min_n):
     L.append("One frame is 1/60 s: substeps = (1/60) / time step. Cost from the dam break "
              "(GPU timestamps).\n")
     L.append("| setting | N | substeps | ms per substep | GPU s per simulated s | front RMS | "
-             "density error mean | density error max |")
+             "density offset | compressibility (top to bottom) |")
     L.append("|---|---:|---:|---:|---:|---:|---:|---:|")
     for row in d["trade"]:
         db, hy = row["dam_break"], row["hydrostatic"]
-        L.append("| %s | %d | %d | %.2f | %.2f | %.3f | %.4f | %.4f |" % (
+        L.append("| %s | %d | %d | %.2f | %.2f | %.3f | %+.4f | %.4f |" % (
             row["setting"]["label"], db["particles"], db["substeps"], db["ms_per_step"],
-            db["ms_per_sim_s"] / 1000.0, db["rms_z"], hy["density_error_mean"],
-            hy["density_error_max"]))
+            db["ms_per_sim_s"] / 1000.0, db["rms_z"], hy["density_offset"],
+            hy["compressibility"]))
     L.append("\n![trade](trade.png)\n")
     L.append("What the numbers say:\n")
     L.extend("- " + s for s in sentences(d, slopes, ratios))
     L.append("")
     return "\n".join(L)
+
+
+def hydrostatic_section(d):
+    """The hydrostatic tank: density offset, compressibility and residual per setting, then the
+    force solver's pressure gradient against the model's own balance."""
+    L = ["## Hydrostatic tank\n"]
+    trade = d["trade"]
+    hy0 = trade[0]["hydrostatic"]
+    L.append("A 1 m deep column filling a 2 m wide tank, started at rest and settled for %.1f s "
+             "simulated. Interior: particles at least one smoothing radius from the walls, the "
+             "floor and the free surface (the topmost particle). The density is split in three: "
+             "**offset**, the signed mean of (rho - rho0) / rho0 over the interior (a shift that "
+             "is the same at every depth); **compressibility**, (rho_bottom - rho_top) / rho0, a "
+             "straight line fitted to rho against depth over the interior and evaluated at the "
+             "free surface and at the floor (what the column's own weight compresses); and the "
+             "**residual**, the RMS of rho about that line / rho0 (particle noise). For the force "
+             "solver, -mean(Pn) / (k rho0) is the offset at which the mean pressure P = k (rho - "
+             "rho0) cancels the mean near pressure Pn = kn rho_near.\n" % hy0["settle_s"])
+    L.append("| setting | solver | N | interior | column depth (m) | offset | -mean(Pn) / (k rho0) "
+             "| compressibility | residual | mean speed (m/s) | max speed (m/s) |")
+    L.append("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for row in trade:
+        hy = row["hydrostatic"]
+        near = hy.get("offset_from_near")
+        L.append("| %s | %s | %d | %d | %.3f | %+.4f | %s | %.4f | %.4f | %.3f | %.3f |" % (
+            row["setting"]["label"], solver_name(row["setting"].get("solver", 0)),
+            hy["particles"], hy["interior"], hy["column_depth_m"], hy["density_offset"],
+            "%+.4f" % near if near is not None else "n/a", hy["compressibility"],
+            hy["density_residual_rms"], hy["mean_speed"] / 100.0, hy["max_speed"] / 100.0))
+    L.append("")
+    L.append("The pressure gradient against the model's own hydrostatic balance. Here the force "
+             "on particle i is F_i = -sum_j (Q_i + Q_j) / 2 grad W_ij with Q = P + Pn (spiky^2 "
+             "for P, spiky^3 for Pn), with no m_j / rho_j factor, and a_i = F_i / rho_i. In the "
+             "continuum limit, with the number density n = rho / m, sum_j Q_j grad W_ij -> "
+             "grad(n Q) and sum_j grad W_ij -> grad n, so a = -(grad Q / 2 + Q grad rho / rho) / "
+             "m, and at rest dQ/d(depth) = 2 m g - 2 Q (drho/d(depth)) / rho. The first term is "
+             "the column's weight per area, rho g per unit depth, in the model's pressure units "
+             "(in a uniform column the force per area n F balances rho g when (n / 2) dQ/d(depth) "
+             "= rho g, i.e. dQ/d(depth) = 2 (rho / n) g = 2 m g); the second, from the Q_i grad n "
+             "part, is evaluated with the measured mean Q, density slope and mean density. "
+             "Measured: the slope of a line fitted to P + Pn against depth over the interior. "
+             "Slopes per metre of depth, in model units (lengths in cm, m = 1). Last column: "
+             "the particle-level balance that the continuum step stands for, the mean downward "
+             "pressure acceleration of the interior particles from the model's own force sum "
+             "over the read-back state, over g (1 = the particles carry their weight). The "
+             "position-based solver has no equation of state (its near density is 0): no "
+             "comparison there.\n")
+    L.append("| setting | measured d(P+Pn)/d(depth) | predicted | of which 2 m g | of which -2 Q "
+             "rho'/rho | measured / predicted | pressure acceleration / g |")
+    L.append("|---|---:|---:|---:|---:|---:|---:|")
+    for row in trade:
+        hy = row["hydrostatic"]
+        if not hy.get("pressure_applicable") or hy.get("slope_ratio") is None:
+            L.append("| %s | n/a | n/a | n/a | n/a | n/a | n/a |" % row["setting"]["label"])
+            continue
+        L.append("| %s | %.4g | %.4g | %.4g | %.3g | %.3f | %.3f |" % (
+            row["setting"]["label"], hy["pressure_slope"], hy["predicted_slope"],
+            hy["predicted_slope_uniform"], hy["gradient_term"], hy["slope_ratio"],
+            hy["pressure_accel_over_g"]))
+    L.append("")
+    found = hydrostatic_sentences(d)
+    if found:
+        L.append("What the numbers say:\n")
+        L.extend("- " + x for x in found)
+        L.append("")
+    L.append("![hydrostatic](hydrostatic.png)\n")
+    return L
+
+
+def hydrostatic_sentences(d):
+    out = []
+    rows = {r["setting"]["label"]: r["hydrostatic"] for r in d["trade"]}
+    base = rows.get("baseline")
+    if base is None:
+        return out
+    off, near = base["density_offset"], base.get("offset_from_near")
+    line = ("Baseline: the interior sits %.2f%% %s rho0 on average, while the weight of the "
+            "column changes its density by %.2f%% from top to bottom (residual noise %.2f%%)" % (
+                100.0 * abs(off), "below" if off < 0 else "above",
+                100.0 * base["compressibility"], 100.0 * base["density_residual_rms"]))
+    if near is not None:
+        line += ("; the offset at which P cancels the near pressure on average is %+.4f, against "
+                 "the measured %+.4f" % (near, off))
+    out.append(line + ".")
+    for label, factor in [("k 0.25x", 0.25), ("k 4x", 4.0)]:
+        r = rows.get(label)
+        if r is None or not base["compressibility"] or not off:
+            continue
+        out.append("%s (k x %g): the offset goes from %+.4f to %+.4f (x %.2f; 1/k would give x "
+                   "%.2f), the compressibility from %.4f to %.4f (x %.2f)." % (
+                       label, factor, off, r["density_offset"], r["density_offset"] / off,
+                       1.0 / factor, base["compressibility"], r["compressibility"],
+                       r["compressibility"] / base["compressibility"]))
+    spacing = [(lab, r) for lab, r in rows.items() if lab.startswith("spacing ")]
+    if spacing:
+        out.append("Finer particles (same h / spacing): the offset is %s and the compressibility "
+                   "%s (baseline %+.4f, %.4f)." % (
+                       ", ".join("%+.4f at %s" % (r["density_offset"], lab[8:])
+                                 for lab, r in spacing),
+                       ", ".join("%.4f at %s" % (r["compressibility"], lab[8:])
+                                 for lab, r in spacing),
+                       off, base["compressibility"]))
+    ratios = [(lab, r["slope_ratio"], r["pressure_accel_over_g"]) for lab, r in rows.items()
+              if r.get("slope_ratio") is not None]
+    if ratios:
+        out.append("Measured over predicted pressure gradient: %s." % ", ".join(
+            "%.2f (%s)" % (x, lab) for lab, x, _ in ratios))
+        worst = max(abs(a - 1.0) for _, _, a in ratios)
+        off_ratio = max(abs(x - 1.0) for _, x, _ in ratios)
+        if worst < 0.05 and off_ratio > 0.1:
+            out.append("The particles do carry their weight (the interior's mean pressure "
+                       "acceleration is within %.1f%% of g in every row), so the mismatch is not "
+                       "unsettled fluid but the continuum step: at h = 2.5 spacings the force "
+                       "sum over the particles is not (grad Q / 2 + Q grad rho / rho) / m of the "
+                       "fitted P + Pn profile." % (100.0 * worst))
+        elif worst >= 0.05:
+            out.append("The interior's mean pressure acceleration is up to %.1f%% away from g: "
+                       "the fluid is not at rest, which also shifts the fitted gradient."
+                       % (100.0 * worst))
+    q0, pn = base.get("pressure_intercept"), base.get("near_pressure_mean")
+    if q0 is not None and pn:
+        line = ("Baseline P + Pn extrapolates to %.3g at the free surface, against a mean near "
+                "pressure of %.3g" % (q0, pn))
+        if abs(q0) < 0.2 * abs(pn):
+            line += (": P + Pn is about 0 at the surface, so there the near pressure is balanced "
+                     "by a negative P = k (rho - rho0), i.e. by the density offset")
+        out.append(line + ".")
+    pbf = [(lab, r) for lab, r in rows.items() if not r.get("pressure_applicable", True)]
+    for lab, r in pbf:
+        out.append("%s (position-based): offset %+.4f, compressibility %.4f." % (
+            lab, r["density_offset"], r["compressibility"]))
+    return out
 
 
 def sentences(d, slopes, ratios):
@@ -350,17 +494,21 @@ def sentences(d, slopes, ratios):
     base = rows.get("baseline")
     if base is None:
         return out
+    b_db, b_hy = base["dam_break"], base["hydrostatic"]
+
+    def cost(r):
+        return r["dam_break"]["ms_per_sim_s"] / b_db["ms_per_sim_s"]
 
     def cmp(label, what):
         r = rows.get(label)
         if r is None:
             return
-        c = r["dam_break"]["ms_per_sim_s"] / base["dam_break"]["ms_per_sim_s"]
+        db, hy = r["dam_break"], r["hydrostatic"]
         out.append("%s multiplies the cost per simulated second by %.2f and changes the front "
-                   "RMS from %.3f to %.3f and the hydrostatic mean density error from %.4f to "
-                   "%.4f." % (what, c, base["dam_break"]["rms_z"], r["dam_break"]["rms_z"],
-                              base["hydrostatic"]["density_error_mean"],
-                              r["hydrostatic"]["density_error_mean"]))
+                   "RMS from %.3f to %.3f, the hydrostatic compressibility from %.4f to %.4f and "
+                   "the density offset from %+.4f to %+.4f." % (
+                       what, cost(r), b_db["rms_z"], db["rms_z"], b_hy["compressibility"],
+                       hy["compressibility"], b_hy["density_offset"], hy["density_offset"]))
 
     cmp("dt 1/2400", "Halving the time step (1/1200 to 1/2400 s)")
     cmp("dt 1/600", "Doubling the time step (1/1200 to 1/600 s)")
@@ -369,7 +517,10 @@ def sentences(d, slopes, ratios):
     cmp("k 0.25x", "A softer fluid (k / 4)")
     cmp("k 4x", "A stiffer fluid (4 k)")
     cmp("realtime it 3", "The position-based solver (1/120 s steps, 2 per frame, 3 iterations)")
+    cmp("realtime it 2", "The position-based solver with 2 iterations")
     cmp("realtime it 6", "The position-based solver with 6 iterations")
+    cmp("realtime spacing 0.032 m", "The position-based solver at spacing 0.032 m")
+    out.extend(trade_conclusions(rows, cost))
     for name in ["gpu hash", "gpu brute", "cpu hash", "cpu brute"]:
         if name in slopes and math.isfinite(slopes[name]):
             out.append("%s scales as N^%.2f." % (name, slopes[name]))
@@ -377,6 +528,53 @@ def sentences(d, slopes, ratios):
                        (("gpu", "near pressure off"), "Turning near pressure off")]:
         if key in ratios:
             out.append("%s changes the GPU cost per substep by a factor %.2f." % (label, ratios[key]))
+    return out
+
+
+def trade_conclusions(rows, cost):
+    """What the force-solver rows show, from the numbers: which setting gives the best front, the
+    least compression and the smallest offset, and at what cost."""
+    out = []
+    force = {lab: r for lab, r in rows.items() if r["setting"].get("solver", 0) == 0}
+    if len(force) < 2:
+        return out
+
+    def best(key):
+        return min(force, key=key)
+
+    front = best(lambda lab: force[lab]["dam_break"]["rms_z"])
+    comp = best(lambda lab: abs(force[lab]["hydrostatic"]["compressibility"]))
+    offset = best(lambda lab: abs(force[lab]["hydrostatic"]["density_offset"]))
+    f_db, c_hy, o_hy = (force[front]["dam_break"], force[comp]["hydrostatic"],
+                        force[offset]["hydrostatic"])
+    out.append("Of the force-solver settings, the closest surge is %s (front RMS %.3f, cost x "
+               "%.2f of the baseline), the least compression %s (%.4f top to bottom, cost x %.2f) "
+               "and the smallest density offset %s (%+.4f, cost x %.2f)." % (
+                   front, f_db["rms_z"], cost(force[front]), comp, c_hy["compressibility"],
+                   cost(force[comp]), offset, o_hy["density_offset"], cost(force[offset])))
+    soft, stiff = force.get("k 0.25x"), force.get("k 4x")
+    base = force.get("baseline")
+    if soft and stiff and base:
+        trio = [soft, base, stiff]
+        comp = [r["hydrostatic"]["compressibility"] for r in trio]
+        offs = [abs(r["hydrostatic"]["density_offset"]) for r in trio]
+        rms = [r["dam_break"]["rms_z"] for r in trio]
+        line = ("From k / 4 to k to 4 k (cost x %.2f, 1, x %.2f) the compressibility goes %.4f, "
+                "%.4f, %.4f, the density offset %+.4f, %+.4f, %+.4f and the front RMS %.3f, "
+                "%.3f, %.3f" % (
+                    cost(soft), cost(stiff), comp[0], comp[1], comp[2],
+                    soft["hydrostatic"]["density_offset"], base["hydrostatic"]["density_offset"],
+                    stiff["hydrostatic"]["density_offset"], rms[0], rms[1], rms[2]))
+        less = comp[0] > comp[1] > comp[2] and offs[0] > offs[1] > offs[2]
+        if less and rms[0] < rms[1] < rms[2]:
+            line += (": stiffness buys less compression and a smaller offset, and costs the surge "
+                     "its speed (the softer fluid is the closer to the experiment)")
+        elif less:
+            line += (": stiffness buys less compression and a smaller offset; the surge does not "
+                     "get monotonically better or worse with it")
+        else:
+            line += ": no monotone trade with stiffness in these numbers"
+        out.append(line + ".")
     return out
 
 
@@ -425,6 +623,23 @@ def check(out_dir):
                for r in frame))
         ok("trade table has a position-based row",
            any(r["setting"].get("solver", 0) == 1 for r in d.get("trade", [])))
+        trade = d.get("trade") or []
+        ok("dam break rows report the spawned column width a (0 < a <= 1 m)",
+           trade and all(isinstance(r["dam_break"].get("a_m"), (int, float))
+                         and 0.0 < r["dam_break"]["a_m"] <= 1.0 for r in trade))
+        ok("hydrostatic rows report the density offset, compressibility and residual",
+           trade and all(all(isinstance(r["hydrostatic"].get(k), (int, float))
+                             for k in HYDRO_NUMBERS) and r["hydrostatic"]["interior"] > 0
+                         for r in trade))
+        ok("hydrostatic pressure gradient: measured, predicted and ratio for the force solver, "
+           "not applicable (null) for the position-based one",
+           trade and all(
+               all(isinstance(r["hydrostatic"].get(k), (int, float)) for k in PRESSURE_NUMBERS)
+               and r["hydrostatic"]["predicted_slope"] > 0
+               if r["setting"].get("solver", 0) == 0 else
+               r["hydrostatic"].get("pressure_applicable") is False
+               and all(r["hydrostatic"].get(k, 0) is None for k in PRESSURE_NUMBERS)
+               for r in trade))
     for p in PLOTS:
         path = os.path.join(out_dir, p)
         ok("%s exists and is non-empty" % p, os.path.isfile(path) and os.path.getsize(path) > 0)

@@ -467,6 +467,9 @@ func _front(positions: PackedVector2Array, floor_y: float, s: float) -> float:
 	return front + 0.5 * s
 
 
+# The column's width a is the spawned one, not the spawn region's A: the grid fits whole spacings
+# (at 0.064 m, 15 columns, 0.96 m), so a = max x - min x + one spacing (the width the particles
+# represent), measured from the spawned positions; Z = z / a and T = t sqrt(2 g / a) use it.
 func _dam_break(setting: Dictionary) -> Dictionary:
 	var t0 := Time.get_ticks_msec()
 	var s: float = setting["spacing"]
@@ -474,13 +477,22 @@ func _dam_break(setting: Dictionary) -> Dictionary:
 	var sim := _si_sim(
 		setting, Rect2(0, 0, TANK * A, TANK_H * A), Rect2(0, floor_y - 2.0 * A, A, 2.0 * A), false
 	)
+	# Starts the simulation (spawns) without a step.
+	sim.step(0)
+	var spawned := sim.get_positions()
+	var lo := Vector2(INF, INF)
+	var hi := Vector2(-INF, -INF)
+	for p in spawned:
+		lo = lo.min(p)
+		hi = hi.max(p)
+	var a := hi.x - lo.x + s
 	var frame_t: float = sim.parameters.substeps * sim.parameters.time_step
 	var t_end := 0.25 if _smoke else 1.2
 	var frames := ceili(t_end / frame_t)
-	var scale := sqrt(2.0 * G / A)
+	var scale := sqrt(2.0 * G / a)
 	var curve_t: Array[float] = [0.0]
-	# At T = 0 the front is the column's edge, z = a.
-	var curve_z: Array[float] = [1.0]
+	# At T = 0 the front is the spawned column's edge.
+	var curve_z: Array[float] = [_front(spawned, floor_y, s) / a]
 	var ms_samples: Array[float] = []
 	var wall0 := Time.get_ticks_usec()
 	# The first frames (T < 0.5, before the experiment's first point) time the step from GPU
@@ -495,7 +507,7 @@ func _dam_break(setting: Dictionary) -> Dictionary:
 				ms_samples.append(ms)
 			continue
 		curve_t.append((frame + 1) * frame_t * scale)
-		curve_z.append(_front(sim.get_positions(), floor_y, s) / A)
+		curve_z.append(_front(sim.get_positions(), floor_y, s) / a)
 	var wall_s := (Time.get_ticks_usec() - wall0) / 1e6
 	var finite := _all_finite(sim.get_positions())
 	var out := {
@@ -514,14 +526,18 @@ func _dam_break(setting: Dictionary) -> Dictionary:
 		"Z": curve_z,
 		"front_definition":
 		"max x of particles within 3 spacings of the floor, plus half a spacing",
+		"a_m": a / CM,
+		"column_height_m": (hi.y - lo.y + s) / CM,
+		"spawn_region_m": [A / CM, 2.0 * A / CM],
+		"a_definition": "spawned max x - min x + one spacing",
 	}
-	out.merge(_compare(curve_t, curve_z))
+	out.merge(_compare(curve_t, curve_z, TANK * A / a))
 	sim.free()
 	await process_frame
 	_progress(
 		(
-			"dam break %s (N=%d) RMS Z %.3f over %d points"
-			% [setting["label"], out.particles, out.rms_z, out.compared]
+			"dam break %s (N=%d, a=%.3f m) RMS Z %.3f over %d points"
+			% [setting["label"], out.particles, out.a_m, out.rms_z, out.compared]
 		),
 		t0
 	)
@@ -529,14 +545,14 @@ func _dam_break(setting: Dictionary) -> Dictionary:
 
 
 # RMS of Z over the experiment's points that lie inside the simulated time and away from the
-# far wall (Z < tank length / a - 0.5).
-func _compare(curve_t: Array[float], curve_z: Array[float]) -> Dictionary:
+# far wall (Z < tank length / a - 0.5; `tank_z` is the tank length / a).
+func _compare(curve_t: Array[float], curve_z: Array[float], tank_z: float) -> Dictionary:
 	var sum := 0.0
 	var count := 0
 	var errors := []
 	for point in _martin_moyce():
 		var t: float = point[0]
-		if t > curve_t[-1] or point[1] > TANK - 0.5:
+		if t > curve_t[-1] or point[1] > tank_z - 0.5:
 			continue
 		var i := curve_t.bsearch(t)
 		i = clampi(i, 1, curve_t.size() - 1)
@@ -545,12 +561,36 @@ func _compare(curve_t: Array[float], curve_z: Array[float]) -> Dictionary:
 		errors.append([t, point[1], z])
 		sum += (z - point[1]) * (z - point[1])
 		count += 1
-	return {"rms_z": sqrt(sum / count) if count > 0 else -1.0, "compared": count, "points": errors}
+	return {
+		"rms_z": sqrt(sum / count) if count > 0 else -1.0,
+		"compared": count,
+		"points": errors,
+		"z_limit": tank_z - 0.5,
+	}
 
 
+# The settled tank. Interior: particles at least one smoothing radius from the walls, the floor
+# and the free surface (the topmost particle). Three separate numbers for the density:
+#   offset: the signed mean of (rho - rho0) / rho0 over the interior (a fixed shift, the same at
+#     every depth: in the force solver the near pressure's background, see offset_from_near);
+#   compressibility: (rho_bottom - rho_top) / rho0 from a straight-line fit of rho against depth
+#     over the interior, evaluated at the free surface (depth 0) and the floor;
+#   residual: the RMS of rho about that line, / rho0 (particle-level noise).
+# The force solver's pressure gradient against the model's own hydrostatic balance. Per
+# particle, F_i = -sum_j (Q_i + Q_j) / 2 grad W_ij (spiky^2 for P, spiky^3 for Pn, no m_j/rho_j)
+# with Q = P + Pn = k (rho - rho0) + kn rho_near, and a_i = F_i / rho_i. Continuum limit with the
+# number density n = rho / m: sum_j Q_j grad W_ij -> grad(n Q), sum_j grad W_ij -> grad n, so
+# a = -(grad Q / 2 + Q grad rho / rho) / m. At rest a balances g:
+#   dQ/d(depth) = 2 m g - 2 Q drho/d(depth) / rho,
+# the first term the column's weight rho g converted to the model's pressure (rho g = n/2 dQ/dd
+# in a uniform column), the second (small) from the Q_i grad n part. Both from the measured
+# means; the measured slope is fitted over the interior. pressure_accel_over_g checks the
+# particle-level balance the continuum step stands for: the mean downward pressure acceleration
+# of the interior particles, from the model's own force sum over the read-back state, over g.
+# The position-based solver has no equation of state (get_densities() gives near density 0): no
+# pressure comparison there.
 func _hydrostatic(setting: Dictionary) -> Dictionary:
 	var t0 := Time.get_ticks_msec()
-	var s: float = setting["spacing"]
 	var sim := _si_sim(
 		setting, Rect2(0, 0, HYDRO_W, HYDRO_H), Rect2(0, HYDRO_H - HYDRO_D, HYDRO_W, HYDRO_D), false
 	)
@@ -569,13 +609,19 @@ func _hydrostatic(setting: Dictionary) -> Dictionary:
 	var velocities := sim.get_velocities()
 	var h := params.smoothing_radius
 	var rho0 := params.target_density
+	var k := params.pressure_multiplier
+	var kn := params.near_pressure_multiplier
+	var forces := params.solver == 0
 	var surface := HYDRO_H
 	for p in positions:
 		surface = minf(surface, p.y)
+	# Depth of the column, free surface to floor, in m.
+	var column := (HYDRO_H - surface) / CM
 	var depth: Array[float] = []
-	var pressure: Array[float] = []
-	var err_max := 0.0
-	var err_sum := 0.0
+	var rho: Array[float] = []
+	var q: Array[float] = []
+	var inner: Array[int] = []
+	var sums := {"rho": 0.0, "near": 0.0, "p": 0.0, "pn": 0.0}
 	var speed_max := 0.0
 	var speed_sum := 0.0
 	for i in positions.size():
@@ -583,52 +629,143 @@ func _hydrostatic(setting: Dictionary) -> Dictionary:
 		var v := velocities[i].length()
 		speed_max = maxf(speed_max, v)
 		speed_sum += v
-		# Interior: at least one smoothing radius from the walls, the floor and the surface.
 		if p.x < h or p.x > HYDRO_W - h or p.y > HYDRO_H - h or p.y - surface < h:
 			continue
-		var rho := densities[i].x
-		var err := absf(rho - rho0) / rho0
-		err_max = maxf(err_max, err)
-		err_sum += err
+		var d := densities[i]
+		inner.append(i)
 		depth.append((p.y - surface) / CM)
-		pressure.append(params.pressure_multiplier * (rho - rho0))
-	var fit := _line_fit(depth, pressure)
+		rho.append(d.x)
+		sums["rho"] += d.x
+		sums["near"] += d.y
+		sums["p"] += k * (d.x - rho0)
+		sums["pn"] += kn * d.y
+		q.append(k * (d.x - rho0) + kn * d.y)
 	var n := depth.size()
+	for key in sums:
+		sums[key] /= maxi(1, n)
+	var rho_mean: float = sums["rho"]
+	var rho_fit := _line_fit(depth, rho)
+	var residual := 0.0
+	for i in n:
+		var r := (rho[i] - rho_fit[1] - rho_fit[0] * depth[i]) / rho0
+		residual += r * r
+	var rel: Array[float] = []
+	for r in rho:
+		rel.append(r / rho0 - 1.0)
 	var out := {
 		"particles": sim.get_particle_count(),
+		"solver": params.solver,
 		"settle_s": frames * frame_t,
 		"interior": n,
-		"density_error_max": err_max,
-		"density_error_mean": err_sum / n if n > 0 else -1.0,
-		# Slopes per metre of depth, pressure in the model's units (k (rho - rho0)).
-		"pressure_slope": fit[0],
-		"slope_over_m_g": fit[0] / (params.particle_mass * G * CM),
-		"slope_over_rho0_g": fit[0] / (rho0 * params.particle_mass * G * CM),
-		"pressure_intercept": fit[1],
-		"predicted_slope_rho_g": rho0 * params.particle_mass * G * CM,
-		"predicted_slope_m_g": params.particle_mass * G * CM,
+		"column_depth_m": column,
+		"rho0": rho0,
+		"density_mean": rho_mean,
+		"density_offset": rho_mean / rho0 - 1.0 if n > 0 else 0.0,
+		# Density per m of depth (model units), and the fitted line at the top and the bottom.
+		"density_slope": rho_fit[0],
+		"density_top_rel": rho_fit[1] / rho0 - 1.0,
+		"density_bottom_rel": (rho_fit[1] + rho_fit[0] * column) / rho0 - 1.0,
+		"compressibility": rho_fit[0] * column / rho0,
+		"density_residual_rms": sqrt(residual / n) if n > 0 else 0.0,
+		"pressure_applicable": forces,
 		"mean_speed": speed_sum / maxi(1, positions.size()),
 		"max_speed": speed_max,
 		"rejected": sim.get_rejected_count(),
 		"depth": _thin(depth),
-		"pressure": _thin(pressure),
+		"density_rel": _thin(rel),
+		"pressure": [],
 	}
+	# Not applicable (position-based): null, not a number.
+	for key in [
+		"near_density_mean",
+		"pressure_mean",
+		"near_pressure_mean",
+		"offset_from_near",
+		"pressure_slope",
+		"pressure_intercept",
+		"predicted_slope",
+		"predicted_slope_uniform",
+		"gradient_term",
+		"slope_ratio",
+		"weight_slope",
+		"pressure_accel_over_g",
+	]:
+		out[key] = null
+	if forces and n > 1:
+		var q_fit := _line_fit(depth, q)
+		var q_mean: float = sums["p"] + sums["pn"]
+		# Slopes per m of depth, pressure in the model's units.
+		var uniform := 2.0 * params.particle_mass * G * CM
+		var gradient := -2.0 * q_mean * rho_fit[0] / rho_mean
+		out["near_density_mean"] = sums["near"]
+		out["pressure_mean"] = sums["p"]
+		out["near_pressure_mean"] = sums["pn"]
+		# The offset at which the mean P cancels the mean Pn: Q = 0 on average.
+		out["offset_from_near"] = -sums["pn"] / (k * rho0)
+		out["pressure_slope"] = q_fit[0]
+		out["pressure_intercept"] = q_fit[1]
+		out["predicted_slope_uniform"] = uniform
+		out["gradient_term"] = gradient
+		out["predicted_slope"] = uniform + gradient
+		out["slope_ratio"] = q_fit[0] / (uniform + gradient)
+		# The column's weight per area per m of depth, rho g (model mass per area).
+		out["weight_slope"] = rho_mean * G * CM
+		out["pressure_accel_over_g"] = _pressure_balance(positions, densities, params, inner) / G
+		out["pressure"] = _thin(q)
 	sim.free()
 	await process_frame
-	_progress(
-		(
-			"hydrostatic %s (N=%d) density error max %.4f mean %.4f, dP/ddepth / (m g) %.2f"
-			% [
-				setting["label"],
-				out.particles,
-				err_max,
-				out.density_error_mean,
-				fit[0] / (params.particle_mass * G * CM)
-			]
-		),
-		t0
-	)
+	var said := "offset %+.4f, compressibility %.4f" % [out.density_offset, out.compressibility]
+	if out.slope_ratio != null:
+		said += ", d(P+Pn)/ddepth measured/predicted %.2f" % out.slope_ratio
+	_progress("hydrostatic %s (N=%d) %s" % [setting["label"], out.particles, said], t0)
 	return out
+
+
+# The mean over the particles `inner` of the pressure acceleration along +y (down), -a_y, from
+# the force solver's sum a_i = -sum_j ((P_i + P_j) / 2 spiky2'(d) + (Pn_i + Pn_j) / 2
+# spiky3'(d)) (x_i - x_j) / d / rho_i (2D kernels of core/src/kernels.rs), neighbours from a grid
+# of cells h wide. Reads the densities as get_densities() returns them (the last step's).
+func _pressure_balance(
+	positions: PackedVector2Array,
+	densities: PackedVector2Array,
+	params: FluidParameters2D,
+	inner: Array[int]
+) -> float:
+	var h := params.smoothing_radius
+	var c2 := -12.0 / (PI * pow(h, 4))
+	var c3 := -30.0 / (PI * pow(h, 5))
+	var k := params.pressure_multiplier
+	var kn := params.near_pressure_multiplier
+	var rho0 := params.target_density
+	var cells := {}
+	for j in positions.size():
+		var key := Vector2i(floori(positions[j].x / h), floori(positions[j].y / h))
+		if not cells.has(key):
+			cells[key] = []
+		cells[key].append(j)
+	var sum := 0.0
+	for i: int in inner:
+		var xi := positions[i]
+		var p_i := k * (densities[i].x - rho0)
+		var pn_i := kn * densities[i].y
+		var fy := 0.0
+		var cell := Vector2i(floori(xi.x / h), floori(xi.y / h))
+		for dx in [-1, 0, 1]:
+			for dy in [-1, 0, 1]:
+				for j: int in cells.get(cell + Vector2i(dx, dy), []):
+					var off := xi - positions[j]
+					var d := off.length()
+					if j == i or d >= h or d <= 0.0:
+						continue
+					var pj := k * (densities[j].x - rho0)
+					var pnj := kn * densities[j].y
+					var w := (
+						(p_i + pj) * 0.5 * c2 * (h - d)
+						+ (pn_i + pnj) * 0.5 * c3 * (h - d) * (h - d)
+					)
+					fy -= w * off.y / d
+		sum += -fy / maxf(densities[i].x, 1e-12)
+	return sum / maxi(1, inner.size())
 
 
 func _divergence() -> Dictionary:
