@@ -307,7 +307,7 @@ def markdown(d, min_n):
              "px water preset exactly, because the node clamps smoothing_radius >= 1 and "
              "target_density <= 10). The grid fits whole spacings, so the column's width a is "
              "measured from the spawned particles: max x - min x plus one spacing (the width the "
-             "particles represent; 0.96 m at the 0.064 m spacing), and both Z = z/a and "
+             "particles represent; at the 0.064 m spacing 15 columns, 0.96 m, plus the spawn jitter), and both Z = z/a and "
              "T = t sqrt(2g/a) use it. Front: the largest x among particles within 3 spacings "
              "of the floor (airborne droplets excluded), plus half a spacing; at T = 0 the "
              "spawned column's edge. Compared with %s, at the experiment's points with Z < "
