@@ -388,7 +388,9 @@ func _trade_settings() -> Array:
 		list.append(pbf)
 		return list
 	list.append(pbf)
+	list.append(_with(pbf, {"label": "realtime it 2", "iterations": 2}))
 	list.append(_with(pbf, {"label": "realtime it 6", "iterations": 6}))
+	list.append(_with(pbf, {"label": "realtime spacing 0.032 m", "spacing": 3.2}))
 	list.append(_with(base, {"label": "dt 1/2400", "dt": 1.0 / 2400.0}))
 	list.append(_with(base, {"label": "dt 1/600", "dt": 1.0 / 600.0}))
 	list.append(_with(base, {"label": "spacing 0.045 m", "spacing": 4.5}))

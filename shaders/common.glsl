@@ -115,6 +115,13 @@ vec2 coincident_direction(uint i, uint j) {
     return vec2(cos(angle), sin(angle)) * (i < j ? 1.0 : -1.0);
 }
 
+// The unit direction from particle i to its neighbour j at `offset` (of length d, squared d2),
+// or the coincident direction for a pair closer than sqrt(coincident2), as the CPU's
+// `pair_direction`.
+vec2 pair_direction(uint i, uint j, vec2 offset, float d, float d2, float coincident2) {
+    return d2 < coincident2 ? coincident_direction(i, j) : offset / d;
+}
+
 // Visits every slot j of the neighbour-search order whose particle may lie within h of slot s,
 // in the order the CPU reference uses. Hash mode walks the 3x3 cells around the cell slot s was
 // hashed in, skipping the entries of other cells that share a key (the integer cells stored at

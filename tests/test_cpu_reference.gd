@@ -19,20 +19,6 @@ func _make_twins() -> Array[FluidSimulation2D]:
 	return twins
 
 
-func _max_distance(a: PackedVector2Array, b: PackedVector2Array) -> float:
-	var worst := 0.0
-	for i in a.size():
-		worst = maxf(worst, a[i].distance_to(b[i]))
-	return worst
-
-
-func _max_length(values: PackedVector2Array) -> float:
-	var worst := 0.0
-	for v in values:
-		worst = maxf(worst, v.length())
-	return worst
-
-
 ## One substep from the spawn. Tolerances from f32 (eps = 2^-23) against f64:
 ## - density: a sum of ~30 positive terms, each rounded: relative n * eps = 4e-6; allow 1e-5.
 ## - velocity: the force sums ~30 pressure terms that mostly cancel, so its f32 error is eps
@@ -70,22 +56,6 @@ func test_one_substep_agrees_per_particle() -> void:
 		sim.free()
 
 
-func _stats(sim: FluidSimulation2D) -> Dictionary:
-	var positions := sim.get_positions()
-	var densities := sim.get_densities()
-	var front := 0.0
-	var mean_density := 0.0
-	for i in positions.size():
-		front = maxf(front, positions[i].x)
-		mean_density += densities[i].x
-	return {
-		"mean_density": mean_density / positions.size(),
-		"centre": _centroid(positions),
-		"energy": _mean_kinetic_energy(sim.get_velocities()),
-		"front": front,
-	}
-
-
 ## A dam break run K substeps on both: the trajectories part (SPH is chaotic: f32 rounding
 ## grows), but the statistics that matter stay together. Tolerances: mean density 0.5%,
 ## centre of mass 1 px, kinetic energy 5%, front position 2 px (a third of the spacing). The
@@ -97,8 +67,8 @@ func test_dam_break_statistics_agree_after_k_substeps() -> void:
 		for sim in twins:
 			sim.step(k - done)
 		done = k
-		var g := _stats(twins[0])
-		var c := _stats(twins[1])
+		var g := _flow_stats(twins[0])
+		var c := _flow_stats(twins[1])
 		var label := "K=%d: " % k
 		assert_almost_eq(g.mean_density, c.mean_density, 0.005 * c.mean_density, label + "density")
 		assert_lt(g.centre.distance_to(c.centre), 1.0, label + "centre of mass (px)")

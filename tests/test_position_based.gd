@@ -23,20 +23,6 @@ func _make_twins(iterations := 3, brute := false) -> Array[FluidSimulation2D]:
 	return twins
 
 
-func _max_distance(a: PackedVector2Array, b: PackedVector2Array) -> float:
-	var worst := 0.0
-	for i in a.size():
-		worst = maxf(worst, a[i].distance_to(b[i]))
-	return worst
-
-
-func _max_length(values: PackedVector2Array) -> float:
-	var worst := 0.0
-	for v in values:
-		worst = maxf(worst, v.length())
-	return worst
-
-
 ## One step from the spawn, for 1, 2 and 3 iterations (the latest iterate ends on either side of
 ## the ping-pong) and brute force. Tolerances from f32 against f64 (eps = 2^-23):
 ## - position: f32 positions near 400 px hold half an ulp, 2.4e-5 px; each iteration adds a
@@ -90,22 +76,6 @@ func test_the_correction_moves_particles() -> void:
 		sim.free()
 
 
-func _stats(sim: FluidSimulation2D) -> Dictionary:
-	var positions := sim.get_positions()
-	var densities := sim.get_densities()
-	var front := 0.0
-	var mean_density := 0.0
-	for i in positions.size():
-		front = maxf(front, positions[i].x)
-		mean_density += densities[i].x
-	return {
-		"mean_density": mean_density / positions.size(),
-		"centre": _centroid(positions),
-		"energy": _mean_kinetic_energy(sim.get_velocities()),
-		"front": front,
-	}
-
-
 ## A dam break K steps of 1/120 s (up to 2 s): trajectories part as f32 rounding grows, the
 ## statistics stay together. Tolerances as the force solver's: mean density 0.5%, centre of
 ## mass 1 px, kinetic energy 5%, front 2 px.
@@ -116,8 +86,8 @@ func test_dam_break_statistics_agree_after_k_steps() -> void:
 		for sim in twins:
 			sim.step(k - done)
 		done = k
-		var g := _stats(twins[0])
-		var c := _stats(twins[1])
+		var g := _flow_stats(twins[0])
+		var c := _flow_stats(twins[1])
 		var label := "K=%d: " % k
 		assert_almost_eq(g.mean_density, c.mean_density, 0.005 * c.mean_density, label + "density")
 		assert_lt(g.centre.distance_to(c.centre), 1.0, label + "centre of mass (px)")

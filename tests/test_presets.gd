@@ -115,7 +115,9 @@ func test_a_new_node_gets_the_realtime_preset() -> void:
 	assert_not_null(sim.parameters)
 	if sim.parameters != null:
 		var others := _differences(sim.parameters, FluidParameters2D.preset("realtime"))
-		assert_eq(others.size(), 0, "a new node's parameters are the realtime preset: %s" % [others])
+		assert_eq(
+			others.size(), 0, "a new node's parameters are the realtime preset: %s" % [others]
+		)
 	sim.free()
 
 

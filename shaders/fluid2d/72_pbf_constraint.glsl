@@ -28,7 +28,7 @@ void main() {
         float d = sqrt(d2);
         density += spiky2(d, h);
         if (j != s) {
-            vec2 dir = d2 < coincident2 ? coincident_direction(id, view_ids[j]) : offset / d;
+            vec2 dir = pair_direction(id, view_ids[j], offset, d, d2, coincident2);
             float g = scale * spiky2_derivative(d, h);
             own_gradient -= dir * g;
             squares += g * g;

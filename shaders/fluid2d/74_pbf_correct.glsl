@@ -24,7 +24,7 @@ void main() {
             continue;
         }
         float d = sqrt(d2);
-        vec2 dir = d2 < coincident2 ? coincident_direction(id, view_ids[j]) : offset / d;
+        vec2 dir = pair_direction(id, view_ids[j], offset, d, d2, coincident2);
         dp -= dir * ((own_lambda + view_lambdas[j]) * scale * spiky2_derivative(d, h));
     END_FOR_EACH_NEIGHBOUR
     float len = length(dp);

@@ -35,7 +35,7 @@ void main() {
             continue;
         }
         float d = sqrt(d2);
-        vec2 dir = d2 < coincident2 ? coincident_direction(id, view_ids[j]) : offset / d;
+        vec2 dir = pair_direction(id, view_ids[j], offset, d, d2, coincident2);
         vec2 other = view_densities[j];
         float shared_pressure = (own_pressure + pressure(other.x)) * 0.5;
         float push = spiky2_derivative(d, h) * shared_pressure;

@@ -66,6 +66,40 @@ func _make_sim(
 	return sim
 
 
+## The largest distance between the same particle's entries of two state arrays.
+func _max_distance(a: PackedVector2Array, b: PackedVector2Array) -> float:
+	var worst := 0.0
+	for i in a.size():
+		worst = maxf(worst, a[i].distance_to(b[i]))
+	return worst
+
+
+## The largest length in `values` (the top speed of a velocity array).
+func _max_length(values: PackedVector2Array) -> float:
+	var worst := 0.0
+	for v in values:
+		worst = maxf(worst, v.length())
+	return worst
+
+
+## The statistics of a flow that GPU-against-CPU checks compare once trajectories have parted:
+## mean density, centre of mass, mean kinetic energy and the front (largest x).
+func _flow_stats(sim: FluidSimulation2D) -> Dictionary:
+	var positions := sim.get_positions()
+	var densities := sim.get_densities()
+	var front := 0.0
+	var mean_density := 0.0
+	for i in positions.size():
+		front = maxf(front, positions[i].x)
+		mean_density += densities[i].x
+	return {
+		"mean_density": mean_density / positions.size(),
+		"centre": _centroid(positions),
+		"energy": _mean_kinetic_energy(sim.get_velocities()),
+		"front": front,
+	}
+
+
 ## The number of particles whose position or velocity is NaN or infinite.
 func _count_non_finite(values: PackedVector2Array) -> int:
 	var bad := 0

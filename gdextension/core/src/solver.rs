@@ -43,6 +43,17 @@ pub struct CpuSolver<S: Space> {
     max_acceleration: f64,
 }
 
+/// The unit direction from a particle `i` to its neighbour `j` at `offset` (of length `d`,
+/// squared `d2`); for a pair closer than the coincident distance (squared: `coincident2`), the
+/// deterministic, antisymmetric [`Space::coincident_direction`] instead of 0/0.
+fn pair_direction<S: Space>(i: usize, j: usize, offset: S::Vector, d: f64, d2: f64, coincident2: f64) -> S::Vector {
+    if d2 < coincident2 {
+        S::coincident_direction(i as u32, j as u32)
+    } else {
+        offset / d
+    }
+}
+
 /// Acceleration from the pointer interaction at `x` (before `acceleration_scale`).
 pub fn interaction_acceleration<S: Space>(params: &FluidParams<S>, x: S::Vector) -> S::Vector {
     let to_centre = params.interaction_point - x;
@@ -195,11 +206,7 @@ impl<S: Space> CpuSolver<S> {
                 return;
             }
             let d = d2.sqrt();
-            let dir = if d2 < coincident2 {
-                S::coincident_direction(i as u32, j as u32)
-            } else {
-                offset / d
-            };
+            let dir = pair_direction::<S>(i, j, offset, d, d2, coincident2);
             let shared = kernels.spiky2_derivative(d) * (p_i + pressure(j)) * 0.5
                 + kernels.spiky3_derivative(d) * (pn_i + near_pressure(j)) * 0.5;
             force += dir * shared;
@@ -305,11 +312,7 @@ impl<S: Space> CpuSolver<S> {
                     let d = d2.sqrt();
                     rho += kernels.spiky2(d);
                     if j != i {
-                        let dir = if d2 < coincident2 {
-                            S::coincident_direction(i as u32, j as u32)
-                        } else {
-                            offset / d
-                        };
+                        let dir = pair_direction::<S>(i, j, offset, d, d2, coincident2);
                         let g = scale * kernels.spiky2_derivative(d);
                         grad_i -= dir * g;
                         sum_sq += g * g;
@@ -341,11 +344,7 @@ impl<S: Space> CpuSolver<S> {
                         return;
                     }
                     let d = d2.sqrt();
-                    let dir = if d2 < coincident2 {
-                        S::coincident_direction(i as u32, j as u32)
-                    } else {
-                        offset / d
-                    };
+                    let dir = pair_direction::<S>(i, j, offset, d, d2, coincident2);
                     dp -= dir * ((lambdas[i] + lambdas[j]) * scale * kernels.spiky2_derivative(d));
                 });
                 let len = S::dot(dp, dp).sqrt();
@@ -504,6 +503,21 @@ mod tests {
         (params, CpuSolver::new(spec.spawn()))
     }
 
+    /// The mean density of the interior of the fluid in `tank`, relative to rho0, minus 1: 2h
+    /// below the free surface (the 5th percentile of y) and 2h from the walls and the floor,
+    /// where a particle has a full neighbourhood.
+    fn interior_density_error(solver: &CpuSolver<Space2>, params: &FluidParams<Space2>, tank: DVec2) -> f64 {
+        let h = params.smoothing_radius;
+        let mut ys: Vec<f64> = solver.positions().iter().map(|p| p.y).collect();
+        ys.sort_by(f64::total_cmp);
+        let surface = ys[ys.len() / 20];
+        let interior = solver.mean_density_within(
+            DVec2::new(2.0 * h, surface + 2.0 * h),
+            DVec2::new(tank.x - 2.0 * h, tank.y - 2.0 * h),
+        );
+        interior / params.target_density - 1.0
+    }
+
     /// A solver with the densities and neighbours of `positions` computed.
     fn prepared<S: Space>(params: &FluidParams<S>, positions: Vec<S::Vector>) -> CpuSolver<S> {
         let velocities = vec![S::splat(0.0); positions.len()];
@@ -597,7 +611,11 @@ mod tests {
             velocities: vec![DVec2::ZERO],
         });
         solver.step(&params, params.time_step);
-        assert!((solver.max_acceleration() - 1.0e5).abs() < 1e-6, "{}", solver.max_acceleration());
+        assert!(
+            (solver.max_acceleration() - 1.0e5).abs() < 1e-6,
+            "{}",
+            solver.max_acceleration()
+        );
     }
 
     fn bits<S: Space>(solver: &CpuSolver<S>) -> Vec<u64> {
@@ -797,15 +815,7 @@ mod dam_break_tests {
         // Interior: 2h below the free surface (5th percentile of y) and 2h
         // from the walls and floor. Measured 1.7..1.8% under rho0 (5 seeds),
         // the near pressure's background pressure documented on the preset.
-        let h = params.smoothing_radius;
-        let mut ys: Vec<f64> = solver.positions().iter().map(|p| p.y).collect();
-        ys.sort_by(f64::total_cmp);
-        let surface = ys[ys.len() / 20];
-        let interior = solver.mean_density_within(
-            DVec2::new(2.0 * h, surface + 2.0 * h),
-            DVec2::new(tank.x - 2.0 * h, tank.y - 2.0 * h),
-        );
-        let error = interior / params.target_density - 1.0;
+        let error = interior_density_error(&solver, &params, tank);
         assert!(error.abs() < 0.03, "interior density off by {error}");
     }
 
@@ -862,15 +872,7 @@ mod dam_break_tests {
         let early = energies[..4].iter().copied().fold(0.0, f64::max);
         let late = energies[11];
         assert!(late < 0.3 * early, "kinetic energy {energies:?}");
-        let h = params.smoothing_radius;
-        let mut ys: Vec<f64> = solver.positions().iter().map(|p| p.y).collect();
-        ys.sort_by(f64::total_cmp);
-        let surface = ys[ys.len() / 20];
-        let interior = solver.mean_density_within(
-            DVec2::new(2.0 * h, surface + 2.0 * h),
-            DVec2::new(tank.x - 2.0 * h, tank.y - 2.0 * h),
-        );
-        let error = interior / params.target_density - 1.0;
+        let error = interior_density_error(&solver, &params, tank);
         assert!(error.abs() < 0.03, "interior density off by {error}");
         eprintln!("position-based dam break: energies {energies:?}, top speed {top_speed}, interior {error}");
     }
