@@ -503,21 +503,6 @@ mod tests {
         (params, CpuSolver::new(spec.spawn()))
     }
 
-    /// The mean density of the interior of the fluid in `tank`, relative to rho0, minus 1: 2h
-    /// below the free surface (the 5th percentile of y) and 2h from the walls and the floor,
-    /// where a particle has a full neighbourhood.
-    fn interior_density_error(solver: &CpuSolver<Space2>, params: &FluidParams<Space2>, tank: DVec2) -> f64 {
-        let h = params.smoothing_radius;
-        let mut ys: Vec<f64> = solver.positions().iter().map(|p| p.y).collect();
-        ys.sort_by(f64::total_cmp);
-        let surface = ys[ys.len() / 20];
-        let interior = solver.mean_density_within(
-            DVec2::new(2.0 * h, surface + 2.0 * h),
-            DVec2::new(tank.x - 2.0 * h, tank.y - 2.0 * h),
-        );
-        interior / params.target_density - 1.0
-    }
-
     /// A solver with the densities and neighbours of `positions` computed.
     fn prepared<S: Space>(params: &FluidParams<S>, positions: Vec<S::Vector>) -> CpuSolver<S> {
         let velocities = vec![S::splat(0.0); positions.len()];
@@ -758,6 +743,21 @@ mod dam_break_tests {
     use crate::space::Space2;
     use crate::spawn::{Amount, Region, SpawnSpec};
     use glam::DVec2;
+
+    /// The mean density of the interior of the fluid in `tank`, relative to rho0, minus 1: 2h
+    /// below the free surface (the 5th percentile of y) and 2h from the walls and the floor,
+    /// where a particle has a full neighbourhood.
+    fn interior_density_error(solver: &CpuSolver<Space2>, params: &FluidParams<Space2>, tank: DVec2) -> f64 {
+        let h = params.smoothing_radius;
+        let mut ys: Vec<f64> = solver.positions().iter().map(|p| p.y).collect();
+        ys.sort_by(f64::total_cmp);
+        let surface = ys[ys.len() / 20];
+        let interior = solver.mean_density_within(
+            DVec2::new(2.0 * h, surface + 2.0 * h),
+            DVec2::new(tank.x - 2.0 * h, tank.y - 2.0 * h),
+        );
+        interior / params.target_density - 1.0
+    }
 
     /// Mean kinetic energy over `frames` frames.
     fn mean_energy(solver: &mut CpuSolver<Space2>, params: &FluidParams<Space2>, frames: usize) -> f64 {
