@@ -17,6 +17,11 @@
 #ifndef VISCOSITY
 #define VISCOSITY 1
 #endif
+// A pass that walks the neighbour lists, which the step's first neighbour pass wrote, instead
+// of the cells (a pass sets it before including this file, or the library per variant).
+#ifndef NEIGHBOURS_FROM_LIST
+#define NEIGHBOURS_FROM_LIST 0
+#endif
 
 layout(local_size_x = WORKGROUP_SIZE) in;
 
@@ -36,6 +41,8 @@ layout(set = 0, binding = BINDING_VIEW_IDS, std430) buffer ViewIdsBuffer { uint 
 layout(set = 0, binding = BINDING_VIEW_CELLS, std430) buffer ViewCellsBuffer { ivec2 view_cells[]; };
 layout(set = 0, binding = BINDING_VIEW_DENSITIES, std430) buffer ViewDensitiesBuffer { vec2 view_densities[]; };
 layout(set = 0, binding = BINDING_VIEW_LAMBDAS, std430) buffer ViewLambdasBuffer { float view_lambdas[]; };
+layout(set = 0, binding = BINDING_NEIGHBOUR_LISTS, std430) buffer NeighbourListsBuffer { uint neighbour_lists[]; };
+layout(set = 0, binding = BINDING_NEIGHBOUR_COUNTS, std430) buffer NeighbourCountsBuffer { uint neighbour_counts[]; };
 layout(set = 0, binding = BINDING_VIEW_CORRECTED, std430) buffer ViewCorrectedBuffer { vec2 view_corrected[]; };
 // Read back a few frames late for the adaptive substeps (and on request); positive floats keep
 // their order as uint bits, so atomicMax works on them.
@@ -43,7 +50,7 @@ layout(set = 0, binding = BINDING_STATS, std430) buffer StatsBuffer {
     uint rejected;
     uint max_speed_bits;
     uint max_acceleration_bits;
-    uint unused;
+    uint list_overflows;
 } stats;
 
 const float PI = 3.14159265358979323846;
@@ -125,8 +132,16 @@ vec2 pair_direction(uint i, uint j, vec2 offset, float d, float d2, float coinci
 // Visits every slot j of the neighbour-search order whose particle may lie within h of slot s,
 // in the order the CPU reference uses. Hash mode walks the 3x3 cells around the cell slot s was
 // hashed in, skipping the entries of other cells that share a key (the integer cells stored at
-// hashing time, so rounding cannot drop a neighbour); brute force visits every particle.
-#if NEIGHBOUR_SEARCH_HASH
+// hashing time, so rounding cannot drop a neighbour); brute force visits every particle. A pass
+// with NEIGHBOURS_FROM_LIST walks slot s's list instead: a flat loop over the ~20 slots that
+// were within h, where the cells give ~60 candidates in nine runs of varying length.
+#if NEIGHBOURS_FROM_LIST
+#define FOR_EACH_NEIGHBOUR(s, j)                                                                \
+    uint listed_ = neighbour_counts[s];                                                         \
+    for (uint k_ = 0u; k_ < listed_; ++k_) {                                                    \
+        uint j = neighbour_lists[k_ * params.particle_count + s];
+#define END_FOR_EACH_NEIGHBOUR }
+#elif NEIGHBOUR_SEARCH_HASH
 #define FOR_EACH_NEIGHBOUR(s, j)                                                                \
     ivec2 centre_cell_ = view_cells[s];                                                         \
     for (int oy_ = -1; oy_ <= 1; ++oy_)                                                         \
@@ -141,5 +156,21 @@ vec2 pair_direction(uint i, uint j, vec2 offset, float d, float d2, float coinci
 #define FOR_EACH_NEIGHBOUR(s, j) for (uint j = 0u; j < params.particle_count; ++j) {
 #define END_FOR_EACH_NEIGHBOUR }
 #endif
+
+// The pass that walks the cells writes each slot's list: every slot within h (s itself
+// included), in visiting order, the first MAX_NEIGHBOURS of them; a slot with more is counted.
+void list_neighbour(uint s, uint j, inout uint listed) {
+    if (listed < MAX_NEIGHBOURS) {
+        neighbour_lists[listed * params.particle_count + s] = j;
+    }
+    listed += 1u;
+}
+
+void close_neighbour_list(uint s, uint listed) {
+    neighbour_counts[s] = min(listed, MAX_NEIGHBOURS);
+    if (listed > MAX_NEIGHBOURS) {
+        atomicAdd(stats.list_overflows, 1u);
+    }
+}
 
 #endif

@@ -32,6 +32,13 @@ validate_shaders() {
             tools/run_in_env.sh glslangValidator -V --target-env vulkan1.1 -S comp \
                 -DNEIGHBOUR_SEARCH_HASH="${variant:0:1}" -DNEAR_PRESSURE="${variant:1:1}" \
                 -DVISCOSITY="${variant:2:1}" -o /dev/null "$f" || { echo "in $f ($variant)"; status=1; }
+            # A pass that can walk the cells or the neighbour lists: its list variant too.
+            if grep -q '^#if !NEIGHBOURS_FROM_LIST' "$f"; then
+                tools/run_in_env.sh glslangValidator -V --target-env vulkan1.1 -S comp \
+                    -DNEIGHBOUR_SEARCH_HASH="${variant:0:1}" -DNEAR_PRESSURE="${variant:1:1}" \
+                    -DVISCOSITY="${variant:2:1}" -DNEIGHBOURS_FROM_LIST=1 -o /dev/null "$f" \
+                    || { echo "in $f ($variant, lists)"; status=1; }
+            fi
         done
     done
     return $status

@@ -2,7 +2,9 @@
 #extension GL_GOOGLE_include_directive : require
 // Position-based step 3 (one per iteration): density at the current iterate (seed eq. 1) and the
 // density constraint's multiplier lambda = -C / (sum |grad C|^2 + relaxation), with
-// C = max(density / rest density - 1, 0): only compression is corrected.
+// C = max(density / rest density - 1, 0): only compression is corrected. The first iteration
+// walks the cells and writes each slot's neighbour list; later ones (NEIGHBOURS_FROM_LIST) walk
+// the lists.
 #include "../common.glsl"
 
 void main() {
@@ -19,12 +21,16 @@ void main() {
     float density = 0.0;
     vec2 own_gradient = vec2(0.0);
     float squares = 0.0;
+    uint listed = 0u;
     FOR_EACH_NEIGHBOUR(s, j)
         vec2 offset = view_predicted[j] - p;
         float d2 = dot(offset, offset);
         if (d2 >= h * h) {
             continue;
         }
+#if !NEIGHBOURS_FROM_LIST
+        list_neighbour(s, j, listed);
+#endif
         float d = sqrt(d2);
         density += spiky2(d, h);
         if (j != s) {
@@ -34,6 +40,9 @@ void main() {
             squares += g * g;
         }
     END_FOR_EACH_NEIGHBOUR
+#if !NEIGHBOURS_FROM_LIST
+    close_neighbour_list(s, listed);
+#endif
     density *= params.particle_mass;
     float c = max(density / rest - 1.0, 0.0);
     view_densities[s] = vec2(density, 0.0);

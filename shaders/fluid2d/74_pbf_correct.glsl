@@ -3,6 +3,7 @@
 // Position-based step 4 (one per iteration): move each particle by its own and its neighbours'
 // multipliers, at most MAX_CORRECTION_FRACTION h, into the other buffer (Jacobi: every particle
 // reads the same iterate), kept inside the tank.
+#define NEIGHBOURS_FROM_LIST 1
 #include "../common.glsl"
 
 void main() {

@@ -3,6 +3,7 @@
 // Step 4: pressures (seed eqs. 3, 4), the symmetric shared-pressure force (eq. 5), acceleration
 // (eq. 6) and viscosity (eq. 7), then the velocity update (eq. 8). Reads every velocity before
 // any is written (Jacobi), so the result does not depend on thread order.
+#define NEIGHBOURS_FROM_LIST 1
 #include "../common.glsl"
 
 float pressure(float density) {

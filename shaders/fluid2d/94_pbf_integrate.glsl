@@ -3,6 +3,7 @@
 // Position-based step 6: viscosity (the seed's eq. 7 term, Jacobi), the speed clamp and the wall
 // bounce, then the new state by particle id. A particle whose new state is not finite keeps its
 // position and stops, and is counted.
+#define NEIGHBOURS_FROM_LIST 1
 #include "../common.glsl"
 
 void main() {

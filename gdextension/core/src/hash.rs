@@ -201,6 +201,33 @@ impl<S: Space> Neighbours<S> {
 
 #[cfg(test)]
 mod tests {
+    /// A list holds the query's neighbours in its order, and a particle with more than fit
+    /// keeps the first `MAX_NEIGHBOURS` and is counted.
+    #[test]
+    fn neighbour_lists_keep_the_query_order_and_count_overflows() {
+        use crate::space::Space2;
+        use glam::DVec2;
+        let mut positions: Vec<DVec2> = (0..10).map(|i| DVec2::new(i as f64 * 0.3, 0.0)).collect();
+        positions.extend((0..Space2::MAX_NEIGHBOURS + 5).map(|_| DVec2::new(50.0, 50.0)));
+        let mut neighbours = Neighbours::<Space2>::new(NeighbourSearch::Hash);
+        neighbours.build(&positions, 1.0);
+        let mut lists = NeighbourLists::default();
+        let overflows = lists.build(&neighbours, &positions);
+        assert_eq!(
+            overflows,
+            (Space2::MAX_NEIGHBOURS + 5) as u32,
+            "every particle of the pile"
+        );
+        for i in [0, 4, 10] {
+            let mut queried = Vec::new();
+            neighbours.for_each(&positions, i, |j, _, _| queried.push(j));
+            queried.truncate(Space2::MAX_NEIGHBOURS);
+            let mut listed = Vec::new();
+            lists.for_each::<Space2>(&positions, i, 1.0, |j, _, _| listed.push(j));
+            assert_eq!(listed, queried, "particle {i}");
+        }
+    }
+
     use super::*;
     use crate::space::{Space2, Space3};
     use glam::DVec2;
@@ -307,5 +334,66 @@ mod tests {
         let points = [a, far];
         let sets = neighbour_sets::<Space2>(&points, h, NeighbourSearch::Hash);
         assert_eq!(sets, vec![vec![0], vec![1]]);
+    }
+}
+
+/// Each particle's neighbours as found by one [`Neighbours`] query, kept for the later passes
+/// of the same step (they walk a short list instead of the cells, as the GPU does). A list
+/// holds every `j` (the particle itself included) within the radius at the positions it was
+/// built on, in the query's order, the first [`Space::MAX_NEIGHBOURS`] of them.
+#[derive(Clone, Debug, Default)]
+pub struct NeighbourLists {
+    /// `max` slots per particle.
+    entries: Vec<u32>,
+    counts: Vec<u32>,
+    max: usize,
+}
+
+impl NeighbourLists {
+    /// Lists the neighbours of every particle of `positions` (the positions `neighbours` was
+    /// built on). Returns how many particles had more than fit (their extra neighbours are
+    /// left out).
+    pub fn build<S: Space>(&mut self, neighbours: &Neighbours<S>, positions: &[S::Vector]) -> u32 {
+        let max = S::MAX_NEIGHBOURS;
+        self.max = max;
+        self.entries.resize(positions.len() * max, 0);
+        self.counts.resize(positions.len(), 0);
+        self.entries
+            .par_chunks_mut(max)
+            .zip(self.counts.par_iter_mut())
+            .enumerate()
+            .map(|(i, (slots, count))| {
+                let mut found = 0usize;
+                neighbours.for_each(positions, i, |j, _, _| {
+                    if found < max {
+                        slots[found] = j as u32;
+                    }
+                    found += 1;
+                });
+                *count = found.min(max) as u32;
+                u32::from(found > max)
+            })
+            .sum()
+    }
+
+    /// Calls `f(j, p_j - p_i, |p_j - p_i|²)` for every listed neighbour `j` of `i` (itself
+    /// included) still within `radius` at `positions`, in list order.
+    pub fn for_each<S: Space>(
+        &self,
+        positions: &[S::Vector],
+        i: usize,
+        radius: f64,
+        mut f: impl FnMut(usize, S::Vector, f64),
+    ) {
+        let pi = positions[i];
+        let r2 = radius * radius;
+        let start = i * self.max;
+        for &j in &self.entries[start..start + self.counts[i] as usize] {
+            let offset = positions[j as usize] - pi;
+            let d2 = S::dot(offset, offset);
+            if d2 < r2 {
+                f(j as usize, offset, d2);
+            }
+        }
     }
 }

@@ -21,7 +21,7 @@ pub mod space;
 pub mod spawn;
 pub mod timestep;
 
-pub use hash::{table_size, NeighbourSearch, Neighbours, SpatialHash, EMPTY, HASH_PRIMES};
+pub use hash::{table_size, NeighbourLists, NeighbourSearch, Neighbours, SpatialHash, EMPTY, HASH_PRIMES};
 pub use kernels::Kernels;
 pub use params::{FluidParams, Solver};
 pub use solver::CpuSolver;

@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 
-use crate::hash::{NeighbourSearch, Neighbours};
+use crate::hash::{NeighbourLists, NeighbourSearch, Neighbours};
 use crate::kernels::Kernels;
 use crate::params::{FluidParams, Solver};
 use crate::space::Space;
@@ -37,6 +37,10 @@ pub struct CpuSolver<S: Space> {
     /// Position-based solver: the positions an iteration writes while the old ones are read.
     corrected: Vec<S::Vector>,
     neighbours: Neighbours<S>,
+    /// The neighbours found by the step's first neighbour pass, walked by its later passes.
+    lists: NeighbourLists,
+    /// Particles of the last step whose neighbours did not all fit their list.
+    list_overflows: u32,
     /// Particle-steps whose new state was not finite and was rejected.
     rejected: u64,
     /// Largest acceleration of the last step (length / time²).
@@ -80,6 +84,8 @@ impl<S: Space> CpuSolver<S> {
             lambdas: vec![0.0; n],
             corrected: Vec::with_capacity(n),
             neighbours: Neighbours::new(NeighbourSearch::Hash),
+            lists: NeighbourLists::default(),
+            list_overflows: 0,
             rejected: 0,
             max_acceleration: 0.0,
         }
@@ -150,10 +156,23 @@ impl<S: Space> CpuSolver<S> {
         }
     }
 
+    /// Particles of the last step with more neighbours within `h` than their list holds
+    /// ([`Space::MAX_NEIGHBOURS`]; the later passes of that step left the extra ones out).
+    pub fn list_overflows(&self) -> u32 {
+        self.list_overflows
+    }
+
+    /// Finds the neighbours of the predicted positions: the cells, and the lists the step's
+    /// later passes walk.
+    fn find_neighbours(&mut self, params: &FluidParams<S>) {
+        self.neighbours.build(&self.predicted, params.smoothing_radius);
+        self.list_overflows = self.lists.build(&self.neighbours, &self.predicted);
+    }
+
     /// One force-based substep (the seed's eqs. 1-8).
     fn step_forces(&mut self, params: &FluidParams<S>, dt: f64) {
         self.predict(params, dt);
-        self.neighbours.build(&self.predicted, params.smoothing_radius);
+        self.find_neighbours(params);
         self.compute_densities(params);
         self.apply_forces(params, dt);
         self.integrate(params, dt);
@@ -201,7 +220,7 @@ impl<S: Space> CpuSolver<S> {
         let (p_i, pn_i, v_i) = (pressure(i), near_pressure(i), self.velocities[i]);
         let mut force = S::splat(0.0);
         let mut viscosity = S::splat(0.0);
-        self.neighbours.for_each(&self.predicted, i, |j, offset, d2| {
+        self.lists.for_each::<S>(&self.predicted, i, h, |j, offset, d2| {
             if j == i {
                 return;
             }
@@ -282,10 +301,10 @@ impl<S: Space> CpuSolver<S> {
     /// density kernel and its gradient are the seed's spiky² (eq. 1).
     fn step_position_based(&mut self, params: &FluidParams<S>, dt: f64) {
         self.predict(params, dt);
-        self.neighbours.build(&self.predicted, params.smoothing_radius);
+        self.find_neighbours(params);
         let kernels = Kernels::<S>::new(params.smoothing_radius);
-        for _ in 0..params.iterations {
-            self.compute_lambdas(params, &kernels);
+        for iteration in 0..params.iterations {
+            self.compute_lambdas(params, &kernels, iteration == 0);
             self.correct_positions(params, &kernels);
         }
         self.finish_position_based(params, &kernels, dt);
@@ -293,9 +312,10 @@ impl<S: Space> CpuSolver<S> {
 
     /// Density and constraint multiplier `lambda_i = -C_i / (sum_k |grad_k C_i|^2 + eps)` at the
     /// current iterate, with `C_i = max(rho_i / rho0 - 1, 0)` (only compression is corrected, so
-    /// the free surface does not clump).
-    fn compute_lambdas(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>) {
-        let (neighbours, positions) = (&self.neighbours, &self.predicted);
+    /// the free surface does not clump). The first iteration walks the cells (as the GPU's,
+    /// which builds the lists there), later ones the lists.
+    fn compute_lambdas(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, first: bool) {
+        let (neighbours, lists, positions) = (&self.neighbours, &self.lists, &self.predicted);
         let h = params.smoothing_radius;
         let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
         let m = params.particle_mass;
@@ -308,7 +328,7 @@ impl<S: Space> CpuSolver<S> {
                 let mut rho = 0.0;
                 let mut grad_i = S::splat(0.0);
                 let mut sum_sq = 0.0;
-                neighbours.for_each(positions, i, |j, offset, d2| {
+                let mut visit = |j: usize, offset: S::Vector, d2: f64| {
                     let d = d2.sqrt();
                     rho += kernels.spiky2(d);
                     if j != i {
@@ -317,7 +337,12 @@ impl<S: Space> CpuSolver<S> {
                         grad_i -= dir * g;
                         sum_sq += g * g;
                     }
-                });
+                };
+                if first {
+                    neighbours.for_each(positions, i, &mut visit);
+                } else {
+                    lists.for_each::<S>(positions, i, h, &mut visit);
+                }
                 let rho = m * rho;
                 let c = (rho / rho0 - 1.0).max(0.0);
                 (rho, -c / (sum_sq + S::dot(grad_i, grad_i) + eps))
@@ -330,7 +355,7 @@ impl<S: Space> CpuSolver<S> {
     /// [`MAX_CORRECTION_FRACTION`] `h`, reading the old iterate (Jacobi), and keeps it inside the
     /// bounds.
     fn correct_positions(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>) {
-        let (neighbours, positions, lambdas) = (&self.neighbours, &self.predicted, &self.lambdas);
+        let (lists, positions, lambdas) = (&self.lists, &self.predicted, &self.lambdas);
         let h = params.smoothing_radius;
         let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
         let scale = params.particle_mass / params.target_density.max(MIN_DENSITY);
@@ -339,7 +364,7 @@ impl<S: Space> CpuSolver<S> {
             .into_par_iter()
             .map(|i| {
                 let mut dp = S::splat(0.0);
-                neighbours.for_each(positions, i, |j, offset, d2| {
+                lists.for_each::<S>(positions, i, h, |j, offset, d2| {
                     if j == i {
                         return;
                     }
@@ -370,8 +395,8 @@ impl<S: Space> CpuSolver<S> {
             .zip(self.positions.par_iter())
             .map(|(&p, &x)| (p - x) / dt)
             .collect();
-        let (neighbours, positions) = (&self.neighbours, &self.predicted);
-        let h2 = params.smoothing_radius * params.smoothing_radius;
+        let (lists, positions) = (&self.lists, &self.predicted);
+        let h = params.smoothing_radius;
         let viscous = params.viscosity_strength != 0.0;
         let new_states: Vec<Option<(S::Vector, S::Vector)>> = (0..positions.len())
             .into_par_iter()
@@ -379,8 +404,8 @@ impl<S: Space> CpuSolver<S> {
                 let mut v = moved[i];
                 if viscous {
                     let mut viscosity = S::splat(0.0);
-                    neighbours.for_each(positions, i, |j, _, d2| {
-                        if j != i && d2 < h2 {
+                    lists.for_each::<S>(positions, i, h, |j, _, d2| {
+                        if j != i {
                             viscosity += (moved[j] - moved[i]) * kernels.poly6(d2.sqrt());
                         }
                     });
@@ -508,7 +533,7 @@ mod tests {
         let velocities = vec![S::splat(0.0); positions.len()];
         let mut solver = CpuSolver::new(SpawnData { positions, velocities });
         solver.predict(params, 0.0);
-        solver.neighbours.build(&solver.predicted, params.smoothing_radius);
+        solver.find_neighbours(params);
         solver.compute_densities(params);
         solver
     }

@@ -51,6 +51,11 @@ pub trait Space: Copy + Debug + Send + Sync + 'static {
     /// them: x innermost, then y, then z (each from -1 to 1).
     const NEIGHBOUR_OFFSETS: &'static [Self::Cell];
 
+    /// Most entries of a particle's neighbour list (itself included): about
+    /// 2.5x a rest neighbourhood at `h` = 2.5 spacings, so only a fluid
+    /// compressed far beyond rest fills it (see [`crate::NeighbourLists`]).
+    const MAX_NEIGHBOURS: usize;
+
     /// The cell containing `p` for cells of edge `cell_size`:
     /// `floor(p / cell_size)` per axis, as i32.
     fn cell_of(p: Self::Vector, cell_size: f64) -> Self::Cell;
@@ -156,6 +161,7 @@ impl Space for Space2 {
     const SPIKY3_NORM: f64 = 10.0 / std::f64::consts::PI;
     const POLY6_NORM: f64 = 4.0 / std::f64::consts::PI;
     const NEIGHBOUR_OFFSETS: &'static [IVec2] = &OFFSETS2;
+    const MAX_NEIGHBOURS: usize = 48;
 
     fn cell_of(p: DVec2, cell_size: f64) -> IVec2 {
         (p / cell_size).floor().as_ivec2()
@@ -189,6 +195,7 @@ impl Space for Space3 {
     const SPIKY3_NORM: f64 = 15.0 / std::f64::consts::PI;
     const POLY6_NORM: f64 = 315.0 / (64.0 * std::f64::consts::PI);
     const NEIGHBOUR_OFFSETS: &'static [IVec3] = &OFFSETS3;
+    const MAX_NEIGHBOURS: usize = 160;
 
     fn cell_of(p: DVec3, cell_size: f64) -> IVec3 {
         (p / cell_size).floor().as_ivec3()

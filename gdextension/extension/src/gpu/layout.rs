@@ -6,6 +6,7 @@
 
 use sph_core::hash::HASH_PRIMES;
 use sph_core::solver::{COINCIDENT_FRACTION, MAX_CORRECTION_FRACTION, MIN_DENSITY};
+use sph_core::{Space, Space2};
 
 /// Threads per compute workgroup in every pass.
 pub const WORKGROUP_SIZE: u32 = 64;
@@ -15,6 +16,8 @@ pub const GRADIENT_SAMPLES: u32 = 64;
 pub const EMPTY_CELL: u32 = u32::MAX;
 /// Floats per MultiMesh instance in Godot's 2D layout with colours: a 2x4 transform and RGBA.
 pub const INSTANCE_FLOATS_2D: u32 = 12;
+/// Most entries of a particle's neighbour list in 2D (the CPU twin's cap too).
+pub const MAX_NEIGHBOURS_2D: u32 = Space2::MAX_NEIGHBOURS as u32;
 /// Hash-table entries one workgroup of the prefix sum covers (`WORKGROUP_SIZE` threads with
 /// `SCAN_ITEMS_PER_THREAD` entries each).
 pub const SCAN_BLOCK: u32 = WORKGROUP_SIZE * SCAN_ITEMS_PER_THREAD;
@@ -190,17 +193,23 @@ pub enum Binding {
     /// Position-based solver: the positions a correction pass writes (ping-pong with
     /// `ViewPredicted`).
     ViewCorrected,
+    /// Each slot's neighbour list, entry-major (entry k of slot s at `k * N + s`): the slots
+    /// found by the step's first neighbour pass, which its later passes walk.
+    NeighbourLists,
+    /// Entries in each slot's neighbour list.
+    NeighbourCounts,
     /// The MultiMesh instance buffer.
     Instances,
     /// Speed-colour lookup table, `GRADIENT_SAMPLES` RGBA entries.
     Gradient,
-    /// `FrameStats`: rejected steps and the frame's largest speed and acceleration.
+    /// `FrameStats`: rejected steps, the frame's largest speed and acceleration, and its
+    /// neighbour-list overflows.
     Stats,
 }
 
 impl Binding {
     /// Every binding, in order.
-    pub const ALL: [Binding; 20] = [
+    pub const ALL: [Binding; 22] = [
         Binding::Params,
         Binding::Positions,
         Binding::Velocities,
@@ -218,6 +227,8 @@ impl Binding {
         Binding::ViewDensities,
         Binding::ViewLambdas,
         Binding::ViewCorrected,
+        Binding::NeighbourLists,
+        Binding::NeighbourCounts,
         Binding::Instances,
         Binding::Gradient,
         Binding::Stats,
@@ -248,6 +259,7 @@ pub fn generated_header() -> String {
     s.push_str(&format!("#define EMPTY_CELL 0x{EMPTY_CELL:X}u\n"));
     s.push_str(&format!("#define INSTANCE_FLOATS_2D {INSTANCE_FLOATS_2D}\n"));
     s.push_str(&format!("#define SCAN_ITEMS_PER_THREAD {SCAN_ITEMS_PER_THREAD}\n"));
+    s.push_str(&format!("#define MAX_NEIGHBOURS {MAX_NEIGHBOURS_2D}u\n"));
     s.push_str(&format!("#define SCAN_BLOCK {SCAN_BLOCK}\n"));
     // The solver's guards, shared with the CPU reference.
     s.push_str(&format!("#define MIN_DENSITY {MIN_DENSITY:e}\n"));

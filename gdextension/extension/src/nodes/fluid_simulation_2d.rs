@@ -12,7 +12,7 @@ use sph_core::{plan_substeps, FluidParams, NeighbourSearch, Space2, SpawnData, S
 use super::parameters::FluidParameters2D;
 use super::spawner::{ParticleSpawner2D, MAX_SPAWN_COUNT};
 use super::validate::Validator;
-use crate::gpu::layout::GRADIENT_SAMPLES;
+use crate::gpu::layout::{GRADIENT_SAMPLES, MAX_NEIGHBOURS_2D};
 use crate::sim::cpu_fluid_2d::CpuFluid2D;
 use crate::sim::gpu_fluid_2d::GpuFluid2D;
 use crate::sim::{sim_params_2d, Backend2D, RenderSettings};
@@ -654,6 +654,18 @@ impl FluidSimulation2D {
         if let Some(e) = error {
             self.stop();
             return self.fail(e);
+        }
+        let overflows = self
+            .running
+            .as_ref()
+            .map_or(0, |r| r.backend.frame_stats().list_overflows);
+        if overflows > 0 {
+            let name = self.base().get_name();
+            self.warn_once(format!(
+                "FluidSimulation2D '{name}': particles with more than {MAX_NEIGHBOURS_2D} neighbours within \
+                 smoothing_radius (the fluid is compressed far beyond its rest density, or spawned too \
+                 densely for target_density): the extra neighbours are left out of those steps"
+            ));
         }
         if capped {
             let name = self.base().get_name();

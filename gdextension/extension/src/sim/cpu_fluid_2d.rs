@@ -91,6 +91,7 @@ impl Backend2D for CpuFluid2D {
                 self.solver.step(&self.params, self.params.time_step);
                 stats.max_acceleration = stats.max_acceleration.max(self.solver.max_acceleration());
                 stats.max_speed = stats.max_speed.max(self.solver.max_speed());
+                stats.list_overflows += self.solver.list_overflows();
             }
             self.last_step_ms = Some(start.elapsed().as_secs_f64() * 1000.0 / substeps as f64);
             self.stats = stats;

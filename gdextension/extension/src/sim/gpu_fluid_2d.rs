@@ -15,7 +15,7 @@ use std::rc::Rc;
 use super::{sim_params_2d, Backend2D, FrameStats, RenderSettings};
 
 use crate::gpu::device::{bindings, groups_for, ComputeList, ComputePipeline, StorageBuffer, UniformSet};
-use crate::gpu::layout::{Binding, SimParams2D, GRADIENT_SAMPLES, WORKGROUP_SIZE};
+use crate::gpu::layout::{Binding, SimParams2D, GRADIENT_SAMPLES, MAX_NEIGHBOURS_2D, WORKGROUP_SIZE};
 use crate::gpu::source::{ExpandedSource, ShaderError};
 
 /// Environment variable naming a pass (e.g. `10_predict`) to make fail to compile: tests use it
@@ -119,10 +119,10 @@ impl VariantPass {
     fn new(
         rd: &Gd<RenderingDevice>,
         file: &str,
-        features: Features,
+        defines: Vec<(&'static str, String)>,
         bindings: &[Vec<(u32, Rid)>],
     ) -> Result<Self, GpuError> {
-        let pipeline = compile_pass(rd, file, features.defines()).map_err(GpuError::Shader)?;
+        let pipeline = compile_pass(rd, file, defines).map_err(GpuError::Shader)?;
         let sets = bindings
             .iter()
             .map(|b| pipeline.uniform_set(b))
@@ -138,12 +138,16 @@ impl VariantPass {
 }
 
 /// The solver passes of one variant, those that depend on the features.
+// A handful of these live in a map for the simulation's life: their size does not matter.
+#[allow(clippy::large_enum_variant)]
 enum SolverPasses {
     /// Density, then forces (the seed's eqs. 1-8); the shared integrate pass follows.
     Forces { density: VariantPass, forces: VariantPass },
-    /// Per iteration the constraint, then the correction (ping-pong); then the velocity and
-    /// the integrate pass with viscosity.
+    /// Per iteration the constraint (the first one walks the cells and writes the neighbour
+    /// lists, the others walk the lists), then the correction (ping-pong); then the velocity
+    /// and the integrate pass with viscosity.
     PositionBased {
+        first_constraint: VariantPass,
         constraint: VariantPass,
         correct: VariantPass,
         velocity: VariantPass,
@@ -158,14 +162,17 @@ impl SolverPasses {
             buffers.bindings(features.search, false),
             buffers.bindings(features.search, true),
         ];
-        let pass = |file: &str, bindings: &[Vec<(u32, Rid)>]| VariantPass::new(rd, file, features, bindings);
+        let pass = |file: &str, bindings: &[Vec<(u32, Rid)>]| VariantPass::new(rd, file, features.defines(), bindings);
+        let mut from_list = features.defines();
+        from_list.push(("NEIGHBOURS_FROM_LIST", "1".into()));
         Ok(match features.solver {
             Solver::Forces => SolverPasses::Forces {
                 density: pass("70_density", &plain)?,
                 forces: pass("80_forces", &plain)?,
             },
             Solver::PositionBased => SolverPasses::PositionBased {
-                constraint: pass("72_pbf_constraint", &sides)?,
+                first_constraint: pass("72_pbf_constraint", &sides)?,
+                constraint: VariantPass::new(rd, "72_pbf_constraint", from_list, &sides)?,
                 correct: pass("74_pbf_correct", &sides)?,
                 velocity: pass("92_pbf_velocity", &sides)?,
                 integrate: pass("94_pbf_integrate", &sides)?,
@@ -194,6 +201,8 @@ struct Buffers {
     densities: StorageBuffer,
     lambdas: StorageBuffer,
     corrected: StorageBuffer,
+    neighbour_lists: StorageBuffer,
+    neighbour_counts: StorageBuffer,
     gradient: StorageBuffer,
     stats: StorageBuffer,
 }
@@ -228,6 +237,8 @@ impl Buffers {
             densities: StorageBuffer::zeroed(rd, vec2s)?,
             lambdas: StorageBuffer::zeroed(rd, n * 4)?,
             corrected: StorageBuffer::zeroed(rd, vec2s)?,
+            neighbour_lists: StorageBuffer::zeroed(rd, n * MAX_NEIGHBOURS_2D as usize * 4)?,
+            neighbour_counts: StorageBuffer::zeroed(rd, n * 4)?,
             gradient: StorageBuffer::zeroed(rd, GRADIENT_SAMPLES as usize * 16)?,
             stats: StorageBuffer::zeroed(rd, 16)?,
         })
@@ -263,6 +274,8 @@ impl Buffers {
             (Binding::ViewDensities, self.densities.rid()),
             (Binding::ViewLambdas, self.lambdas.rid()),
             (Binding::ViewCorrected, corrected.rid()),
+            (Binding::NeighbourLists, self.neighbour_lists.rid()),
+            (Binding::NeighbourCounts, self.neighbour_counts.rid()),
             (Binding::Gradient, self.gradient.rid()),
             (Binding::Stats, self.stats.rid()),
         ])
@@ -472,8 +485,8 @@ impl GpuFluid2D {
         }
         let features = Features::of(&self.params, self.solver, search);
         self.prepare(features)?;
-        // A new frame's maxima; the rejected count (first word) accumulates.
-        self.buffers.stats.write_at(4, &[0u8; 8]);
+        // A new frame's maxima and overflow count; the rejected count (first word) accumulates.
+        self.buffers.stats.write_at(4, &[0u8; 12]);
         let frame = Engine::singleton().get_process_frames();
         let timed = substeps > 0 && self.timed_frame != Some(frame);
         if timed {
@@ -534,6 +547,7 @@ impl GpuFluid2D {
                 list.dispatch(&p.integrate, &s.integrate, n, None);
             }
             SolverPasses::PositionBased {
+                first_constraint,
                 constraint,
                 correct,
                 velocity,
@@ -541,9 +555,10 @@ impl GpuFluid2D {
             } => {
                 // Each correction writes the other side; the latest iterate ends on side
                 // `iterations % 2`.
-                for side in (0..self.iterations as usize).map(|k| k % 2) {
-                    constraint.dispatch(list, side, n);
-                    correct.dispatch(list, side, n);
+                for k in 0..self.iterations as usize {
+                    let first = if k == 0 { first_constraint } else { constraint };
+                    first.dispatch(list, k % 2, n);
+                    correct.dispatch(list, k % 2, n);
                 }
                 let last = self.iterations as usize % 2;
                 velocity.dispatch(list, last, n);
@@ -663,6 +678,7 @@ fn parse_stats(bytes: &PackedByteArray) -> (u64, FrameStats) {
     let stats = FrameStats {
         max_speed: f32::from_bits(word(1)) as f64,
         max_acceleration: f32::from_bits(word(2)) as f64,
+        list_overflows: word(3),
     };
     (word(0) as u64, stats)
 }

@@ -54,6 +54,9 @@ pub struct FrameStats {
     pub max_speed: f64,
     /// Largest particle acceleration, gravity included (units/s^2).
     pub max_acceleration: f64,
+    /// Particle-substeps whose neighbours did not all fit their list (the later passes of that
+    /// substep left the extra ones out).
+    pub list_overflows: u32,
 }
 
 /// What the node needs from a 2D simulation, whichever device runs it.
