@@ -14,3 +14,7 @@ bootstrap:
 .PHONY: bench
 bench:
 	@tools/bench.sh
+# Not one of the two commands: the release zip build/sph_fluid-<version>.zip (Linux + Windows).
+.PHONY: package
+package:
+	@tools/package.sh

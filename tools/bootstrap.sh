@@ -3,8 +3,26 @@
 # lint tools exist. Idempotent: a second run only checks markers.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
+# A userland that was ready at an older USERLAND_VERSION gets the packages it lacks in place
+# (apt-get install of the whole list), which is quicker than a new one and leaves what is there.
+upgrade_userland() {
+    local install=(chroot "$USERLAND" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq
+        --no-install-recommends $USERLAND_PACKAGES)
+    log "updating the userland from version $(cat "$USERLAND_READY") to $USERLAND_VERSION: $USERLAND_PACKAGES"
+    if ! "${install[@]}" >"$CACHE_DIR/apt.log" 2>&1; then
+        chroot "$USERLAND" apt-get -qq -o Acquire::Check-Valid-Until=false update >>"$CACHE_DIR/apt.log" 2>&1 \
+            && "${install[@]}" >>"$CACHE_DIR/apt.log" 2>&1 || return 1
+    fi
+    chroot "$USERLAND" apt-get clean
+    echo "$USERLAND_VERSION" >"$USERLAND_READY"
+}
+
 bootstrap_userland() {
     [[ -f "$USERLAND_READY" && "$(cat "$USERLAND_READY")" == "$USERLAND_VERSION" ]] && return 0
+    if [[ -f "$USERLAND_READY" && "$(id -u)" == 0 ]]; then
+        upgrade_userland && return 0
+        log "updating the userland failed (see $CACHE_DIR/apt.log): making a new one"
+    fi
     if [[ "$(id -u)" != 0 ]]; then
         die "no Godot >= 4.6 found (set GODOT=/path/to/godot or put 'godot' on PATH).
   Without root this script cannot build its private Debian userland. Install Godot 4.6+,

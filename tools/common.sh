@@ -10,8 +10,10 @@ USERLAND_READY="$USERLAND/.sph_fluid_ready"
 VENV="$CACHE_DIR/venv"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$CACHE_DIR/cargo-target}"
 # Packages the userland needs; bump USERLAND_VERSION when this list changes.
-USERLAND_PACKAGES="godot mesa-vulkan-drivers libvulkan1 xvfb xauth glslang-tools"
-USERLAND_VERSION=1
+# (godot-template-release: Debian's Linux export template, for tools/export_test.sh; ca-certificates:
+# the editor loads the system CA bundle and logs an ERROR without it.)
+USERLAND_PACKAGES="godot godot-template-release ca-certificates mesa-vulkan-drivers libvulkan1 xvfb xauth glslang-tools"
+USERLAND_VERSION=2
 GODOT_MIN_MAJOR=4
 GODOT_MIN_MINOR=6
 
@@ -56,4 +58,31 @@ ensure_imported() {
     timeout -k 10 600 "$ROOT_DIR/tools/run_in_env.sh" godot --path "$ROOT_DIR" --import >"$1" 2>&1 \
         || die "the import failed (exit $?), see $1"
     if [[ -f "$ext_cfg" ]]; then touch "$ext_cfg"; else log "warning: the import wrote no $ext_cfg"; fi
+}
+
+# The Windows cross-build (tools/build_windows.sh): Rust's GNU target, linked by Debian's MinGW-w64.
+WINDOWS_TARGET=x86_64-pc-windows-gnu
+MINGW_PREFIX=x86_64-w64-mingw32
+MINGW_PACKAGES="gcc-mingw-w64-x86-64 binutils-mingw-w64-x86-64"
+
+# Adds the Rust target and installs the MinGW-w64 linker and binutils on this machine, once.
+ensure_windows_toolchain() {
+    if ! rustup target list --installed 2>/dev/null | grep -qx "$WINDOWS_TARGET"; then
+        command -v rustup >/dev/null || die "the Rust target $WINDOWS_TARGET is missing and there is no rustup to add it"
+        log "adding the Rust target $WINDOWS_TARGET"
+        rustup target add "$WINDOWS_TARGET" >&2
+    fi
+    command -v "$MINGW_PREFIX-gcc" >/dev/null && command -v "$MINGW_PREFIX-objdump" >/dev/null && return 0
+    if [[ "$(id -u)" != 0 ]] || ! command -v apt-get >/dev/null; then
+        die "$MINGW_PREFIX-gcc and $MINGW_PREFIX-objdump are missing: install MinGW-w64 (Debian: $MINGW_PACKAGES)"
+    fi
+    log "installing the MinGW-w64 linker on this machine: $MINGW_PACKAGES"
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $MINGW_PACKAGES >/dev/null \
+        || die "apt-get install $MINGW_PACKAGES failed"
+}
+
+# The release version: the one in gdextension/extension/Cargo.toml (also get_version()'s).
+package_version() {
+    sed -n 's/^version = "\([^"]*\)"$/\1/p' "$ROOT_DIR/gdextension/extension/Cargo.toml" | head -n1
 }

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The whole test run: set-up, build, lint, `cargo test`, the Godot integration tests under Xvfb +
 # Vulkan (and the CPU-fallback suite under --headless), the meta-tests that prove the Godot runner
-# catches every kind of failure, and the benchmark suite's smoke run.
+# catches every kind of failure, the benchmark suite's smoke run, the Windows DLL's format and
+# exports, the install path (the release zip unzipped into a new project and run) and a game
+# exported with Debian's template and run.
 # Ends with one line `N passed, N failed` over all phases; exits non-zero if anything failed.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 cd "$ROOT_DIR"
@@ -32,6 +34,9 @@ tools/godot_tests.sh || status=1
 tools/godot_tests.sh --headless --dir=res://tests/headless || status=1
 tools/meta_tests.sh || status=1
 tools/bench_smoke.sh || status=1
+tools/windows_check.sh || status=1
+tools/install_test.sh || status=1
+tools/export_test.sh || status=1
 
 read -r passed failed < <(awk '{ p += $2; f += $3 } END { print p + 0, f + 0 }' "$SPH_RESULTS_FILE")
 log "by phase: $(awk '{ printf "%s %s/%s  ", $1, $2, $2 + $3 }' "$SPH_RESULTS_FILE")(passed/total)"

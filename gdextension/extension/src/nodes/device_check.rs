@@ -68,6 +68,14 @@ impl FluidDeviceCheck {
         self.last_error.clone()
     }
 
+    /// The plugin's version (for example `"0.1.0"`): the `version` of
+    /// `gdextension/extension/Cargo.toml`, the one place it is set, built into the library. The
+    /// release package `sph_fluid-<version>.zip` and `CHANGELOG.md` use the same number.
+    #[func]
+    fn get_version() -> GString {
+        GString::from(env!("CARGO_PKG_VERSION"))
+    }
+
     /// Every shader file embedded in the library, relative to `shaders/`.
     #[func]
     fn embedded_shaders() -> PackedStringArray {
