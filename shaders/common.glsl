@@ -17,6 +17,10 @@
 #ifndef VISCOSITY
 #define VISCOSITY 1
 #endif
+// Hash mode over a dense grid (SimParams2D.grid_size is not 0): neighbour walks take rows.
+#ifndef DENSE_GRID
+#define DENSE_GRID 1
+#endif
 // A pass that walks the neighbour lists, which the step's first neighbour pass wrote, instead
 // of the cells (a pass sets it before including this file, or the library per variant).
 #ifndef NEIGHBOURS_FROM_LIST
@@ -97,12 +101,26 @@ vec2 interaction_acceleration(vec2 x) {
     return offset / d * (params.interaction_strength * (1.0 - d / params.interaction_radius));
 }
 
-ivec2 cell_of(vec2 p) {
-    return ivec2(floor(p / params.smoothing_radius));
+// The last cell of the dense grid (its size is 0 where the cells are hashed instead).
+ivec2 grid_max() {
+    return params.grid_min + ivec2(params.grid_size) - 1;
 }
 
-// Wrapping u32 arithmetic, as the CPU's `Space2::cell_hash`.
+// The cell a particle at p is filed in: floor(p / h), kept inside the dense grid (a predicted
+// position can leave the tank; clamping moves a cell by at most as much as the position, so
+// neighbours stay in neighbouring cells).
+ivec2 cell_of(vec2 p) {
+    ivec2 cell = ivec2(floor(p / params.smoothing_radius));
+    return params.grid_size.x != 0u ? clamp(cell, params.grid_min, grid_max()) : cell;
+}
+
+// A cell's key: its row-major index in the dense grid (rows contiguous, no collisions), or the
+// hash with wrapping u32 arithmetic, as the CPU's `Space2::cell_hash`.
 uint cell_key(ivec2 cell) {
+    if (params.grid_size.x != 0u) {
+        ivec2 at = cell - params.grid_min;
+        return uint(at.y) * params.grid_size.x + uint(at.x);
+    }
     return (uint(cell.x) * HASH_PRIME_X + uint(cell.y) * HASH_PRIME_Y) & params.table_mask;
 }
 
@@ -141,6 +159,20 @@ vec2 pair_direction(uint i, uint j, vec2 offset, float d, float d2, float coinci
     for (uint k_ = 0u; k_ < listed_; ++k_) {                                                    \
         uint j = neighbour_lists[k_ * params.particle_count + s];
 #define END_FOR_EACH_NEIGHBOUR }
+#elif NEIGHBOUR_SEARCH_HASH && DENSE_GRID
+// The dense grid's rows are contiguous: each of the three rows is one run of slots, cells x-1,
+// x and x+1 in that order (the CPU's order), with no other cells' particles to skip.
+#define FOR_EACH_NEIGHBOUR(s, j)                                                                \
+    ivec2 centre_cell_ = view_cells[s];                                                         \
+    ivec2 last_cell_ = grid_max();                                                              \
+    for (int oy_ = -1; oy_ <= 1; ++oy_) {                                                       \
+        int y_ = centre_cell_.y + oy_;                                                          \
+        if (y_ < params.grid_min.y || y_ > last_cell_.y) continue;                              \
+        uint first_ = cell_key(ivec2(max(centre_cell_.x - 1, params.grid_min.x), y_));          \
+        uint last_ = cell_key(ivec2(min(centre_cell_.x + 1, last_cell_.x), y_));                \
+        uint end_ = cell_start[last_] + cell_count[last_];                                      \
+        for (uint j = cell_start[first_]; j < end_; ++j) {
+#define END_FOR_EACH_NEIGHBOUR }}
 #elif NEIGHBOUR_SEARCH_HASH
 #define FOR_EACH_NEIGHBOUR(s, j)                                                                \
     ivec2 centre_cell_ = view_cells[s];                                                         \

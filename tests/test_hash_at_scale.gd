@@ -12,12 +12,13 @@ const TOLERANCE := 2e-4
 
 
 ## A still block of `n` particles at the water spacing (no gravity, so the hash is built on the
-## spawn positions themselves), stepped once on `backend`.
-func _block(n: int, cpu: bool, brute := false) -> FluidSimulation2D:
+## spawn positions themselves), stepped once on `backend`. In a tank `tank_scale` times the
+## block's size: at 1 the tank's grid of cells fits the hash table, so the GPU files cells in a
+## dense grid; at 20 it does not, and the GPU hashes them.
+func _block(n: int, cpu: bool, brute := false, tank_scale := 1.0) -> FluidSimulation2D:
 	var side := sqrt(float(n)) * WATER_SPACING
-	var sim := _make_sim(
-		Rect2(0, 0, side + 40.0, side + 40.0), [Rect2(20, 20, side, side)], 0.0, 0.3
-	)
+	var tank := (side + 40.0) * tank_scale
+	var sim := _make_sim(Rect2(0, 0, tank, tank), [Rect2(20, 20, side, side)], 0.0, 0.3)
 	sim.spawner.particle_count = n
 	sim.parameters.gravity = Vector2.ZERO
 	sim.parameters.substeps = 1
@@ -43,15 +44,17 @@ func _compare(gpu: PackedVector2Array, cpu: PackedVector2Array) -> Dictionary:
 
 
 func test_hash_densities_match_the_cpu_up_to_a_million() -> void:
-	for n in [1000, 65537, 1000003]:
-		var gpu := _block(n, false)
-		var cpu := _block(n, true)
+	for setting in [[1000, 1.0], [65537, 1.0], [65537, 20.0], [1000003, 1.0]]:
+		var n: int = setting[0]
+		var gpu := _block(n, false, false, setting[1])
+		var cpu := _block(n, true, false, setting[1])
 		assert_eq(gpu.get_backend(), "gpu")
 		assert_eq(gpu.get_particle_count(), n)
 		assert_eq(cpu.get_particle_count(), n)
 		var seen := _compare(gpu.get_densities(), cpu.get_densities())
-		assert_eq(seen.bad, 0, "N=%d: particles off by more than %s" % [n, TOLERANCE])
-		print("  N=%d: worst relative density difference %s" % [n, _sci(seen.worst)])
+		var label := "N=%d, tank %sx" % setting
+		assert_eq(seen.bad, 0, "%s: particles off by more than %s" % [label, TOLERANCE])
+		print("  %s: worst relative density difference %s" % [label, _sci(seen.worst)])
 		gpu.free()
 		cpu.free()
 

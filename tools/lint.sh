@@ -32,6 +32,12 @@ validate_shaders() {
             tools/run_in_env.sh glslangValidator -V --target-env vulkan1.1 -S comp \
                 -DNEIGHBOUR_SEARCH_HASH="${variant:0:1}" -DNEAR_PRESSURE="${variant:1:1}" \
                 -DVISCOSITY="${variant:2:1}" -o /dev/null "$f" || { echo "in $f ($variant)"; status=1; }
+            # Hash mode over hashed cells (a tank too big for a dense grid).
+            if [[ "${variant:0:1}" == 1 ]]; then
+                tools/run_in_env.sh glslangValidator -V --target-env vulkan1.1 -S comp \
+                    -DNEAR_PRESSURE="${variant:1:1}" -DVISCOSITY="${variant:2:1}" -DDENSE_GRID=0 \
+                    -o /dev/null "$f" || { echo "in $f ($variant, hashed cells)"; status=1; }
+            fi
             # A pass that can walk the cells or the neighbour lists: its list variant too.
             if grep -q '^#if !NEIGHBOURS_FROM_LIST' "$f"; then
                 tools/run_in_env.sh glslangValidator -V --target-env vulkan1.1 -S comp \

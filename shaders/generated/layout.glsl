@@ -45,6 +45,8 @@ struct SimParams2D {
     vec2 bounds_min;
     vec2 bounds_max;
     vec2 interaction_point;
+    ivec2 grid_min;
+    uvec2 grid_size;
     float smoothing_radius;
     float target_density;
     float pressure_multiplier;

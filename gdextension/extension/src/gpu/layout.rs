@@ -44,6 +44,14 @@ impl GlslType for [f32; 2] {
     const NAME: &'static str = "vec2";
     const ALIGN: usize = 8;
 }
+impl GlslType for [i32; 2] {
+    const NAME: &'static str = "ivec2";
+    const ALIGN: usize = 8;
+}
+impl GlslType for [u32; 2] {
+    const NAME: &'static str = "uvec2";
+    const ALIGN: usize = 8;
+}
 
 /// One field of a struct shared with GLSL.
 #[derive(Clone, Copy, Debug)]
@@ -113,6 +121,11 @@ gpu_struct! {
         pub bounds_max: [f32; 2],
         /// Where the user pushes or pulls.
         pub interaction_point: [f32; 2],
+        /// Dense grid: the cell at the grid's lower corner (one cell outside the tank).
+        pub grid_min: [i32; 2],
+        /// Dense grid: its size in cells, or (0, 0) where it would not fit the hash table (the
+        /// cells are then hashed).
+        pub grid_size: [u32; 2],
         /// Kernel support radius h, also the hash cell size.
         pub smoothing_radius: f32,
         /// Rest density.

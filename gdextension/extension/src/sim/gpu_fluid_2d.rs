@@ -84,6 +84,8 @@ pub struct Features {
     pub near_pressure: bool,
     /// Viscosity (off when its strength is 0).
     pub viscosity: bool,
+    /// Hash mode over a dense grid (when the tank's grid fits the table): row walks.
+    pub dense_grid: bool,
 }
 
 impl Features {
@@ -94,6 +96,7 @@ impl Features {
             search,
             near_pressure: solver == Solver::Forces && params.near_pressure_multiplier != 0.0,
             viscosity: params.viscosity_strength != 0.0,
+            dense_grid: search == NeighbourSearch::Hash && params.grid_size[0] != 0,
         }
     }
 
@@ -103,6 +106,7 @@ impl Features {
             ("NEIGHBOUR_SEARCH_HASH", flag(self.search == NeighbourSearch::Hash)),
             ("NEAR_PRESSURE", flag(self.near_pressure)),
             ("VISCOSITY", flag(self.viscosity)),
+            ("DENSE_GRID", flag(self.dense_grid)),
         ]
     }
 }

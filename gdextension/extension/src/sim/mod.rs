@@ -21,6 +21,7 @@ pub struct RenderSettings {
 /// The parameter block of a 2D step, as the shaders read it.
 pub fn sim_params_2d(p: &FluidParams<Space2>, render: RenderSettings, particle_count: u32) -> SimParams2D {
     let v2 = |v: glam::DVec2| [v.x as f32, v.y as f32];
+    let grid = dense_grid(p, particle_count);
     SimParams2D {
         gravity: v2(p.gravity),
         bounds_min: v2(p.bounds_min),
@@ -44,7 +45,27 @@ pub fn sim_params_2d(p: &FluidParams<Space2>, render: RenderSettings, particle_c
         particle_count,
         scan_blocks: sph_core::table_size(particle_count as usize).div_ceil(SCAN_BLOCK),
         table_mask: sph_core::table_size(particle_count as usize) - 1,
+        grid_min: grid.0,
+        grid_size: grid.1,
     }
+}
+
+/// The dense grid over the tank for cells of `p.smoothing_radius`, with one cell of margin on
+/// every side: its lower corner cell and its size, or size (0, 0) when it has more cells than
+/// the hash table of `particle_count` particles (a big tank with few particles) and the cells
+/// are hashed instead. A dense grid has no key collisions, and its rows of cells are contiguous
+/// in the sorted order, so a neighbour walk is three runs instead of nine cells.
+fn dense_grid(p: &FluidParams<Space2>, particle_count: u32) -> ([i32; 2], [u32; 2]) {
+    let h = p.smoothing_radius;
+    let lo = [(p.bounds_min.x / h).floor() - 1.0, (p.bounds_min.y / h).floor() - 1.0];
+    let hi = [(p.bounds_max.x / h).floor() + 1.0, (p.bounds_max.y / h).floor() + 1.0];
+    let size = [hi[0] - lo[0] + 1.0, hi[1] - lo[1] + 1.0];
+    let table = sph_core::table_size(particle_count as usize) as f64;
+    let fits = size[0] * size[1] <= table && lo.iter().chain(&hi).all(|c| c.abs() < 1.0e9);
+    if !fits {
+        return ([0, 0], [0, 0]);
+    }
+    ([lo[0] as i32, lo[1] as i32], [size[0] as u32, size[1] as u32])
 }
 
 /// What a backend saw in a recent frame, for the adaptive substeps.
