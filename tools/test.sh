@@ -3,7 +3,7 @@
 # Vulkan (and the CPU-fallback suite under --headless), the meta-tests that prove the Godot runner
 # catches every kind of failure, the benchmark suite's smoke run, the Windows DLL's format and
 # exports, the install path (the release zip unzipped into a new project and run) and a game
-# exported with Debian's template and run.
+# exported with Debian's template and run, and the demo scene opened in the editor.
 # Ends with one line `N passed, N failed` over all phases; exits non-zero if anything failed.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 cd "$ROOT_DIR"
@@ -37,6 +37,7 @@ tools/bench_smoke.sh || status=1
 tools/windows_check.sh || status=1
 tools/install_test.sh || status=1
 tools/export_test.sh || status=1
+tools/editor_test.sh || status=1
 
 read -r passed failed < <(awk '{ p += $2; f += $3 } END { print p + 0, f + 0 }' "$SPH_RESULTS_FILE")
 log "by phase: $(awk '{ printf "%s %s/%s  ", $1, $2, $2 + $3 }' "$SPH_RESULTS_FILE")(passed/total)"
