@@ -11,6 +11,13 @@
 //!   skips entries whose own cell is not the visited cell (so hash collisions
 //!   never count a particle twice) and reports `j` (including `i` itself) when
 //!   `|p_j - p_i|² < h²`. Sums are accumulated in exactly this order.
+//!
+//! The GPU files cells by this hash, or, where the tank's grid of cells fits
+//! the table, by their row-major index in that grid: no collisions, and each
+//! row of three cells one run. Within a cell the entries stay in id order, so
+//! both visit a particle's neighbours in the order above (only a predicted
+//! position more than a cell outside the tank, whose cell the grid clamps, is
+//! visited in another order).
 
 use rayon::prelude::*;
 
