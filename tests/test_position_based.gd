@@ -89,10 +89,7 @@ func test_dam_break_statistics_agree_after_k_steps() -> void:
 		var g := _flow_stats(twins[0])
 		var c := _flow_stats(twins[1])
 		var label := "K=%d: " % k
-		assert_almost_eq(g.mean_density, c.mean_density, 0.005 * c.mean_density, label + "density")
-		assert_lt(g.centre.distance_to(c.centre), 1.0, label + "centre of mass (px)")
-		assert_almost_eq(g.energy, c.energy, 0.05 * c.energy, label + "kinetic energy")
-		assert_almost_eq(g.front, c.front, 2.0, label + "front (px)")
+		_assert_flows_agree(g, c, label)
 		print(
 			(
 				"  K=%d: max divergence %s px; density %s rel, centre %s px, energy %s rel"

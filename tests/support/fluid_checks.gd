@@ -100,6 +100,15 @@ func _flow_stats(sim: FluidSimulation2D) -> Dictionary:
 	}
 
 
+## Two flows' statistics (from _flow_stats) agree: mean density within 0.5%, centre of mass
+## within 1 px, kinetic energy within 5%, front within 2 px (a third of the spacing).
+func _assert_flows_agree(g: Dictionary, c: Dictionary, label: String) -> void:
+	assert_almost_eq(g.mean_density, c.mean_density, 0.005 * c.mean_density, label + "density")
+	assert_lt(g.centre.distance_to(c.centre), 1.0, label + "centre of mass (px)")
+	assert_almost_eq(g.energy, c.energy, 0.05 * c.energy, label + "kinetic energy")
+	assert_almost_eq(g.front, c.front, 2.0, label + "front (px)")
+
+
 ## The number of particles whose position or velocity is NaN or infinite.
 func _count_non_finite(values: PackedVector2Array) -> int:
 	var bad := 0

@@ -784,6 +784,21 @@ mod dam_break_tests {
         interior / params.target_density - 1.0
     }
 
+    /// A 160 x 280 px column of water at the spacing the presets assume, against the left wall
+    /// and on the floor of `tank` (y grows down).
+    fn column_spec(tank: DVec2) -> SpawnSpec<Space2> {
+        SpawnSpec {
+            regions: vec![Region {
+                min: DVec2::new(0.0, tank.y - 280.0),
+                max: DVec2::new(160.0, tank.y),
+            }],
+            amount: Amount::Spacing(WATER_SPACING_2D),
+            initial_velocity: DVec2::ZERO,
+            jitter: 0.1 * WATER_SPACING_2D,
+            seed: 11,
+        }
+    }
+
     /// Mean kinetic energy over `frames` frames.
     fn mean_energy(solver: &mut CpuSolver<Space2>, params: &FluidParams<Space2>, frames: usize) -> f64 {
         let mut sum = 0.0;
@@ -804,17 +819,7 @@ mod dam_break_tests {
             bounds_max: tank,
             ..FluidParams::water()
         };
-        let spec = SpawnSpec {
-            regions: vec![Region {
-                min: DVec2::new(0.0, tank.y - 280.0),
-                max: DVec2::new(160.0, tank.y),
-            }],
-            amount: Amount::Spacing(WATER_SPACING_2D),
-            initial_velocity: DVec2::ZERO,
-            jitter: 0.1 * WATER_SPACING_2D,
-            seed: 11,
-        };
-        let mut solver = CpuSolver::new(spec.spawn());
+        let mut solver = CpuSolver::new(column_spec(tank).spawn());
         assert_eq!(solver.len(), 1075);
         let sound_speed = (params.pressure_multiplier * params.target_density).sqrt();
         let mut energies = Vec::new();
@@ -854,17 +859,7 @@ mod dam_break_tests {
             bounds_max: tank,
             ..FluidParams::realtime()
         };
-        let spec = SpawnSpec {
-            regions: vec![Region {
-                min: DVec2::new(0.0, tank.y - 280.0),
-                max: DVec2::new(160.0, tank.y),
-            }],
-            amount: Amount::Spacing(WATER_SPACING_2D),
-            initial_velocity: DVec2::ZERO,
-            jitter: 0.1 * WATER_SPACING_2D,
-            seed: 11,
-        };
-        let mut solver = CpuSolver::new(spec.spawn());
+        let mut solver = CpuSolver::new(column_spec(tank).spawn());
         let m = params.particle_mass;
         let potential: f64 = solver
             .positions()
