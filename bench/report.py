@@ -18,6 +18,11 @@ MM_REF = (
 PLOTS = ["speed.png", "dam_break.png", "hydrostatic.png", "trade.png"]
 KEYS = ["device", "date", "frame", "speed", "features", "trade", "divergence", "experiment",
         "wall_s"]
+# Required when the run is not a smoke run (the smoke run has it too, at the coarsest resolution).
+FULL_KEYS = ["convergence"]
+CONVERGENCE_ACROSS = [10, 20, 40, 80]
+CONVERGENCE_NUMBERS = ["across", "particles", "spacing_m", "rms_z", "rms_rel", "compressibility",
+                       "ms_per_sim_s", "wall_s_per_sim_s"]
 SOLVERS = ["FORCES", "POSITION_BASED"]
 FRAME_NUMBERS = ["fps", "fluid_per_wall", "step_ms", "substeps", "dispatches_per_substep"]
 HYDRO_NUMBERS = ["density_offset", "compressibility", "density_residual_rms", "column_depth_m"]
@@ -324,6 +329,7 @@ def markdown(d, min_n):
     L.append("\n![dam break](dam_break.png)\n")
 
     L.extend(hydrostatic_section(d))
+    L.extend(convergence_section(d))
 
     L.append("## GPU (f32) against the f64 CPU reference\n")
     dv = d["divergence"]
@@ -354,6 +360,93 @@ def markdown(d, min_n):
     L.extend("- " + s for s in sentences(d, slopes, ratios))
     L.append("")
     return "\n".join(L)
+
+
+def set_name(name):
+    """'forces' or 'pbd:IT:HZ' as words."""
+    parts = name.split(":")
+    if parts[0] == "forces":
+        if len(parts) == 1:
+            return "water preset (Forces, 1/1200 s steps)"
+        if parts[1] == "cfl":
+            return "water preset (Forces, 1/1200 s at 0.064 m, scaled with the spacing)"
+        return "water preset (Forces, 1/%s s steps)" % parts[1]
+    it = parts[1] if len(parts) > 1 else "2"
+    hz = parts[2] if len(parts) > 2 else "120"
+    what = "realtime preset" if (it, hz) == ("2", "120") else "position-based"
+    return "%s (PositionBased, %s iterations, 1/%s s steps)" % (what, it, hz)
+
+
+def convergence_section(d):
+    """The convergence table: the dam-break front and the hydrostatic compressibility against
+    particles across the column, per row set, with the cost per simulated second."""
+    conv = d.get("convergence")
+    if not conv:
+        return []
+    L = ["## Convergence\n"]
+    caps = ", ".join("%s up to %d across" % (set_name(k), v) for k, v in
+                     conv.get("caps", {}).items() if v < 1000) or "none"
+    L.append("The dam break above (the column 1 m wide and 2 m high, a = the spawned column's "
+             "width) at n particles across the column, spacing = 1 m / n (N = 2 n^2), against "
+             "Martin & Moyce (1952), n^2 = 2. Relative RMS: the RMS of Z over the mean Z of the "
+             "experiment points compared (the accurate preset's target is under 5%% at 40 "
+             "across). Compressibility: the hydrostatic tank above at the same setting (target "
+             "under 1%%). Cost: GPU ms per simulated second of the dam break from timestamps, and "
+             "wall s per simulated s of the whole dam break (with a position readback every "
+             "frame). Caps: %s.\n" % caps)
+    L.append("| row set | across | N | spacing (m) | RMS of Z | RMS / mean Z | points | "
+             "compressibility | density offset | GPU s per simulated s | wall s per simulated s "
+             "| rejected steps |")
+    L.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for r in conv["rows"]:
+        L.append("| %s | %d | %d | %.4f | %.3f | %.1f%% | %d | %.2f%% | %+.2f%% | %s | %.2f | %d |"
+                 % (set_name(r["set"]), r["across"], r["particles"], r["spacing_m"], r["rms_z"],
+                    100.0 * r["rms_rel"], r["compared"], 100.0 * r["compressibility"],
+                    100.0 * r["density_offset"],
+                    "%.3f" % (r["ms_per_sim_s"] / 1000.0) if r["ms_per_sim_s"] > 0 else "n/a",
+                    r["wall_s_per_sim_s"], r["rejected"]))
+    L.append("")
+    meets = [r for r in conv["rows"] if 0 <= r["rms_rel"] < 0.05
+             and abs(r["compressibility"]) < 0.01]
+    if meets:
+        L.append("Rows within 5%% RMS of the mean Z and under 1%% compressibility: %s.\n" % "; ".join(
+            "%s at %d across" % (set_name(r["set"]), r["across"]) for r in meets))
+    else:
+        L.append("No row is both within 5% RMS of the mean Z and under 1% compressibility.\n")
+    found = convergence_sentences(conv["rows"])
+    if found:
+        L.append("What the numbers say:\n")
+        L.extend("- " + x for x in found)
+        L.append("")
+    return L
+
+
+def convergence_sentences(rows):
+    out = []
+    sets = []
+    for r in rows:
+        if r["set"] not in sets:
+            sets.append(r["set"])
+    for name in sets:
+        mine = sorted((r for r in rows if r["set"] == name), key=lambda r: r["across"])
+        if len(mine) < 2:
+            continue
+        out.append("%s: from %s across, the relative front RMS goes %s and the compressibility "
+                   "%s; the GPU cost per simulated second %s s." % (
+                       set_name(name), ", ".join(str(r["across"]) for r in mine),
+                       ", ".join("%.1f%%" % (100.0 * r["rms_rel"]) for r in mine),
+                       ", ".join("%.2f%%" % (100.0 * r["compressibility"]) for r in mine),
+                       ", ".join("%.3f" % (r["ms_per_sim_s"] / 1000.0) for r in mine)))
+        blown = [r for r in mine if abs(r["density_offset"]) > 0.05 and r["solver"] == 0]
+        if blown:
+            out.append("At %s across its density offset is %s (against %+.2f%% at %d across) and "
+                       "the front far ahead of the experiment: the fixed time step is too long "
+                       "for the finer spacing (the Courant number grows as 1 / spacing), not a "
+                       "converged result." % (
+                           ", ".join(str(r["across"]) for r in blown),
+                           ", ".join("%+.1f%%" % (100.0 * r["density_offset"]) for r in blown),
+                           100.0 * mine[0]["density_offset"], mine[0]["across"]))
+    return out
 
 
 def hydrostatic_section(d):
@@ -649,8 +742,27 @@ def check(out_dir):
             md = f.read()
     except OSError:
         pass
-    for section in ["## Frame rate and real time", "## Speed", "## Feature costs", "## Dam break",
-                    "## Hydrostatic tank", "## GPU (f32)", "## Cost against error"]:
+        conv = d.get("convergence") or {}
+        rows = conv.get("rows") or []
+        if not d.get("smoke"):
+            ok("benchmarks.json has %s (not a smoke run)" % ", ".join(FULL_KEYS),
+               all(k in d for k in FULL_KEYS))
+            ok("convergence table has every row set at %s across (the force solver up to its cap)"
+               % ", ".join(map(str, CONVERGENCE_ACROSS)),
+               rows and all(
+                   {r["across"] for r in rows if r["set"] == name} >=
+                   {n for n in CONVERGENCE_ACROSS
+                    if n <= conv.get("caps", {}).get(name, n)}
+                   for name in conv.get("sets", [])))
+        if rows or not d.get("smoke"):
+            ok("convergence rows report RMS, RMS / mean Z, compressibility and cost",
+               rows and all(all(isinstance(r.get(k), (int, float)) for k in CONVERGENCE_NUMBERS)
+                            and r["compared"] > 0 and r["rms_rel"] >= 0 for r in rows))
+    sections = ["## Frame rate and real time", "## Speed", "## Feature costs", "## Dam break",
+                "## Hydrostatic tank", "## GPU (f32)", "## Cost against error"]
+    if d is not None and (not d.get("smoke") or d.get("convergence")):
+        sections.append("## Convergence")
+    for section in sections:
         ok("benchmarks.md has '%s' with a table" % section,
            section in md and "|---" in md.split(section, 1)[1])
     passed = sum(results)

@@ -7,6 +7,12 @@
 #   --out=res://docs  --smoke (tiny N, few steps: same code paths, for CI)
 #   --speed-budget=200 (s of wall clock for the N sweep)  --max-step-ms=2000
 #   --measure-to=65536 (every series is measured at least up to this N, whatever its cost)
+#   --only=convergence (only the convergence table, for probes; not a full benchmarks.json)
+#   --across=10,20,40,80 (the convergence table's particles across the column; smoke: 10)
+#   --conv-sets=forces,forces:cfl,pbd:2:120,pbd:6:120 (its row sets: the force solver, "forces:HZ" with 1/HZ s
+#     steps, "forces:cfl" with 1/1200 s scaled by spacing / 6.4 cm, or the position-based one,
+#     "pbd:ITERATIONS:HZ")  --force-max-across=80 (the force solver's cap), --cfl-max-across=40
+#     (that of "forces:cfl": at 80 across its 1/6144 s steps take minutes on lavapipe)
 extends SceneTree
 
 const PX_SPACING := 6.4
@@ -36,6 +42,11 @@ var _args := {
 	"speed-budget": "200",
 	"max-step-ms": "2000",
 	"measure-to": "65536",
+	"only": "",
+	"across": "10,20,40,80",
+	"conv-sets": "forces,forces:cfl,pbd:2:120,pbd:6:120",
+	"force-max-across": "80",
+	"cfl-max-across": "40",
 }
 var _smoke := false
 var _case := 0
@@ -76,7 +87,15 @@ func _run() -> void:
 	var frame_sizes: Array[int] = [4096, 16384, 65536]
 	if _smoke:
 		frame_sizes = [1024]
+	var conv := _convergence_settings()
 	_cases = frame_sizes.size() * 2 + 1 + sizes.size() * 4 + 10 + trade.size() * 2 + 1
+	_cases += conv.size() * 2
+	if _args["only"] == "convergence":
+		_cases = conv.size() * 2
+		result["convergence"] = await _convergence(conv)
+		result["experiment"] = _martin_moyce()
+		_write(result)
+		return
 	# First: what a user sees, before anything else has warmed the device up.
 	result["frame"] = await _frame_series(frame_sizes)
 	result["speed"] = await _speed(sizes)
@@ -86,8 +105,13 @@ func _run() -> void:
 		var dam := await _dam_break(setting)
 		var hydro := await _hydrostatic(setting)
 		result["trade"].append({"setting": setting, "dam_break": dam, "hydrostatic": hydro})
+	result["convergence"] = await _convergence(conv)
 	result["divergence"] = await _divergence()
 	result["experiment"] = _martin_moyce()
+	_write(result)
+
+
+func _write(result: Dictionary) -> void:
 	result["wall_s"] = (Time.get_ticks_msec() - _started) / 1000.0
 	var dir := ProjectSettings.globalize_path(_args["out"])
 	DirAccess.make_dir_recursive_absolute(dir)
@@ -398,6 +422,108 @@ func _trade_settings() -> Array:
 	list.append(_with(base, {"label": "k 0.25x", "k_scale": 0.25}))
 	list.append(_with(base, {"label": "k 4x", "k_scale": 4.0}))
 	return list
+
+
+# The convergence table: the dam break and the hydrostatic tank at `--across` particles across
+# the 1 m column (spacing = 100 cm / n), for each row set of `--conv-sets`: "forces" (the water
+# preset's force solver, 1/1200 s steps) or "pbd:IT:HZ" (the realtime preset's position-based
+# solver, IT iterations, 1/HZ s steps). The smoke run takes only the coarsest resolution. The
+# force solver stops at `--force-max-across`.
+func _convergence_settings() -> Array:
+	var across: Array[int] = []
+	for part in _args["across"].split(",", false):
+		across.append(int(part))
+	across.sort()
+	if _smoke:
+		across = [across[0]]
+	var list := []
+	for set_name: String in _args["conv-sets"].split(",", false):
+		var parts := set_name.split(":")
+		for n in across:
+			var setting := {"spacing": A / n, "k_scale": 1.0, "across": n, "set": set_name}
+			if parts[0] == "forces":
+				if n > _cap(set_name):
+					continue
+				# "forces": 1/1200 s steps at every spacing; "forces:cfl": 1/1200 s at 6.4 cm,
+				# scaled with the spacing (the same Courant number); "forces:HZ": 1/HZ s.
+				var hz := 1200.0
+				if parts.size() > 1:
+					hz = 1200.0 * S0 / setting["spacing"] if parts[1] == "cfl" else float(parts[1])
+				setting["dt"] = 1.0 / hz
+				setting["label"] = "water (forces) dt 1/%.0f %d across" % [hz, n]
+			else:
+				setting["solver"] = 1
+				setting["iterations"] = int(parts[1]) if parts.size() > 1 else 2
+				var hz := int(parts[2]) if parts.size() > 2 else 120
+				setting["dt"] = 1.0 / hz
+				setting["label"] = (
+					"position-based it %d dt 1/%d %d across" % [setting["iterations"], hz, n]
+				)
+			list.append(setting)
+	return list
+
+
+# The most particles across a row set is measured at (the force solver's sets are capped).
+func _cap(set_name: String) -> int:
+	if set_name == "forces:cfl":
+		return int(_args["cfl-max-across"])
+	if set_name.begins_with("forces"):
+		return int(_args["force-max-across"])
+	return 1 << 30
+
+
+# Per row: the front's RMS of Z, that over the mean Z of the experiment points compared, the
+# hydrostatic compressibility at the same setting, and the cost per simulated second (GPU
+# timestamps of the dam break, and its wall clock with the per-frame readbacks).
+func _convergence(settings: Array) -> Dictionary:
+	var rows := []
+	for setting in settings:
+		var dam := await _dam_break(setting)
+		var hydro := await _hydrostatic(setting)
+		var mean_z := 0.0
+		for point in dam["points"]:
+			mean_z += point[1]
+		mean_z /= maxi(1, dam["points"].size())
+		(
+			rows
+			. append(
+				{
+					"setting": setting,
+					"set": setting["set"],
+					"across": setting["across"],
+					"particles": dam["particles"],
+					"spacing_m": setting["spacing"] / CM,
+					"a_m": dam["a_m"],
+					"time_step": dam["time_step"],
+					"iterations": setting.get("iterations", 0),
+					"solver": setting.get("solver", 0),
+					"rms_z": dam["rms_z"],
+					"points": dam["points"],
+					"compared": dam["compared"],
+					"mean_z": mean_z,
+					"rms_rel": dam["rms_z"] / mean_z if mean_z > 0.0 else -1.0,
+					"compressibility": hydro["compressibility"],
+					"density_offset": hydro["density_offset"],
+					"hydro_particles": hydro["particles"],
+					"ms_per_step": dam["ms_per_step"],
+					"ms_per_sim_s": dam["ms_per_sim_s"],
+					"wall_s_per_sim_s": dam["wall_s"] / dam["simulated_s"],
+					"rejected": dam["rejected"] + hydro["rejected"],
+					"T": dam["T"],
+					"Z": dam["Z"],
+				}
+			)
+		)
+	var caps := {}
+	for set_name: String in _args["conv-sets"].split(",", false):
+		caps[set_name] = _cap(set_name)
+	return {
+		"rows": rows,
+		"caps": caps,
+		"force_max_across": int(_args["force-max-across"]),
+		"cfl_max_across": int(_args["cfl-max-across"]),
+		"sets": _args["conv-sets"].split(",", false),
+	}
 
 
 func _with(base: Dictionary, changes: Dictionary) -> Dictionary:
