@@ -9,12 +9,14 @@
 #   --measure-to=65536 (every series is measured at least up to this N, whatever its cost)
 #   --only=convergence (only the convergence table, for probes; not a full benchmarks.json)
 #   --across=10,20,40,80 (the convergence table's particles across the column; smoke: 10)
-#   --conv-sets=forces,forces:cfl,pbd:2:120,pbd:6:120 (its row sets: the force solver, "forces:HZ" with 1/HZ s
-#     steps, "forces:cfl" with 1/1200 s scaled by spacing / 6.4 cm, or the position-based one,
+#   --conv-sets=forces,forces:cfl,pbd:2:120,pbd:6:120 (its row sets: the force solver,
+#     "forces:HZ" with 1/HZ s steps, "forces:cfl" with 1/1200 s scaled by spacing / 6.4 cm, or
+#     the position-based one,
 #     "pbd:ITERATIONS:HZ")  --force-max-across=80 (the force solver's cap), --cfl-max-across=40
 #     (that of "forces:cfl": at 80 across its 1/6144 s steps take minutes on lavapipe)
 extends SceneTree
 
+const BenchMath := preload("res://bench/bench_math.gd")
 const PX_SPACING := 6.4
 # SI water in centimetres: the node clamps smoothing_radius to >= 1 and target_density to <= 10,
 # so lengths are given in cm (1 px = 1 cm, the px water preset is exactly this water) and
@@ -93,7 +95,7 @@ func _run() -> void:
 	if _args["only"] == "convergence":
 		_cases = conv.size() * 2
 		result["convergence"] = await _convergence(conv)
-		result["experiment"] = _martin_moyce()
+		result["experiment"] = BenchMath.martin_moyce()
 		_write(result)
 		return
 	# First: what a user sees, before anything else has warmed the device up.
@@ -107,7 +109,7 @@ func _run() -> void:
 		result["trade"].append({"setting": setting, "dam_break": dam, "hydrostatic": hydro})
 	result["convergence"] = await _convergence(conv)
 	result["divergence"] = await _divergence()
-	result["experiment"] = _martin_moyce()
+	result["experiment"] = BenchMath.martin_moyce()
 	_write(result)
 
 
@@ -259,7 +261,7 @@ func _frame_window(sim: FluidSimulation2D, running: bool) -> Dictionary:
 	return {
 		"fps": fps,
 		"fluid_per_wall": (sim.get_simulated_time() - sim0) / wall_s,
-		"step_ms": _median(samples),
+		"step_ms": BenchMath.median(samples),
 		"substeps": substeps,
 		"dispatches_per_substep": float(dispatches) / maxi(1, substeps),
 		"skipped_ticks": sim.get_skipped_ticks() - skipped0,
@@ -351,7 +353,7 @@ func _measure_speed(n: int, cpu: bool, brute: bool, overrides: Dictionary) -> Di
 			if samples.size() >= wanted:
 				break
 	var wall_ms := (Time.get_ticks_usec() - wall0) / 1000.0
-	var ms_step := _median(samples)
+	var ms_step := BenchMath.median(samples)
 	var substeps: int = sim.parameters.substeps
 	var row := {
 		"requested": n,
@@ -637,15 +639,15 @@ func _dam_break(setting: Dictionary) -> Dictionary:
 		curve_t.append((frame + 1) * frame_t * scale)
 		curve_z.append(_front(sim.get_positions(), floor_y, s) / a)
 	var wall_s := (Time.get_ticks_usec() - wall0) / 1e6
-	var finite := _all_finite(sim.get_positions())
+	var finite := BenchMath.all_finite(sim.get_positions())
 	var out := {
 		"particles": sim.get_particle_count(),
 		"backend": sim.get_backend(),
 		"substeps": sim.parameters.substeps,
 		"time_step": sim.parameters.time_step,
 		"simulated_s": frames * frame_t,
-		"ms_per_step": _median(ms_samples),
-		"ms_per_sim_s": _median(ms_samples) * sim.parameters.substeps / frame_t,
+		"ms_per_step": BenchMath.median(ms_samples),
+		"ms_per_sim_s": BenchMath.median(ms_samples) * sim.parameters.substeps / frame_t,
 		"wall_s": wall_s,
 		"wall_ms_per_step": wall_s * 1000.0 / (frames * sim.parameters.substeps),
 		"rejected": sim.get_rejected_count(),
@@ -678,7 +680,7 @@ func _compare(curve_t: Array[float], curve_z: Array[float], tank_z: float) -> Di
 	var sum := 0.0
 	var count := 0
 	var errors := []
-	for point in _martin_moyce():
+	for point in BenchMath.martin_moyce():
 		var t: float = point[0]
 		if t > curve_t[-1] or point[1] > tank_z - 0.5:
 			continue
@@ -772,7 +774,7 @@ func _hydrostatic(setting: Dictionary) -> Dictionary:
 	for key in sums:
 		sums[key] /= maxi(1, n)
 	var rho_mean: float = sums["rho"]
-	var rho_fit := _line_fit(depth, rho)
+	var rho_fit := BenchMath.line_fit(depth, rho)
 	var residual := 0.0
 	for i in n:
 		var r := (rho[i] - rho_fit[1] - rho_fit[0] * depth[i]) / rho0
@@ -799,8 +801,8 @@ func _hydrostatic(setting: Dictionary) -> Dictionary:
 		"mean_speed": speed_sum / maxi(1, positions.size()),
 		"max_speed": speed_max,
 		"rejected": sim.get_rejected_count(),
-		"depth": _thin(depth),
-		"density_rel": _thin(rel),
+		"depth": BenchMath.thin(depth),
+		"density_rel": BenchMath.thin(rel),
 		"pressure": [],
 	}
 	# Not applicable (position-based): null, not a number.
@@ -820,7 +822,7 @@ func _hydrostatic(setting: Dictionary) -> Dictionary:
 	]:
 		out[key] = null
 	if forces and n > 1:
-		var q_fit := _line_fit(depth, q)
+		var q_fit := BenchMath.line_fit(depth, q)
 		var q_mean: float = sums["p"] + sums["pn"]
 		# Slopes per m of depth, pressure in the model's units.
 		var uniform := 2.0 * params.particle_mass * G * CM
@@ -839,7 +841,7 @@ func _hydrostatic(setting: Dictionary) -> Dictionary:
 		# The column's weight per area per m of depth, rho g (model mass per area).
 		out["weight_slope"] = rho_mean * G * CM
 		out["pressure_accel_over_g"] = _pressure_balance(positions, densities, params, inner) / G
-		out["pressure"] = _thin(q)
+		out["pressure"] = BenchMath.thin(q)
 	sim.free()
 	await process_frame
 	var said := "offset %+.4f, compressibility %.4f" % [out.density_offset, out.compressibility]
@@ -949,71 +951,3 @@ func _divergence() -> Dictionary:
 	await process_frame
 	_progress("divergence GPU vs CPU (N=%d) K=%s" % [out.particles, str(marks)], t0)
 	return out
-
-
-# Martin & Moyce (1952) Fig. 3, n^2 = 2, as digitised in PySPH's dam-break validation data:
-# (T = t sqrt(2g/a), Z = z/a).
-func _martin_moyce() -> Array:
-	return [
-		[0.832, 1.217],
-		[1.219, 1.474],
-		[1.997, 2.292],
-		[2.547, 2.995],
-		[3.345, 4.134],
-		[4.034, 4.944],
-		[4.418, 5.881],
-		[5.091, 6.980],
-		[5.685, 7.945],
-		[6.306, 8.966],
-		[6.822, 9.986],
-		[7.439, 10.963],
-		[8.031, 11.977],
-		[8.633, 13.005],
-		[9.237, 13.970],
-	]
-
-
-# --- helpers -------------------------------------------------------------------------------
-
-
-func _line_fit(xs: Array[float], ys: Array[float]) -> Array[float]:
-	var n := xs.size()
-	if n < 2:
-		return [0.0, 0.0]
-	var mx := 0.0
-	var my := 0.0
-	for i in n:
-		mx += xs[i]
-		my += ys[i]
-	mx /= n
-	my /= n
-	var sxy := 0.0
-	var sxx := 0.0
-	for i in n:
-		sxy += (xs[i] - mx) * (ys[i] - my)
-		sxx += (xs[i] - mx) * (xs[i] - mx)
-	var slope := sxy / sxx if sxx > 0.0 else 0.0
-	return [slope, my - slope * mx]
-
-
-func _thin(values: Array[float]) -> Array[float]:
-	var step := maxi(1, values.size() / 400)
-	var out: Array[float] = []
-	for i in range(0, values.size(), step):
-		out.append(values[i])
-	return out
-
-
-func _all_finite(positions: PackedVector2Array) -> bool:
-	for p in positions:
-		if not (is_finite(p.x) and is_finite(p.y)):
-			return false
-	return true
-
-
-func _median(values: Array[float]) -> float:
-	if values.is_empty():
-		return -1.0
-	var sorted := values.duplicate()
-	sorted.sort()
-	return sorted[sorted.size() / 2]
