@@ -86,3 +86,27 @@ ensure_windows_toolchain() {
 package_version() {
     sed -n 's/^version = "\([^"]*\)"$/\1/p' "$ROOT_DIR/gdextension/extension/Cargo.toml" | head -n1
 }
+
+# The counters of a test phase of its own (tools/windows_check.sh, install_test.sh,
+# export_test.sh, editor_test.sh): `phase NAME` starts them; `phase_check CHECK OK DETAIL` counts
+# and prints one check (OK is 0 when it passed); `phase_report` prints "NAME: N passed, N failed",
+# appends "NAME N N" to $SPH_RESULTS_FILE when set, and fails when a check failed.
+phase() { PHASE_NAME="$1"; PHASE_PASSED=0; PHASE_FAILED=0; }
+phase_check() {
+    if [[ "$2" == 0 ]]; then
+        PHASE_PASSED=$((PHASE_PASSED + 1)); echo "PASS $PHASE_NAME::$1: $3"
+    else
+        PHASE_FAILED=$((PHASE_FAILED + 1)); echo "FAIL $PHASE_NAME::$1: $3"
+    fi
+}
+phase_report() {
+    echo "$PHASE_NAME: $PHASE_PASSED passed, $PHASE_FAILED failed"
+    [[ -z "${SPH_RESULTS_FILE:-}" ]] || echo "$PHASE_NAME $PHASE_PASSED $PHASE_FAILED" >>"$SPH_RESULTS_FILE"
+    ((PHASE_FAILED == 0))
+}
+# 0 when the command succeeds, else 1: the OK argument of phase_check.
+succeeds() { if "$@" >/dev/null 2>&1; then echo 0; else echo 1; fi; }
+# Lines of a Godot log that fail a run: errors, script errors, a panic of the extension, leaks.
+godot_log_errors() {
+    sed 's/\x1b\[[0-9;]*m//g' "$1" | grep -E '^(ERROR|SCRIPT ERROR|USER ERROR):|leaked|\[panic ' || true
+}

@@ -13,16 +13,7 @@ timeout_s=300
 work=build/editor
 log_file="$work/editor.log"
 layout=.godot/editor/editor_layout.cfg
-passed=0
-failed=0
-check() {  # check NAME OK(0/1) DETAIL
-    if [[ "$2" == 0 ]]; then
-        passed=$((passed + 1)); echo "PASS editor::$1: $3"
-    else
-        failed=$((failed + 1)); echo "FAIL editor::$1: $3"
-    fi
-}
-t() { if "$@" >/dev/null 2>&1; then echo 0; else echo 1; fi; }  # 0 when the command succeeds
+phase editor
 
 mkdir -p "$work"
 : >"$work/.gdignore"
@@ -34,21 +25,19 @@ timeout -k 10 "$timeout_s" tools/run_in_env.sh godot --editor --path "$ROOT_DIR"
     >"$log_file" 2>&1 || rc=$?
 elapsed=$((SECONDS - start))
 if ((rc == 0)); then
-    check quits 0 "the editor ran $frames iterations and quit after ${elapsed} s"
+    phase_check quits 0 "the editor ran $frames iterations and quit after ${elapsed} s"
 else
     tail -20 "$log_file"
-    check quits 1 "exit $rc after ${elapsed} s (124: no quit within $timeout_s s, a freeze; log: $log_file)"
+    phase_check quits 1 "exit $rc after ${elapsed} s (124: no quit within $timeout_s s, a freeze; log: $log_file)"
 fi
-check opened_scene "$(t grep -qF "current_scene=\"$scene\"" "$layout")" \
+phase_check opened_scene "$(succeeds grep -qF "current_scene=\"$scene\"" "$layout")" \
     "the editor's saved layout: $(grep -m1 '^current_scene=' "$layout" 2>/dev/null || echo 'no current_scene')"
 text="$(sed 's/\x1b\[[0-9;]*m//g' "$log_file")"
 errors="$(grep -E '^(ERROR|SCRIPT ERROR|USER ERROR):|leaked|\[panic ' <<<"$text" | head -n3 || true)"
-check no_errors "$(t test -z "$errors")" "${errors:-no ERROR, SCRIPT ERROR, panic or leak line}"
+phase_check no_errors "$(succeeds test -z "$errors")" "${errors:-no ERROR, SCRIPT ERROR, panic or leak line}"
 # A warning line and its "at:" line, from the extension: its classes or its Rust source.
 warnings="$(grep -A1 -E '^WARNING:' <<<"$text" | grep -B1 -E 'sph_fluid|Fluid(Simulation2D|Parameters2D|DeviceCheck)|ParticleSpawner2D' \
     | head -n4 || true)"
-check no_extension_warnings "$(t test -z "$warnings")" "${warnings:-no warning from the extension}"
+phase_check no_extension_warnings "$(succeeds test -z "$warnings")" "${warnings:-no warning from the extension}"
 
-echo "editor: $passed passed, $failed failed"
-[[ -z "${SPH_RESULTS_FILE:-}" ]] || echo "editor $passed $failed" >>"$SPH_RESULTS_FILE"
-((failed == 0))
+phase_report

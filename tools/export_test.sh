@@ -13,36 +13,19 @@ template="${SPH_FLUID_EXPORT_TEMPLATE:-/usr/bin/godot-template-release}"
 project="$ROOT_DIR/build/install/project"
 work=build/export
 game="$ROOT_DIR/$work/game/sph_fluid_game.x86_64"
-passed=0
-failed=0
-report() {
-    echo "export: $passed passed, $failed failed"
-    [[ -z "${SPH_RESULTS_FILE:-}" ]] || echo "export $passed $failed" >>"$SPH_RESULTS_FILE"
-    ((failed == 0))
-}
-check() {  # check NAME OK(0/1) DETAIL
-    if [[ "$2" == 0 ]]; then
-        passed=$((passed + 1)); echo "PASS export::$1: $3"
-    else
-        failed=$((failed + 1)); echo "FAIL export::$1: $3"
-    fi
-}
-t() { if "$@" >/dev/null 2>&1; then echo 0; else echo 1; fi; }  # 0 when the command succeeds
-bad_lines() {
-    sed 's/\x1b\[[0-9;]*m//g' "$1" | grep -E '^(ERROR|SCRIPT ERROR|USER ERROR):|leaked|\[panic ' || true
-}
+phase export
 
 rm -rf "$work"
 mkdir -p "$work/game"
 : >"$work/.gdignore"
 if [[ ! -f "$project/.godot/extension_list.cfg" ]]; then
     env -u SPH_RESULTS_FILE tools/install_test.sh >"$work/install.log" 2>&1 \
-        || { tail -20 "$work/install.log"; check setup 1 "tools/install_test.sh failed (log: $work/install.log)"; report; exit 1; }
+        || { tail -20 "$work/install.log"; phase_check setup 1 "tools/install_test.sh failed (log: $work/install.log)"; phase_report; exit 1; }
 fi
 if ! tools/run_in_env.sh test -x "$template"; then
-    check template 1 "no export template at $template (Debian: godot-template-release, which the userland of \
+    phase_check template 1 "no export template at $template (Debian: godot-template-release, which the userland of \
 tools/bootstrap.sh has; with a Godot of your own, set SPH_FLUID_EXPORT_TEMPLATE=/path/to/its Linux release template)"
-    report; exit 1
+    phase_report; exit 1
 fi
 
 # 1. The export, with the template as a custom one (Debian's editor looks for none of its own).
@@ -70,14 +53,14 @@ timeout -k 10 300 tools/run_in_env.sh godot --headless --path "$project" --expor
 mapfile -t files < <(cd "$work/game" && find . -type f -printf '%P\n' | sort)
 want=("libsph_fluid.so" "sph_fluid_game.pck" "sph_fluid_game.x86_64")
 if ((rc == 0)) && [[ "${files[*]}" == "${want[*]}" ]]; then
-    check export 0 "exported: ${files[*]}"
+    phase_check export 0 "exported: ${files[*]}"
 else
     tail -20 "$work/export.log"
-    check export 1 "exit $rc, files: '${files[*]}' (want '${want[*]}'; log: $work/export.log)"
+    phase_check export 1 "exit $rc, files: '${files[*]}' (want '${want[*]}'; log: $work/export.log)"
 fi
 # Nothing of the shaders travels outside the library: no GLSL file in the export or in its .pck.
 glsl="$(cd "$work/game" && { find . -name '*.glsl'; grep -aoE '[A-Za-z0-9_/]+\.glsl' sph_fluid_game.pck 2>/dev/null; } | head -n3 || true)"
-check no_shader_files "$(t test -z "$glsl")" "${glsl:-no .glsl file in the export or its .pck: the shaders come from the library}"
+phase_check no_shader_files "$(succeeds test -z "$glsl")" "${glsl:-no .glsl file in the export or its .pck: the shaders come from the library}"
 
 # 2. The exported game, on its own (its folder, the Debian template, nothing of the repository).
 rc=0
@@ -85,17 +68,17 @@ rc=0
     "$game" --rendering-driver vulkan --audio-driver Dummy) >"$work/run.log" 2>&1 || rc=$?
 probe="$(grep -m1 '^install_probe: ' "$work/run.log" || true)"
 if ((rc == 0)) && [[ -n "$probe" ]]; then
-    check run 0 "$probe"
+    phase_check run 0 "$probe"
 else
     tail -20 "$work/run.log"
-    check run 1 "exit $rc, probe line: '${probe:-none}' (log: $work/run.log)"
+    phase_check run 1 "exit $rc, probe line: '${probe:-none}' (log: $work/run.log)"
 fi
 field() { sed -n "s/.* $1=\([^ ]*\).*/\1/p" <<<"$probe"; }
 backend="$(field backend)" particles="$(field particles)" simulated="$(field simulated)" moved="$(field moved)"
-check gpu "$(t test "$backend" = gpu)" "backend '$backend' (expected gpu)"
-check simulated "$(t python3 -c "import sys; sys.exit(not (int('${particles:-0}') > 0 and float('${simulated:-0}') > 0.5 and float('${moved:-0}') > 1.0))")" \
+phase_check gpu "$(succeeds test "$backend" = gpu)" "backend '$backend' (expected gpu)"
+phase_check simulated "$(succeeds python3 -c "import sys; sys.exit(not (int('${particles:-0}') > 0 and float('${simulated:-0}') > 0.5 and float('${moved:-0}') > 1.0))")" \
     "particles $particles, simulated ${simulated} s, mean displacement ${moved} px (want > 0, > 0.5, > 1)"
-check no_failure "$(t grep -q " failure=''$" <<<"$probe")" "get_failure() $(sed -n 's/.* failure=//p' <<<"$probe")"
-bad="$(bad_lines "$work/export.log"; bad_lines "$work/run.log")"
-check clean_log "$(t test -z "$bad")" "${bad:-no ERROR, SCRIPT ERROR, panic or leak line in the export and run logs}"
-report
+phase_check no_failure "$(succeeds grep -q " failure=''$" <<<"$probe")" "get_failure() $(sed -n 's/.* failure=//p' <<<"$probe")"
+bad="$(godot_log_errors "$work/export.log"; godot_log_errors "$work/run.log")"
+phase_check clean_log "$(succeeds test -z "$bad")" "${bad:-no ERROR, SCRIPT ERROR, panic or leak line in the export and run logs}"
+phase_report

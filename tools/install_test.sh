@@ -11,25 +11,7 @@ cd "$ROOT_DIR"
 
 work=build/install
 project="$ROOT_DIR/$work/project"
-passed=0
-failed=0
-report() {
-    echo "install: $passed passed, $failed failed"
-    [[ -z "${SPH_RESULTS_FILE:-}" ]] || echo "install $passed $failed" >>"$SPH_RESULTS_FILE"
-    ((failed == 0))
-}
-check() {  # check NAME OK(0/1) DETAIL
-    if [[ "$2" == 0 ]]; then
-        passed=$((passed + 1)); echo "PASS install::$1: $3"
-    else
-        failed=$((failed + 1)); echo "FAIL install::$1: $3"
-    fi
-}
-t() { if "$@" >/dev/null 2>&1; then echo 0; else echo 1; fi; }  # 0 when the command succeeds
-# Lines of a Godot log that fail a run: errors, script errors, a panic of the extension, leaks.
-bad_lines() {
-    sed 's/\x1b\[[0-9;]*m//g' "$1" | grep -E '^(ERROR|SCRIPT ERROR|USER ERROR):|leaked|\[panic ' || true
-}
+phase install
 
 rm -rf "$work"
 mkdir -p "$work"
@@ -40,8 +22,8 @@ version="$(package_version)"
 zip_path="build/sph_fluid-$version.zip"
 if ! tools/package.sh "$@" >"$work/package.log" 2>&1; then
     tail -20 "$work/package.log"
-    check package 1 "tools/package.sh failed (log: $work/package.log)"
-    report; exit 1
+    phase_check package 1 "tools/package.sh failed (log: $work/package.log)"
+    phase_report; exit 1
 fi
 rc=0
 detail="$(python3 - "$zip_path" "$project" <<'PY' 2>&1
@@ -60,8 +42,8 @@ z.extractall(sys.argv[2])
 print(f"{len(names)} entries under addons/sph_fluid/")
 PY
 )" || rc=$?
-check package "$rc" "$zip_path: $detail"
-((rc == 0)) || { report; exit 1; }
+phase_check package "$rc" "$zip_path: $detail"
+((rc == 0)) || { phase_report; exit 1; }
 
 # 2. The new project: nothing but the unzipped addon, a scene with one node and the probe.
 cat >"$project/project.godot" <<'GODOT'
@@ -89,10 +71,10 @@ cp tools/install_probe.gd "$project/install_probe.gd"
 rc=0
 timeout -k 10 300 tools/run_in_env.sh godot --path "$project" --import >"$work/import.log" 2>&1 || rc=$?
 if ((rc == 0)) && grep -q 'res://addons/sph_fluid/sph_fluid.gdextension' "$project/.godot/extension_list.cfg" 2>/dev/null; then
-    check import 0 "imported; the extension is registered"
+    phase_check import 0 "imported; the extension is registered"
 else
     tail -20 "$work/import.log"
-    check import 1 "exit $rc, extension_list.cfg: $(cat "$project/.godot/extension_list.cfg" 2>&1 | head -n1) (log: $work/import.log)"
+    phase_check import 1 "exit $rc, extension_list.cfg: $(cat "$project/.godot/extension_list.cfg" 2>&1 | head -n1) (log: $work/import.log)"
 fi
 
 # 4. The run: the main scene under Xvfb + Vulkan until the probe quits.
@@ -100,21 +82,21 @@ rc=0
 timeout -k 10 300 tools/run_in_env.sh godot --path "$project" >"$work/run.log" 2>&1 || rc=$?
 probe="$(grep -m1 '^install_probe: ' "$work/run.log" || true)"
 if ((rc == 0)) && [[ -n "$probe" ]]; then
-    check run 0 "$probe"
+    phase_check run 0 "$probe"
 else
     tail -20 "$work/run.log"
-    check run 1 "exit $rc, probe line: '${probe:-none}' (log: $work/run.log)"
+    phase_check run 1 "exit $rc, probe line: '${probe:-none}' (log: $work/run.log)"
 fi
 field() { sed -n "s/.* $1=\([^ ]*\).*/\1/p" <<<"$probe"; }
 backend="$(field backend)"
-check gpu "$(t test "$backend" = gpu)" "backend '$backend' (expected gpu)"
+phase_check gpu "$(succeeds test "$backend" = gpu)" "backend '$backend' (expected gpu)"
 particles="$(field particles)" simulated="$(field simulated)" moved="$(field moved)"
-check simulated "$(t python3 -c "import sys; sys.exit(not (int('${particles:-0}') > 0 and float('${simulated:-0}') > 0.5 and float('${moved:-0}') > 1.0))")" \
+phase_check simulated "$(succeeds python3 -c "import sys; sys.exit(not (int('${particles:-0}') > 0 and float('${simulated:-0}') > 0.5 and float('${moved:-0}') > 1.0))")" \
     "particles $particles, simulated ${simulated} s, mean displacement ${moved} px (want > 0, > 0.5, > 1)"
-check no_failure "$(t grep -q " failure=''$" <<<"$probe")" "get_failure() $(sed -n 's/.* failure=//p' <<<"$probe")"
-check version "$(t test "$(field version)" = "$version")" "get_version() '$(field version)', Cargo.toml '$version'"
+phase_check no_failure "$(succeeds grep -q " failure=''$" <<<"$probe")" "get_failure() $(sed -n 's/.* failure=//p' <<<"$probe")"
+phase_check version "$(succeeds test "$(field version)" = "$version")" "get_version() '$(field version)', Cargo.toml '$version'"
 
 # 5. Clean logs.
-bad="$(bad_lines "$work/import.log"; bad_lines "$work/run.log")"
-check clean_log "$(t test -z "$bad")" "${bad:-no ERROR, SCRIPT ERROR, panic or leak line in the import and run logs}"
-report
+bad="$(godot_log_errors "$work/import.log"; godot_log_errors "$work/run.log")"
+phase_check clean_log "$(succeeds test -z "$bad")" "${bad:-no ERROR, SCRIPT ERROR, panic or leak line in the import and run logs}"
+phase_report

@@ -11,26 +11,13 @@ source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 cd "$ROOT_DIR"
 
 dll=addons/sph_fluid/bin/sph_fluid.dll
-passed=0
-failed=0
-report() {
-    echo "windows: $passed passed, $failed failed"
-    [[ -z "${SPH_RESULTS_FILE:-}" ]] || echo "windows $passed $failed" >>"$SPH_RESULTS_FILE"
-    ((failed == 0))
-}
-check() {  # check NAME OK(0/1) DETAIL
-    if [[ "$2" == 0 ]]; then
-        passed=$((passed + 1)); echo "PASS windows::$1: $3"
-    else
-        failed=$((failed + 1)); echo "FAIL windows::$1: $3"
-    fi
-}
+phase windows
 
 mkdir -p build
 if ! tools/build_windows.sh >build/windows-build.log 2>&1; then
     tail -30 build/windows-build.log
-    check build 1 "tools/build_windows.sh failed (log: build/windows-build.log)"
-    report; exit 1
+    phase_check build 1 "tools/build_windows.sh failed (log: build/windows-build.log)"
+    phase_report; exit 1
 fi
 
 # 1. The headers: MZ, "PE\0\0", machine x86-64 (0x8664), the DLL flag, optional header PE32+ (0x20b).
@@ -57,19 +44,19 @@ if problems:
 print(f"PE32+ x86-64 DLL, {len(data)} bytes")
 PY
 )" 2>&1 || rc=$?
-check pe32plus "$rc" "$detail"
+phase_check pe32plus "$rc" "$detail"
 
 # 2. and 3. From the export and import tables.
 if ! dump="$("$MINGW_PREFIX-objdump" -p "$dll" 2>&1)"; then
-    check exports 1 "$MINGW_PREFIX-objdump -p failed: $(tail -n1 <<<"$dump")"
-    check imports 1 "no import table read"
-    report; exit 1
+    phase_check exports 1 "$MINGW_PREFIX-objdump -p failed: $(tail -n1 <<<"$dump")"
+    phase_check imports 1 "no import table read"
+    phase_report; exit 1
 fi
 # Export table lines read "[ordinal] gdext_rust_init" (with an address column before on some).
 if grep -qE '\]\s+gdext_rust_init$' <<<"$dump"; then
-    check exports 0 "exports gdext_rust_init"
+    phase_check exports 0 "exports gdext_rust_init"
 else
-    check exports 1 "gdext_rust_init is not in the export table"
+    phase_check exports 1 "gdext_rust_init is not in the export table"
 fi
 mapfile -t dlls < <(sed -n 's/^\s*DLL Name: //p' <<<"$dump" | tr 'A-Z' 'a-z' | sort -u)
 bad=()
@@ -82,10 +69,10 @@ for name in "${dlls[@]}"; do
     esac
 done
 if ((${#dlls[@]} == 0)); then
-    check imports 1 "no imported DLL found in the objdump output"
+    phase_check imports 1 "no imported DLL found in the objdump output"
 elif ((${#bad[@]} == 0)); then
-    check imports 0 "imports only system DLLs: ${dlls[*]}"
+    phase_check imports 0 "imports only system DLLs: ${dlls[*]}"
 else
-    check imports 1 "imports DLLs that Windows does not ship: ${bad[*]}"
+    phase_check imports 1 "imports DLLs that Windows does not ship: ${bad[*]}"
 fi
-report
+phase_report
