@@ -365,7 +365,8 @@ impl FluidSimulation2D {
         self.read(|b| b.velocities())
     }
 
-    /// `Vector2(density, near density)` by particle id, as of the last step. Reads the GPU back.
+    /// `Vector2(density, near density)` by particle id, as of the last step (the position-based
+    /// solver: the density at its last iteration, and near density 0). Reads the GPU back.
     #[func]
     fn get_densities(&self) -> PackedVector2Array {
         self.read(|b| b.densities())
