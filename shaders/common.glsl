@@ -189,6 +189,25 @@ vec2 pair_direction(uint i, uint j, vec2 offset, float d, float d2, float coinci
 #define END_FOR_EACH_NEIGHBOUR }
 #endif
 
+// The speed limit both integrate passes apply: v, at most max_speed long.
+vec2 clamp_speed(vec2 v) {
+    float speed = length(v);
+    return speed > params.max_speed ? v * (params.max_speed / speed) : v;
+}
+
+// The end of a step for particle `id` (both integrate passes): the new state, or, where it is
+// not finite, the old position kept and the particle stopped, and counted.
+void store_state(uint id, vec2 x, vec2 v) {
+    if (any(isnan(x)) || any(isinf(x)) || any(isnan(v)) || any(isinf(v))) {
+        velocities[id] = vec2(0.0);
+        atomicAdd(stats.rejected, 1u);
+        return;
+    }
+    positions[id] = x;
+    velocities[id] = v;
+    atomicMax(stats.max_speed_bits, floatBitsToUint(length(v)));
+}
+
 // The pass that walks the cells writes each slot's list: every slot within h (s itself
 // included), in visiting order, the first MAX_NEIGHBOURS of them; a slot with more is counted.
 void list_neighbour(uint s, uint j, inout uint listed) {

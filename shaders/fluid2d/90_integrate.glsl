@@ -9,11 +9,7 @@ void main() {
     if (i >= params.particle_count) {
         return;
     }
-    vec2 v = velocities_next[i];
-    float speed = length(v);
-    if (speed > params.max_speed) {
-        v *= params.max_speed / speed;
-    }
+    vec2 v = clamp_speed(velocities_next[i]);
     vec2 x = positions[i] + v * params.time_step;
     for (int axis = 0; axis < 2; ++axis) {
         if (x[axis] < params.bounds_min[axis]) {
@@ -24,12 +20,5 @@ void main() {
             v[axis] = -abs(v[axis]) * params.collision_damping;
         }
     }
-    if (any(isnan(x)) || any(isinf(x)) || any(isnan(v)) || any(isinf(v))) {
-        velocities[i] = vec2(0.0);
-        atomicAdd(stats.rejected, 1u);
-        return;
-    }
-    positions[i] = x;
-    velocities[i] = v;
-    atomicMax(stats.max_speed_bits, floatBitsToUint(length(v)));
+    store_state(i, x, v);
 }

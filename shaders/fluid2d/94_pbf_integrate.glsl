@@ -27,10 +27,7 @@ void main() {
     END_FOR_EACH_NEIGHBOUR
     v += viscosity * (params.viscosity_strength * params.time_step);
 #endif
-    float speed = length(v);
-    if (speed > params.max_speed) {
-        v *= params.max_speed / speed;
-    }
+    v = clamp_speed(v);
     for (int axis = 0; axis < 2; ++axis) {
         bool outwards = (p[axis] <= params.bounds_min[axis] && v[axis] < 0.0)
             || (p[axis] >= params.bounds_max[axis] && v[axis] > 0.0);
@@ -38,12 +35,5 @@ void main() {
             v[axis] = -v[axis] * params.collision_damping;
         }
     }
-    if (any(isnan(p)) || any(isinf(p)) || any(isnan(v)) || any(isinf(v))) {
-        velocities[id] = vec2(0.0);
-        atomicAdd(stats.rejected, 1u);
-        return;
-    }
-    positions[id] = p;
-    velocities[id] = v;
-    atomicMax(stats.max_speed_bits, floatBitsToUint(length(v)));
+    store_state(id, p, v);
 }

@@ -58,6 +58,16 @@ fn pair_direction<S: Space>(i: usize, j: usize, offset: S::Vector, d: f64, d2: f
     }
 }
 
+/// `v`, at most `max_speed` long: the speed limit both solvers apply each step.
+fn clamp_speed<S: Space>(v: S::Vector, max_speed: f64) -> S::Vector {
+    let speed = S::dot(v, v).sqrt();
+    if speed > max_speed {
+        v * (max_speed / speed)
+    } else {
+        v
+    }
+}
+
 /// Acceleration from the pointer interaction at `x` (before `acceleration_scale`).
 pub fn interaction_acceleration<S: Space>(params: &FluidParams<S>, x: S::Vector) -> S::Vector {
     let to_centre = params.interaction_point - x;
@@ -267,12 +277,7 @@ impl<S: Space> CpuSolver<S> {
             .par_iter_mut()
             .zip(self.velocities.par_iter_mut())
             .map(|(x, v)| {
-                let speed = S::dot(*v, *v).sqrt();
-                let mut nv = if speed > params.max_speed {
-                    *v * (params.max_speed / speed)
-                } else {
-                    *v
-                };
+                let mut nv = clamp_speed::<S>(*v, params.max_speed);
                 let mut nx = *x + nv * dt;
                 for axis in 0..S::DIM {
                     if nx[axis] < params.bounds_min[axis] {
@@ -411,10 +416,7 @@ impl<S: Space> CpuSolver<S> {
                     });
                     v += viscosity * (params.viscosity_strength * dt);
                 }
-                let speed = S::dot(v, v).sqrt();
-                if speed > params.max_speed {
-                    v = v * (params.max_speed / speed);
-                }
+                let mut v = clamp_speed::<S>(v, params.max_speed);
                 let p = positions[i];
                 for axis in 0..S::DIM {
                     let outwards = (p[axis] <= params.bounds_min[axis] && v[axis] < 0.0)
