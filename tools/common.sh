@@ -110,3 +110,25 @@ succeeds() { if "$@" >/dev/null 2>&1; then echo 0; else echo 1; fi; }
 godot_log_errors() {
     sed 's/\x1b\[[0-9;]*m//g' "$1" | grep -E '^(ERROR|SCRIPT ERROR|USER ERROR):|leaked|\[panic ' || true
 }
+
+# The checks of a run of a project holding tools/install_probe.gd (the installed zip, the exported
+# game): exit status RC, and in LOG the probe's line saying the fluid simulated on the GPU, moved,
+# and did not fail. PROBE is that line afterwards, and `probe_field NAME` one of its values.
+phase_check_probe() {
+    local rc="$1" log="$2"
+    PROBE="$(grep -m1 '^install_probe: ' "$log" || true)"
+    if ((rc == 0)) && [[ -n "$PROBE" ]]; then
+        phase_check run 0 "$PROBE"
+    else
+        tail -20 "$log"
+        phase_check run 1 "exit $rc, probe line: '${PROBE:-none}' (log: $log)"
+    fi
+    local backend particles simulated moved
+    backend="$(probe_field backend)" particles="$(probe_field particles)"
+    simulated="$(probe_field simulated)" moved="$(probe_field moved)"
+    phase_check gpu "$(succeeds test "$backend" = gpu)" "backend '$backend' (expected gpu)"
+    phase_check simulated "$(succeeds python3 -c "import sys; sys.exit(not (int('${particles:-0}') > 0 and float('${simulated:-0}') > 0.5 and float('${moved:-0}') > 1.0))")" \
+        "particles $particles, simulated ${simulated} s, mean displacement ${moved} px (want > 0, > 0.5, > 1)"
+    phase_check no_failure "$(succeeds grep -q " failure=''$" <<<"$PROBE")" "get_failure() $(sed -n 's/.* failure=//p' <<<"$PROBE")"
+}
+probe_field() { sed -n "s/.* $1=\([^ ]*\).*/\1/p" <<<"$PROBE"; }

@@ -66,19 +66,7 @@ phase_check no_shader_files "$(succeeds test -z "$glsl")" "${glsl:-no .glsl file
 rc=0
 (cd "$work/game" && timeout -k 10 300 "$ROOT_DIR/tools/run_in_env.sh" xvfb-run -a -s "-screen 0 1280x720x24" \
     "$game" --rendering-driver vulkan --audio-driver Dummy) >"$work/run.log" 2>&1 || rc=$?
-probe="$(grep -m1 '^install_probe: ' "$work/run.log" || true)"
-if ((rc == 0)) && [[ -n "$probe" ]]; then
-    phase_check run 0 "$probe"
-else
-    tail -20 "$work/run.log"
-    phase_check run 1 "exit $rc, probe line: '${probe:-none}' (log: $work/run.log)"
-fi
-field() { sed -n "s/.* $1=\([^ ]*\).*/\1/p" <<<"$probe"; }
-backend="$(field backend)" particles="$(field particles)" simulated="$(field simulated)" moved="$(field moved)"
-phase_check gpu "$(succeeds test "$backend" = gpu)" "backend '$backend' (expected gpu)"
-phase_check simulated "$(succeeds python3 -c "import sys; sys.exit(not (int('${particles:-0}') > 0 and float('${simulated:-0}') > 0.5 and float('${moved:-0}') > 1.0))")" \
-    "particles $particles, simulated ${simulated} s, mean displacement ${moved} px (want > 0, > 0.5, > 1)"
-phase_check no_failure "$(succeeds grep -q " failure=''$" <<<"$probe")" "get_failure() $(sed -n 's/.* failure=//p' <<<"$probe")"
+phase_check_probe "$rc" "$work/run.log"
 bad="$(godot_log_errors "$work/export.log"; godot_log_errors "$work/run.log")"
 phase_check clean_log "$(succeeds test -z "$bad")" "${bad:-no ERROR, SCRIPT ERROR, panic or leak line in the export and run logs}"
 phase_report

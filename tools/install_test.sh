@@ -80,21 +80,8 @@ fi
 # 4. The run: the main scene under Xvfb + Vulkan until the probe quits.
 rc=0
 timeout -k 10 300 tools/run_in_env.sh godot --path "$project" >"$work/run.log" 2>&1 || rc=$?
-probe="$(grep -m1 '^install_probe: ' "$work/run.log" || true)"
-if ((rc == 0)) && [[ -n "$probe" ]]; then
-    phase_check run 0 "$probe"
-else
-    tail -20 "$work/run.log"
-    phase_check run 1 "exit $rc, probe line: '${probe:-none}' (log: $work/run.log)"
-fi
-field() { sed -n "s/.* $1=\([^ ]*\).*/\1/p" <<<"$probe"; }
-backend="$(field backend)"
-phase_check gpu "$(succeeds test "$backend" = gpu)" "backend '$backend' (expected gpu)"
-particles="$(field particles)" simulated="$(field simulated)" moved="$(field moved)"
-phase_check simulated "$(succeeds python3 -c "import sys; sys.exit(not (int('${particles:-0}') > 0 and float('${simulated:-0}') > 0.5 and float('${moved:-0}') > 1.0))")" \
-    "particles $particles, simulated ${simulated} s, mean displacement ${moved} px (want > 0, > 0.5, > 1)"
-phase_check no_failure "$(succeeds grep -q " failure=''$" <<<"$probe")" "get_failure() $(sed -n 's/.* failure=//p' <<<"$probe")"
-phase_check version "$(succeeds test "$(field version)" = "$version")" "get_version() '$(field version)', Cargo.toml '$version'"
+phase_check_probe "$rc" "$work/run.log"
+phase_check version "$(succeeds test "$(probe_field version)" = "$version")" "get_version() '$(probe_field version)', Cargo.toml '$version'"
 
 # 5. Clean logs.
 bad="$(godot_log_errors "$work/import.log"; godot_log_errors "$work/run.log")"
