@@ -1,5 +1,5 @@
 // The workgroup prefix sum that both levels of the hash table's scan use
-// (fluid2d/30_scan_blocks.glsl, fluid2d/32_scan_totals.glsl).
+// (fluid/30_scan_blocks.glsl, fluid/32_scan_totals.glsl).
 #ifndef SPH_SCAN
 #define SPH_SCAN
 

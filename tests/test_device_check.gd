@@ -122,8 +122,8 @@ func test_missing_include_and_unknown_embedded_shader_are_errors() -> void:
 	assert_eq(error.get("file"), "probe_missing.glsl")
 	assert_eq(error.get("line"), 3, "the #include line")
 	assert_has(str(error.get("message", "")), "no_such_file.glsl")
-	assert_false(check.compile_embedded("fluid2d/no_such_pass.glsl", {}))
-	assert_eq(check.get_last_error().get("file"), "fluid2d/no_such_pass.glsl")
+	assert_false(check.compile_embedded("fluid/no_such_pass.glsl", {}))
+	assert_eq(check.get_last_error().get("file"), "fluid/no_such_pass.glsl")
 
 
 func test_every_embedded_pass_compiles_in_both_search_variants() -> void:
@@ -137,10 +137,10 @@ func test_every_embedded_pass_compiles_in_both_search_variants() -> void:
 		assert_gt(text.length(), 0, "%s is embedded from shaders/" % shader_name)
 		if text.contains("void main"):
 			passes.append(shader_name)
-	# Every file of shaders/fluid2d/ is a pass: all of them must be in the embedded list.
-	for file in DirAccess.get_files_at("res://shaders/fluid2d"):
+	# Every file of shaders/fluid/ is a pass: all of them must be in the embedded list.
+	for file in DirAccess.get_files_at("res://shaders/fluid"):
 		if file.ends_with(".glsl"):
-			assert_has(passes, "fluid2d/" + file, "embedded and has a main()")
+			assert_has(passes, "fluid/" + file, "embedded and has a main()")
 	assert_gt(passes.size(), 10, "the smoke test and the ten 2D passes at least")
 	for shader_name in passes:
 		for hash_mode in [0, 1]:

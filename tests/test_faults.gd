@@ -21,7 +21,7 @@ func test_a_shader_that_fails_to_compile_falls_back_to_the_cpu() -> void:
 	var text := warnings.joined()
 	assert_eq(sim.get_backend(), "cpu", "the CPU fallback took over")
 	assert_eq(sim.get_failure(), "", "a fallback is not a failure")
-	assert_true(text.contains("fluid2d/70_density.glsl"), "the warning names the shader: " + text)
+	assert_true(text.contains("fluid/70_density.glsl"), "the warning names the shader: " + text)
 	assert_eq(text.count("CPU reference solver"), 1, "reported once")
 	var positions := sim.get_positions()
 	assert_gt(positions.size(), 100)
@@ -46,7 +46,7 @@ func test_a_gpu_error_while_running_stops_the_node_and_reports_once() -> void:
 	OS.remove_logger(errors)
 	var failure := sim.get_failure()
 	assert_true(
-		failure.contains("fluid2d/80_forces.glsl"), "the reason names the shader: " + failure
+		failure.contains("fluid/80_forces.glsl"), "the reason names the shader: " + failure
 	)
 	assert_eq(sim.get_particle_count(), 0, "stopped, its GPU resources freed")
 	assert_eq(errors.joined().count("stopped"), 1, "reported once: " + errors.joined())

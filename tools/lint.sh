@@ -23,31 +23,35 @@ check "gdformat --check" "$VENV/bin/gdformat" --check "${gd_files[@]}"
 check "gdlint" "$VENV/bin/gdlint" "${gd_files[@]}"
 
 validate_shaders() {
-    local f variant status=0
+    local f variant dim status=0
+    local defines
     for f in shaders/*.glsl shaders/*/*.glsl; do
         # Files without main() are includes, validated through the passes that include them.
         grep -q 'void main()' "$f" || continue
-        # Every variant the library compiles (Features in gpu_fluid_2d.rs).
-        for variant in 000 001 010 011 100 101 110 111; do
-            tools/run_in_env.sh glslangValidator -V --target-env vulkan1.1 -S comp \
-                -DNEIGHBOUR_SEARCH_HASH="${variant:0:1}" -DNEAR_PRESSURE="${variant:1:1}" \
-                -DVISCOSITY="${variant:2:1}" -o /dev/null "$f" || { echo "in $f ($variant)"; status=1; }
-            # Hash mode over hashed cells (a tank too big for a dense grid).
-            if [[ "${variant:0:1}" == 1 ]]; then
-                tools/run_in_env.sh glslangValidator -V --target-env vulkan1.1 -S comp \
-                    -DNEAR_PRESSURE="${variant:1:1}" -DVISCOSITY="${variant:2:1}" -DDENSE_GRID=0 \
-                    -o /dev/null "$f" || { echo "in $f ($variant, hashed cells)"; status=1; }
-            fi
-            # A pass that can walk the cells or the neighbour lists: its list variant too.
-            if grep -q '^#if !NEIGHBOURS_FROM_LIST' "$f"; then
-                tools/run_in_env.sh glslangValidator -V --target-env vulkan1.1 -S comp \
-                    -DNEIGHBOUR_SEARCH_HASH="${variant:0:1}" -DNEAR_PRESSURE="${variant:1:1}" \
-                    -DVISCOSITY="${variant:2:1}" -DNEIGHBOURS_FROM_LIST=1 -o /dev/null "$f" \
-                    || { echo "in $f ($variant, lists)"; status=1; }
-            fi
+        # Every variant the library compiles (Features in sim/gpu_fluid.rs), in both dimensions.
+        for dim in 2 3; do
+            for variant in 000 001 010 011 100 101 110 111; do
+                defines=(-DDIM="$dim" -DNEIGHBOUR_SEARCH_HASH="${variant:0:1}"
+                    -DNEAR_PRESSURE="${variant:1:1}" -DVISCOSITY="${variant:2:1}")
+                glsl_check "$f" "$dim $variant" "${defines[@]}" || status=1
+                # Hash mode over hashed cells (a tank too big for a dense grid).
+                if [[ "${variant:0:1}" == 1 ]]; then
+                    glsl_check "$f" "$dim $variant, hashed cells" "${defines[@]}" -DDENSE_GRID=0 || status=1
+                fi
+                # A pass that can walk the cells or the neighbour lists: its list variant too.
+                if grep -q '^#if !NEIGHBOURS_FROM_LIST' "$f"; then
+                    glsl_check "$f" "$dim $variant, lists" "${defines[@]}" -DNEIGHBOURS_FROM_LIST=1 || status=1
+                fi
+            done
         done
     done
     return $status
+}
+glsl_check() {
+    local f="$1" label="$2"
+    shift 2
+    tools/run_in_env.sh glslangValidator -V --target-env vulkan1.1 -S comp "$@" -o /dev/null "$f" \
+        || { echo "in $f ($label)"; return 1; }
 }
 check "glslangValidator" validate_shaders
 

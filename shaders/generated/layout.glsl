@@ -6,9 +6,7 @@
 #define WORKGROUP_SIZE 64
 #define GRADIENT_SAMPLES 64
 #define EMPTY_CELL 0xFFFFFFFFu
-#define INSTANCE_FLOATS_2D 12
 #define SCAN_ITEMS_PER_THREAD 16
-#define MAX_NEIGHBOURS 48u
 #define SCAN_BLOCK 1024
 #define MIN_DENSITY 1e-12
 #define COINCIDENT_FRACTION 1e-6
@@ -17,36 +15,52 @@
 #define HASH_PRIME_Y 9737333u
 #define HASH_PRIME_Z 440817757u
 
+#if DIM == 2
+#define INSTANCE_FLOATS 12u
+#define MAX_NEIGHBOURS 48u
+#define SPIKY2_NORM 1.9098593
+#define SPIKY3_NORM 3.1830988
+#define POLY6_NORM 1.2732395
+#endif
+#if DIM == 3
+#define INSTANCE_FLOATS 16u
+#define MAX_NEIGHBOURS 160u
+#define SPIKY2_NORM 2.387324
+#define SPIKY3_NORM 4.774648
+#define POLY6_NORM 1.5666815
+#endif
+
 #define BINDING_PARAMS 0
 #define BINDING_POSITIONS 1
 #define BINDING_VELOCITIES 2
 #define BINDING_PREDICTED 3
 #define BINDING_VELOCITIES_NEXT 4
 #define BINDING_CELL_KEYS 5
-#define BINDING_CELL_COUNT 6
-#define BINDING_CELL_START 7
-#define BINDING_BLOCK_TOTALS 8
-#define BINDING_ARRIVAL_IDS 9
-#define BINDING_VIEW_PREDICTED 10
-#define BINDING_VIEW_VELOCITIES 11
-#define BINDING_VIEW_IDS 12
-#define BINDING_VIEW_CELLS 13
-#define BINDING_VIEW_DENSITIES 14
-#define BINDING_VIEW_LAMBDAS 15
-#define BINDING_VIEW_CORRECTED 16
-#define BINDING_NEIGHBOUR_LISTS 17
-#define BINDING_NEIGHBOUR_COUNTS 18
-#define BINDING_INSTANCES 19
-#define BINDING_GRADIENT 20
-#define BINDING_STATS 21
+#define BINDING_CELLS 6
+#define BINDING_CELL_COUNT 7
+#define BINDING_CELL_START 8
+#define BINDING_BLOCK_TOTALS 9
+#define BINDING_ARRIVAL_IDS 10
+#define BINDING_VIEW_PREDICTED 11
+#define BINDING_VIEW_VELOCITIES 12
+#define BINDING_VIEW_IDS 13
+#define BINDING_VIEW_CELLS 14
+#define BINDING_VIEW_DENSITIES 15
+#define BINDING_VIEW_LAMBDAS 16
+#define BINDING_VIEW_CORRECTED 17
+#define BINDING_NEIGHBOUR_LISTS 18
+#define BINDING_NEIGHBOUR_COUNTS 19
+#define BINDING_INSTANCES 20
+#define BINDING_GRADIENT 21
+#define BINDING_STATS 22
 
-struct SimParams2D {
-    vec2 gravity;
-    vec2 bounds_min;
-    vec2 bounds_max;
-    vec2 interaction_point;
-    ivec2 grid_min;
-    uvec2 grid_size;
+struct SimParams {
+    vec4 gravity;
+    vec4 bounds_min;
+    vec4 bounds_max;
+    vec4 interaction_point;
+    ivec4 grid_min;
+    uvec4 grid_size;
     float smoothing_radius;
     float target_density;
     float pressure_multiplier;
@@ -65,6 +79,14 @@ struct SimParams2D {
     uint particle_count;
     uint scan_blocks;
     uint table_mask;
+    uvec2 padding;
+};
+
+struct FrameStatsBlock {
+    uint rejected;
+    uint max_speed_bits;
+    uint max_acceleration_bits;
+    uint list_overflows;
 };
 
 #endif

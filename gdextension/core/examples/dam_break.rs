@@ -6,7 +6,7 @@
 
 use glam::DVec2;
 use sph_core::params::WATER_SPACING_2D;
-use sph_core::{Amount, CpuSolver, FluidParams, Region, SpawnSpec};
+use sph_core::{Amount, CpuSolver, FluidParams, Region, SpawnSpec, Space2};
 
 fn main() {
     let args: Vec<(String, f64)> = std::env::args()
@@ -20,9 +20,9 @@ fn main() {
     let (seconds, width, height) = (arg("seconds", 6.0), arg("width", 800.0), arg("height", 500.0));
     let (column_w, column_h) = (arg("column_w", 300.0), arg("column_h", 400.0));
     let water = if arg("pbf", 0.0) != 0.0 {
-        FluidParams::realtime()
+        FluidParams::<Space2>::realtime()
     } else {
-        FluidParams::water()
+        FluidParams::<Space2>::water()
     };
     let mut params = FluidParams {
         smoothing_radius: arg("h", water.smoothing_radius),

@@ -38,6 +38,26 @@ impl<S: Space> Kernels<S> {
         }
     }
 
+    /// The density (mass per length^DIM) at a particle of a square (cubic) lattice of
+    /// `spacing` with particles of `mass`: the spiky² sum over the lattice points within `h`,
+    /// the particle itself included. A rest density that the spawn lattice meets exactly.
+    pub fn lattice_density(&self, spacing: f64, mass: f64) -> f64 {
+        let reach = (self.h / spacing).ceil() as i64;
+        let side = (2 * reach + 1) as usize;
+        let mut sum = 0.0;
+        for index in 0..side.pow(S::DIM as u32) {
+            let mut rest = index;
+            let mut d2 = 0.0;
+            for _ in 0..S::DIM {
+                let offset = (rest % side) as f64 - reach as f64;
+                rest /= side;
+                d2 += (offset * spacing).powi(2);
+            }
+            sum += self.spiky2(d2.sqrt());
+        }
+        mass * sum
+    }
+
     /// The support radius.
     pub fn radius(&self) -> f64 {
         self.h
@@ -93,6 +113,20 @@ mod tests {
     use super::*;
     use crate::space::{Space2, Space3};
     use std::f64::consts::PI;
+
+    /// The lattice sum is the documented 1.052 / s² of the 2D water preset (h = 2.5 s) and,
+    /// far from the support's edge, about the continuum's 1 / s^DIM.
+    #[test]
+    fn lattice_density_of_the_presets() {
+        let s = 6.4;
+        let d2 = Kernels::<Space2>::new(2.5 * s).lattice_density(s, 1.0) * s * s;
+        assert!((d2 - 1.052).abs() < 1e-3, "{d2}");
+        let s = 0.025;
+        let d3 = Kernels::<Space3>::new(2.0 * s).lattice_density(s, 1.0) * s * s * s;
+        assert!((d3 - 1.0).abs() < 0.1, "{d3}");
+        let fine = Kernels::<Space3>::new(6.0 * s).lattice_density(s, 1.0) * s * s * s;
+        assert!((fine - 1.0).abs() < 0.01, "{fine}");
+    }
 
     /// Integral of a radial function over the ball of radius `h`
     /// (composite Simpson in r; the integrands are polynomials of degree <= 8,

@@ -26,5 +26,5 @@ pub use kernels::Kernels;
 pub use params::{FluidParams, Solver};
 pub use solver::CpuSolver;
 pub use space::{Space, Space2, Space3};
-pub use spawn::{Amount, Region, SpawnData, SpawnSpec};
+pub use spawn::{Amount, Region, SpawnData, SpawnSpec, MAX_SPAWN_COUNT};
 pub use timestep::{plan_substeps, SubstepPlan};

@@ -4,9 +4,10 @@
 //! time in seconds, mass in arbitrary mass units (the presets use `m = 1`, so
 //! densities are particle counts per unit area).
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 
-use crate::space::{Space, Space2};
+use crate::kernels::Kernels;
+use crate::space::{Space, Space2, Space3};
 
 /// Which step advances the fluid.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -178,6 +179,86 @@ impl FluidParams<Space2> {
             viscosity_strength: 4000.0,
             collision_damping: 0.2,
             ..Self::water()
+        }
+    }
+}
+
+/// Particle spacing (m) the 3D presets assume for their rest density.
+pub const WATER_SPACING_3D: f64 = 0.025;
+
+impl FluidParams<Space3> {
+    /// Water in a Godot 3D scene, for games: metres, y up, `g = 9.8 m/s²`, a 1.6 x 1.0 x 0.6 m
+    /// tank, particles spawned [`WATER_SPACING_3D`] apart, advanced by the position-based solver
+    /// in two steps of 1/120 s per 60 Hz frame with three constraint iterations (a 3D column is
+    /// deeper in particles than the 2D presets' and compresses more per iteration).
+    ///
+    /// * `h = 2 s = 5 cm`: about 33 neighbours per particle (2.5 s would give 65, twice the
+    ///   cost of every neighbour pass).
+    /// * `rho0`: the spiky² sum of the cubic spawn lattice ([`Kernels::lattice_density`]), so
+    ///   the spawn starts at rest (about 6.2e4 m⁻³ with `m = 1`).
+    /// * `mu`: relative velocities relax at about 13/s, as in 2D (`mu rho0 / m`).
+    /// * `max_speed = 30 m/s`: about ten times the fastest flow of a 0.6 m dam break
+    ///   (`sqrt(2 g H) ≈ 3.4 m/s`).
+    pub fn realtime() -> Self {
+        let spacing = WATER_SPACING_3D;
+        let h = 2.0 * spacing;
+        let rest = Kernels::<Space3>::new(h).lattice_density(spacing, 1.0);
+        Self {
+            smoothing_radius: h,
+            target_density: rest,
+            // c = 7 sqrt(2 g H) ≈ 24 m/s for the force solver: k = c² / rho0 (m = 1).
+            pressure_multiplier: 24.0 * 24.0 / rest,
+            near_pressure_multiplier: 0.02 * 24.0 * 24.0 / rest,
+            viscosity_strength: 13.0 / rest,
+            acceleration_scale: 1.0,
+            particle_mass: 1.0,
+            gravity: DVec3::new(0.0, -9.8, 0.0),
+            bounds_min: DVec3::ZERO,
+            bounds_max: DVec3::new(1.6, 1.0, 0.6),
+            collision_damping: 0.3,
+            time_step: 1.0 / 120.0,
+            substeps: 2,
+            interaction_point: DVec3::ZERO,
+            interaction_radius: 0.3,
+            interaction_strength: 0.0,
+            max_speed: 30.0,
+            adaptive_substeps: false,
+            cfl_number: 0.4,
+            max_substeps: 64,
+            solver: Solver::PositionBased,
+            iterations: 3,
+            relaxation: 1.0,
+        }
+    }
+
+    /// The force-based reference in 3D: [`Self::realtime`]'s fluid with the seed's pressure and
+    /// near pressure, sound speed about 24 m/s (seven times the fastest flow), and substeps of
+    /// `0.16 h / c ≈ 1/3000 s`, 50 per 60 Hz frame: accurate and costly.
+    pub fn water() -> Self {
+        Self {
+            solver: Solver::Forces,
+            time_step: 1.0 / 3000.0,
+            substeps: 50,
+            ..Self::realtime()
+        }
+    }
+
+    /// The seed paper's scaling in 3D: [`Self::water`] with `acceleration_scale = 0.0005` and
+    /// almost no viscosity, water in slow motion (about 45x).
+    pub fn seed() -> Self {
+        Self {
+            acceleration_scale: 0.0005,
+            viscosity_strength: 0.06 / 500.0 * Self::realtime().viscosity_strength,
+            ..Self::water()
+        }
+    }
+
+    /// Honey-like: [`Self::realtime`] with eight times the viscosity and a soft bounce.
+    pub fn viscous() -> Self {
+        Self {
+            viscosity_strength: 8.0 * Self::realtime().viscosity_strength,
+            collision_damping: 0.2,
+            ..Self::realtime()
         }
     }
 }

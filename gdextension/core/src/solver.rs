@@ -515,7 +515,7 @@ mod tests {
     fn dam_break(tank: DVec2, column: DVec2, seed: u64) -> (FluidParams<Space2>, CpuSolver<Space2>) {
         let params = FluidParams {
             bounds_max: tank,
-            ..FluidParams::water()
+            ..FluidParams::<Space2>::water()
         };
         let spec = SpawnSpec {
             regions: vec![Region {
@@ -599,7 +599,7 @@ mod tests {
             interaction_point: DVec2::new(100.0, 100.0),
             interaction_radius: 50.0,
             interaction_strength: 200.0,
-            ..FluidParams::water()
+            ..FluidParams::<Space2>::water()
         };
         let a = interaction_acceleration(&params, DVec2::new(75.0, 100.0));
         assert!((a - DVec2::new(100.0, 0.0)).length() < 1e-12);
@@ -616,7 +616,7 @@ mod tests {
             interaction_point: DVec2::new(100.0, 100.0),
             interaction_radius: 50.0,
             interaction_strength: 2.0e5,
-            ..FluidParams::water()
+            ..FluidParams::<Space2>::water()
         };
         let mut solver = CpuSolver::new(SpawnData {
             positions: vec![DVec2::new(75.0, 100.0)],
@@ -661,7 +661,7 @@ mod tests {
         assert!(one == four, "2D state differs between 1 and 4 threads");
         let position_based = FluidParams {
             bounds_max: params.bounds_max,
-            ..FluidParams::realtime()
+            ..FluidParams::<Space2>::realtime()
         };
         let one = run_in_pool(1, &position_based, solver.clone(), 10);
         let four = run_in_pool(4, &position_based, solver, 10);
@@ -819,7 +819,7 @@ mod dam_break_tests {
         let tank = DVec2::new(400.0, 300.0);
         let params = FluidParams {
             bounds_max: tank,
-            ..FluidParams::water()
+            ..FluidParams::<Space2>::water()
         };
         let mut solver = CpuSolver::new(column_spec(tank).spawn());
         assert_eq!(solver.len(), 1075);
@@ -859,7 +859,7 @@ mod dam_break_tests {
         let tank = DVec2::new(400.0, 300.0);
         let params = FluidParams {
             bounds_max: tank,
-            ..FluidParams::realtime()
+            ..FluidParams::<Space2>::realtime()
         };
         let mut solver = CpuSolver::new(column_spec(tank).spawn());
         let m = params.particle_mass;
@@ -902,7 +902,7 @@ mod dam_break_tests {
     /// The seed preset (tiny acceleration scale) stays finite and in bounds.
     #[test]
     fn seed_preset_is_stable() {
-        let params = FluidParams::seed();
+        let params = FluidParams::<Space2>::seed();
         let spec = SpawnSpec {
             regions: vec![Region {
                 min: DVec2::new(0.0, 300.0),

@@ -5,6 +5,10 @@ use rand_pcg::Pcg32;
 
 use crate::space::Space;
 
+/// The most particles a spawner makes (the top of a spawner's `particle_count` range, and the
+/// limit of the CPU backend).
+pub const MAX_SPAWN_COUNT: u64 = 4_194_304;
+
 /// An axis-aligned box to fill with particles.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Region<S: Space> {

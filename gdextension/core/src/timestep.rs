@@ -76,7 +76,7 @@ mod tests {
     fn adaptive() -> FluidParams<Space2> {
         FluidParams {
             adaptive_substeps: true,
-            ..FluidParams::water()
+            ..FluidParams::<Space2>::water()
         }
     }
 

@@ -6,7 +6,7 @@
 
 use sph_core::hash::HASH_PRIMES;
 use sph_core::solver::{COINCIDENT_FRACTION, MAX_CORRECTION_FRACTION, MIN_DENSITY};
-use sph_core::{Space, Space2};
+use sph_core::{Space, Space2, Space3};
 
 /// Threads per compute workgroup in every pass.
 pub const WORKGROUP_SIZE: u32 = 64;
@@ -14,10 +14,11 @@ pub const WORKGROUP_SIZE: u32 = 64;
 pub const GRADIENT_SAMPLES: u32 = 64;
 /// Marks a hash-table cell that holds no particle.
 pub const EMPTY_CELL: u32 = u32::MAX;
-/// Floats per MultiMesh instance in Godot's 2D layout with colours: a 2x4 transform and RGBA.
-pub const INSTANCE_FLOATS_2D: u32 = 12;
-/// Most entries of a particle's neighbour list in 2D (the CPU twin's cap too).
-pub const MAX_NEIGHBOURS_2D: u32 = Space2::MAX_NEIGHBOURS as u32;
+/// Floats per MultiMesh instance in Godot's layout with colours for `dim` dimensions: a 2x4 (2D)
+/// or 3x4 (3D) transform, then RGBA.
+pub const fn instance_floats(dim: usize) -> u32 {
+    dim as u32 * 4 + 4
+}
 /// Hash-table entries one workgroup of the prefix sum covers (`WORKGROUP_SIZE` threads with
 /// `SCAN_ITEMS_PER_THREAD` entries each).
 pub const SCAN_BLOCK: u32 = WORKGROUP_SIZE * SCAN_ITEMS_PER_THREAD;
@@ -51,6 +52,18 @@ impl GlslType for [i32; 2] {
 impl GlslType for [u32; 2] {
     const NAME: &'static str = "uvec2";
     const ALIGN: usize = 8;
+}
+impl GlslType for [f32; 4] {
+    const NAME: &'static str = "vec4";
+    const ALIGN: usize = 16;
+}
+impl GlslType for [i32; 4] {
+    const NAME: &'static str = "ivec4";
+    const ALIGN: usize = 16;
+}
+impl GlslType for [u32; 4] {
+    const NAME: &'static str = "uvec4";
+    const ALIGN: usize = 16;
 }
 
 /// One field of a struct shared with GLSL.
@@ -110,22 +123,24 @@ macro_rules! gpu_struct {
 }
 
 gpu_struct! {
-    /// Everything a 2D pass reads about the simulation, uploaded once a frame (a CPU to GPU write,
-    /// never a readback). Lengths are in the node's local units, times in seconds.
-    pub struct SimParams2D {
+    /// Everything a pass reads about the simulation, uploaded once a frame (a CPU to GPU write,
+    /// never a readback), the same block in 2D and 3D: vectors are `vec4`, of which a pass uses
+    /// the dimension's components (the rest are 0). Lengths are in the node's local units, times
+    /// in seconds.
+    pub struct SimParams {
         /// Gravity (units/s^2).
-        pub gravity: [f32; 2],
+        pub gravity: [f32; 4],
         /// Lower corner of the tank.
-        pub bounds_min: [f32; 2],
+        pub bounds_min: [f32; 4],
         /// Upper corner of the tank.
-        pub bounds_max: [f32; 2],
+        pub bounds_max: [f32; 4],
         /// Where the user pushes or pulls.
-        pub interaction_point: [f32; 2],
+        pub interaction_point: [f32; 4],
         /// Dense grid: the cell at the grid's lower corner (one cell outside the tank).
-        pub grid_min: [i32; 2],
-        /// Dense grid: its size in cells, or (0, 0) where it would not fit the hash table (the
-        /// cells are then hashed).
-        pub grid_size: [u32; 2],
+        pub grid_min: [i32; 4],
+        /// Dense grid: its size in cells (1 on the axes the dimension has not), or 0 where it
+        /// would not fit the hash table (the cells are then hashed).
+        pub grid_size: [u32; 4],
         /// Kernel support radius h, also the hash cell size.
         pub smoothing_radius: f32,
         /// Rest density.
@@ -162,6 +177,24 @@ gpu_struct! {
         pub scan_blocks: u32,
         /// Hash table size - 1 (the size is a power of two).
         pub table_mask: u32,
+        /// Rounds the block up to its 16-byte alignment (std430 pads a struct array to it).
+        pub padding: [u32; 2],
+    }
+}
+
+gpu_struct! {
+    /// The statistics block the passes accumulate with atomics and the library reads back
+    /// asynchronously, a few frames late (never a stall).
+    pub struct FrameStatsBlock {
+        /// Particle-substeps whose new state was not finite (kept, stopped and counted), since the
+        /// start, modulo 2^32 (the library widens it to 64 bits from the readbacks).
+        pub rejected: u32,
+        /// The frame's largest speed, as `floatBitsToUint` (positive floats keep their order).
+        pub max_speed_bits: u32,
+        /// The frame's largest acceleration, as bits.
+        pub max_acceleration_bits: u32,
+        /// The frame's particle-substeps whose neighbours did not all fit their list.
+        pub list_overflows: u32,
     }
 }
 
@@ -169,7 +202,7 @@ gpu_struct! {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u32)]
 pub enum Binding {
-    /// `SimParams2D`.
+    /// `SimParams`.
     Params = 0,
     /// Positions, by particle id.
     Positions,
@@ -180,8 +213,10 @@ pub enum Binding {
     /// Velocities after the force pass (by particle id), or the position-based solver's
     /// velocities before viscosity (by slot).
     VelocitiesNext,
-    /// `uvec4(hash key, arrival index within the key, cell x, cell y)`, by particle id.
+    /// `uvec2(hash key, arrival index within the key)`, by particle id.
     CellKeys,
+    /// The integer cell of each particle, as hashed, by particle id.
+    Cells,
     /// Particles per hash key.
     CellCount,
     /// First slot of each hash key's run in the neighbour-search order.
@@ -196,7 +231,7 @@ pub enum Binding {
     ViewVelocities,
     /// Particle id of each slot of the neighbour-search order.
     ViewIds,
-    /// The integer cell of each slot, as hashed (`ivec2`).
+    /// The integer cell of each slot, as hashed.
     ViewCells,
     /// `vec2(density, near density)` in neighbour-search order (the position-based solver has
     /// no near density: 0).
@@ -215,20 +250,20 @@ pub enum Binding {
     Instances,
     /// Speed-colour lookup table, `GRADIENT_SAMPLES` RGBA entries.
     Gradient,
-    /// `FrameStats`: rejected steps, the frame's largest speed and acceleration, and its
-    /// neighbour-list overflows.
+    /// `FrameStatsBlock`.
     Stats,
 }
 
 impl Binding {
     /// Every binding, in order.
-    pub const ALL: [Binding; 22] = [
+    pub const ALL: [Binding; 23] = [
         Binding::Params,
         Binding::Positions,
         Binding::Velocities,
         Binding::Predicted,
         Binding::VelocitiesNext,
         Binding::CellKeys,
+        Binding::Cells,
         Binding::CellCount,
         Binding::CellStart,
         Binding::BlockTotals,
@@ -260,7 +295,20 @@ impl Binding {
     }
 }
 
-/// The text of `shaders/generated/layout.glsl`.
+/// The constants of one dimension, for the generated header's `#if DIM == ...` branch.
+fn dimension_constants<S: Space>() -> String {
+    let mut s = format!("#if DIM == {}\n", S::DIM);
+    s.push_str(&format!("#define INSTANCE_FLOATS {}u\n", instance_floats(S::DIM)));
+    s.push_str(&format!("#define MAX_NEIGHBOURS {}u\n", S::MAX_NEIGHBOURS));
+    // The kernels' normalisations, the CPU reference's own constants.
+    s.push_str(&format!("#define SPIKY2_NORM {:?}\n", S::SPIKY2_NORM as f32));
+    s.push_str(&format!("#define SPIKY3_NORM {:?}\n", S::SPIKY3_NORM as f32));
+    s.push_str(&format!("#define POLY6_NORM {:?}\n", S::POLY6_NORM as f32));
+    s.push_str("#endif\n");
+    s
+}
+
+/// The text of `shaders/generated/layout.glsl` (included after the pass has set `DIM`).
 pub fn generated_header() -> String {
     let mut s = String::from(
         "// Generated from gdextension/extension/src/gpu/layout.rs: do not edit.\n\
@@ -270,9 +318,7 @@ pub fn generated_header() -> String {
     s.push_str(&format!("#define WORKGROUP_SIZE {WORKGROUP_SIZE}\n"));
     s.push_str(&format!("#define GRADIENT_SAMPLES {GRADIENT_SAMPLES}\n"));
     s.push_str(&format!("#define EMPTY_CELL 0x{EMPTY_CELL:X}u\n"));
-    s.push_str(&format!("#define INSTANCE_FLOATS_2D {INSTANCE_FLOATS_2D}\n"));
     s.push_str(&format!("#define SCAN_ITEMS_PER_THREAD {SCAN_ITEMS_PER_THREAD}\n"));
-    s.push_str(&format!("#define MAX_NEIGHBOURS {MAX_NEIGHBOURS_2D}u\n"));
     s.push_str(&format!("#define SCAN_BLOCK {SCAN_BLOCK}\n"));
     // The solver's guards, shared with the CPU reference.
     s.push_str(&format!("#define MIN_DENSITY {MIN_DENSITY:e}\n"));
@@ -284,11 +330,16 @@ pub fn generated_header() -> String {
         s.push_str(&format!("#define HASH_PRIME_{axis} {prime}u\n"));
     }
     s.push('\n');
+    s.push_str(&dimension_constants::<Space2>());
+    s.push_str(&dimension_constants::<Space3>());
+    s.push('\n');
     for b in Binding::ALL {
         s.push_str(&format!("#define {} {}\n", b.glsl_name(), b as u32));
     }
     s.push('\n');
-    s.push_str(&SimParams2D::glsl_declaration());
+    s.push_str(&SimParams::glsl_declaration());
+    s.push('\n');
+    s.push_str(&FrameStatsBlock::glsl_declaration());
     s.push_str("\n#endif\n");
     s
 }
@@ -310,13 +361,23 @@ mod tests {
             .collect()
     }
 
+    fn assert_std430<T: GpuStruct>() {
+        let fields = T::fields();
+        let rust: Vec<usize> = fields.iter().map(|f| f.offset).collect();
+        assert_eq!(rust, std430_offsets(&fields), "{}", T::GLSL_NAME);
+        let max_align = fields.iter().map(|f| f.align).max().unwrap();
+        assert_eq!(std::mem::size_of::<T>() % max_align, 0, "{}", T::GLSL_NAME);
+    }
+
+    /// Both dimensions read the one parameter block (their vectors are `vec4`s), and the
+    /// statistics block.
     #[test]
     fn rust_layout_equals_std430() {
-        let fields = SimParams2D::fields();
-        let rust: Vec<usize> = fields.iter().map(|f| f.offset).collect();
-        assert_eq!(rust, std430_offsets(&fields));
-        let max_align = fields.iter().map(|f| f.align).max().unwrap();
-        assert_eq!(std::mem::size_of::<SimParams2D>() % max_align, 0);
+        assert_std430::<SimParams>();
+        assert_std430::<FrameStatsBlock>();
+        assert!(SimParams::fields()
+            .iter()
+            .all(|f| f.glsl_type != "vec3" && f.glsl_type != "ivec3"));
     }
 
     #[test]

@@ -1,43 +1,19 @@
-use std::collections::HashMap;
-
 use godot::classes::mesh::PrimitiveType;
 use godot::classes::multi_mesh::TransformFormat;
 use godot::classes::rendering_server::ArrayType;
-use godot::classes::{
-    ArrayMesh, Engine, Gradient, INode2D, Mesh, MultiMesh, Node2D, RenderingServer, Shader, ShaderMaterial,
-};
+use godot::classes::{ArrayMesh, Engine, Gradient, INode2D, Mesh, MultiMesh, Node2D, RenderingServer, Shader, ShaderMaterial};
 use godot::prelude::*;
-use sph_core::{plan_substeps, FluidParams, NeighbourSearch, Space2, SpawnData, SpawnSpec};
+use sph_core::{FluidParams, Space2};
 
+use super::common::{default_gradient, frame_budget, gradient_table, NeighbourSearchMode};
 use super::parameters::FluidParameters2D;
-use super::spawner::{ParticleSpawner2D, MAX_SPAWN_COUNT};
+use super::spawner::ParticleSpawner2D;
 use super::validate::Validator;
-use crate::gpu::layout::{GRADIENT_SAMPLES, MAX_NEIGHBOURS_2D};
-use crate::sim::cpu_fluid_2d::CpuFluid2D;
-use crate::sim::gpu_fluid_2d::GpuFluid2D;
-use crate::sim::{sim_params_2d, Backend2D, RenderSettings};
+use crate::sim::driver::{Canvas, Driver, Settings};
+use crate::sim::{max_particles, Backend, RenderSettings};
 
 /// The editor previews the spawned particles only up to this many (past it, only the regions).
 const PREVIEW_MAX_PARTICLES: u64 = 20_000;
-
-/// How the simulation finds each particle's neighbours.
-#[derive(GodotConvert, Var, Export, Clone, Copy, Debug, PartialEq, Eq)]
-#[godot(via = i64)]
-pub enum NeighbourSearchMode {
-    /// Spatial hash on the GPU: O(N) per step. The normal choice.
-    Hash = 0,
-    /// Every pair, O(N^2): the seed's method, kept as the benchmark baseline and test oracle.
-    BruteForce = 1,
-}
-
-impl From<NeighbourSearchMode> for NeighbourSearch {
-    fn from(m: NeighbourSearchMode) -> Self {
-        match m {
-            NeighbourSearchMode::Hash => NeighbourSearch::Hash,
-            NeighbourSearchMode::BruteForce => NeighbourSearch::BruteForce,
-        }
-    }
-}
 
 /// The canvas item that draws the particles: a child of the node's own, so it follows the
 /// node's transform, visibility, modulate and z-index, with a material of its own (the disc cut)
@@ -66,15 +42,48 @@ impl Drop for ParticleLayer {
     }
 }
 
-/// A running simulation and what draws it (the layer first: the canvas must forget the
-/// MultiMesh before it is freed).
-struct Running {
+/// What draws a running simulation (the layer first: the canvas must forget the MultiMesh
+/// before it is freed).
+struct Drawing {
     /// Held for its `Drop`, which takes the particles off the canvas.
     _layer: ParticleLayer,
-    backend: Box<dyn Backend2D>,
     multimesh: Gd<MultiMesh>,
-    spawn: SpawnSpec<Space2>,
-    gradient: Vec<[f32; 4]>,
+}
+
+/// The node's side of [`Canvas`]: where and with what the particles are drawn.
+struct Canvas2D<'a> {
+    drawing: &'a mut Option<Drawing>,
+    parent: Rid,
+    mesh: Gd<Mesh>,
+    material: Option<Rid>,
+    bounds: Rect2,
+}
+
+impl Canvas for Canvas2D<'_> {
+    fn show(&mut self, count: usize, render: &RenderSettings) -> Rid {
+        let mut multimesh = MultiMesh::new_gd();
+        multimesh.set_transform_format(TransformFormat::TRANSFORM_2D);
+        multimesh.set_use_colors(true);
+        multimesh.set_mesh(&self.mesh);
+        multimesh.set_instance_count(count as i32);
+        // The GPU writes the instances, so Godot cannot compute their bounds: give the tank's.
+        let b = self.bounds.grow(render.particle_size.max(1.0));
+        multimesh.set_custom_aabb(Aabb::new(
+            Vector3::new(b.position.x, b.position.y, -1.0),
+            Vector3::new(b.size.x, b.size.y, 2.0),
+        ));
+        let layer = ParticleLayer::new(self.parent, &multimesh, self.material);
+        let rid = multimesh.get_rid();
+        *self.drawing = Some(Drawing {
+            _layer: layer,
+            multimesh,
+        });
+        rid
+    }
+
+    fn hide(&mut self) {
+        *self.drawing = None;
+    }
 }
 
 /// A 2D SPH particle fluid (the seed paper's equations) simulated in compute shaders and drawn
@@ -159,17 +168,8 @@ pub struct FluidSimulation2D {
     #[export]
     mesh: Option<Gd<Mesh>>,
 
-    running: Option<Running>,
-    last_substeps: u32,
-    /// Fluid seconds simulated since the start.
-    simulated_time: f64,
-    /// The rendered frame whose physics ticks are being counted, and how many ran in it.
-    budget_frame: u64,
-    ticks_in_frame: u32,
-    skipped_ticks: u64,
-    failed: Option<String>,
-    /// The last message printed of each kind of warning (see `warn_once`).
-    warned: HashMap<String, String>,
+    driver: Driver<Space2>,
+    drawing: Option<Drawing>,
     quad: Option<Gd<ArrayMesh>>,
     disc_material: Option<Gd<ShaderMaterial>>,
     base: Base<Node2D>,
@@ -197,14 +197,8 @@ impl INode2D for FluidSimulation2D {
             speed_range: 600.0,
             gradient: None,
             mesh: None,
-            running: None,
-            last_substeps: 0,
-            simulated_time: 0.0,
-            budget_frame: u64::MAX,
-            ticks_in_frame: 0,
-            skipped_ticks: 0,
-            failed: None,
-            warned: HashMap::new(),
+            driver: Driver::new("FluidSimulation2D"),
+            drawing: None,
             quad: None,
             disc_material: None,
             base,
@@ -222,8 +216,11 @@ impl INode2D for FluidSimulation2D {
         if Engine::singleton().is_editor_hint() || self.paused {
             return;
         }
+        let mut v = Validator::new("FluidSimulation2D");
+        let (max_ticks, budget_ms) = frame_budget(&mut v, self.max_ticks_per_frame, self.frame_budget_ms);
+        self.warn_all(v.messages);
         // A skipped tick still applies what changed (a new spawner restarts), without a step.
-        let frames = u32::from(self.within_frame_budget());
+        let frames = u32::from(self.driver.within_frame_budget(max_ticks, budget_ms));
         self.advance(delta, frames);
     }
 
@@ -231,7 +228,7 @@ impl INode2D for FluidSimulation2D {
         // A node added without resources gets the realtime preset and a default spawner, in the
         // editor too, so its inspector shows what it will simulate.
         self.parameters
-            .get_or_insert_with(|| FluidParameters2D::from_params(&FluidParams::realtime()));
+            .get_or_insert_with(|| FluidParameters2D::from_params(&FluidParams::<Space2>::realtime()));
         self.spawner.get_or_insert_with(ParticleSpawner2D::new_gd);
         self.gradient.get_or_insert_with(default_gradient);
     }
@@ -262,9 +259,10 @@ impl FluidSimulation2D {
     /// Respawns the particles and starts again.
     #[func]
     fn reset(&mut self) {
-        self.stop();
-        self.failed = None;
-        self.start();
+        let settings = self.settings();
+        let target = self.canvas();
+        self.driver.reset(&settings, &mut target.with(&mut self.drawing));
+        self.base_mut().queue_redraw();
     }
 
     /// Advances `frames` physics frames now (each `substeps` substeps), even while paused.
@@ -280,7 +278,7 @@ impl FluidSimulation2D {
     #[func]
     fn simulate(&mut self, delta: f64) {
         if !(delta.is_finite() && delta >= 0.0) {
-            self.warn_once(format!(
+            self.driver.warn_once(format!(
                 "FluidSimulation2D.simulate: delta = {delta} is not a finite time >= 0: no step"
             ));
             return;
@@ -291,65 +289,60 @@ impl FluidSimulation2D {
     /// Substeps the last frame ran.
     #[func]
     fn get_last_substeps(&self) -> i32 {
-        self.last_substeps as i32
+        self.driver.last_substeps() as i32
     }
 
     /// Fluid seconds simulated since the start or the last `reset()`. Against the wall clock it
     /// tells whether the fluid keeps real time.
     #[func]
     fn get_simulated_time(&self) -> f64 {
-        self.simulated_time
+        self.driver.simulated_time()
     }
 
     /// Physics ticks skipped by the frame budget (`max_ticks_per_frame`) since the start.
     #[func]
     fn get_skipped_ticks(&self) -> i64 {
-        self.skipped_ticks as i64
+        self.driver.skipped_ticks() as i64
     }
 
     /// Compute dispatches the GPU recorded in the last frame that simulated (the instance pass
     /// included; 0 on the CPU backend).
     #[func]
     fn get_last_dispatches(&self) -> i64 {
-        self.running.as_ref().map_or(0, |r| r.backend.last_dispatches() as i64)
+        self.driver.backend().map_or(0, |b| b.last_dispatches() as i64)
     }
 
     /// Particle-substeps whose new state was NaN or infinite and was rejected (the particle kept
-    /// its position and stopped), since the start. Reads the GPU back.
+    /// its position and stopped), since the start. On the GPU as of its latest statistics,
+    /// which arrive without a stall, two or three frames late.
     #[func]
     fn get_rejected_count(&self) -> i64 {
-        self.running.as_ref().map_or(0, |r| r.backend.rejected_count() as i64)
+        self.driver.backend().map_or(0, |b| b.rejected_count() as i64)
     }
 
     /// The most particles this node can simulate here: on the GPU, what the device's dispatch
     /// limit allows; on the CPU, what a spawner allows (4194304).
     #[func]
     fn get_max_particles(&self) -> i64 {
-        let cpu = MAX_SPAWN_COUNT;
-        if self.force_cpu {
-            return cpu as i64;
-        }
-        RenderingServer::singleton()
-            .get_rendering_device()
-            .map_or(cpu, |rd| GpuFluid2D::max_particles(&rd).min(cpu)) as i64
+        max_particles(self.force_cpu) as i64
     }
 
     /// Number of simulated particles (0 before the first frame or after a failure).
     #[func]
     fn get_particle_count(&self) -> i32 {
-        self.running.as_ref().map_or(0, |r| r.backend.particle_count() as i32)
+        self.driver.backend().map_or(0, |b| b.particle_count() as i32)
     }
 
     /// `"gpu"` or `"cpu"` while running, `""` otherwise.
     #[func]
     fn get_backend(&self) -> GString {
-        self.running.as_ref().map_or("", |r| r.backend.kind()).into()
+        self.driver.backend().map_or("", |b| b.kind()).into()
     }
 
     /// Why the simulation stopped, or `""`.
     #[func]
     fn get_failure(&self) -> GString {
-        GString::from(self.failed.as_deref().unwrap_or(""))
+        GString::from(self.driver.failure().unwrap_or(""))
     }
 
     /// Positions (px, local) by particle id. Reads the GPU back: call it when needed, not every
@@ -369,79 +362,74 @@ impl FluidSimulation2D {
     /// solver: the density at its last iteration, and near density 0). Reads the GPU back.
     #[func]
     fn get_densities(&self) -> PackedVector2Array {
-        self.read(|b| b.densities())
+        let Some(backend) = self.driver.backend() else {
+            return PackedVector2Array::new();
+        };
+        backend.densities().iter().map(|d| Vector2::new(d[0], d[1])).collect()
     }
 
     /// Milliseconds one substep took, averaged over the last measured frame (GPU timestamps on
     /// the GPU backend, which arrive a few frames late); -1 while unknown.
     #[func]
     fn get_step_ms(&self) -> f64 {
-        self.running
-            .as_ref()
-            .and_then(|r| r.backend.last_step_ms())
-            .unwrap_or(-1.0)
+        self.driver.backend().and_then(|b| b.last_step_ms()).unwrap_or(-1.0)
     }
 
     /// The MultiMesh that draws the particles (one instance per particle), or null.
     #[func]
     fn get_multimesh(&self) -> Option<Gd<MultiMesh>> {
-        self.running.as_ref().map(|r| r.multimesh.clone())
+        self.drawing.as_ref().map(|d| d.multimesh.clone())
+    }
+}
+
+/// Where the particles are drawn, before it is tied to the node's drawing slot.
+struct CanvasTarget {
+    parent: Rid,
+    mesh: Gd<Mesh>,
+    material: Option<Rid>,
+    bounds: Rect2,
+}
+
+impl CanvasTarget {
+    fn with(self, drawing: &mut Option<Drawing>) -> Canvas2D<'_> {
+        Canvas2D {
+            drawing,
+            parent: self.parent,
+            mesh: self.mesh,
+            material: self.material,
+            bounds: self.bounds,
+        }
     }
 }
 
 impl FluidSimulation2D {
-    /// Counts this physics tick against the rendered frame's budget; false (with one warning)
-    /// when the budget is spent and the tick is to be skipped.
-    fn within_frame_budget(&mut self) -> bool {
-        let frame = Engine::singleton().get_process_frames();
-        if frame != self.budget_frame {
-            self.budget_frame = frame;
-            self.ticks_in_frame = 0;
-        }
-        self.ticks_in_frame += 1;
-        let ticks = self.ticks_in_frame;
-        let tick_ms = self
-            .running
-            .as_ref()
-            .and_then(|r| r.backend.last_step_ms())
-            .map(|ms| ms * self.last_substeps.max(1) as f64);
-        let mut v = Validator::new("FluidSimulation2D");
-        let max_ticks = v.check("max_ticks_per_frame", self.max_ticks_per_frame as f64, 4.0) as u32;
-        let budget_ms = v.check("frame_budget_ms", self.frame_budget_ms, 25.0);
-        for m in std::mem::take(&mut v.messages) {
-            self.warn_once(m);
-        }
-        let fits = tick_ms.is_none_or(|ms| ticks as f64 * ms <= budget_ms);
-        if ticks == 1 || (ticks <= max_ticks && fits) {
-            return true;
-        }
-        self.skipped_ticks += 1;
-        let name = self.base().get_name();
-        self.warn_once(format!(
-            "FluidSimulation2D '{name}': the simulation does not fit the frame budget \
-             (max_ticks_per_frame = {max_ticks}, frame_budget_ms = {budget_ms}); physics ticks \
-             past it are skipped, so the fluid now runs slower than real time"
-        ));
-        false
-    }
-
-    fn read(&self, f: impl Fn(&dyn Backend2D) -> Vec<[f32; 2]>) -> PackedVector2Array {
-        let Some(running) = &self.running else {
+    fn read(&self, f: impl Fn(&dyn Backend<Space2>) -> Vec<glam::DVec2>) -> PackedVector2Array {
+        let Some(backend) = self.driver.backend() else {
             return PackedVector2Array::new();
         };
-        f(running.backend.as_ref())
+        f(backend)
             .iter()
-            .map(|v| Vector2::new(v[0], v[1]))
+            .map(|v| Vector2::new(v.x as f32, v.y as f32))
             .collect()
     }
 
-    /// Validated physics and spawn settings; each new complaint is reported once.
-    fn settings(&mut self) -> (FluidParams<Space2>, SpawnSpec<Space2>, RenderSettings) {
+    fn warn_all(&mut self, messages: Vec<String>) {
+        for m in messages {
+            self.driver.warn_once(m);
+        }
+    }
+
+    /// Validated physics, spawn and drawing settings; each new complaint is reported once.
+    fn settings(&mut self) -> Settings<Space2> {
+        let name = self.base().get_name().to_string();
+        self.driver.set_name(name);
         let mut params = FluidParams::<Space2>::water();
         let mut v = Validator::new("FluidParameters2D");
         match &self.parameters {
             Some(p) => p.bind().to_core(&mut params, &mut v),
-            None => self.warn_once("FluidSimulation2D.parameters is empty: using the water preset".into()),
+            None => v
+                .messages
+                .push("FluidSimulation2D.parameters is empty: using the water preset".into()),
         }
         let mut messages = std::mem::take(&mut v.messages);
         let mut v = Validator::new("ParticleSpawner2D");
@@ -465,31 +453,25 @@ impl FluidSimulation2D {
             speed_range: v.check("speed_range", self.speed_range, 600.0) as f32,
         };
         messages.append(&mut v.messages);
-        for m in messages {
-            self.warn_once(m);
-        }
-        (params, spawn, render)
-    }
-
-    /// Prints `message` unless it is the last one printed of its kind (its wording, numbers
-    /// aside): a bad value warns once however many frames it stays, a new value warns again, and
-    /// what is remembered stays as small as the number of kinds.
-    fn warn_once(&mut self, message: String) {
-        let kind = warning_kind(&message);
-        if self.warned.get(&kind) != Some(&message) {
-            godot_warn!("{message}");
-            self.warned.insert(kind, message);
+        self.warn_all(messages);
+        Settings {
+            params,
+            spawn,
+            render,
+            gradient: gradient_table(self.gradient.as_ref()),
+            search: self.neighbour_search.into(),
+            force_cpu: self.force_cpu,
         }
     }
 
-    fn gradient_table(&self) -> Vec<[f32; 4]> {
-        let mut gradient = self.gradient.clone().unwrap_or_else(default_gradient);
-        (0..GRADIENT_SAMPLES)
-            .map(|i| {
-                let c = gradient.sample(i as f32 / (GRADIENT_SAMPLES - 1) as f32);
-                [c.r, c.g, c.b, c.a]
-            })
-            .collect()
+    /// Where and with what the particles are drawn now.
+    fn canvas(&mut self) -> CanvasTarget {
+        CanvasTarget {
+            parent: self.base().get_canvas_item(),
+            mesh: self.particle_mesh(),
+            material: self.particle_material(),
+            bounds: self.bounds.abs(),
+        }
     }
 
     fn particle_mesh(&mut self) -> Gd<Mesh> {
@@ -508,174 +490,17 @@ impl FluidSimulation2D {
         Some(self.disc_material.get_or_insert_with(disc_material).get_rid())
     }
 
-    fn start(&mut self) {
-        let (params, spawn, render) = self.settings();
-        // Refuse before allocating: a tiny spacing in a big region asks for billions.
-        let requested = spawn.count();
-        let max = self.get_max_particles() as u64;
-        if requested > max {
-            return self.fail(format!(
-                "the spawner asks for {requested} particles, more than the {max} this device allows"
-            ));
-        }
-        self.simulated_time = 0.0;
-        let data = spawn.spawn();
-        let positions: Vec<[f32; 2]> = data.positions.iter().map(|p| [p.x as f32, p.y as f32]).collect();
-        let velocities: Vec<[f32; 2]> = data.velocities.iter().map(|v| [v.x as f32, v.y as f32]).collect();
-        let n = positions.len();
-        let max = self.get_max_particles() as usize;
-        if n > max {
-            return self.fail(format!(
-                "the spawner asks for {n} particles, more than the {max} this device allows"
-            ));
-        }
-
-        let mut multimesh = MultiMesh::new_gd();
-        multimesh.set_transform_format(TransformFormat::TRANSFORM_2D);
-        multimesh.set_use_colors(true);
-        multimesh.set_mesh(&self.particle_mesh());
-        multimesh.set_instance_count(n as i32);
-        // The GPU writes the instances, so Godot cannot compute their bounds: give the tank's.
-        let margin = render.particle_size.max(1.0);
-        let b = self.bounds.abs().grow(margin);
-        multimesh.set_custom_aabb(Aabb::new(
-            Vector3::new(b.position.x, b.position.y, -1.0),
-            Vector3::new(b.size.x, b.size.y, 2.0),
-        ));
-
-        let mut backend = self.make_backend(&params, render, data, &positions, &velocities);
-        if n > 0 {
-            if let Err(e) = backend.attach_multimesh(multimesh.get_rid()) {
-                return self.fail(e);
-            }
-        }
-        let gradient = self.gradient_table();
-        backend.set_gradient(&gradient);
-        backend.set_params(&params, render);
-        // Draw the spawn state before the first step.
-        if let Err(e) = backend.run_frame(0, self.neighbour_search.into()) {
-            return self.fail(e);
-        }
-        let material = self.particle_material();
-        let layer = ParticleLayer::new(self.base().get_canvas_item(), &multimesh, material);
-        self.running = Some(Running {
-            _layer: layer,
-            backend,
-            multimesh,
-            spawn,
-            gradient,
-        });
+    fn stop(&mut self) {
+        let target = self.canvas();
+        self.driver.stop(&mut target.with(&mut self.drawing));
         self.base_mut().queue_redraw();
     }
 
-    /// The GPU backend where it can run, else the CPU solver with one warning saying why.
-    fn make_backend(
-        &mut self,
-        params: &FluidParams<Space2>,
-        render: RenderSettings,
-        data: SpawnData<Space2>,
-        positions: &[[f32; 2]],
-        velocities: &[[f32; 2]],
-    ) -> Box<dyn Backend2D> {
-        if !self.force_cpu {
-            let reason = match RenderingServer::singleton().get_rendering_device() {
-                Some(rd) => {
-                    match GpuFluid2D::new(
-                        rd,
-                        sim_params_2d(params, render, positions.len() as u32),
-                        positions,
-                        velocities,
-                    ) {
-                        Ok(gpu) => return Box::new(gpu),
-                        Err(e) => e.to_string(),
-                    }
-                }
-                None => "there is no RenderingDevice (headless, or the Compatibility renderer)".to_owned(),
-            };
-            let name = self.base().get_name();
-            self.warn_once(format!(
-                "FluidSimulation2D '{name}': {reason}; running the CPU reference solver instead"
-            ));
-        }
-        Box::new(CpuFluid2D::new(data, *params, render))
-    }
-
-    fn fail(&mut self, reason: String) {
-        godot_error!("FluidSimulation2D '{}' stopped: {reason}", self.base().get_name());
-        self.failed = Some(reason);
-    }
-
-    fn stop(&mut self) {
-        if let Some(running) = self.running.take() {
-            drop(running);
-            self.base_mut().queue_redraw();
-        }
-    }
-
     fn advance(&mut self, frame_time: f64, frames: u32) {
-        if self.failed.is_some() {
-            return;
-        }
-        let (params, spawn, render) = self.settings();
-        if self.running.as_ref().is_some_and(|r| r.spawn != spawn) {
-            self.stop();
-        }
-        if self.running.is_none() {
-            self.start();
-        }
-        let gradient = self.gradient_table();
-        let search = self.neighbour_search.into();
-        let Some(running) = &mut self.running else {
-            return;
-        };
-        if running.gradient != gradient {
-            running.backend.set_gradient(&gradient);
-            running.gradient = gradient;
-        }
-        let mut capped = false;
-        let mut error = None;
-        for _ in 0..frames {
-            let seen = running.backend.frame_stats();
-            let plan = plan_substeps(&params, frame_time, seen.max_speed, seen.max_acceleration);
-            capped |= plan.capped;
-            running.backend.set_params(
-                &FluidParams {
-                    time_step: plan.dt,
-                    ..params
-                },
-                render,
-            );
-            if let Err(e) = running.backend.run_frame(plan.count, search) {
-                error = Some(e);
-                break;
-            }
-            self.last_substeps = plan.count;
-            self.simulated_time += plan.count as f64 * plan.dt;
-        }
-        if let Some(e) = error {
-            self.stop();
-            return self.fail(e);
-        }
-        let overflows = self
-            .running
-            .as_ref()
-            .map_or(0, |r| r.backend.frame_stats().list_overflows);
-        if overflows > 0 {
-            let name = self.base().get_name();
-            self.warn_once(format!(
-                "FluidSimulation2D '{name}': particles with more than {MAX_NEIGHBOURS_2D} neighbours within \
-                 smoothing_radius (the fluid is compressed far beyond its rest density, or spawned too \
-                 densely for target_density): the extra neighbours are left out of those steps"
-            ));
-        }
-        if capped {
-            let name = self.base().get_name();
-            self.warn_once(format!(
-                "FluidSimulation2D '{name}': a frame needed more than max_substeps = {} adaptive substeps; \
-                 the fluid now runs slower than real time",
-                params.max_substeps
-            ));
-        }
+        let settings = self.settings();
+        let target = self.canvas();
+        self.driver
+            .advance(&settings, &mut target.with(&mut self.drawing), frame_time, frames);
     }
 
     fn draw_spawn_preview(&mut self) {
@@ -706,41 +531,6 @@ impl FluidSimulation2D {
                 .draw_circle(Vector2::new(p.x as f32, p.y as f32), radius, colour);
         }
     }
-}
-
-/// A warning's wording with its numbers (signs, decimals and exponents included) left out: what
-/// `warn_once` remembers.
-fn warning_kind(message: &str) -> String {
-    let chars: Vec<char> = message.chars().collect();
-    let mut kind = String::with_capacity(message.len());
-    let mut in_number = false;
-    for (i, &c) in chars.iter().enumerate() {
-        let next_is_digit = chars.get(i + 1).is_some_and(char::is_ascii_digit);
-        let numeric = c.is_ascii_digit()
-            || (matches!(c, '-' | '+') && next_is_digit)
-            || (in_number && matches!(c, '.' | 'e' | '-' | '+'));
-        if !numeric {
-            kind.push(c);
-        } else if !in_number {
-            kind.push('#');
-        }
-        in_number = numeric;
-    }
-    kind
-}
-
-fn default_gradient() -> Gd<Gradient> {
-    let mut g = Gradient::new_gd();
-    g.set_offsets(&PackedFloat32Array::from(&[0.0, 0.35, 0.7, 1.0][..]));
-    g.set_colors(&PackedColorArray::from(
-        &[
-            Color::from_rgb(0.08, 0.25, 0.85),
-            Color::from_rgb(0.2, 0.75, 1.0),
-            Color::from_rgb(1.0, 0.9, 0.3),
-            Color::from_rgb(1.0, 0.25, 0.1),
-        ][..],
-    ));
-    g
 }
 
 /// A square from -1 to 1 (two triangles) with UVs from 0 to 1: the disc material cuts the unit
@@ -789,24 +579,4 @@ fn disc_material() -> Gd<ShaderMaterial> {
     let mut material = ShaderMaterial::new_gd();
     material.set_shader(&shader);
     material
-}
-
-#[cfg(test)]
-mod tests {
-    use super::warning_kind;
-
-    #[test]
-    fn warnings_differing_only_in_numbers_are_one_kind() {
-        let a = warning_kind("FluidParameters2D.smoothing_radius = 0.5 is outside its range [1, 200]: clamped to 1");
-        let b = warning_kind("FluidParameters2D.smoothing_radius = -3e-7 is outside its range [1, 200]: clamped to 1");
-        assert_eq!(a, b);
-        assert_eq!(
-            a,
-            "FluidParameters#D.smoothing_radius = # is outside its range [#, #]: clamped to #"
-        );
-        assert_ne!(
-            a,
-            warning_kind("FluidParameters2D.target_density = 20 is outside its range [0, 10]: clamped to 10")
-        );
-    }
 }

@@ -1,5 +1,6 @@
 //! The classes a Godot user sees; thin wiring over `sph_core` and `sim`.
 
+mod common;
 pub mod device_check;
 pub mod fluid_simulation_2d;
 pub mod parameters;

@@ -131,7 +131,7 @@ pub struct FluidParameters2D {
 #[godot_api]
 impl IResource for FluidParameters2D {
     fn init(base: Base<Resource>) -> Self {
-        Self::from_core(base, &FluidParams::water())
+        Self::from_core(base, &FluidParams::<Space2>::water())
     }
 }
 
@@ -160,10 +160,10 @@ impl FluidParameters2D {
 /// The physics of a named preset.
 pub fn preset_params(name: &str) -> Option<FluidParams<Space2>> {
     match name {
-        "water" => Some(FluidParams::water()),
-        "realtime" => Some(FluidParams::realtime()),
-        "seed" => Some(FluidParams::seed()),
-        "viscous" => Some(FluidParams::viscous()),
+        "water" => Some(FluidParams::<Space2>::water()),
+        "realtime" => Some(FluidParams::<Space2>::realtime()),
+        "seed" => Some(FluidParams::<Space2>::seed()),
+        "viscous" => Some(FluidParams::<Space2>::viscous()),
         _ => None,
     }
 }

@@ -1,11 +1,8 @@
 use godot::prelude::*;
 use sph_core::params::WATER_SPACING_2D;
-use sph_core::{Amount, Region, Space2, SpawnSpec};
+use sph_core::{Amount, Region, Space2, SpawnSpec, MAX_SPAWN_COUNT};
 
 use super::validate::Validator;
-
-/// The most particles a spawner makes (the top of `particle_count`'s range).
-pub const MAX_SPAWN_COUNT: u64 = 4_194_304;
 
 /// Where and how particles start (the seed's `ParticleSpawner`): one or more rectangles filled
 /// on a grid, with an initial velocity and a random jitter. The same `random_seed` always gives

@@ -1,13 +1,65 @@
-//! The 2D simulation backends the node drives: the GPU pipeline, and the CPU reference solver as
-//! the fallback. Neither knows about nodes.
+//! The simulation backends the nodes drive, in 2D and 3D: the GPU pipeline, the CPU reference
+//! solver as the fallback, the factory that picks one, and the driver that runs it frame by
+//! frame. Nothing here knows about nodes.
 
-pub mod cpu_fluid_2d;
-pub mod gpu_fluid_2d;
+pub mod cpu_fluid;
+pub mod driver;
+pub mod gpu_fluid;
 
-use godot::prelude::Rid;
-use sph_core::{FluidParams, NeighbourSearch, Space2};
+use godot::classes::RenderingServer;
+use godot::prelude::*;
+use glam::{DVec2, DVec3};
+use sph_core::{FluidParams, NeighbourSearch, Space, Space2, Space3, SpawnData, MAX_SPAWN_COUNT};
 
-use crate::gpu::layout::{SimParams2D, SCAN_BLOCK};
+use crate::gpu::layout::{SimParams, SCAN_BLOCK};
+use cpu_fluid::CpuFluid;
+use gpu_fluid::GpuFluid;
+
+/// A dimension as the GPU stores it: what the generic pipeline needs beyond [`Space`].
+pub trait Dimension: Space + PartialEq {
+    /// A vector in a GPU buffer: `vec2` in 2D, `vec4` in 3D (never `vec3`, whose std430
+    /// alignment of 16 bytes for 12 was the report's 3D bug).
+    type Stored: bytemuck::Pod + Default + std::fmt::Debug;
+
+    /// A vector as stored (f32, the unused lane 0).
+    fn store(v: Self::Vector) -> Self::Stored;
+
+    /// A stored vector back in f64.
+    fn load(v: Self::Stored) -> Self::Vector;
+}
+
+impl Dimension for Space2 {
+    type Stored = [f32; 2];
+
+    fn store(v: DVec2) -> [f32; 2] {
+        [v.x as f32, v.y as f32]
+    }
+
+    fn load(v: [f32; 2]) -> DVec2 {
+        DVec2::new(v[0] as f64, v[1] as f64)
+    }
+}
+
+impl Dimension for Space3 {
+    type Stored = [f32; 4];
+
+    fn store(v: DVec3) -> [f32; 4] {
+        [v.x as f32, v.y as f32, v.z as f32, 0.0]
+    }
+
+    fn load(v: [f32; 4]) -> DVec3 {
+        DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)
+    }
+}
+
+/// A vector of the dimension as a `vec4` field of the parameter block (unused lanes 0).
+fn lanes<S: Space>(v: S::Vector) -> [f32; 4] {
+    let mut out = [0.0; 4];
+    for (axis, lane) in out.iter_mut().enumerate().take(S::DIM) {
+        *lane = v[axis] as f32;
+    }
+    out
+}
 
 /// Drawing settings that the instance pass needs beside the physics.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -18,15 +70,14 @@ pub struct RenderSettings {
     pub speed_range: f32,
 }
 
-/// The parameter block of a 2D step, as the shaders read it.
-pub fn sim_params_2d(p: &FluidParams<Space2>, render: RenderSettings, particle_count: u32) -> SimParams2D {
-    let v2 = |v: glam::DVec2| [v.x as f32, v.y as f32];
-    let grid = dense_grid(p, particle_count);
-    SimParams2D {
-        gravity: v2(p.gravity),
-        bounds_min: v2(p.bounds_min),
-        bounds_max: v2(p.bounds_max),
-        interaction_point: v2(p.interaction_point),
+/// The parameter block of a step, as the shaders read it.
+pub fn sim_params<S: Space>(p: &FluidParams<S>, render: RenderSettings, particle_count: u32) -> SimParams {
+    let (grid_min, grid_size) = dense_grid(p, particle_count);
+    SimParams {
+        gravity: lanes::<S>(p.gravity),
+        bounds_min: lanes::<S>(p.bounds_min),
+        bounds_max: lanes::<S>(p.bounds_max),
+        interaction_point: lanes::<S>(p.interaction_point),
         smoothing_radius: p.smoothing_radius as f32,
         target_density: p.target_density as f32,
         pressure_multiplier: p.pressure_multiplier as f32,
@@ -45,27 +96,37 @@ pub fn sim_params_2d(p: &FluidParams<Space2>, render: RenderSettings, particle_c
         particle_count,
         scan_blocks: sph_core::table_size(particle_count as usize).div_ceil(SCAN_BLOCK),
         table_mask: sph_core::table_size(particle_count as usize) - 1,
-        grid_min: grid.0,
-        grid_size: grid.1,
+        grid_min,
+        grid_size,
+        padding: [0; 2],
     }
 }
 
 /// The dense grid over the tank for cells of `p.smoothing_radius`, with one cell of margin on
-/// every side: its lower corner cell and its size, or size (0, 0) when it has more cells than
-/// the hash table of `particle_count` particles (a big tank with few particles) and the cells
-/// are hashed instead. A dense grid has no key collisions, and its rows of cells are contiguous
-/// in the sorted order, so a neighbour walk is three runs instead of nine cells.
-fn dense_grid(p: &FluidParams<Space2>, particle_count: u32) -> ([i32; 2], [u32; 2]) {
+/// every side: its lower corner cell and its size (1 on the axes the dimension has not), or
+/// size 0 when it has more cells than the hash table of `particle_count` particles (a big tank
+/// with few particles) and the cells are hashed instead. A dense grid has no key collisions,
+/// and its rows of cells along x are contiguous in the sorted order, so a neighbour walk is
+/// three (nine) runs instead of nine (27) cells.
+fn dense_grid<S: Space>(p: &FluidParams<S>, particle_count: u32) -> ([i32; 4], [u32; 4]) {
     let h = p.smoothing_radius;
-    let lo = [(p.bounds_min.x / h).floor() - 1.0, (p.bounds_min.y / h).floor() - 1.0];
-    let hi = [(p.bounds_max.x / h).floor() + 1.0, (p.bounds_max.y / h).floor() + 1.0];
-    let size = [hi[0] - lo[0] + 1.0, hi[1] - lo[1] + 1.0];
+    let (mut lo, mut size) = ([0i32; 4], [1u32; 4]);
     let table = sph_core::table_size(particle_count as usize) as f64;
-    let fits = size[0] * size[1] <= table && lo.iter().chain(&hi).all(|c| c.abs() < 1.0e9);
-    if !fits {
-        return ([0, 0], [0, 0]);
+    let mut cells = 1.0;
+    for axis in 0..S::DIM {
+        let first = (p.bounds_min[axis] / h).floor() - 1.0;
+        let last = (p.bounds_max[axis] / h).floor() + 1.0;
+        if !(first.abs() < 1.0e9 && last.abs() < 1.0e9) {
+            return ([0; 4], [0; 4]);
+        }
+        cells *= last - first + 1.0;
+        lo[axis] = first as i32;
+        size[axis] = (last - first + 1.0) as u32;
     }
-    ([lo[0] as i32, lo[1] as i32], [size[0] as u32, size[1] as u32])
+    if cells > table {
+        return ([0; 4], [0; 4]);
+    }
+    (lo, size)
 }
 
 /// What a backend saw in a recent frame, for the adaptive substeps.
@@ -80,34 +141,73 @@ pub struct FrameStats {
     pub list_overflows: u32,
 }
 
-/// What the node needs from a 2D simulation, whichever device runs it.
-pub trait Backend2D {
+/// What a node needs from a simulation, whichever device runs it.
+pub trait Backend<S: Dimension> {
     /// `"gpu"` or `"cpu"`.
     fn kind(&self) -> &'static str;
     /// Number of particles.
     fn particle_count(&self) -> usize;
     /// Takes the parameters for the next frames.
-    fn set_params(&mut self, params: &FluidParams<Space2>, render: RenderSettings);
+    fn set_params(&mut self, params: &FluidParams<S>, render: RenderSettings);
     /// Takes the speed-colour table (`GRADIENT_SAMPLES` RGBA entries).
     fn set_gradient(&mut self, colours: &[[f32; 4]]);
-    /// Draws into this MultiMesh (2D transforms with colours, one instance per particle).
+    /// Draws into this MultiMesh (transforms of the dimension with colours, one instance per
+    /// particle).
     fn attach_multimesh(&mut self, multimesh: Rid) -> Result<(), String>;
     /// Advances `substeps` substeps and updates the MultiMesh; an error stops the simulation.
     fn run_frame(&mut self, substeps: u32, search: NeighbourSearch) -> Result<(), String>;
     /// Positions by particle id.
-    fn positions(&self) -> Vec<[f32; 2]>;
+    fn positions(&self) -> Vec<S::Vector>;
     /// Velocities by particle id.
-    fn velocities(&self) -> Vec<[f32; 2]>;
+    fn velocities(&self) -> Vec<S::Vector>;
     /// `[density, near density]` by particle id, as of the last step.
     fn densities(&self) -> Vec<[f32; 2]>;
     /// Milliseconds per substep in the last measured frame, if known.
     fn last_step_ms(&self) -> Option<f64>;
     /// The latest known frame statistics (on the GPU a few frames old: no stall to get them).
     fn frame_stats(&self) -> FrameStats;
-    /// Particle-substeps rejected because their new state was not finite, since the start.
+    /// Particle-substeps rejected because their new state was not finite, since the start (on
+    /// the GPU as of the latest statistics, a few frames old).
     fn rejected_count(&self) -> u64;
     /// Compute dispatches the last frame with substeps recorded (0 on the CPU).
     fn last_dispatches(&self) -> u32 {
         0
     }
+}
+
+/// The most particles a simulation can have here: on the GPU what the device's dispatch limit
+/// allows, on the CPU (or without a device) what a spawner allows.
+pub fn max_particles(force_cpu: bool) -> u64 {
+    if force_cpu {
+        return MAX_SPAWN_COUNT;
+    }
+    RenderingServer::singleton()
+        .get_rendering_device()
+        .map_or(MAX_SPAWN_COUNT, |rd| GpuFluid::<Space2>::max_particles(&rd).min(MAX_SPAWN_COUNT))
+}
+
+/// A backend for `data`: the GPU pipeline on the main RenderingDevice where it can run, else the
+/// f64 CPU solver, with the reason the GPU could not be used.
+pub fn create_backend<S: Dimension>(
+    params: &FluidParams<S>,
+    render: RenderSettings,
+    data: SpawnData<S>,
+    force_cpu: bool,
+) -> (Box<dyn Backend<S>>, Option<String>) {
+    if force_cpu {
+        return (Box::new(CpuFluid::new(data, *params, render)), None);
+    }
+    let reason = match RenderingServer::singleton().get_rendering_device() {
+        Some(rd) => {
+            let positions: Vec<S::Stored> = data.positions.iter().map(|&p| S::store(p)).collect();
+            let velocities: Vec<S::Stored> = data.velocities.iter().map(|&v| S::store(v)).collect();
+            let block = sim_params(params, render, positions.len() as u32);
+            match GpuFluid::<S>::new(rd, block, &positions, &velocities) {
+                Ok(gpu) => return (Box::new(gpu), None),
+                Err(e) => e.to_string(),
+            }
+        }
+        None => "there is no RenderingDevice (headless, or the Compatibility renderer)".to_owned(),
+    };
+    (Box::new(CpuFluid::new(data, *params, render)), Some(reason))
 }

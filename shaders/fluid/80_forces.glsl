@@ -21,22 +21,22 @@ void main() {
     }
     float h = params.smoothing_radius;
     float coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
-    vec2 p = view_predicted[s];
-    vec2 v = view_velocities[s];
+    VEC p = LOAD(view_predicted[s]);
+    VEC v = LOAD(view_velocities[s]);
     uint id = view_ids[s];
     vec2 own = view_densities[s];
     float own_pressure = pressure(own.x);
     float own_near_pressure = near_pressure(own.y);
-    vec2 force = vec2(0.0);
-    vec2 viscosity = vec2(0.0);
+    VEC force = VEC(0.0);
+    VEC viscosity = VEC(0.0);
     FOR_EACH_NEIGHBOUR(s, j)
-        vec2 offset = view_predicted[j] - p;
+        VEC offset = LOAD(view_predicted[j]) - p;
         float d2 = dot(offset, offset);
         if (j == s || d2 >= h * h) {
             continue;
         }
         float d = sqrt(d2);
-        vec2 dir = pair_direction(id, view_ids[j], offset, d, d2, coincident2);
+        VEC dir = pair_direction(id, view_ids[j], offset, d, d2, coincident2);
         vec2 other = view_densities[j];
         float shared_pressure = (own_pressure + pressure(other.x)) * 0.5;
         float push = spiky2_derivative(d, h) * shared_pressure;
@@ -46,15 +46,15 @@ void main() {
 #endif
         force += dir * push;
 #if VISCOSITY
-        viscosity += (view_velocities[j] - v) * poly6(d, h);
+        viscosity += (LOAD(view_velocities[j]) - v) * poly6(d, h);
 #endif
     END_FOR_EACH_NEIGHBOUR
     float dt = params.time_step;
-    vec2 dv = params.acceleration_scale * force / max(own.x, MIN_DENSITY) + params.viscosity_strength * viscosity;
-    velocities_next[id] = v + dv * dt;
+    VEC dv = params.acceleration_scale * force / max(own.x, MIN_DENSITY) + params.viscosity_strength * viscosity;
+    velocities_next[id] = STORE(v + dv * dt);
     // The whole acceleration of the step, gravity and the interaction included, for the adaptive
     // bound.
-    vec2 body = params.gravity + interaction_acceleration(positions[id]);
+    VEC body = params.gravity.AXES + interaction_acceleration(LOAD(positions[id]));
     float total = length(dv + params.acceleration_scale * body);
     if (!isnan(total)) {
         atomicMax(stats.max_acceleration_bits, floatBitsToUint(total));

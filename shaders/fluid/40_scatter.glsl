@@ -8,6 +8,6 @@ void main() {
     if (id >= params.particle_count) {
         return;
     }
-    uvec4 entry = cell_keys[id];
+    uvec2 entry = cell_keys[id];
     arrival_ids[cell_start[entry.x] + entry.y] = id;
 }

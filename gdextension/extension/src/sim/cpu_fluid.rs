@@ -1,19 +1,19 @@
-//! The fallback backend: the f64 reference solver of `sph_core` on the CPU, drawn through the
-//! same MultiMesh (one upload per frame, since the state lives in main memory).
+//! The fallback backend: the f64 reference solver of `sph_core` on the CPU, in 2D or 3D, drawn
+//! through the same MultiMesh (one upload per frame, since the state lives in main memory).
 
 use std::time::Instant;
 
 use godot::classes::RenderingServer;
 use godot::prelude::*;
-use sph_core::{CpuSolver, FluidParams, NeighbourSearch, Space2, SpawnData};
+use sph_core::{CpuSolver, FluidParams, NeighbourSearch, SpawnData};
 
-use super::{Backend2D, FrameStats, RenderSettings};
-use crate::gpu::layout::{GRADIENT_SAMPLES, INSTANCE_FLOATS_2D};
+use super::{Backend, Dimension, FrameStats, RenderSettings};
+use crate::gpu::layout::{instance_floats, GRADIENT_SAMPLES};
 
-/// The 2D fluid on the CPU.
-pub struct CpuFluid2D {
-    solver: CpuSolver<Space2>,
-    params: FluidParams<Space2>,
+/// The fluid of dimension `S` on the CPU.
+pub struct CpuFluid<S: Dimension> {
+    solver: CpuSolver<S>,
+    params: FluidParams<S>,
     render: RenderSettings,
     gradient: Vec<[f32; 4]>,
     multimesh: Option<Rid>,
@@ -21,10 +21,10 @@ pub struct CpuFluid2D {
     stats: FrameStats,
 }
 
-impl CpuFluid2D {
+impl<S: Dimension> CpuFluid<S> {
     /// A CPU simulation of `spawn`.
-    pub fn new(spawn: SpawnData<Space2>, params: FluidParams<Space2>, render: RenderSettings) -> Self {
-        CpuFluid2D {
+    pub fn new(spawn: SpawnData<S>, params: FluidParams<S>, render: RenderSettings) -> Self {
+        CpuFluid {
             solver: CpuSolver::new(spawn),
             params,
             render,
@@ -46,31 +46,33 @@ impl CpuFluid2D {
         [0, 1, 2, 3].map(|k| a[k] + (b[k] - a[k]) * f)
     }
 
+    /// The instances in the layout the GPU's instance pass writes: per particle a DIM x 4
+    /// row-major transform (a uniform scale and the position), then RGBA.
     fn write_instances(&self, multimesh: Rid) {
         let size = self.render.particle_size;
-        let mut data = Vec::with_capacity(self.solver.len() * INSTANCE_FLOATS_2D as usize);
+        let floats = instance_floats(S::DIM) as usize;
+        let mut data = Vec::with_capacity(self.solver.len() * floats);
         for (x, v) in self.solver.positions().iter().zip(self.solver.velocities()) {
-            let c = self.colour(v.length());
-            data.extend_from_slice(&[
-                size, 0.0, 0.0, x.x as f32, 0.0, size, 0.0, x.y as f32, c[0], c[1], c[2], c[3],
-            ]);
+            for row in 0..S::DIM {
+                for column in 0..3 {
+                    data.push(if row == column { size } else { 0.0 });
+                }
+                data.push(x[row] as f32);
+            }
+            data.extend_from_slice(&self.colour(S::dot(*v, *v).sqrt()));
         }
         RenderingServer::singleton().multimesh_set_buffer(multimesh, &PackedFloat32Array::from(data.as_slice()));
     }
 }
 
-fn to_f32(v: &[glam::DVec2]) -> Vec<[f32; 2]> {
-    v.iter().map(|p| [p.x as f32, p.y as f32]).collect()
-}
-
-impl Backend2D for CpuFluid2D {
+impl<S: Dimension> Backend<S> for CpuFluid<S> {
     fn kind(&self) -> &'static str {
         "cpu"
     }
     fn particle_count(&self) -> usize {
         self.solver.len()
     }
-    fn set_params(&mut self, params: &FluidParams<Space2>, render: RenderSettings) {
+    fn set_params(&mut self, params: &FluidParams<S>, render: RenderSettings) {
         self.params = *params;
         self.render = render;
     }
@@ -101,11 +103,11 @@ impl Backend2D for CpuFluid2D {
         }
         Ok(())
     }
-    fn positions(&self) -> Vec<[f32; 2]> {
-        to_f32(self.solver.positions())
+    fn positions(&self) -> Vec<S::Vector> {
+        self.solver.positions().to_vec()
     }
-    fn velocities(&self) -> Vec<[f32; 2]> {
-        to_f32(self.solver.velocities())
+    fn velocities(&self) -> Vec<S::Vector> {
+        self.solver.velocities().to_vec()
     }
     fn densities(&self) -> Vec<[f32; 2]> {
         self.solver

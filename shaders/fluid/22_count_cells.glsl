@@ -9,8 +9,9 @@ void main() {
     if (id >= params.particle_count) {
         return;
     }
-    ivec2 cell = cell_of(predicted[id]);
+    IVEC cell = cell_of(LOAD(predicted[id]));
     uint key = cell_key(cell);
     uint arrival = atomicAdd(cell_count[key], 1u);
-    cell_keys[id] = uvec4(key, arrival, uint(cell.x), uint(cell.y));
+    cell_keys[id] = uvec2(key, arrival);
+    cells[id] = STORE_CELL(cell);
 }

@@ -10,9 +10,9 @@ void main() {
         return;
     }
     float dt = params.time_step;
-    vec2 x = positions[i];
-    vec2 a = params.gravity + interaction_acceleration(x);
-    vec2 v = velocities[i] + params.acceleration_scale * a * dt;
-    velocities[i] = v;
-    predicted[i] = x + v * dt;
+    VEC x = LOAD(positions[i]);
+    VEC a = params.gravity.AXES + interaction_acceleration(x);
+    VEC v = LOAD(velocities[i]) + params.acceleration_scale * a * dt;
+    velocities[i] = STORE(v);
+    predicted[i] = STORE(x + v * dt);
 }

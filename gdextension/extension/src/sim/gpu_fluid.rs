@@ -1,45 +1,66 @@
-//! The 2D step as an ordered list of compute passes (the file names in `shaders/fluid2d/` follow
-//! the same order): predict -> hash (a counting sort: clear, count, scan, scatter, reorder) ->
-//! density -> forces -> integrate, then write instances for drawing. State stays on the GPU;
-//! reading it back happens only when asked for.
+//! The step as an ordered list of compute passes, in 2D and 3D (the file names in
+//! `shaders/fluid/` follow the same order, compiled with the dimension as `DIM`): predict ->
+//! hash (a counting sort: clear, count, scan, scatter, reorder) -> density -> forces ->
+//! integrate, then write instances for drawing. State stays on the GPU; reading it back happens
+//! only when asked for.
 
 use godot::classes::rendering_device::Limit;
 use godot::classes::{Engine, RenderingDevice, RenderingServer};
 use godot::prelude::*;
-use sph_core::{FluidParams, NeighbourSearch, Solver, Space2};
+use sph_core::{FluidParams, NeighbourSearch, Solver};
 
 use std::cell::Cell;
 use std::collections::HashMap;
+use std::marker::PhantomData;
 use std::rc::Rc;
 
-use super::{sim_params_2d, Backend2D, FrameStats, RenderSettings};
+use super::{sim_params, Backend, Dimension, FrameStats, RenderSettings};
 
 use crate::gpu::device::{bindings, groups_for, ComputeList, ComputePipeline, StorageBuffer, UniformSet};
-use crate::gpu::layout::{Binding, SimParams2D, GRADIENT_SAMPLES, MAX_NEIGHBOURS_2D, WORKGROUP_SIZE};
+use crate::gpu::layout::{Binding, FrameStatsBlock, SimParams, GRADIENT_SAMPLES, WORKGROUP_SIZE};
 use crate::gpu::source::{ExpandedSource, ShaderError};
 
 /// Environment variable naming a pass (e.g. `10_predict`) to make fail to compile: tests use it
 /// to prove the CPU fallback.
 pub const SHADER_FAULT_VARIABLE: &str = "SPH_FLUID_INJECT_SHADER_FAULT";
 
-/// The compiled passes of the 2D step.
-struct Pipelines {
-    predict: ComputePipeline,
-    clear_cells: ComputePipeline,
-    count_cells: ComputePipeline,
-    scan_blocks: ComputePipeline,
-    scan_totals: ComputePipeline,
-    add_block_offsets: ComputePipeline,
-    scatter: ComputePipeline,
-    reorder: ComputePipeline,
-    integrate: ComputePipeline,
-    write_instances: ComputePipeline,
+/// A pass with its uniform set (the set first, so that it drops before its pipeline).
+struct Pass {
+    set: UniformSet,
+    pipeline: ComputePipeline,
 }
 
-impl Pipelines {
-    fn compile(rd: &Gd<RenderingDevice>) -> Result<Self, ShaderError> {
-        let pass = |file: &str| compile_pass(rd, file, Vec::new());
-        Ok(Pipelines {
+impl Pass {
+    fn new(rd: &Gd<RenderingDevice>, file: &str, dim: usize, bindings: &[(u32, Rid)]) -> Result<Self, GpuError> {
+        let pipeline = compile_pass(rd, file, dimension_define(dim)).map_err(GpuError::Shader)?;
+        let set = pipeline.uniform_set(bindings).map_err(GpuError::Device)?;
+        Ok(Pass { set, pipeline })
+    }
+
+    fn dispatch(&self, list: &mut ComputeList, groups: u32) {
+        list.dispatch(&self.pipeline, &self.set, groups, None);
+    }
+}
+
+/// The passes every variant shares: prediction, the hash's counting sort and the force
+/// solver's integration.
+struct CommonPasses {
+    predict: Pass,
+    clear_cells: Pass,
+    count_cells: Pass,
+    scan_blocks: Pass,
+    scan_totals: Pass,
+    add_block_offsets: Pass,
+    scatter: Pass,
+    reorder: Pass,
+    integrate: Pass,
+}
+
+impl CommonPasses {
+    fn new(rd: &Gd<RenderingDevice>, dim: usize, buffers: &Buffers) -> Result<Self, GpuError> {
+        let hash = buffers.bindings(NeighbourSearch::Hash, false);
+        let pass = |file: &str| Pass::new(rd, file, dim, &hash);
+        Ok(CommonPasses {
             predict: pass("10_predict")?,
             clear_cells: pass("20_clear_cells")?,
             count_cells: pass("22_count_cells")?,
@@ -49,12 +70,16 @@ impl Pipelines {
             scatter: pass("40_scatter")?,
             reorder: pass("60_reorder")?,
             integrate: pass("90_integrate")?,
-            write_instances: pass("95_write_instances")?,
         })
     }
 }
 
-/// Compiles `shaders/fluid2d/<file>.glsl` with `defines`.
+/// The define that compiles a pass for `dim` dimensions.
+fn dimension_define(dim: usize) -> Vec<(&'static str, String)> {
+    vec![("DIM", dim.to_string())]
+}
+
+/// Compiles `shaders/fluid/<file>.glsl` with `defines`.
 fn compile_pass(
     rd: &Gd<RenderingDevice>,
     file: &str,
@@ -67,7 +92,7 @@ fn compile_pass(
     }
     ComputePipeline::new(
         rd,
-        &ExpandedSource::embedded(&format!("fluid2d/{file}.glsl"), &defines)?,
+        &ExpandedSource::embedded(&format!("fluid/{file}.glsl"), &defines)?,
     )
 }
 
@@ -75,6 +100,8 @@ fn compile_pass(
 /// hot loop, so it costs nothing; each variant is compiled on first use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Features {
+    /// Axes: 2 or 3.
+    pub dim: usize,
     /// Force-based SPH or the position-based solver.
     pub solver: Solver,
     /// Spatial hash or brute force.
@@ -90,8 +117,9 @@ pub struct Features {
 
 impl Features {
     /// The variant `params` need.
-    pub fn of(params: &SimParams2D, solver: Solver, search: NeighbourSearch) -> Self {
+    pub fn of(dim: usize, params: &SimParams, solver: Solver, search: NeighbourSearch) -> Self {
         Features {
+            dim,
             solver,
             search,
             near_pressure: solver == Solver::Forces && params.near_pressure_multiplier != 0.0,
@@ -102,12 +130,14 @@ impl Features {
 
     fn defines(self) -> Vec<(&'static str, String)> {
         let flag = |on: bool| u32::from(on).to_string();
-        vec![
+        let mut defines = dimension_define(self.dim);
+        defines.extend([
             ("NEIGHBOUR_SEARCH_HASH", flag(self.search == NeighbourSearch::Hash)),
             ("NEAR_PRESSURE", flag(self.near_pressure)),
             ("VISCOSITY", flag(self.viscosity)),
             ("DENSE_GRID", flag(self.dense_grid)),
-        ]
+        ]);
+        defines
     }
 }
 
@@ -193,6 +223,7 @@ struct Buffers {
     predicted: StorageBuffer,
     velocities_next: StorageBuffer,
     cell_keys: StorageBuffer,
+    cells: StorageBuffer,
     cell_count: StorageBuffer,
     cell_start: StorageBuffer,
     block_totals: StorageBuffer,
@@ -212,14 +243,17 @@ struct Buffers {
 }
 
 impl Buffers {
-    fn new(
+    /// The buffers of `positions.len()` particles of `S` (`max_neighbours` list entries each).
+    fn new<S: Dimension>(
         rd: &Gd<RenderingDevice>,
-        params: &SimParams2D,
-        positions: &[[f32; 2]],
-        velocities: &[[f32; 2]],
+        params: &SimParams,
+        positions: &[S::Stored],
+        velocities: &[S::Stored],
     ) -> Result<Self, String> {
         let n = positions.len();
-        let vec2s = n * 8;
+        // A stored vector or cell: vec2/ivec2 in 2D, vec4/ivec4 in 3D.
+        let vector_bytes = std::mem::size_of_val(positions);
+        let density_bytes = n * std::mem::size_of::<[f32; 2]>();
         let table = params.table_mask as usize + 1;
         let ids: Vec<u32> = (0..n as u32).collect();
         Ok(Buffers {
@@ -227,24 +261,25 @@ impl Buffers {
             positions: StorageBuffer::with_data(rd, bytemuck::cast_slice(positions))?,
             velocities: StorageBuffer::with_data(rd, bytemuck::cast_slice(velocities))?,
             predicted: StorageBuffer::with_data(rd, bytemuck::cast_slice(positions))?,
-            velocities_next: StorageBuffer::zeroed(rd, vec2s)?,
-            cell_keys: StorageBuffer::zeroed(rd, n * 16)?,
+            velocities_next: StorageBuffer::zeroed(rd, vector_bytes)?,
+            cell_keys: StorageBuffer::zeroed(rd, n * 8)?,
+            cells: StorageBuffer::zeroed(rd, vector_bytes)?,
             cell_count: StorageBuffer::zeroed(rd, table * 4)?,
             cell_start: StorageBuffer::zeroed(rd, table * 4)?,
             block_totals: StorageBuffer::zeroed(rd, params.scan_blocks as usize * 4)?,
             arrival_ids: StorageBuffer::zeroed(rd, n * 4)?,
-            sorted_predicted: StorageBuffer::zeroed(rd, vec2s)?,
-            sorted_velocities: StorageBuffer::zeroed(rd, vec2s)?,
+            sorted_predicted: StorageBuffer::zeroed(rd, vector_bytes)?,
+            sorted_velocities: StorageBuffer::zeroed(rd, vector_bytes)?,
             sorted_ids: StorageBuffer::with_data(rd, bytemuck::cast_slice(&ids))?,
-            sorted_cells: StorageBuffer::zeroed(rd, vec2s)?,
+            sorted_cells: StorageBuffer::zeroed(rd, vector_bytes)?,
             identity_ids: StorageBuffer::with_data(rd, bytemuck::cast_slice(&ids))?,
-            densities: StorageBuffer::zeroed(rd, vec2s)?,
+            densities: StorageBuffer::zeroed(rd, density_bytes)?,
             lambdas: StorageBuffer::zeroed(rd, n * 4)?,
-            corrected: StorageBuffer::zeroed(rd, vec2s)?,
-            neighbour_lists: StorageBuffer::zeroed(rd, n * MAX_NEIGHBOURS_2D as usize * 4)?,
+            corrected: StorageBuffer::zeroed(rd, vector_bytes)?,
+            neighbour_lists: StorageBuffer::zeroed(rd, n * S::MAX_NEIGHBOURS * 4)?,
             neighbour_counts: StorageBuffer::zeroed(rd, n * 4)?,
             gradient: StorageBuffer::zeroed(rd, GRADIENT_SAMPLES as usize * 16)?,
-            stats: StorageBuffer::zeroed(rd, 16)?,
+            stats: StorageBuffer::zeroed(rd, std::mem::size_of::<FrameStatsBlock>())?,
         })
     }
 
@@ -267,6 +302,7 @@ impl Buffers {
             (Binding::Predicted, self.predicted.rid()),
             (Binding::VelocitiesNext, self.velocities_next.rid()),
             (Binding::CellKeys, self.cell_keys.rid()),
+            (Binding::Cells, self.cells.rid()),
             (Binding::CellCount, self.cell_count.rid()),
             (Binding::CellStart, self.cell_start.rid()),
             (Binding::BlockTotals, self.block_totals.rid()),
@@ -283,36 +319,6 @@ impl Buffers {
             (Binding::Gradient, self.gradient.rid()),
             (Binding::Stats, self.stats.rid()),
         ])
-    }
-}
-
-/// One uniform set per pass that a mode runs.
-struct PassSets {
-    predict: UniformSet,
-    clear_cells: UniformSet,
-    count_cells: UniformSet,
-    scan_blocks: UniformSet,
-    scan_totals: UniformSet,
-    add_block_offsets: UniformSet,
-    scatter: UniformSet,
-    reorder: UniformSet,
-    integrate: UniformSet,
-}
-
-impl PassSets {
-    fn new(p: &Pipelines, b: &Buffers) -> Result<Self, String> {
-        let hash = b.bindings(NeighbourSearch::Hash, false);
-        Ok(PassSets {
-            predict: p.predict.uniform_set(&hash)?,
-            clear_cells: p.clear_cells.uniform_set(&hash)?,
-            count_cells: p.count_cells.uniform_set(&hash)?,
-            scan_blocks: p.scan_blocks.uniform_set(&hash)?,
-            scan_totals: p.scan_totals.uniform_set(&hash)?,
-            add_block_offsets: p.add_block_offsets.uniform_set(&hash)?,
-            scatter: p.scatter.uniform_set(&hash)?,
-            reorder: p.reorder.uniform_set(&hash)?,
-            integrate: p.integrate.uniform_set(&hash)?,
-        })
     }
 }
 
@@ -334,16 +340,28 @@ impl std::fmt::Display for GpuError {
     }
 }
 
-/// The 2D fluid on the main RenderingDevice (the one that draws). Fields drop in order: uniform
-/// sets, pipelines, buffers.
-pub struct GpuFluid2D {
-    sets: PassSets,
+/// What the asynchronous statistics readbacks have brought so far.
+#[derive(Clone, Copy, Debug, Default)]
+struct StatsState {
+    /// The latest frame's statistics.
+    frame: FrameStats,
+    /// The GPU's rejected count (mod 2^32) at the latest readback.
+    rejected_word: u32,
+    /// The rejected count widened to 64 bits: the sum of the word's wrapping differences
+    /// between readbacks (a frame rejects fewer than 2^32 particle-substeps).
+    rejected: u64,
+}
+
+/// The fluid of dimension `S` on the main RenderingDevice (the one that draws). Fields drop in
+/// order: uniform sets and pipelines, then buffers.
+pub struct GpuFluid<S: Dimension> {
+    common: CommonPasses,
     solver_passes: HashMap<Features, SolverPasses>,
     instance_set: Option<UniformSet>,
-    pipelines: Pipelines,
+    write_instances: ComputePipeline,
     buffers: Buffers,
     rd: Gd<RenderingDevice>,
-    params: SimParams2D,
+    params: SimParams,
     solver: Solver,
     iterations: u32,
     last_search: NeighbourSearch,
@@ -354,21 +372,22 @@ pub struct GpuFluid2D {
     /// The engine frame whose first run is being timed (the device holds few timestamps).
     timed_frame: Option<u64>,
     last_step_ms: Option<f64>,
-    /// The latest frame statistics, filled by asynchronous readbacks a few frames late.
-    stats: Rc<Cell<FrameStats>>,
+    /// Filled by asynchronous readbacks a few frames late.
+    stats: Rc<Cell<StatsState>>,
     stats_callback: Callable,
+    dimension: PhantomData<S>,
 }
 
 /// Tells simulations apart in the device's timestamp list.
 static NEXT_ID: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
 
-impl GpuFluid2D {
+impl<S: Dimension> GpuFluid<S> {
     /// Makes the simulation on `rd` (the main device, for drawing) from initial state.
     pub fn new(
         rd: Gd<RenderingDevice>,
-        params: SimParams2D,
-        positions: &[[f32; 2]],
-        velocities: &[[f32; 2]],
+        params: SimParams,
+        positions: &[S::Stored],
+        velocities: &[S::Stored],
     ) -> Result<Self, GpuError> {
         let count = positions.len() as u64;
         let max = Self::max_particles(&rd);
@@ -377,15 +396,16 @@ impl GpuFluid2D {
                 "{count} particles exceed this device's maximum of {max} (its compute dispatch limit)"
             )));
         }
-        let pipelines = Pipelines::compile(&rd).map_err(GpuError::Shader)?;
-        let buffers = Buffers::new(&rd, &params, positions, velocities).map_err(GpuError::Device)?;
-        let sets = PassSets::new(&pipelines, &buffers).map_err(GpuError::Device)?;
-        let stats = Rc::new(Cell::new(FrameStats::default()));
-        let mut fluid = GpuFluid2D {
-            sets,
+        let buffers = Buffers::new::<S>(&rd, &params, positions, velocities).map_err(GpuError::Device)?;
+        let common = CommonPasses::new(&rd, S::DIM, &buffers)?;
+        let write_instances =
+            compile_pass(&rd, "95_write_instances", dimension_define(S::DIM)).map_err(GpuError::Shader)?;
+        let stats = Rc::new(Cell::new(StatsState::default()));
+        let mut fluid = GpuFluid {
+            common,
             solver_passes: HashMap::new(),
             instance_set: None,
-            pipelines,
+            write_instances,
             buffers,
             rd,
             params,
@@ -401,9 +421,10 @@ impl GpuFluid2D {
             last_step_ms: None,
             stats_callback: stats_callback(&stats),
             stats,
+            dimension: PhantomData,
         };
         // The variant of the starting parameters now, so that a broken shader shows at once.
-        fluid.prepare(Features::of(&params, Solver::Forces, NeighbourSearch::Hash))?;
+        fluid.prepare(Features::of(S::DIM, &params, Solver::Forces, NeighbourSearch::Hash))?;
         Ok(fluid)
     }
 
@@ -424,13 +445,8 @@ impl GpuFluid2D {
         self.iterations = iterations.max(1);
     }
 
-    /// Compute dispatches the last frame with substeps recorded (the instance pass included).
-    pub fn last_dispatches(&self) -> u32 {
-        self.last_dispatches
-    }
-
     /// Uploads the parameter block (the particle count and table sizes stay as built).
-    pub fn set_params(&mut self, mut params: SimParams2D) {
+    pub fn set_params(&mut self, mut params: SimParams) {
         params.particle_count = self.params.particle_count;
         params.scan_blocks = self.params.scan_blocks;
         params.table_mask = self.params.table_mask;
@@ -446,16 +462,11 @@ impl GpuFluid2D {
     }
 
     /// Where the instance pass writes: a MultiMesh buffer on the same device, with
-    /// `INSTANCE_FLOATS_2D` floats per particle.
+    /// `instance_floats(DIM)` floats per particle.
     pub fn set_instance_buffer(&mut self, rid: Rid) -> Result<(), GpuError> {
         let mut all = self.buffers.bindings(NeighbourSearch::Hash, false);
         all.push((Binding::Instances as u32, rid));
-        self.instance_set = Some(
-            self.pipelines
-                .write_instances
-                .uniform_set(&all)
-                .map_err(GpuError::Device)?,
-        );
+        self.instance_set = Some(self.write_instances.uniform_set(&all).map_err(GpuError::Device)?);
         Ok(())
     }
 
@@ -487,10 +498,12 @@ impl GpuFluid2D {
         if n == 0 {
             return Ok(());
         }
-        let features = Features::of(&self.params, self.solver, search);
+        let features = Features::of(S::DIM, &self.params, self.solver, search);
         self.prepare(features)?;
         // A new frame's maxima and overflow count; the rejected count (first word) accumulates.
-        self.buffers.stats.write_at(4, &[0u8; 12]);
+        self.buffers
+            .stats
+            .write_at(4, &[0u8; std::mem::size_of::<FrameStatsBlock>() - 4]);
         let frame = Engine::singleton().get_process_frames();
         let timed = substeps > 0 && self.timed_frame != Some(frame);
         if timed {
@@ -503,7 +516,7 @@ impl GpuFluid2D {
             self.record_step(&mut list, &self.solver_passes[&features], search);
         }
         if let Some(set) = &self.instance_set {
-            list.dispatch(&self.pipelines.write_instances, set, groups_for(n), None);
+            list.dispatch(&self.write_instances, set, groups_for(n), None);
         }
         if substeps > 0 {
             self.last_dispatches = list.dispatches();
@@ -521,25 +534,20 @@ impl GpuFluid2D {
         Ok(())
     }
 
-    /// Particle-substeps rejected since the start (a readback: on request only).
-    pub fn rejected_count(&self) -> u64 {
-        parse_stats(&self.buffers.stats.read()).0
-    }
-
     fn record_step(&self, list: &mut ComputeList, passes: &SolverPasses, search: NeighbourSearch) {
-        let (p, s) = (&self.pipelines, &self.sets);
+        let c = &self.common;
         let n = groups_for(self.params.particle_count);
-        list.dispatch(&p.predict, &s.predict, n, None);
+        c.predict.dispatch(list, n);
         match search {
             NeighbourSearch::Hash => {
                 let table = groups_for(self.params.table_mask + 1);
-                list.dispatch(&p.clear_cells, &s.clear_cells, table, None);
-                list.dispatch(&p.count_cells, &s.count_cells, n, None);
-                list.dispatch(&p.scan_blocks, &s.scan_blocks, self.params.scan_blocks, None);
-                list.dispatch(&p.scan_totals, &s.scan_totals, 1, None);
-                list.dispatch(&p.add_block_offsets, &s.add_block_offsets, table, None);
-                list.dispatch(&p.scatter, &s.scatter, n, None);
-                list.dispatch(&p.reorder, &s.reorder, n, None);
+                c.clear_cells.dispatch(list, table);
+                c.count_cells.dispatch(list, n);
+                c.scan_blocks.dispatch(list, self.params.scan_blocks);
+                c.scan_totals.dispatch(list, 1);
+                c.add_block_offsets.dispatch(list, table);
+                c.scatter.dispatch(list, n);
+                c.reorder.dispatch(list, n);
             }
             // Brute force reads the id-ordered state directly: nothing to sort.
             NeighbourSearch::BruteForce => {}
@@ -548,7 +556,7 @@ impl GpuFluid2D {
             SolverPasses::Forces { density, forces } => {
                 density.dispatch(list, 0, n);
                 forces.dispatch(list, 0, n);
-                list.dispatch(&p.integrate, &s.integrate, n, None);
+                c.integrate.dispatch(list, n);
             }
             SolverPasses::PositionBased {
                 first_constraint,
@@ -571,13 +579,6 @@ impl GpuFluid2D {
         }
     }
 
-    /// GPU time per substep of the first run of the last measured engine frame, in
-    /// milliseconds (from the device's timestamps, which arrive a few frames late; none until
-    /// then).
-    pub fn last_step_ms(&self) -> Option<f64> {
-        self.last_step_ms
-    }
-
     fn read_timestamps(&mut self) {
         let mut begin = None;
         for i in 0..self.rd.get_captured_timestamps_count() {
@@ -596,24 +597,20 @@ impl GpuFluid2D {
         }
     }
 
-    fn read_vec2(&self, buffer: &StorageBuffer) -> Vec<[f32; 2]> {
+    /// Stored vectors of every particle, by slot of `buffer` (a readback).
+    fn read_vectors(&self, buffer: &StorageBuffer) -> Vec<S::Vector> {
         let bytes = buffer.read();
-        bytemuck::pod_collect_to_vec::<u8, [f32; 2]>(&bytes.as_slice()[..self.len() * 8])
-    }
-
-    /// Positions by particle id (a readback: on request only).
-    pub fn positions(&self) -> Vec<[f32; 2]> {
-        self.read_vec2(&self.buffers.positions)
-    }
-
-    /// Velocities by particle id (a readback).
-    pub fn velocities(&self) -> Vec<[f32; 2]> {
-        self.read_vec2(&self.buffers.velocities)
+        let used = self.len() * std::mem::size_of::<S::Stored>();
+        bytemuck::pod_collect_to_vec::<u8, S::Stored>(&bytes.as_slice()[..used])
+            .into_iter()
+            .map(S::load)
+            .collect()
     }
 
     /// `[density, near density]` by particle id, as of the last step (a readback).
     pub fn densities(&self) -> Vec<[f32; 2]> {
-        let by_slot = self.read_vec2(&self.buffers.densities);
+        let bytes = self.buffers.densities.read();
+        let by_slot = bytemuck::pod_collect_to_vec::<u8, [f32; 2]>(&bytes.as_slice()[..self.len() * 8]);
         let ids_buffer = match self.last_search {
             NeighbourSearch::Hash => &self.buffers.sorted_ids,
             NeighbourSearch::BruteForce => &self.buffers.identity_ids,
@@ -628,19 +625,19 @@ impl GpuFluid2D {
     }
 }
 
-impl Backend2D for GpuFluid2D {
+impl<S: Dimension> Backend<S> for GpuFluid<S> {
     fn kind(&self) -> &'static str {
         "gpu"
     }
     fn particle_count(&self) -> usize {
         self.len()
     }
-    fn set_params(&mut self, params: &FluidParams<Space2>, render: RenderSettings) {
-        GpuFluid2D::set_params(self, sim_params_2d(params, render, self.params.particle_count));
+    fn set_params(&mut self, params: &FluidParams<S>, render: RenderSettings) {
+        GpuFluid::set_params(self, sim_params(params, render, self.params.particle_count));
         self.set_solver(params.solver, params.iterations);
     }
     fn set_gradient(&mut self, colours: &[[f32; 4]]) {
-        GpuFluid2D::set_gradient(self, colours);
+        GpuFluid::set_gradient(self, colours);
     }
     fn attach_multimesh(&mut self, multimesh: Rid) -> Result<(), String> {
         let buffer = RenderingServer::singleton().multimesh_get_buffer_rd_rid(multimesh);
@@ -650,49 +647,52 @@ impl Backend2D for GpuFluid2D {
         self.set_instance_buffer(buffer).map_err(|e| e.to_string())
     }
     fn run_frame(&mut self, substeps: u32, search: NeighbourSearch) -> Result<(), String> {
-        GpuFluid2D::run_frame(self, substeps, search).map_err(|e| e.to_string())
+        GpuFluid::run_frame(self, substeps, search).map_err(|e| e.to_string())
     }
-    fn positions(&self) -> Vec<[f32; 2]> {
-        GpuFluid2D::positions(self)
+    fn positions(&self) -> Vec<S::Vector> {
+        self.read_vectors(&self.buffers.positions)
     }
-    fn velocities(&self) -> Vec<[f32; 2]> {
-        GpuFluid2D::velocities(self)
+    fn velocities(&self) -> Vec<S::Vector> {
+        self.read_vectors(&self.buffers.velocities)
     }
     fn densities(&self) -> Vec<[f32; 2]> {
-        GpuFluid2D::densities(self)
+        GpuFluid::densities(self)
     }
     fn last_step_ms(&self) -> Option<f64> {
-        GpuFluid2D::last_step_ms(self)
+        self.last_step_ms
     }
     fn frame_stats(&self) -> FrameStats {
-        self.stats.get()
+        self.stats.get().frame
     }
     fn rejected_count(&self) -> u64 {
-        GpuFluid2D::rejected_count(self)
+        self.stats.get().rejected
     }
     fn last_dispatches(&self) -> u32 {
-        GpuFluid2D::last_dispatches(self)
+        self.last_dispatches
     }
 }
 
-/// The stats buffer: (rejected count, that frame's statistics).
-fn parse_stats(bytes: &PackedByteArray) -> (u64, FrameStats) {
-    let words: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes.as_slice()[..16.min(bytes.len())]);
-    let word = |i: usize| words.get(i).copied().unwrap_or(0);
-    let stats = FrameStats {
-        max_speed: f32::from_bits(word(1)) as f64,
-        max_acceleration: f32::from_bits(word(2)) as f64,
-        list_overflows: word(3),
-    };
-    (word(0) as u64, stats)
-}
-
-/// The callback of the asynchronous stats readback: keeps the latest statistics in `cell`.
-fn stats_callback(cell: &Rc<Cell<FrameStats>>) -> Callable {
+/// The callback of the asynchronous stats readback: keeps the latest statistics in `cell` and
+/// widens the rejected count.
+fn stats_callback(cell: &Rc<Cell<StatsState>>) -> Callable {
     let cell = Rc::clone(cell);
     Callable::from_fn("sph_fluid_frame_stats", move |args: &[&Variant]| {
-        if let Some(bytes) = args.first().and_then(|v| v.try_to::<PackedByteArray>().ok()) {
-            cell.set(parse_stats(&bytes).1);
+        let Some(bytes) = args.first().and_then(|v| v.try_to::<PackedByteArray>().ok()) else {
+            return;
+        };
+        let size = std::mem::size_of::<FrameStatsBlock>();
+        if bytes.len() < size {
+            return;
         }
+        let block: FrameStatsBlock = bytemuck::pod_read_unaligned(&bytes.as_slice()[..size]);
+        let mut state = cell.get();
+        state.rejected += block.rejected.wrapping_sub(state.rejected_word) as u64;
+        state.rejected_word = block.rejected;
+        state.frame = FrameStats {
+            max_speed: f32::from_bits(block.max_speed_bits) as f64,
+            max_acceleration: f32::from_bits(block.max_acceleration_bits) as f64,
+            list_overflows: block.list_overflows,
+        };
+        cell.set(state);
     })
 }

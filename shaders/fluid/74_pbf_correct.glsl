@@ -14,18 +14,18 @@ void main() {
     float h = params.smoothing_radius;
     float coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
     float scale = params.particle_mass / max(params.target_density, MIN_DENSITY);
-    vec2 p = view_predicted[s];
+    VEC p = LOAD(view_predicted[s]);
     uint id = view_ids[s];
     float own_lambda = view_lambdas[s];
-    vec2 dp = vec2(0.0);
+    VEC dp = VEC(0.0);
     FOR_EACH_NEIGHBOUR(s, j)
-        vec2 offset = view_predicted[j] - p;
+        VEC offset = LOAD(view_predicted[j]) - p;
         float d2 = dot(offset, offset);
         if (j == s || d2 >= h * h) {
             continue;
         }
         float d = sqrt(d2);
-        vec2 dir = pair_direction(id, view_ids[j], offset, d, d2, coincident2);
+        VEC dir = pair_direction(id, view_ids[j], offset, d, d2, coincident2);
         dp -= dir * ((own_lambda + view_lambdas[j]) * scale * spiky2_derivative(d, h));
     END_FOR_EACH_NEIGHBOUR
     float len = length(dp);
@@ -33,5 +33,5 @@ void main() {
     if (len > max_correction) {
         dp *= max_correction / len;
     }
-    view_corrected[s] = clamp(p + dp, params.bounds_min, params.bounds_max);
+    view_corrected[s] = STORE(clamp(p + dp, params.bounds_min.AXES, params.bounds_max.AXES));
 }

@@ -10,12 +10,12 @@ void main() {
         return;
     }
     float h = params.smoothing_radius;
-    vec2 p = view_predicted[s];
+    VEC p = LOAD(view_predicted[s]);
     float density = 0.0;
     float near_density = 0.0;
     uint listed = 0u;
     FOR_EACH_NEIGHBOUR(s, j)
-        vec2 offset = view_predicted[j] - p;
+        VEC offset = LOAD(view_predicted[j]) - p;
         float d2 = dot(offset, offset);
         if (d2 < h * h) {
             list_neighbour(s, j, listed);

@@ -11,7 +11,7 @@ void main() {
         return;
     }
     uint id = arrival_ids[arrival];
-    uvec4 entry = cell_keys[id];
+    uvec2 entry = cell_keys[id];
     uint start = cell_start[entry.x];
     uint end = start + cell_count[entry.x];
     uint slot = start;
@@ -21,5 +21,5 @@ void main() {
     view_predicted[slot] = predicted[id];
     view_velocities[slot] = velocities[id];
     view_ids[slot] = id;
-    view_cells[slot] = ivec2(entry.zw);
+    view_cells[slot] = cells[id];
 }

@@ -8,5 +8,5 @@ void main() {
     if (s >= params.particle_count) {
         return;
     }
-    velocities_next[s] = (view_predicted[s] - positions[view_ids[s]]) / params.time_step;
+    velocities_next[s] = STORE((LOAD(view_predicted[s]) - LOAD(positions[view_ids[s]])) / params.time_step);
 }

@@ -9,9 +9,9 @@ void main() {
     if (i >= params.particle_count) {
         return;
     }
-    vec2 v = clamp_speed(velocities_next[i]);
-    vec2 x = positions[i] + v * params.time_step;
-    for (int axis = 0; axis < 2; ++axis) {
+    VEC v = clamp_speed(LOAD(velocities_next[i]));
+    VEC x = LOAD(positions[i]) + v * params.time_step;
+    for (int axis = 0; axis < DIM; ++axis) {
         if (x[axis] < params.bounds_min[axis]) {
             x[axis] = params.bounds_min[axis];
             v[axis] = abs(v[axis]) * params.collision_damping;

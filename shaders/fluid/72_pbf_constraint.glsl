@@ -16,14 +16,14 @@ void main() {
     float coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
     float rest = max(params.target_density, MIN_DENSITY);
     float scale = params.particle_mass / rest;
-    vec2 p = view_predicted[s];
+    VEC p = LOAD(view_predicted[s]);
     uint id = view_ids[s];
     float density = 0.0;
-    vec2 own_gradient = vec2(0.0);
+    VEC own_gradient = VEC(0.0);
     float squares = 0.0;
     uint listed = 0u;
     FOR_EACH_NEIGHBOUR(s, j)
-        vec2 offset = view_predicted[j] - p;
+        VEC offset = LOAD(view_predicted[j]) - p;
         float d2 = dot(offset, offset);
         if (d2 >= h * h) {
             continue;
@@ -34,7 +34,7 @@ void main() {
         float d = sqrt(d2);
         density += spiky2(d, h);
         if (j != s) {
-            vec2 dir = pair_direction(id, view_ids[j], offset, d, d2, coincident2);
+            VEC dir = pair_direction(id, view_ids[j], offset, d, d2, coincident2);
             float g = scale * spiky2_derivative(d, h);
             own_gradient -= dir * g;
             squares += g * g;

@@ -12,23 +12,23 @@ void main() {
         return;
     }
     uint id = view_ids[s];
-    vec2 p = view_predicted[s];
-    vec2 v = velocities_next[s];
+    VEC p = LOAD(view_predicted[s]);
+    VEC v = LOAD(velocities_next[s]);
 #if VISCOSITY
     float h = params.smoothing_radius;
-    vec2 viscosity = vec2(0.0);
+    VEC viscosity = VEC(0.0);
     FOR_EACH_NEIGHBOUR(s, j)
-        vec2 offset = view_predicted[j] - p;
+        VEC offset = LOAD(view_predicted[j]) - p;
         float d2 = dot(offset, offset);
         if (j == s || d2 >= h * h) {
             continue;
         }
-        viscosity += (velocities_next[j] - velocities_next[s]) * poly6(sqrt(d2), h);
+        viscosity += (LOAD(velocities_next[j]) - v) * poly6(sqrt(d2), h);
     END_FOR_EACH_NEIGHBOUR
     v += viscosity * (params.viscosity_strength * params.time_step);
 #endif
     v = clamp_speed(v);
-    for (int axis = 0; axis < 2; ++axis) {
+    for (int axis = 0; axis < DIM; ++axis) {
         bool outwards = (p[axis] <= params.bounds_min[axis] && v[axis] < 0.0)
             || (p[axis] >= params.bounds_max[axis] && v[axis] > 0.0);
         if (outwards) {

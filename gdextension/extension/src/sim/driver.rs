@@ -1,0 +1,314 @@
+//! The life of a simulation frame by frame, the same for the 2D and the 3D node: start (the
+//! spawn-count check, the backend from the factory, the CPU fallback's warning), advance (the
+//! substep plan, live parameters, the frame budget), stop, and warnings that are given once.
+//! A node only validates its inspector values into [`Settings`] and says how to draw.
+
+use std::collections::HashMap;
+
+use godot::classes::Engine;
+use godot::prelude::*;
+use sph_core::{plan_substeps, FluidParams, NeighbourSearch, SpawnSpec};
+
+use super::{create_backend, max_particles, Backend, Dimension, RenderSettings};
+
+/// Everything a frame needs from the node, validated.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings<S: Dimension> {
+    /// The physics.
+    pub params: FluidParams<S>,
+    /// Where the particles start; a change restarts the simulation.
+    pub spawn: SpawnSpec<S>,
+    /// Drawing settings of the instance pass.
+    pub render: RenderSettings,
+    /// The speed-colour table (`GRADIENT_SAMPLES` RGBA entries).
+    pub gradient: Vec<[f32; 4]>,
+    /// Hash or brute force.
+    pub search: NeighbourSearch,
+    /// The CPU solver even where the GPU could run (applies on a start).
+    pub force_cpu: bool,
+}
+
+/// What draws the particles: the node's MultiMesh and its place in the scene.
+pub trait Canvas {
+    /// Makes a MultiMesh for `count` particles, puts it in the scene and returns it, for the
+    /// backend to write its instances into.
+    fn show(&mut self, count: usize, render: &RenderSettings) -> Rid;
+    /// Takes the particles out of the scene and frees the MultiMesh.
+    fn hide(&mut self);
+}
+
+/// A running simulation.
+struct Running<S: Dimension> {
+    backend: Box<dyn Backend<S>>,
+    spawn: SpawnSpec<S>,
+    gradient: Vec<[f32; 4]>,
+}
+
+/// Runs one node's simulation.
+pub struct Driver<S: Dimension> {
+    /// The node's class, for messages.
+    class: &'static str,
+    /// The node's name, for messages.
+    name: String,
+    running: Option<Running<S>>,
+    last_substeps: u32,
+    /// Fluid seconds simulated since the start.
+    simulated_time: f64,
+    /// The rendered frame whose physics ticks are being counted, and how many ran in it.
+    budget_frame: u64,
+    ticks_in_frame: u32,
+    skipped_ticks: u64,
+    failed: Option<String>,
+    /// The last message printed of each kind of warning (see [`Driver::warn_once`]).
+    warned: HashMap<String, String>,
+}
+
+impl<S: Dimension> Driver<S> {
+    /// A stopped simulation for a node of class `class`.
+    pub fn new(class: &'static str) -> Self {
+        Driver {
+            class,
+            name: String::new(),
+            running: None,
+            last_substeps: 0,
+            simulated_time: 0.0,
+            budget_frame: u64::MAX,
+            ticks_in_frame: 0,
+            skipped_ticks: 0,
+            failed: None,
+            warned: HashMap::new(),
+        }
+    }
+
+    /// Names the node in the messages from now on.
+    pub fn set_name(&mut self, name: String) {
+        self.name = name;
+    }
+
+    /// The running backend, if any.
+    pub fn backend(&self) -> Option<&dyn Backend<S>> {
+        self.running.as_ref().map(|r| r.backend.as_ref())
+    }
+
+    /// Why the simulation stopped, if it did.
+    pub fn failure(&self) -> Option<&str> {
+        self.failed.as_deref()
+    }
+
+    /// Fluid seconds simulated since the start.
+    pub fn simulated_time(&self) -> f64 {
+        self.simulated_time
+    }
+
+    /// Physics ticks the frame budget skipped since the start.
+    pub fn skipped_ticks(&self) -> u64 {
+        self.skipped_ticks
+    }
+
+    /// Substeps of the last frame that ran.
+    pub fn last_substeps(&self) -> u32 {
+        self.last_substeps
+    }
+
+    /// Prints `message` unless it is the last one printed of its kind (its wording, numbers
+    /// aside): a bad value warns once however many frames it stays, a new value warns again, and
+    /// what is remembered stays as small as the number of kinds.
+    pub fn warn_once(&mut self, message: String) {
+        let kind = warning_kind(&message);
+        if self.warned.get(&kind) != Some(&message) {
+            godot_warn!("{message}");
+            self.warned.insert(kind, message);
+        }
+    }
+
+    /// Stops, forgets a failure and starts again from the spawner.
+    pub fn reset(&mut self, settings: &Settings<S>, canvas: &mut dyn Canvas) {
+        self.stop(canvas);
+        self.failed = None;
+        self.start(settings, canvas);
+    }
+
+    /// Frees the simulation and takes its particles out of the scene.
+    pub fn stop(&mut self, canvas: &mut dyn Canvas) {
+        if self.running.take().is_some() {
+            canvas.hide();
+        }
+    }
+
+    /// Counts this physics tick against the rendered frame's budget (at most `max_ticks`
+    /// ticks, and past the first only while the ticks so far, at the measured cost of one, fit
+    /// in `budget_ms`); false, with one warning, when the tick is to be skipped.
+    pub fn within_frame_budget(&mut self, max_ticks: u32, budget_ms: f64) -> bool {
+        let frame = Engine::singleton().get_process_frames();
+        if frame != self.budget_frame {
+            self.budget_frame = frame;
+            self.ticks_in_frame = 0;
+        }
+        self.ticks_in_frame += 1;
+        let ticks = self.ticks_in_frame;
+        let tick_ms = self
+            .backend()
+            .and_then(|b| b.last_step_ms())
+            .map(|ms| ms * self.last_substeps.max(1) as f64);
+        let fits = tick_ms.is_none_or(|ms| ticks as f64 * ms <= budget_ms);
+        if ticks == 1 || (ticks <= max_ticks && fits) {
+            return true;
+        }
+        self.skipped_ticks += 1;
+        self.warn_once(format!(
+            "{} '{}': the simulation does not fit the frame budget (max_ticks_per_frame = {max_ticks}, \
+             frame_budget_ms = {budget_ms}); physics ticks past it are skipped, so the fluid now runs \
+             slower than real time",
+            self.class, self.name
+        ));
+        false
+    }
+
+    /// Applies `settings` (a new spawner restarts, a stopped simulation starts) and runs
+    /// `frames` frames of `frame_time` seconds.
+    pub fn advance(&mut self, settings: &Settings<S>, canvas: &mut dyn Canvas, frame_time: f64, frames: u32) {
+        if self.failed.is_some() {
+            return;
+        }
+        if self.running.as_ref().is_some_and(|r| r.spawn != settings.spawn) {
+            self.stop(canvas);
+        }
+        if self.running.is_none() {
+            self.start(settings, canvas);
+        }
+        let Some(running) = &mut self.running else {
+            return;
+        };
+        if running.gradient != settings.gradient {
+            running.backend.set_gradient(&settings.gradient);
+            running.gradient.clone_from(&settings.gradient);
+        }
+        let params = settings.params;
+        let mut capped = false;
+        let mut error = None;
+        for _ in 0..frames {
+            let seen = running.backend.frame_stats();
+            let plan = plan_substeps(&params, frame_time, seen.max_speed, seen.max_acceleration);
+            capped |= plan.capped;
+            let step = FluidParams {
+                time_step: plan.dt,
+                ..params
+            };
+            running.backend.set_params(&step, settings.render);
+            if let Err(e) = running.backend.run_frame(plan.count, settings.search) {
+                error = Some(e);
+                break;
+            }
+            self.last_substeps = plan.count;
+            self.simulated_time += plan.count as f64 * plan.dt;
+        }
+        let overflows = running.backend.frame_stats().list_overflows;
+        if let Some(e) = error {
+            self.stop(canvas);
+            return self.fail(e);
+        }
+        if overflows > 0 {
+            self.warn_once(format!(
+                "{} '{}': particles with more than {} neighbours within smoothing_radius (the fluid is \
+                 compressed far beyond its rest density, or spawned too densely for target_density): the \
+                 extra neighbours are left out of those steps",
+                self.class,
+                self.name,
+                S::MAX_NEIGHBOURS
+            ));
+        }
+        if capped {
+            self.warn_once(format!(
+                "{} '{}': a frame needed more than max_substeps = {} adaptive substeps; the fluid now runs \
+                 slower than real time",
+                self.class, self.name, params.max_substeps
+            ));
+        }
+    }
+
+    fn start(&mut self, settings: &Settings<S>, canvas: &mut dyn Canvas) {
+        // Refuse before allocating: a tiny spacing in a big region asks for billions.
+        let requested = settings.spawn.count();
+        let max = max_particles(settings.force_cpu);
+        if requested > max {
+            return self.fail(format!(
+                "the spawner asks for {requested} particles, more than the {max} this device allows"
+            ));
+        }
+        self.simulated_time = 0.0;
+        let data = settings.spawn.spawn();
+        let count = data.positions.len();
+        let (mut backend, fallback) = create_backend(&settings.params, settings.render, data, settings.force_cpu);
+        if let Some(reason) = fallback {
+            self.warn_once(format!(
+                "{} '{}': {reason}; running the CPU reference solver instead",
+                self.class, self.name
+            ));
+        }
+        let multimesh = canvas.show(count, &settings.render);
+        if count > 0 {
+            if let Err(e) = backend.attach_multimesh(multimesh) {
+                canvas.hide();
+                return self.fail(e);
+            }
+        }
+        backend.set_gradient(&settings.gradient);
+        backend.set_params(&settings.params, settings.render);
+        // Draw the spawn state before the first step.
+        if let Err(e) = backend.run_frame(0, settings.search) {
+            canvas.hide();
+            return self.fail(e);
+        }
+        self.running = Some(Running {
+            backend,
+            spawn: settings.spawn.clone(),
+            gradient: settings.gradient.clone(),
+        });
+    }
+
+    fn fail(&mut self, reason: String) {
+        godot_error!("{} '{}' stopped: {reason}", self.class, self.name);
+        self.failed = Some(reason);
+    }
+}
+
+/// A warning's wording with its numbers (signs, decimals and exponents included) left out: what
+/// `warn_once` remembers.
+fn warning_kind(message: &str) -> String {
+    let chars: Vec<char> = message.chars().collect();
+    let mut kind = String::with_capacity(message.len());
+    let mut in_number = false;
+    for (i, &c) in chars.iter().enumerate() {
+        let next_is_digit = chars.get(i + 1).is_some_and(char::is_ascii_digit);
+        let numeric = c.is_ascii_digit()
+            || (matches!(c, '-' | '+') && next_is_digit)
+            || (in_number && matches!(c, '.' | 'e' | '-' | '+'));
+        if !numeric {
+            kind.push(c);
+        } else if !in_number {
+            kind.push('#');
+        }
+        in_number = numeric;
+    }
+    kind
+}
+
+#[cfg(test)]
+mod tests {
+    use super::warning_kind;
+
+    #[test]
+    fn warnings_differing_only_in_numbers_are_one_kind() {
+        let a = warning_kind("FluidParameters2D.smoothing_radius = 0.5 is outside its range [1, 200]: clamped to 1");
+        let b = warning_kind("FluidParameters2D.smoothing_radius = -3e-7 is outside its range [1, 200]: clamped to 1");
+        assert_eq!(a, b);
+        assert_eq!(
+            a,
+            "FluidParameters#D.smoothing_radius = # is outside its range [#, #]: clamped to #"
+        );
+        assert_ne!(
+            a,
+            warning_kind("FluidParameters2D.target_density = 20 is outside its range [0, 10]: clamped to 10")
+        );
+    }
+}
