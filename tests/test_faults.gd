@@ -79,7 +79,7 @@ func test_seed_preset_flows_in_slow_motion() -> void:
 	var seed_positions := seed_sim.get_positions()
 	assert_eq(_count_non_finite(seed_positions), 0)
 	assert_eq(_count_outside(seed_positions, bounds, 1e-3), 0)
-	assert_eq(seed_sim.get_rejected_count(), 0)
+	assert_eq(await settled_rejected_count(seed_sim), 0)
 	var seed_energy := _mean_kinetic_energy(seed_sim.get_velocities())
 	var water_energy := _mean_kinetic_energy(water.get_velocities())
 	assert_gt(seed_energy, 0.0, "the seed fluid moves")

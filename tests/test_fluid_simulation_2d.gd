@@ -10,7 +10,7 @@ extends "res://tests/support/fluid_checks.gd"
 
 
 func test_dam_break_stays_finite_bounded_and_settles() -> void:
-	check_dam_break("gpu")
+	await check_dam_break("gpu")
 
 
 # --- neighbour search ------------------------------------------------------------------------

@@ -180,7 +180,7 @@ func test_random_parameter_sets_stay_finite_and_warn() -> void:
 		)
 		if sim.get_last_substeps() > cap:
 			problems.append("%d substeps > %d" % [sim.get_last_substeps(), cap])
-		stats["rejected"] += sim.get_rejected_count()
+		stats["rejected"] += await settled_rejected_count(sim)
 		if not problems.is_empty():
 			stats["bad_state"] += 1
 			fail_test("%s: %s" % [label, ", ".join(problems)])

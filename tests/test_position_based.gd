@@ -43,7 +43,7 @@ func test_one_step_agrees_per_particle() -> void:
 		var vmax := _max_length(twins[1].get_velocities())
 		assert_lt(dx, 1e-3, label + "position (px)")
 		assert_lt(dv, 0.2, label + "velocity (px/s)")
-		assert_eq(twins[0].get_rejected_count(), 0, label + "nothing rejected")
+		assert_eq(await settled_rejected_count(twins[0]), 0, label + "nothing rejected")
 		print(
 			(
 				"  %sposition %s px, velocity %s px/s (largest speed %.1f px/s)"
@@ -149,7 +149,7 @@ func test_realtime_dam_break_is_stable() -> void:
 		top_speed = maxf(top_speed, _max_length(sim.get_velocities()))
 		top_energy = maxf(top_energy, _mean_kinetic_energy(sim.get_velocities()))
 	var s := check_sound_state(sim, "realtime dam break")
-	assert_eq(sim.get_rejected_count(), 0, "nothing rejected")
+	assert_eq(await settled_rejected_count(sim), 0, "nothing rejected")
 	assert_lt(top_speed, 0.2 * sim.parameters.max_speed, "top speed (px/s)")
 	assert_lt(top_energy, potential, "kinetic energy per particle below the starting potential")
 	assert_almost_eq(sim.get_simulated_time(), 240 * 2.0 / 120.0, 1e-9, "simulated time (s)")

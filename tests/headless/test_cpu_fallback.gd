@@ -25,4 +25,4 @@ func test_fallback_warns_once_naming_the_reason() -> void:
 
 
 func test_dam_break_on_the_cpu_fallback() -> void:
-	check_dam_break("cpu")
+	await check_dam_break("cpu")

@@ -66,16 +66,16 @@ func _make_sim(
 	return sim
 
 
-## The largest distance between the same particle's entries of two state arrays.
-func _max_distance(a: PackedVector2Array, b: PackedVector2Array) -> float:
+## The largest distance between the same particle's entries of two state arrays (2D or 3D).
+func _max_distance(a: Variant, b: Variant) -> float:
 	var worst := 0.0
 	for i in a.size():
 		worst = maxf(worst, a[i].distance_to(b[i]))
 	return worst
 
 
-## The largest length in `values` (the top speed of a velocity array).
-func _max_length(values: PackedVector2Array) -> float:
+## The largest length in `values` (the top speed of a velocity array, 2D or 3D).
+func _max_length(values: Variant) -> float:
 	var worst := 0.0
 	for v in values:
 		worst = maxf(worst, v.length())
@@ -83,10 +83,10 @@ func _max_length(values: PackedVector2Array) -> float:
 
 
 ## The statistics of a flow that GPU-against-CPU checks compare once trajectories have parted:
-## mean density, centre of mass, mean kinetic energy and the front (largest x).
-func _flow_stats(sim: FluidSimulation2D) -> Dictionary:
-	var positions := sim.get_positions()
-	var densities := sim.get_densities()
+## mean density, centre of mass, mean kinetic energy and the front (largest x), in 2D or 3D.
+func _flow_stats(sim: Node) -> Dictionary:
+	var positions: Variant = sim.get_positions()
+	var densities: PackedVector2Array = sim.get_densities()
 	var front := 0.0
 	var mean_density := 0.0
 	for i in positions.size():
@@ -94,7 +94,7 @@ func _flow_stats(sim: FluidSimulation2D) -> Dictionary:
 		mean_density += densities[i].x
 	return {
 		"mean_density": mean_density / positions.size(),
-		"centre": _centroid(positions),
+		"centre": _mean_position(positions),
 		"energy": _mean_kinetic_energy(sim.get_velocities()),
 		"front": front,
 	}
@@ -109,11 +109,11 @@ func _assert_flows_agree(g: Dictionary, c: Dictionary, label: String) -> void:
 	assert_almost_eq(g.front, c.front, 2.0, label + "front (px)")
 
 
-## The number of particles whose position or velocity is NaN or infinite.
-func _count_non_finite(values: PackedVector2Array) -> int:
+## The number of particles whose position or velocity is NaN or infinite (2D or 3D).
+func _count_non_finite(values: Variant) -> int:
 	var bad := 0
 	for v in values:
-		if not (is_finite(v.x) and is_finite(v.y)):
+		if not v.is_finite():
 			bad += 1
 	return bad
 
@@ -130,8 +130,8 @@ func _count_outside(positions: PackedVector2Array, bounds: Rect2, tolerance: flo
 	return outside
 
 
-## Mean kinetic energy per particle (mass 1): 0.5 |v|^2, (px/s)^2.
-func _mean_kinetic_energy(velocities: PackedVector2Array) -> float:
+## Mean kinetic energy per particle (mass 1): 0.5 |v|^2, in (units/s)^2 (2D or 3D).
+func _mean_kinetic_energy(velocities: Variant) -> float:
 	var sum := 0.0
 	for v in velocities:
 		sum += 0.5 * v.length_squared()
@@ -144,6 +144,14 @@ func _sci(value: float) -> String:
 
 func _centroid(positions: PackedVector2Array) -> Vector2:
 	var sum := Vector2.ZERO
+	for p in positions:
+		sum += p
+	return sum / maxi(positions.size(), 1)
+
+
+## The mean position of a 2D or 3D state (a Vector2 or a Vector3, as the array holds).
+func _mean_position(positions: Variant) -> Variant:
+	var sum: Variant = Vector3.ZERO if positions is PackedVector3Array else Vector2.ZERO
 	for p in positions:
 		sum += p
 	return sum / maxi(positions.size(), 1)
@@ -198,7 +206,7 @@ func check_dam_break(backend: String) -> void:
 			top_speed = maxf(top_speed, v.length())
 	var elapsed_s := (Time.get_ticks_msec() - started) / 1000.0
 	assert_eq(sim.get_failure(), "")
-	assert_eq(sim.get_rejected_count(), 0, "no step rejected")
+	assert_eq(await settled_rejected_count(sim), 0, "no step rejected")
 	# A 300 px column falls at most sqrt(2 g H) = 770 px/s; splashes reach about twice that.
 	assert_lt(top_speed, 0.3 * sim.parameters.max_speed, "top speed far below the clamp (px/s)")
 	assert_lt(top_energy, potential, "mean kinetic energy below the starting potential energy")
@@ -267,6 +275,13 @@ func check_dam_break(backend: String) -> void:
 ## The invariants any run must keep, however extreme its settings: no failure, no NaN/Inf, every
 ## particle inside the bounds, no speed above max_speed, mean kinetic energy at most
 ## 0.5 max_speed^2. Returns the numbers worth printing.
+## The rejected count once the statistics of every step so far have come back: the GPU's arrive
+## without a stall, a few rendered frames late.
+func settled_rejected_count(sim: Node) -> int:
+	await wait_frames(5)
+	return sim.get_rejected_count()
+
+
 func check_sound_state(sim: FluidSimulation2D, label: String) -> Dictionary:
 	var positions := sim.get_positions()
 	var velocities := sim.get_velocities()

@@ -5,12 +5,12 @@ use godot::classes::{ArrayMesh, Engine, Gradient, INode2D, Mesh, MultiMesh, Node
 use godot::prelude::*;
 use sph_core::{FluidParams, Space2};
 
-use super::common::{default_gradient, frame_budget, gradient_table, NeighbourSearchMode};
+use super::common::{default_gradient, fluid_node_api, gradient_table, FluidNode, NeighbourSearchMode};
 use super::parameters::FluidParameters2D;
 use super::spawner::ParticleSpawner2D;
 use super::validate::Validator;
 use crate::sim::driver::{Canvas, Driver, Settings};
-use crate::sim::{max_particles, Backend, RenderSettings};
+use crate::sim::{Backend, RenderSettings};
 
 /// The editor previews the spawned particles only up to this many (past it, only the regions).
 const PREVIEW_MAX_PARTICLES: u64 = 20_000;
@@ -216,12 +216,7 @@ impl INode2D for FluidSimulation2D {
         if Engine::singleton().is_editor_hint() || self.paused {
             return;
         }
-        let mut v = Validator::new("FluidSimulation2D");
-        let (max_ticks, budget_ms) = frame_budget(&mut v, self.max_ticks_per_frame, self.frame_budget_ms);
-        self.warn_all(v.messages);
-        // A skipped tick still applies what changed (a new spawner restarts), without a step.
-        let frames = u32::from(self.driver.within_frame_budget(max_ticks, budget_ms));
-        self.advance(delta, frames);
+        self.physics_tick(delta, self.max_ticks_per_frame, self.frame_budget_ms);
     }
 
     fn enter_tree(&mut self) {
@@ -254,97 +249,10 @@ impl INode2D for FluidSimulation2D {
     }
 }
 
+fluid_node_api!(FluidSimulation2D);
+
 #[godot_api]
 impl FluidSimulation2D {
-    /// Respawns the particles and starts again.
-    #[func]
-    fn reset(&mut self) {
-        let settings = self.settings();
-        let target = self.canvas();
-        self.driver.reset(&settings, &mut target.with(&mut self.drawing));
-        self.base_mut().queue_redraw();
-    }
-
-    /// Advances `frames` physics frames now (each `substeps` substeps), even while paused.
-    #[func]
-    fn step(&mut self, frames: i32) {
-        let tick = 1.0 / Engine::singleton().get_physics_ticks_per_second().max(1) as f64;
-        self.advance(tick, frames.max(0) as u32);
-    }
-
-    /// Advances one frame of `delta` seconds now, even while paused. Adaptive mode covers
-    /// `delta`; fixed mode runs `substeps` of `time_step` whatever `delta` is. A negative or
-    /// non-finite `delta` is rejected with a warning.
-    #[func]
-    fn simulate(&mut self, delta: f64) {
-        if !(delta.is_finite() && delta >= 0.0) {
-            self.driver.warn_once(format!(
-                "FluidSimulation2D.simulate: delta = {delta} is not a finite time >= 0: no step"
-            ));
-            return;
-        }
-        self.advance(delta, 1);
-    }
-
-    /// Substeps the last frame ran.
-    #[func]
-    fn get_last_substeps(&self) -> i32 {
-        self.driver.last_substeps() as i32
-    }
-
-    /// Fluid seconds simulated since the start or the last `reset()`. Against the wall clock it
-    /// tells whether the fluid keeps real time.
-    #[func]
-    fn get_simulated_time(&self) -> f64 {
-        self.driver.simulated_time()
-    }
-
-    /// Physics ticks skipped by the frame budget (`max_ticks_per_frame`) since the start.
-    #[func]
-    fn get_skipped_ticks(&self) -> i64 {
-        self.driver.skipped_ticks() as i64
-    }
-
-    /// Compute dispatches the GPU recorded in the last frame that simulated (the instance pass
-    /// included; 0 on the CPU backend).
-    #[func]
-    fn get_last_dispatches(&self) -> i64 {
-        self.driver.backend().map_or(0, |b| b.last_dispatches() as i64)
-    }
-
-    /// Particle-substeps whose new state was NaN or infinite and was rejected (the particle kept
-    /// its position and stopped), since the start. On the GPU as of its latest statistics,
-    /// which arrive without a stall, two or three frames late.
-    #[func]
-    fn get_rejected_count(&self) -> i64 {
-        self.driver.backend().map_or(0, |b| b.rejected_count() as i64)
-    }
-
-    /// The most particles this node can simulate here: on the GPU, what the device's dispatch
-    /// limit allows; on the CPU, what a spawner allows (4194304).
-    #[func]
-    fn get_max_particles(&self) -> i64 {
-        max_particles(self.force_cpu) as i64
-    }
-
-    /// Number of simulated particles (0 before the first frame or after a failure).
-    #[func]
-    fn get_particle_count(&self) -> i32 {
-        self.driver.backend().map_or(0, |b| b.particle_count() as i32)
-    }
-
-    /// `"gpu"` or `"cpu"` while running, `""` otherwise.
-    #[func]
-    fn get_backend(&self) -> GString {
-        self.driver.backend().map_or("", |b| b.kind()).into()
-    }
-
-    /// Why the simulation stopped, or `""`.
-    #[func]
-    fn get_failure(&self) -> GString {
-        GString::from(self.driver.failure().unwrap_or(""))
-    }
-
     /// Positions (px, local) by particle id. Reads the GPU back: call it when needed, not every
     /// frame.
     #[func]
@@ -357,28 +265,28 @@ impl FluidSimulation2D {
     fn get_velocities(&self) -> PackedVector2Array {
         self.read(|b| b.velocities())
     }
+}
 
-    /// `Vector2(density, near density)` by particle id, as of the last step (the position-based
-    /// solver: the density at its last iteration, and near density 0). Reads the GPU back.
-    #[func]
-    fn get_densities(&self) -> PackedVector2Array {
-        let Some(backend) = self.driver.backend() else {
-            return PackedVector2Array::new();
-        };
-        backend.densities().iter().map(|d| Vector2::new(d[0], d[1])).collect()
+impl FluidNode for FluidSimulation2D {
+    type Space = Space2;
+    const CLASS: &'static str = "FluidSimulation2D";
+
+    fn driver(&self) -> &Driver<Space2> {
+        &self.driver
     }
 
-    /// Milliseconds one substep took, averaged over the last measured frame (GPU timestamps on
-    /// the GPU backend, which arrive a few frames late); -1 while unknown.
-    #[func]
-    fn get_step_ms(&self) -> f64 {
-        self.driver.backend().and_then(|b| b.last_step_ms()).unwrap_or(-1.0)
+    fn with_driver(&mut self, f: impl FnOnce(&mut Driver<Space2>, &Settings<Space2>, &mut dyn Canvas)) {
+        let settings = self.settings();
+        let target = self.canvas();
+        f(&mut self.driver, &settings, &mut target.with(&mut self.drawing));
     }
 
-    /// The MultiMesh that draws the particles (one instance per particle), or null.
-    #[func]
-    fn get_multimesh(&self) -> Option<Gd<MultiMesh>> {
+    fn multimesh(&self) -> Option<Gd<MultiMesh>> {
         self.drawing.as_ref().map(|d| d.multimesh.clone())
+    }
+
+    fn force_cpu(&self) -> bool {
+        self.force_cpu
     }
 }
 
@@ -426,7 +334,7 @@ impl FluidSimulation2D {
         let mut params = FluidParams::<Space2>::water();
         let mut v = Validator::new("FluidParameters2D");
         match &self.parameters {
-            Some(p) => p.bind().to_core(&mut params, &mut v),
+            Some(p) => FluidParameters2D::to_core(p, &mut params, &mut v),
             None => v
                 .messages
                 .push("FluidSimulation2D.parameters is empty: using the water preset".into()),
@@ -493,14 +401,6 @@ impl FluidSimulation2D {
     fn stop(&mut self) {
         let target = self.canvas();
         self.driver.stop(&mut target.with(&mut self.drawing));
-        self.base_mut().queue_redraw();
-    }
-
-    fn advance(&mut self, frame_time: f64, frames: u32) {
-        let settings = self.settings();
-        let target = self.canvas();
-        self.driver
-            .advance(&settings, &mut target.with(&mut self.drawing), frame_time, frames);
     }
 
     fn draw_spawn_preview(&mut self) {

@@ -3,6 +3,7 @@
 mod common;
 pub mod device_check;
 pub mod fluid_simulation_2d;
+pub mod fluid_simulation_3d;
 pub mod parameters;
 pub mod spawner;
 mod validate;

@@ -1,6 +1,8 @@
+//! Where particles start, as resources: rectangles in 2D, boxes in 3D, filled on a grid.
+
 use godot::prelude::*;
-use sph_core::params::WATER_SPACING_2D;
-use sph_core::{Amount, Region, Space2, SpawnSpec, MAX_SPAWN_COUNT};
+use sph_core::params::{WATER_SPACING_2D, WATER_SPACING_3D};
+use sph_core::{Amount, Region, Space, Space2, Space3, SpawnData, SpawnSpec, MAX_SPAWN_COUNT};
 
 use super::validate::Validator;
 
@@ -55,21 +57,7 @@ impl ParticleSpawner2D {
     /// (a tiny spacing over a large region) gets an error and empty arrays, at once.
     #[func]
     fn get_spawn_data(&self) -> VarDictionary {
-        let mut validator = Validator::new("ParticleSpawner2D");
-        let spec = self.spec(&mut validator);
-        for m in validator.messages {
-            godot_warn!("{m}");
-        }
-        let requested = spec.count();
-        if requested > MAX_SPAWN_COUNT {
-            godot_error!(
-                "ParticleSpawner2D.get_spawn_data: the spawner asks for {requested} particles, more than \
-                 the {MAX_SPAWN_COUNT} a spawner allows: nothing spawned (raise spacing or lower particle_count)"
-            );
-            let empty = PackedVector2Array::new();
-            return vdict! { "positions" => &empty, "velocities" => &empty };
-        }
-        let data = spec.spawn();
+        let data = checked_spawn(|v| self.spec(v), "ParticleSpawner2D").unwrap_or_default();
         let v2 = |v: &glam::DVec2| Vector2::new(v.x as f32, v.y as f32);
         let positions: PackedVector2Array = data.positions.iter().map(v2).collect();
         let velocities: PackedVector2Array = data.velocities.iter().map(v2).collect();
@@ -91,19 +79,131 @@ impl ParticleSpawner2D {
                 }
             })
             .collect();
-        let spacing = v.check("spacing", self.spacing, 0.0);
-        let amount = if spacing > 0.0 {
-            Amount::Spacing(spacing)
-        } else {
-            Amount::Count(v.check("particle_count", self.particle_count as f64, 0.0) as u32)
-        };
         let velocity = v.check_vector("initial_velocity", self.initial_velocity, Vector2::ZERO);
-        SpawnSpec {
-            regions,
-            amount,
-            initial_velocity: glam::DVec2::new(velocity.x as f64, velocity.y as f64),
-            jitter: v.check("jitter", self.jitter, 0.0),
-            seed: self.random_seed as u64,
+        let velocity = glam::DVec2::new(velocity.x as f64, velocity.y as f64);
+        let settings = (self.spacing, self.particle_count, self.jitter, self.random_seed);
+        spec_from(regions, velocity, settings, v)
+    }
+}
+
+/// A spawn description from the values both spawners share: (spacing, particle_count, jitter,
+/// random_seed), validated.
+fn spec_from<S: Space>(
+    regions: Vec<Region<S>>,
+    initial_velocity: S::Vector,
+    (spacing, particle_count, jitter, seed): (f64, i32, f64, i64),
+    v: &mut Validator,
+) -> SpawnSpec<S> {
+    let spacing = v.check("spacing", spacing, 0.0);
+    let amount = if spacing > 0.0 {
+        Amount::Spacing(spacing)
+    } else {
+        Amount::Count(v.check("particle_count", particle_count as f64, 0.0) as u32)
+    };
+    SpawnSpec {
+        regions,
+        amount,
+        initial_velocity,
+        jitter: v.check("jitter", jitter, 0.0),
+        seed: seed as u64,
+    }
+}
+
+/// The particles of the spec that `spec` validates (its messages printed as warnings), or an
+/// error naming `class` and nothing, at once, when it asks for more than a spawner allows (a tiny
+/// spacing over a large region).
+fn checked_spawn<S: Space>(spec: impl FnOnce(&mut Validator) -> SpawnSpec<S>, class: &'static str) -> Option<SpawnData<S>> {
+    let mut validator = Validator::new(class);
+    let spec = spec(&mut validator);
+    for m in validator.messages {
+        godot_warn!("{m}");
+    }
+    let requested = spec.count();
+    if requested > MAX_SPAWN_COUNT {
+        godot_error!(
+            "{class}.get_spawn_data: the spawner asks for {requested} particles, more than the \
+             {MAX_SPAWN_COUNT} a spawner allows: nothing spawned (raise spacing or lower particle_count)"
+        );
+        return None;
+    }
+    Some(spec.spawn())
+}
+
+/// Where and how particles start in 3D: one or more boxes filled on a grid, with an initial
+/// velocity and a random jitter. The same `random_seed` always gives the same particles.
+#[derive(GodotClass)]
+#[class(tool, base = Resource)]
+pub struct ParticleSpawner3D {
+    /// Boxes to fill, in the simulation node's local coordinates (m).
+    #[export]
+    regions: Array<Aabb>,
+    /// Total number of particles, shared between the regions by volume (0 to 4194304). Used
+    /// when `spacing` is 0.
+    #[export(range = (0.0, 4194304.0, 1.0))]
+    particle_count: i32,
+    /// Grid spacing (m, 0 to 10); when above 0 it decides the count instead of
+    /// `particle_count`. The 3D presets' rest density assumes 0.025 m.
+    #[export(range = (0.0, 10.0, 0.0001, suffix = "m"))]
+    spacing: f64,
+    /// Velocity every particle starts with (m/s).
+    #[export]
+    initial_velocity: Vector3,
+    /// Largest random offset from the grid point per axis (m, 0 to 10).
+    #[export(range = (0.0, 10.0, 0.0001, suffix = "m"))]
+    jitter: f64,
+    /// Seed of the jitter; the same seed reproduces the same particles.
+    #[export]
+    random_seed: i64,
+    base: Base<Resource>,
+}
+
+#[godot_api]
+impl IResource for ParticleSpawner3D {
+    fn init(base: Base<Resource>) -> Self {
+        ParticleSpawner3D {
+            regions: array![Aabb::new(Vector3::new(0.02, 0.02, 0.02), Vector3::new(0.5, 0.6, 0.56))],
+            particle_count: 10000,
+            spacing: WATER_SPACING_3D,
+            initial_velocity: Vector3::ZERO,
+            jitter: 0.1 * WATER_SPACING_3D,
+            random_seed: 1,
+            base,
         }
+    }
+}
+
+#[godot_api]
+impl ParticleSpawner3D {
+    /// The spawn data: `{ "positions": PackedVector3Array, "velocities": PackedVector3Array }`.
+    /// A spawner that asks for more than 4194304 particles gets an error and empty arrays, at
+    /// once.
+    #[func]
+    fn get_spawn_data(&self) -> VarDictionary {
+        let data = checked_spawn(|v| self.spec(v), "ParticleSpawner3D").unwrap_or_default();
+        let v3 = |v: &glam::DVec3| Vector3::new(v.x as f32, v.y as f32, v.z as f32);
+        let positions: PackedVector3Array = data.positions.iter().map(v3).collect();
+        let velocities: PackedVector3Array = data.velocities.iter().map(v3).collect();
+        vdict! { "positions" => &positions, "velocities" => &velocities }
+    }
+}
+
+impl ParticleSpawner3D {
+    /// The spawn description for `sph_core`, with out-of-range values clamped.
+    pub fn spec(&self, v: &mut Validator) -> SpawnSpec<Space3> {
+        let corner = |p: Vector3| glam::DVec3::new(p.x as f64, p.y as f64, p.z as f64);
+        let regions = self
+            .regions
+            .iter_shared()
+            .map(|b| {
+                let b = b.abs();
+                Region {
+                    min: corner(b.position),
+                    max: corner(b.end()),
+                }
+            })
+            .collect();
+        let velocity = v.check_vector("initial_velocity", self.initial_velocity, Vector3::ZERO);
+        let settings = (self.spacing, self.particle_count, self.jitter, self.random_seed);
+        spec_from(regions, corner(velocity), settings, v)
     }
 }

@@ -78,8 +78,8 @@ impl Validator {
     }
 
     /// A vector whose components must be finite.
-    pub fn check_vector(&mut self, name: &str, value: Vector2, fallback: Vector2) -> Vector2 {
-        if value.x.is_finite() && value.y.is_finite() {
+    pub fn check_vector<V: FiniteVector>(&mut self, name: &str, value: V, fallback: V) -> V {
+        if value.all_finite() {
             return value;
         }
         self.messages.push(format!(
@@ -87,6 +87,24 @@ impl Validator {
             self.class
         ));
         fallback
+    }
+}
+
+/// A Godot vector whose components can be checked for NaN and infinities.
+pub trait FiniteVector: Copy + std::fmt::Display {
+    /// True when no component is NaN or infinite.
+    fn all_finite(&self) -> bool;
+}
+
+impl FiniteVector for Vector2 {
+    fn all_finite(&self) -> bool {
+        self.x.is_finite() && self.y.is_finite()
+    }
+}
+
+impl FiniteVector for Vector3 {
+    fn all_finite(&self) -> bool {
+        self.x.is_finite() && self.y.is_finite() && self.z.is_finite()
     }
 }
 

@@ -352,6 +352,19 @@ struct StatsState {
     rejected: u64,
 }
 
+impl StatsState {
+    /// Takes a readback of the statistics block.
+    fn record(&mut self, block: FrameStatsBlock) {
+        self.rejected += block.rejected.wrapping_sub(self.rejected_word) as u64;
+        self.rejected_word = block.rejected;
+        self.frame = FrameStats {
+            max_speed: f32::from_bits(block.max_speed_bits) as f64,
+            max_acceleration: f32::from_bits(block.max_acceleration_bits) as f64,
+            list_overflows: block.list_overflows,
+        };
+    }
+}
+
 /// The fluid of dimension `S` on the main RenderingDevice (the one that draws). Fields drop in
 /// order: uniform sets and pipelines, then buffers.
 pub struct GpuFluid<S: Dimension> {
@@ -684,15 +697,30 @@ fn stats_callback(cell: &Rc<Cell<StatsState>>) -> Callable {
         if bytes.len() < size {
             return;
         }
-        let block: FrameStatsBlock = bytemuck::pod_read_unaligned(&bytes.as_slice()[..size]);
         let mut state = cell.get();
-        state.rejected += block.rejected.wrapping_sub(state.rejected_word) as u64;
-        state.rejected_word = block.rejected;
-        state.frame = FrameStats {
-            max_speed: f32::from_bits(block.max_speed_bits) as f64,
-            max_acceleration: f32::from_bits(block.max_acceleration_bits) as f64,
-            list_overflows: block.list_overflows,
-        };
+        state.record(bytemuck::pod_read_unaligned(&bytes.as_slice()[..size]));
         cell.set(state);
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The GPU's 32-bit rejected count wraps; the readbacks' differences widen it to 64 bits.
+    #[test]
+    fn rejected_count_widens_across_the_wrap() {
+        let mut state = StatsState::default();
+        let block = |rejected: u32| FrameStatsBlock {
+            rejected,
+            max_speed_bits: 2.5f32.to_bits(),
+            ..FrameStatsBlock::default()
+        };
+        state.record(block(7));
+        assert_eq!(state.rejected, 7);
+        state.record(block(u32::MAX - 1));
+        state.record(block(3));
+        assert_eq!(state.rejected, u32::MAX as u64 + 4);
+        assert_eq!(state.frame.max_speed, 2.5);
+    }
 }

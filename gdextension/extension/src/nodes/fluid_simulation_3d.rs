@@ -1,0 +1,449 @@
+use godot::classes::base_material_3d::{Flags, ShadingMode, Transparency};
+use godot::classes::geometry_instance_3d::ShadowCastingSetting;
+use godot::classes::mesh::PrimitiveType;
+use godot::classes::multi_mesh::TransformFormat;
+use godot::classes::node::InternalMode;
+use godot::classes::{
+    Engine, Gradient, INode3D, ImmediateMesh, Material, Mesh, MeshInstance3D, MultiMesh, MultiMeshInstance3D, Node3D,
+    SphereMesh, StandardMaterial3D,
+};
+use godot::prelude::*;
+use sph_core::{FluidParams, Space3, SpawnSpec};
+
+use super::common::{default_gradient, fluid_node_api, gradient_table, FluidNode, NeighbourSearchMode};
+use super::parameters::FluidParameters3D;
+use super::spawner::ParticleSpawner3D;
+use super::validate::Validator;
+use crate::sim::driver::{Canvas, Driver, Settings};
+use crate::sim::{Backend, RenderSettings};
+
+/// The editor previews the spawned particles only up to this many (past it, only the regions).
+const PREVIEW_MAX_PARTICLES: u64 = 20_000;
+
+/// The node's side of [`Canvas`]: its internal MultiMeshInstance3D, which follows the node's
+/// transform and visibility.
+struct Canvas3D<'a> {
+    instance: &'a mut Gd<MultiMeshInstance3D>,
+    mesh: Gd<Mesh>,
+    bounds: Aabb,
+}
+
+impl Canvas for Canvas3D<'_> {
+    fn show(&mut self, count: usize, render: &RenderSettings) -> Rid {
+        let mut multimesh = MultiMesh::new_gd();
+        multimesh.set_transform_format(TransformFormat::TRANSFORM_3D);
+        multimesh.set_use_colors(true);
+        multimesh.set_mesh(&self.mesh);
+        multimesh.set_instance_count(count as i32);
+        // The GPU writes the instances, so Godot cannot compute their bounds: give the tank's.
+        multimesh.set_custom_aabb(self.bounds.grow(render.particle_size.max(0.01)));
+        let rid = multimesh.get_rid();
+        self.instance.set_multimesh(&multimesh);
+        rid
+    }
+
+    fn hide(&mut self) {
+        self.instance.set_multimesh(Gd::null_arg());
+    }
+}
+
+/// A 3D SPH particle fluid simulated in compute shaders, the same pipeline as
+/// `FluidSimulation2D` with the dimension as a parameter, and drawn as one MultiMesh of small
+/// spheres coloured by speed, written on the GPU with no per-frame readback. Drop it in a scene,
+/// press play. Lengths are in this node's local units (metres), times in seconds, y up.
+#[derive(GodotClass)]
+#[class(tool, base = Node3D)]
+pub struct FluidSimulation3D {
+    /// Physical parameters (a resource: save presets as .tres). Changes apply live. Empty until
+    /// the node enters the tree, which then gives it the realtime preset (the position-based
+    /// solver, two steps per frame); `FluidParameters3D.preset("water")` is the force-based,
+    /// many-substep reference.
+    #[export]
+    parameters: Option<Gd<FluidParameters3D>>,
+
+    /// Where particles start. Changing it while running restarts the simulation. Empty until
+    /// the node enters the tree, which then gives it a default column of water.
+    #[export_group(name = "Spawn")]
+    #[export]
+    spawner: Option<Gd<ParticleSpawner3D>>,
+
+    /// The tank (m, local coordinates): particles bounce off its walls.
+    #[export_group(name = "Bounds")]
+    #[export]
+    bounds: Aabb,
+    /// Draw the tank's edges (and, in the editor, the spawn regions and particles to come).
+    #[export]
+    show_bounds: bool,
+
+    /// Neighbour search: Hash (O(N)) or BruteForce (O(N^2), the baseline).
+    #[export_group(name = "Simulation")]
+    #[export]
+    neighbour_search: NeighbourSearchMode,
+    /// Stops stepping; drawing and readback go on.
+    #[export]
+    paused: bool,
+    /// Run the f64 CPU reference solver instead of the GPU (also the automatic fallback where
+    /// there is no RenderingDevice). Takes effect on `reset()`.
+    #[export]
+    force_cpu: bool,
+    /// The frame budget, in ticks: at most this many physics ticks (1 to 8) are simulated per
+    /// rendered frame; past it the fluid runs slower than real time instead of making every
+    /// following frame slower still (one warning says so).
+    #[export_group(name = "Frame budget")]
+    #[export(range = (1.0, 8.0, 1.0))]
+    max_ticks_per_frame: i32,
+    /// The frame budget, in time (ms of simulation per rendered frame, 0.1 to 1000): a tick
+    /// past the first of a rendered frame runs only while the ticks so far, at the measured
+    /// cost of one, fit in it.
+    #[export(range = (0.1, 1000.0, 0.1, suffix = "ms"))]
+    frame_budget_ms: f64,
+
+    /// Point (m, local) the user pushes or pulls the fluid at.
+    #[export_group(name = "Interaction")]
+    #[export]
+    interaction_point: Vector3,
+    /// Pull towards `interaction_point` (m/s^2 at its centre; negative pushes, 0 is off).
+    /// Range -1e4 to 1e4.
+    #[export(range = (-10000.0, 10000.0, 0.01, suffix = "m/s²"))]
+    interaction_strength: f64,
+    /// Reach of the interaction (m, 0 to 100).
+    #[export(range = (0.0, 100.0, 0.001, suffix = "m"))]
+    interaction_radius: f64,
+
+    /// Drawn radius of a particle (m, 0 to 1).
+    #[export_group(name = "Rendering")]
+    #[export(range = (0.0, 1.0, 0.0001, suffix = "m"))]
+    particle_size: f64,
+    /// Speed (m/s, 0.001 to 1e4) at the end of `gradient`; slower particles take colours from
+    /// its start.
+    #[export(range = (0.001, 10000.0, 0.001, exp, suffix = "m/s"))]
+    speed_range: f64,
+    /// Colour by speed, from still (offset 0) to `speed_range` (offset 1); blue to red when
+    /// empty (and given on entering the tree).
+    #[export]
+    gradient: Option<Gd<Gradient>>,
+    /// Mesh of one particle, scaled by `particle_size` (a unit-radius mesh is drawn at that
+    /// radius); empty draws a low-poly sphere coloured by speed.
+    #[export]
+    mesh: Option<Gd<Mesh>>,
+    /// Material for every particle instead of the mesh's own (the speed colour arrives as the
+    /// vertex colour: enable `vertex_color_use_as_albedo` to see it).
+    #[export]
+    material_override: Option<Gd<Material>>,
+    /// Particles cast shadows (where the renderer draws them).
+    #[export]
+    cast_shadows: bool,
+
+    driver: Driver<Space3>,
+    instance: Option<Gd<MultiMeshInstance3D>>,
+    outline: Option<Gd<MeshInstance3D>>,
+    /// What the outline was last drawn from, so that the editor rebuilds it only on a change.
+    outline_of: Option<(Aabb, SpawnSpec<Space3>, bool)>,
+    sphere: Option<Gd<Mesh>>,
+    base: Base<Node3D>,
+}
+
+#[godot_api]
+impl INode3D for FluidSimulation3D {
+    fn init(base: Base<Node3D>) -> Self {
+        FluidSimulation3D {
+            parameters: None,
+            spawner: None,
+            bounds: Aabb::new(Vector3::ZERO, Vector3::new(1.6, 1.0, 0.6)),
+            show_bounds: true,
+            neighbour_search: NeighbourSearchMode::Hash,
+            paused: false,
+            force_cpu: false,
+            max_ticks_per_frame: 4,
+            frame_budget_ms: 25.0,
+            interaction_point: Vector3::ZERO,
+            interaction_strength: 0.0,
+            interaction_radius: 0.3,
+            particle_size: 0.012,
+            speed_range: 3.0,
+            gradient: None,
+            mesh: None,
+            material_override: None,
+            cast_shadows: true,
+            driver: Driver::new("FluidSimulation3D"),
+            instance: None,
+            outline: None,
+            outline_of: None,
+            sphere: None,
+            base,
+        }
+    }
+
+    fn process(&mut self, _delta: f64) {
+        self.update_outline();
+        let material = self.material_override.clone();
+        let shadows = if self.cast_shadows {
+            ShadowCastingSetting::ON
+        } else {
+            ShadowCastingSetting::OFF
+        };
+        if let Some(instance) = &mut self.instance {
+            if instance.get_material_override() != material {
+                instance.set_material_override(material.as_ref());
+            }
+            if instance.get_cast_shadows_setting() != shadows {
+                instance.set_cast_shadows_setting(shadows);
+            }
+        }
+    }
+
+    fn physics_process(&mut self, delta: f64) {
+        if Engine::singleton().is_editor_hint() || self.paused {
+            return;
+        }
+        self.physics_tick(delta, self.max_ticks_per_frame, self.frame_budget_ms);
+    }
+
+    fn enter_tree(&mut self) {
+        self.parameters
+            .get_or_insert_with(|| FluidParameters3D::from_params(&FluidParams::<Space3>::realtime()));
+        self.spawner.get_or_insert_with(ParticleSpawner3D::new_gd);
+        self.gradient.get_or_insert_with(default_gradient);
+        self.ensure_children();
+    }
+
+    fn exit_tree(&mut self) {
+        let mesh = self.particle_mesh();
+        let mut instance = self.ensure_children();
+        self.driver.stop(&mut Canvas3D {
+            instance: &mut instance,
+            mesh,
+            bounds: self.bounds.abs(),
+        });
+    }
+}
+
+fluid_node_api!(FluidSimulation3D);
+
+#[godot_api]
+impl FluidSimulation3D {
+    /// Positions (m, local) by particle id. Reads the GPU back: call it when needed, not every
+    /// frame.
+    #[func]
+    fn get_positions(&self) -> PackedVector3Array {
+        self.read(|b| b.positions())
+    }
+
+    /// Velocities (m/s) by particle id. Reads the GPU back.
+    #[func]
+    fn get_velocities(&self) -> PackedVector3Array {
+        self.read(|b| b.velocities())
+    }
+}
+
+impl FluidNode for FluidSimulation3D {
+    type Space = Space3;
+    const CLASS: &'static str = "FluidSimulation3D";
+
+    fn driver(&self) -> &Driver<Space3> {
+        &self.driver
+    }
+
+    fn with_driver(&mut self, f: impl FnOnce(&mut Driver<Space3>, &Settings<Space3>, &mut dyn Canvas)) {
+        let settings = self.settings();
+        let mesh = self.particle_mesh();
+        let bounds = self.bounds.abs();
+        let mut instance = self.ensure_children();
+        f(
+            &mut self.driver,
+            &settings,
+            &mut Canvas3D {
+                instance: &mut instance,
+                mesh,
+                bounds,
+            },
+        );
+    }
+
+    fn multimesh(&self) -> Option<Gd<MultiMesh>> {
+        self.driver.backend()?;
+        self.instance.as_ref().and_then(|i| i.get_multimesh())
+    }
+
+    fn force_cpu(&self) -> bool {
+        self.force_cpu
+    }
+}
+
+impl FluidSimulation3D {
+    /// The internal children that draw the particles and the outline (made once; a node out of
+    /// the tree may hold children too), and the particles' one.
+    fn ensure_children(&mut self) -> Gd<MultiMeshInstance3D> {
+        if self.instance.is_none() {
+            let instance = MultiMeshInstance3D::new_alloc();
+            self.base_mut()
+                .add_child_ex(&instance)
+                .internal(InternalMode::FRONT)
+                .done();
+            self.instance = Some(instance);
+        }
+        if self.outline.is_none() {
+            let outline = MeshInstance3D::new_alloc();
+            self.base_mut()
+                .add_child_ex(&outline)
+                .internal(InternalMode::FRONT)
+                .done();
+            self.outline = Some(outline);
+        }
+        self.instance.clone().expect("made above")
+    }
+
+    fn read(&self, f: impl Fn(&dyn Backend<Space3>) -> Vec<glam::DVec3>) -> PackedVector3Array {
+        let Some(backend) = self.driver.backend() else {
+            return PackedVector3Array::new();
+        };
+        f(backend)
+            .iter()
+            .map(|v| Vector3::new(v.x as f32, v.y as f32, v.z as f32))
+            .collect()
+    }
+
+    /// Validated physics, spawn and drawing settings; each new complaint is reported once.
+    fn settings(&mut self) -> Settings<Space3> {
+        let name = self.base().get_name().to_string();
+        self.driver.set_name(name);
+        let mut params = FluidParams::<Space3>::realtime();
+        let mut v = Validator::new("FluidParameters3D");
+        match &self.parameters {
+            Some(p) => FluidParameters3D::to_core(p, &mut params, &mut v),
+            None => v
+                .messages
+                .push("FluidSimulation3D.parameters is empty: using the realtime preset".into()),
+        }
+        let mut messages = std::mem::take(&mut v.messages);
+        let mut v = Validator::new("ParticleSpawner3D");
+        let spawn = match &self.spawner {
+            Some(s) => s.bind().spec(&mut v),
+            None => ParticleSpawner3D::new_gd().bind().spec(&mut v),
+        };
+        messages.append(&mut v.messages);
+        let mut v = Validator::new("FluidSimulation3D");
+        let corner = v.check_vector("bounds.position", self.bounds.position, Vector3::ZERO);
+        let size = v.check_vector("bounds.size", self.bounds.size, Vector3::new(1.6, 1.0, 0.6));
+        let bounds = Aabb::new(corner, size).abs();
+        let f64s = |p: Vector3| glam::DVec3::new(p.x as f64, p.y as f64, p.z as f64);
+        params.bounds_min = f64s(bounds.position);
+        params.bounds_max = f64s(bounds.end());
+        let point = v.check_vector("interaction_point", self.interaction_point, Vector3::ZERO);
+        params.interaction_point = f64s(point);
+        params.interaction_strength = v.check("interaction_strength", self.interaction_strength, 0.0);
+        params.interaction_radius = v.check("interaction_radius", self.interaction_radius, 0.0);
+        let render = RenderSettings {
+            particle_size: v.check("particle_size", self.particle_size, 0.012) as f32,
+            speed_range: v.check("speed_range", self.speed_range, 3.0) as f32,
+        };
+        messages.append(&mut v.messages);
+        for m in messages {
+            self.driver.warn_once(m);
+        }
+        Settings {
+            params,
+            spawn,
+            render,
+            gradient: gradient_table(self.gradient.as_ref()),
+            search: self.neighbour_search.into(),
+            force_cpu: self.force_cpu,
+        }
+    }
+
+    fn particle_mesh(&mut self) -> Gd<Mesh> {
+        if let Some(mesh) = &self.mesh {
+            return mesh.clone();
+        }
+        self.sphere.get_or_insert_with(unit_sphere).clone()
+    }
+
+    /// Rebuilds the outline when what it shows changed: the tank's edges, and in the editor the
+    /// spawn regions' edges and the particles to come (as points, while they stay few).
+    fn update_outline(&mut self) {
+        let editor = Engine::singleton().is_editor_hint();
+        let spec = self
+            .spawner
+            .as_ref()
+            .map(|s| s.bind().spec(&mut Validator::new("ParticleSpawner3D")));
+        let Some(spec) = spec else {
+            return;
+        };
+        let key = (self.bounds.abs(), spec.clone(), self.show_bounds);
+        if self.outline_of.as_ref() == Some(&key) {
+            return;
+        }
+        let Some(outline) = &mut self.outline else {
+            return;
+        };
+        let mut mesh = ImmediateMesh::new_gd();
+        if self.show_bounds {
+            let material = line_material();
+            mesh.surface_begin_ex(PrimitiveType::LINES).material(&material).done();
+            mesh.surface_set_color(Color::from_rgba(0.8, 0.85, 0.9, 0.9));
+            add_box_edges(&mut mesh, key.0);
+            if editor {
+                mesh.surface_set_color(Color::from_rgba(0.2, 0.5, 1.0, 0.8));
+                for region in &spec.regions {
+                    let min = Vector3::new(region.min.x as f32, region.min.y as f32, region.min.z as f32);
+                    let max = Vector3::new(region.max.x as f32, region.max.y as f32, region.max.z as f32);
+                    add_box_edges(&mut mesh, Aabb::new(min, max - min));
+                }
+            }
+            mesh.surface_end();
+            // A preview of where the particles start, while it stays cheap: the count is known
+            // before anything is spawned (a tiny spacing over a big box asks for billions).
+            if editor && spec.count() > 0 && spec.count() <= PREVIEW_MAX_PARTICLES {
+                mesh.surface_begin_ex(PrimitiveType::POINTS).material(&material).done();
+                mesh.surface_set_color(Color::from_rgba(0.3, 0.6, 1.0, 0.8));
+                for p in spec.spawn().positions {
+                    mesh.surface_add_vertex(Vector3::new(p.x as f32, p.y as f32, p.z as f32));
+                }
+                mesh.surface_end();
+            }
+        }
+        outline.set_mesh(&mesh);
+        self.outline_of = Some(key);
+    }
+}
+
+/// The twelve edges of `b` as line segments.
+fn add_box_edges(mesh: &mut Gd<ImmediateMesh>, b: Aabb) {
+    let corner = |i: usize| {
+        let pick = |bit: usize, lo: f32, hi: f32| if i & bit != 0 { hi } else { lo };
+        let (lo, hi) = (b.position, b.end());
+        Vector3::new(pick(1, lo.x, hi.x), pick(2, lo.y, hi.y), pick(4, lo.z, hi.z))
+    };
+    for i in 0..8 {
+        for bit in [1, 2, 4] {
+            if i & bit == 0 {
+                mesh.surface_add_vertex(corner(i));
+                mesh.surface_add_vertex(corner(i | bit));
+            }
+        }
+    }
+}
+
+/// Unshaded lines and points in their vertex colour.
+fn line_material() -> Gd<StandardMaterial3D> {
+    let mut material = StandardMaterial3D::new_gd();
+    material.set_shading_mode(ShadingMode::UNSHADED);
+    material.set_flag(Flags::ALBEDO_FROM_VERTEX_COLOR, true);
+    material.set_transparency(Transparency::ALPHA);
+    material
+}
+
+/// A low-poly sphere of radius 1 (scaled by `particle_size` per instance), lit, in the
+/// instance's speed colour.
+fn unit_sphere() -> Gd<Mesh> {
+    let mut material = StandardMaterial3D::new_gd();
+    material.set_flag(Flags::ALBEDO_FROM_VERTEX_COLOR, true);
+    material.set_roughness(0.25);
+    let mut sphere = SphereMesh::new_gd();
+    sphere.set_radius(1.0);
+    sphere.set_height(2.0);
+    sphere.set_radial_segments(8);
+    sphere.set_rings(4);
+    sphere.set_material(&material);
+    sphere.upcast()
+}
