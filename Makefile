@@ -1,9 +1,10 @@
 # The two commands of this project (each sets up what it needs, once, in a cache outside the clone):
-#   make demo   runs the dam-break demo (in a window, or rendered to files where there is no display)
+#   make demo   runs the dam-break demos (in a window, or rendered to files where there is no
+#               display); `make demo SCENE=2d` or `SCENE=3d` picks one
 #   make test   runs every test: lint, cargo test, Godot integration tests, meta-tests
 .PHONY: demo test build bootstrap
 demo:
-	@tools/demo.sh
+	@tools/demo.sh $(SCENE)
 test:
 	@tools/test.sh
 build: bootstrap
