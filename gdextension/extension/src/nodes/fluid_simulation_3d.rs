@@ -5,7 +5,7 @@ use godot::classes::multi_mesh::TransformFormat;
 use godot::classes::node::InternalMode;
 use godot::classes::{
     Engine, Gradient, INode3D, ImmediateMesh, Material, Mesh, MeshInstance3D, MultiMesh, MultiMeshInstance3D, Node3D,
-    SphereMesh, StandardMaterial3D,
+    QuadMesh, Shader, ShaderMaterial, StandardMaterial3D,
 };
 use godot::prelude::*;
 use sph_core::{FluidParams, Space3, SpawnSpec};
@@ -123,7 +123,9 @@ pub struct FluidSimulation3D {
     #[export]
     gradient: Option<Gd<Gradient>>,
     /// Mesh of one particle, scaled by `particle_size` (a unit-radius mesh is drawn at that
-    /// radius); empty draws a low-poly sphere coloured by speed.
+    /// radius); empty draws sphere impostors (a camera-facing quad shaded as a lit sphere,
+    /// coloured by speed). A `SphereMesh` of radius 1 gives real spheres, at many times the
+    /// triangles.
     #[export]
     mesh: Option<Gd<Mesh>>,
     /// Material for every particle instead of the mesh's own (the speed colour arrives as the
@@ -433,17 +435,38 @@ fn line_material() -> Gd<StandardMaterial3D> {
     material
 }
 
-/// A low-poly sphere of radius 1 (scaled by `particle_size` per instance), lit, in the
-/// instance's speed colour.
+/// Turns the quad to the camera (in the shadow pass to the light, so shadows are discs too) at
+/// the instance's scale, and shades the unit disc on it as a lit sphere in the instance's speed
+/// colour: two triangles a particle where a sphere mesh takes dozens.
+const IMPOSTOR_SHADER: &str = "shader_type spatial;
+
+void vertex() {
+    float scale = length(MODEL_MATRIX[0].xyz);
+    MODELVIEW_MATRIX = VIEW_MATRIX * mat4(INV_VIEW_MATRIX[0] * scale, INV_VIEW_MATRIX[1] * scale,
+        INV_VIEW_MATRIX[2] * scale, MODEL_MATRIX[3]);
+    MODELVIEW_NORMAL_MATRIX = mat3(MODELVIEW_MATRIX);
+}
+
+void fragment() {
+    vec2 d = UV * 2.0 - 1.0;
+    float r2 = dot(d, d);
+    if (r2 > 1.0) {
+        discard;
+    }
+    NORMAL = normalize(vec3(d.x, -d.y, sqrt(1.0 - r2)));
+    ALBEDO = COLOR.rgb;
+    ROUGHNESS = 0.25;
+}
+";
+
+/// A 2 x 2 quad (unit radius, scaled by `particle_size` per instance) drawn as a sphere impostor.
 fn unit_sphere() -> Gd<Mesh> {
-    let mut material = StandardMaterial3D::new_gd();
-    material.set_flag(Flags::ALBEDO_FROM_VERTEX_COLOR, true);
-    material.set_roughness(0.25);
-    let mut sphere = SphereMesh::new_gd();
-    sphere.set_radius(1.0);
-    sphere.set_height(2.0);
-    sphere.set_radial_segments(8);
-    sphere.set_rings(4);
-    sphere.set_material(&material);
-    sphere.upcast()
+    let mut shader = Shader::new_gd();
+    shader.set_code(IMPOSTOR_SHADER);
+    let mut material = ShaderMaterial::new_gd();
+    material.set_shader(&shader);
+    let mut quad = QuadMesh::new_gd();
+    quad.set_size(Vector2::new(2.0, 2.0));
+    quad.set_material(&material);
+    quad.upcast()
 }
