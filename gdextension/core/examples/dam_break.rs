@@ -6,7 +6,7 @@
 
 use glam::DVec2;
 use sph_core::params::WATER_SPACING_2D;
-use sph_core::{Amount, CpuSolver, FluidParams, Region, SpawnSpec, Space2};
+use sph_core::{Amount, CpuSolver, FluidParams, Region, Space2, SpawnSpec};
 
 fn main() {
     let args: Vec<(String, f64)> = std::env::args()

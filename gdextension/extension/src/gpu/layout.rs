@@ -12,8 +12,6 @@ use sph_core::{Space, Space2, Space3};
 pub const WORKGROUP_SIZE: u32 = 64;
 /// Entries of the speed-colour lookup table sampled from the user's `Gradient`.
 pub const GRADIENT_SAMPLES: u32 = 64;
-/// Marks a hash-table cell that holds no particle.
-pub const EMPTY_CELL: u32 = u32::MAX;
 /// Floats per MultiMesh instance in Godot's layout with colours for `dim` dimensions: a 2x4 (2D)
 /// or 3x4 (3D) transform, then RGBA.
 pub const fn instance_floats(dim: usize) -> u32 {
@@ -317,7 +315,6 @@ pub fn generated_header() -> String {
     );
     s.push_str(&format!("#define WORKGROUP_SIZE {WORKGROUP_SIZE}\n"));
     s.push_str(&format!("#define GRADIENT_SAMPLES {GRADIENT_SAMPLES}\n"));
-    s.push_str(&format!("#define EMPTY_CELL 0x{EMPTY_CELL:X}u\n"));
     s.push_str(&format!("#define SCAN_ITEMS_PER_THREAD {SCAN_ITEMS_PER_THREAD}\n"));
     s.push_str(&format!("#define SCAN_BLOCK {SCAN_BLOCK}\n"));
     // The solver's guards, shared with the CPU reference.

@@ -204,14 +204,21 @@ macro_rules! fluid_node_api {
                 let Some(backend) = self.driver().backend() else {
                     return PackedVector2Array::new();
                 };
-                backend.densities().iter().map(|d| Vector2::new(d[0], d[1])).collect()
+                backend
+                    .densities()
+                    .iter()
+                    .map(|d| Vector2::new(d[0], d[1]))
+                    .collect()
             }
 
             /// Milliseconds one substep took, averaged over the last measured frame (GPU
             /// timestamps on the GPU backend, which arrive a few frames late); -1 while unknown.
             #[func]
             fn get_step_ms(&self) -> f64 {
-                self.driver().backend().and_then(|b| b.last_step_ms()).unwrap_or(-1.0)
+                self.driver()
+                    .backend()
+                    .and_then(|b| b.last_step_ms())
+                    .unwrap_or(-1.0)
             }
 
             /// The MultiMesh that draws the particles (one instance per particle), or null.

@@ -1,7 +1,9 @@
 use godot::classes::mesh::PrimitiveType;
 use godot::classes::multi_mesh::TransformFormat;
 use godot::classes::rendering_server::ArrayType;
-use godot::classes::{ArrayMesh, Engine, Gradient, INode2D, Mesh, MultiMesh, Node2D, RenderingServer, Shader, ShaderMaterial};
+use godot::classes::{
+    ArrayMesh, Engine, Gradient, INode2D, Mesh, MultiMesh, Node2D, RenderingServer, Shader, ShaderMaterial,
+};
 use godot::prelude::*;
 use sph_core::{FluidParams, Space2};
 
@@ -86,7 +88,8 @@ impl Canvas for Canvas2D<'_> {
     }
 }
 
-/// A 2D SPH particle fluid (the seed paper's equations) simulated in compute shaders and drawn
+/// A 2D SPH particle fluid (density and near density, pressure and near pressure, viscosity and
+/// gravity) simulated in compute shaders and drawn
 /// as one MultiMesh, with no GPU-to-CPU copy per frame. Drop it in a scene, press play.
 /// Lengths are in this node's local units (pixels at scale 1), times in seconds.
 #[derive(GodotClass)]

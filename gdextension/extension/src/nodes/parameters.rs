@@ -10,10 +10,10 @@ use super::validate::Validator;
 #[derive(GodotConvert, Var, Export, Clone, Copy, Debug, PartialEq, Eq)]
 #[godot(via = i64)]
 pub enum FluidSolver {
-    /// The seed paper's force-based SPH: pressure and near pressure from an equation of state.
+    /// Force-based SPH: pressure and near pressure from an equation of state.
     /// Accurate; stiff water needs many small substeps (the water preset runs 20 per frame).
     Forces = 0,
-    /// Position Based Fluids (Macklin & Müller 2013) on the seed's density kernel: a few
+    /// Position Based Fluids (Macklin & Müller 2013) on the Forces solver's density kernel: a few
     /// constraint iterations per step keep the density near rest, stable at one or two steps
     /// per 60 Hz frame (the realtime preset). Ignores the pressure multipliers.
     PositionBased = 1,
@@ -39,12 +39,12 @@ impl From<Solver> for FluidSolver {
 
 /// The physical parameters of a 2D fluid, as a resource so that presets can be saved as `.tres`
 /// and shared between scenes. Lengths are in the node's local 2D units (pixels at scale 1, y
-/// down), times in seconds. The equations are the seed paper's (eqs. 1-8). Changes apply live
+/// down), times in seconds. The equations are those the README describes. Changes apply live
 /// while the simulation runs.
 #[derive(GodotClass)]
 #[class(tool, base = Resource)]
 pub struct FluidParameters2D {
-    /// The step: Forces (the seed's SPH, accurate, many substeps) or PositionBased (large steps
+    /// The step: Forces (SPH with an equation of state, accurate, many substeps) or PositionBased (large steps
     /// for games). Changes apply live.
     #[export_group(name = "Solver")]
     #[export]
@@ -63,7 +63,7 @@ pub struct FluidParameters2D {
     #[export_group(name = "Fluid")]
     #[export(range = (1.0, 200.0, 0.01, suffix = "px"))]
     smoothing_radius: f64,
-    /// Rest density rho0 (mass/px^2) that pressure pushes towards (seed eq. 3). With mass 1 it is
+    /// Rest density rho0 (mass/px^2) that pressure pushes towards. With mass 1 it is
     /// the number of particles per px^2: 1/spacing^2 for particles spawned at a grid spacing.
     /// Range 0 to 10.
     #[export(range = (0.0, 10.0, 0.00001))]
@@ -74,23 +74,23 @@ pub struct FluidParameters2D {
     /// Gravity (px/s^2). Godot's own 2D default is (0, 980): y points down.
     #[export]
     gravity: Vector2,
-    /// Scales every acceleration in the velocity update (seed eq. 8's constant 0.0005; 1 for
+    /// Scales every acceleration in the velocity update (0.0005 in the seed preset; 1 for
     /// real-time water). Dimensionless, range 0 to 10.
     #[export(range = (0.0, 10.0, 0.00001))]
     acceleration_scale: f64,
 
-    /// Pressure multiplier k ((px/s)^2 px^2 per mass, seed eq. 3): stiffness against
+    /// Pressure multiplier k ((px/s)^2 px^2 per mass, P = k (rho - rho0)): stiffness against
     /// compression. Too low and the water compresses; too high needs a smaller time step.
     /// Range 0 to 1e11.
     #[export_group(name = "Pressure")]
     #[export(range = (0.0, 100000000000.0, 1.0))]
     pressure_multiplier: f64,
-    /// Near-pressure multiplier (same unit as the pressure multiplier, seed eq. 4): a
+    /// Near-pressure multiplier (same unit as the pressure multiplier, Pn = kn near_density): a
     /// short-range repulsion that keeps particles from clumping. Range 0 to 1e11.
     #[export(range = (0.0, 100000000000.0, 1.0))]
     near_pressure_multiplier: f64,
 
-    /// Viscosity strength (px^2/s, seed eq. 8's constant 0.06): how fast neighbours' velocities
+    /// Viscosity strength (px^2/s; 0.06 in the seed preset): how fast neighbours' velocities
     /// even out. Range 0 to 100000.
     #[export_group(name = "Viscosity")]
     #[export(range = (0.0, 100000.0, 0.001))]
@@ -231,7 +231,12 @@ fn number(resource: &Gd<Resource>, name: &str) -> f64 {
 
 /// The scalar parameters that both dimensions' resources hold under the same names, validated
 /// into `into` (`d` gives the fallback for a non-finite value).
-fn scalars_to_core<S: Space>(resource: &Gd<Resource>, into: &mut FluidParams<S>, d: &FluidParams<S>, v: &mut Validator) {
+fn scalars_to_core<S: Space>(
+    resource: &Gd<Resource>,
+    into: &mut FluidParams<S>,
+    d: &FluidParams<S>,
+    v: &mut Validator,
+) {
     let mut check = |name: &str, fallback: f64| v.check(name, number(resource, name), fallback);
     into.iterations = check("iterations", d.iterations as f64) as u32;
     into.relaxation = check("relaxation", d.relaxation);

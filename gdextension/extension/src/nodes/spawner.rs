@@ -6,7 +6,7 @@ use sph_core::{Amount, Region, Space, Space2, Space3, SpawnData, SpawnSpec, MAX_
 
 use super::validate::Validator;
 
-/// Where and how particles start (the seed's `ParticleSpawner`): one or more rectangles filled
+/// Where and how particles start: one or more rectangles filled
 /// on a grid, with an initial velocity and a random jitter. The same `random_seed` always gives
 /// the same particles.
 #[derive(GodotClass)]
@@ -52,7 +52,7 @@ impl IResource for ParticleSpawner2D {
 
 #[godot_api]
 impl ParticleSpawner2D {
-    /// The spawn data (the seed's `GetSpawnData`): `{ "positions": PackedVector2Array,
+    /// The spawn data: `{ "positions": PackedVector2Array,
     /// "velocities": PackedVector2Array }`. A spawner that asks for more than 4194304 particles
     /// (a tiny spacing over a large region) gets an error and empty arrays, at once.
     #[func]
@@ -112,7 +112,10 @@ fn spec_from<S: Space>(
 /// The particles of the spec that `spec` validates (its messages printed as warnings), or an
 /// error naming `class` and nothing, at once, when it asks for more than a spawner allows (a tiny
 /// spacing over a large region).
-fn checked_spawn<S: Space>(spec: impl FnOnce(&mut Validator) -> SpawnSpec<S>, class: &'static str) -> Option<SpawnData<S>> {
+fn checked_spawn<S: Space>(
+    spec: impl FnOnce(&mut Validator) -> SpawnSpec<S>,
+    class: &'static str,
+) -> Option<SpawnData<S>> {
     let mut validator = Validator::new(class);
     let spec = spec(&mut validator);
     for m in validator.messages {

@@ -90,10 +90,7 @@ fn compile_pass(
     if std::env::var(SHADER_FAULT_VARIABLE).is_ok_and(|v| v == file) {
         defines.push(("SPH_FLUID_INJECTED_FAULT(", String::new()));
     }
-    ComputePipeline::new(
-        rd,
-        &ExpandedSource::embedded(&format!("fluid/{file}.glsl"), &defines)?,
-    )
+    ComputePipeline::new(rd, &ExpandedSource::embedded(&format!("fluid/{file}.glsl"), &defines)?)
 }
 
 /// The step a frame runs and how it is compiled. A feature that is off is compiled out of the

@@ -6,9 +6,9 @@ pub mod cpu_fluid;
 pub mod driver;
 pub mod gpu_fluid;
 
+use glam::{DVec2, DVec3};
 use godot::classes::RenderingServer;
 use godot::prelude::*;
-use glam::{DVec2, DVec3};
 use sph_core::{FluidParams, NeighbourSearch, Space, Space2, Space3, SpawnData, MAX_SPAWN_COUNT};
 
 use crate::gpu::layout::{SimParams, SCAN_BLOCK};
@@ -183,7 +183,9 @@ pub fn max_particles(force_cpu: bool) -> u64 {
     }
     RenderingServer::singleton()
         .get_rendering_device()
-        .map_or(MAX_SPAWN_COUNT, |rd| GpuFluid::<Space2>::max_particles(&rd).min(MAX_SPAWN_COUNT))
+        .map_or(MAX_SPAWN_COUNT, |rd| {
+            GpuFluid::<Space2>::max_particles(&rd).min(MAX_SPAWN_COUNT)
+        })
 }
 
 /// A backend for `data`: the GPU pipeline on the main RenderingDevice where it can run, else the
