@@ -198,6 +198,28 @@ func test_presets_are_distinct_and_in_metres() -> void:
 	sim.free()
 
 
+## The shipped 3D presets (addons/sph_fluid/presets/3d/, written by tools/make_presets.gd) hold
+## what FluidParameters3D.preset() makes, to the .tres parser's rounding (1e-12 relative).
+func test_shipped_presets_equal_the_code() -> void:
+	for name in ["water", "realtime", "seed", "viscous"]:
+		var from_file := (
+			load("res://addons/sph_fluid/presets/3d/%s.tres" % name) as FluidParameters3D
+		)
+		var from_code := FluidParameters3D.preset(name)
+		assert_not_null(from_file, name)
+		if from_file == null:
+			continue
+		for property in ClassDB.class_get_property_list("FluidParameters3D", true):
+			if not property["usage"] & PROPERTY_USAGE_STORAGE:
+				continue
+			var x: Variant = from_file.get(property["name"])
+			var y: Variant = from_code.get(property["name"])
+			var same: bool = x == y
+			if x is float and y is float:
+				same = absf(x - y) <= 1e-12 * maxf(absf(x), absf(y))
+			assert_true(same, "%s.%s: %s != %s" % [name, property["name"], x, y])
+
+
 ## Bad input is clamped with a message naming the parameter, and the node keeps running.
 func test_bad_values_warn_and_run() -> void:
 	var log := WarningLog.new()
