@@ -9,11 +9,13 @@
 #   --measure-to=65536 (every series is measured at least up to this N, whatever its cost)
 #   --only=convergence (only the convergence table, for probes; not a full benchmarks.json)
 #   --across=10,20,40,80 (the convergence table's particles across the column; smoke: 10)
-#   --conv-sets=forces,forces:cfl,pbd:2:120,pbd:6:120 (its row sets: the force solver,
-#     "forces:HZ" with 1/HZ s steps, "forces:cfl" with 1/1200 s scaled by spacing / 6.4 cm, or
-#     the position-based one,
-#     "pbd:ITERATIONS:HZ")  --force-max-across=80 (the force solver's cap), --cfl-max-across=40
-#     (that of "forces:cfl": at 80 across its 1/6144 s steps take minutes on lavapipe)
+#   --conv-sets=forces,forces:cfl,pbd:2:120,pbd:6:120,accurate (its row sets: the force solver,
+#     "forces:HZ" with 1/HZ s steps, "forces:cfl" with 1/1200 s scaled by spacing / 6.4 cm, the
+#     position-based one, "pbd:ITERATIONS:HZ", or "accurate", the accurate preset with its step
+#     scaled by spacing / 6.4 cm; any of them followed by ":NAME*=FACTOR" or ":NAME=VALUE" to
+#     scale or set a FluidParameters2D property after the scaling, for probes)
+#     --force-max-across=80 (the force solver's cap), --cfl-max-across=40
+#     (that of "forces:cfl" and "accurate": at 80 across their steps take minutes on lavapipe)
 extends SceneTree
 
 const BenchMath := preload("res://bench/bench_math.gd")
@@ -46,7 +48,7 @@ var _args := {
 	"measure-to": "65536",
 	"only": "",
 	"across": "10,20,40,80",
-	"conv-sets": "forces,forces:cfl,pbd:2:120,pbd:6:120",
+	"conv-sets": "forces,forces:cfl,pbd:2:120,pbd:6:120,accurate",
 	"force-max-across": "80",
 	"cfl-max-across": "40",
 }
@@ -428,9 +430,10 @@ func _trade_settings() -> Array:
 
 # The convergence table: the dam break and the hydrostatic tank at `--across` particles across
 # the 1 m column (spacing = 100 cm / n), for each row set of `--conv-sets`: "forces" (the water
-# preset's force solver, 1/1200 s steps) or "pbd:IT:HZ" (the realtime preset's position-based
-# solver, IT iterations, 1/HZ s steps). The smoke run takes only the coarsest resolution. The
-# force solver stops at `--force-max-across`.
+# preset's force solver, 1/1200 s steps), "pbd:IT:HZ" (the realtime preset's position-based
+# solver, IT iterations, 1/HZ s steps) or "accurate" (the accurate preset, its step scaled with
+# the spacing), each with optional ":NAME*=FACTOR" / ":NAME=VALUE" overrides. The smoke run takes
+# only the coarsest resolution. The force solver stops at `--force-max-across`.
 func _convergence_settings() -> Array:
 	var across: Array[int] = []
 	for part in _args["across"].split(",", false):
@@ -440,12 +443,19 @@ func _convergence_settings() -> Array:
 		across = [across[0]]
 	var list := []
 	for set_name: String in _args["conv-sets"].split(",", false):
-		var parts := set_name.split(":")
+		var parts: Array[String] = []
+		var overrides := []
+		for part in set_name.split(":"):
+			if "=" in part:
+				overrides.append(part)
+			else:
+				parts.append(part)
 		for n in across:
+			if n > _cap(set_name):
+				continue
 			var setting := {"spacing": A / n, "k_scale": 1.0, "across": n, "set": set_name}
+			setting["overrides"] = overrides
 			if parts[0] == "forces":
-				if n > _cap(set_name):
-					continue
 				# "forces": 1/1200 s steps at every spacing; "forces:cfl": 1/1200 s at 6.4 cm,
 				# scaled with the spacing (the same Courant number); "forces:HZ": 1/HZ s.
 				var hz := 1200.0
@@ -453,6 +463,13 @@ func _convergence_settings() -> Array:
 					hz = 1200.0 * S0 / setting["spacing"] if parts[1] == "cfl" else float(parts[1])
 				setting["dt"] = 1.0 / hz
 				setting["label"] = "water (forces) dt 1/%.0f %d across" % [hz, n]
+			elif parts[0] == "accurate":
+				var preset := FluidParameters2D.preset("accurate")
+				setting["preset"] = "accurate"
+				setting["solver"] = preset.solver
+				setting["iterations"] = preset.iterations
+				setting["dt"] = preset.time_step * setting["spacing"] / S0
+				setting["label"] = "accurate dt 1/%.0f %d across" % [1.0 / setting["dt"], n]
 			else:
 				setting["solver"] = 1
 				setting["iterations"] = int(parts[1]) if parts.size() > 1 else 2
@@ -461,13 +478,15 @@ func _convergence_settings() -> Array:
 				setting["label"] = (
 					"position-based it %d dt 1/%d %d across" % [setting["iterations"], hz, n]
 				)
+			if not overrides.is_empty():
+				setting["label"] += " " + " ".join(overrides)
 			list.append(setting)
 	return list
 
 
 # The most particles across a row set is measured at (the force solver's sets are capped).
 func _cap(set_name: String) -> int:
-	if set_name == "forces:cfl":
+	if set_name.begins_with("forces:cfl") or set_name.begins_with("accurate"):
 		return int(_args["cfl-max-across"])
 	if set_name.begins_with("forces"):
 		return int(_args["force-max-across"])
@@ -536,16 +555,18 @@ func _with(base: Dictionary, changes: Dictionary) -> Dictionary:
 
 # SI water at the setting's spacing: h = 2.5 s, rho0 = 1.065 / s^2, the sound speed and viscous
 # relaxation of the s = 0.064 m values kept (k, kn, mu scale by s^2), one frame = 1/60 s.
-# A setting with "solver": 1 starts from the realtime preset (the position-based solver, in px,
-# which is cm here) and keeps its own h and rho0 (scaled with s), k, kn and mu (by s^2) and speed
-# limit, with "iterations".
+# A setting with "solver": 1 or a "preset" starts from that preset (default realtime: the
+# position-based solver, in px, which is cm here) and keeps its own h and rho0 (scaled with s),
+# k, kn and mu (by s^2) and speed limit, with "iterations". Then the "overrides"
+# ("NAME*=FACTOR" scales a property, "NAME=VALUE" sets it; true/false for a bool).
 func _si_params(setting: Dictionary) -> FluidParameters2D:
 	var s: float = setting["spacing"]
 	var r2 := (s / S0) * (s / S0)
 	var solver: int = setting.get("solver", 0)
-	var p := FluidParameters2D.preset("realtime" if solver == 1 else "water")
+	var preset: String = setting.get("preset", "realtime" if solver == 1 else "water")
+	var p := FluidParameters2D.preset(preset)
 	p.particle_mass = 1.0
-	if solver == 1:
+	if preset != "water":
 		p.smoothing_radius *= s / S0
 		p.target_density /= r2
 		p.pressure_multiplier *= r2 * setting["k_scale"]
@@ -565,6 +586,15 @@ func _si_params(setting: Dictionary) -> FluidParameters2D:
 	p.adaptive_substeps = false
 	p.time_step = setting["dt"]
 	p.substeps = maxi(1, roundi(1.0 / 60.0 / setting["dt"]))
+	p.particle_spacing = s
+	for override: String in setting.get("overrides", []):
+		var pair := override.split("=", true, 1)
+		var value: Variant = pair[1] == "true" if pair[1] in ["true", "false"] else float(pair[1])
+		if pair[0].ends_with("*"):
+			var name := pair[0].trim_suffix("*")
+			p.set(name, p.get(name) * value)
+		else:
+			p.set(pair[0], value)
 	return p
 
 

@@ -27,8 +27,28 @@ func _make_twins() -> Array[FluidSimulation2D]:
 ## - position: the GPU stores positions in f32, so a position is off by up to half an ulp of
 ##   its magnitude (|x| < 512 px: 3e-5 px); allow 4 ulps plus dt times the velocity tolerance.
 func test_one_substep_agrees_per_particle() -> void:
+	_check_one_substep(false)
+
+
+## The same with clamp_negative_pressure: particles below the rest density (the spawned
+## lattice is 1.2% below it) feel no pull, and both backends agree on it. The clamp must change
+## the step, or this would test nothing.
+func test_one_substep_agrees_with_negative_pressure_clamped() -> void:
+	var clamped := _check_one_substep(true)
+	var unclamped := _make_sim(DAM_BOUNDS, [Rect2(10, 20, 160, 270)])
+	unclamped.force_cpu = true
+	unclamped.parameters.substeps = 1
+	unclamped.step(1)
+	var changed := _max_distance(clamped, unclamped.get_velocities())
+	assert_gt(changed, 1.0, "the clamp changes some velocity (px/s)")
+	unclamped.free()
+
+
+## One substep on both twins, compared as above; returns the CPU's velocities.
+func _check_one_substep(clamp_negative_pressure: bool) -> PackedVector2Array:
 	var twins := _make_twins()
 	for sim in twins:
+		sim.parameters.clamp_negative_pressure = clamp_negative_pressure
 		sim.step(1)
 	var gpu := twins[0]
 	var cpu := twins[1]
@@ -48,12 +68,15 @@ func test_one_substep_agrees_per_particle() -> void:
 	assert_lt(dx, x_tol, "position (px)")
 	print(
 		(
-			"  1 substep, N=%d: density %s rel, velocity %s px/s (of %.0f), position %s px"
-			% [dc.size(), _sci(worst_density), _sci(dv), vmax, _sci(dx)]
+			"  1 substep, N=%d, negative pressure clamped %s: density %s rel, velocity %s px/s "
+			% [dc.size(), clamp_negative_pressure, _sci(worst_density), _sci(dv)]
+			+ "(of %.0f), position %s px" % [vmax, _sci(dx)]
 		)
 	)
+	var velocities := cpu.get_velocities()
 	for sim in twins:
 		sim.free()
+	return velocities
 
 
 ## A dam break run K substeps on both: the trajectories part (SPH is chaotic: f32 rounding

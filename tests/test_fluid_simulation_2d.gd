@@ -16,59 +16,88 @@ func test_dam_break_stays_finite_bounded_and_settles() -> void:
 # --- neighbour search ------------------------------------------------------------------------
 
 
-## Hash and brute force give the same densities for the same state. Two simulations start from
-## the same spawn and run 30 hash frames (a flowing, irregular state; identical in both, the
-## step being deterministic); then one switches to brute force and both take one substep.
-## Only the order of the neighbour sums differs, so the densities agree to f32 rounding:
-## relative 1e-4 is ~1000 ulps of a sum of ~20 terms.
-func test_hash_and_brute_force_agree_on_densities() -> void:
+## Hash and brute force give the same densities and accelerations for the same state: two
+## simulations from the same jittered spawn at rest, one per search, take one substep. From rest
+## the velocity after it is a dt (gravity, pressure and near pressure; viscosity is 0 between
+## equal velocities), so a = v / dt is compared directly, not through positions. Only the order
+## of the neighbour sums differs (u = 2^-24, the f32 unit roundoff; n the particle's neighbours):
+## - density: two sums of n positive terms, each off by at most (n + 4) u of the sum (the order,
+##   and a few roundings per term): |drho| <= 2 (n + 4) u rho.
+## - acceleration: two sums of n pressure terms that mostly cancel, each off by (n + 4) u of
+##   the sum of their magnitudes S; the pressures k (rho - rho0) carry the densities' measured
+##   differences (large: rho - rho0 is small), sum_j |dW_ij| k (|drho_i| + |drho_j|) / 2, and
+##   a few roundings of the velocity store, 4 u |a|. All over rho_i; S in f64 from the spawn.
+func test_hash_and_brute_force_agree_on_densities_and_accelerations() -> void:
 	var bounds := Rect2(0, 0, 300, 200)
 	var regions: Array[Rect2] = [Rect2(2, 40, 160, 158)]
-	var a := _make_sim(bounds, regions)
-	var b := _make_sim(bounds, regions)
-	a.step(30)
-	b.step(30)
-	var pa := a.get_positions()
-	var pb := b.get_positions()
-	assert_gt(pa.size(), 500)
-	assert_eq(pa, pb, "the same spawn and steps give bit-identical states")
-	var moved := 0.0
-	var spawn: PackedVector2Array = a.spawner.get_spawn_data()["positions"]
-	for i in pa.size():
-		moved = maxf(moved, pa[i].distance_to(spawn[i]))
-	assert_gt(moved, H, "the state compared is not the spawn lattice any more")
-
-	a.parameters.substeps = 1
-	b.parameters.substeps = 1
+	var a := _make_sim(bounds, regions, WATER_SPACING, 1.5)
+	var b := _make_sim(bounds, regions, WATER_SPACING, 1.5)
+	for sim in [a, b]:
+		sim.parameters.substeps = 1
 	b.neighbour_search = 1  # BruteForce
 	a.step(1)
 	b.step(1)
+	var spawn: PackedVector2Array = a.spawner.get_spawn_data()["positions"]
 	var da := a.get_densities()
 	var db := b.get_densities()
-	assert_eq(da.size(), db.size())
-	var worst := 0.0
-	var worst_near := 0.0
+	var va := a.get_velocities()
+	var vb := b.get_velocities()
+	assert_gt(spawn.size(), 500)
+	assert_eq(da.size(), spawn.size())
+	assert_eq(db.size(), spawn.size())
+	if da.size() != spawn.size() or db.size() != spawn.size():
+		a.free()
+		b.free()
+		return
+	var params := a.parameters
+	var u := pow(2.0, -24.0)
+	var dt: float = params.time_step
+	var k: float = params.pressure_multiplier
+	var kn: float = params.near_pressure_multiplier
+	var rho0: float = params.target_density
+	var worst_density := 0.0  # |drho| over its tolerance
+	var worst_acceleration := 0.0  # |da| over its tolerance
+	var largest_da := 0.0
 	var zero := 0
-	for i in mini(da.size(), db.size()):
+	for i in spawn.size():
 		if da[i].x <= 0.0:
 			zero += 1
-		worst = maxf(worst, absf(da[i].x - db[i].x) / maxf(absf(db[i].x), 1e-12))
-		worst_near = maxf(worst_near, absf(da[i].y - db[i].y) / maxf(absf(db[i].y), 1e-12))
+			continue
+		var n := 0
+		var magnitudes := 0.0
+		var from_density := 0.0
+		var p_i := k * (da[i].x - rho0)
+		var pn_i := kn * da[i].y
+		for j in spawn.size():
+			var d := spawn[i].distance_to(spawn[j])
+			if j == i or d >= H:
+				continue
+			n += 1
+			var d2w := absf(_spiky2_derivative(d, H))
+			var d3w := absf(_spiky3_derivative(d, H))
+			magnitudes += d2w * absf(p_i + k * (da[j].x - rho0)) / 2.0
+			magnitudes += d3w * absf(pn_i + kn * da[j].y) / 2.0
+			from_density += d2w * k * (absf(da[i].x - db[i].x) + absf(da[j].x - db[j].x)) / 2.0
+			from_density += d3w * kn * (absf(da[i].y - db[i].y) + absf(da[j].y - db[j].y)) / 2.0
+		var density_tol := 2.0 * (n + 4) * u * da[i].x
+		var near_tol := 2.0 * (n + 4) * u * da[i].y
+		worst_density = maxf(worst_density, absf(da[i].x - db[i].x) / density_tol)
+		worst_density = maxf(worst_density, absf(da[i].y - db[i].y) / near_tol)
+		var acceleration := vb[i] / dt
+		var difference := (va[i] / dt).distance_to(acceleration)
+		var tol := (
+			(2.0 * (n + 4) * u * magnitudes + from_density) / da[i].x
+			+ 4.0 * u * acceleration.length()
+		)
+		worst_acceleration = maxf(worst_acceleration, difference / tol)
+		largest_da = maxf(largest_da, difference)
 	assert_eq(zero, 0, "every particle counts itself at least")
-	assert_lt(worst, 1e-4, "density: hash vs brute force, worst relative difference")
-	assert_lt(worst_near, 1e-4, "near density: hash vs brute force, worst relative difference")
-	# The forces too: after the one substep, positions agree to well under a micro-pixel scale
-	# of the tank (f32 at 300 px is ~3e-5 px per ulp).
-	var worst_position := 0.0
-	pa = a.get_positions()
-	pb = b.get_positions()
-	for i in pa.size():
-		worst_position = maxf(worst_position, pa[i].distance_to(pb[i]))
-	assert_lt(worst_position, 1e-3, "positions after a substep agree (px)")
+	assert_lt(worst_density, 1.0, "densities: hash vs brute force, worst |drho| / its tolerance")
+	assert_lt(worst_acceleration, 1.0, "accelerations: hash vs brute force, worst |da| / tolerance")
 	print(
 		(
-			"  hash vs brute: N=%d, worst relative density %s, near %s, position %s px"
-			% [da.size(), _sci(worst), _sci(worst_near), _sci(worst_position)]
+			"  hash vs brute: N=%d, worst density %s of its tolerance, acceleration %s (%s px/s^2)"
+			% [spawn.size(), _sci(worst_density), _sci(worst_acceleration), _sci(largest_da)]
 		)
 	)
 	a.free()
@@ -298,6 +327,23 @@ func test_changing_the_spawner_restarts() -> void:
 	assert_ne(sim.get_particle_count(), before)
 	assert_eq(sim.get_particle_count(), spawner.get_spawn_data()["positions"].size())
 	assert_eq(sim.get_positions(), spawner.get_spawn_data()["positions"], "the new spawn")
+	sim.free()
+
+
+## A spawner with spacing 0 and particle_count 0 fills its regions at the parameters'
+## particle_spacing, the spacing their rest density assumes: a 64 x 64 px region at 8 px is an
+## 8 x 8 grid, at 4 px a 16 x 16 one (and a new spawn, since the spawn changed).
+func test_spawner_without_spacing_or_count_uses_the_parameters_spacing() -> void:
+	var sim := _make_sim(Rect2(0, 0, 200, 200), [Rect2(20, 20, 64, 64)], 0.0, 0.0)
+	sim.spawner.particle_count = 0
+	for spacing in [8.0, 4.0]:
+		sim.parameters.particle_spacing = spacing
+		sim.step(0)
+		var side := roundi(64.0 / spacing)
+		assert_eq(sim.get_particle_count(), side * side, "a grid at %.0f px" % spacing)
+		var positions := sim.get_positions()
+		if positions.size() > 1:
+			assert_almost_eq(positions[0].distance_to(positions[1]), spacing, 1e-4, "its spacing")
 	sim.free()
 
 

@@ -7,7 +7,7 @@
 #include "../common.glsl"
 
 float pressure(float density) {
-    return params.pressure_multiplier * (density - params.target_density);
+    return max(params.pressure_multiplier * (density - params.target_density), params.min_pressure);
 }
 
 float near_pressure(float near_density) {

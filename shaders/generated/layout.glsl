@@ -62,6 +62,7 @@ struct SimParams2D {
     float speed_range;
     float max_speed;
     float relaxation;
+    float min_pressure;
     uint particle_count;
     uint scan_blocks;
     uint table_mask;

@@ -160,6 +160,16 @@ func _spiky3(d: float, h: float) -> float:
 	return 10.0 * v * v * v / (PI * pow(h, 5.0))
 
 
+## d/dd of spiky2 and spiky3 (common.glsl's, the pressure and near-pressure terms of eq. 5).
+func _spiky2_derivative(d: float, h: float) -> float:
+	return -12.0 * maxf(h - d, 0.0) / (PI * pow(h, 4.0))
+
+
+func _spiky3_derivative(d: float, h: float) -> float:
+	var v := maxf(h - d, 0.0)
+	return -30.0 * v * v / (PI * pow(h, 5.0))
+
+
 ## A water column of 1680 particles (35 x 48 at 6.4 px) collapses in a 420 x 320 px tank for
 ## 240 frames = 4800 substeps = 4 s simulated. Checked every 10 frames: no NaN/Inf, every
 ## particle inside the tank, the top speed far below the clamp and the kinetic energy never above

@@ -29,12 +29,19 @@ pub struct FluidParams<S: Space> {
     /// Rest density `rho0` (mass / length^DIM). Matches the spawn spacing `s`
     /// when `rho0` is about `m / s^DIM` (see [`FluidParams::water`]).
     pub target_density: f64,
+    /// Spawn spacing `s` (length) that `target_density` assumes; a spawner given neither a
+    /// spacing nor a count spawns at it, so that the fluid starts at rest.
+    pub particle_spacing: f64,
     /// Pressure stiffness `k`: `P = k (rho - rho0)`. The sound speed is about
     /// `c = sqrt(acceleration_scale * k * rho0 / m)` (length / time).
     pub pressure_multiplier: f64,
     /// Near-pressure stiffness `kn`: `Pn = kn * near_density`. Purely
     /// repulsive at short range; keeps particles from pairing up.
     pub near_pressure_multiplier: f64,
+    /// [`Solver::Forces`]: use `max(P, 0)` for the pressure, so that a particle below the rest
+    /// density (at the free surface, or on a spawn looser than `rho0`) is not pulled inwards:
+    /// no surface tension, and no inward snap at spawn.
+    pub clamp_negative_pressure: bool,
     /// Viscosity strength `mu` (length^DIM / time): velocity change per second
     /// is `mu * sum_j (v_j - v_i) poly6(d_ij)`. Relative velocities relax at
     /// roughly `mu * rho0 / m` per second.
@@ -110,8 +117,10 @@ impl FluidParams<Space2> {
         Self {
             smoothing_radius: 2.5 * WATER_SPACING_2D,
             target_density: 0.026,
+            particle_spacing: WATER_SPACING_2D,
             pressure_multiplier: 1.5e9,
             near_pressure_multiplier: 3e7,
+            clamp_negative_pressure: false,
             viscosity_strength: 500.0,
             acceleration_scale: 1.0,
             particle_mass: 1.0,
@@ -146,6 +155,15 @@ impl FluidParams<Space2> {
             solver: Solver::PositionBased,
             time_step: 1.0 / 120.0,
             substeps: 2,
+            ..Self::water()
+        }
+    }
+
+    /// PLACEHOLDER accurate preset, tuned below.
+    pub fn accurate() -> Self {
+        Self {
+            time_step: 1.0 / 2400.0,
+            substeps: 40,
             ..Self::water()
         }
     }

@@ -225,7 +225,14 @@ impl<S: Space> CpuSolver<S> {
     fn forces_on(&self, params: &FluidParams<S>, kernels: &Kernels<S>, i: usize) -> (S::Vector, S::Vector) {
         let h = params.smoothing_radius;
         let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
-        let pressure = |k: usize| params.pressure_multiplier * (self.densities[k] - params.target_density);
+        let pressure = |k: usize| {
+            let p = params.pressure_multiplier * (self.densities[k] - params.target_density);
+            if params.clamp_negative_pressure {
+                p.max(0.0)
+            } else {
+                p
+            }
+        };
         let near_pressure = |k: usize| params.near_pressure_multiplier * self.near_densities[k];
         let (p_i, pn_i, v_i) = (pressure(i), near_pressure(i), self.velocities[i]);
         let mut force = S::splat(0.0);
@@ -545,8 +552,10 @@ mod tests {
             smoothing_radius: 1.0,
             // Rest density 0: the pair is compressed, so the pressure is positive.
             target_density: 0.0,
+            particle_spacing: 0.5,
             pressure_multiplier: 3.0,
             near_pressure_multiplier: 0.5,
+            clamp_negative_pressure: false,
             viscosity_strength: 0.0,
             acceleration_scale: 1.0,
             particle_mass: 1.0,

@@ -156,6 +156,9 @@ gpu_struct! {
         pub max_speed: f32,
         /// Position-based solver: relaxation added to the constraint's denominator (units^-2).
         pub relaxation: f32,
+        /// Force solver: the pressure is clamped to at least this (0 when negative pressure is
+        /// clamped, else -f32::MAX).
+        pub min_pressure: f32,
         /// Number of particles N.
         pub particle_count: u32,
         /// Workgroups of the prefix sum over the hash table: table size / `SCAN_BLOCK`, rounded up.

@@ -446,8 +446,8 @@ impl FluidSimulation2D {
         let mut messages = std::mem::take(&mut v.messages);
         let mut v = Validator::new("ParticleSpawner2D");
         let spawn = match &self.spawner {
-            Some(s) => s.bind().spec(&mut v),
-            None => ParticleSpawner2D::new_gd().bind().spec(&mut v),
+            Some(s) => s.bind().spec(&mut v, params.particle_spacing),
+            None => ParticleSpawner2D::new_gd().bind().spec(&mut v, params.particle_spacing),
         };
         messages.append(&mut v.messages);
         let mut v = Validator::new("FluidSimulation2D");
@@ -682,7 +682,11 @@ impl FluidSimulation2D {
         let Some(spawner) = self.spawner.clone() else {
             return;
         };
-        let spec = spawner.bind().spec(&mut Validator::new("ParticleSpawner2D"));
+        let mut params = FluidParams::<Space2>::water();
+        if let Some(p) = &self.parameters {
+            p.bind().to_core(&mut params, &mut Validator::new("FluidParameters2D"));
+        }
+        let spec = spawner.bind().spec(&mut Validator::new("ParticleSpawner2D"), params.particle_spacing);
         for region in &spec.regions {
             let rect = Rect2::new(
                 Vector2::new(region.min.x as f32, region.min.y as f32),

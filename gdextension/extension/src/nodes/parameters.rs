@@ -65,6 +65,11 @@ pub struct FluidParameters2D {
     /// Range 0 to 10.
     #[export(range = (0.0, 10.0, 0.00001))]
     target_density: f64,
+    /// Particle spacing (px, 0.01 to 1000) that the rest density assumes: a ParticleSpawner2D
+    /// with spacing 0 and particle_count 0 spawns at it. Spawned much closer or further apart,
+    /// the fluid starts compressed (it explodes) or loose (it collapses). Water assumes 6.4 px.
+    #[export(range = (0.01, 1000.0, 0.01, suffix = "px"))]
+    particle_spacing: f64,
     /// Mass of one particle (mass units); scales density (eqs. 1, 2). Range 0.001 to 1000.
     #[export(range = (0.001, 1000.0, 0.001, exp))]
     particle_mass: f64,
@@ -86,6 +91,10 @@ pub struct FluidParameters2D {
     /// short-range repulsion that keeps particles from clumping. Range 0 to 1e11.
     #[export(range = (0.0, 100000000000.0, 1.0))]
     near_pressure_multiplier: f64,
+    /// Forces: use max(P, 0) for the pressure, so that particles below the rest density (the
+    /// free surface, a loose spawn) are not pulled together: no surface tension, no inward snap.
+    #[export]
+    clamp_negative_pressure: bool,
 
     /// Viscosity strength (px^2/s, seed eq. 8's constant 0.06): how fast neighbours' velocities
     /// even out. Range 0 to 100000.
@@ -138,12 +147,15 @@ impl IResource for FluidParameters2D {
 #[godot_api]
 impl FluidParameters2D {
     /// A new resource holding a named preset: `"water"`, `"realtime"` (water with the
-    /// position-based solver at two steps per frame), `"seed"` (the seed paper's constants) or
+    /// position-based solver at two steps per frame), `"accurate"` (the closest to the dam-break
+    /// experiment, at several times water's cost), `"seed"` (the seed paper's constants) or
     /// `"viscous"`; null (with an error) for an unknown name.
     #[func]
     fn preset(name: GString) -> Option<Gd<Self>> {
         let Some(params) = preset_params(&name.to_string()) else {
-            godot_error!("FluidParameters2D.preset: unknown preset '{name}' (known: water, realtime, seed, viscous)");
+            godot_error!(
+                "FluidParameters2D.preset: unknown preset '{name}' (known: water, realtime, accurate, seed, viscous)"
+            );
             return None;
         };
         Some(Self::from_params(&params))
@@ -162,6 +174,7 @@ pub fn preset_params(name: &str) -> Option<FluidParams<Space2>> {
     match name {
         "water" => Some(FluidParams::water()),
         "realtime" => Some(FluidParams::realtime()),
+        "accurate" => Some(FluidParams::accurate()),
         "seed" => Some(FluidParams::seed()),
         "viscous" => Some(FluidParams::viscous()),
         _ => None,
@@ -176,11 +189,13 @@ impl FluidParameters2D {
             relaxation: p.relaxation,
             smoothing_radius: p.smoothing_radius,
             target_density: p.target_density,
+            particle_spacing: p.particle_spacing,
             particle_mass: p.particle_mass,
             gravity: Vector2::new(p.gravity.x as f32, p.gravity.y as f32),
             acceleration_scale: p.acceleration_scale,
             pressure_multiplier: p.pressure_multiplier,
             near_pressure_multiplier: p.near_pressure_multiplier,
+            clamp_negative_pressure: p.clamp_negative_pressure,
             viscosity_strength: p.viscosity_strength,
             collision_damping: p.collision_damping,
             time_step: p.time_step,
@@ -202,6 +217,7 @@ impl FluidParameters2D {
         into.relaxation = v.check("relaxation", self.relaxation, d.relaxation);
         into.smoothing_radius = v.check("smoothing_radius", self.smoothing_radius, d.smoothing_radius);
         into.target_density = v.check("target_density", self.target_density, d.target_density);
+        into.particle_spacing = v.check("particle_spacing", self.particle_spacing, d.particle_spacing);
         into.particle_mass = v.check("particle_mass", self.particle_mass, d.particle_mass);
         let g = v.check_vector(
             "gravity",
@@ -216,6 +232,7 @@ impl FluidParameters2D {
             self.near_pressure_multiplier,
             d.near_pressure_multiplier,
         );
+        into.clamp_negative_pressure = self.clamp_negative_pressure;
         into.viscosity_strength = v.check("viscosity_strength", self.viscosity_strength, d.viscosity_strength);
         into.collision_damping = v.check("collision_damping", self.collision_damping, d.collision_damping);
         into.time_step = v.check("time_step", self.time_step, d.time_step);

@@ -17,11 +17,13 @@ pub struct ParticleSpawner2D {
     #[export]
     regions: Array<Rect2>,
     /// Total number of particles, shared between the regions by area (0 to 4194304). Used when
-    /// `spacing` is 0.
+    /// `spacing` is 0; with both 0, the particles are spawned at the parameters'
+    /// `particle_spacing`.
     #[export(range = (0.0, 4194304.0, 1.0))]
     particle_count: i32,
     /// Grid spacing (px, 0 to 1000); when above 0 it decides the count instead of
-    /// `particle_count`. The water preset's rest density assumes 6.4 px.
+    /// `particle_count`. Leave it and `particle_count` at 0 to spawn at the spacing that the
+    /// parameters' rest density assumes (`FluidParameters2D.particle_spacing`).
     #[export(range = (0.0, 1000.0, 0.01, suffix = "px"))]
     spacing: f64,
     /// Velocity every particle starts with (px/s).
@@ -54,12 +56,14 @@ impl IResource for ParticleSpawner2D {
 #[godot_api]
 impl ParticleSpawner2D {
     /// The spawn data (the seed's `GetSpawnData`): `{ "positions": PackedVector2Array,
-    /// "velocities": PackedVector2Array }`. A spawner that asks for more than 4194304 particles
-    /// (a tiny spacing over a large region) gets an error and empty arrays, at once.
+    /// "velocities": PackedVector2Array }`. With spacing and particle_count both 0 it spawns at
+    /// the water preset's 6.4 px (a node uses its parameters' particle_spacing). A spawner that
+    /// asks for more than 4194304 particles (a tiny spacing over a large region) gets an error
+    /// and empty arrays, at once.
     #[func]
     fn get_spawn_data(&self) -> VarDictionary {
         let mut validator = Validator::new("ParticleSpawner2D");
-        let spec = self.spec(&mut validator);
+        let spec = self.spec(&mut validator, WATER_SPACING_2D);
         for m in validator.messages {
             godot_warn!("{m}");
         }
@@ -81,8 +85,9 @@ impl ParticleSpawner2D {
 }
 
 impl ParticleSpawner2D {
-    /// The spawn description for `sph_core`, with out-of-range values clamped.
-    pub fn spec(&self, v: &mut Validator) -> SpawnSpec<Space2> {
+    /// The spawn description for `sph_core`, with out-of-range values clamped; with spacing and
+    /// particle_count both 0, a grid at `default_spacing` (the parameters' particle_spacing).
+    pub fn spec(&self, v: &mut Validator, default_spacing: f64) -> SpawnSpec<Space2> {
         let regions = self
             .regions
             .iter_shared()
@@ -95,10 +100,13 @@ impl ParticleSpawner2D {
             })
             .collect();
         let spacing = v.check("spacing", self.spacing, 0.0);
+        let count = v.check("particle_count", self.particle_count as f64, 0.0) as u32;
         let amount = if spacing > 0.0 {
             Amount::Spacing(spacing)
+        } else if count > 0 {
+            Amount::Count(count)
         } else {
-            Amount::Count(v.check("particle_count", self.particle_count as f64, 0.0) as u32)
+            Amount::Spacing(default_spacing)
         };
         let velocity = v.check_vector("initial_velocity", self.initial_velocity, Vector2::ZERO);
         SpawnSpec {

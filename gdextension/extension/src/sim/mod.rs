@@ -42,6 +42,7 @@ pub fn sim_params_2d(p: &FluidParams<Space2>, render: RenderSettings, particle_c
         speed_range: render.speed_range,
         max_speed: p.max_speed as f32,
         relaxation: (p.relaxation / (p.smoothing_radius * p.smoothing_radius)) as f32,
+        min_pressure: if p.clamp_negative_pressure { 0.0 } else { -f32::MAX },
         particle_count,
         scan_blocks: sph_core::table_size(particle_count as usize).div_ceil(SCAN_BLOCK),
         table_mask: sph_core::table_size(particle_count as usize) - 1,
