@@ -363,8 +363,17 @@ def markdown(d, min_n):
 
 
 def set_name(name):
-    """'forces' or 'pbd:IT:HZ' as words."""
-    parts = name.split(":")
+    """'forces', 'pbd:IT:HZ' or 'accurate' as words, with any ':NAME=VALUE' overrides."""
+    overrides = [p for p in name.split(":") if "=" in p]
+    parts = [p for p in name.split(":") if "=" not in p]
+    words = set_words(parts)
+    return "%s, %s" % (words, ", ".join(overrides)) if overrides else words
+
+
+def set_words(parts):
+    """The row set without its overrides as words."""
+    if parts[0] == "accurate":
+        return "accurate preset (its step scaled with the spacing from 0.064 m)"
     if parts[0] == "forces":
         if len(parts) == 1:
             return "water preset (Forces, 1/1200 s steps)"
@@ -754,6 +763,9 @@ def check(out_dir):
                    {n for n in CONVERGENCE_ACROSS
                     if n <= conv.get("caps", {}).get(name, n)}
                    for name in conv.get("sets", [])))
+            ok("the trade table and the convergence table have the accurate preset's rows",
+               any(r["setting"]["label"] == "accurate" for r in d.get("trade", []))
+               and any(r["set"] == "accurate" for r in rows))
         if rows or not d.get("smoke"):
             ok("convergence rows report RMS, RMS / mean Z, compressibility and cost",
                rows and all(all(isinstance(r.get(k), (int, float)) for k in CONVERGENCE_NUMBERS)

@@ -416,6 +416,10 @@ func _trade_settings() -> Array:
 		list.append(pbf)
 		return list
 	list.append(pbf)
+	var accurate := FluidParameters2D.preset("accurate")
+	var accurate_row := {"label": "accurate", "preset": "accurate", "dt": accurate.time_step}
+	accurate_row.merge({"solver": accurate.solver, "iterations": accurate.iterations})
+	list.append(_with(base, accurate_row))
 	list.append(_with(pbf, {"label": "realtime it 2", "iterations": 2}))
 	list.append(_with(pbf, {"label": "realtime it 6", "iterations": 6}))
 	list.append(_with(pbf, {"label": "realtime spacing 0.032 m", "spacing": 3.2}))

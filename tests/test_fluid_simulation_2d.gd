@@ -24,9 +24,9 @@ func test_dam_break_stays_finite_bounded_and_settles() -> void:
 ## - density: two sums of n positive terms, each off by at most (n + 4) u of the sum (the order,
 ##   and a few roundings per term): |drho| <= 2 (n + 4) u rho.
 ## - acceleration: two sums of n pressure terms that mostly cancel, each off by (n + 4) u of
-##   the sum of their magnitudes S; the pressures k (rho - rho0) carry the densities' measured
-##   differences (large: rho - rho0 is small), sum_j |dW_ij| k (|drho_i| + |drho_j|) / 2, and
-##   a few roundings of the velocity store, 4 u |a|. All over rho_i; S in f64 from the spawn.
+##   the sum of their magnitudes S; the pressures k (rho - rho0) carry the densities'
+##   tolerances (large: rho - rho0 is small), sum_j |dW_ij| k (tol_i + tol_j) / 2, and a few
+##   roundings of the velocity store, 4 u |a|. All over rho_i; S in f64 from the spawn.
 func test_hash_and_brute_force_agree_on_densities_and_accelerations() -> void:
 	var bounds := Rect2(0, 0, 300, 200)
 	var regions: Array[Rect2] = [Rect2(2, 40, 160, 158)]
@@ -55,6 +55,19 @@ func test_hash_and_brute_force_agree_on_densities_and_accelerations() -> void:
 	var k: float = params.pressure_multiplier
 	var kn: float = params.near_pressure_multiplier
 	var rho0: float = params.target_density
+	# Each particle's neighbours (f64 distances of the spawn) and density tolerances first: the
+	# acceleration's tolerance takes its neighbours' ones.
+	var neighbours: Array[PackedInt32Array] = []
+	var tol_density := PackedFloat64Array()
+	var tol_near := PackedFloat64Array()
+	for i in spawn.size():
+		var mine := PackedInt32Array()
+		for j in spawn.size():
+			if j != i and spawn[i].distance_to(spawn[j]) < H:
+				mine.append(j)
+		neighbours.append(mine)
+		tol_density.append(2.0 * (mine.size() + 4) * u * da[i].x)
+		tol_near.append(2.0 * (mine.size() + 4) * u * da[i].y)
 	var worst_density := 0.0  # |drho| over its tolerance
 	var worst_acceleration := 0.0  # |da| over its tolerance
 	var largest_da := 0.0
@@ -63,28 +76,23 @@ func test_hash_and_brute_force_agree_on_densities_and_accelerations() -> void:
 		if da[i].x <= 0.0:
 			zero += 1
 			continue
-		var n := 0
+		worst_density = maxf(worst_density, absf(da[i].x - db[i].x) / tol_density[i])
+		worst_density = maxf(worst_density, absf(da[i].y - db[i].y) / tol_near[i])
 		var magnitudes := 0.0
 		var from_density := 0.0
 		var p_i := k * (da[i].x - rho0)
 		var pn_i := kn * da[i].y
-		for j in spawn.size():
+		for j in neighbours[i]:
 			var d := spawn[i].distance_to(spawn[j])
-			if j == i or d >= H:
-				continue
-			n += 1
 			var d2w := absf(_spiky2_derivative(d, H))
 			var d3w := absf(_spiky3_derivative(d, H))
 			magnitudes += d2w * absf(p_i + k * (da[j].x - rho0)) / 2.0
 			magnitudes += d3w * absf(pn_i + kn * da[j].y) / 2.0
-			from_density += d2w * k * (absf(da[i].x - db[i].x) + absf(da[j].x - db[j].x)) / 2.0
-			from_density += d3w * kn * (absf(da[i].y - db[i].y) + absf(da[j].y - db[j].y)) / 2.0
-		var density_tol := 2.0 * (n + 4) * u * da[i].x
-		var near_tol := 2.0 * (n + 4) * u * da[i].y
-		worst_density = maxf(worst_density, absf(da[i].x - db[i].x) / density_tol)
-		worst_density = maxf(worst_density, absf(da[i].y - db[i].y) / near_tol)
+			from_density += d2w * k * (tol_density[i] + tol_density[j]) / 2.0
+			from_density += d3w * kn * (tol_near[i] + tol_near[j]) / 2.0
 		var acceleration := vb[i] / dt
 		var difference := (va[i] / dt).distance_to(acceleration)
+		var n := neighbours[i].size()
 		var tol := (
 			(2.0 * (n + 4) * u * magnitudes + from_density) / da[i].x
 			+ 4.0 * u * acceleration.length()

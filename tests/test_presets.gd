@@ -1,10 +1,12 @@
 extends "res://tests/framework/test_case.gd"
 ## The shipped presets: FluidParameters2D.preset(name) and the .tres files of
-## addons/sph_fluid/presets/ hold the same values, and the seed preset has the seed paper's
-## constants exactly.
+## addons/sph_fluid/presets/ hold the same values, each carries the particle spacing its rest
+## density assumes, and the seed preset has the seed paper's constants exactly.
 
 const PRESET_DIR := "res://addons/sph_fluid/presets/"
-const PRESETS: PackedStringArray = ["water", "realtime", "seed", "viscous"]
+const PRESETS: PackedStringArray = ["water", "realtime", "accurate", "seed", "viscous"]
+# The spiky^2 density sum of a square lattice of spacing s, times s^2 (params.rs, water()).
+const LATTICE_DENSITY := 1.052
 
 
 ## Names of the stored physical properties of FluidParameters2D (not Resource's own).
@@ -36,11 +38,13 @@ func test_parameter_list_is_complete() -> void:
 	for expected in [
 		"smoothing_radius",
 		"target_density",
+		"particle_spacing",
 		"particle_mass",
 		"gravity",
 		"acceleration_scale",
 		"pressure_multiplier",
 		"near_pressure_multiplier",
+		"clamp_negative_pressure",
 		"viscosity_strength",
 		"collision_damping",
 		"time_step",
@@ -98,6 +102,21 @@ func test_water_is_the_default_and_presets_are_distinct() -> void:
 	assert_eq(FluidParameters2D.preset("water").gravity, Vector2(0, 980))
 
 
+## Every preset's rest density is that of a lattice at its particle_spacing, within the 2% that
+## the near pressure's background settles the force solver's fluid below rest (water assumes
+## 6.4 px): a spawn at that spacing starts near rest instead of collapsing or exploding.
+func test_every_preset_carries_the_spacing_its_rest_density_assumes() -> void:
+	assert_eq(FluidParameters2D.preset("water").particle_spacing, 6.4)
+	for preset_name in PRESETS:
+		var p := FluidParameters2D.preset(preset_name)
+		var s: float = p.particle_spacing
+		assert_gt(s, 0.0, preset_name + " has a particle spacing")
+		var lattice := LATTICE_DENSITY * p.particle_mass / (s * s)
+		assert_almost_eq(
+			p.target_density / lattice, 1.0, 0.02, preset_name + ": rest density / lattice density"
+		)
+
+
 ## The realtime preset is water advanced by the position-based solver in two steps of 1/120 s
 ## per 60 Hz frame: it differs from water in exactly those three values.
 func test_realtime_is_water_with_large_position_based_steps() -> void:
@@ -107,6 +126,20 @@ func test_realtime_is_water_with_large_position_based_steps() -> void:
 	assert_almost_eq(realtime.time_step * realtime.substeps, 1.0 / 60.0, 1e-15, "one 60 Hz frame")
 	var others := _differences(realtime, FluidParameters2D.preset("water"))
 	assert_eq(others.size(), 3, "realtime differs from water in three values: %s" % [others])
+
+
+## The accurate preset is water with a tenth of its near pressure (the dam break's closest
+## front in make bench's convergence table), and it ships as accurate.tres.
+func test_accurate_is_water_with_a_tenth_of_the_near_pressure() -> void:
+	var accurate := FluidParameters2D.preset("accurate")
+	var water := FluidParameters2D.preset("water")
+	assert_true(ResourceLoader.exists(PRESET_DIR + "accurate.tres"), "accurate.tres ships")
+	assert_eq(accurate.solver, 0, "FORCES")
+	assert_almost_eq(
+		accurate.near_pressure_multiplier, water.near_pressure_multiplier / 10.0, 1e-6, "kn / 10"
+	)
+	var others := _differences(accurate, water)
+	assert_eq(others.size(), 1, "accurate differs from water in one value: %s" % [others])
 
 
 func test_a_new_node_gets_the_realtime_preset() -> void:

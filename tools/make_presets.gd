@@ -5,7 +5,7 @@ extends SceneTree
 
 func _initialize() -> void:
 	var status := 0
-	for preset_name in ["water", "realtime", "seed", "viscous"]:
+	for preset_name in ["water", "realtime", "accurate", "seed", "viscous"]:
 		var path := "res://addons/sph_fluid/presets/%s.tres" % preset_name
 		var err := ResourceSaver.save(FluidParameters2D.preset(preset_name), path)
 		print("%s: %s" % [path, error_string(err)])
