@@ -66,11 +66,13 @@ func _check_one_substep(clamp_negative_pressure: bool) -> PackedVector2Array:
 	assert_lt(worst_density, 1e-5, "density, relative")
 	assert_lt(dv, v_tol, "velocity (px/s), largest speed %.1f px/s" % vmax)
 	assert_lt(dx, x_tol, "position (px)")
+	var label := (
+		"  1 substep, N=%d, negative pressure clamped %s:" % [dc.size(), clamp_negative_pressure]
+	)
 	print(
 		(
-			"  1 substep, N=%d, negative pressure clamped %s: density %s rel, velocity %s px/s "
-			% [dc.size(), clamp_negative_pressure, _sci(worst_density), _sci(dv)]
-			+ "(of %.0f), position %s px" % [vmax, _sci(dx)]
+			"%s density %s rel, velocity %s px/s (of %.0f), position %s px"
+			% [label, _sci(worst_density), _sci(dv), vmax, _sci(dx)]
 		)
 	)
 	var velocities := cpu.get_velocities()

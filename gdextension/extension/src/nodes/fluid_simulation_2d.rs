@@ -686,7 +686,9 @@ impl FluidSimulation2D {
         if let Some(p) = &self.parameters {
             p.bind().to_core(&mut params, &mut Validator::new("FluidParameters2D"));
         }
-        let spec = spawner.bind().spec(&mut Validator::new("ParticleSpawner2D"), params.particle_spacing);
+        let spec = spawner
+            .bind()
+            .spec(&mut Validator::new("ParticleSpawner2D"), params.particle_spacing);
         for region in &spec.regions {
             let rect = Rect2::new(
                 Vector2::new(region.min.x as f32, region.min.y as f32),
