@@ -618,6 +618,7 @@ def sentences(d, slopes, ratios):
     cmp("spacing 0.032 m", "Finer particles (spacing 0.064 to 0.032 m, about 4x N)")
     cmp("k 0.25x", "A softer fluid (k / 4)")
     cmp("k 4x", "A stiffer fluid (4 k)")
+    cmp("accurate", "The accurate preset (water with a tenth of the near pressure)")
     cmp("realtime it 3", "The position-based solver (1/120 s steps, 2 per frame, 3 iterations)")
     cmp("realtime it 2", "The position-based solver with 2 iterations")
     cmp("realtime it 6", "The position-based solver with 6 iterations")

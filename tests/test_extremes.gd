@@ -13,8 +13,13 @@ const ULP_1024 := 1.0 / 8192.0  # one f32 ulp at 1024
 
 
 ## A paused simulation of `count` particles placed at random in `region` (spacing 0).
+## `count` particles in `region`; none for 0: no region (count and spacing 0 would spawn at the
+## parameters' particle_spacing).
 func _make_counted(bounds: Rect2, region: Rect2, count: int) -> FluidSimulation2D:
-	var sim := _make_sim(bounds, [region], 0.0, 0.0)
+	var regions: Array[Rect2] = []
+	if count > 0:
+		regions.append(region)
+	var sim := _make_sim(bounds, regions, 0.0, 0.0)
 	sim.spawner.particle_count = count
 	return sim
 

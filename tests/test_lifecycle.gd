@@ -105,7 +105,11 @@ func test_swap_spawner_while_running() -> void:
 	var counts: Array[int] = []
 	for count in [3000, 50, 0, 1, 800]:
 		var spawner := ParticleSpawner2D.new()
-		spawner.regions = [Rect2(10, 10, 280, 180)]
+		# None: no region (count and spacing 0 would spawn at the parameters' particle_spacing).
+		var regions: Array[Rect2] = []
+		if count > 0:
+			regions.append(Rect2(10, 10, 280, 180))
+		spawner.regions = regions
 		spawner.particle_count = count
 		spawner.spacing = 0.0
 		sim.spawner = spawner

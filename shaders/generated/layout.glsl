@@ -66,6 +66,7 @@ struct SimParams2D {
     uint particle_count;
     uint scan_blocks;
     uint table_mask;
+    uint padding;
 };
 
 #endif

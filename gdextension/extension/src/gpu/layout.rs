@@ -165,6 +165,8 @@ gpu_struct! {
         pub scan_blocks: u32,
         /// Hash table size - 1 (the size is a power of two).
         pub table_mask: u32,
+        /// Unused: rounds the size up to the struct's std430 alignment (8, its vec2s).
+        pub padding: u32,
     }
 }
 

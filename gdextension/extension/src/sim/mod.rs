@@ -46,6 +46,7 @@ pub fn sim_params_2d(p: &FluidParams<Space2>, render: RenderSettings, particle_c
         particle_count,
         scan_blocks: sph_core::table_size(particle_count as usize).div_ceil(SCAN_BLOCK),
         table_mask: sph_core::table_size(particle_count as usize) - 1,
+        padding: 0,
         grid_min: grid.0,
         grid_size: grid.1,
     }
