@@ -163,10 +163,10 @@ impl FluidParams<Space2> {
     /// (`kn = 3e6`). Water's near pressure is a background pressure that makes the surge lag
     /// (its front is 18% RMS behind Martin & Moyce's at 40 particles across the column); a
     /// tenth still keeps particles from pairing up. Measured in `make bench` at 40 across, the
-    /// step scaled with the spacing (1/3072 s): front within 3.6% RMS of the experiment, 0.52%
-    /// compressibility. Clamping negative pressure instead made it worse (9-95%), and so did no
-    /// near pressure at all (6.7%), 1/20 (3.8%), 0.15x (4.8%) or 0.3x (8.2%). The cost is
-    /// water's: the same step and substeps.
+    /// step scaled with the spacing (1/3072 s): front within 3.7% RMS of the mean Z of the
+    /// experiment, 0.52% compressibility. Clamping negative pressure made the front worse (9-95%
+    /// RMS), and so did no near pressure at all (6.7%), 0.05x (3.8%), 0.15x (4.8%) or 0.3x
+    /// (8.2%). The cost is water's: the same step and substeps.
     pub fn accurate() -> Self {
         Self {
             near_pressure_multiplier: 3e6,

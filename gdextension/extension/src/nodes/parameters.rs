@@ -68,6 +68,7 @@ pub struct FluidParameters2D {
     /// Particle spacing (px, 0.01 to 1000) that the rest density assumes: a ParticleSpawner2D
     /// with spacing 0 and particle_count 0 spawns at it. Spawned much closer or further apart,
     /// the fluid starts compressed (it explodes) or loose (it collapses). Water assumes 6.4 px.
+    /// Changing it restarts a simulation whose spawner spawns at it.
     #[export(range = (0.01, 1000.0, 0.01, suffix = "px"))]
     particle_spacing: f64,
     /// Mass of one particle (mass units); scales density (eqs. 1, 2). Range 0.001 to 1000.
