@@ -363,8 +363,17 @@ def markdown(d, min_n):
 
 
 def set_name(name):
-    """'forces' or 'pbd:IT:HZ' as words."""
-    parts = name.split(":")
+    """'forces', 'pbd:IT:HZ' or 'accurate' as words, with any ':NAME=VALUE' overrides."""
+    overrides = [p for p in name.split(":") if "=" in p]
+    parts = [p for p in name.split(":") if "=" not in p]
+    words = set_words(parts)
+    return "%s, %s" % (words, ", ".join(overrides)) if overrides else words
+
+
+def set_words(parts):
+    """The row set without its overrides as words."""
+    if parts[0] == "accurate":
+        return "accurate preset (its step scaled with the spacing from 0.064 m)"
     if parts[0] == "forces":
         if len(parts) == 1:
             return "water preset (Forces, 1/1200 s steps)"
@@ -609,6 +618,7 @@ def sentences(d, slopes, ratios):
     cmp("spacing 0.032 m", "Finer particles (spacing 0.064 to 0.032 m, about 4x N)")
     cmp("k 0.25x", "A softer fluid (k / 4)")
     cmp("k 4x", "A stiffer fluid (4 k)")
+    cmp("accurate", "The accurate preset (water with a tenth of the near pressure)")
     cmp("realtime it 3", "The position-based solver (1/120 s steps, 2 per frame, 3 iterations)")
     cmp("realtime it 2", "The position-based solver with 2 iterations")
     cmp("realtime it 6", "The position-based solver with 6 iterations")
@@ -754,6 +764,9 @@ def check(out_dir):
                    {n for n in CONVERGENCE_ACROSS
                     if n <= conv.get("caps", {}).get(name, n)}
                    for name in conv.get("sets", [])))
+            ok("the trade table and the convergence table have the accurate preset's rows",
+               any(r["setting"]["label"] == "accurate" for r in d.get("trade", []))
+               and any(r["set"] == "accurate" for r in rows))
         if rows or not d.get("smoke"):
             ok("convergence rows report RMS, RMS / mean Z, compressibility and cost",
                rows and all(all(isinstance(r.get(k), (int, float)) for k in CONVERGENCE_NUMBERS)

@@ -30,6 +30,9 @@ pub struct FluidParams<S: Space> {
     /// Rest density `rho0` (mass / length^DIM). Matches the spawn spacing `s`
     /// when `rho0` is about `m / s^DIM` (see [`FluidParams::water`]).
     pub target_density: f64,
+    /// Spawn spacing `s` (length) that `target_density` assumes; a spawner given neither a
+    /// spacing nor a count spawns at it, so that the fluid starts at rest.
+    pub particle_spacing: f64,
     /// Pressure stiffness `k`: `P = k (rho - rho0)`. The sound speed is about
     /// `c = sqrt(acceleration_scale * k * rho0 / m)` (length / time).
     pub pressure_multiplier: f64,
@@ -111,6 +114,7 @@ impl FluidParams<Space2> {
         Self {
             smoothing_radius: 2.5 * WATER_SPACING_2D,
             target_density: 0.026,
+            particle_spacing: WATER_SPACING_2D,
             pressure_multiplier: 1.5e9,
             near_pressure_multiplier: 3e7,
             viscosity_strength: 500.0,
@@ -147,6 +151,21 @@ impl FluidParams<Space2> {
             solver: Solver::PositionBased,
             time_step: 1.0 / 120.0,
             substeps: 2,
+            ..Self::water()
+        }
+    }
+
+    /// The dam break closest to experiment: [`Self::water`] with a tenth of its near pressure
+    /// (`kn = 3e6`). Water's near pressure is a background pressure that makes the surge lag
+    /// (its front is 18% RMS behind Martin & Moyce's at 40 particles across the column); a
+    /// tenth still keeps particles from pairing up. Measured in `make bench` at 40 across, the
+    /// step scaled with the spacing (1/3072 s): front within 3.7% RMS of the mean Z of the
+    /// experiment, 0.52% compressibility. Clamping negative pressure made the front worse (9-95%
+    /// RMS), and so did no near pressure at all (6.7%), 0.05x (3.8%), 0.15x (4.8%) or 0.3x
+    /// (8.2%). The cost is water's: the same step and substeps.
+    pub fn accurate() -> Self {
+        Self {
+            near_pressure_multiplier: 3e6,
             ..Self::water()
         }
     }
@@ -206,6 +225,7 @@ impl FluidParams<Space3> {
         Self {
             smoothing_radius: h,
             target_density: rest,
+            particle_spacing: spacing,
             // c = 7 sqrt(2 g H) ≈ 24 m/s for the force solver: k = c² / rho0 (m = 1).
             pressure_multiplier: 24.0 * 24.0 / rest,
             near_pressure_multiplier: 0.02 * 24.0 * 24.0 / rest,

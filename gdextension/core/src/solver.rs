@@ -545,6 +545,7 @@ mod tests {
             smoothing_radius: 1.0,
             // Rest density 0: the pair is compressed, so the pressure is positive.
             target_density: 0.0,
+            particle_spacing: 0.5,
             pressure_multiplier: 3.0,
             near_pressure_multiplier: 0.5,
             viscosity_strength: 0.0,

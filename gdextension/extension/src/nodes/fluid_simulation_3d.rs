@@ -320,8 +320,8 @@ impl FluidSimulation3D {
         let mut messages = std::mem::take(&mut v.messages);
         let mut v = Validator::new("ParticleSpawner3D");
         let spawn = match &self.spawner {
-            Some(s) => s.bind().spec(&mut v),
-            None => ParticleSpawner3D::new_gd().bind().spec(&mut v),
+            Some(s) => s.bind().spec(&mut v, params.particle_spacing),
+            None => ParticleSpawner3D::new_gd().bind().spec(&mut v, params.particle_spacing),
         };
         messages.append(&mut v.messages);
         let mut v = Validator::new("FluidSimulation3D");
@@ -364,10 +364,14 @@ impl FluidSimulation3D {
     /// spawn regions' edges and the particles to come (as points, while they stay few).
     fn update_outline(&mut self) {
         let editor = Engine::singleton().is_editor_hint();
-        let spec = self
-            .spawner
-            .as_ref()
-            .map(|s| s.bind().spec(&mut Validator::new("ParticleSpawner3D")));
+        let mut params = FluidParams::<Space3>::realtime();
+        if let Some(p) = &self.parameters {
+            FluidParameters3D::to_core(p, &mut params, &mut Validator::new("FluidParameters3D"));
+        }
+        let spec = self.spawner.as_ref().map(|s| {
+            s.bind()
+                .spec(&mut Validator::new("ParticleSpawner3D"), params.particle_spacing)
+        });
         let Some(spec) = spec else {
             return;
         };

@@ -68,6 +68,12 @@ pub struct FluidParameters2D {
     /// Range 0 to 10.
     #[export(range = (0.0, 10.0, 0.00001))]
     target_density: f64,
+    /// Particle spacing (px, 0.01 to 1000) that the rest density assumes: a ParticleSpawner2D
+    /// with spacing 0 and particle_count 0 spawns at it. Spawned much closer or further apart,
+    /// the fluid starts compressed (it explodes) or loose (it collapses). Water assumes 6.4 px.
+    /// Changing it restarts a simulation whose spawner spawns at it.
+    #[export(range = (0.01, 1000.0, 0.01, suffix = "px"))]
+    particle_spacing: f64,
     /// Mass of one particle (mass units); scales density (eqs. 1, 2). Range 0.001 to 1000.
     #[export(range = (0.001, 1000.0, 0.001, exp))]
     particle_mass: f64,
@@ -141,8 +147,10 @@ impl IResource for FluidParameters2D {
 #[godot_api]
 impl FluidParameters2D {
     /// A new resource holding a named preset: `"water"`, `"realtime"` (water with the
-    /// position-based solver at two steps per frame), `"seed"` (the seed paper's constants) or
-    /// `"viscous"`; null (with an error) for an unknown name.
+    /// position-based solver at two steps per frame), `"accurate"` (the closest to the dam-break
+    /// experiment: water with a tenth of its near pressure, at water's cost), `"seed"` (the seed
+    /// preset: gravity and pressure scaled by 0.0005, slow motion) or `"viscous"`; null (with an
+    /// error) for an unknown name.
     #[func]
     fn preset(name: GString) -> Option<Gd<Self>> {
         let params = preset_params_2d(&name.to_string(), "FluidParameters2D")?;
@@ -163,6 +171,7 @@ impl FluidParameters2D {
             relaxation: p.relaxation,
             smoothing_radius: p.smoothing_radius,
             target_density: p.target_density,
+            particle_spacing: p.particle_spacing,
             particle_mass: p.particle_mass,
             gravity: Vector2::new(p.gravity.x as f32, p.gravity.y as f32),
             acceleration_scale: p.acceleration_scale,
@@ -197,6 +206,7 @@ pub fn preset_params_2d(name: &str, class: &str) -> Option<FluidParams<Space2>> 
     match name {
         "water" => Some(FluidParams::<Space2>::water()),
         "realtime" => Some(FluidParams::<Space2>::realtime()),
+        "accurate" => Some(FluidParams::<Space2>::accurate()),
         "seed" => Some(FluidParams::<Space2>::seed()),
         "viscous" => Some(FluidParams::<Space2>::viscous()),
         _ => unknown_preset(name, class),
@@ -215,7 +225,12 @@ pub fn preset_params_3d(name: &str, class: &str) -> Option<FluidParams<Space3>> 
 }
 
 fn unknown_preset<T>(name: &str, class: &str) -> Option<T> {
-    godot_error!("{class}.preset: unknown preset '{name}' (known: water, realtime, seed, viscous)");
+    let known = if class.ends_with("2D") {
+        "water, realtime, accurate, seed, viscous"
+    } else {
+        "water, realtime, seed, viscous"
+    };
+    godot_error!("{class}.preset: unknown preset '{name}' (known: {known})");
     None
 }
 
@@ -242,6 +257,7 @@ fn scalars_to_core<S: Space>(
     into.relaxation = check("relaxation", d.relaxation);
     into.smoothing_radius = check("smoothing_radius", d.smoothing_radius);
     into.target_density = check("target_density", d.target_density);
+    into.particle_spacing = check("particle_spacing", d.particle_spacing);
     into.particle_mass = check("particle_mass", d.particle_mass);
     into.acceleration_scale = check("acceleration_scale", d.acceleration_scale);
     into.pressure_multiplier = check("pressure_multiplier", d.pressure_multiplier);
@@ -291,6 +307,12 @@ pub struct FluidParameters3D {
     /// Range 0 to 1e9.
     #[export(range = (0.0, 1000000000.0, 0.001))]
     target_density: f64,
+    /// Particle spacing (m, 0.0001 to 10) that the rest density assumes: a ParticleSpawner3D
+    /// with spacing 0 and particle_count 0 spawns at it. Spawned much closer or further apart,
+    /// the fluid starts compressed (it explodes) or loose (it collapses). The presets assume
+    /// 0.025 m. Changing it restarts a simulation whose spawner spawns at it.
+    #[export(range = (0.0001, 10.0, 0.0001, suffix = "m"))]
+    particle_spacing: f64,
     /// Mass of one particle (mass units); scales density. Range 1e-6 to 1000.
     #[export(range = (0.000001, 1000.0, 0.000001, exp))]
     particle_mass: f64,
@@ -386,6 +408,7 @@ impl FluidParameters3D {
             relaxation: p.relaxation,
             smoothing_radius: p.smoothing_radius,
             target_density: p.target_density,
+            particle_spacing: p.particle_spacing,
             particle_mass: p.particle_mass,
             gravity: Vector3::new(p.gravity.x as f32, p.gravity.y as f32, p.gravity.z as f32),
             acceleration_scale: p.acceleration_scale,

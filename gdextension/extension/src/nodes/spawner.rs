@@ -16,11 +16,13 @@ pub struct ParticleSpawner2D {
     #[export]
     regions: Array<Rect2>,
     /// Total number of particles, shared between the regions by area (0 to 4194304). Used when
-    /// `spacing` is 0.
+    /// `spacing` is 0; with both 0, the particles are spawned at the parameters'
+    /// `particle_spacing`.
     #[export(range = (0.0, 4194304.0, 1.0))]
     particle_count: i32,
     /// Grid spacing (px, 0 to 1000); when above 0 it decides the count instead of
-    /// `particle_count`. The water preset's rest density assumes 6.4 px.
+    /// `particle_count`. Leave it and `particle_count` at 0 to spawn at the spacing that the
+    /// parameters' rest density assumes (`FluidParameters2D.particle_spacing`).
     #[export(range = (0.0, 1000.0, 0.01, suffix = "px"))]
     spacing: f64,
     /// Velocity every particle starts with (px/s).
@@ -52,12 +54,13 @@ impl IResource for ParticleSpawner2D {
 
 #[godot_api]
 impl ParticleSpawner2D {
-    /// The spawn data: `{ "positions": PackedVector2Array,
-    /// "velocities": PackedVector2Array }`. A spawner that asks for more than 4194304 particles
-    /// (a tiny spacing over a large region) gets an error and empty arrays, at once.
+    /// The spawn data: `{ "positions": PackedVector2Array, "velocities": PackedVector2Array }`.
+    /// With spacing and particle_count both 0 it spawns at the water preset's 6.4 px (a node
+    /// uses its parameters' particle_spacing). A spawner that asks for more than 4194304
+    /// particles (a tiny spacing over a large region) gets an error and empty arrays, at once.
     #[func]
     fn get_spawn_data(&self) -> VarDictionary {
-        let data = checked_spawn(|v| self.spec(v), "ParticleSpawner2D").unwrap_or_default();
+        let data = checked_spawn(|v| self.spec(v, WATER_SPACING_2D), "ParticleSpawner2D").unwrap_or_default();
         let v2 = |v: &glam::DVec2| Vector2::new(v.x as f32, v.y as f32);
         let positions: PackedVector2Array = data.positions.iter().map(v2).collect();
         let velocities: PackedVector2Array = data.velocities.iter().map(v2).collect();
@@ -66,8 +69,9 @@ impl ParticleSpawner2D {
 }
 
 impl ParticleSpawner2D {
-    /// The spawn description for `sph_core`, with out-of-range values clamped.
-    pub fn spec(&self, v: &mut Validator) -> SpawnSpec<Space2> {
+    /// The spawn description for `sph_core`, with out-of-range values clamped; with spacing and
+    /// particle_count both 0, a grid at `default_spacing` (the parameters' particle_spacing).
+    pub fn spec(&self, v: &mut Validator, default_spacing: f64) -> SpawnSpec<Space2> {
         let regions = self
             .regions
             .iter_shared()
@@ -82,23 +86,28 @@ impl ParticleSpawner2D {
         let velocity = v.check_vector("initial_velocity", self.initial_velocity, Vector2::ZERO);
         let velocity = glam::DVec2::new(velocity.x as f64, velocity.y as f64);
         let settings = (self.spacing, self.particle_count, self.jitter, self.random_seed);
-        spec_from(regions, velocity, settings, v)
+        spec_from(regions, velocity, settings, default_spacing, v)
     }
 }
 
 /// A spawn description from the values both spawners share: (spacing, particle_count, jitter,
-/// random_seed), validated.
+/// random_seed), validated; with spacing and particle_count both 0, a grid at
+/// `default_spacing`.
 fn spec_from<S: Space>(
     regions: Vec<Region<S>>,
     initial_velocity: S::Vector,
     (spacing, particle_count, jitter, seed): (f64, i32, f64, i64),
+    default_spacing: f64,
     v: &mut Validator,
 ) -> SpawnSpec<S> {
     let spacing = v.check("spacing", spacing, 0.0);
+    let count = v.check("particle_count", particle_count as f64, 0.0) as u32;
     let amount = if spacing > 0.0 {
         Amount::Spacing(spacing)
+    } else if count > 0 {
+        Amount::Count(count)
     } else {
-        Amount::Count(v.check("particle_count", particle_count as f64, 0.0) as u32)
+        Amount::Spacing(default_spacing)
     };
     SpawnSpec {
         regions,
@@ -141,11 +150,14 @@ pub struct ParticleSpawner3D {
     #[export]
     regions: Array<Aabb>,
     /// Total number of particles, shared between the regions by volume (0 to 4194304). Used
-    /// when `spacing` is 0.
+    /// when `spacing` is 0; with both 0, the particles are spawned at the parameters'
+    /// `particle_spacing`.
     #[export(range = (0.0, 4194304.0, 1.0))]
     particle_count: i32,
     /// Grid spacing (m, 0 to 10); when above 0 it decides the count instead of
-    /// `particle_count`. The 3D presets' rest density assumes 0.025 m.
+    /// `particle_count`. Leave it and `particle_count` at 0 to spawn at the spacing that the
+    /// parameters' rest density assumes (`FluidParameters3D.particle_spacing`, 0.025 m in the
+    /// presets).
     #[export(range = (0.0, 10.0, 0.0001, suffix = "m"))]
     spacing: f64,
     /// Velocity every particle starts with (m/s).
@@ -178,11 +190,11 @@ impl IResource for ParticleSpawner3D {
 #[godot_api]
 impl ParticleSpawner3D {
     /// The spawn data: `{ "positions": PackedVector3Array, "velocities": PackedVector3Array }`.
-    /// A spawner that asks for more than 4194304 particles gets an error and empty arrays, at
-    /// once.
+    /// With spacing and particle_count both 0 it spawns at the presets' 0.025 m. A spawner that
+    /// asks for more than 4194304 particles gets an error and empty arrays, at once.
     #[func]
     fn get_spawn_data(&self) -> VarDictionary {
-        let data = checked_spawn(|v| self.spec(v), "ParticleSpawner3D").unwrap_or_default();
+        let data = checked_spawn(|v| self.spec(v, WATER_SPACING_3D), "ParticleSpawner3D").unwrap_or_default();
         let v3 = |v: &glam::DVec3| Vector3::new(v.x as f32, v.y as f32, v.z as f32);
         let positions: PackedVector3Array = data.positions.iter().map(v3).collect();
         let velocities: PackedVector3Array = data.velocities.iter().map(v3).collect();
@@ -191,8 +203,8 @@ impl ParticleSpawner3D {
 }
 
 impl ParticleSpawner3D {
-    /// The spawn description for `sph_core`, with out-of-range values clamped.
-    pub fn spec(&self, v: &mut Validator) -> SpawnSpec<Space3> {
+    /// As [`ParticleSpawner2D::spec`], in 3D.
+    pub fn spec(&self, v: &mut Validator, default_spacing: f64) -> SpawnSpec<Space3> {
         let corner = |p: Vector3| glam::DVec3::new(p.x as f64, p.y as f64, p.z as f64);
         let regions = self
             .regions
@@ -207,6 +219,6 @@ impl ParticleSpawner3D {
             .collect();
         let velocity = v.check_vector("initial_velocity", self.initial_velocity, Vector3::ZERO);
         let settings = (self.spacing, self.particle_count, self.jitter, self.random_seed);
-        spec_from(regions, corner(velocity), settings, v)
+        spec_from(regions, corner(velocity), settings, default_spacing, v)
     }
 }
