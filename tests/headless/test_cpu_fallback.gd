@@ -26,3 +26,27 @@ func test_fallback_warns_once_naming_the_reason() -> void:
 
 func test_dam_break_on_the_cpu_fallback() -> void:
 	await check_dam_break("cpu")
+
+
+## The 3D node falls back the same way, with the same one warning, and simulates.
+func test_3d_falls_back_to_the_cpu_solver() -> void:
+	var warnings := WarningLog.new()
+	OS.add_logger(warnings)
+	var sim := FluidSimulation3D.new()
+	sim.paused = true
+	add_child(sim)
+	var spawner := ParticleSpawner3D.new()
+	spawner.regions = [AABB(Vector3(0.02, 0.02, 0.02), Vector3(0.15, 0.2, 0.1))] as Array[AABB]
+	sim.spawner = spawner
+	var start: float = spawner.get_spawn_data()["positions"][0].y
+	sim.step(10)
+	OS.remove_logger(warnings)
+	assert_eq(sim.get_backend(), "cpu")
+	assert_eq(sim.get_failure(), "")
+	var text := warnings.joined()
+	assert_true(text.contains("no RenderingDevice"), "the warning names the reason: " + text)
+	assert_eq(text.count("CPU reference solver"), 1, "one warning")
+	assert_gt(sim.get_particle_count(), 100)
+	assert_lt(sim.get_positions()[0].y, start, "it falls")
+	assert_eq(sim.get_multimesh().instance_count, sim.get_particle_count(), "drawn")
+	sim.free()

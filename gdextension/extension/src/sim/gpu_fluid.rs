@@ -439,18 +439,13 @@ impl<S: Dimension> GpuFluid<S> {
     }
 
     /// Number of particles.
-    pub fn len(&self) -> usize {
+    fn len(&self) -> usize {
         self.params.particle_count as usize
-    }
-
-    /// True without particles.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
     }
 
     /// Chooses the step (from the next frame on) and, for the position-based solver, its
     /// iterations per step.
-    pub fn set_solver(&mut self, solver: Solver, iterations: u32) {
+    fn set_solver(&mut self, solver: Solver, iterations: u32) {
         self.solver = solver;
         self.iterations = iterations.max(1);
     }
