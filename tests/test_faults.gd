@@ -45,9 +45,7 @@ func test_a_gpu_error_while_running_stops_the_node_and_reports_once() -> void:
 	OS.unset_environment(FAULT_VARIABLE)
 	OS.remove_logger(errors)
 	var failure := sim.get_failure()
-	assert_true(
-		failure.contains("fluid/80_forces.glsl"), "the reason names the shader: " + failure
-	)
+	assert_true(failure.contains("fluid/80_forces.glsl"), "the reason names the shader: " + failure)
 	assert_eq(sim.get_particle_count(), 0, "stopped, its GPU resources freed")
 	assert_eq(errors.joined().count("stopped"), 1, "reported once: " + errors.joined())
 	await wait_frames(2)
