@@ -260,6 +260,15 @@ VEC pair_direction(uint i, uint j, VEC offset, float d, float d2, float coincide
 #define END_FOR_EACH_NEIGHBOUR }
 #endif
 
+// The end of a step clears the hash's per-key counts for the next step's predict pass, which
+// counts into them: each of the N threads clears every N-th key of the table (at least 2N keys).
+// No pass after an integrate pass reads the counts (its neighbours come from the lists).
+void clear_cell_counts(uint i) {
+    for (uint k = i; k <= params.table_mask; k += params.particle_count) {
+        cell_count[k] = 0u;
+    }
+}
+
 // The speed limit both integrate passes apply: v, at most max_speed long.
 VEC clamp_speed(VEC v) {
     float speed = length(v);

@@ -1,6 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Step 2c: exclusive prefix sum of the counts within each block of SCAN_BLOCK keys (the start of
+// Step 2a: exclusive prefix sum of the counts within each block of SCAN_BLOCK keys (the start of
 // each key's run, relative to its block), and each block's total.
 #include "../common.glsl"
 #include "../scan.glsl"

@@ -1,6 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Step 2d: one workgroup turns the block totals into block offsets (an exclusive prefix sum), a
+// Step 2b: one workgroup turns the block totals into block offsets (an exclusive prefix sum), a
 // chunk of SCAN_BLOCK totals at a time.
 #include "../common.glsl"
 #include "../scan.glsl"

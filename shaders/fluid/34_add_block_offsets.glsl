@@ -1,6 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Step 2e: each key's run start, made absolute by adding its block's offset.
+// Step 2c: each key's run start, made absolute by adding its block's offset.
 #include "../common.glsl"
 
 void main() {

@@ -1,6 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Step 2f: each particle id into its key's run, at its arrival index.
+// Step 2d: each particle id into its key's run, at its arrival index.
 #include "../common.glsl"
 
 void main() {

@@ -2,9 +2,13 @@
 #extension GL_GOOGLE_include_directive : require
 // Position-based step 4 (one per iteration): move each particle by its own and its neighbours'
 // multipliers, at most MAX_CORRECTION_FRACTION h, into the other buffer (Jacobi: every particle
-// reads the same iterate), kept inside the tank.
+// reads the same iterate), kept inside the tank. The last iteration's (LAST_ITERATION) also
+// gives each particle its velocity: the distance it moved this step over dt.
 #define NEIGHBOURS_FROM_LIST 1
 #include "../common.glsl"
+#ifndef LAST_ITERATION
+#define LAST_ITERATION 0
+#endif
 
 void main() {
     uint s = gl_GlobalInvocationID.x;
@@ -33,5 +37,9 @@ void main() {
     if (len > max_correction) {
         dp *= max_correction / len;
     }
-    view_corrected[s] = STORE(clamp(p + dp, params.bounds_min.AXES, params.bounds_max.AXES));
+    VEC corrected = clamp(p + dp, params.bounds_min.AXES, params.bounds_max.AXES);
+    view_corrected[s] = STORE(corrected);
+#if LAST_ITERATION
+    velocities_next[s] = STORE((corrected - LOAD(positions[id])) / params.time_step);
+#endif
 }

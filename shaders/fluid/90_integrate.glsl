@@ -21,4 +21,5 @@ void main() {
         }
     }
     store_state(i, x, v);
+    clear_cell_counts(i);
 }

@@ -1,6 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Position-based step 6: viscosity (the seed's eq. 7 term, Jacobi), the speed clamp and the wall
+// Position-based step 5: viscosity (the seed's eq. 7 term, Jacobi), the speed clamp and the wall
 // bounce, then the new state by particle id. A particle whose new state is not finite keeps its
 // position and stops, and is counted.
 #define NEIGHBOURS_FROM_LIST 1
@@ -36,4 +36,5 @@ void main() {
         }
     }
     store_state(id, p, v);
+    clear_cell_counts(s);
 }

@@ -1,7 +1,7 @@
 //! The step as an ordered list of compute passes, in 2D and 3D (the file names in
-//! `shaders/fluid/` follow the same order, compiled with the dimension as `DIM`): predict ->
-//! hash (a counting sort: clear, count, scan, scatter, reorder) -> density -> forces ->
-//! integrate, then write instances for drawing. State stays on the GPU; reading it back happens
+//! `shaders/fluid/` follow the same order, compiled with the dimension as `DIM`): predict (and
+//! the counting sort's count) -> hash (scan, scatter, reorder) -> density -> forces -> integrate
+//! (which clears the counts for the next step), then write instances for drawing. State stays on the GPU; reading it back happens
 //! only when asked for.
 
 use godot::classes::rendering_device::Limit;
@@ -42,12 +42,10 @@ impl Pass {
     }
 }
 
-/// The passes every variant shares: prediction, the hash's counting sort and the force
-/// solver's integration.
+/// The passes every variant shares: prediction with the counting sort's count, the rest of the
+/// hash's counting sort and the force solver's integration.
 struct CommonPasses {
     predict: Pass,
-    clear_cells: Pass,
-    count_cells: Pass,
     scan_blocks: Pass,
     scan_totals: Pass,
     add_block_offsets: Pass,
@@ -62,8 +60,6 @@ impl CommonPasses {
         let pass = |file: &str| Pass::new(rd, file, dim, &hash);
         Ok(CommonPasses {
             predict: pass("10_predict")?,
-            clear_cells: pass("20_clear_cells")?,
-            count_cells: pass("22_count_cells")?,
             scan_blocks: pass("30_scan_blocks")?,
             scan_totals: pass("32_scan_totals")?,
             add_block_offsets: pass("34_add_block_offsets")?,
@@ -175,13 +171,13 @@ enum SolverPasses {
     /// Density, then forces (the seed's eqs. 1-8); the shared integrate pass follows.
     Forces { density: VariantPass, forces: VariantPass },
     /// Per iteration the constraint (the first one walks the cells and writes the neighbour
-    /// lists, the others walk the lists), then the correction (ping-pong); then the velocity
-    /// and the integrate pass with viscosity.
+    /// lists, the others walk the lists), then the correction (ping-pong; the last one also
+    /// writes the velocities); then the integrate pass with viscosity.
     PositionBased {
         first_constraint: VariantPass,
         constraint: VariantPass,
         correct: VariantPass,
-        velocity: VariantPass,
+        last_correct: VariantPass,
         integrate: VariantPass,
     },
 }
@@ -194,8 +190,11 @@ impl SolverPasses {
             buffers.bindings(features.search, true),
         ];
         let pass = |file: &str, bindings: &[Vec<(u32, Rid)>]| VariantPass::new(rd, file, features.defines(), bindings);
-        let mut from_list = features.defines();
-        from_list.push(("NEIGHBOURS_FROM_LIST", "1".into()));
+        let with = |name: &'static str| {
+            let mut defines = features.defines();
+            defines.push((name, "1".to_owned()));
+            defines
+        };
         Ok(match features.solver {
             Solver::Forces => SolverPasses::Forces {
                 density: pass("70_density", &plain)?,
@@ -203,9 +202,9 @@ impl SolverPasses {
             },
             Solver::PositionBased => SolverPasses::PositionBased {
                 first_constraint: pass("72_pbf_constraint", &sides)?,
-                constraint: VariantPass::new(rd, "72_pbf_constraint", from_list, &sides)?,
+                constraint: VariantPass::new(rd, "72_pbf_constraint", with("NEIGHBOURS_FROM_LIST"), &sides)?,
                 correct: pass("74_pbf_correct", &sides)?,
-                velocity: pass("92_pbf_velocity", &sides)?,
+                last_correct: VariantPass::new(rd, "74_pbf_correct", with("LAST_ITERATION"), &sides)?,
                 integrate: pass("94_pbf_integrate", &sides)?,
             },
         })
@@ -542,12 +541,12 @@ impl<S: Dimension> GpuFluid<S> {
     fn record_step(&self, list: &mut ComputeList, passes: &SolverPasses, search: NeighbourSearch) {
         let c = &self.common;
         let n = groups_for(self.params.particle_count);
+        // Predict counts the cells in brute-force mode too (a few atomics): the integrate pass
+        // clears the counts either way, and a switch to hashing finds them right.
         c.predict.dispatch(list, n);
         match search {
             NeighbourSearch::Hash => {
                 let table = groups_for(self.params.table_mask + 1);
-                c.clear_cells.dispatch(list, table);
-                c.count_cells.dispatch(list, n);
                 c.scan_blocks.dispatch(list, self.params.scan_blocks);
                 c.scan_totals.dispatch(list, 1);
                 c.add_block_offsets.dispatch(list, table);
@@ -567,19 +566,19 @@ impl<S: Dimension> GpuFluid<S> {
                 first_constraint,
                 constraint,
                 correct,
-                velocity,
+                last_correct,
                 integrate,
             } => {
                 // Each correction writes the other side; the latest iterate ends on side
                 // `iterations % 2`.
-                for k in 0..self.iterations as usize {
+                let iterations = self.iterations as usize;
+                for k in 0..iterations {
                     let first = if k == 0 { first_constraint } else { constraint };
                     first.dispatch(list, k % 2, n);
-                    correct.dispatch(list, k % 2, n);
+                    let correction = if k + 1 == iterations { last_correct } else { correct };
+                    correction.dispatch(list, k % 2, n);
                 }
-                let last = self.iterations as usize % 2;
-                velocity.dispatch(list, last, n);
-                integrate.dispatch(list, last, n);
+                integrate.dispatch(list, iterations % 2, n);
             }
         }
     }
