@@ -1,5 +1,6 @@
-# Pure helpers of the benchmark suite (bench/validate_2d.gd): Martin & Moyce's points, a line
-# fit, thinning for the report's plots, and statistics.
+# Pure helpers of the benchmark suites (bench/validate_2d.gd, bench/validate_3d.gd): Martin &
+# Moyce's points and the comparison of a front with them, a line fit, thinning for the report's
+# plots, statistics and the kernels' sums over a lattice.
 extends RefCounted
 
 
@@ -23,6 +24,34 @@ static func martin_moyce() -> Array:
 		[8.633, 13.005],
 		[9.237, 13.970],
 	]
+
+
+## The front (T, Z) against Martin & Moyce: the RMS of Z over the experiment's points that lie
+## inside the simulated time and away from the far wall (Z < tank length / a - 0.5; `tank_z` is
+## the tank length / a), with the points compared ([T, Z experiment, Z simulated]).
+static func compare_front(
+	curve_t: Array[float], curve_z: Array[float], tank_z: float
+) -> Dictionary:
+	var sum := 0.0
+	var count := 0
+	var errors := []
+	for point in martin_moyce():
+		var t: float = point[0]
+		if t > curve_t[-1] or point[1] > tank_z - 0.5:
+			continue
+		var i := curve_t.bsearch(t)
+		i = clampi(i, 1, curve_t.size() - 1)
+		var f := (t - curve_t[i - 1]) / (curve_t[i] - curve_t[i - 1])
+		var z := lerpf(curve_z[i - 1], curve_z[i], f)
+		errors.append([t, point[1], z])
+		sum += (z - point[1]) * (z - point[1])
+		count += 1
+	return {
+		"rms_z": sqrt(sum / count) if count > 0 else -1.0,
+		"compared": count,
+		"points": errors,
+		"z_limit": tank_z - 0.5,
+	}
 
 
 ## Least-squares [slope, intercept] of ys against xs.
@@ -61,6 +90,38 @@ static func all_finite(positions: PackedVector2Array) -> bool:
 		if not (is_finite(p.x) and is_finite(p.y)):
 			return false
 	return true
+
+
+## True when no 3D position is NaN or infinite.
+static func all_finite_3d(positions: PackedVector3Array) -> bool:
+	for p in positions:
+		if not (is_finite(p.x) and is_finite(p.y) and is_finite(p.z)):
+			return false
+	return true
+
+
+## The sum of a kernel over a square lattice of `spacing` in a plane (the particle itself
+## included), with support `h`, in `dim` dimensions (2 or 3: the kernels' normalisations of
+## core/src/kernels.rs). `kernel`: "spiky2" (the density: with mass 1, the rest density of one
+## layer of particles) or "poly6" (the viscosity's weight).
+static func plane_lattice_sum(h: float, spacing: float, dim: int, kernel: String) -> float:
+	var reach := ceili(h / spacing)
+	var norm := 0.0
+	if kernel == "spiky2":
+		norm = (6.0 / PI / pow(h, 4)) if dim == 2 else (15.0 / (2.0 * PI) / pow(h, 5))
+	else:
+		norm = (4.0 / PI / pow(h, 8)) if dim == 2 else (315.0 / (64.0 * PI) / pow(h, 9))
+	var sum := 0.0
+	for i in range(-reach, reach + 1):
+		for j in range(-reach, reach + 1):
+			var d := spacing * sqrt(float(i * i + j * j))
+			if d >= h:
+				continue
+			if kernel == "spiky2":
+				sum += norm * (h - d) * (h - d)
+			else:
+				sum += norm * pow(h * h - d * d, 3)
+	return sum
 
 
 ## The median, or -1 of no values.

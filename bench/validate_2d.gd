@@ -17,6 +17,7 @@
 extends SceneTree
 
 const BenchMath := preload("res://bench/bench_math.gd")
+const Frame := preload("res://bench/frame.gd")
 const PX_SPACING := 6.4
 # SI water in centimetres: the node clamps smoothing_radius to >= 1 and target_density to <= 10,
 # so lengths are given in cm (1 px = 1 cm, the px water preset is exactly this water) and
@@ -227,50 +228,10 @@ func _frame_sim(n: int, preset: String) -> FluidSimulation2D:
 	return sim
 
 
-# Warms up (shaders compile in the first frames), then counts rendered frames and fluid time over
-# a window of wall time. `running`: the simulation runs (else it is paused: drawing only).
+# The shared frame window (bench/frame.gd). `running`: the simulation runs (else it is paused:
+# drawing only).
 func _frame_window(sim: FluidSimulation2D, running: bool) -> Dictionary:
-	var warm_s := 1.0 if running else 0.5
-	var window_s := 3.0
-	if _smoke:
-		warm_s = 0.3 if running else 0.1
-		window_s = 0.5
-	var warm0 := Time.get_ticks_usec()
-	while Time.get_ticks_usec() - warm0 < warm_s * 1e6:
-		await process_frame
-	var wall0 := Time.get_ticks_usec()
-	var sim0: float = sim.get_simulated_time()
-	var skipped0: int = sim.get_skipped_ticks()
-	var frames := 0
-	var samples: Array[float] = []
-	var substeps := 0
-	var dispatches := 0
-	while Time.get_ticks_usec() - wall0 < window_s * 1e6:
-		await process_frame
-		frames += 1
-		var ms: float = sim.get_step_ms()
-		if ms > 0.0:
-			samples.append(ms)
-		if sim.get_last_substeps() > 0:
-			substeps = sim.get_last_substeps()
-			dispatches = sim.get_last_dispatches()
-	var wall_s := (Time.get_ticks_usec() - wall0) / 1e6
-	var fps := frames / wall_s
-	if not running:
-		return {"fps": fps}
-	return {
-		"fps": fps,
-		"fluid_per_wall": (sim.get_simulated_time() - sim0) / wall_s,
-		"step_ms": BenchMath.median(samples),
-		"substeps": substeps,
-		"dispatches_per_substep": float(dispatches) / maxi(1, substeps),
-		"skipped_ticks": sim.get_skipped_ticks() - skipped0,
-		"frames": frames,
-		"wall_s": wall_s,
-		"tick_hz": Engine.physics_ticks_per_second,
-		"max_ticks_per_frame": sim.max_ticks_per_frame,
-		"frame_budget_ms": sim.frame_budget_ms,
-	}
+	return await Frame.window(self, sim, running, _smoke)
 
 
 # --- speed ---------------------------------------------------------------------------------
@@ -661,7 +622,7 @@ func _dam_break(setting: Dictionary) -> Dictionary:
 		"spawn_region_m": [A / CM, 2.0 * A / CM],
 		"a_definition": "spawned max x - min x + one spacing",
 	}
-	out.merge(_compare(curve_t, curve_z, TANK * A / a))
+	out.merge(BenchMath.compare_front(curve_t, curve_z, TANK * A / a))
 	sim.free()
 	await process_frame
 	_progress(
@@ -672,31 +633,6 @@ func _dam_break(setting: Dictionary) -> Dictionary:
 		t0
 	)
 	return out
-
-
-# RMS of Z over the experiment's points that lie inside the simulated time and away from the
-# far wall (Z < tank length / a - 0.5; `tank_z` is the tank length / a).
-func _compare(curve_t: Array[float], curve_z: Array[float], tank_z: float) -> Dictionary:
-	var sum := 0.0
-	var count := 0
-	var errors := []
-	for point in BenchMath.martin_moyce():
-		var t: float = point[0]
-		if t > curve_t[-1] or point[1] > tank_z - 0.5:
-			continue
-		var i := curve_t.bsearch(t)
-		i = clampi(i, 1, curve_t.size() - 1)
-		var f := (t - curve_t[i - 1]) / (curve_t[i] - curve_t[i - 1])
-		var z := lerpf(curve_z[i - 1], curve_z[i], f)
-		errors.append([t, point[1], z])
-		sum += (z - point[1]) * (z - point[1])
-		count += 1
-	return {
-		"rms_z": sqrt(sum / count) if count > 0 else -1.0,
-		"compared": count,
-		"points": errors,
-		"z_limit": tank_z - 0.5,
-	}
 
 
 # The settled tank. Interior: particles at least one smoothing radius from the walls, the floor

@@ -1,0 +1,56 @@
+# The frame window of the benchmark suites (bench/validate_2d.gd, bench/validate_3d.gd): what a
+# user sees of a running simulation in the real main loop. Works for FluidSimulation2D and
+# FluidSimulation3D alike (the same API), so `sim` is any node with that API.
+extends RefCounted
+
+const BenchMath := preload("res://bench/bench_math.gd")
+
+
+## Warms up (shaders compile in the first frames), then counts rendered frames and fluid time over
+## a window of wall time. `running`: the simulation runs (else it is paused: drawing only, and
+## only the FPS is returned). `smoke`: short windows (the smoke run).
+static func window(tree: SceneTree, sim: Node, running: bool, smoke: bool) -> Dictionary:
+	var warm_s := 1.0 if running else 0.5
+	var window_s := 3.0
+	if smoke:
+		warm_s = 0.3 if running else 0.1
+		window_s = 0.5
+	var warm0 := Time.get_ticks_usec()
+	while Time.get_ticks_usec() - warm0 < warm_s * 1e6:
+		await tree.process_frame
+	var wall0 := Time.get_ticks_usec()
+	var sim0: float = sim.call("get_simulated_time")
+	var skipped0: int = sim.call("get_skipped_ticks")
+	var frames := 0
+	var samples: Array[float] = []
+	var substeps := 0
+	var dispatches := 0
+	while Time.get_ticks_usec() - wall0 < window_s * 1e6:
+		await tree.process_frame
+		frames += 1
+		var ms: float = sim.call("get_step_ms")
+		if ms > 0.0:
+			samples.append(ms)
+		var last: int = sim.call("get_last_substeps")
+		if last > 0:
+			substeps = last
+			dispatches = sim.call("get_last_dispatches")
+	var wall_s := (Time.get_ticks_usec() - wall0) / 1e6
+	var fps := frames / wall_s
+	if not running:
+		return {"fps": fps}
+	var sim1: float = sim.call("get_simulated_time")
+	var skipped1: int = sim.call("get_skipped_ticks")
+	return {
+		"fps": fps,
+		"fluid_per_wall": (sim1 - sim0) / wall_s,
+		"step_ms": BenchMath.median(samples),
+		"substeps": substeps,
+		"dispatches_per_substep": float(dispatches) / maxi(1, substeps),
+		"skipped_ticks": skipped1 - skipped0,
+		"frames": frames,
+		"wall_s": wall_s,
+		"tick_hz": Engine.physics_ticks_per_second,
+		"max_ticks_per_frame": sim.get("max_ticks_per_frame"),
+		"frame_budget_ms": sim.get("frame_budget_ms"),
+	}
