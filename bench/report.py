@@ -1,14 +1,19 @@
 #!/usr/bin/env python3
-"""Turns the raw numbers of bench/validate_2d.gd (benchmarks.json) into benchmarks.md and PNG
-plots beside it. Every figure and table names the device, N and the date of the run.
+"""Turns the raw numbers of bench/validate_2d.gd (benchmarks.json) and bench/validate_3d.gd
+(benchmarks_3d.json, its "3D" section: bench/report_3d.py) into benchmarks.md and PNG plots
+beside it. Every figure and table names the device, N and the date of the run.
 
-    report.py DIR            read DIR/benchmarks.json, write DIR/benchmarks.md and DIR/*.png
-    report.py --check DIR    verify those outputs are well formed; prints `bench: N passed, N failed`
+    report.py DIR            read DIR/benchmarks.json (and DIR/benchmarks_3d.json where there is
+                             one), write DIR/benchmarks.md and DIR/*.png
+    report.py --check DIR    verify those outputs are well formed (the 3D ones included); prints
+                             `bench: N passed, N failed`
 """
 import json
 import math
 import os
 import sys
+
+import report_3d
 
 MM_REF = (
     "J. C. Martin and W. J. Moyce (1952), An experimental study of the collapse of liquid "
@@ -765,6 +770,7 @@ def check(out_dir):
     for section in sections:
         ok("benchmarks.md has '%s' with a table" % section,
            section in md and "|---" in md.split(section, 1)[1])
+    report_3d.check(out_dir, md, ok)
     passed = sum(results)
     failed = len(results) - passed
     print("bench: %d passed, %d failed" % (passed, failed))
@@ -785,9 +791,17 @@ def main():
         d = json.load(f)
     min_n = 2048 if d["smoke"] else 8192
     plots(d, out_dir, min_n)
+    md = markdown(d, min_n)
+    written = list(PLOTS)
+    # The 3D rows (bench/validate_3d.gd), where they were measured: a section of their own.
+    d3 = report_3d.load(out_dir)
+    if d3 is not None:
+        report_3d.plots(d3, out_dir, fitted)
+        md += "\n" + report_3d.markdown(d3, fitted)
+        written += report_3d.PLOTS
     with open(os.path.join(out_dir, "benchmarks.md"), "w") as f:
-        f.write(markdown(d, min_n))
-    print("wrote %s/benchmarks.md and %s" % (out_dir, ", ".join(PLOTS)))
+        f.write(md)
+    print("wrote %s/benchmarks.md and %s" % (out_dir, ", ".join(written)))
 
 
 if __name__ == "__main__":

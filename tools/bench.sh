@@ -4,10 +4,14 @@
 #      rendered scene, speed against N, feature costs, dam break against Martin & Moyce,
 #      hydrostatic tank, GPU vs f64 CPU, cost/error trade table, measured in one run
 #      -> docs/benchmarks.md, docs/benchmarks.json, docs/*.png
-#   2. bench/soak_2d.gd: the long soak, water then realtime preset (docs/soak_2d.md;
+#   2. bench/validate_3d.gd: the 3D rows (frame series, speed against N, GPU vs f64 CPU, a dam
+#      break one column deep against the 2D node) -> docs/benchmarks_3d.json, rendered by
+#      report.py as the "3D" section of docs/benchmarks.md (docs/speed_3d.png, column_3d.png)
+#   3. bench/soak_2d.gd: the long soak, water then realtime preset (docs/soak_2d.md;
 #      SPH_FLUID_SOAK_SUBSTEPS water substeps, default 100000)
-# Other arguments go to the suite (see bench/validate_2d.gd), except:
-#   tools/bench.sh --smoke   the suite (1) only, tiny N and few steps, into build/bench-smoke/
+# Other arguments go to the 2D suite (see bench/validate_2d.gd), except:
+#   tools/bench.sh --smoke   the suites (1) and (2) only, tiny N and few steps, into
+#                            build/bench-smoke/
 #                            (what tools/bench_smoke.sh checks; SPH_FLUID_BENCH_SMOKE=1 too)
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 cd "$ROOT_DIR"
@@ -26,12 +30,16 @@ started=$SECONDS
 if [[ "$smoke" == 1 ]]; then
     timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/validate_2d.gd -- --smoke \
         --out=res://build/bench-smoke
+    timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/validate_3d.gd -- --smoke \
+        --out=res://build/bench-smoke
     "$VENV/bin/python" bench/report.py build/bench-smoke
     exit 0
 fi
 timeout -k 10 3600 tools/run_in_env.sh godot --path . -s res://bench/validate_2d.gd -- --out=res://docs "${args[@]}"
+log "2D suite: $((SECONDS - started)) s"
+timeout -k 10 3600 tools/run_in_env.sh godot --path . -s res://bench/validate_3d.gd -- --out=res://docs
 "$VENV/bin/python" bench/report.py docs
-log "suite: $((SECONDS - started)) s"
+log "suites: $((SECONDS - started)) s"
 timeout -k 10 3600 tools/run_in_env.sh godot --path . -s res://bench/soak_2d.gd -- \
     --substeps-total="${SPH_FLUID_SOAK_SUBSTEPS:-100000}" --out=res://docs/soak_2d.md
 log "make bench: $((SECONDS - started)) s"
