@@ -7,9 +7,12 @@ const BenchMath := preload("res://bench/bench_math.gd")
 
 
 ## Warms up (shaders compile in the first frames), then counts rendered frames and fluid time over
-## a window of wall time. `running`: the simulation runs (else it is paused: drawing only, and
-## only the FPS is returned). `smoke`: short windows (the smoke run).
-static func window(tree: SceneTree, sim: Node, running: bool, smoke: bool) -> Dictionary:
+## a window of wall time, and at least `min_frames` frames (where frames are slow). `running`: the
+## simulation runs (else it is paused: drawing only, and only the FPS is returned). `smoke`:
+## short windows (the smoke run).
+static func window(
+	tree: SceneTree, sim: Node, running: bool, smoke: bool, min_frames := 0
+) -> Dictionary:
 	var warm_s := 1.0 if running else 0.5
 	var window_s := 3.0
 	if smoke:
@@ -25,7 +28,7 @@ static func window(tree: SceneTree, sim: Node, running: bool, smoke: bool) -> Di
 	var samples: Array[float] = []
 	var substeps := 0
 	var dispatches := 0
-	while Time.get_ticks_usec() - wall0 < window_s * 1e6:
+	while Time.get_ticks_usec() - wall0 < window_s * 1e6 or frames < min_frames:
 		await tree.process_frame
 		frames += 1
 		var ms: float = sim.call("get_step_ms")

@@ -104,14 +104,18 @@ def frame_section(d3):
         L.append("A rendered 3D dam break (realtime preset: position-based, %d iterations, %d "
                  "steps of 1/120 s per frame): a block of N particles at the left of the tank, "
                  "0.8 of its height and its full depth; the tank is 1.6 x 1.0 x 0.6 m at N = "
-                 "16384, scaled by cbrt(N / 16384); a Camera3D in front of it and a directional "
-                 "light with shadows, in the %dx%d window; vsync off, no frame cap, %d physics "
+                 "16384, scaled by cbrt(N / 16384); the node's spheres (%g m radius, casting "
+                 "shadows where a light makes them), a Camera3D in front of the tank and a "
+                 "directional light %s, in the %dx%d window; vsync off, no frame cap, %d physics "
                  "ticks per second, the node's default frame budget (at most %d ticks and %g ms "
-                 "of simulation per rendered frame). About %.0f s of wall time after a warm-up, "
-                 "measured as in the 2D frame series (bench/frame.gd).\n" % (
-                     r0["iterations"], r0["substeps"], r0["window"][0], r0["window"][1],
-                     r0["tick_hz"], r0["max_ticks_per_frame"], r0["frame_budget_ms"],
-                     r0["wall_s"]))
+                 "of simulation per rendered frame; ticks past it are skipped). Measured as in "
+                 "the 2D frame series (bench/frame.gd): about %.0f s of wall time after a "
+                 "warm-up, and at least %d frames; drawing-only FPS = the same scene paused; "
+                 "simulation share = 1 - FPS / drawing-only FPS.\n" % (
+                     r0["iterations"], r0["substeps"], r0["particle_size_m"],
+                     "with shadows" if r0.get("shadows") else "without shadows (its default)",
+                     r0["window"][0], r0["window"][1], r0["tick_hz"], r0["max_ticks_per_frame"],
+                     r0["frame_budget_ms"], r0["wall_s"], r0.get("min_frames", 0)))
     L.append("| N | tank (m) | FPS | fluid s per wall s | drawing-only FPS | simulation share | "
              "ms per substep | substeps per frame | skipped ticks | backend |")
     L.append("|---:|---|---:|---:|---:|---:|---:|---:|---:|---|")
@@ -122,6 +126,17 @@ def frame_section(d3):
             "%.2f" % r["step_ms"] if r["step_ms"] > 0 else "n/a", r["substeps"],
             r["skipped_ticks"], r["backend"]))
     L.append("")
+    for r in rows:
+        line = ("At N = %d the fluid runs %.3f s per wall s at %.1f FPS; drawing alone runs at "
+                "%.1f FPS" % (r["particles"], r["fluid_per_wall"], r["fps"], r["fps_paused"]))
+        if 0 <= r["sim_share"] < 0.5:
+            line += (", so drawing the particles, not simulating them, takes most of the frame "
+                     "(the simulation %.0f%%)" % (100.0 * r["sim_share"]))
+        elif r["sim_share"] >= 0.5:
+            line += ", so the simulation takes %.0f%% of the frame" % (100.0 * r["sim_share"])
+        L.append("- " + line + ".")
+    if rows:
+        L.append("")
     return L
 
 

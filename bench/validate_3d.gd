@@ -7,7 +7,9 @@
 #   --out=res://docs  --smoke (tiny N, few steps: same code paths, for CI)
 #   --max-step-ms=1000 (a series stops when its next N would pass this per substep)
 #   --max-n=262144 (the GPU hash series' largest N)  --cpu-max-n=32768  --brute-max-n=16384
-#   --only=column (only the one-column run, for probes; not a full benchmarks_3d.json)
+#   --shadows (the frame series' light casts shadows; default off, DirectionalLight3D's default)
+#   --only=column|frame (only the one-column runs or the frame series, for probes; not a full
+#     benchmarks_3d.json)
 #   --column-jitter=0.05 (the one-column run's spawn jitter, in spacings)
 #   --column-cpu (the one-column run on the f64 CPU backend, both nodes; for probes)
 #   --column-viscosity=1 (a factor on both nodes' viscosity in the one-column run; for probes)
@@ -43,6 +45,7 @@ var _args := {
 	"column-jitter": "0.05",
 	"column-cpu": "false",
 	"column-viscosity": "1",
+	"shadows": "false",
 }
 var _smoke := false
 var _case := 0
@@ -87,6 +90,11 @@ func _run() -> void:
 		result["column_planar"] = await _one_column(PLANAR_DEPTH)
 		_write(result)
 		return
+	if _args["only"] == "frame":
+		_cases = frame_sizes.size()
+		result["frame"] = await _frame_series(frame_sizes)
+		_write(result)
+		return
 	# First: what a user sees, before anything else has warmed the device up.
 	result["frame"] = await _frame_series(frame_sizes)
 	result["speed"] = await _speed(series)
@@ -121,7 +129,7 @@ func _progress(label: String, started_ms: int) -> void:
 # --- frame rate ----------------------------------------------------------------------------
 
 
-# A rendered 3D dam break (a Camera3D looking at the tank, a directional light with shadows) in
+# A rendered 3D dam break (a Camera3D looking at the tank, a directional light) in
 # the real main loop (vsync off, no fps cap, the project's physics tick rate) with the realtime
 # preset, for each N: frames per second and fluid seconds per wall second, then the same scene
 # paused (drawing only).
@@ -131,8 +139,10 @@ func _frame_series(sizes: Array[int]) -> Array:
 	DisplayServer.window_set_vsync_mode(DisplayServer.VSYNC_DISABLED)
 	Engine.max_fps = 0
 	var light := DirectionalLight3D.new()
-	light.shadow_enabled = true
+	light.shadow_enabled = _args["shadows"] == "true"
 	root.add_child(light)
+	# Each window counts at least this many frames (a frame can take a second on lavapipe).
+	var min_frames := 2 if _smoke else 8
 	light.rotation_degrees = Vector3(-50, 30, 0)
 	var camera := Camera3D.new()
 	root.add_child(camera)
@@ -146,9 +156,9 @@ func _frame_series(sizes: Array[int]) -> Array:
 		camera.look_at_from_position(
 			centre + Vector3(0.0, 0.35 * tank.y, 1.5 * tank.x), centre, Vector3.UP
 		)
-		var run: Dictionary = await Frame.window(self, sim, true, _smoke)
+		var run: Dictionary = await Frame.window(self, sim, true, _smoke, min_frames)
 		sim.paused = true
-		var still: Dictionary = await Frame.window(self, sim, false, _smoke)
+		var still: Dictionary = await Frame.window(self, sim, false, _smoke, min_frames)
 		var row := {
 			"n": n,
 			"particles": sim.get_particle_count(),
@@ -161,6 +171,8 @@ func _frame_series(sizes: Array[int]) -> Array:
 			"tank_m": [tank.x, tank.y, tank.z],
 			"window": [root.get_visible_rect().size.x, root.get_visible_rect().size.y],
 			"particle_size_m": sim.particle_size,
+			"shadows": light.shadow_enabled,
+			"min_frames": min_frames,
 		}
 		row.merge(run)
 		rows.append(row)
