@@ -1,7 +1,34 @@
 # Pure helpers of the benchmark suites (bench/validate_2d.gd, bench/validate_3d.gd): Martin &
 # Moyce's points and the comparison of a front with them, a line fit, thinning for the report's
-# plots, statistics and the kernels' sums over a lattice.
+# plots, statistics and the kernels' sums over a lattice; and the suites' arguments, progress
+# lines and JSON output.
 extends RefCounted
+
+
+## Overrides the values of `args` from the command line's `--name=value` (a bare `--name` is
+## "true"); unknown names are ignored.
+static func read_args(args: Dictionary) -> void:
+	for arg in OS.get_cmdline_user_args():
+		var parts: PackedStringArray = arg.trim_prefix("--").split("=", true, 1)
+		if args.has(parts[0]):
+			args[parts[0]] = parts[1] if parts.size() == 2 else "true"
+
+
+## "[case/cases] label ... seconds since started_ms".
+static func progress_line(case_index: int, cases: int, label: String, started_ms: int) -> String:
+	var seconds := (Time.get_ticks_msec() - started_ms) / 1000.0
+	return "[%d/%d] %s ... %.1f s" % [case_index, cases, label, seconds]
+
+
+## Writes `result`, with the suite's wall clock since `started_ms`, as `out`/`file_name`.
+static func write_json(out: String, file_name: String, result: Dictionary, started_ms: int) -> void:
+	result["wall_s"] = (Time.get_ticks_msec() - started_ms) / 1000.0
+	var dir := ProjectSettings.globalize_path(out)
+	DirAccess.make_dir_recursive_absolute(dir)
+	var file := FileAccess.open(dir.path_join(file_name), FileAccess.WRITE)
+	file.store_string(JSON.stringify(result, "  "))
+	file.close()
+	print("wrote ", dir.path_join(file_name), " in %.0f s" % result["wall_s"])
 
 
 ## Martin & Moyce (1952) Fig. 3, n^2 = 2, as digitised in PySPH's dam-break validation data:

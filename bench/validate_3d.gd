@@ -54,10 +54,7 @@ var _started := 0
 
 
 func _initialize() -> void:
-	for arg in OS.get_cmdline_user_args():
-		var parts: PackedStringArray = arg.trim_prefix("--").split("=", true, 1)
-		if _args.has(parts[0]):
-			_args[parts[0]] = parts[1] if parts.size() == 2 else "true"
+	BenchMath.read_args(_args)
 	_smoke = _args["smoke"] == "true"
 	_run.call_deferred()
 
@@ -106,24 +103,13 @@ func _run() -> void:
 
 
 func _write(result: Dictionary) -> void:
-	result["wall_s"] = (Time.get_ticks_msec() - _started) / 1000.0
-	var dir := ProjectSettings.globalize_path(_args["out"])
-	DirAccess.make_dir_recursive_absolute(dir)
-	var file := FileAccess.open(dir.path_join("benchmarks_3d.json"), FileAccess.WRITE)
-	file.store_string(JSON.stringify(result, "  "))
-	file.close()
-	print("wrote ", dir.path_join("benchmarks_3d.json"), " in %.0f s" % result["wall_s"])
+	BenchMath.write_json(_args["out"], "benchmarks_3d.json", result, _started)
 	quit(0)
 
 
 func _progress(label: String, started_ms: int) -> void:
 	_case += 1
-	print(
-		(
-			"[%d/%d] %s ... %.1f s"
-			% [_case, _cases, label, (Time.get_ticks_msec() - started_ms) / 1000.0]
-		)
-	)
+	print(BenchMath.progress_line(_case, _cases, label, started_ms))
 
 
 # --- frame rate ----------------------------------------------------------------------------

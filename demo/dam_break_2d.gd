@@ -24,12 +24,7 @@ func _unhandled_input(event: InputEvent) -> void:
 
 
 func _physics_process(_delta: float) -> void:
-	var strength := 0.0
-	if Input.is_mouse_button_pressed(MOUSE_BUTTON_LEFT):
-		strength = PULL
-	elif Input.is_mouse_button_pressed(MOUSE_BUTTON_RIGHT):
-		strength = -PULL
-	_sim.interaction_strength = strength
+	_sim.interaction_strength = DemoHud.pointer_strength(PULL)
 	_sim.interaction_point = _sim.get_local_mouse_position()
 
 

@@ -45,13 +45,8 @@ func _physics_process(delta: float) -> void:
 	var tilt := Input.get_axis("ui_down", "ui_up")
 	if turn != 0.0 or tilt != 0.0:
 		_orbit(-turn * KEY_ORBIT_SPEED * delta, tilt * KEY_ORBIT_SPEED * delta)
-	var strength := 0.0
-	if Input.is_mouse_button_pressed(MOUSE_BUTTON_LEFT):
-		strength = PULL
-	elif Input.is_mouse_button_pressed(MOUSE_BUTTON_RIGHT):
-		strength = -PULL
-	_sim.interaction_strength = strength
-	if strength != 0.0:
+	_sim.interaction_strength = DemoHud.pointer_strength(PULL)
+	if _sim.interaction_strength != 0.0:
 		_sim.interaction_point = _sim.to_local(_pointer_on_middle_plane())
 
 

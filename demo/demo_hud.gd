@@ -29,6 +29,16 @@ func follow_movie_time(sim: Node) -> void:
 		sim.frame_budget_ms = 1000.0
 
 
+## The interaction strength the mouse asks for: `pull` with the left button held, -`pull` (a
+## push) with the right one, else 0.
+static func pointer_strength(pull: float) -> float:
+	if Input.is_mouse_button_pressed(MOUSE_BUTTON_LEFT):
+		return pull
+	if Input.is_mouse_button_pressed(MOUSE_BUTTON_RIGHT):
+		return -pull
+	return 0.0
+
+
 ## Real time starts again (after a reset).
 func restart_clock() -> void:
 	_real_s = 0.0

@@ -1,7 +1,8 @@
 //! What the 2D and the 3D node share besides the driver: the neighbour-search choice, the speed
 //! colours, the frame budget's validation, and the API over [`FluidNode`].
 
-use godot::classes::{Gradient, MultiMesh};
+use godot::classes::multi_mesh::TransformFormat;
+use godot::classes::{Gradient, Mesh, MultiMesh};
 use godot::prelude::*;
 use sph_core::NeighbourSearch;
 
@@ -53,6 +54,18 @@ pub fn gradient_table(gradient: Option<&Gd<Gradient>>) -> Vec<[f32; 4]> {
             [c.r, c.g, c.b, c.a]
         })
         .collect()
+}
+
+/// A MultiMesh of `count` instances of `mesh` with colours in `format`, its bounds given (the GPU
+/// writes the instances, so Godot cannot compute them).
+pub fn particle_multimesh(format: TransformFormat, mesh: &Gd<Mesh>, count: usize, bounds: Aabb) -> Gd<MultiMesh> {
+    let mut multimesh = MultiMesh::new_gd();
+    multimesh.set_transform_format(format);
+    multimesh.set_use_colors(true);
+    multimesh.set_mesh(mesh);
+    multimesh.set_instance_count(count as i32);
+    multimesh.set_custom_aabb(bounds);
+    multimesh
 }
 
 /// The frame budget's two properties, validated: (ticks, milliseconds).

@@ -7,7 +7,9 @@ use godot::classes::{
 use godot::prelude::*;
 use sph_core::{FluidParams, Space2};
 
-use super::common::{default_gradient, fluid_node_api, gradient_table, FluidNode, NeighbourSearchMode};
+use super::common::{
+    default_gradient, fluid_node_api, gradient_table, particle_multimesh, FluidNode, NeighbourSearchMode,
+};
 use super::parameters::FluidParameters2D;
 use super::spawner::ParticleSpawner2D;
 use super::validate::Validator;
@@ -63,17 +65,12 @@ struct Canvas2D<'a> {
 
 impl Canvas for Canvas2D<'_> {
     fn show(&mut self, count: usize, render: &RenderSettings) -> Rid {
-        let mut multimesh = MultiMesh::new_gd();
-        multimesh.set_transform_format(TransformFormat::TRANSFORM_2D);
-        multimesh.set_use_colors(true);
-        multimesh.set_mesh(&self.mesh);
-        multimesh.set_instance_count(count as i32);
-        // The GPU writes the instances, so Godot cannot compute their bounds: give the tank's.
         let b = self.bounds.grow(render.particle_size.max(1.0));
-        multimesh.set_custom_aabb(Aabb::new(
+        let bounds = Aabb::new(
             Vector3::new(b.position.x, b.position.y, -1.0),
             Vector3::new(b.size.x, b.size.y, 2.0),
-        ));
+        );
+        let multimesh = particle_multimesh(TransformFormat::TRANSFORM_2D, &self.mesh, count, bounds);
         let layer = ParticleLayer::new(self.parent, &multimesh, self.material);
         let rid = multimesh.get_rid();
         *self.drawing = Some(Drawing {

@@ -10,7 +10,9 @@ use godot::classes::{
 use godot::prelude::*;
 use sph_core::{FluidParams, Space3, SpawnSpec};
 
-use super::common::{default_gradient, fluid_node_api, gradient_table, FluidNode, NeighbourSearchMode};
+use super::common::{
+    default_gradient, fluid_node_api, gradient_table, particle_multimesh, FluidNode, NeighbourSearchMode,
+};
 use super::parameters::FluidParameters3D;
 use super::spawner::ParticleSpawner3D;
 use super::validate::Validator;
@@ -30,13 +32,8 @@ struct Canvas3D<'a> {
 
 impl Canvas for Canvas3D<'_> {
     fn show(&mut self, count: usize, render: &RenderSettings) -> Rid {
-        let mut multimesh = MultiMesh::new_gd();
-        multimesh.set_transform_format(TransformFormat::TRANSFORM_3D);
-        multimesh.set_use_colors(true);
-        multimesh.set_mesh(&self.mesh);
-        multimesh.set_instance_count(count as i32);
-        // The GPU writes the instances, so Godot cannot compute their bounds: give the tank's.
-        multimesh.set_custom_aabb(self.bounds.grow(render.particle_size.max(0.01)));
+        let bounds = self.bounds.grow(render.particle_size.max(0.01));
+        let multimesh = particle_multimesh(TransformFormat::TRANSFORM_3D, &self.mesh, count, bounds);
         let rid = multimesh.get_rid();
         self.instance.set_multimesh(&multimesh);
         rid
