@@ -14,6 +14,17 @@ static func read_args(args: Dictionary) -> void:
 			args[parts[0]] = parts[1] if parts.size() == 2 else "true"
 
 
+## The machine a suite ran on: GPU, CPU, its threads and Godot's version.
+static func device_info() -> Dictionary:
+	var rd := RenderingServer.get_rendering_device()
+	return {
+		"gpu": rd.get_device_name() if rd else "none",
+		"cpu": OS.get_processor_name(),
+		"threads": OS.get_processor_count(),
+		"godot": Engine.get_version_info().string,
+	}
+
+
 ## "[case/cases] label ... seconds since started_ms".
 static func progress_line(case_index: int, cases: int, label: String, started_ms: int) -> String:
 	var seconds := (Time.get_ticks_msec() - started_ms) / 1000.0

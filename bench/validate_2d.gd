@@ -67,15 +67,8 @@ func _initialize() -> void:
 
 func _run() -> void:
 	_started = Time.get_ticks_msec()
-	var rd := RenderingServer.get_rendering_device()
 	var result := {
-		"device":
-		{
-			"gpu": rd.get_device_name() if rd else "none",
-			"cpu": OS.get_processor_name(),
-			"threads": OS.get_processor_count(),
-			"godot": Engine.get_version_info().string,
-		},
+		"device": BenchMath.device_info(),
 		"date": Time.get_datetime_string_from_system(true) + "Z",
 		"smoke": _smoke,
 	}

@@ -61,15 +61,8 @@ func _initialize() -> void:
 
 func _run() -> void:
 	_started = Time.get_ticks_msec()
-	var rd := RenderingServer.get_rendering_device()
 	var result := {
-		"device":
-		{
-			"gpu": rd.get_device_name() if rd else "none",
-			"cpu": OS.get_processor_name(),
-			"threads": OS.get_processor_count(),
-			"godot": Engine.get_version_info().string,
-		},
+		"device": BenchMath.device_info(),
 		"date": Time.get_datetime_string_from_system(true) + "Z",
 		"smoke": _smoke,
 		"spacing_m": SPACING,
@@ -537,8 +530,8 @@ func _one_column(depth: float) -> Dictionary:
 	sim2.step(0)
 	var start3 := sim3.get_positions()
 	var start2 := sim2.get_positions()
-	var a3 := _width_3d(start3) + s
-	var a2 := _width_2d(start2) / CM + s
+	var a3 := _width(start3) + s
+	var a2 := _width(start2) / CM + s
 	var frame_t: float = p3.substeps * p3.time_step
 	var t_end := 0.25 if _smoke else 1.2
 	var frames := ceili(t_end / frame_t)
@@ -643,16 +636,8 @@ func _front_difference(
 	return out
 
 
-func _width_3d(positions: PackedVector3Array) -> float:
-	var lo := INF
-	var hi := -INF
-	for p in positions:
-		lo = minf(lo, p.x)
-		hi = maxf(hi, p.x)
-	return hi - lo
-
-
-func _width_2d(positions: PackedVector2Array) -> float:
+## The extent in x of a 2D or 3D state.
+func _width(positions: Variant) -> float:
 	var lo := INF
 	var hi := -INF
 	for p in positions:
