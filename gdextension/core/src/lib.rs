@@ -6,13 +6,15 @@
 //! 2. the spatial hash ([`hash`]) is built on the predicted positions;
 //! 3. density and near density are summed with the spiky kernels ([`kernels`]);
 //! 4. pressure, near pressure and viscosity update the velocities;
-//! 5. positions are integrated and clamped to the bounds.
+//! 5. positions are integrated against the colliders ([`collider`]) and clamped to the
+//!    bounds.
 //!
 //! Everything is generic over the dimension ([`Space2`], [`Space3`]); particles
 //! come from a [`SpawnSpec`] and parameters from [`FluidParams`].
 
 #![warn(missing_docs)]
 
+pub mod collider;
 pub mod hash;
 pub mod kernels;
 pub mod params;
@@ -21,6 +23,7 @@ pub mod space;
 pub mod spawn;
 pub mod timestep;
 
+pub use collider::{Collider, ColliderScale, Shape, MAX_COLLIDERS, MAX_COLLIDER_VERTICES, NO_BODY};
 pub use hash::{table_size, NeighbourLists, NeighbourSearch, Neighbours, SpatialHash, EMPTY, HASH_PRIMES};
 pub use kernels::Kernels;
 pub use params::{FluidParams, Solver};

@@ -56,6 +56,9 @@ pub struct FluidParams<S: Space> {
     pub bounds_max: S::Vector,
     /// Fraction of the normal speed kept when bouncing off a wall (0..1).
     pub collision_damping: f64,
+    /// Fraction of the speed along a collider's surface lost at each contact (0 = slip, 1 =
+    /// sticks). The tank's walls have no friction.
+    pub collision_friction: f64,
     /// Duration of one substep (seconds).
     pub time_step: f64,
     /// Substeps per frame: one frame advances `substeps * time_step` seconds.
@@ -124,6 +127,7 @@ impl FluidParams<Space2> {
             bounds_min: DVec2::ZERO,
             bounds_max: DVec2::new(800.0, 500.0),
             collision_damping: 0.3,
+            collision_friction: 0.0,
             time_step: 1.0 / 1200.0,
             substeps: 20,
             interaction_point: DVec2::ZERO,
@@ -236,6 +240,7 @@ impl FluidParams<Space3> {
             bounds_min: DVec3::ZERO,
             bounds_max: DVec3::new(1.6, 1.0, 0.6),
             collision_damping: 0.3,
+            collision_friction: 0.0,
             time_step: 1.0 / 120.0,
             substeps: 2,
             interaction_point: DVec3::ZERO,

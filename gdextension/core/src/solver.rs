@@ -4,6 +4,9 @@
 
 use rayon::prelude::*;
 
+use glam::DVec3;
+
+use crate::collider::{angular_impulse, constrain_move, respond, BodyPush, Collider, ColliderScale, NO_BODY};
 use crate::hash::{NeighbourLists, NeighbourSearch, Neighbours};
 use crate::kernels::Kernels;
 use crate::params::{FluidParams, Solver};
@@ -45,6 +48,11 @@ pub struct CpuSolver<S: Space> {
     rejected: u64,
     /// Largest acceleration of the last step (length / time²).
     max_acceleration: f64,
+    /// The shapes the particles cannot enter.
+    colliders: Vec<Collider<S>>,
+    /// Per body slot, the impulse and angular impulse the fluid gave it since the last
+    /// [`CpuSolver::take_body_pushes`].
+    body_pushes: Vec<(S::Vector, DVec3)>,
 }
 
 /// The unit direction from a particle `i` to its neighbour `j` at `offset` (of length `d`,
@@ -65,6 +73,13 @@ fn clamp_speed<S: Space>(v: S::Vector, max_speed: f64) -> S::Vector {
         v * (max_speed / speed)
     } else {
         v
+    }
+}
+
+/// Records the impulse `j` given at `p` to `c`'s body, if the collider has one.
+fn push_body<S: Space>(pushes: &mut Vec<BodyPush<S>>, c: &Collider<S>, p: S::Vector, j: S::Vector) {
+    if c.body != NO_BODY {
+        pushes.push((c.body, j, angular_impulse(c, p, j)));
     }
 }
 
@@ -98,6 +113,37 @@ impl<S: Space> CpuSolver<S> {
             list_overflows: 0,
             rejected: 0,
             max_acceleration: 0.0,
+            colliders: Vec::new(),
+            body_pushes: Vec::new(),
+        }
+    }
+
+    /// The shapes the particles cannot enter, from the next step on.
+    pub fn set_colliders(&mut self, colliders: Vec<Collider<S>>) {
+        self.colliders = colliders;
+    }
+
+    /// The shapes the particles cannot enter.
+    pub fn colliders(&self) -> &[Collider<S>] {
+        &self.colliders
+    }
+
+    /// The impulse (mass x length / s) and angular impulse about its centre of mass (2D: z)
+    /// the fluid gave each body slot since the last call, which starts the sums again.
+    pub fn take_body_pushes(&mut self) -> Vec<(S::Vector, DVec3)> {
+        std::mem::take(&mut self.body_pushes)
+    }
+
+    /// Adds what the particles gave the bodies, in particle order (the sums do not depend on
+    /// the thread count).
+    fn add_body_pushes(&mut self, pushes: Vec<Vec<BodyPush<S>>>) {
+        for (body, j, l) in pushes.into_iter().flatten() {
+            let slot = body as usize;
+            if self.body_pushes.len() <= slot {
+                self.body_pushes.resize(slot + 1, (S::splat(0.0), DVec3::ZERO));
+            }
+            self.body_pushes[slot].0 += j;
+            self.body_pushes[slot].1 += l;
         }
     }
 
@@ -272,13 +318,23 @@ impl<S: Space> CpuSolver<S> {
     /// not finite keeps its position and stops (the step is rejected for it, and counted).
     fn integrate(&mut self, params: &FluidParams<S>, dt: f64) {
         let damping = params.collision_damping;
-        let rejected: u64 = self
+        let colliders = &self.colliders;
+        let scale = ColliderScale::new(params.smoothing_radius);
+        let bounds = (params.bounds_min, params.bounds_max);
+        let (rejected, pushes): (Vec<u64>, Vec<Vec<BodyPush<S>>>) = self
             .positions
             .par_iter_mut()
             .zip(self.velocities.par_iter_mut())
             .map(|(x, v)| {
+                let mut pushes = Vec::new();
                 let mut nv = clamp_speed::<S>(*v, params.max_speed);
                 let mut nx = *x + nv * dt;
+                if !colliders.is_empty() {
+                    nx = constrain_move(colliders, scale, bounds, *x, nx, |_, _, _| {});
+                    nv = respond(colliders, scale, nx, nv, damping, params.collision_friction, |c, dv| {
+                        push_body(&mut pushes, c, nx, dv * -params.particle_mass);
+                    });
+                }
                 for axis in 0..S::DIM {
                     if nx[axis] < params.bounds_min[axis] {
                         nx[axis] = params.bounds_min[axis];
@@ -290,13 +346,14 @@ impl<S: Space> CpuSolver<S> {
                 }
                 if !(S::dot(nx, nx).is_finite() && S::dot(nv, nv).is_finite()) {
                     *v = S::splat(0.0);
-                    return 1;
+                    return (1, Vec::new());
                 }
                 (*x, *v) = (nx, nv);
-                0
+                (0, pushes)
             })
-            .sum();
-        self.rejected += rejected;
+            .unzip();
+        self.rejected += rejected.iter().sum::<u64>();
+        self.add_body_pushes(pushes);
     }
 
     /// One position-based step (Macklin & Müller 2013, Jacobi): predict, find neighbours once,
@@ -310,7 +367,7 @@ impl<S: Space> CpuSolver<S> {
         let kernels = Kernels::<S>::new(params.smoothing_radius);
         for iteration in 0..params.iterations {
             self.compute_lambdas(params, &kernels, iteration == 0);
-            self.correct_positions(params, &kernels);
+            self.correct_positions(params, &kernels, dt);
         }
         self.finish_position_based(params, &kernels, dt);
     }
@@ -359,13 +416,16 @@ impl<S: Space> CpuSolver<S> {
     /// Moves each particle by `-(m / rho0) sum_j (lambda_i + lambda_j) W'(d) dir_ij`, at most
     /// [`MAX_CORRECTION_FRACTION`] `h`, reading the old iterate (Jacobi), and keeps it inside the
     /// bounds.
-    fn correct_positions(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>) {
+    fn correct_positions(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, dt: f64) {
         let (lists, positions, lambdas) = (&self.lists, &self.predicted, &self.lambdas);
+        let (starts, colliders) = (&self.positions, &self.colliders);
+        let scale = ColliderScale::new(params.smoothing_radius);
         let h = params.smoothing_radius;
         let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
-        let scale = params.particle_mass / params.target_density.max(MIN_DENSITY);
+        let rest_volume = params.particle_mass / params.target_density.max(MIN_DENSITY);
         let max_correction = MAX_CORRECTION_FRACTION * h;
-        (0..positions.len())
+        let momentum = params.particle_mass / dt;
+        let (corrected, pushes): (Vec<S::Vector>, Vec<Vec<BodyPush<S>>>) = (0..positions.len())
             .into_par_iter()
             .map(|i| {
                 let mut dp = S::splat(0.0);
@@ -375,7 +435,7 @@ impl<S: Space> CpuSolver<S> {
                     }
                     let d = d2.sqrt();
                     let dir = pair_direction::<S>(i, j, offset, d, d2, coincident2);
-                    dp -= dir * ((lambdas[i] + lambdas[j]) * scale * kernels.spiky2_derivative(d));
+                    dp -= dir * ((lambdas[i] + lambdas[j]) * rest_volume * kernels.spiky2_derivative(d));
                 });
                 let len = S::dot(dp, dp).sqrt();
                 if len > max_correction {
@@ -385,9 +445,19 @@ impl<S: Space> CpuSolver<S> {
                 for axis in 0..S::DIM {
                     p[axis] = p[axis].clamp(params.bounds_min[axis], params.bounds_max[axis]);
                 }
-                p
+                let mut pushes = Vec::new();
+                if !colliders.is_empty() {
+                    // Swept from the step's start, which every earlier step left outside.
+                    let bounds = (params.bounds_min, params.bounds_max);
+                    p = constrain_move(colliders, scale, bounds, starts[i], p, |c, at, taken| {
+                        push_body(&mut pushes, c, at, taken * momentum);
+                    });
+                }
+                (p, pushes)
             })
-            .collect_into_vec(&mut self.corrected);
+            .unzip();
+        self.corrected = corrected;
+        self.add_body_pushes(pushes);
         std::mem::swap(&mut self.predicted, &mut self.corrected);
     }
 
@@ -400,10 +470,11 @@ impl<S: Space> CpuSolver<S> {
             .zip(self.positions.par_iter())
             .map(|(&p, &x)| (p - x) / dt)
             .collect();
-        let (lists, positions) = (&self.lists, &self.predicted);
+        let (lists, positions, colliders) = (&self.lists, &self.predicted, &self.colliders);
+        let scale = ColliderScale::new(params.smoothing_radius);
         let h = params.smoothing_radius;
         let viscous = params.viscosity_strength != 0.0;
-        let new_states: Vec<Option<(S::Vector, S::Vector)>> = (0..positions.len())
+        let (new_states, pushes): (Vec<Option<(S::Vector, S::Vector)>>, Vec<Vec<BodyPush<S>>>) = (0..positions.len())
             .into_par_iter()
             .map(|i| {
                 let mut v = moved[i];
@@ -418,6 +489,13 @@ impl<S: Space> CpuSolver<S> {
                 }
                 let mut v = clamp_speed::<S>(v, params.max_speed);
                 let p = positions[i];
+                let mut pushes = Vec::new();
+                if !colliders.is_empty() {
+                    let (damping, friction) = (params.collision_damping, params.collision_friction);
+                    v = respond(colliders, scale, p, v, damping, friction, |c, dv| {
+                        push_body(&mut pushes, c, p, dv * -params.particle_mass);
+                    });
+                }
                 for axis in 0..S::DIM {
                     let outwards = (p[axis] <= params.bounds_min[axis] && v[axis] < 0.0)
                         || (p[axis] >= params.bounds_max[axis] && v[axis] > 0.0);
@@ -425,9 +503,11 @@ impl<S: Space> CpuSolver<S> {
                         v[axis] = -v[axis] * params.collision_damping;
                     }
                 }
-                (S::dot(p, p).is_finite() && S::dot(v, v).is_finite()).then_some((p, v))
+                let finite = S::dot(p, p).is_finite() && S::dot(v, v).is_finite();
+                (finite.then_some((p, v)), pushes)
             })
-            .collect();
+            .unzip();
+        self.add_body_pushes(pushes);
         let mut rejected = 0;
         for (i, state) in new_states.into_iter().enumerate() {
             match state {
@@ -512,7 +592,7 @@ mod tests {
 
     /// Water at rest in a `column` wide and high column at the left of the
     /// `tank`, on its floor (y grows down).
-    fn dam_break(tank: DVec2, column: DVec2, seed: u64) -> (FluidParams<Space2>, CpuSolver<Space2>) {
+    pub(super) fn dam_break(tank: DVec2, column: DVec2, seed: u64) -> (FluidParams<Space2>, CpuSolver<Space2>) {
         let params = FluidParams {
             bounds_max: tank,
             ..FluidParams::<Space2>::water()
@@ -555,6 +635,7 @@ mod tests {
             bounds_min: S::splat(-10.0),
             bounds_max: S::splat(10.0),
             collision_damping: 0.5,
+            collision_friction: 0.0,
             time_step: 0.01,
             substeps: 1,
             interaction_point: S::splat(0.0),
@@ -898,6 +979,62 @@ mod dam_break_tests {
         let error = interior_density_error(&solver, &params, tank);
         assert!(error.abs() < 0.03, "interior density off by {error}");
         eprintln!("position-based dam break: energies {energies:?}, top speed {top_speed}, interior {error}");
+    }
+
+    /// A dam break past a circle and a turned slab, into a wall thinner than a spacing, with
+    /// both solvers: the water reaches every obstacle and never crosses the wall, and no
+    /// particle ever gets half a spacing inside one (the fluid's frame, y down).
+    #[test]
+    fn dam_break_stays_out_of_colliders() {
+        use crate::collider::{Collider, Shape};
+        let tank = DVec2::new(400.0, 200.0);
+        let obstacles = vec![
+            Collider::fixed(
+                Shape::Ball { radius: 12.0 },
+                DVec2::new(170.0, 170.0),
+                [1.0, 0.0, 0.0, 0.0],
+            ),
+            Collider::fixed(
+                Shape::Box {
+                    half_extents: DVec2::new(25.0, 4.0),
+                },
+                DVec2::new(240.0, 175.0),
+                [0.866, 0.5, 0.0, 0.0],
+            ),
+            Collider::fixed(
+                Shape::Box {
+                    half_extents: DVec2::new(1.0, 100.0),
+                },
+                DVec2::new(320.0, 100.0),
+                [1.0, 0.0, 0.0, 0.0],
+            ),
+        ];
+        for solver in [Solver::Forces, Solver::PositionBased] {
+            let (mut params, mut sim) = super::tests::dam_break(tank, DVec2::new(150.0, 180.0), 3);
+            params.solver = solver;
+            if solver == Solver::PositionBased {
+                (params.time_step, params.substeps) = (1.0 / 120.0, 2);
+            }
+            sim.set_colliders(obstacles.clone());
+            let mut reached = [false; 3];
+            let frames = 90;
+            for _ in 0..frames {
+                sim.step_frame(&params);
+                for (k, c) in obstacles.iter().enumerate() {
+                    let depths: Vec<f64> = sim.positions().iter().map(|&p| c.distance(p)).collect();
+                    let deep = depths.iter().filter(|&&d| d < -0.5 * WATER_SPACING_2D).count();
+                    assert_eq!(deep, 0, "{solver:?}: {deep} particles deep inside obstacle {k}");
+                    reached[k] |= depths.iter().any(|&d| d < WATER_SPACING_2D);
+                }
+            }
+            assert_eq!(reached, [true; 3], "{solver:?}: the water did not reach every obstacle");
+            assert_eq!(sim.rejected_count(), 0);
+            // Nothing gets past the thin wall.
+            assert!(
+                sim.positions().iter().all(|p| p.x < 321.0),
+                "{solver:?} crossed the thin wall"
+            );
+        }
     }
 
     /// The seed preset (tiny acceleration scale) stays finite and in bounds.

@@ -1,0 +1,656 @@
+//! Colliders: solid shapes in the fluid (the scene's physics bodies), as signed distance
+//! functions. A particle's move is swept against them (so it cannot pass through a wall
+//! thinner than its step), what is still inside is pushed out, and the velocity relative to the
+//! surface loses its inward part (with the walls' damping) and part of its tangential part (the
+//! friction). The momentum this takes from the particles is summed per body, for the bodies
+//! the fluid pushes back. The GPU passes (`shaders/colliders.glsl`) run the same steps in f32.
+
+use glam::DVec3;
+
+use crate::space::Space;
+
+/// Most colliders one simulation takes; past it the rest are left out (with a warning).
+pub const MAX_COLLIDERS: usize = 256;
+/// Most polygon vertices (2D) or hull planes (3D) all colliders together take.
+pub const MAX_COLLIDER_VERTICES: usize = 8192;
+/// Particle centres are kept this fraction of `h` outside every shape: the skin that a
+/// zero-thickness segment gets, and the band in which a particle counts as touching.
+pub const COLLIDER_MARGIN_FRACTION: f64 = 0.05;
+/// Most sphere-tracing steps a particle's move takes against one collider; a move not finished
+/// by then stops where it got to (it never ends past a wall).
+pub const MAX_SWEEP_STEPS: u32 = 16;
+/// The finite-difference step of a shape's normal, as a fraction of `h`.
+pub const NORMAL_STEP_FRACTION: f64 = 1.0e-3;
+/// A collider's body slot when no body takes the fluid's push (static and kinematic bodies,
+/// or coupling turned off).
+pub const NO_BODY: u32 = u32::MAX;
+
+/// The geometry of one collider in its own frame (scale already applied). The GPU kind of each
+/// variant is [`Shape::kind`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape<S: Space> {
+    /// A circle (2D) or sphere (3D) about the origin.
+    Ball {
+        /// Radius.
+        radius: f64,
+    },
+    /// A box about the origin.
+    Box {
+        /// Half its size on each axis.
+        half_extents: S::Vector,
+    },
+    /// The points within `radius` of the segment from `-half_height` to `half_height` on y.
+    Capsule {
+        /// Radius.
+        radius: f64,
+        /// Half the length of the inner segment.
+        half_height: f64,
+    },
+    /// A cylinder about the y axis (3D).
+    Cylinder {
+        /// Radius.
+        radius: f64,
+        /// Half its height.
+        half_height: f64,
+    },
+    /// Everything on the far side of a plane (line in 2D): solid where `dot(normal, x) <
+    /// offset` (Godot's world boundary: the normal points to the free side).
+    HalfSpace {
+        /// Unit normal, towards the free side.
+        normal: S::Vector,
+        /// The plane's distance from the origin along the normal.
+        offset: f64,
+    },
+    /// A solid simple polygon (2D, concave allowed), vertices in order.
+    Polygon {
+        /// The outline.
+        vertices: Vec<S::Vector>,
+    },
+    /// Hollow segments (2D), as pairs of end points: no inside, only the skin.
+    Segments {
+        /// `[a0, b0, a1, b1, ...]`.
+        points: Vec<S::Vector>,
+    },
+    /// A convex solid (3D): the points behind every plane.
+    ConvexHull {
+        /// `(outward unit normal, offset)`: solid where `dot(normal, x) <= offset` for all.
+        planes: Vec<(S::Vector, f64)>,
+    },
+}
+
+impl<S: Space> Shape<S> {
+    /// The shape's kind as the GPU numbers it.
+    pub fn kind(&self) -> u32 {
+        match self {
+            Shape::Ball { .. } => 0,
+            Shape::Box { .. } => 1,
+            Shape::Capsule { .. } => 2,
+            Shape::Cylinder { .. } => 3,
+            Shape::HalfSpace { .. } => 4,
+            Shape::Polygon { .. } => 5,
+            Shape::Segments { .. } => 6,
+            Shape::ConvexHull { .. } => 7,
+        }
+    }
+
+    /// The GPU kind names, in [`Shape::kind`] order.
+    pub const KIND_NAMES: [&'static str; 8] = [
+        "BALL",
+        "BOX",
+        "CAPSULE",
+        "CYLINDER",
+        "HALF_SPACE",
+        "POLYGON",
+        "SEGMENTS",
+        "CONVEX_HULL",
+    ];
+
+    /// Polygon vertices, segment end points or hull planes: what the shape keeps in the
+    /// shared vertex table, as `vec4`s.
+    pub fn table_entries(&self) -> Vec<[f64; 4]> {
+        match self {
+            Shape::Polygon { vertices: v } | Shape::Segments { points: v } => {
+                v.iter().map(|p| lanes::<S>(*p, 0.0)).collect()
+            }
+            Shape::ConvexHull { planes } => planes.iter().map(|(n, d)| lanes::<S>(*n, *d)).collect(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// The shape's numbers for the GPU's `extents` (see the shader's `shape_distance`).
+    pub fn extents(&self) -> [f64; 4] {
+        match self {
+            Shape::Ball { radius } => [*radius, 0.0, 0.0, 0.0],
+            Shape::Box { half_extents } => lanes::<S>(*half_extents, 0.0),
+            Shape::Capsule { radius, half_height } | Shape::Cylinder { radius, half_height } => {
+                [*radius, *half_height, 0.0, 0.0]
+            }
+            Shape::HalfSpace { normal, offset } => lanes::<S>(*normal, *offset),
+            _ => [0.0; 4],
+        }
+    }
+
+    /// How far from the origin the shape reaches (infinite for a half space).
+    pub fn bounding_radius(&self) -> f64 {
+        let length = |v: S::Vector| S::dot(v, v).sqrt();
+        match self {
+            Shape::Ball { radius } => *radius,
+            Shape::Box { half_extents } => length(*half_extents),
+            Shape::Capsule { radius, half_height } => radius + half_height,
+            Shape::Cylinder { radius, half_height } => radius.hypot(*half_height),
+            Shape::HalfSpace { .. } | Shape::ConvexHull { .. } => f64::INFINITY,
+            Shape::Polygon { vertices: v } | Shape::Segments { points: v } => {
+                v.iter().map(|&p| length(p)).fold(0.0, f64::max)
+            }
+        }
+    }
+
+    /// Signed distance from the shape's surface at `q` (in the shape's frame): negative inside.
+    /// Exact for every kind but the hull, whose plane maximum is a lower bound outside.
+    pub fn distance(&self, q: S::Vector) -> f64 {
+        let length = |v: S::Vector| S::dot(v, v).sqrt();
+        match self {
+            Shape::Ball { radius } => length(q) - radius,
+            Shape::Box { half_extents } => {
+                let (mut outside, mut inside) = (0.0, f64::NEG_INFINITY);
+                for axis in 0..S::DIM {
+                    let d = q[axis].abs() - half_extents[axis];
+                    outside += d.max(0.0) * d.max(0.0);
+                    inside = inside.max(d);
+                }
+                outside.sqrt() + inside.min(0.0)
+            }
+            Shape::Capsule { radius, half_height } => {
+                let mut p = q;
+                p[1] -= q[1].clamp(-half_height, *half_height);
+                length(p) - radius
+            }
+            Shape::Cylinder { radius, half_height } => {
+                let radial = (q[0] * q[0] + if S::DIM == 3 { q[2] * q[2] } else { 0.0 }).sqrt() - radius;
+                let axial = q[1].abs() - half_height;
+                radial.max(axial).min(0.0) + radial.max(0.0).hypot(axial.max(0.0))
+            }
+            Shape::HalfSpace { normal, offset } => S::dot(*normal, q) - offset,
+            Shape::Polygon { vertices } => polygon_distance::<S>(vertices, q),
+            Shape::Segments { points } => points
+                .chunks_exact(2)
+                .map(|ab| segment_distance::<S>(ab[0], ab[1], q))
+                .fold(f64::INFINITY, f64::min),
+            Shape::ConvexHull { planes } => planes
+                .iter()
+                .map(|(n, d)| S::dot(*n, q) - d)
+                .fold(f64::NEG_INFINITY, f64::max),
+        }
+    }
+}
+
+/// A vector of the dimension in the first lanes of a `vec4`, `w` in the last.
+fn lanes<S: Space>(v: S::Vector, w: f64) -> [f64; 4] {
+    let mut out = [0.0, 0.0, 0.0, w];
+    for (axis, lane) in out.iter_mut().enumerate().take(S::DIM) {
+        *lane = v[axis];
+    }
+    out
+}
+
+/// Distance from `q` to the segment `a`-`b`.
+fn segment_distance<S: Space>(a: S::Vector, b: S::Vector, q: S::Vector) -> f64 {
+    let (ab, aq) = (b - a, q - a);
+    let t = (S::dot(aq, ab) / S::dot(ab, ab).max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+    let d = aq - ab * t;
+    S::dot(d, d).sqrt()
+}
+
+/// Signed distance to a simple polygon (2D): the nearest edge's distance, negative where an
+/// upward ray from `q` crosses the outline an odd number of times.
+fn polygon_distance<S: Space>(vertices: &[S::Vector], q: S::Vector) -> f64 {
+    let mut nearest = f64::INFINITY;
+    let mut inside = false;
+    let n = vertices.len();
+    for i in 0..n {
+        let (a, b) = (vertices[i], vertices[(i + 1) % n]);
+        nearest = nearest.min(segment_distance::<S>(a, b, q));
+        // The edge straddles q's vertical line and lies above q (half-open in x, so a vertex
+        // on the line counts once).
+        if (a[0] <= q[0]) != (b[0] <= q[0]) {
+            let y = a[1] + (q[0] - a[0]) * (b[1] - a[1]) / (b[0] - a[0]);
+            if y > q[1] {
+                inside = !inside;
+            }
+        }
+    }
+    if inside {
+        -nearest
+    } else {
+        nearest
+    }
+}
+
+/// A rotation of the dimension: `[cos, sin, 0, 0]` in 2D (x towards y), a unit quaternion
+/// `[x, y, z, w]` in 3D.
+pub type Rotation = [f64; 4];
+
+/// `r` applied to `v` (`inverse`: its inverse).
+fn rotate<S: Space>(r: &Rotation, v: S::Vector, inverse: bool) -> S::Vector {
+    let mut out = v;
+    if S::DIM == 2 {
+        let s = if inverse { -r[1] } else { r[1] };
+        out[0] = r[0] * v[0] - s * v[1];
+        out[1] = s * v[0] + r[0] * v[1];
+    } else {
+        let sign = if inverse { -1.0 } else { 1.0 };
+        let u = DVec3::new(r[0] * sign, r[1] * sign, r[2] * sign);
+        let x = DVec3::new(v[0], v[1], v[2]);
+        let t = 2.0 * u.cross(x);
+        let y = x + r[3] * t + u.cross(t);
+        (out[0], out[1], out[2]) = (y.x, y.y, y.z);
+    }
+    out
+}
+
+/// `(a x b)` of the dimension: the z component in 2D, the vector in 3D.
+fn cross<S: Space>(a: S::Vector, b: S::Vector) -> DVec3 {
+    if S::DIM == 2 {
+        DVec3::new(0.0, 0.0, a[0] * b[1] - a[1] * b[0])
+    } else {
+        DVec3::new(a[0], a[1], a[2]).cross(DVec3::new(b[0], b[1], b[2]))
+    }
+}
+
+/// One shape placed in the fluid's frame, with the motion of its body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Collider<S: Space> {
+    /// The geometry in its own frame.
+    pub shape: Shape<S>,
+    /// Where the shape's origin is.
+    pub centre: S::Vector,
+    /// How the shape is turned.
+    pub rotation: Rotation,
+    /// The body's velocity (length / s).
+    pub linear_velocity: S::Vector,
+    /// The body's angular velocity (rad/s; 2D: z, positive turning x towards y).
+    pub angular_velocity: DVec3,
+    /// The body's centre of mass, which it turns about.
+    pub centre_of_mass: S::Vector,
+    /// The slot the fluid's push on this body is summed in, or [`NO_BODY`].
+    pub body: u32,
+}
+
+impl<S: Space> Collider<S> {
+    /// A still shape at `centre`, turned by `rotation`, that takes no push.
+    pub fn fixed(shape: Shape<S>, centre: S::Vector, rotation: Rotation) -> Self {
+        Collider {
+            shape,
+            centre,
+            rotation,
+            linear_velocity: S::splat(0.0),
+            angular_velocity: DVec3::ZERO,
+            centre_of_mass: centre,
+            body: NO_BODY,
+        }
+    }
+
+    /// Signed distance from the surface at `x` (fluid frame).
+    pub fn distance(&self, x: S::Vector) -> f64 {
+        self.shape.distance(rotate::<S>(&self.rotation, x - self.centre, true))
+    }
+
+    /// The outward unit normal at `x`: the distance's central-difference gradient with step
+    /// `step` (any unit vector where it vanishes).
+    pub fn normal(&self, x: S::Vector, step: f64) -> S::Vector {
+        let mut g = S::splat(0.0);
+        for axis in 0..S::DIM {
+            let mut e = S::splat(0.0);
+            e[axis] = step;
+            g[axis] = self.distance(x + e) - self.distance(x - e);
+        }
+        let len = S::dot(g, g).sqrt();
+        if len > 0.0 {
+            g / len
+        } else {
+            let mut up = S::splat(0.0);
+            up[1] = -1.0;
+            up
+        }
+    }
+
+    /// The body's velocity at the point `x`.
+    pub fn velocity_at(&self, x: S::Vector) -> S::Vector {
+        let r = x - self.centre_of_mass;
+        let w = self.angular_velocity;
+        let mut v = self.linear_velocity;
+        if S::DIM == 2 {
+            v[0] -= w.z * r[1];
+            v[1] += w.z * r[0];
+        } else {
+            let spin = w.cross(DVec3::new(r[0], r[1], r[2]));
+            (v[0], v[1], v[2]) = (v[0] + spin.x, v[1] + spin.y, v[2] + spin.z);
+        }
+        v
+    }
+
+    /// Whether the segment `a`-`b` passes within `reach` of the shape's bounding sphere.
+    fn near(&self, a: S::Vector, b: S::Vector, reach: f64) -> bool {
+        let radius = self.shape.bounding_radius();
+        radius.is_infinite() || segment_distance::<S>(a, b, self.centre) <= radius + reach
+    }
+
+    /// The fraction of the move from `a` by `delta` (length `len` > 0) made before the particle
+    /// enters this shape's skin of `margin`: sphere tracing, at least `margin` a step, where a
+    /// step that ends in the skin moving inwards stops the move and one moving along or out of
+    /// it goes on.
+    fn sweep(&self, a: S::Vector, delta: S::Vector, len: f64, margin: f64, step: f64) -> f64 {
+        let mut t = 0.0;
+        for _ in 0..MAX_SWEEP_STEPS {
+            let p = a + delta * t;
+            let d = self.distance(p) - margin;
+            if d <= 0.0 && S::dot(self.normal(p, step), delta) < 0.0 {
+                return t;
+            }
+            t += d.max(margin) / len;
+            if t >= 1.0 {
+                return 1.0;
+            }
+        }
+        t
+    }
+}
+
+/// The collision steps' lengths, from the smoothing radius.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ColliderScale {
+    /// The skin particles are kept outside of.
+    pub margin: f64,
+    /// The normals' finite-difference step.
+    pub normal_step: f64,
+}
+
+impl ColliderScale {
+    /// The lengths for a smoothing radius `h`.
+    pub fn new(h: f64) -> Self {
+        ColliderScale {
+            margin: COLLIDER_MARGIN_FRACTION * h,
+            normal_step: NORMAL_STEP_FRACTION * h,
+        }
+    }
+}
+
+/// The momentum one particle gave one body: its slot, the impulse (mass x length / s) and the
+/// angular impulse about the body's centre of mass (2D: z).
+pub type BodyPush<S> = (u32, <S as Space>::Vector, DVec3);
+
+/// The first contact of a move from `a` by `delta` with any of `colliders`: the fraction of
+/// the move made and the collider, if one stops it.
+fn first_contact<'c, S: Space>(
+    colliders: &'c [Collider<S>],
+    scale: ColliderScale,
+    a: S::Vector,
+    delta: S::Vector,
+) -> (f64, Option<&'c Collider<S>>) {
+    let len = S::dot(delta, delta).sqrt();
+    let mut first = (1.0, None);
+    if len > 0.0 {
+        for c in colliders.iter().filter(|c| c.near(a, a + delta, scale.margin)) {
+            let t = c.sweep(a, delta, len, scale.margin, scale.normal_step);
+            if t < first.0 {
+                first = (t, Some(c));
+            }
+        }
+    }
+    first
+}
+
+/// `p` inside the box from `lo` to `hi`.
+fn clamp_to<S: Space>(mut p: S::Vector, (lo, hi): (S::Vector, S::Vector)) -> S::Vector {
+    for axis in 0..S::DIM {
+        p[axis] = p[axis].clamp(lo[axis], hi[axis]);
+    }
+    p
+}
+
+/// Where a particle moving from `a` (outside every collider) towards `b` ends, within the tank
+/// `bounds` (`(min, max)`): swept to where it first enters a shape's skin, from there sliding
+/// by the rest of the move less its inward part (swept too, to its first contact, so that a
+/// slide cannot pass a wall either), then pushed out of any shape it is still within (a body
+/// that moved onto it). `removed(collider, at, displacement)` reports each displacement a
+/// collider took from the move (the position-based solver gives the body `mass *
+/// displacement / dt`; the force solver's velocity response accounts for the momentum).
+pub fn constrain_move<S: Space>(
+    colliders: &[Collider<S>],
+    scale: ColliderScale,
+    bounds: (S::Vector, S::Vector),
+    a: S::Vector,
+    b: S::Vector,
+    mut removed: impl FnMut(&Collider<S>, S::Vector, S::Vector),
+) -> S::Vector {
+    let delta = clamp_to::<S>(b, bounds) - a;
+    let (t, hit) = first_contact(colliders, scale, a, delta);
+    let mut p = a + delta * t;
+    if let Some(c) = hit {
+        let n = c.normal(p, scale.normal_step);
+        let rest = delta * (1.0 - t);
+        let slide = clamp_to::<S>(p + rest - n * S::dot(rest, n).min(0.0), bounds) - p;
+        let (s, _) = first_contact(colliders, scale, p, slide);
+        let end = p + slide * s;
+        removed(c, end, a + delta - end);
+        p = end;
+    }
+    for c in colliders {
+        if !c.near(p, p, scale.margin) {
+            continue;
+        }
+        let d = c.distance(p) - scale.margin;
+        if d < 0.0 {
+            let moved = c.normal(p, scale.normal_step) * -d;
+            p += moved;
+            removed(c, p, -moved);
+        }
+    }
+    p
+}
+
+/// The velocity of a particle at `p` after its contacts: against each shape whose skin it is
+/// in (or within 1% of `h` of), the velocity relative to the surface loses its inward part
+/// (keeping `damping` of it, reflected) and `friction` of its tangential part. Each contact's
+/// change of velocity is reported with the collider.
+pub fn respond<S: Space>(
+    colliders: &[Collider<S>],
+    scale: ColliderScale,
+    p: S::Vector,
+    mut v: S::Vector,
+    damping: f64,
+    friction: f64,
+    mut change: impl FnMut(&Collider<S>, S::Vector),
+) -> S::Vector {
+    let touch = scale.margin * 1.2;
+    for c in colliders.iter().filter(|c| c.near(p, p, touch)) {
+        if c.distance(p) > touch {
+            continue;
+        }
+        let n = c.normal(p, scale.normal_step);
+        let surface = c.velocity_at(p);
+        let relative = v - surface;
+        let inward = S::dot(relative, n);
+        if inward >= 0.0 {
+            continue;
+        }
+        let tangential = relative - n * inward;
+        let after = surface + tangential * (1.0 - friction) - n * (inward * damping);
+        change(c, after - v);
+        v = after;
+    }
+    v
+}
+
+/// The angular impulse about `c`'s centre of mass of the impulse `j` at `p`.
+pub fn angular_impulse<S: Space>(c: &Collider<S>, p: S::Vector, j: S::Vector) -> DVec3 {
+    cross::<S>(p - c.centre_of_mass, j)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::space::{Space2, Space3};
+    use glam::{DVec2, DVec3};
+
+    const TURN_30: Rotation = [0.866_025_403_784_438_6, 0.5, 0.0, 0.0];
+
+    #[test]
+    fn distances_of_the_2d_shapes() {
+        let ball = Shape::<Space2>::Ball { radius: 2.0 };
+        assert!((ball.distance(DVec2::new(3.0, 4.0)) - 3.0).abs() < 1e-12);
+        let square = Shape::<Space2>::Box {
+            half_extents: DVec2::new(1.0, 2.0),
+        };
+        assert!((square.distance(DVec2::new(0.5, 0.0)) + 0.5).abs() < 1e-12);
+        assert!((square.distance(DVec2::new(4.0, 6.0)) - 5.0).abs() < 1e-12);
+        let capsule = Shape::<Space2>::Capsule {
+            radius: 1.0,
+            half_height: 2.0,
+        };
+        assert!((capsule.distance(DVec2::new(0.0, 5.0)) - 2.0).abs() < 1e-12);
+        assert!((capsule.distance(DVec2::new(3.0, 1.0)) - 2.0).abs() < 1e-12);
+        // An L: concave corner at (1, 1).
+        let l = Shape::<Space2>::Polygon {
+            vertices: [(0.0, 0.0), (2.0, 0.0), (2.0, 1.0), (1.0, 1.0), (1.0, 2.0), (0.0, 2.0)]
+                .iter()
+                .map(|&(x, y)| DVec2::new(x, y))
+                .collect(),
+        };
+        assert!((l.distance(DVec2::new(0.5, 0.5)) + 0.5).abs() < 1e-12);
+        assert!((l.distance(DVec2::new(1.5, 1.5)) - 0.5).abs() < 1e-12);
+        assert!((l.distance(DVec2::new(3.0, 2.0)) - 2.0f64.sqrt()).abs() < 1e-12);
+        let ground = Shape::<Space2>::HalfSpace {
+            normal: DVec2::new(0.0, -1.0),
+            offset: -10.0,
+        };
+        assert!((ground.distance(DVec2::new(3.0, 12.0)) + 2.0).abs() < 1e-12);
+        let wire = Shape::<Space2>::Segments {
+            points: vec![DVec2::new(0.0, 0.0), DVec2::new(4.0, 0.0)],
+        };
+        assert!((wire.distance(DVec2::new(2.0, -3.0)) - 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn distances_of_the_3d_shapes() {
+        let cylinder = Shape::<Space3>::Cylinder {
+            radius: 1.0,
+            half_height: 2.0,
+        };
+        assert!((cylinder.distance(DVec3::new(0.0, 0.0, 3.0)) - 2.0).abs() < 1e-12);
+        assert!((cylinder.distance(DVec3::new(0.0, 1.5, 0.0)) + 0.5).abs() < 1e-12);
+        let cube = Shape::<Space3>::ConvexHull {
+            planes: (0..3)
+                .flat_map(|axis| {
+                    [1.0, -1.0].map(|s| {
+                        let mut n = DVec3::ZERO;
+                        n[axis] = s;
+                        (n, 1.0)
+                    })
+                })
+                .collect(),
+        };
+        assert!((cube.distance(DVec3::new(0.5, 0.0, 0.0)) + 0.5).abs() < 1e-12);
+        assert!((cube.distance(DVec3::new(0.0, 3.0, 0.0)) - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rotation_and_surface_velocity() {
+        let mut c = Collider::<Space2>::fixed(
+            Shape::Box {
+                half_extents: DVec2::new(2.0, 0.5),
+            },
+            DVec2::new(10.0, 0.0),
+            TURN_30,
+        );
+        // The box's long axis is turned 30 degrees from x towards y.
+        let along = DVec2::new(TURN_30[0], TURN_30[1]) * 1.9;
+        assert!(c.distance(DVec2::new(10.0, 0.0) + along) < 0.0);
+        assert!(c.distance(DVec2::new(11.9, 0.0)) > 0.0);
+        c.angular_velocity = DVec3::new(0.0, 0.0, 2.0);
+        assert!((c.velocity_at(DVec2::new(10.0, 1.0)) - DVec2::new(-2.0, 0.0)).length() < 1e-12);
+        let q = Collider::<Space3>::fixed(
+            Shape::Ball { radius: 1.0 },
+            DVec3::ZERO,
+            // 90 degrees about z: x goes to y.
+            [
+                0.0,
+                0.0,
+                std::f64::consts::FRAC_1_SQRT_2,
+                std::f64::consts::FRAC_1_SQRT_2,
+            ],
+        );
+        let turned = rotate::<Space3>(&q.rotation, DVec3::X, false);
+        assert!((turned - DVec3::Y).length() < 1e-12);
+        assert!((rotate::<Space3>(&q.rotation, turned, true) - DVec3::X).length() < 1e-12);
+    }
+
+    /// A fast particle cannot cross a wall thinner than its step, however it approaches it.
+    #[test]
+    fn moves_never_cross_a_thin_wall() {
+        let scale = ColliderScale::new(16.0);
+        let walls = [
+            Collider::<Space2>::fixed(
+                Shape::Box {
+                    half_extents: DVec2::new(0.5, 50.0),
+                },
+                DVec2::ZERO,
+                TURN_30,
+            ),
+            Collider::fixed(
+                Shape::Segments {
+                    points: vec![DVec2::new(30.0, -50.0), DVec2::new(30.0, 50.0)],
+                },
+                DVec2::ZERO,
+                [1.0, 0.0, 0.0, 0.0],
+            ),
+        ];
+        for k in 0..200 {
+            let angle = k as f64 * 0.031;
+            let a = DVec2::new(-12.0, -20.0 + 0.2 * k as f64);
+            let b = a + DVec2::new(angle.cos(), angle.sin() - 0.5) * 40.0;
+            let bounds = (DVec2::splat(-1000.0), DVec2::splat(1000.0));
+            let end = constrain_move(&walls, scale, bounds, a, b, |_, _, _| {});
+            // Still on the left of the turned slab and of the wire.
+            let slab_axis = DVec2::new(TURN_30[0], TURN_30[1]);
+            assert!(end.dot(slab_axis) < 0.0, "crossed the slab: {a} -> {b} ended at {end}");
+            assert!(end.x < 30.0, "crossed the wire: {a} -> {b} ended at {end}");
+            for w in &walls {
+                assert!(w.distance(end) >= scale.margin - 1e-9);
+            }
+        }
+    }
+
+    /// A particle moving along a surface keeps moving; one that hits it keeps only the damped
+    /// bounce, and the momentum it lost is what the body gets.
+    #[test]
+    fn sliding_goes_on_and_the_response_conserves_momentum() {
+        let scale = ColliderScale::new(16.0);
+        let mut floor = Collider::<Space2>::fixed(
+            Shape::Box {
+                half_extents: DVec2::new(100.0, 10.0),
+            },
+            DVec2::new(0.0, 10.0),
+            [1.0, 0.0, 0.0, 0.0],
+        );
+        floor.body = 0;
+        let a = DVec2::new(0.0, -scale.margin);
+        let bounds = (DVec2::splat(-1000.0), DVec2::splat(1000.0));
+        let end = constrain_move(
+            &[floor.clone()],
+            scale,
+            bounds,
+            a,
+            a + DVec2::new(5.0, 0.0),
+            |_, _, _| {},
+        );
+        assert!((end - DVec2::new(5.0, -scale.margin)).length() < 1e-9);
+        let mut given = DVec2::ZERO;
+        let v = respond(&[floor], scale, end, DVec2::new(30.0, 100.0), 0.5, 0.1, |c, dv| {
+            assert_eq!(c.body, 0);
+            given -= dv;
+        });
+        assert!((v - DVec2::new(27.0, -50.0)).length() < 1e-6, "{v}");
+        assert!((given - DVec2::new(3.0, 150.0)).length() < 1e-6, "{given}");
+    }
+}
