@@ -381,12 +381,12 @@ pub type BodyPush<S> = (u32, <S as Space>::Vector, DVec3);
 
 /// The first contact of a move from `a` by `delta` with any of `colliders`: the fraction of
 /// the move made and the collider, if one stops it.
-fn first_contact<'c, S: Space>(
-    colliders: &'c [Collider<S>],
+fn first_contact<S: Space>(
+    colliders: &[Collider<S>],
     scale: ColliderScale,
     a: S::Vector,
     delta: S::Vector,
-) -> (f64, Option<&'c Collider<S>>) {
+) -> (f64, Option<&Collider<S>>) {
     let len = S::dot(delta, delta).sqrt();
     let mut first = (1.0, None);
     if len > 0.0 {

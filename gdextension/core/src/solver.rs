@@ -474,7 +474,8 @@ impl<S: Space> CpuSolver<S> {
         let scale = ColliderScale::new(params.smoothing_radius);
         let h = params.smoothing_radius;
         let viscous = params.viscosity_strength != 0.0;
-        let (new_states, pushes): (Vec<Option<(S::Vector, S::Vector)>>, Vec<Vec<BodyPush<S>>>) = (0..positions.len())
+        type NewState<S> = Option<(<S as Space>::Vector, <S as Space>::Vector)>;
+        let (new_states, pushes): (Vec<NewState<S>>, Vec<Vec<BodyPush<S>>>) = (0..positions.len())
             .into_par_iter()
             .map(|i| {
                 let mut v = moved[i];
