@@ -47,6 +47,11 @@
 #ifndef VISCOSITY
 #define VISCOSITY 1
 #endif
+// Colliders in the scene (SimParams.collider_count > 0): the passes that move particles include
+// colliders.glsl.
+#ifndef COLLIDERS
+#define COLLIDERS 1
+#endif
 // Hash mode over a dense grid (SimParams.grid_size is not 0): neighbour walks take rows.
 #ifndef DENSE_GRID
 #define DENSE_GRID 1
@@ -267,6 +272,11 @@ void clear_cell_counts(uint i) {
     for (uint k = i; k <= params.table_mask; k += params.particle_count) {
         cell_count[k] = 0u;
     }
+}
+
+// p inside the tank.
+VEC clamp_to_bounds(VEC p) {
+    return clamp(p, params.bounds_min.AXES, params.bounds_max.AXES);
 }
 
 // The speed limit both integrate passes apply: v, at most max_speed long.

@@ -42,6 +42,10 @@ validate_shaders() {
                 if grep -q '^#if !NEIGHBOURS_FROM_LIST' "$f"; then
                     glsl_check "$f" "$dim $variant, lists" "${defines[@]}" -DNEIGHBOURS_FROM_LIST=1 || status=1
                 fi
+                # A pass that moves particles: its variant without colliders.
+                if grep -q 'colliders.glsl' "$f"; then
+                    glsl_check "$f" "$dim $variant, no colliders" "${defines[@]}" -DCOLLIDERS=0 || status=1
+                fi
                 # The position-based correction's last-iteration variant.
                 if grep -q '^#if LAST_ITERATION' "$f"; then
                     glsl_check "$f" "$dim $variant, last iteration" "${defines[@]}" -DLAST_ITERATION=1 || status=1

@@ -2,10 +2,15 @@
 #extension GL_GOOGLE_include_directive : require
 // Position-based step 4 (one per iteration): move each particle by its own and its neighbours'
 // multipliers, at most MAX_CORRECTION_FRACTION h, into the other buffer (Jacobi: every particle
-// reads the same iterate), kept inside the tank. The last iteration's (LAST_ITERATION) also
-// gives each particle its velocity: the distance it moved this step over dt.
+// reads the same iterate), kept inside the tank and out of the colliders (swept from the
+// step's start; what a collider takes from the move is momentum its body gets). The last
+// iteration's (LAST_ITERATION) also gives each particle its velocity: the distance it moved
+// this step over dt.
 #define NEIGHBOURS_FROM_LIST 1
 #include "../common.glsl"
+#if COLLIDERS
+#include "../colliders.glsl"
+#endif
 #ifndef LAST_ITERATION
 #define LAST_ITERATION 0
 #endif
@@ -37,7 +42,10 @@ void main() {
     if (len > max_correction) {
         dp *= max_correction / len;
     }
-    VEC corrected = clamp(p + dp, params.bounds_min.AXES, params.bounds_max.AXES);
+    VEC corrected = clamp_to_bounds(p + dp);
+#if COLLIDERS
+    corrected = constrain_move(LOAD(positions[id]), corrected, params.particle_mass / params.time_step);
+#endif
     view_corrected[s] = STORE(corrected);
 #if LAST_ITERATION
     velocities_next[s] = STORE((corrected - LOAD(positions[id])) / params.time_step);

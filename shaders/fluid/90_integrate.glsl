@@ -1,8 +1,12 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Step 5: clamp the speed, move, and bounce off the tank walls losing part of the speed. A
-// particle whose new state is not finite keeps its position and stops, and is counted.
+// Step 5: clamp the speed, move (around the colliders, whose surfaces reflect and slow the
+// velocity), and bounce off the tank walls losing part of the speed. A particle whose new
+// state is not finite keeps its position and stops, and is counted.
 #include "../common.glsl"
+#if COLLIDERS
+#include "../colliders.glsl"
+#endif
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
@@ -11,6 +15,10 @@ void main() {
     }
     VEC v = clamp_speed(LOAD(velocities_next[i]));
     VEC x = LOAD(positions[i]) + v * params.time_step;
+#if COLLIDERS
+    x = constrain_move(LOAD(positions[i]), x, 0.0);
+    v = respond(x, v);
+#endif
     for (int axis = 0; axis < DIM; ++axis) {
         if (x[axis] < params.bounds_min[axis]) {
             x[axis] = params.bounds_min[axis];

@@ -1,10 +1,13 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Position-based step 5: viscosity (the seed's eq. 7 term, Jacobi), the speed clamp and the wall
-// bounce, then the new state by particle id. A particle whose new state is not finite keeps its
+// Position-based step 5: viscosity (the seed's eq. 7 term, Jacobi), the speed clamp, the
+// colliders' and the walls' bounce, then the new state by particle id. A particle whose new state is not finite keeps its
 // position and stops, and is counted.
 #define NEIGHBOURS_FROM_LIST 1
 #include "../common.glsl"
+#if COLLIDERS
+#include "../colliders.glsl"
+#endif
 
 void main() {
     uint s = gl_GlobalInvocationID.x;
@@ -28,6 +31,9 @@ void main() {
     v += viscosity * (params.viscosity_strength * params.time_step);
 #endif
     v = clamp_speed(v);
+#if COLLIDERS
+    v = respond(p, v);
+#endif
     for (int axis = 0; axis < DIM; ++axis) {
         bool outwards = (p[axis] <= params.bounds_min[axis] && v[axis] < 0.0)
             || (p[axis] >= params.bounds_max[axis] && v[axis] > 0.0);

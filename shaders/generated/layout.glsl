@@ -10,6 +10,22 @@
 #define MIN_DENSITY 1e-12
 #define COINCIDENT_FRACTION 1e-6
 #define MAX_CORRECTION_FRACTION 1e-1
+#define MAX_COLLIDERS 256u
+#define MAX_COLLIDER_ENTRIES 8192u
+#define COLLIDER_MARGIN_FRACTION 5e-2
+#define NORMAL_STEP_FRACTION 1e-3
+#define MAX_SWEEP_STEPS 16
+#define NO_BODY 4294967295u
+#define BODY_PUSH_CHANNELS 6u
+#define PUSH_QUANTUM_FRACTION 9.5367431640625e-7
+#define SHAPE_BALL 0u
+#define SHAPE_BOX 1u
+#define SHAPE_CAPSULE 2u
+#define SHAPE_CYLINDER 3u
+#define SHAPE_HALF_SPACE 4u
+#define SHAPE_POLYGON 5u
+#define SHAPE_SEGMENTS 6u
+#define SHAPE_CONVEX_HULL 7u
 #define HASH_PRIME_X 15823u
 #define HASH_PRIME_Y 9737333u
 #define HASH_PRIME_Z 440817757u
@@ -52,6 +68,9 @@
 #define BINDING_INSTANCES 20
 #define BINDING_GRADIENT 21
 #define BINDING_STATS 22
+#define BINDING_COLLIDERS 23
+#define BINDING_COLLIDER_TABLE 24
+#define BINDING_BODY_PUSHES 25
 
 struct SimParams {
     vec4 gravity;
@@ -78,7 +97,8 @@ struct SimParams {
     uint particle_count;
     uint scan_blocks;
     uint table_mask;
-    uvec2 padding;
+    uint collider_count;
+    float collision_friction;
 };
 
 struct FrameStatsBlock {
@@ -86,6 +106,19 @@ struct FrameStatsBlock {
     uint max_speed_bits;
     uint max_acceleration_bits;
     uint list_overflows;
+};
+
+struct ColliderBlock {
+    vec4 centre;
+    vec4 rotation;
+    vec4 extents;
+    vec4 linear_velocity;
+    vec4 angular_velocity;
+    vec4 centre_of_mass;
+    uint kind;
+    uint first_entry;
+    uint entry_count;
+    uint body;
 };
 
 #endif

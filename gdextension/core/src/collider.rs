@@ -414,11 +414,13 @@ fn clamp_to<S: Space>(mut p: S::Vector, (lo, hi): (S::Vector, S::Vector)) -> S::
 /// slide cannot pass a wall either), then pushed out of any shape it is still within (a body
 /// that moved onto it). `removed(collider, at, displacement)` reports each displacement a
 /// collider took from the move (the position-based solver gives the body `mass *
-/// displacement / dt`; the force solver's velocity response accounts for the momentum).
+/// displacement / dt`; the force solver's velocity response accounts for the momentum); a
+/// push-out counts only as far as the body's own approach in the step of `dt` seconds.
 pub fn constrain_move<S: Space>(
     colliders: &[Collider<S>],
     scale: ColliderScale,
     bounds: (S::Vector, S::Vector),
+    dt: f64,
     a: S::Vector,
     b: S::Vector,
     mut removed: impl FnMut(&Collider<S>, S::Vector, S::Vector),
@@ -441,9 +443,13 @@ pub fn constrain_move<S: Space>(
         }
         let d = c.distance(p) - scale.margin;
         if d < 0.0 {
-            let moved = c.normal(p, scale.normal_step) * -d;
-            p += moved;
-            removed(c, p, -moved);
+            let n = c.normal(p, scale.normal_step);
+            let pushed = clamp_to::<S>(p - n * d, bounds);
+            // The body gives the particle the momentum of its own approach, no more: a
+            // particle caught against a wall or another body cannot keep pushing it away.
+            let approach = (S::dot(c.velocity_at(p), n).max(0.0) * dt).min(-d);
+            removed(c, pushed, n * -approach);
+            p = pushed;
         }
     }
     p
@@ -610,7 +616,7 @@ mod tests {
             let a = DVec2::new(-12.0, -20.0 + 0.2 * k as f64);
             let b = a + DVec2::new(angle.cos(), angle.sin() - 0.5) * 40.0;
             let bounds = (DVec2::splat(-1000.0), DVec2::splat(1000.0));
-            let end = constrain_move(&walls, scale, bounds, a, b, |_, _, _| {});
+            let end = constrain_move(&walls, scale, bounds, 0.01, a, b, |_, _, _| {});
             // Still on the left of the turned slab and of the wire.
             let slab_axis = DVec2::new(TURN_30[0], TURN_30[1]);
             assert!(end.dot(slab_axis) < 0.0, "crossed the slab: {a} -> {b} ended at {end}");
@@ -640,6 +646,7 @@ mod tests {
             &[floor.clone()],
             scale,
             bounds,
+            0.01,
             a,
             a + DVec2::new(5.0, 0.0),
             |_, _, _| {},

@@ -330,7 +330,7 @@ impl<S: Space> CpuSolver<S> {
                 let mut nv = clamp_speed::<S>(*v, params.max_speed);
                 let mut nx = *x + nv * dt;
                 if !colliders.is_empty() {
-                    nx = constrain_move(colliders, scale, bounds, *x, nx, |_, _, _| {});
+                    nx = constrain_move(colliders, scale, bounds, dt, *x, nx, |_, _, _| {});
                     nv = respond(colliders, scale, nx, nv, damping, params.collision_friction, |c, dv| {
                         push_body(&mut pushes, c, nx, dv * -params.particle_mass);
                     });
@@ -449,7 +449,7 @@ impl<S: Space> CpuSolver<S> {
                 if !colliders.is_empty() {
                     // Swept from the step's start, which every earlier step left outside.
                     let bounds = (params.bounds_min, params.bounds_max);
-                    p = constrain_move(colliders, scale, bounds, starts[i], p, |c, at, taken| {
+                    p = constrain_move(colliders, scale, bounds, dt, starts[i], p, |c, at, taken| {
                         push_body(&mut pushes, c, at, taken * momentum);
                     });
                 }

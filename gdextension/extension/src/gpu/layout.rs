@@ -4,9 +4,10 @@
 //! and a test checks that the Rust field offsets equal GLSL's std430 offsets. The seed's 3D port
 //! broke on exactly such a mismatch.
 
+use sph_core::collider::{COLLIDER_MARGIN_FRACTION, MAX_SWEEP_STEPS, NORMAL_STEP_FRACTION};
 use sph_core::hash::HASH_PRIMES;
 use sph_core::solver::{COINCIDENT_FRACTION, MAX_CORRECTION_FRACTION, MIN_DENSITY};
-use sph_core::{Space, Space2, Space3};
+use sph_core::{Shape, Space, Space2, Space3, MAX_COLLIDERS, MAX_COLLIDER_VERTICES, NO_BODY};
 
 /// Threads per compute workgroup in every pass.
 pub const WORKGROUP_SIZE: u32 = 64;
@@ -22,6 +23,13 @@ pub const fn instance_floats(dim: usize) -> u32 {
 pub const SCAN_BLOCK: u32 = WORKGROUP_SIZE * SCAN_ITEMS_PER_THREAD;
 /// Consecutive table entries each prefix-sum thread adds up serially.
 pub const SCAN_ITEMS_PER_THREAD: u32 = 16;
+/// Fixed-point channels each body's push is summed in: the impulse's three axes, then the
+/// angular impulse's (2D uses x, y and the angular z), each a 64-bit two's-complement sum in
+/// two words (low first), so that integer atomics add it up exactly in any order.
+pub const BODY_PUSH_CHANNELS: u32 = 6;
+/// The push's fixed-point unit, as a fraction of `particle_mass * max_speed` (a particle's
+/// largest impulse is two of those: 2^21 units, far inside an i32 per contribution).
+pub const PUSH_QUANTUM_FRACTION: f64 = 1.0 / 1048576.0;
 
 /// A GLSL type with its std430 alignment and size.
 pub trait GlslType {
@@ -175,8 +183,39 @@ gpu_struct! {
         pub scan_blocks: u32,
         /// Hash table size - 1 (the size is a power of two).
         pub table_mask: u32,
-        /// Rounds the block up to its 16-byte alignment (std430 pads a struct array to it).
-        pub padding: [u32; 2],
+        /// Colliders in the collider buffer (0: the collider code is compiled out).
+        pub collider_count: u32,
+        /// Fraction of the tangential speed lost at a collider contact, 0..1.
+        pub collision_friction: f32,
+    }
+}
+
+gpu_struct! {
+    /// One collider in the fluid's frame (`sph_core::Collider` in f32), uploaded each frame
+    /// that a body moved; its polygon vertices or hull planes are in the collider table,
+    /// uploaded only when a shape changes.
+    pub struct ColliderBlock {
+        /// Where the shape's origin is; `w`: how far from it the shape reaches (infinite for a
+        /// half space).
+        pub centre: [f32; 4],
+        /// 2D: `(cos, sin, 0, 0)`; 3D: a unit quaternion `(x, y, z, w)`.
+        pub rotation: [f32; 4],
+        /// The kind's numbers (`sph_core::Shape::extents`).
+        pub extents: [f32; 4],
+        /// The body's velocity (units/s).
+        pub linear_velocity: [f32; 4],
+        /// The body's angular velocity (rad/s; 2D in z).
+        pub angular_velocity: [f32; 4],
+        /// The body's centre of mass.
+        pub centre_of_mass: [f32; 4],
+        /// `sph_core::Shape::kind`.
+        pub kind: u32,
+        /// The shape's first entry in the collider table.
+        pub first_entry: u32,
+        /// Its number of entries.
+        pub entry_count: u32,
+        /// The body's push slot, or `NO_BODY`.
+        pub body: u32,
     }
 }
 
@@ -250,11 +289,18 @@ pub enum Binding {
     Gradient,
     /// `FrameStatsBlock`.
     Stats,
+    /// `ColliderBlock`s (`SimParams.collider_count` of them).
+    Colliders,
+    /// Polygon vertices (2D) and hull planes (3D) of the colliders, `vec4`s.
+    ColliderTable,
+    /// Per body slot, `BODY_PUSH_CHANNELS` 64-bit fixed-point sums of what the fluid gave it
+    /// in the frame.
+    BodyPushes,
 }
 
 impl Binding {
     /// Every binding, in order.
-    pub const ALL: [Binding; 23] = [
+    pub const ALL: [Binding; 26] = [
         Binding::Params,
         Binding::Positions,
         Binding::Velocities,
@@ -278,6 +324,9 @@ impl Binding {
         Binding::Instances,
         Binding::Gradient,
         Binding::Stats,
+        Binding::Colliders,
+        Binding::ColliderTable,
+        Binding::BodyPushes,
     ];
 
     fn glsl_name(self) -> String {
@@ -323,6 +372,20 @@ pub fn generated_header() -> String {
     s.push_str(&format!(
         "#define MAX_CORRECTION_FRACTION {MAX_CORRECTION_FRACTION:e}\n"
     ));
+    // The colliders' constants, shared with the CPU reference.
+    s.push_str(&format!("#define MAX_COLLIDERS {MAX_COLLIDERS}u\n"));
+    s.push_str(&format!("#define MAX_COLLIDER_ENTRIES {MAX_COLLIDER_VERTICES}u\n"));
+    s.push_str(&format!(
+        "#define COLLIDER_MARGIN_FRACTION {COLLIDER_MARGIN_FRACTION:e}\n"
+    ));
+    s.push_str(&format!("#define NORMAL_STEP_FRACTION {NORMAL_STEP_FRACTION:e}\n"));
+    s.push_str(&format!("#define MAX_SWEEP_STEPS {MAX_SWEEP_STEPS}\n"));
+    s.push_str(&format!("#define NO_BODY {NO_BODY}u\n"));
+    s.push_str(&format!("#define BODY_PUSH_CHANNELS {BODY_PUSH_CHANNELS}u\n"));
+    s.push_str(&format!("#define PUSH_QUANTUM_FRACTION {PUSH_QUANTUM_FRACTION:e}\n"));
+    for (kind, name) in Shape::<Space2>::KIND_NAMES.iter().enumerate() {
+        s.push_str(&format!("#define SHAPE_{name} {kind}u\n"));
+    }
     for (axis, prime) in ["X", "Y", "Z"].iter().zip(HASH_PRIMES) {
         s.push_str(&format!("#define HASH_PRIME_{axis} {prime}u\n"));
     }
@@ -337,6 +400,8 @@ pub fn generated_header() -> String {
     s.push_str(&SimParams::glsl_declaration());
     s.push('\n');
     s.push_str(&FrameStatsBlock::glsl_declaration());
+    s.push('\n');
+    s.push_str(&ColliderBlock::glsl_declaration());
     s.push_str("\n#endif\n");
     s
 }
@@ -372,6 +437,7 @@ mod tests {
     fn rust_layout_equals_std430() {
         assert_std430::<SimParams>();
         assert_std430::<FrameStatsBlock>();
+        assert_std430::<ColliderBlock>();
         assert!(SimParams::fields()
             .iter()
             .all(|f| f.glsl_type != "vec3" && f.glsl_type != "ivec3"));

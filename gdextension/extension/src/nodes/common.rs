@@ -94,9 +94,14 @@ pub trait FluidNode {
     /// Whether the node asks for the CPU solver.
     fn force_cpu(&self) -> bool;
 
+    /// Gives the scene's bodies what the fluid pushed them with (as far as the backend has
+    /// reported it), after each advance.
+    fn push_bodies(&mut self);
+
     /// Applies the settings and runs `frames` frames of `frame_time` seconds.
     fn advance(&mut self, frame_time: f64, frames: u32) {
         self.with_driver(|driver, settings, canvas| driver.advance(settings, canvas, frame_time, frames));
+        self.push_bodies();
     }
 
     /// One physics tick: a frame if the frame budget allows, else only the settings.
@@ -112,6 +117,7 @@ pub trait FluidNode {
             // A skipped tick still applies what changed (a new spawner restarts), without a step.
             driver.advance(settings, canvas, delta, u32::from(within));
         });
+        self.push_bodies();
     }
 }
 

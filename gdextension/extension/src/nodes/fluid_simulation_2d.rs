@@ -11,6 +11,7 @@ use super::common::{
     default_gradient, fluid_node_api, gradient_table, particle_multimesh, FluidNode, NeighbourSearchMode,
 };
 use super::parameters::FluidParameters2D;
+use super::scene_colliders::SceneColliders2D;
 use super::spawner::ParticleSpawner2D;
 use super::validate::Validator;
 use crate::sim::driver::{Canvas, Driver, Settings};
@@ -138,6 +139,26 @@ pub struct FluidSimulation2D {
     #[export(range = (0.1, 1000.0, 0.1, suffix = "ms"))]
     frame_budget_ms: f64,
 
+    /// Physics layers whose bodies the fluid flows around: every StaticBody2D, AnimatableBody2D,
+    /// CharacterBody2D and RigidBody2D in this node's world whose collision_layer shares a bit
+    /// with this mask, through its enabled CollisionShape2D and CollisionPolygon2D children
+    /// (at most 256 shapes with 8192 polygon vertices in all). 0 turns colliders off, and
+    /// then they cost nothing.
+    #[export_group(name = "Colliders")]
+    #[export(flags_2d_physics)]
+    collision_mask: u32,
+    /// The fluid pushes the RigidBody2D bodies it touches (buoyancy, drag), a few frames late;
+    /// off, every body is a fixed obstacle that moves the fluid but is not moved by it.
+    /// Static, animatable, character and frozen bodies are never pushed.
+    #[export]
+    two_way_coupling: bool,
+    /// What the fluid at rest weighs for the bodies it pushes (Godot mass units per px², 1e-9 to
+    /// 1000): a body of mass M and area A floats when M < water_density A, sunk to the depth
+    /// where it displaces M / water_density. 0.001 is water at 100 px per metre in a layer
+    /// 1 cm deep, with masses in kg.
+    #[export(range = (0.000000001, 1000.0, 0.000001, exp, suffix = "per px²"))]
+    water_density: f64,
+
     /// Point (px, local) the user pushes or pulls the fluid at.
     #[export_group(name = "Interaction")]
     #[export]
@@ -169,6 +190,7 @@ pub struct FluidSimulation2D {
     mesh: Option<Gd<Mesh>>,
 
     driver: Driver<Space2>,
+    scene_colliders: SceneColliders2D,
     drawing: Option<Drawing>,
     quad: Option<Gd<ArrayMesh>>,
     disc_material: Option<Gd<ShaderMaterial>>,
@@ -190,6 +212,9 @@ impl INode2D for FluidSimulation2D {
             force_cpu: false,
             max_ticks_per_frame: 4,
             frame_budget_ms: 25.0,
+            collision_mask: 1,
+            two_way_coupling: true,
+            water_density: 0.001,
             interaction_point: Vector2::ZERO,
             interaction_strength: 0.0,
             interaction_radius: 100.0,
@@ -198,6 +223,7 @@ impl INode2D for FluidSimulation2D {
             gradient: None,
             mesh: None,
             driver: Driver::new("FluidSimulation2D"),
+            scene_colliders: SceneColliders2D::default(),
             drawing: None,
             quad: None,
             disc_material: None,
@@ -288,6 +314,24 @@ impl FluidNode for FluidSimulation2D {
     fn force_cpu(&self) -> bool {
         self.force_cpu
     }
+
+    fn push_bodies(&mut self) {
+        let pushes = self.driver.take_body_pushes();
+        if pushes.is_empty() {
+            return;
+        }
+        let mut v = Validator::new("FluidSimulation2D");
+        let density = v.check("water_density", self.water_density, 0.001);
+        let mut params = FluidParams::<Space2>::water();
+        if let Some(p) = &self.parameters {
+            FluidParameters2D::to_core(p, &mut params, &mut Validator::new("FluidParameters2D"));
+        }
+        // The fluid's mass per px² at rest: a particle's mass per spawn-lattice cell (the rest
+        // density is a kernel sum, a few per cent above it).
+        let scale = density * params.particle_spacing.powi(2) / params.particle_mass;
+        let fluid = self.to_gd().upcast::<Node2D>();
+        self.scene_colliders.apply_pushes(&fluid, pushes, scale);
+    }
 }
 
 /// Where the particles are drawn, before it is tied to the node's drawing slot.
@@ -361,6 +405,11 @@ impl FluidSimulation2D {
             speed_range: v.check("speed_range", self.speed_range, 600.0) as f32,
         };
         messages.append(&mut v.messages);
+        let fluid = self.to_gd().upcast::<Node2D>();
+        let found = self
+            .scene_colliders
+            .gather(&fluid, self.collision_mask, self.two_way_coupling);
+        messages.extend(found.messages.into_iter().map(|m| format!("FluidSimulation2D: {m}")));
         self.warn_all(messages);
         Settings {
             params,
@@ -369,6 +418,7 @@ impl FluidSimulation2D {
             gradient: gradient_table(self.gradient.as_ref()),
             search: self.neighbour_search.into(),
             force_cpu: self.force_cpu,
+            colliders: found.colliders,
         }
     }
 

@@ -267,6 +267,8 @@ impl FluidNode for FluidSimulation3D {
     fn force_cpu(&self) -> bool {
         self.force_cpu
     }
+
+    fn push_bodies(&mut self) {}
 }
 
 impl FluidSimulation3D {
@@ -347,6 +349,7 @@ impl FluidSimulation3D {
             gradient: gradient_table(self.gradient.as_ref()),
             search: self.neighbour_search.into(),
             force_cpu: self.force_cpu,
+            colliders: Vec::new(),
         }
     }
 

@@ -5,5 +5,6 @@ pub mod device_check;
 pub mod fluid_simulation_2d;
 pub mod fluid_simulation_3d;
 pub mod parameters;
+mod scene_colliders;
 pub mod spawner;
 mod validate;

@@ -102,10 +102,15 @@ pub struct FluidParameters2D {
     #[export(range = (0.0, 100000.0, 0.001))]
     viscosity_strength: f64,
 
-    /// Share of the speed kept when a particle bounces off the bounds (0 = stops, 1 = elastic).
-    #[export_group(name = "Bounds")]
+    /// Share of the speed kept when a particle bounces off the bounds or a collider (0 = stops,
+    /// 1 = elastic). Dimensionless, range 0 to 1.
+    #[export_group(name = "Bounds and colliders")]
     #[export(range = (0.0, 1.0, 0.01))]
     collision_damping: f64,
+    /// Share of the speed along a collider's surface lost at each contact (0 = slips, 1 =
+    /// sticks). Dimensionless, range 0 to 1. The tank's walls have no friction.
+    #[export(range = (0.0, 1.0, 0.01))]
+    collision_friction: f64,
 
     /// Length of one substep (s). Smaller is more stable and more costly. Range 1e-5 to 0.05 s.
     #[export_group(name = "Time")]
@@ -179,6 +184,7 @@ impl FluidParameters2D {
             near_pressure_multiplier: p.near_pressure_multiplier,
             viscosity_strength: p.viscosity_strength,
             collision_damping: p.collision_damping,
+            collision_friction: p.collision_friction,
             time_step: p.time_step,
             substeps: p.substeps as i32,
             max_speed: p.max_speed,
@@ -264,6 +270,7 @@ fn scalars_to_core<S: Space>(
     into.near_pressure_multiplier = check("near_pressure_multiplier", d.near_pressure_multiplier);
     into.viscosity_strength = check("viscosity_strength", d.viscosity_strength);
     into.collision_damping = check("collision_damping", d.collision_damping);
+    into.collision_friction = check("collision_friction", d.collision_friction);
     into.time_step = check("time_step", d.time_step);
     into.substeps = check("substeps", d.substeps as f64) as u32;
     into.max_speed = check("max_speed", d.max_speed);
@@ -340,10 +347,15 @@ pub struct FluidParameters3D {
     #[export(range = (0.0, 100.0, 0.0000001))]
     viscosity_strength: f64,
 
-    /// Share of the speed kept when a particle bounces off the bounds (0 = stops, 1 = elastic).
-    #[export_group(name = "Bounds")]
+    /// Share of the speed kept when a particle bounces off the bounds or a collider (0 = stops,
+    /// 1 = elastic). Dimensionless, range 0 to 1.
+    #[export_group(name = "Bounds and colliders")]
     #[export(range = (0.0, 1.0, 0.01))]
     collision_damping: f64,
+    /// Share of the speed along a collider's surface lost at each contact (0 = slips, 1 =
+    /// sticks). Dimensionless, range 0 to 1. The tank's walls have no friction.
+    #[export(range = (0.0, 1.0, 0.01))]
+    collision_friction: f64,
 
     /// Length of one substep (s). Smaller is more stable and more costly. Range 1e-5 to 0.05 s.
     #[export_group(name = "Time")]
@@ -416,6 +428,7 @@ impl FluidParameters3D {
             near_pressure_multiplier: p.near_pressure_multiplier,
             viscosity_strength: p.viscosity_strength,
             collision_damping: p.collision_damping,
+            collision_friction: p.collision_friction,
             time_step: p.time_step,
             substeps: p.substeps as i32,
             max_speed: p.max_speed,

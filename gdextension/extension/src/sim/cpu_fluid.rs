@@ -3,9 +3,10 @@
 
 use std::time::Instant;
 
+use glam::DVec3;
 use godot::classes::RenderingServer;
 use godot::prelude::*;
-use sph_core::{CpuSolver, FluidParams, NeighbourSearch, SpawnData};
+use sph_core::{Collider, CpuSolver, FluidParams, NeighbourSearch, SpawnData};
 
 use super::{Backend, Dimension, FrameStats, RenderSettings};
 use crate::gpu::layout::{instance_floats, GRADIENT_SAMPLES};
@@ -78,6 +79,14 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
     }
     fn set_gradient(&mut self, colours: &[[f32; 4]]) {
         self.gradient = colours.to_vec();
+    }
+    fn set_colliders(&mut self, colliders: &[Collider<S>]) {
+        if self.solver.colliders() != colliders {
+            self.solver.set_colliders(colliders.to_vec());
+        }
+    }
+    fn take_body_pushes(&mut self) -> Vec<(S::Vector, DVec3)> {
+        self.solver.take_body_pushes()
     }
     fn attach_multimesh(&mut self, multimesh: Rid) -> Result<(), String> {
         self.multimesh = Some(multimesh);

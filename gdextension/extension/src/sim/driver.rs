@@ -5,9 +5,10 @@
 
 use std::collections::HashMap;
 
+use glam::DVec3;
 use godot::classes::Engine;
 use godot::prelude::*;
-use sph_core::{plan_substeps, FluidParams, NeighbourSearch, SpawnSpec};
+use sph_core::{plan_substeps, Collider, FluidParams, NeighbourSearch, SpawnSpec};
 
 use super::{create_backend, max_particles, Backend, Dimension, RenderSettings};
 
@@ -26,6 +27,8 @@ pub struct Settings<S: Dimension> {
     pub search: NeighbourSearch,
     /// The CPU solver even where the GPU could run (applies on a start).
     pub force_cpu: bool,
+    /// The scene's shapes the particles cannot enter, this frame.
+    pub colliders: Vec<Collider<S>>,
 }
 
 /// What draws the particles: the node's MultiMesh and its place in the scene.
@@ -98,6 +101,14 @@ impl<S: Dimension> Driver<S> {
     /// Fluid seconds simulated since the start.
     pub fn simulated_time(&self) -> f64 {
         self.simulated_time
+    }
+
+    /// What the fluid gave each body slot since the last call (see
+    /// [`Backend::take_body_pushes`]); nothing while stopped.
+    pub fn take_body_pushes(&mut self) -> Vec<(S::Vector, DVec3)> {
+        self.running
+            .as_mut()
+            .map_or_else(Vec::new, |r| r.backend.take_body_pushes())
     }
 
     /// Physics ticks the frame budget skipped since the start.
@@ -183,6 +194,7 @@ impl<S: Dimension> Driver<S> {
             running.backend.set_gradient(&settings.gradient);
             running.gradient.clone_from(&settings.gradient);
         }
+        running.backend.set_colliders(&settings.colliders);
         let params = settings.params;
         let mut capped = false;
         let mut error = None;
@@ -253,6 +265,7 @@ impl<S: Dimension> Driver<S> {
             }
         }
         backend.set_gradient(&settings.gradient);
+        backend.set_colliders(&settings.colliders);
         backend.set_params(&settings.params, settings.render);
         // Draw the spawn state before the first step.
         if let Err(e) = backend.run_frame(0, settings.search) {

@@ -4,12 +4,13 @@
 //! (which clears the counts for the next step), then write instances for drawing. State stays on the GPU; reading it back happens
 //! only when asked for.
 
+use glam::DVec3;
 use godot::classes::rendering_device::Limit;
 use godot::classes::{Engine, RenderingDevice, RenderingServer};
 use godot::prelude::*;
-use sph_core::{FluidParams, NeighbourSearch, Solver};
+use sph_core::{Collider, FluidParams, NeighbourSearch, Solver, MAX_COLLIDERS, MAX_COLLIDER_VERTICES, NO_BODY};
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
 use std::marker::PhantomData;
 use std::rc::Rc;
@@ -17,7 +18,10 @@ use std::rc::Rc;
 use super::{sim_params, Backend, Dimension, FrameStats, RenderSettings};
 
 use crate::gpu::device::{bindings, groups_for, ComputeList, ComputePipeline, StorageBuffer, UniformSet};
-use crate::gpu::layout::{Binding, FrameStatsBlock, SimParams, GRADIENT_SAMPLES, WORKGROUP_SIZE};
+use crate::gpu::layout::{
+    Binding, ColliderBlock, FrameStatsBlock, SimParams, BODY_PUSH_CHANNELS, GRADIENT_SAMPLES, PUSH_QUANTUM_FRACTION,
+    WORKGROUP_SIZE,
+};
 use crate::gpu::source::{ExpandedSource, ShaderError};
 
 /// Environment variable naming a pass (e.g. `10_predict`) to make fail to compile: tests use it
@@ -42,8 +46,8 @@ impl Pass {
     }
 }
 
-/// The passes every variant shares: prediction with the counting sort's count, the rest of the
-/// hash's counting sort and the force solver's integration.
+/// The passes every variant shares: prediction with the counting sort's count, and the rest of
+/// the hash's counting sort.
 struct CommonPasses {
     predict: Pass,
     scan_blocks: Pass,
@@ -51,7 +55,6 @@ struct CommonPasses {
     add_block_offsets: Pass,
     scatter: Pass,
     reorder: Pass,
-    integrate: Pass,
 }
 
 impl CommonPasses {
@@ -65,7 +68,6 @@ impl CommonPasses {
             add_block_offsets: pass("34_add_block_offsets")?,
             scatter: pass("40_scatter")?,
             reorder: pass("60_reorder")?,
-            integrate: pass("90_integrate")?,
         })
     }
 }
@@ -106,6 +108,8 @@ pub struct Features {
     pub viscosity: bool,
     /// Hash mode over a dense grid (when the tank's grid fits the table): row walks.
     pub dense_grid: bool,
+    /// Colliders in the scene (the passes that move particles sweep against them).
+    pub colliders: bool,
 }
 
 impl Features {
@@ -118,6 +122,7 @@ impl Features {
             near_pressure: solver == Solver::Forces && params.near_pressure_multiplier != 0.0,
             viscosity: params.viscosity_strength != 0.0,
             dense_grid: search == NeighbourSearch::Hash && params.grid_size[0] != 0,
+            colliders: params.collider_count > 0,
         }
     }
 
@@ -129,6 +134,7 @@ impl Features {
             ("NEAR_PRESSURE", flag(self.near_pressure)),
             ("VISCOSITY", flag(self.viscosity)),
             ("DENSE_GRID", flag(self.dense_grid)),
+            ("COLLIDERS", flag(self.colliders)),
         ]);
         defines
     }
@@ -168,8 +174,12 @@ impl VariantPass {
 // A handful of these live in a map for the simulation's life: their size does not matter.
 #[allow(clippy::large_enum_variant)]
 enum SolverPasses {
-    /// Density, then forces (the seed's eqs. 1-8); the shared integrate pass follows.
-    Forces { density: VariantPass, forces: VariantPass },
+    /// Density, forces (the seed's eqs. 1-8), then the move.
+    Forces {
+        density: VariantPass,
+        forces: VariantPass,
+        integrate: VariantPass,
+    },
     /// Per iteration the constraint (the first one walks the cells and writes the neighbour
     /// lists, the others walk the lists), then the correction (ping-pong; the last one also
     /// writes the velocities); then the integrate pass with viscosity.
@@ -199,6 +209,7 @@ impl SolverPasses {
             Solver::Forces => SolverPasses::Forces {
                 density: pass("70_density", &plain)?,
                 forces: pass("80_forces", &plain)?,
+                integrate: pass("90_integrate", &plain)?,
             },
             Solver::PositionBased => SolverPasses::PositionBased {
                 first_constraint: pass("72_pbf_constraint", &sides)?,
@@ -236,6 +247,9 @@ struct Buffers {
     neighbour_counts: StorageBuffer,
     gradient: StorageBuffer,
     stats: StorageBuffer,
+    colliders: StorageBuffer,
+    collider_table: StorageBuffer,
+    body_pushes: StorageBuffer,
 }
 
 impl Buffers {
@@ -276,6 +290,9 @@ impl Buffers {
             neighbour_counts: StorageBuffer::zeroed(rd, n * 4)?,
             gradient: StorageBuffer::zeroed(rd, GRADIENT_SAMPLES as usize * 16)?,
             stats: StorageBuffer::zeroed(rd, std::mem::size_of::<FrameStatsBlock>())?,
+            colliders: StorageBuffer::zeroed(rd, MAX_COLLIDERS * std::mem::size_of::<ColliderBlock>())?,
+            collider_table: StorageBuffer::zeroed(rd, MAX_COLLIDER_VERTICES * 16)?,
+            body_pushes: StorageBuffer::zeroed(rd, MAX_COLLIDERS * BODY_PUSH_BYTES)?,
         })
     }
 
@@ -314,8 +331,79 @@ impl Buffers {
             (Binding::NeighbourCounts, self.neighbour_counts.rid()),
             (Binding::Gradient, self.gradient.rid()),
             (Binding::Stats, self.stats.rid()),
+            (Binding::Colliders, self.colliders.rid()),
+            (Binding::ColliderTable, self.collider_table.rid()),
+            (Binding::BodyPushes, self.body_pushes.rid()),
         ])
     }
+}
+
+/// Per body slot, the impulse and angular impulse the fluid gave it (fluid units).
+type BodyPushes<S> = Vec<(<S as sph_core::Space>::Vector, DVec3)>;
+
+/// Bytes of one body slot's push sums: `BODY_PUSH_CHANNELS` 64-bit sums.
+const BODY_PUSH_BYTES: usize = BODY_PUSH_CHANNELS as usize * 8;
+
+/// The colliders as the GPU reads them: the blocks and the shared table of polygon vertices and
+/// hull planes.
+fn pack_colliders<S: Dimension>(colliders: &[Collider<S>]) -> (Vec<ColliderBlock>, Vec<[f32; 4]>) {
+    let f32s = |v: [f64; 4]| v.map(|x| x as f32);
+    let lanes = |v: S::Vector, w: f64| {
+        let mut out = [0.0, 0.0, 0.0, w as f32];
+        for (axis, lane) in out.iter_mut().enumerate().take(S::DIM) {
+            *lane = v[axis] as f32;
+        }
+        out
+    };
+    let mut table = Vec::new();
+    let blocks = colliders
+        .iter()
+        .take(MAX_COLLIDERS)
+        .filter_map(|c| {
+            let entries = c.shape.table_entries();
+            // The node keeps to the table's size; a shape past it is left out, never read
+            // past the buffer.
+            if table.len() + entries.len() > MAX_COLLIDER_VERTICES {
+                return None;
+            }
+            let first = table.len();
+            table.extend(entries.into_iter().map(f32s));
+            let w = c.angular_velocity;
+            Some(ColliderBlock {
+                centre: lanes(c.centre, c.shape.bounding_radius()),
+                rotation: f32s(c.rotation),
+                extents: f32s(c.shape.extents()),
+                linear_velocity: lanes(c.linear_velocity, 0.0),
+                angular_velocity: [w.x as f32, w.y as f32, w.z as f32, 0.0],
+                centre_of_mass: lanes(c.centre_of_mass, 0.0),
+                kind: c.shape.kind(),
+                first_entry: first as u32,
+                entry_count: (table.len() - first) as u32,
+                body: c.body,
+            })
+        })
+        .collect();
+    (blocks, table)
+}
+
+/// The body slots' push sums of a readback, in fluid units: the fixed-point sums times their
+/// quanta (`quantum` for the impulse, `angular_quantum` for the angular impulse).
+fn decode_pushes<S: Dimension>(bytes: &[u8], quantum: f64, angular_quantum: f64) -> Vec<(S::Vector, DVec3)> {
+    let words: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes[..bytes.len() / 4 * 4]);
+    let sum = |slot: usize, channel: usize| {
+        let at = (slot * BODY_PUSH_CHANNELS as usize + channel) * 2;
+        ((words[at] as u64 | (words[at + 1] as u64) << 32) as i64) as f64
+    };
+    (0..words.len() / (BODY_PUSH_CHANNELS as usize * 2))
+        .map(|slot| {
+            let mut j = S::splat(0.0);
+            for axis in 0..S::DIM {
+                j[axis] = sum(slot, axis) * quantum;
+            }
+            let l = DVec3::new(sum(slot, 3), sum(slot, 4), sum(slot, 5)) * angular_quantum;
+            (j, l)
+        })
+        .collect()
 }
 
 /// Why the GPU simulation could not be made.
@@ -384,6 +472,12 @@ pub struct GpuFluid<S: Dimension> {
     /// Filled by asynchronous readbacks a few frames late.
     stats: Rc<Cell<StatsState>>,
     stats_callback: Callable,
+    /// The colliders as last uploaded, and the body slots they use.
+    collider_blocks: Vec<ColliderBlock>,
+    collider_table: Vec<[f32; 4]>,
+    body_slots: usize,
+    /// The body pushes the readbacks brought since the last `take_body_pushes`.
+    pushes: Rc<RefCell<BodyPushes<S>>>,
     dimension: PhantomData<S>,
 }
 
@@ -430,6 +524,10 @@ impl<S: Dimension> GpuFluid<S> {
             last_step_ms: None,
             stats_callback: stats_callback(&stats),
             stats,
+            collider_blocks: Vec::new(),
+            collider_table: Vec::new(),
+            body_slots: 0,
+            pushes: Rc::new(RefCell::new(Vec::new())),
             dimension: PhantomData,
         };
         // The variant of the starting parameters now, so that a broken shader shows at once.
@@ -454,10 +552,65 @@ impl<S: Dimension> GpuFluid<S> {
         params.particle_count = self.params.particle_count;
         params.scan_blocks = self.params.scan_blocks;
         params.table_mask = self.params.table_mask;
+        params.collider_count = self.collider_blocks.len() as u32;
         if params != self.params {
             self.params = params;
             self.buffers.params.write(bytemuck::bytes_of(&params));
         }
+    }
+
+    /// Uploads what changed of the colliders (their table only when a shape changed).
+    pub fn set_colliders(&mut self, colliders: &[Collider<S>]) {
+        let (blocks, table) = pack_colliders(colliders);
+        if table != self.collider_table {
+            self.buffers.collider_table.write(bytemuck::cast_slice(&table));
+            self.collider_table = table;
+        }
+        if blocks != self.collider_blocks {
+            self.buffers.colliders.write(bytemuck::cast_slice(&blocks));
+            self.body_slots = blocks
+                .iter()
+                .filter(|b| b.body != NO_BODY)
+                .map(|b| b.body as usize + 1)
+                .max()
+                .unwrap_or(0)
+                .min(MAX_COLLIDERS);
+            self.collider_blocks = blocks;
+            let params = self.params;
+            self.set_params(params);
+        }
+    }
+
+    /// Sums the frame's body pushes from zero and asks for them back (they arrive a few frames
+    /// later, without a stall), in the units of the frame's parameters.
+    fn read_body_pushes_async(&mut self) {
+        let quantum = PUSH_QUANTUM_FRACTION as f32 * self.params.particle_mass * self.params.max_speed;
+        let angular_quantum = quantum * self.params.smoothing_radius;
+        let pushes = Rc::clone(&self.pushes);
+        let callback = Callable::from_fn("sph_fluid_body_pushes", move |args: &[&Variant]| {
+            let Some(bytes) = args.first().and_then(|v| v.try_to::<PackedByteArray>().ok()) else {
+                return;
+            };
+            let frame = decode_pushes::<S>(bytes.as_slice(), quantum as f64, angular_quantum as f64);
+            let mut sums = pushes.borrow_mut();
+            if sums.len() < frame.len() {
+                sums.resize(frame.len(), (S::splat(0.0), DVec3::ZERO));
+            }
+            for (sum, (j, l)) in sums.iter_mut().zip(frame) {
+                sum.0 += j;
+                sum.1 += l;
+            }
+        });
+        let size = (self.body_slots * BODY_PUSH_BYTES) as u32;
+        self.rd
+            .buffer_get_data_async_ex(self.buffers.body_pushes.rid(), &callback)
+            .size_bytes(size)
+            .done();
+    }
+
+    /// What the readbacks brought since the last call.
+    fn take_body_pushes(&mut self) -> Vec<(S::Vector, DVec3)> {
+        std::mem::take(&mut *self.pushes.borrow_mut())
     }
 
     /// Uploads the speed-colour table (`GRADIENT_SAMPLES` RGBA entries).
@@ -508,6 +661,12 @@ impl<S: Dimension> GpuFluid<S> {
         self.buffers
             .stats
             .write_at(4, &[0u8; std::mem::size_of::<FrameStatsBlock>() - 4]);
+        let pushing = substeps > 0 && self.body_slots > 0;
+        if pushing {
+            self.buffers
+                .body_pushes
+                .write(&vec![0u8; self.body_slots * BODY_PUSH_BYTES]);
+        }
         let frame = Engine::singleton().get_process_frames();
         let timed = substeps > 0 && self.timed_frame != Some(frame);
         if timed {
@@ -535,6 +694,9 @@ impl<S: Dimension> GpuFluid<S> {
             self.rd
                 .buffer_get_data_async(self.buffers.stats.rid(), &self.stats_callback);
         }
+        if pushing {
+            self.read_body_pushes_async();
+        }
         Ok(())
     }
 
@@ -557,10 +719,14 @@ impl<S: Dimension> GpuFluid<S> {
             NeighbourSearch::BruteForce => {}
         }
         match passes {
-            SolverPasses::Forces { density, forces } => {
+            SolverPasses::Forces {
+                density,
+                forces,
+                integrate,
+            } => {
                 density.dispatch(list, 0, n);
                 forces.dispatch(list, 0, n);
-                c.integrate.dispatch(list, n);
+                integrate.dispatch(list, 0, n);
             }
             SolverPasses::PositionBased {
                 first_constraint,
@@ -642,6 +808,12 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
     }
     fn set_gradient(&mut self, colours: &[[f32; 4]]) {
         GpuFluid::set_gradient(self, colours);
+    }
+    fn set_colliders(&mut self, colliders: &[Collider<S>]) {
+        GpuFluid::set_colliders(self, colliders);
+    }
+    fn take_body_pushes(&mut self) -> Vec<(S::Vector, DVec3)> {
+        GpuFluid::take_body_pushes(self)
     }
     fn attach_multimesh(&mut self, multimesh: Rid) -> Result<(), String> {
         let buffer = RenderingServer::singleton().multimesh_get_buffer_rd_rid(multimesh);

@@ -9,6 +9,7 @@ pub mod gpu_fluid;
 use glam::{DVec2, DVec3};
 use godot::classes::RenderingServer;
 use godot::prelude::*;
+use sph_core::Collider;
 use sph_core::{FluidParams, NeighbourSearch, Space, Space2, Space3, SpawnData, MAX_SPAWN_COUNT};
 
 use crate::gpu::layout::{SimParams, SCAN_BLOCK};
@@ -98,7 +99,9 @@ pub fn sim_params<S: Space>(p: &FluidParams<S>, render: RenderSettings, particle
         table_mask: sph_core::table_size(particle_count as usize) - 1,
         grid_min,
         grid_size,
-        padding: [0; 2],
+        // The backend counts its own colliders.
+        collider_count: 0,
+        collision_friction: p.collision_friction as f32,
     }
 }
 
@@ -151,6 +154,13 @@ pub trait Backend<S: Dimension> {
     fn set_params(&mut self, params: &FluidParams<S>, render: RenderSettings);
     /// Takes the speed-colour table (`GRADIENT_SAMPLES` RGBA entries).
     fn set_gradient(&mut self, colours: &[[f32; 4]]);
+    /// Takes the colliders for the next frames (at most `MAX_COLLIDERS`, whose tables fit
+    /// `MAX_COLLIDER_VERTICES`: the node keeps to both).
+    fn set_colliders(&mut self, colliders: &[Collider<S>]);
+    /// The impulse and angular impulse about its centre of mass (fluid units; 2D: z) the fluid
+    /// gave each body slot since the last call (on the GPU as of its latest readbacks, a few
+    /// frames late); the sums start again.
+    fn take_body_pushes(&mut self) -> Vec<(S::Vector, DVec3)>;
     /// Draws into this MultiMesh (transforms of the dimension with colours, one instance per
     /// particle).
     fn attach_multimesh(&mut self, multimesh: Rid) -> Result<(), String>;

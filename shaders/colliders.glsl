@@ -1,0 +1,286 @@
+// Colliders (the CPU's sph_core::collider, in f32): the scene's shapes as signed distances in
+// the fluid's frame, the swept move with its slide and push-out, the velocity response, and
+// the momentum each body gets, summed exactly with integer atomics. Included after common.glsl
+// by the passes that move particles, in the variants with colliders (COLLIDERS).
+#ifndef SPH_COLLIDERS
+#define SPH_COLLIDERS
+
+layout(set = 0, binding = BINDING_COLLIDERS, std430) readonly buffer CollidersBuffer { ColliderBlock colliders[]; };
+layout(set = 0, binding = BINDING_COLLIDER_TABLE, std430) readonly buffer ColliderTableBuffer { vec4 collider_table[]; };
+layout(set = 0, binding = BINDING_BODY_PUSHES, std430) buffer BodyPushesBuffer { uint body_pushes[]; };
+
+// r applied to v, or its inverse: an angle's (cos, sin) in 2D, a quaternion in 3D.
+VEC rotate_by(vec4 r, VEC v, bool inverse) {
+#if DIM == 3
+    vec3 u = inverse ? -r.xyz : r.xyz;
+    vec3 t = 2.0 * cross(u, v);
+    return v + r.w * t + cross(u, t);
+#else
+    float s = inverse ? -r.y : r.y;
+    return vec2(r.x * v.x - s * v.y, s * v.x + r.x * v.y);
+#endif
+}
+
+float segment_distance(VEC a, VEC b, VEC q) {
+    VEC ab = b - a;
+    VEC aq = q - a;
+    float t = clamp(dot(aq, ab) / max(dot(ab, ab), 1e-30), 0.0, 1.0);
+    return length(aq - ab * t);
+}
+
+// The signed distance at q (in the shape's frame) of the shape `c`, negative inside.
+float shape_distance(ColliderBlock c, VEC q) {
+    vec4 e = c.extents;
+    if (c.kind == SHAPE_BALL) {
+        return length(q) - e.x;
+    }
+    if (c.kind == SHAPE_BOX) {
+        VEC d = abs(q) - e.AXES;
+        float inside = d.x;
+        for (int axis = 1; axis < DIM; ++axis) {
+            inside = max(inside, d[axis]);
+        }
+        return length(max(d, VEC(0.0))) + min(inside, 0.0);
+    }
+    if (c.kind == SHAPE_CAPSULE) {
+        VEC p = q;
+        p.y -= clamp(q.y, -e.y, e.y);
+        return length(p) - e.x;
+    }
+    if (c.kind == SHAPE_CYLINDER) {
+#if DIM == 3
+        float radial = length(q.xz) - e.x;
+#else
+        float radial = abs(q.x) - e.x;
+#endif
+        float axial = abs(q.y) - e.y;
+        return min(max(radial, axial), 0.0) + length(max(vec2(radial, axial), vec2(0.0)));
+    }
+    if (c.kind == SHAPE_HALF_SPACE) {
+        return dot(e.AXES, q) - e.w;
+    }
+    uint first = c.first_entry;
+    uint last = c.first_entry + c.entry_count;
+    if (c.kind == SHAPE_CONVEX_HULL) {
+        float d = -3.0e38;
+        for (uint k = first; k < last; ++k) {
+            d = max(d, dot(collider_table[k].AXES, q) - collider_table[k].w);
+        }
+        return d;
+    }
+    if (c.kind == SHAPE_SEGMENTS) {
+        float d = 3.0e38;
+        for (uint k = first; k + 1u < last; k += 2u) {
+            d = min(d, segment_distance(collider_table[k].AXES, collider_table[k + 1u].AXES, q));
+        }
+        return d;
+    }
+    // SHAPE_POLYGON (2D): the nearest edge, negative where a ray towards +y crosses the
+    // outline an odd number of times.
+    float nearest = 3.0e38;
+    bool inside = false;
+    for (uint k = first; k < last; ++k) {
+        VEC a = collider_table[k].AXES;
+        VEC b = collider_table[k + 1u < last ? k + 1u : first].AXES;
+        nearest = min(nearest, segment_distance(a, b, q));
+        if ((a.x <= q.x) != (b.x <= q.x)) {
+            float y = a.y + (q.x - a.x) * (b.y - a.y) / (b.x - a.x);
+            if (y > q.y) {
+                inside = !inside;
+            }
+        }
+    }
+    return inside ? -nearest : nearest;
+}
+
+// Collider k's signed distance at x (fluid frame).
+float collider_distance(uint k, VEC x) {
+    ColliderBlock c = colliders[k];
+    return shape_distance(c, rotate_by(c.rotation, x - c.centre.AXES, true));
+}
+
+// The outward unit normal at x: the distance's central differences (up where they vanish).
+VEC collider_normal(uint k, VEC x) {
+    float step = NORMAL_STEP_FRACTION * params.smoothing_radius;
+    VEC g = VEC(0.0);
+    for (int axis = 0; axis < DIM; ++axis) {
+        VEC e = VEC(0.0);
+        e[axis] = step;
+        g[axis] = collider_distance(k, x + e) - collider_distance(k, x - e);
+    }
+    float len = length(g);
+    if (len > 0.0) {
+        return g / len;
+    }
+    VEC up = VEC(0.0);
+    up.y = -1.0;
+    return up;
+}
+
+// Collider k's body's velocity at x.
+VEC collider_velocity_at(uint k, VEC x) {
+    ColliderBlock c = colliders[k];
+    VEC r = x - c.centre_of_mass.AXES;
+#if DIM == 3
+    return c.linear_velocity.xyz + cross(c.angular_velocity.xyz, r);
+#else
+    return c.linear_velocity.xy + c.angular_velocity.z * vec2(-r.y, r.x);
+#endif
+}
+
+// Whether the segment a-b passes within `reach` of collider k's bounding sphere (its radius in
+// the centre's w).
+bool collider_near(uint k, VEC a, VEC b, float reach) {
+    float radius = colliders[k].centre.w;
+    return isinf(radius) || segment_distance(a, b, colliders[k].centre.AXES) <= radius + reach;
+}
+
+// The fraction of the move from a by delta (length len > 0) made before entering collider
+// k's skin: sphere tracing, at least a margin a step; a step that ends in the skin moving
+// inwards stops the move, one moving along or out of it goes on.
+float collider_sweep(uint k, VEC a, VEC delta, float len, float margin) {
+    float t = 0.0;
+    for (int i = 0; i < MAX_SWEEP_STEPS; ++i) {
+        VEC p = a + delta * t;
+        float d = collider_distance(k, p) - margin;
+        if (d <= 0.0 && dot(collider_normal(k, p), delta) < 0.0) {
+            return t;
+        }
+        t += max(d, margin) / len;
+        if (t >= 1.0) {
+            return 1.0;
+        }
+    }
+    return t;
+}
+
+// The first contact of the move from a by delta: its fraction, and the collider (or -1).
+float first_contact(VEC a, VEC delta, float margin, out int hit) {
+    float len = length(delta);
+    float first = 1.0;
+    hit = -1;
+    if (len > 0.0) {
+        for (uint k = 0u; k < params.collider_count; ++k) {
+            if (!collider_near(k, a, a + delta, margin)) {
+                continue;
+            }
+            float t = collider_sweep(k, a, delta, len, margin);
+            if (t < first) {
+                first = t;
+                hit = int(k);
+            }
+        }
+    }
+    return first;
+}
+
+// Adds `value` fixed-point units to the 64-bit sum at word `w` (low word first): the low
+// word's carry goes to the high word with the value's sign extension.
+void add_fixed(uint w, float value) {
+    int units = int(clamp(round(value), -2.0e9, 2.0e9));
+    if (units == 0) {
+        return;
+    }
+    uint low = uint(units);
+    uint old = atomicAdd(body_pushes[w], low);
+    uint high = (units < 0 ? 0xFFFFFFFFu : 0u) + (old + low < old ? 1u : 0u);
+    if (high != 0u) {
+        atomicAdd(body_pushes[w + 1u], high);
+    }
+}
+
+// Gives collider k's body (if it has one) the impulse j at x, and its angular impulse about
+// the body's centre of mass.
+void push_body(uint k, VEC x, VEC j) {
+    uint body = colliders[k].body;
+    if (body == NO_BODY) {
+        return;
+    }
+    float quantum = PUSH_QUANTUM_FRACTION * params.particle_mass * params.max_speed;
+    float angular_quantum = quantum * params.smoothing_radius;
+    VEC r = x - colliders[k].centre_of_mass.AXES;
+#if DIM == 3
+    vec3 l = cross(r, j);
+#else
+    vec3 l = vec3(0.0, 0.0, r.x * j.y - r.y * j.x);
+#endif
+    uint w = body * BODY_PUSH_CHANNELS * 2u;
+    for (int axis = 0; axis < DIM; ++axis) {
+        add_fixed(w + uint(axis) * 2u, j[axis] / quantum);
+    }
+    for (int axis = 0; axis < 3; ++axis) {
+        add_fixed(w + uint(3 + axis) * 2u, l[axis] / angular_quantum);
+    }
+}
+
+// Where a particle moving from a (outside every collider) towards b ends, in the tank: swept
+// to its first contact, sliding from there by the rest of the move less its inward part (swept
+// too), then pushed out of any shape it is still within. With `momentum` > 0 (the
+// position-based solver's mass / dt) each displacement a collider took from the move is that
+// much impulse on its body (a push-out only as far as the body's own approach).
+VEC constrain_move(VEC a, VEC b, float momentum) {
+    float margin = COLLIDER_MARGIN_FRACTION * params.smoothing_radius;
+    VEC delta = clamp_to_bounds(b) - a;
+    int hit;
+    float t = first_contact(a, delta, margin, hit);
+    VEC p = a + delta * t;
+    if (hit >= 0) {
+        VEC n = collider_normal(uint(hit), p);
+        VEC rest = delta * (1.0 - t);
+        VEC slide = clamp_to_bounds(p + rest - n * min(dot(rest, n), 0.0)) - p;
+        int ignored;
+        VEC end = p + slide * first_contact(p, slide, margin, ignored);
+        if (momentum > 0.0) {
+            push_body(uint(hit), end, (a + delta - end) * momentum);
+        }
+        p = end;
+    }
+    for (uint k = 0u; k < params.collider_count; ++k) {
+        if (!collider_near(k, p, p, margin)) {
+            continue;
+        }
+        float d = collider_distance(k, p) - margin;
+        if (d < 0.0) {
+            // Only what the tank lets it move counts: a particle caught between a body and a
+            // wall gives the body nothing.
+            VEC n = collider_normal(k, p);
+            VEC pushed = clamp_to_bounds(p - n * d);
+            if (momentum > 0.0) {
+                // The body gives the particle the momentum of its own approach, no more: a
+                // particle caught against a wall or another body cannot keep pushing it away.
+                float approach = min(max(dot(collider_velocity_at(k, p), n), 0.0) * params.time_step, -d);
+                push_body(k, pushed, n * (-approach * momentum));
+            }
+            p = pushed;
+        }
+    }
+    return p;
+}
+
+// The velocity of a particle at p after its contacts (within the skin or 1% of h beyond):
+// relative to each surface, the inward part is reflected keeping collision_damping of it and
+// the tangential part loses collision_friction; each change is the particle's impulse on the
+// body, reversed.
+VEC respond(VEC p, VEC v) {
+    float touch = 1.2 * COLLIDER_MARGIN_FRACTION * params.smoothing_radius;
+    for (uint k = 0u; k < params.collider_count; ++k) {
+        if (!collider_near(k, p, p, touch) || collider_distance(k, p) > touch) {
+            continue;
+        }
+        VEC n = collider_normal(k, p);
+        VEC surface = collider_velocity_at(k, p);
+        VEC relative = v - surface;
+        float inward = dot(relative, n);
+        if (inward >= 0.0) {
+            continue;
+        }
+        VEC tangential = relative - n * inward;
+        VEC after = surface + tangential * (1.0 - params.collision_friction)
+            - n * (inward * params.collision_damping);
+        push_body(k, p, (v - after) * params.particle_mass);
+        v = after;
+    }
+    return v;
+}
+
+#endif

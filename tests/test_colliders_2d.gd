@@ -1,0 +1,287 @@
+extends "res://tests/support/fluid_checks.gd"
+## The fluid meets the scene (FluidSimulation2D on the GPU): Godot physics bodies as colliders
+## with no fluid-specific setup, bodies that move the water, layers, bodies freed or moved by a
+## script, the GPU against its CPU twin, and rigid bodies that float or sink.
+
+const TANK := Rect2(0, 0, 600, 300)
+const COLUMN := Rect2(4, 40, 150, 256)
+
+
+## A body of `type` (StaticBody2D, AnimatableBody2D, RigidBody2D...) at `at`, turned by
+## `angle`, with one collision shape (or polygon) child.
+func _body(type: String, shape_node: Node2D, at: Vector2, angle := 0.0) -> PhysicsBody2D:
+	var body: PhysicsBody2D = ClassDB.instantiate(type)
+	body.position = at
+	body.rotation = angle
+	body.add_child(shape_node)
+	add_child(body)
+	return body
+
+
+func _shape(shape: Shape2D) -> CollisionShape2D:
+	var node := CollisionShape2D.new()
+	node.shape = shape
+	return node
+
+
+func _circle(radius: float) -> CollisionShape2D:
+	var c := CircleShape2D.new()
+	c.radius = radius
+	return _shape(c)
+
+
+func _rectangle(size: Vector2) -> CollisionShape2D:
+	var r := RectangleShape2D.new()
+	r.size = size
+	return _shape(r)
+
+
+## A solid V (concave at its notch), 100 px wide and 100 px high about its origin.
+func _chevron() -> CollisionPolygon2D:
+	var p := CollisionPolygon2D.new()
+	p.polygon = PackedVector2Array(
+		[Vector2(-50, -50), Vector2(-30, -50), Vector2(0, 10), Vector2(30, -50), Vector2(50, -50),
+		Vector2(0, 50)]
+	)
+	return p
+
+
+## Signed distance (px) from `p` to the surface of `body`'s one shape, negative inside.
+func _distance(body: PhysicsBody2D, p: Vector2) -> float:
+	var child := body.get_child(0)
+	var q: Vector2 = child.global_transform.affine_inverse() * p
+	if child is CollisionPolygon2D:
+		var outline: PackedVector2Array = child.polygon
+		var nearest := INF
+		for i in outline.size():
+			var a := outline[i]
+			var b := outline[(i + 1) % outline.size()]
+			nearest = minf(nearest, q.distance_to(Geometry2D.get_closest_point_to_segment(q, a, b)))
+		return -nearest if Geometry2D.is_point_in_polygon(q, outline) else nearest
+	var shape: Shape2D = child.shape
+	if shape is CircleShape2D:
+		return q.length() - (shape as CircleShape2D).radius
+	var d: Vector2 = q.abs() - (shape as RectangleShape2D).size * 0.5
+	return Vector2(maxf(d.x, 0.0), maxf(d.y, 0.0)).length() + minf(maxf(d.x, d.y), 0.0)
+
+
+func _dam_break(preset: String, cpu := false) -> FluidSimulation2D:
+	var sim := _make_sim(TANK, [COLUMN], WATER_SPACING, 0.5)
+	sim.parameters = FluidParameters2D.preset(preset)
+	sim.force_cpu = cpu
+	return sim
+
+
+## A dam break against a static circle, a turned rectangle and a concave polygon, with both
+## solvers: at every check at most 0.2% of the particles are deeper than half a spacing in any
+## of them, and the water reaches each (a particle within a spacing of its surface).
+func test_water_stays_out_of_static_colliders() -> void:
+	var obstacles: Array[PhysicsBody2D] = [
+		_body("StaticBody2D", _circle(25), Vector2(230, 250)),
+		_body("StaticBody2D", _rectangle(Vector2(90, 14)), Vector2(340, 255), deg_to_rad(30)),
+		_body("StaticBody2D", _chevron(), Vector2(480, 248)),
+	]
+	for preset in ["realtime", "water"]:
+		var sim := _dam_break(preset)
+		var reached: Array[bool] = [false, false, false]
+		var worst := 0
+		for check in 12:
+			sim.step(10)
+			var positions := sim.get_positions()
+			for k in obstacles.size():
+				var deep := 0
+				for p in positions:
+					var d := _distance(obstacles[k], p)
+					if d < -0.5 * WATER_SPACING:
+						deep += 1
+					if d < WATER_SPACING:
+						reached[k] = true
+				worst = maxi(worst, deep)
+		var allowed := int(0.002 * sim.get_particle_count())
+		assert_true(worst <= allowed, "%s: at most %d deep, was %d" % [preset, allowed, worst])
+		assert_eq(reached, [true, true, true], preset + ": the water reached every obstacle")
+		assert_eq(await settled_rejected_count(sim), 0, preset + ": nothing rejected")
+		print("  %s: deepest check %d of %d particles" % [preset, worst, sim.get_particle_count()])
+		sim.free()
+	for body in obstacles:
+		body.free()
+
+
+## Without the colliders, the same dam break does run through where they stand: the check
+## above can fail. A body on a layer outside the node's mask is such a body.
+func test_a_body_on_another_layer_is_ignored() -> void:
+	var circle := _body("StaticBody2D", _circle(25), Vector2(230, 250))
+	circle.collision_layer = 2
+	var sim := _dam_break("realtime")
+	var inside := 0
+	for check in 6:
+		sim.step(10)
+		for p in sim.get_positions():
+			if _distance(circle, p) < -0.5 * WATER_SPACING:
+				inside += 1
+	assert_gt(inside, 10, "particles flowed through the circle on layer 2")
+	sim.collision_mask = 3
+	sim.reset()
+	var after := 0
+	for check in 6:
+		sim.step(10)
+		for p in sim.get_positions():
+			if _distance(circle, p) < -0.5 * WATER_SPACING:
+				after += 1
+	assert_eq(after, 0, "with layer 2 in the mask, none get in")
+	sim.free()
+	circle.free()
+
+
+## The GPU's collider response follows its f64 twin in sph_core: a dam break against the
+## three obstacles, after 40 frames, by the flow statistics (trajectories part with f32
+## rounding; the tolerances are the GPU-against-CPU checks' own).
+func test_gpu_follows_its_cpu_twin() -> void:
+	var obstacles: Array[PhysicsBody2D] = [
+		_body("StaticBody2D", _circle(25), Vector2(230, 250)),
+		_body("StaticBody2D", _rectangle(Vector2(90, 14)), Vector2(340, 255), deg_to_rad(30)),
+	]
+	for preset in ["realtime", "water"]:
+		var twins: Array[FluidSimulation2D] = [_dam_break(preset), _dam_break(preset, true)]
+		for sim in twins:
+			sim.step(25)
+		assert_eq(twins[1].get_backend(), "cpu")
+		var g := _flow_stats(twins[0])
+		var c := _flow_stats(twins[1])
+		_assert_flows_agree(g, c, preset + ": ")
+		print(
+			(
+				"  %s: front %.1f vs %.1f px, energy %.0f vs %.0f"
+				% [preset, g.front, c.front, g.energy, c.energy]
+			)
+		)
+		for sim in twins:
+			sim.free()
+	for body in obstacles:
+		body.free()
+
+
+## An AnimatableBody2D paddle swept through still water by a script pushes it: the water ahead
+## gains speed along the sweep, and none gets inside the paddle.
+func test_a_moving_paddle_pushes_water() -> void:
+	var sim := _make_sim(Rect2(0, 0, 400, 200), [Rect2(2, 120, 396, 78)])
+	sim.parameters = FluidParameters2D.preset("realtime")
+	var paddle := _body("AnimatableBody2D", _rectangle(Vector2(12, 120)), Vector2(60, 140))
+	paddle.sync_to_physics = false
+	sim.step(30)
+	var still := _mean_velocity(sim)
+	sim.paused = false
+	var deep := 0
+	for frame in 40:
+		paddle.position.x += 4.0
+		await wait_physics_frames(1)
+		for p in sim.get_positions() if frame % 10 == 9 else PackedVector2Array():
+			if _distance(paddle, p) < -0.5 * WATER_SPACING:
+				deep += 1
+	sim.paused = true
+	var pushed := _mean_velocity(sim)
+	assert_gt(pushed.x - still.x, 5.0, "the water moves along the sweep (px/s)")
+	assert_eq(deep, 0, "none inside the paddle")
+	print("  mean velocity %s px/s before, %s after" % [still, pushed])
+	sim.free()
+	paddle.free()
+
+
+func _mean_velocity(sim: FluidSimulation2D) -> Vector2:
+	var sum := Vector2.ZERO
+	var velocities := sim.get_velocities()
+	for v in velocities:
+		sum += v
+	return sum / maxi(velocities.size(), 1)
+
+
+## Bodies are the scene's: one freed mid-run is dropped with no error, and one a script moves
+## onto the water pushes the water out of itself within a few frames.
+func test_bodies_freed_or_moved_by_a_script() -> void:
+	var log := WarningLog.new(Logger.ERROR_TYPE_ERROR)
+	OS.add_logger(log)
+	var doomed := _body("StaticBody2D", _circle(25), Vector2(230, 250))
+	var mover := _body("StaticBody2D", _rectangle(Vector2(60, 60)), Vector2(500, -100))
+	var sim := _dam_break("realtime")
+	sim.step(20)
+	doomed.free()
+	sim.step(20)
+	mover.position = Vector2(100, 260)
+	sim.step(5)
+	var deep := 0
+	for p in sim.get_positions():
+		if _distance(mover, p) < -0.5 * WATER_SPACING:
+			deep += 1
+	OS.remove_logger(log)
+	assert_eq(sim.get_failure(), "")
+	assert_eq(log.joined(), "", "no error")
+	assert_eq(deep, 0, "the water left the moved box")
+	assert_eq(await settled_rejected_count(sim), 0)
+	sim.free()
+	mover.free()
+
+
+## Buoyancy: a box of half the water's density floats with half its height under the surface
+## (Archimedes' depth within 15%, its mean over the last two seconds), and its motion settles;
+## one of twice the water's density sinks to the floor and stays there.
+func test_light_boxes_float_heavy_ones_sink() -> void:
+	var tank := Rect2(0, 0, 400, 300)
+	var sim := _make_sim(tank, [Rect2(2, 150, 396, 148)])
+	sim.parameters = FluidParameters2D.preset("realtime")
+	sim.step(60)
+	var size := Vector2(60, 40)
+	var depth_fraction := {}
+	# The scene's floor, for the box to rest on (the fluid's tank is not a physics body).
+	var ground := WorldBoundaryShape2D.new()
+	ground.normal = Vector2.UP
+	var floor_body := _body("StaticBody2D", _shape(ground), Vector2(0, tank.end.y))
+	for relative_density in [0.5, 2.0]:
+		var box: RigidBody2D = _body("RigidBody2D", _rectangle(size), Vector2(200, 120))
+		box.mass = relative_density * sim.water_density * size.x * size.y
+		box.can_sleep = false
+		sim.paused = false
+		var speeds: Array[float] = []
+		var heights: Array[float] = []
+		for frame in 240:
+			await wait_physics_frames(1)
+			speeds.append(box.linear_velocity.length())
+			if frame >= 120:
+				heights.append(box.position.y)
+		sim.paused = true
+		var surface := _surface_away_from(sim, box.position.x, 100.0)
+		# Where it floats: the mean over the last two seconds (it bobs on the waves).
+		var bottom: float = heights.reduce(func(a: float, b: float) -> float: return a + b, 0.0)
+		bottom = bottom / heights.size() + size.y * 0.5
+		depth_fraction[relative_density] = (bottom - surface) / size.y
+		var late: float = speeds.slice(180).max()
+		var early: float = speeds.slice(20, 80).max()
+		print(
+			(
+				"  density %.1f: bottom %.1f px, surface %.1f px, submerged %.2f of its height; "
+				+ "top speed %.1f px/s early, %.1f late"
+			)
+			% [relative_density, bottom, surface, depth_fraction[relative_density], early, late]
+		)
+		if relative_density < 1.0:
+			assert_almost_eq(depth_fraction[relative_density], 0.5, 0.075, "floats at half depth")
+			assert_lt(late, maxf(early, 20.0), "its motion settles")
+		else:
+			# On the floor, give or take the particles caught under it (two spacings).
+			var rest := tank.end.y - 2.0 * WATER_SPACING
+			assert_gt(box.position.y + size.y * 0.5, rest, "sinks to the floor")
+		box.free()
+		sim.reset()
+		sim.step(60)
+	sim.free()
+	floor_body.free()
+
+
+## The free surface (px, y down) away from x: the 5th percentile of y of the particles more
+## than `clearance` px from it.
+func _surface_away_from(sim: FluidSimulation2D, x: float, clearance: float) -> float:
+	var ys: Array[float] = []
+	for p in sim.get_positions():
+		if absf(p.x - x) > clearance:
+			ys.append(p.y)
+	ys.sort()
+	return ys[int(ys.size() * 0.05)]
