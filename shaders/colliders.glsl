@@ -213,6 +213,42 @@ void push_body(uint k, VEC x, VEC j) {
     }
 }
 
+// Counts a contact of a particle moving at v with collider k's body (if it has one): the mean
+// velocity of the fluid touching it limits how fast the fluid can push it.
+void touch_body(uint k, VEC v) {
+    uint body = colliders[k].body;
+    if (body == NO_BODY) {
+        return;
+    }
+    float quantum = PUSH_QUANTUM_FRACTION * params.max_speed;
+    uint w = body * BODY_PUSH_CHANNELS * 2u;
+    for (int axis = 0; axis < DIM; ++axis) {
+        add_fixed(w + uint(6 + axis) * 2u, v[axis] / quantum);
+    }
+    add_fixed(w + 18u, 1.0);
+}
+
+// The fraction of the density kernel's weight beyond a wall at distance d (what the wall adds
+// to a particle's density, relative to rest, had it particles) and its derivative in d: the
+// CPU's table, linearly interpolated.
+vec2 wall_fraction(float d) {
+    float h = params.smoothing_radius;
+    float at = clamp(d / h, 0.0, 1.0) * float(WALL_SAMPLES - 1);
+    int k = min(int(at), WALL_SAMPLES - 2);
+    float slope = WALL_FRACTION[k + 1] - WALL_FRACTION[k];
+    return vec2(WALL_FRACTION[k] + slope * (at - float(k)), slope * float(WALL_SAMPLES - 1) / h);
+}
+
+// Collider k's distance from p (at least 0) where its surface is within h, else -1.
+float wall_distance(uint k, VEC p) {
+    float h = params.smoothing_radius;
+    if (!collider_near(k, p, p, h)) {
+        return -1.0;
+    }
+    float d = max(collider_distance(k, p), 0.0);
+    return d < h ? d : -1.0;
+}
+
 // Where a particle moving from a (outside every collider) towards b ends, in the tank: swept
 // to its first contact, sliding from there by the rest of the move less its inward part (swept
 // too), then pushed out of any shape it is still within. With `momentum` > 0 (the
@@ -260,7 +296,7 @@ VEC constrain_move(VEC a, VEC b, float momentum) {
 // The velocity of a particle at p after its contacts (within the skin or 1% of h beyond):
 // relative to each surface, the inward part is reflected keeping collision_damping of it and
 // the tangential part loses collision_friction; each change is the particle's impulse on the
-// body, reversed.
+// body, reversed, and each contact is counted with the velocity after it.
 VEC respond(VEC p, VEC v) {
     float touch = 1.2 * COLLIDER_MARGIN_FRACTION * params.smoothing_radius;
     for (uint k = 0u; k < params.collider_count; ++k) {
@@ -271,14 +307,14 @@ VEC respond(VEC p, VEC v) {
         VEC surface = collider_velocity_at(k, p);
         VEC relative = v - surface;
         float inward = dot(relative, n);
-        if (inward >= 0.0) {
-            continue;
+        if (inward < 0.0) {
+            VEC tangential = relative - n * inward;
+            VEC after = surface + tangential * (1.0 - params.collision_friction)
+                - n * (inward * params.collision_damping);
+            push_body(k, p, (v - after) * params.particle_mass);
+            v = after;
         }
-        VEC tangential = relative - n * inward;
-        VEC after = surface + tangential * (1.0 - params.collision_friction)
-            - n * (inward * params.collision_damping);
-        push_body(k, p, (v - after) * params.particle_mass);
-        v = after;
+        touch_body(k, v);
     }
     return v;
 }

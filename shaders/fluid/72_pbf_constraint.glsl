@@ -4,8 +4,12 @@
 // density constraint's multiplier lambda = -C / (sum |grad C|^2 + relaxation), with
 // C = max(density / rest density - 1, 0): only compression is corrected. The first iteration
 // walks the cells and writes each slot's neighbour list; later ones (NEIGHBOURS_FROM_LIST) walk
-// the lists.
+// the lists. A collider within h fills the part of the neighbourhood it takes, as fluid at
+// rest would (its weight beyond the wall).
 #include "../common.glsl"
+#if COLLIDERS
+#include "../colliders.glsl"
+#endif
 
 void main() {
     uint s = gl_GlobalInvocationID.x;
@@ -44,6 +48,16 @@ void main() {
     close_neighbour_list(s, listed);
 #endif
     density *= params.particle_mass;
+#if COLLIDERS
+    for (uint k = 0u; k < params.collider_count; ++k) {
+        float d = wall_distance(k, p);
+        if (d >= 0.0) {
+            vec2 wall = wall_fraction(d);
+            density += rest * wall.x;
+            own_gradient += collider_normal(k, p) * wall.y;
+        }
+    }
+#endif
     float c = max(density / rest - 1.0, 0.0);
     view_densities[s] = vec2(density, 0.0);
     view_lambdas[s] = -c / (squares + dot(own_gradient, own_gradient) + params.relaxation);

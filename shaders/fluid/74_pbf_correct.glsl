@@ -37,14 +37,30 @@ void main() {
         VEC dir = pair_direction(id, view_ids[j], offset, d, d2, coincident2);
         dp -= dir * ((own_lambda + view_lambdas[j]) * scale * spiky2_derivative(d, h));
     END_FOR_EACH_NEIGHBOUR
+#if COLLIDERS
+    // The colliders' part of the constraint: lambda times its gradient, away from each wall.
+    for (uint k = 0u; k < params.collider_count; ++k) {
+        float d = wall_distance(k, p);
+        if (d >= 0.0) {
+            dp += collider_normal(k, p) * (own_lambda * wall_fraction(d).y);
+        }
+    }
+#endif
     float len = length(dp);
     float max_correction = MAX_CORRECTION_FRACTION * h;
-    if (len > max_correction) {
-        dp *= max_correction / len;
-    }
+    float kept = len > max_correction ? max_correction / len : 1.0;
+    dp *= kept;
     VEC corrected = clamp_to_bounds(p + dp);
 #if COLLIDERS
-    corrected = constrain_move(LOAD(positions[id]), corrected, params.particle_mass / params.time_step);
+    float momentum = params.particle_mass / params.time_step;
+    // What a wall pushed the particle by, the particle pushes it back.
+    for (uint k = 0u; k < params.collider_count; ++k) {
+        float d = wall_distance(k, p);
+        if (d >= 0.0) {
+            push_body(k, p, collider_normal(k, p) * (own_lambda * wall_fraction(d).y * -kept * momentum));
+        }
+    }
+    corrected = constrain_move(LOAD(positions[id]), corrected, momentum);
 #endif
     view_corrected[s] = STORE(corrected);
 #if LAST_ITERATION

@@ -257,6 +257,66 @@ fn cross<S: Space>(a: S::Vector, b: S::Vector) -> DVec3 {
     }
 }
 
+/// The velocity and angular velocity (rad/s; 2D: z) of a rigid motion from the pose `from`
+/// (centre, rotation) to `to` in `dt` seconds: how a body Godot gives no velocity for moved.
+pub fn rigid_motion<S: Space>(from: (S::Vector, Rotation), to: (S::Vector, Rotation), dt: f64) -> (S::Vector, DVec3) {
+    let linear = (to.0 - from.0) / dt;
+    let (a, b) = (from.1, to.1);
+    let angular = if S::DIM == 2 {
+        // The turn from a to b, in (-pi, pi].
+        let turn = (a[0] * b[1] - a[1] * b[0]).atan2(a[0] * b[0] + a[1] * b[1]);
+        DVec3::Z * turn
+    } else {
+        let (qa, qb) = (
+            glam::DQuat::from_xyzw(a[0], a[1], a[2], a[3]),
+            glam::DQuat::from_xyzw(b[0], b[1], b[2], b[3]),
+        );
+        let (axis, angle) = (qb * qa.conjugate()).to_axis_angle();
+        // The short way round.
+        let angle = if angle > std::f64::consts::PI {
+            angle - std::f64::consts::TAU
+        } else {
+            angle
+        };
+        axis * angle
+    };
+    (linear, angular / dt)
+}
+
+impl Shape<crate::space::Space3> {
+    /// The convex hull of `points` (3D) as its face planes: every plane through three of the
+    /// points with all the others behind it (within 1e-9 of the points' extent), coplanar
+    /// faces merged. Brute force over triples, for the few dozen points of a collision hull,
+    /// computed only when the shape changes; `None` when the points span no volume.
+    pub fn convex_hull(points: &[DVec3]) -> Option<Self> {
+        let extent = points.iter().fold(0.0f64, |m, p| m.max(p.abs().max_element()));
+        let tolerance = 1e-9 * extent.max(f64::MIN_POSITIVE);
+        let mut planes: Vec<(DVec3, f64)> = Vec::new();
+        for i in 0..points.len() {
+            for j in i + 1..points.len() {
+                for k in j + 1..points.len() {
+                    let n = (points[j] - points[i]).cross(points[k] - points[i]);
+                    if n.length() <= tolerance * tolerance.max(extent) {
+                        continue;
+                    }
+                    let n = n.normalize();
+                    for n in [n, -n] {
+                        let d = n.dot(points[i]);
+                        let behind = points.iter().all(|p| n.dot(*p) <= d + tolerance);
+                        let known = planes
+                            .iter()
+                            .any(|(m, e)| m.dot(n) > 1.0 - 1e-9 && (e - d).abs() <= tolerance);
+                        if behind && !known {
+                            planes.push((n, d));
+                        }
+                    }
+                }
+            }
+        }
+        (planes.len() >= 4).then_some(Shape::ConvexHull { planes })
+    }
+}
+
 /// One shape placed in the fluid's frame, with the motion of its body.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Collider<S: Space> {
@@ -330,7 +390,7 @@ impl<S: Space> Collider<S> {
     }
 
     /// Whether the segment `a`-`b` passes within `reach` of the shape's bounding sphere.
-    fn near(&self, a: S::Vector, b: S::Vector, reach: f64) -> bool {
+    pub(crate) fn near(&self, a: S::Vector, b: S::Vector, reach: f64) -> bool {
         let radius = self.shape.bounding_radius();
         radius.is_infinite() || segment_distance::<S>(a, b, self.centre) <= radius + reach
     }
@@ -375,9 +435,74 @@ impl ColliderScale {
     }
 }
 
-/// The momentum one particle gave one body: its slot, the impulse (mass x length / s) and the
-/// angular impulse about the body's centre of mass (2D: z).
-pub type BodyPush<S> = (u32, <S as Space>::Vector, DVec3);
+/// What the fluid gave one body over some steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodySum<S: Space> {
+    /// The impulse (mass x length / s).
+    pub impulse: S::Vector,
+    /// The angular impulse about the body's centre of mass (2D: z).
+    pub angular_impulse: DVec3,
+    /// The sum of the velocities of the particles touching it, one per contact.
+    pub contact_velocities: S::Vector,
+    /// The number of contacts.
+    pub contacts: f64,
+}
+
+impl<S: Space> Default for BodySum<S> {
+    fn default() -> Self {
+        BodySum {
+            impulse: S::splat(0.0),
+            angular_impulse: DVec3::ZERO,
+            contact_velocities: S::splat(0.0),
+            contacts: 0.0,
+        }
+    }
+}
+
+impl<S: Space> BodySum<S> {
+    /// Adds `other` in.
+    pub fn add(&mut self, other: &Self) {
+        self.impulse += other.impulse;
+        self.angular_impulse += other.angular_impulse;
+        self.contact_velocities += other.contact_velocities;
+        self.contacts += other.contacts;
+    }
+
+    /// The mean velocity of the particles that touched the body, if any did.
+    pub fn contact_velocity(&self) -> Option<S::Vector> {
+        (self.contacts > 0.0).then(|| self.contact_velocities / self.contacts)
+    }
+}
+
+/// One particle's part of a body's sum: the body's slot and what it gave.
+pub type BodyPush<S> = (u32, BodySum<S>);
+
+/// The most the fluid accelerates a body beyond the speed of the water touching it, in
+/// gravities: enough for a body of a fifth of the water's density to rise freely (buoyancy
+/// gives it `g (1 / r - 1)`).
+pub const MAX_PUSH_GRAVITIES: f64 = 4.0;
+
+/// The share (0 to 1) of `impulse` that a body of `mass` moving at `velocity` takes: it ends
+/// no faster along the impulse than it already was, or than the fluid that touched it
+/// (`fluid_velocity`) plus `allowance` (`MAX_PUSH_GRAVITIES` g over the time the impulse
+/// covers). The pushes arrive a few frames late, while the body went on into the water and
+/// compressed it further; without this, a box dropped into water comes out flying.
+pub fn push_share<S: Space>(
+    impulse: S::Vector,
+    mass: f64,
+    velocity: S::Vector,
+    fluid_velocity: S::Vector,
+    allowance: f64,
+) -> f64 {
+    let size = S::dot(impulse, impulse).sqrt();
+    if size <= 0.0 || mass <= 0.0 {
+        return 1.0;
+    }
+    let along = impulse / size;
+    let now = S::dot(velocity, along);
+    let limit = now.max(S::dot(fluid_velocity, along) + allowance);
+    ((limit - now) * mass / size).clamp(0.0, 1.0)
+}
 
 /// The first contact of a move from `a` by `delta` with any of `colliders`: the fraction of
 /// the move made and the collider, if one stops it.
@@ -457,8 +582,9 @@ pub fn constrain_move<S: Space>(
 
 /// The velocity of a particle at `p` after its contacts: against each shape whose skin it is
 /// in (or within 1% of `h` of), the velocity relative to the surface loses its inward part
-/// (keeping `damping` of it, reflected) and `friction` of its tangential part. Each contact's
-/// change of velocity is reported with the collider.
+/// (keeping `damping` of it, reflected) and `friction` of its tangential part.
+/// `touched(collider, change, after)` reports each contact with the change of velocity (0
+/// where the particle was not moving inwards) and the velocity after it.
 pub fn respond<S: Space>(
     colliders: &[Collider<S>],
     scale: ColliderScale,
@@ -466,7 +592,7 @@ pub fn respond<S: Space>(
     mut v: S::Vector,
     damping: f64,
     friction: f64,
-    mut change: impl FnMut(&Collider<S>, S::Vector),
+    mut touched: impl FnMut(&Collider<S>, S::Vector, S::Vector),
 ) -> S::Vector {
     let touch = scale.margin * 1.2;
     for c in colliders.iter().filter(|c| c.near(p, p, touch)) {
@@ -477,12 +603,12 @@ pub fn respond<S: Space>(
         let surface = c.velocity_at(p);
         let relative = v - surface;
         let inward = S::dot(relative, n);
-        if inward >= 0.0 {
-            continue;
+        let mut after = v;
+        if inward < 0.0 {
+            let tangential = relative - n * inward;
+            after = surface + tangential * (1.0 - friction) - n * (inward * damping);
         }
-        let tangential = relative - n * inward;
-        let after = surface + tangential * (1.0 - friction) - n * (inward * damping);
-        change(c, after - v);
+        touched(c, after - v, after);
         v = after;
     }
     v
@@ -591,6 +717,52 @@ mod tests {
         assert!((rotate::<Space3>(&q.rotation, turned, true) - DVec3::X).length() < 1e-12);
     }
 
+    /// A push takes a body at most to the fluid's speed along it, plus the allowance.
+    #[test]
+    fn pushes_stop_near_the_fluids_speed() {
+        let up = DVec2::new(0.0, -10.0);
+        // A body sinking at 3 in still water: the push may stop it and add 1.
+        let share = push_share::<Space2>(up, 2.0, DVec2::new(0.0, 3.0), DVec2::ZERO, 1.0);
+        assert!((share - 0.8).abs() < 1e-12);
+        // Rising with the fluid at 4: it may reach 4.
+        let share = push_share::<Space2>(up, 2.0, DVec2::ZERO, DVec2::new(0.0, -4.0), 0.0);
+        assert!((share - 0.8).abs() < 1e-12);
+        assert_eq!(
+            push_share::<Space2>(up, 2.0, DVec2::new(0.0, -5.0), DVec2::ZERO, 1.0),
+            0.0
+        );
+        assert_eq!(
+            push_share::<Space2>(up, 0.5, DVec2::new(0.0, 50.0), DVec2::ZERO, 0.0),
+            1.0
+        );
+    }
+
+    #[test]
+    fn hull_of_a_cube_and_rigid_motions() {
+        let corners: Vec<DVec3> = (0..8)
+            .map(|k| DVec3::new((k & 1) as f64, ((k >> 1) & 1) as f64, (k >> 2) as f64) * 2.0 - 1.0)
+            .collect();
+        let Some(Shape::ConvexHull { planes }) = Shape::<Space3>::convex_hull(&corners) else {
+            panic!("no hull");
+        };
+        assert_eq!(planes.len(), 6);
+        let hull = Shape::<Space3>::ConvexHull { planes };
+        assert!((hull.distance(DVec3::new(0.5, 0.0, 0.0)) + 0.5).abs() < 1e-12);
+        assert!(Shape::<Space3>::convex_hull(&corners[..4]).is_none(), "flat: no volume");
+        let quarter = [
+            0.0,
+            0.0,
+            std::f64::consts::FRAC_1_SQRT_2,
+            std::f64::consts::FRAC_1_SQRT_2,
+        ];
+        let still = [0.0, 0.0, 0.0, 1.0];
+        let (v, w) = rigid_motion::<Space3>((DVec3::ZERO, still), (DVec3::X, quarter), 0.5);
+        assert!((v - DVec3::X * 2.0).length() < 1e-12);
+        assert!((w - DVec3::Z * std::f64::consts::PI).length() < 1e-9, "{w}");
+        let (_, w) = rigid_motion::<Space2>((DVec2::ZERO, TURN_30), (DVec2::ZERO, [1.0, 0.0, 0.0, 0.0]), 1.0);
+        assert!((w.z + std::f64::consts::PI / 6.0).abs() < 1e-12);
+    }
+
     /// A fast particle cannot cross a wall thinner than its step, however it approaches it.
     #[test]
     fn moves_never_cross_a_thin_wall() {
@@ -653,7 +825,7 @@ mod tests {
         );
         assert!((end - DVec2::new(5.0, -scale.margin)).length() < 1e-9);
         let mut given = DVec2::ZERO;
-        let v = respond(&[floor], scale, end, DVec2::new(30.0, 100.0), 0.5, 0.1, |c, dv| {
+        let v = respond(&[floor], scale, end, DVec2::new(30.0, 100.0), 0.5, 0.1, |c, dv, _| {
             assert_eq!(c.body, 0);
             given -= dv;
         });

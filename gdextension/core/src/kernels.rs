@@ -14,6 +14,49 @@ use std::marker::PhantomData;
 
 use crate::space::Space;
 
+/// Entries of [`wall_fraction_table`]: the wall fraction at distances `k h / (WALL_SAMPLES - 1)`.
+pub const WALL_SAMPLES: usize = 33;
+
+/// The fraction of the spiky² kernel's weight that lies beyond a plane (a line in 2D) at
+/// distance `k h / (WALL_SAMPLES - 1)` from its centre, for k = 0..WALL_SAMPLES: what a solid
+/// wall there would add to a particle's density, relative to a full neighbourhood, had it
+/// particles (0.5 at the wall, 0 at `h`). Integrated numerically in the unit support.
+pub fn wall_fraction_table<S: Space>() -> [f64; WALL_SAMPLES] {
+    let steps = 4096;
+    let mut table = [0.0; WALL_SAMPLES];
+    for (k, entry) in table.iter_mut().enumerate() {
+        let x = k as f64 / (WALL_SAMPLES - 1) as f64;
+        let dr = (1.0 - x) / steps as f64;
+        // Midpoint rule over r from x to 1: the kernel times the measure of the sphere (circle)
+        // of radius r beyond the plane.
+        *entry = (0..steps)
+            .map(|i| {
+                let r = x + (i as f64 + 0.5) * dr;
+                let beyond = if S::DIM == 2 {
+                    2.0 * r * (x / r).acos()
+                } else {
+                    2.0 * std::f64::consts::PI * r * (r - x)
+                };
+                S::SPIKY2_NORM * (1.0 - r).powi(2) * beyond * dr
+            })
+            .sum();
+    }
+    table
+}
+
+/// The wall fraction at distance `d` from the wall for support `h`, and its derivative with
+/// respect to `d`: the table of [`wall_fraction_table`], linearly interpolated (as the GPU
+/// does).
+pub fn wall_fraction(table: &[f64; WALL_SAMPLES], d: f64, h: f64) -> (f64, f64) {
+    let at = (d / h).clamp(0.0, 1.0) * (WALL_SAMPLES - 1) as f64;
+    let k = (at.floor() as usize).min(WALL_SAMPLES - 2);
+    let slope = table[k + 1] - table[k];
+    (
+        table[k] + slope * (at - k as f64),
+        slope * (WALL_SAMPLES - 1) as f64 / h,
+    )
+}
+
 /// The kernels for one support radius, with the `h`-dependent scale factors
 /// computed once so the per-pair evaluation is a few multiplications.
 #[derive(Clone, Copy, Debug)]
@@ -193,6 +236,25 @@ mod tests {
     fn derivatives_match_finite_differences() {
         check_derivatives::<Space2>();
         check_derivatives::<Space3>();
+    }
+
+    /// Half the kernel lies beyond a wall through its centre, none beyond `h`; in between the
+    /// fraction falls (3D checked against the closed form of the spiky² integral).
+    #[test]
+    fn wall_fractions() {
+        for table in [wall_fraction_table::<Space2>(), wall_fraction_table::<Space3>()] {
+            assert!((table[0] - 0.5).abs() < 1e-6, "{}", table[0]);
+            assert!(table[WALL_SAMPLES - 1].abs() < 1e-9);
+            assert!(table.windows(2).all(|w| w[1] < w[0] + 1e-12));
+        }
+        // 3D: 15 * integral_x^1 (1-r)^2 r (r-x) dr = 1.25 a^4 - 0.75 a^5 with a = 1 - x.
+        let t = wall_fraction_table::<Space3>();
+        let x: f64 = 0.5;
+        let a = 1.0 - x;
+        let exact = 1.25 * a.powi(4) - 0.75 * a.powi(5);
+        let (phi, slope) = wall_fraction(&t, x, 1.0);
+        assert!((phi - exact).abs() < 1e-3, "{phi} vs {exact}");
+        assert!(slope < 0.0);
     }
 
     #[test]

@@ -23,9 +23,12 @@ pub mod space;
 pub mod spawn;
 pub mod timestep;
 
-pub use collider::{Collider, ColliderScale, Shape, MAX_COLLIDERS, MAX_COLLIDER_VERTICES, NO_BODY};
+pub use collider::{
+    push_share, rigid_motion, BodySum, Collider, ColliderScale, Shape, MAX_COLLIDERS, MAX_COLLIDER_VERTICES,
+    MAX_PUSH_GRAVITIES, NO_BODY,
+};
 pub use hash::{table_size, NeighbourLists, NeighbourSearch, Neighbours, SpatialHash, EMPTY, HASH_PRIMES};
-pub use kernels::Kernels;
+pub use kernels::{wall_fraction, wall_fraction_table, Kernels, WALL_SAMPLES};
 pub use params::{FluidParams, Solver};
 pub use solver::CpuSolver;
 pub use space::{Space, Space2, Space3};

@@ -4,11 +4,9 @@
 
 use rayon::prelude::*;
 
-use glam::DVec3;
-
-use crate::collider::{angular_impulse, constrain_move, respond, BodyPush, Collider, ColliderScale, NO_BODY};
+use crate::collider::{angular_impulse, constrain_move, respond, BodyPush, BodySum, Collider, ColliderScale, NO_BODY};
 use crate::hash::{NeighbourLists, NeighbourSearch, Neighbours};
-use crate::kernels::Kernels;
+use crate::kernels::{wall_fraction, wall_fraction_table, Kernels, WALL_SAMPLES};
 use crate::params::{FluidParams, Solver};
 use crate::space::Space;
 use crate::spawn::SpawnData;
@@ -50,9 +48,10 @@ pub struct CpuSolver<S: Space> {
     max_acceleration: f64,
     /// The shapes the particles cannot enter.
     colliders: Vec<Collider<S>>,
-    /// Per body slot, the impulse and angular impulse the fluid gave it since the last
-    /// [`CpuSolver::take_body_pushes`].
-    body_pushes: Vec<(S::Vector, DVec3)>,
+    /// Per body slot, what the fluid gave it since the last [`CpuSolver::take_body_pushes`].
+    body_pushes: Vec<BodySum<S>>,
+    /// The kernel's weight beyond a wall, by distance ([`wall_fraction_table`]).
+    wall_table: [f64; WALL_SAMPLES],
 }
 
 /// The unit direction from a particle `i` to its neighbour `j` at `offset` (of length `d`,
@@ -76,10 +75,38 @@ fn clamp_speed<S: Space>(v: S::Vector, max_speed: f64) -> S::Vector {
     }
 }
 
-/// Records the impulse `j` given at `p` to `c`'s body, if the collider has one.
-fn push_body<S: Space>(pushes: &mut Vec<BodyPush<S>>, c: &Collider<S>, p: S::Vector, j: S::Vector) {
+/// The colliders whose surface is within `h` of `p`, with their distance (at least 0).
+fn colliders_within<S: Space>(
+    colliders: &[Collider<S>],
+    p: S::Vector,
+    h: f64,
+) -> impl Iterator<Item = (&Collider<S>, f64)> + '_ {
+    colliders
+        .iter()
+        .filter(move |c| c.near(p, p, h))
+        .map(move |c| (c, c.distance(p).max(0.0)))
+        .filter(move |&(_, d)| d < h)
+}
+
+/// Records the impulse `j` given at `p` to `c`'s body, if the collider has one, and a contact
+/// of a particle moving at `touching` (when it is one).
+fn push_body<S: Space>(
+    pushes: &mut Vec<BodyPush<S>>,
+    c: &Collider<S>,
+    p: S::Vector,
+    j: S::Vector,
+    touching: Option<S::Vector>,
+) {
     if c.body != NO_BODY {
-        pushes.push((c.body, j, angular_impulse(c, p, j)));
+        let mut sum = BodySum {
+            impulse: j,
+            angular_impulse: angular_impulse(c, p, j),
+            ..BodySum::default()
+        };
+        if let Some(v) = touching {
+            (sum.contact_velocities, sum.contacts) = (v, 1.0);
+        }
+        pushes.push((c.body, sum));
     }
 }
 
@@ -115,6 +142,7 @@ impl<S: Space> CpuSolver<S> {
             max_acceleration: 0.0,
             colliders: Vec::new(),
             body_pushes: Vec::new(),
+            wall_table: wall_fraction_table::<S>(),
         }
     }
 
@@ -128,22 +156,20 @@ impl<S: Space> CpuSolver<S> {
         &self.colliders
     }
 
-    /// The impulse (mass x length / s) and angular impulse about its centre of mass (2D: z)
-    /// the fluid gave each body slot since the last call, which starts the sums again.
-    pub fn take_body_pushes(&mut self) -> Vec<(S::Vector, DVec3)> {
+    /// What the fluid gave each body slot since the last call, which starts the sums again.
+    pub fn take_body_pushes(&mut self) -> Vec<BodySum<S>> {
         std::mem::take(&mut self.body_pushes)
     }
 
     /// Adds what the particles gave the bodies, in particle order (the sums do not depend on
     /// the thread count).
     fn add_body_pushes(&mut self, pushes: Vec<Vec<BodyPush<S>>>) {
-        for (body, j, l) in pushes.into_iter().flatten() {
+        for (body, sum) in pushes.into_iter().flatten() {
             let slot = body as usize;
             if self.body_pushes.len() <= slot {
-                self.body_pushes.resize(slot + 1, (S::splat(0.0), DVec3::ZERO));
+                self.body_pushes.resize(slot + 1, BodySum::default());
             }
-            self.body_pushes[slot].0 += j;
-            self.body_pushes[slot].1 += l;
+            self.body_pushes[slot].add(&sum);
         }
     }
 
@@ -331,9 +357,17 @@ impl<S: Space> CpuSolver<S> {
                 let mut nx = *x + nv * dt;
                 if !colliders.is_empty() {
                     nx = constrain_move(colliders, scale, bounds, dt, *x, nx, |_, _, _| {});
-                    nv = respond(colliders, scale, nx, nv, damping, params.collision_friction, |c, dv| {
-                        push_body(&mut pushes, c, nx, dv * -params.particle_mass);
-                    });
+                    nv = respond(
+                        colliders,
+                        scale,
+                        nx,
+                        nv,
+                        damping,
+                        params.collision_friction,
+                        |c, dv, after| {
+                            push_body(&mut pushes, c, nx, dv * -params.particle_mass, Some(after));
+                        },
+                    );
                 }
                 for axis in 0..S::DIM {
                     if nx[axis] < params.bounds_min[axis] {
@@ -378,6 +412,7 @@ impl<S: Space> CpuSolver<S> {
     /// which builds the lists there), later ones the lists.
     fn compute_lambdas(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, first: bool) {
         let (neighbours, lists, positions) = (&self.neighbours, &self.lists, &self.predicted);
+        let (colliders, wall) = (&self.colliders, &self.wall_table);
         let h = params.smoothing_radius;
         let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
         let m = params.particle_mass;
@@ -405,7 +440,13 @@ impl<S: Space> CpuSolver<S> {
                 } else {
                     lists.for_each::<S>(positions, i, h, &mut visit);
                 }
-                let rho = m * rho;
+                let mut rho = m * rho;
+                // A collider within h fills the neighbourhood it takes, as fluid at rest would.
+                for (c, d) in colliders_within(colliders, positions[i], h) {
+                    let (fraction, slope) = wall_fraction(wall, d, h);
+                    rho += rho0 * fraction;
+                    grad_i += c.normal(positions[i], ColliderScale::new(h).normal_step) * slope;
+                }
                 let c = (rho / rho0 - 1.0).max(0.0);
                 (rho, -c / (sum_sq + S::dot(grad_i, grad_i) + eps))
             })
@@ -418,7 +459,7 @@ impl<S: Space> CpuSolver<S> {
     /// bounds.
     fn correct_positions(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, dt: f64) {
         let (lists, positions, lambdas) = (&self.lists, &self.predicted, &self.lambdas);
-        let (starts, colliders) = (&self.positions, &self.colliders);
+        let (starts, colliders, wall) = (&self.positions, &self.colliders, &self.wall_table);
         let scale = ColliderScale::new(params.smoothing_radius);
         let h = params.smoothing_radius;
         let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
@@ -437,20 +478,35 @@ impl<S: Space> CpuSolver<S> {
                     let dir = pair_direction::<S>(i, j, offset, d, d2, coincident2);
                     dp -= dir * ((lambdas[i] + lambdas[j]) * rest_volume * kernels.spiky2_derivative(d));
                 });
-                let len = S::dot(dp, dp).sqrt();
-                if len > max_correction {
-                    dp = dp * (max_correction / len);
+                // The colliders' part of the constraint: lambda times its gradient, away from
+                // each wall; what a wall pushes the particle by, the particle pushes it back.
+                let mut walls = Vec::new();
+                for (c, d) in colliders_within(colliders, positions[i], h) {
+                    let slope = wall_fraction(wall, d, h).1;
+                    let push = c.normal(positions[i], scale.normal_step) * (lambdas[i] * slope);
+                    dp += push;
+                    walls.push((c, push));
                 }
+                let len = S::dot(dp, dp).sqrt();
+                let kept = if len > max_correction {
+                    max_correction / len
+                } else {
+                    1.0
+                };
+                dp = dp * kept;
                 let mut p = positions[i] + dp;
                 for axis in 0..S::DIM {
                     p[axis] = p[axis].clamp(params.bounds_min[axis], params.bounds_max[axis]);
                 }
                 let mut pushes = Vec::new();
+                for (c, push) in walls {
+                    push_body(&mut pushes, c, positions[i], push * (-kept * momentum), None);
+                }
                 if !colliders.is_empty() {
                     // Swept from the step's start, which every earlier step left outside.
                     let bounds = (params.bounds_min, params.bounds_max);
                     p = constrain_move(colliders, scale, bounds, dt, starts[i], p, |c, at, taken| {
-                        push_body(&mut pushes, c, at, taken * momentum);
+                        push_body(&mut pushes, c, at, taken * momentum, None);
                     });
                 }
                 (p, pushes)
@@ -493,8 +549,8 @@ impl<S: Space> CpuSolver<S> {
                 let mut pushes = Vec::new();
                 if !colliders.is_empty() {
                     let (damping, friction) = (params.collision_damping, params.collision_friction);
-                    v = respond(colliders, scale, p, v, damping, friction, |c, dv| {
-                        push_body(&mut pushes, c, p, dv * -params.particle_mass);
+                    v = respond(colliders, scale, p, v, damping, friction, |c, dv, after| {
+                        push_body(&mut pushes, c, p, dv * -params.particle_mass, Some(after));
                     });
                 }
                 for axis in 0..S::DIM {

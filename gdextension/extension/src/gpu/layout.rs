@@ -7,7 +7,9 @@
 use sph_core::collider::{COLLIDER_MARGIN_FRACTION, MAX_SWEEP_STEPS, NORMAL_STEP_FRACTION};
 use sph_core::hash::HASH_PRIMES;
 use sph_core::solver::{COINCIDENT_FRACTION, MAX_CORRECTION_FRACTION, MIN_DENSITY};
-use sph_core::{Shape, Space, Space2, Space3, MAX_COLLIDERS, MAX_COLLIDER_VERTICES, NO_BODY};
+use sph_core::{
+    wall_fraction_table, Shape, Space, Space2, Space3, MAX_COLLIDERS, MAX_COLLIDER_VERTICES, NO_BODY, WALL_SAMPLES,
+};
 
 /// Threads per compute workgroup in every pass.
 pub const WORKGROUP_SIZE: u32 = 64;
@@ -23,12 +25,14 @@ pub const fn instance_floats(dim: usize) -> u32 {
 pub const SCAN_BLOCK: u32 = WORKGROUP_SIZE * SCAN_ITEMS_PER_THREAD;
 /// Consecutive table entries each prefix-sum thread adds up serially.
 pub const SCAN_ITEMS_PER_THREAD: u32 = 16;
-/// Fixed-point channels each body's push is summed in: the impulse's three axes, then the
-/// angular impulse's (2D uses x, y and the angular z), each a 64-bit two's-complement sum in
-/// two words (low first), so that integer atomics add it up exactly in any order.
-pub const BODY_PUSH_CHANNELS: u32 = 6;
+/// Fixed-point channels each body's push is summed in: the impulse's three axes, the angular
+/// impulse's, the touching particles' velocities' and the number of contacts (2D leaves its z
+/// axes 0 but the angular one), each a 64-bit two's-complement sum in two words (low first),
+/// so that integer atomics add it up exactly in any order.
+pub const BODY_PUSH_CHANNELS: u32 = 10;
 /// The push's fixed-point unit, as a fraction of `particle_mass * max_speed` (a particle's
-/// largest impulse is two of those: 2^21 units, far inside an i32 per contribution).
+/// largest impulse is two of those: 2^21 units, far inside an i32 per contribution); the
+/// velocities' unit is this fraction of `max_speed`, the contacts' 1.
 pub const PUSH_QUANTUM_FRACTION: f64 = 1.0 / 1048576.0;
 
 /// A GLSL type with its std430 alignment and size.
@@ -351,6 +355,15 @@ fn dimension_constants<S: Space>() -> String {
     s.push_str(&format!("#define SPIKY2_NORM {:?}\n", S::SPIKY2_NORM as f32));
     s.push_str(&format!("#define SPIKY3_NORM {:?}\n", S::SPIKY3_NORM as f32));
     s.push_str(&format!("#define POLY6_NORM {:?}\n", S::POLY6_NORM as f32));
+    // The kernel's weight beyond a wall, by distance (sph_core::wall_fraction_table).
+    let wall: Vec<String> = wall_fraction_table::<S>()
+        .iter()
+        .map(|f| format!("{:?}", *f as f32))
+        .collect();
+    s.push_str(&format!(
+        "const float WALL_FRACTION[WALL_SAMPLES] = float[]({});\n",
+        wall.join(", ")
+    ));
     s.push_str("#endif\n");
     s
 }
@@ -381,6 +394,7 @@ pub fn generated_header() -> String {
     s.push_str(&format!("#define NORMAL_STEP_FRACTION {NORMAL_STEP_FRACTION:e}\n"));
     s.push_str(&format!("#define MAX_SWEEP_STEPS {MAX_SWEEP_STEPS}\n"));
     s.push_str(&format!("#define NO_BODY {NO_BODY}u\n"));
+    s.push_str(&format!("#define WALL_SAMPLES {WALL_SAMPLES}\n"));
     s.push_str(&format!("#define BODY_PUSH_CHANNELS {BODY_PUSH_CHANNELS}u\n"));
     s.push_str(&format!("#define PUSH_QUANTUM_FRACTION {PUSH_QUANTUM_FRACTION:e}\n"));
     for (kind, name) in Shape::<Space2>::KIND_NAMES.iter().enumerate() {

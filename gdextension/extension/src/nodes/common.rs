@@ -68,6 +68,13 @@ pub fn particle_multimesh(format: TransformFormat, mesh: &Gd<Mesh>, count: usize
     multimesh
 }
 
+/// Godot mass units per fluid mass unit, for a fluid that weighs `water_density` (Godot mass
+/// per unit length^DIM) at rest: the fluid's own mass per volume at rest is a particle's mass
+/// per spawn-lattice cell (the rest density is a kernel sum, a few per cent above it).
+pub fn mass_scale<S: sph_core::Space>(water_density: f64, params: &sph_core::FluidParams<S>) -> f64 {
+    water_density * params.particle_spacing.powi(S::DIM as i32) / params.particle_mass
+}
+
 /// The frame budget's two properties, validated: (ticks, milliseconds).
 pub fn frame_budget(v: &mut Validator, max_ticks_per_frame: i32, frame_budget_ms: f64) -> (u32, f64) {
     let ticks = v.check("max_ticks_per_frame", max_ticks_per_frame as f64, 4.0) as u32;

@@ -8,7 +8,7 @@ use godot::prelude::*;
 use sph_core::{FluidParams, Space2};
 
 use super::common::{
-    default_gradient, fluid_node_api, gradient_table, particle_multimesh, FluidNode, NeighbourSearchMode,
+    default_gradient, fluid_node_api, gradient_table, mass_scale, particle_multimesh, FluidNode, NeighbourSearchMode,
 };
 use super::parameters::FluidParameters2D;
 use super::scene_colliders::SceneColliders2D;
@@ -320,15 +320,12 @@ impl FluidNode for FluidSimulation2D {
         if pushes.is_empty() {
             return;
         }
-        let mut v = Validator::new("FluidSimulation2D");
-        let density = v.check("water_density", self.water_density, 0.001);
         let mut params = FluidParams::<Space2>::water();
         if let Some(p) = &self.parameters {
             FluidParameters2D::to_core(p, &mut params, &mut Validator::new("FluidParameters2D"));
         }
-        // The fluid's mass per px² at rest: a particle's mass per spawn-lattice cell (the rest
-        // density is a kernel sum, a few per cent above it).
-        let scale = density * params.particle_spacing.powi(2) / params.particle_mass;
+        let density = Validator::new("FluidSimulation2D").check("water_density", self.water_density, 0.001);
+        let scale = mass_scale(density, &params);
         let fluid = self.to_gd().upcast::<Node2D>();
         self.scene_colliders.apply_pushes(&fluid, pushes, scale);
     }

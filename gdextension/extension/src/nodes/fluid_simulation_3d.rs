@@ -11,9 +11,10 @@ use godot::prelude::*;
 use sph_core::{FluidParams, Space3, SpawnSpec};
 
 use super::common::{
-    default_gradient, fluid_node_api, gradient_table, particle_multimesh, FluidNode, NeighbourSearchMode,
+    default_gradient, fluid_node_api, gradient_table, mass_scale, particle_multimesh, FluidNode, NeighbourSearchMode,
 };
 use super::parameters::FluidParameters3D;
+use super::scene_colliders::SceneColliders3D;
 use super::spawner::ParticleSpawner3D;
 use super::validate::Validator;
 use crate::sim::driver::{Canvas, Driver, Settings};
@@ -95,6 +96,25 @@ pub struct FluidSimulation3D {
     #[export(range = (0.1, 1000.0, 0.1, suffix = "ms"))]
     frame_budget_ms: f64,
 
+    /// Physics layers whose bodies the fluid flows around: every StaticBody3D, AnimatableBody3D,
+    /// CharacterBody3D and RigidBody3D in this node's world whose collision_layer shares a bit
+    /// with this mask, through its enabled CollisionShape3D children (box, sphere, capsule,
+    /// cylinder, convex polygon, world boundary; at most 256 shapes with 8192 hull planes in
+    /// all). 0 turns colliders off, and then they cost nothing.
+    #[export_group(name = "Colliders")]
+    #[export(flags_3d_physics)]
+    collision_mask: u32,
+    /// The fluid pushes the RigidBody3D bodies it touches (buoyancy, drag), a few frames late;
+    /// off, every body is a fixed obstacle that moves the fluid but is not moved by it.
+    /// Static, animatable, character and frozen bodies are never pushed.
+    #[export]
+    two_way_coupling: bool,
+    /// What the fluid at rest weighs for the bodies it pushes (Godot mass units per m³, 1e-6 to
+    /// 1e6): a body of mass M and volume V floats when M < water_density V, sunk until it
+    /// displaces M / water_density. 1000 is water, with masses in kg.
+    #[export(range = (0.000001, 1000000.0, 0.001, exp, suffix = "per m³"))]
+    water_density: f64,
+
     /// Point (m, local) the user pushes or pulls the fluid at.
     #[export_group(name = "Interaction")]
     #[export]
@@ -134,6 +154,7 @@ pub struct FluidSimulation3D {
     cast_shadows: bool,
 
     driver: Driver<Space3>,
+    scene_colliders: SceneColliders3D,
     instance: Option<Gd<MultiMeshInstance3D>>,
     outline: Option<Gd<MeshInstance3D>>,
     /// What the outline was last drawn from, so that the editor rebuilds it only on a change.
@@ -155,6 +176,9 @@ impl INode3D for FluidSimulation3D {
             force_cpu: false,
             max_ticks_per_frame: 4,
             frame_budget_ms: 25.0,
+            collision_mask: 1,
+            two_way_coupling: true,
+            water_density: 1000.0,
             interaction_point: Vector3::ZERO,
             interaction_strength: 0.0,
             interaction_radius: 0.3,
@@ -165,6 +189,7 @@ impl INode3D for FluidSimulation3D {
             material_override: None,
             cast_shadows: true,
             driver: Driver::new("FluidSimulation3D"),
+            scene_colliders: SceneColliders3D::default(),
             instance: None,
             outline: None,
             outline_of: None,
@@ -268,7 +293,20 @@ impl FluidNode for FluidSimulation3D {
         self.force_cpu
     }
 
-    fn push_bodies(&mut self) {}
+    fn push_bodies(&mut self) {
+        let pushes = self.driver.take_body_pushes();
+        if pushes.is_empty() {
+            return;
+        }
+        let mut params = FluidParams::<Space3>::realtime();
+        if let Some(p) = &self.parameters {
+            FluidParameters3D::to_core(p, &mut params, &mut Validator::new("FluidParameters3D"));
+        }
+        let density = Validator::new("FluidSimulation3D").check("water_density", self.water_density, 1000.0);
+        let fluid = self.to_gd().upcast::<Node3D>();
+        self.scene_colliders
+            .apply_pushes(&fluid, pushes, mass_scale(density, &params));
+    }
 }
 
 impl FluidSimulation3D {
@@ -339,6 +377,11 @@ impl FluidSimulation3D {
             speed_range: v.check("speed_range", self.speed_range, 3.0) as f32,
         };
         messages.append(&mut v.messages);
+        let fluid = self.to_gd().upcast::<Node3D>();
+        let found = self
+            .scene_colliders
+            .gather(&fluid, self.collision_mask, self.two_way_coupling);
+        messages.extend(found.messages.into_iter().map(|m| format!("FluidSimulation3D: {m}")));
         for m in messages {
             self.driver.warn_once(m);
         }
@@ -349,7 +392,7 @@ impl FluidSimulation3D {
             gradient: gradient_table(self.gradient.as_ref()),
             search: self.neighbour_search.into(),
             force_cpu: self.force_cpu,
-            colliders: Vec::new(),
+            colliders: found.colliders,
         }
     }
 

@@ -3,10 +3,9 @@
 
 use std::time::Instant;
 
-use glam::DVec3;
 use godot::classes::RenderingServer;
 use godot::prelude::*;
-use sph_core::{Collider, CpuSolver, FluidParams, NeighbourSearch, SpawnData};
+use sph_core::{BodySum, Collider, CpuSolver, FluidParams, NeighbourSearch, SpawnData};
 
 use super::{Backend, Dimension, FrameStats, RenderSettings};
 use crate::gpu::layout::{instance_floats, GRADIENT_SAMPLES};
@@ -85,7 +84,7 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
             self.solver.set_colliders(colliders.to_vec());
         }
     }
-    fn take_body_pushes(&mut self) -> Vec<(S::Vector, DVec3)> {
+    fn take_body_pushes(&mut self) -> Vec<BodySum<S>> {
         self.solver.take_body_pushes()
     }
     fn attach_multimesh(&mut self, multimesh: Rid) -> Result<(), String> {

@@ -5,10 +5,9 @@
 
 use std::collections::HashMap;
 
-use glam::DVec3;
 use godot::classes::Engine;
 use godot::prelude::*;
-use sph_core::{plan_substeps, Collider, FluidParams, NeighbourSearch, SpawnSpec};
+use sph_core::{plan_substeps, BodySum, Collider, FluidParams, NeighbourSearch, SpawnSpec};
 
 use super::{create_backend, max_particles, Backend, Dimension, RenderSettings};
 
@@ -105,7 +104,7 @@ impl<S: Dimension> Driver<S> {
 
     /// What the fluid gave each body slot since the last call (see
     /// [`Backend::take_body_pushes`]); nothing while stopped.
-    pub fn take_body_pushes(&mut self) -> Vec<(S::Vector, DVec3)> {
+    pub fn take_body_pushes(&mut self) -> Vec<BodySum<S>> {
         self.running
             .as_mut()
             .map_or_else(Vec::new, |r| r.backend.take_body_pushes())

@@ -8,7 +8,9 @@ use glam::DVec3;
 use godot::classes::rendering_device::Limit;
 use godot::classes::{Engine, RenderingDevice, RenderingServer};
 use godot::prelude::*;
-use sph_core::{Collider, FluidParams, NeighbourSearch, Solver, MAX_COLLIDERS, MAX_COLLIDER_VERTICES, NO_BODY};
+use sph_core::{
+    BodySum, Collider, FluidParams, NeighbourSearch, Solver, MAX_COLLIDERS, MAX_COLLIDER_VERTICES, NO_BODY,
+};
 
 use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
@@ -338,9 +340,6 @@ impl Buffers {
     }
 }
 
-/// Per body slot, the impulse and angular impulse the fluid gave it (fluid units).
-type BodyPushes<S> = Vec<(<S as sph_core::Space>::Vector, DVec3)>;
-
 /// Bytes of one body slot's push sums: `BODY_PUSH_CHANNELS` 64-bit sums.
 const BODY_PUSH_BYTES: usize = BODY_PUSH_CHANNELS as usize * 8;
 
@@ -386,22 +385,28 @@ fn pack_colliders<S: Dimension>(colliders: &[Collider<S>]) -> (Vec<ColliderBlock
     (blocks, table)
 }
 
-/// The body slots' push sums of a readback, in fluid units: the fixed-point sums times their
-/// quanta (`quantum` for the impulse, `angular_quantum` for the angular impulse).
-fn decode_pushes<S: Dimension>(bytes: &[u8], quantum: f64, angular_quantum: f64) -> Vec<(S::Vector, DVec3)> {
+/// The body slots' sums of a readback, in fluid units: the fixed-point sums times their quanta
+/// (`quantum` for the impulse, `quantum * h` for the angular impulse, `quantum / mass` for the
+/// velocities).
+fn decode_pushes<S: Dimension>(bytes: &[u8], quantum: f64, h: f64, mass: f64) -> Vec<BodySum<S>> {
     let words: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes[..bytes.len() / 4 * 4]);
     let sum = |slot: usize, channel: usize| {
         let at = (slot * BODY_PUSH_CHANNELS as usize + channel) * 2;
         ((words[at] as u64 | (words[at + 1] as u64) << 32) as i64) as f64
     };
+    let vector = |slot: usize, first: usize, unit: f64| {
+        let mut v = S::splat(0.0);
+        for axis in 0..S::DIM {
+            v[axis] = sum(slot, first + axis) * unit;
+        }
+        v
+    };
     (0..words.len() / (BODY_PUSH_CHANNELS as usize * 2))
-        .map(|slot| {
-            let mut j = S::splat(0.0);
-            for axis in 0..S::DIM {
-                j[axis] = sum(slot, axis) * quantum;
-            }
-            let l = DVec3::new(sum(slot, 3), sum(slot, 4), sum(slot, 5)) * angular_quantum;
-            (j, l)
+        .map(|slot| BodySum {
+            impulse: vector(slot, 0, quantum),
+            angular_impulse: DVec3::new(sum(slot, 3), sum(slot, 4), sum(slot, 5)) * (quantum * h),
+            contact_velocities: vector(slot, 6, quantum / mass),
+            contacts: sum(slot, 9),
         })
         .collect()
 }
@@ -477,7 +482,7 @@ pub struct GpuFluid<S: Dimension> {
     collider_table: Vec<[f32; 4]>,
     body_slots: usize,
     /// The body pushes the readbacks brought since the last `take_body_pushes`.
-    pushes: Rc<RefCell<BodyPushes<S>>>,
+    pushes: Rc<RefCell<Vec<BodySum<S>>>>,
     dimension: PhantomData<S>,
 }
 
@@ -584,21 +589,21 @@ impl<S: Dimension> GpuFluid<S> {
     /// Sums the frame's body pushes from zero and asks for them back (they arrive a few frames
     /// later, without a stall), in the units of the frame's parameters.
     fn read_body_pushes_async(&mut self) {
+        // The shader's units, from the same f32 parameters.
         let quantum = PUSH_QUANTUM_FRACTION as f32 * self.params.particle_mass * self.params.max_speed;
-        let angular_quantum = quantum * self.params.smoothing_radius;
+        let (h, mass) = (self.params.smoothing_radius, self.params.particle_mass);
         let pushes = Rc::clone(&self.pushes);
         let callback = Callable::from_fn("sph_fluid_body_pushes", move |args: &[&Variant]| {
             let Some(bytes) = args.first().and_then(|v| v.try_to::<PackedByteArray>().ok()) else {
                 return;
             };
-            let frame = decode_pushes::<S>(bytes.as_slice(), quantum as f64, angular_quantum as f64);
+            let frame = decode_pushes::<S>(bytes.as_slice(), quantum as f64, h as f64, mass as f64);
             let mut sums = pushes.borrow_mut();
             if sums.len() < frame.len() {
-                sums.resize(frame.len(), (S::splat(0.0), DVec3::ZERO));
+                sums.resize(frame.len(), BodySum::default());
             }
-            for (sum, (j, l)) in sums.iter_mut().zip(frame) {
-                sum.0 += j;
-                sum.1 += l;
+            for (sum, add) in sums.iter_mut().zip(&frame) {
+                sum.add(add);
             }
         });
         let size = (self.body_slots * BODY_PUSH_BYTES) as u32;
@@ -609,7 +614,7 @@ impl<S: Dimension> GpuFluid<S> {
     }
 
     /// What the readbacks brought since the last call.
-    fn take_body_pushes(&mut self) -> Vec<(S::Vector, DVec3)> {
+    fn take_body_pushes(&mut self) -> Vec<BodySum<S>> {
         std::mem::take(&mut *self.pushes.borrow_mut())
     }
 
@@ -812,7 +817,7 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
     fn set_colliders(&mut self, colliders: &[Collider<S>]) {
         GpuFluid::set_colliders(self, colliders);
     }
-    fn take_body_pushes(&mut self) -> Vec<(S::Vector, DVec3)> {
+    fn take_body_pushes(&mut self) -> Vec<BodySum<S>> {
         GpuFluid::take_body_pushes(self)
     }
     fn attach_multimesh(&mut self, multimesh: Rid) -> Result<(), String> {

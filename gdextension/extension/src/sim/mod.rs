@@ -9,7 +9,7 @@ pub mod gpu_fluid;
 use glam::{DVec2, DVec3};
 use godot::classes::RenderingServer;
 use godot::prelude::*;
-use sph_core::Collider;
+use sph_core::{BodySum, Collider};
 use sph_core::{FluidParams, NeighbourSearch, Space, Space2, Space3, SpawnData, MAX_SPAWN_COUNT};
 
 use crate::gpu::layout::{SimParams, SCAN_BLOCK};
@@ -157,10 +157,9 @@ pub trait Backend<S: Dimension> {
     /// Takes the colliders for the next frames (at most `MAX_COLLIDERS`, whose tables fit
     /// `MAX_COLLIDER_VERTICES`: the node keeps to both).
     fn set_colliders(&mut self, colliders: &[Collider<S>]);
-    /// The impulse and angular impulse about its centre of mass (fluid units; 2D: z) the fluid
-    /// gave each body slot since the last call (on the GPU as of its latest readbacks, a few
-    /// frames late); the sums start again.
-    fn take_body_pushes(&mut self) -> Vec<(S::Vector, DVec3)>;
+    /// What the fluid gave each body slot since the last call (on the GPU as of its latest
+    /// readbacks, a few frames late), in fluid units; the sums start again.
+    fn take_body_pushes(&mut self) -> Vec<BodySum<S>>;
     /// Draws into this MultiMesh (transforms of the dimension with colours, one instance per
     /// particle).
     fn attach_multimesh(&mut self, multimesh: Rid) -> Result<(), String>;

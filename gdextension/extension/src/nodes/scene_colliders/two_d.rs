@@ -1,85 +1,22 @@
-//! The scene's physics bodies as colliders (2D): which bodies count, their shapes in the fluid
-//! node's frame each frame, and the fluid's push given back to the rigid ones.
-
-use std::collections::{HashMap, VecDeque};
+//! The 2D side: `PhysicsBody2D`s and their `CollisionShape2D` and `CollisionPolygon2D`
+//! children.
 
 use glam::{DVec2, DVec3};
 use godot::classes::collision_polygon_2d::BuildMode;
 use godot::classes::{
     CapsuleShape2D, CircleShape2D, CollisionPolygon2D, CollisionShape2D, ConcavePolygonShape2D, ConvexPolygonShape2D,
-    Engine, Node, Node2D, PhysicsBody2D, PhysicsServer2D, RectangleShape2D, RigidBody2D, SegmentShape2D, Shape2D,
-    StaticBody2D, WorldBoundaryShape2D,
+    Node2D, PhysicsBody2D, PhysicsServer2D, RectangleShape2D, RigidBody2D, SegmentShape2D, Shape2D, StaticBody2D,
+    WorldBoundaryShape2D,
 };
 use godot::prelude::*;
-use sph_core::{Collider, Shape, Space2, MAX_COLLIDERS, MAX_COLLIDER_VERTICES, NO_BODY};
+use sph_core::{push_share, BodySum, Collider, Shape, Space2, MAX_PUSH_GRAVITIES, NO_BODY};
 
-/// Physics frames between two scans of the tree for bodies when its node count stays the same
-/// (a body added and another removed in one frame).
-const RESCAN_FRAMES: u64 = 30;
-
-/// Stable push slots for the bodies the fluid pushes: a body keeps its slot while it is in
-/// range, and a freed slot is reused last (the readbacks that may still name it arrive a few
-/// frames late).
-#[derive(Default)]
-struct BodySlots {
-    by_body: HashMap<InstanceId, u32>,
-    free: VecDeque<u32>,
-    next: u32,
-}
-
-impl BodySlots {
-    fn slot(&mut self, body: InstanceId) -> u32 {
-        if let Some(&slot) = self.by_body.get(&body) {
-            return slot;
-        }
-        let slot = self.free.pop_front().unwrap_or_else(|| {
-            self.next += 1;
-            self.next - 1
-        });
-        self.by_body.insert(body, slot);
-        slot
-    }
-
-    /// Frees the slots of bodies not in `kept`.
-    fn retain(&mut self, kept: &[InstanceId]) {
-        let free = &mut self.free;
-        self.by_body.retain(|body, slot| {
-            let keep = kept.contains(body);
-            if !keep {
-                free.push_back(*slot);
-            }
-            keep
-        });
-    }
-
-    fn body(&self, slot: u32) -> Option<InstanceId> {
-        self.by_body.iter().find(|(_, &s)| s == slot).map(|(&b, _)| b)
-    }
-}
-
-/// A shape node's last pose, for the velocity of bodies Godot does not give one for.
-#[derive(Clone, Copy)]
-struct Pose {
-    centre: DVec2,
-    angle: f64,
-    frame: u64,
-}
+use super::{Gathered, Tracker};
 
 /// The colliders of a 2D fluid node's world.
 #[derive(Default)]
 pub struct SceneColliders2D {
-    bodies: Vec<Gd<PhysicsBody2D>>,
-    scanned: Option<(i32, u64)>,
-    slots: BodySlots,
-    poses: HashMap<InstanceId, Pose>,
-}
-
-/// What one gathering found, besides the colliders.
-pub struct Gathered {
-    /// The colliders, at most `MAX_COLLIDERS`.
-    pub colliders: Vec<Collider<Space2>>,
-    /// Complaints (limits passed, unsupported shapes), for the node's warn-once.
-    pub messages: Vec<String>,
+    tracker: Tracker<Space2, PhysicsBody2D>,
 }
 
 fn dvec(v: Vector2) -> DVec2 {
@@ -88,16 +25,6 @@ fn dvec(v: Vector2) -> DVec2 {
 
 fn gvec(v: DVec2) -> Vector2 {
     Vector2::new(v.x as f32, v.y as f32)
-}
-
-/// Every physics body under `node`.
-fn collect_bodies(node: Gd<Node>, out: &mut Vec<Gd<PhysicsBody2D>>) {
-    for child in node.get_children().iter_shared() {
-        if let Ok(body) = child.clone().try_cast::<PhysicsBody2D>() {
-            out.push(body);
-        }
-        collect_bodies(child, out);
-    }
 }
 
 /// `shape` at `scale` (the node's scale on its x and y axes, negative where mirrored) as the
@@ -172,44 +99,25 @@ fn shape_geometry(shape: Gd<Shape2D>, scale: DVec2) -> Result<Shape<Space2>, Str
 impl SceneColliders2D {
     /// The shapes of the bodies in `fluid`'s world on a layer of `mask`, in `fluid`'s frame,
     /// with their velocities; the rigid ones get push slots when `coupling` is on.
-    pub fn gather(&mut self, fluid: &Gd<Node2D>, mask: u32, coupling: bool) -> Gathered {
+    pub fn gather(&mut self, fluid: &Gd<Node2D>, mask: u32, coupling: bool) -> Gathered<Space2> {
         let mut found = Gathered {
             colliders: Vec::new(),
             messages: Vec::new(),
         };
         if mask == 0 || !fluid.is_inside_tree() {
-            self.bodies.clear();
             return found;
         }
-        let tree = fluid.get_tree();
-        let frame = Engine::singleton().get_physics_frames();
-        let count = tree.get_node_count();
-        if self
-            .scanned
-            .is_none_or(|(c, at)| c != count || frame >= at + RESCAN_FRAMES)
-        {
-            self.bodies.clear();
-            if let Some(root) = tree.get_root() {
-                collect_bodies(root.upcast(), &mut self.bodies);
-            }
-            self.scanned = Some((count, frame));
-        }
-        let tick = 1.0 / Engine::singleton().get_physics_ticks_per_second().max(1) as f64;
+        let t = &mut self.tracker;
+        let bodies = t.begin(&fluid.get_tree());
         let world = fluid.get_world_2d();
         let to_fluid = fluid.get_global_transform().affine_inverse();
-        let (mut entries, mut shapes, mut pushed) = (0usize, 0usize, Vec::new());
-        let mut seen_poses = Vec::new();
-        self.bodies.retain(|b| b.is_instance_valid());
-        for body in self.bodies.clone() {
+        for body in bodies {
             if !body.is_inside_tree() || body.get_world_2d() != world || body.get_collision_layer() & mask == 0 {
                 continue;
             }
             let rigid = body.clone().try_cast::<RigidBody2D>().ok();
             let slot = match &rigid {
-                Some(r) if coupling && !r.is_freeze_enabled() => {
-                    pushed.push(body.instance_id());
-                    self.slots.slot(body.instance_id())
-                }
+                Some(r) if coupling && !r.is_freeze_enabled() => t.push_slot(body.instance_id()),
                 _ => NO_BODY,
             };
             for (node, shape) in body_shapes(&body) {
@@ -245,19 +153,15 @@ impl SceneColliders2D {
                         continue;
                     }
                 };
-                shapes += 1;
-                let table = geometry.table_entries().len();
-                if found.colliders.len() >= MAX_COLLIDERS || entries + table > MAX_COLLIDER_VERTICES {
+                if !t.fits(&geometry, found.colliders.len()) {
                     continue;
                 }
-                entries += table;
                 let centre = dvec(at.origin);
                 let angle = (at.a.y as f64).atan2(at.a.x as f64);
-                let mut collider = Collider::fixed(geometry, centre, [angle.cos(), angle.sin(), 0.0, 0.0]);
+                let rotation = [angle.cos(), angle.sin(), 0.0, 0.0];
+                let mut collider = Collider::fixed(geometry, centre, rotation);
                 collider.body = slot;
-                let id = node.instance_id();
-                seen_poses.push(id);
-                let previous = self.poses.insert(id, Pose { centre, angle, frame });
+                let motion = t.motion(node.instance_id(), centre, rotation);
                 match &rigid {
                     Some(r) => {
                         // Godot's velocities, in the fluid's frame (a mirrored frame turns the
@@ -271,13 +175,10 @@ impl SceneColliders2D {
                         collider.centre_of_mass = dvec(to_fluid * (r.get_global_position() + offset));
                     }
                     None => {
-                        // The shape's own motion since the last frame that saw it.
-                        if let Some(p) = previous.filter(|p| p.frame < frame) {
-                            let dt = (frame - p.frame) as f64 * tick;
-                            let turn = (angle - p.angle + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-                                - std::f64::consts::PI;
-                            collider.linear_velocity = (centre - p.centre) / dt;
-                            collider.angular_velocity = DVec3::Z * (turn / dt);
+                        // The shape's own motion since the last frame, plus a static body's
+                        // constant velocity (a conveyor).
+                        if let Some((v, w)) = motion {
+                            (collider.linear_velocity, collider.angular_velocity) = (v, w);
                         }
                         if let Ok(s) = body.clone().try_cast::<StaticBody2D>() {
                             collider.linear_velocity += dvec(to_fluid.basis_xform(s.get_constant_linear_velocity()));
@@ -288,39 +189,36 @@ impl SceneColliders2D {
                 found.colliders.push(collider);
             }
         }
-        self.poses.retain(|id, _| seen_poses.contains(id));
-        self.slots.retain(&pushed);
-        if shapes > found.colliders.len() {
-            found.messages.push(format!(
-                "{shapes} collider shapes are in range, more than the {MAX_COLLIDERS} shapes with {MAX_COLLIDER_VERTICES} \
-                 polygon vertices in all that the fluid takes: {} shapes are ignored",
-                shapes - found.colliders.len()
-            ));
-        }
+        t.end(&mut found);
         found
     }
 
     /// Gives the rigid bodies what the fluid gave their slots (`pushes`, in `fluid`'s frame
-    /// and mass units), times `mass_scale` (Godot mass per fluid mass unit).
-    pub fn apply_pushes(&self, fluid: &Gd<Node2D>, pushes: Vec<(DVec2, DVec3)>, mass_scale: f64) {
+    /// and mass units), times `mass_scale` (Godot mass per fluid mass unit), at most what brings
+    /// each to the speed of the fluid that touched it and a few gravities over the time the
+    /// pushes cover ([`push_share`]).
+    pub fn apply_pushes(&mut self, fluid: &Gd<Node2D>, pushes: Vec<BodySum<Space2>>, mass_scale: f64) {
         let to_world = fluid.get_global_transform();
-        for (slot, (j, l)) in pushes.into_iter().enumerate() {
-            let Some(mut body) = self
-                .slots
-                .body(slot as u32)
-                .and_then(|id| Gd::<RigidBody2D>::try_from_instance_id(id).ok())
-            else {
+        let interval = self.tracker.push_interval();
+        for (slot, sum) in pushes.into_iter().enumerate() {
+            let Some(mut body) = self.tracker.slots.body::<RigidBody2D>(slot as u32) else {
                 continue;
             };
             if !body.is_inside_tree() || body.is_freeze_enabled() {
                 continue;
             }
-            let impulse = to_world.basis_xform(gvec(j * mass_scale));
+            let impulse = dvec(to_world.basis_xform(gvec(sum.impulse * mass_scale)));
             // An angular impulse scales with the frame's area (and turns with its mirror).
-            let angular = l.z * mass_scale * to_world.determinant() as f64;
+            let angular = sum.angular_impulse.z * mass_scale * to_world.determinant() as f64;
+            let share = sum.contact_velocity().map_or(1.0, |v| {
+                let fluid_velocity = dvec(to_world.basis_xform(gvec(v)));
+                let velocity = dvec(body.get_linear_velocity());
+                let allowance = MAX_PUSH_GRAVITIES * body.get_gravity().length() as f64 * interval;
+                push_share::<Space2>(impulse, body.get_mass() as f64, velocity, fluid_velocity, allowance)
+            });
             if impulse.is_finite() && angular.is_finite() {
-                body.apply_central_impulse_ex().impulse(impulse).done();
-                body.apply_torque_impulse(angular as f32);
+                body.apply_central_impulse_ex().impulse(gvec(impulse * share)).done();
+                body.apply_torque_impulse((angular * share) as f32);
             }
         }
     }

@@ -1,0 +1,197 @@
+//! The scene's physics bodies as colliders, in 2D ([`SceneColliders2D`]) and 3D
+//! ([`SceneColliders3D`]): which bodies count, their shapes in the fluid node's frame each
+//! frame, and the fluid's push given back to the rigid ones. What both share is here.
+
+mod three_d;
+mod two_d;
+
+use std::collections::{HashMap, VecDeque};
+
+use godot::classes::{Engine, Node, SceneTree};
+use godot::obj::Inherits;
+use godot::prelude::*;
+use sph_core::{rigid_motion, Collider, Shape, Space, MAX_COLLIDERS, MAX_COLLIDER_VERTICES};
+
+pub use three_d::SceneColliders3D;
+pub use two_d::SceneColliders2D;
+
+/// Physics frames between two scans of the tree for bodies when its node count stays the same
+/// (a body added and another removed in one frame).
+const RESCAN_FRAMES: u64 = 30;
+
+/// Stable push slots for the bodies the fluid pushes: a body keeps its slot while it is in
+/// range, and a freed slot is reused last (the readbacks that may still name it arrive a few
+/// frames late).
+#[derive(Default)]
+struct BodySlots {
+    by_body: HashMap<InstanceId, u32>,
+    free: VecDeque<u32>,
+    next: u32,
+}
+
+impl BodySlots {
+    fn slot(&mut self, body: InstanceId) -> u32 {
+        if let Some(&slot) = self.by_body.get(&body) {
+            return slot;
+        }
+        let slot = self.free.pop_front().unwrap_or_else(|| {
+            self.next += 1;
+            self.next - 1
+        });
+        self.by_body.insert(body, slot);
+        slot
+    }
+
+    /// Frees the slots of bodies not in `kept`.
+    fn retain(&mut self, kept: &[InstanceId]) {
+        let free = &mut self.free;
+        self.by_body.retain(|body, slot| {
+            let keep = kept.contains(body);
+            if !keep {
+                free.push_back(*slot);
+            }
+            keep
+        });
+    }
+
+    /// The body of `slot`, while it exists.
+    fn body<T: GodotClass>(&self, slot: u32) -> Option<Gd<T>> {
+        let id = self.by_body.iter().find(|(_, &s)| s == slot).map(|(&b, _)| b)?;
+        Gd::try_from_instance_id(id).ok()
+    }
+}
+
+/// What one gathering found.
+pub struct Gathered<S: Space> {
+    /// The colliders, at most `MAX_COLLIDERS` with `MAX_COLLIDER_VERTICES` table entries.
+    pub colliders: Vec<Collider<S>>,
+    /// Complaints (limits passed, unsupported shapes), for the node's warn-once.
+    pub messages: Vec<String>,
+}
+
+/// The bookkeeping of a gathering, the same in both dimensions: the bodies found by the last
+/// scan, the push slots, each shape's last pose and the limits.
+struct Tracker<S: Space, B: GodotClass> {
+    bodies: Vec<Gd<B>>,
+    scanned: Option<(i32, u64)>,
+    slots: BodySlots,
+    poses: HashMap<InstanceId, (S::Vector, [f64; 4], u64)>,
+    seen: Vec<InstanceId>,
+    pushed: Vec<InstanceId>,
+    shapes: usize,
+    entries: usize,
+    frame: u64,
+    /// The physics frame the last pushes were given to the bodies in.
+    pushed_at: Option<u64>,
+}
+
+impl<S: Space, B: GodotClass + Inherits<Node>> Default for Tracker<S, B> {
+    fn default() -> Self {
+        Tracker {
+            bodies: Vec::new(),
+            scanned: None,
+            slots: BodySlots::default(),
+            poses: HashMap::new(),
+            seen: Vec::new(),
+            pushed: Vec::new(),
+            shapes: 0,
+            entries: 0,
+            frame: 0,
+            pushed_at: None,
+        }
+    }
+}
+
+impl<S: Space, B: GodotClass + Inherits<Node>> Tracker<S, B> {
+    /// Starts a gathering: the bodies of `tree` (scanned again when its node count changed, or
+    /// every `RESCAN_FRAMES` physics frames), still valid.
+    fn begin(&mut self, tree: &Gd<SceneTree>) -> Vec<Gd<B>> {
+        self.frame = Engine::singleton().get_physics_frames();
+        let count = tree.get_node_count();
+        let frame = self.frame;
+        if self
+            .scanned
+            .is_none_or(|(c, at)| c != count || frame >= at + RESCAN_FRAMES)
+        {
+            self.bodies.clear();
+            if let Some(root) = tree.get_root() {
+                collect(root.upcast(), &mut self.bodies);
+            }
+            self.scanned = Some((count, frame));
+        }
+        self.bodies.retain(|b| b.is_instance_valid());
+        self.seen.clear();
+        self.pushed.clear();
+        (self.shapes, self.entries) = (0, 0);
+        self.bodies.clone()
+    }
+
+    /// The push slot of a body the fluid pushes.
+    fn push_slot(&mut self, body: InstanceId) -> u32 {
+        self.pushed.push(body);
+        self.slots.slot(body)
+    }
+
+    /// Whether one more shape of `geometry` fits the limits (counting it either way).
+    fn fits(&mut self, geometry: &Shape<S>, taken: usize) -> bool {
+        self.shapes += 1;
+        let table = geometry.table_entries().len();
+        if taken >= MAX_COLLIDERS || self.entries + table > MAX_COLLIDER_VERTICES {
+            return false;
+        }
+        self.entries += table;
+        true
+    }
+
+    /// The shape node `id`'s motion since the last frame that saw it (none the first time),
+    /// remembering its pose.
+    fn motion(&mut self, id: InstanceId, centre: S::Vector, rotation: [f64; 4]) -> Option<(S::Vector, glam::DVec3)> {
+        self.seen.push(id);
+        let frame = self.frame;
+        let previous = self.poses.insert(id, (centre, rotation, frame))?;
+        let tick = 1.0 / Engine::singleton().get_physics_ticks_per_second().max(1) as f64;
+        (previous.2 < frame).then(|| {
+            rigid_motion::<S>(
+                (previous.0, previous.1),
+                (centre, rotation),
+                (frame - previous.2) as f64 * tick,
+            )
+        })
+    }
+
+    /// The seconds of physics since pushes were last given (one tick the first time): the time
+    /// the pushes that arrive now cover, a few frames late.
+    fn push_interval(&mut self) -> f64 {
+        let frame = Engine::singleton().get_physics_frames();
+        let tick = 1.0 / Engine::singleton().get_physics_ticks_per_second().max(1) as f64;
+        let ticks = self.pushed_at.map_or(1, |at| frame.saturating_sub(at).max(1));
+        self.pushed_at = Some(frame);
+        ticks as f64 * tick
+    }
+
+    /// Ends a gathering: forgets what was not seen, and says when shapes were left out.
+    fn end(&mut self, found: &mut Gathered<S>) {
+        let seen = &self.seen;
+        self.poses.retain(|id, _| seen.contains(id));
+        self.slots.retain(&self.pushed);
+        if self.shapes > found.colliders.len() {
+            found.messages.push(format!(
+                "{} collider shapes are in range, more than the {MAX_COLLIDERS} shapes with \
+                 {MAX_COLLIDER_VERTICES} polygon vertices or hull planes in all that the fluid takes: {} \
+                 shapes are ignored",
+                self.shapes,
+                self.shapes - found.colliders.len()
+            ));
+        }
+    }
+}
+
+/// Every node of class `T` under `node`.
+fn collect<T: GodotClass + Inherits<Node>>(node: Gd<Node>, out: &mut Vec<Gd<T>>) {
+    for child in node.get_children().iter_shared() {
+        if let Ok(body) = child.clone().try_cast::<T>() {
+            out.push(body);
+        }
+        collect(child, out);
+    }
+}

@@ -1,0 +1,176 @@
+extends "res://tests/support/fluid_checks.gd"
+## FluidSimulation3D meets the scene (on the GPU; lavapipe, so the counts stay small): Godot 3D
+## physics bodies as colliders, the GPU against its CPU twin, and a rigid box that floats.
+
+const SPACING := 0.025  # the 3D presets' spawn spacing (m)
+const TANK := AABB(Vector3.ZERO, Vector3(0.8, 0.5, 0.2))
+const COLUMN := AABB(Vector3(0.005, 0.005, 0.005), Vector3(0.25, 0.4, 0.19))
+
+
+func _sim_3d(regions: Array[AABB], cpu := false) -> FluidSimulation3D:
+	var sim := FluidSimulation3D.new()
+	sim.parameters = FluidParameters3D.preset("realtime")
+	sim.paused = true
+	sim.bounds = TANK
+	sim.force_cpu = cpu
+	var spawner := ParticleSpawner3D.new()
+	spawner.regions = regions
+	spawner.spacing = SPACING
+	spawner.jitter = 0.1 * SPACING
+	spawner.random_seed = 7
+	sim.spawner = spawner
+	add_child(sim)
+	return sim
+
+
+func _body_3d(type: String, shape: Shape3D, at: Transform3D) -> PhysicsBody3D:
+	var body: PhysicsBody3D = ClassDB.instantiate(type)
+	body.transform = at
+	var node := CollisionShape3D.new()
+	node.shape = shape
+	body.add_child(node)
+	add_child(body)
+	return body
+
+
+func _sphere(radius: float) -> SphereShape3D:
+	var s := SphereShape3D.new()
+	s.radius = radius
+	return s
+
+
+func _box(size: Vector3) -> BoxShape3D:
+	var b := BoxShape3D.new()
+	b.size = size
+	return b
+
+
+## A tetrahedron-like wedge as a convex polygon shape (its hull is computed from the points).
+func _wedge() -> ConvexPolygonShape3D:
+	var c := ConvexPolygonShape3D.new()
+	c.points = PackedVector3Array(
+		[
+			Vector3(-0.06, 0, -0.1),
+			Vector3(0.06, 0, -0.1),
+			Vector3(0, 0.08, -0.1),
+			Vector3(-0.06, 0, 0.1),
+			Vector3(0.06, 0, 0.1),
+			Vector3(0, 0.08, 0.1)
+		]
+	)
+	return c
+
+
+## Signed distance (m) from `p` to `body`'s one shape (sphere, box or the wedge's prism).
+func _distance_3d(body: PhysicsBody3D, p: Vector3) -> float:
+	var node := body.get_child(0) as CollisionShape3D
+	var q: Vector3 = node.global_transform.affine_inverse() * p
+	if node.shape is SphereShape3D:
+		return q.length() - (node.shape as SphereShape3D).radius
+	if node.shape is BoxShape3D:
+		var d: Vector3 = q.abs() - (node.shape as BoxShape3D).size * 0.5
+		var outside := Vector3(maxf(d.x, 0.0), maxf(d.y, 0.0), maxf(d.z, 0.0)).length()
+		return outside + minf(maxf(d.x, maxf(d.y, d.z)), 0.0)
+	# The wedge: the triangle (x, y) extruded along z; inside when behind all five faces.
+	var faces := [
+		[Vector3(0, -1, 0), 0.0],
+		[Vector3(0.08, 0.06, 0).normalized(), 0.08 * 0.06 / Vector2(0.08, 0.06).length()],
+		[Vector3(-0.08, 0.06, 0).normalized(), 0.08 * 0.06 / Vector2(0.08, 0.06).length()],
+		[Vector3(0, 0, 1), 0.1],
+		[Vector3(0, 0, -1), 0.1],
+	]
+	var worst := -INF
+	for f in faces:
+		worst = maxf(worst, (f[0] as Vector3).dot(q) - float(f[1]))
+	return worst
+
+
+## A 3D dam break past a static sphere, a turned box and a convex wedge: at every check at most
+## 0.2% of the particles are deeper than half a spacing in any of them, and the water reaches
+## each.
+func test_water_stays_out_of_3d_colliders() -> void:
+	var turned := Transform3D(Basis(Vector3.FORWARD, deg_to_rad(25)), Vector3(0.5, 0.05, 0.1))
+	var obstacles: Array[PhysicsBody3D] = [
+		_body_3d("StaticBody3D", _sphere(0.05), Transform3D(Basis(), Vector3(0.35, 0.06, 0.1))),
+		_body_3d("StaticBody3D", _box(Vector3(0.12, 0.03, 0.2)), turned),
+		_body_3d("StaticBody3D", _wedge(), Transform3D(Basis(), Vector3(0.68, 0.0, 0.1))),
+	]
+	var sim := _sim_3d([COLUMN])
+	var reached: Array[bool] = [false, false, false]
+	var worst := 0
+	for check in 8:
+		sim.step(10)
+		var positions := sim.get_positions()
+		for k in obstacles.size():
+			var deep := 0
+			for p in positions:
+				var d := _distance_3d(obstacles[k], p)
+				if d < -0.5 * SPACING:
+					deep += 1
+				if d < SPACING:
+					reached[k] = true
+			worst = maxi(worst, deep)
+	var allowed := int(0.002 * sim.get_particle_count())
+	assert_true(worst <= allowed, "at most %d deep, was %d" % [allowed, worst])
+	assert_eq(reached, [true, true, true], "the water reached every obstacle")
+	assert_eq(await settled_rejected_count(sim), 0, "nothing rejected")
+	print("  deepest check %d of %d particles" % [worst, sim.get_particle_count()])
+	sim.free()
+	for body in obstacles:
+		body.free()
+
+
+## The GPU's 3D collider response follows its f64 twin, by the flow statistics after 15 frames
+## (the splash against the sphere parts their trajectories soon after).
+func test_gpu_follows_its_cpu_twin_in_3d() -> void:
+	var sphere := _body_3d(
+		"StaticBody3D", _sphere(0.05), Transform3D(Basis(), Vector3(0.35, 0.06, 0.1))
+	)
+	var twins: Array[FluidSimulation3D] = [_sim_3d([COLUMN]), _sim_3d([COLUMN], true)]
+	for sim in twins:
+		sim.step(15)
+	assert_eq(twins[1].get_backend(), "cpu")
+	var g := _flow_stats(twins[0])
+	var c := _flow_stats(twins[1])
+	assert_almost_eq(g.mean_density, c.mean_density, 0.005 * c.mean_density, "density")
+	assert_lt(g.centre.distance_to(c.centre), 0.005, "centre of mass (m)")
+	assert_almost_eq(g.energy, c.energy, 0.05 * c.energy, "kinetic energy")
+	assert_almost_eq(g.front, c.front, 0.01, "front (m)")
+	print("  front %.4f vs %.4f m, energy %.4f vs %.4f" % [g.front, c.front, g.energy, c.energy])
+	for sim in twins:
+		sim.free()
+	sphere.free()
+
+
+## With its gravity off, a RigidBody3D box held under the surface and let go is pushed up by
+## the water (nothing else moves it). Where a light box floats varies from run to run on this
+## machine (half the water's density: 0.23 to 0.38 of its height under, Archimedes' 0.5), so it
+## is not asserted.
+func test_water_lifts_a_submerged_box_in_3d() -> void:
+	var sim := _sim_3d([AABB(Vector3(0.005, 0.005, 0.005), Vector3(0.79, 0.2, 0.19))])
+	sim.max_ticks_per_frame = 8
+	sim.frame_budget_ms = 1000.0
+	sim.step(60)
+	# One physics tick per rendered frame, as on a GPU that keeps 60 FPS: the pushes then
+	# arrive the same few ticks late on any machine.
+	var steps_per_frame := Engine.max_physics_steps_per_frame
+	Engine.max_physics_steps_per_frame = 1
+	var size := Vector3(0.12, 0.06, 0.12)
+	var box: RigidBody3D = _body_3d(
+		"RigidBody3D", _box(size), Transform3D(Basis(), Vector3(0.4, 0.06, 0.1))
+	)
+	box.mass = 0.5 * sim.water_density * size.x * size.y * size.z
+	box.gravity_scale = 0.0
+	box.can_sleep = false
+	sim.step(20)
+	sim.paused = false
+	var start := box.position.y
+	for frame in 40:
+		await wait_physics_frames(1)
+	sim.paused = true
+	Engine.max_physics_steps_per_frame = steps_per_frame
+	var rise := box.position.y - start
+	print("  the submerged box rose %.4f m" % rise)
+	assert_gt(rise, 0.005, "the water lifted the box (m)")
+	sim.free()
+	box.free()
