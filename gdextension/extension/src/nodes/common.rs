@@ -30,6 +30,16 @@ impl From<NeighbourSearchMode> for NeighbourSearch {
     }
 }
 
+/// How a fluid node draws its particles.
+#[derive(GodotConvert, Var, Export, Clone, Copy, Debug, PartialEq, Eq)]
+#[godot(via = i64)]
+pub enum RenderMode {
+    /// Each particle on its own (a disc, or the node's mesh), coloured by speed.
+    Particles = 0,
+    /// A continuous body of water built from the particles on the GPU.
+    Surface = 1,
+}
+
 /// The default speed colours: blue when still, through cyan and yellow, to red.
 pub fn default_gradient() -> Gd<Gradient> {
     let mut g = Gradient::new_gd();

@@ -8,10 +8,11 @@ use godot::prelude::*;
 use sph_core::{FluidParams, Space2};
 
 use super::common::{
-    default_gradient, fluid_node_api, gradient_table, particle_multimesh, FluidNode, NeighbourSearchMode,
+    default_gradient, fluid_node_api, gradient_table, particle_multimesh, FluidNode, NeighbourSearchMode, RenderMode,
 };
 use super::parameters::FluidParameters2D;
 use super::spawner::ParticleSpawner2D;
+use super::surface_2d::{FieldLayout, SurfaceLayer, SurfaceMaterials, MAX_FIELD_TEXELS};
 use super::validate::Validator;
 use crate::sim::driver::{Canvas, Driver, Settings};
 use crate::sim::{Backend, RenderSettings};
@@ -24,6 +25,7 @@ const PREVIEW_MAX_PARTICLES: u64 = 20_000;
 /// that leaves the node's `material` property to the user.
 struct ParticleLayer {
     item: Rid,
+    material: Option<Rid>,
 }
 
 impl ParticleLayer {
@@ -36,7 +38,7 @@ impl ParticleLayer {
             None => rs.canvas_item_set_use_parent_material(item, true),
         }
         rs.canvas_item_add_multimesh(item, multimesh.get_rid());
-        ParticleLayer { item }
+        ParticleLayer { item, material }
     }
 }
 
@@ -46,37 +48,65 @@ impl Drop for ParticleLayer {
     }
 }
 
+/// How the particles are drawn: one of the two `render_mode`s, each freeing its RIDs on drop.
+enum Layer {
+    Particles(ParticleLayer),
+    Surface(SurfaceLayer),
+}
+
+/// What a layer is built from: the render mode with what it needs.
+enum Look {
+    /// With the disc material, or none for the node's own.
+    Particles(Option<Rid>),
+    /// With the field's layout, the node's viewport and the node's materials.
+    Surface(FieldLayout, Rid, SurfaceMaterials),
+}
+
+impl Look {
+    fn build(&self, parent: Rid, multimesh: &Gd<MultiMesh>) -> Layer {
+        match self {
+            Look::Particles(material) => Layer::Particles(ParticleLayer::new(parent, multimesh, *material)),
+            Look::Surface(layout, viewport, materials) => {
+                Layer::Surface(SurfaceLayer::new(parent, *viewport, multimesh, materials, *layout))
+            }
+        }
+    }
+
+    /// Whether `layer` already draws this look.
+    fn drawn_by(&self, layer: &Layer) -> bool {
+        match (self, layer) {
+            (Look::Particles(material), Layer::Particles(l)) => l.material == *material,
+            (Look::Surface(layout, ..), Layer::Surface(l)) => l.layout == *layout,
+            _ => false,
+        }
+    }
+}
+
 /// What draws a running simulation (the layer first: the canvas must forget the MultiMesh
 /// before it is freed).
 struct Drawing {
-    /// Held for its `Drop`, which takes the particles off the canvas.
-    _layer: ParticleLayer,
+    layer: Layer,
     multimesh: Gd<MultiMesh>,
 }
 
 /// The node's side of [`Canvas`]: where and with what the particles are drawn.
 struct Canvas2D<'a> {
     drawing: &'a mut Option<Drawing>,
-    parent: Rid,
-    mesh: Gd<Mesh>,
-    material: Option<Rid>,
-    bounds: Rect2,
+    target: CanvasTarget,
 }
 
 impl Canvas for Canvas2D<'_> {
     fn show(&mut self, count: usize, render: &RenderSettings) -> Rid {
-        let b = self.bounds.grow(render.particle_size.max(1.0));
+        let t = &self.target;
+        let b = t.bounds.grow(render.particle_size.max(1.0));
         let bounds = Aabb::new(
             Vector3::new(b.position.x, b.position.y, -1.0),
             Vector3::new(b.size.x, b.size.y, 2.0),
         );
-        let multimesh = particle_multimesh(TransformFormat::TRANSFORM_2D, &self.mesh, count, bounds);
-        let layer = ParticleLayer::new(self.parent, &multimesh, self.material);
+        let multimesh = particle_multimesh(TransformFormat::TRANSFORM_2D, &t.mesh, count, bounds);
+        let layer = t.look.build(t.parent, &multimesh);
         let rid = multimesh.get_rid();
-        *self.drawing = Some(Drawing {
-            _layer: layer,
-            multimesh,
-        });
+        *self.drawing = Some(Drawing { layer, multimesh });
         rid
     }
 
@@ -150,8 +180,20 @@ pub struct FluidSimulation2D {
     #[export(range = (0.0, 10000.0, 0.1, suffix = "px"))]
     interaction_radius: f64,
 
-    /// Drawn radius of a particle (px, 0 to 100).
+    /// How the fluid is drawn: `PARTICLES` (0) draws each particle (`particle_size`, `mesh`);
+    /// `SURFACE` (1) draws one body of water: every particle adds a soft blob (two particle
+    /// spacings wide) into a field over the tank, and the field is thresholded with a smooth
+    /// edge and a lighter rim, in the speed colours of `gradient` (its alpha is not used). Both
+    /// run on the GPU with no readback, and switch live.
     #[export_group(name = "Rendering")]
+    #[export]
+    render_mode: RenderMode,
+    /// SURFACE's field resolution (texels per px, 0.05 to 2; each side capped at 4096 texels):
+    /// lower is faster and softer (the blobs are added into fewer texels, and the edge is
+    /// interpolated between them).
+    #[export(range = (0.05, 2.0, 0.01))]
+    surface_resolution_scale: f64,
+    /// Drawn radius of a particle (px, 0 to 100) in PARTICLES mode.
     #[export(range = (0.0, 100.0, 0.01, suffix = "px"))]
     particle_size: f64,
     /// Speed (px/s, 0.001 to 1e6) at the end of `gradient`; slower particles take colours
@@ -172,6 +214,7 @@ pub struct FluidSimulation2D {
     drawing: Option<Drawing>,
     quad: Option<Gd<ArrayMesh>>,
     disc_material: Option<Gd<ShaderMaterial>>,
+    surface_materials: Option<SurfaceMaterials>,
     base: Base<Node2D>,
 }
 
@@ -197,10 +240,13 @@ impl INode2D for FluidSimulation2D {
             speed_range: 600.0,
             gradient: None,
             mesh: None,
+            render_mode: RenderMode::Particles,
+            surface_resolution_scale: 0.5,
             driver: Driver::new("FluidSimulation2D"),
             drawing: None,
             quad: None,
             disc_material: None,
+            surface_materials: None,
             base,
         }
     }
@@ -209,7 +255,10 @@ impl INode2D for FluidSimulation2D {
         if Engine::singleton().is_editor_hint() {
             // The editor preview follows every inspector edit.
             self.base_mut().queue_redraw();
+            return;
         }
+        // Here, not in the physics tick: a paused node switches mode too.
+        self.restyle();
     }
 
     fn physics_process(&mut self, delta: f64) {
@@ -253,6 +302,13 @@ fluid_node_api!(FluidSimulation2D);
 
 #[godot_api]
 impl FluidSimulation2D {
+    /// `render_mode`: each particle drawn on its own.
+    #[constant]
+    const PARTICLES: i32 = RenderMode::Particles as i32;
+    /// `render_mode`: one body of water.
+    #[constant]
+    const SURFACE: i32 = RenderMode::Surface as i32;
+
     /// Positions (px, local) by particle id. Reads the GPU back: call it when needed, not every
     /// frame.
     #[func]
@@ -277,7 +333,7 @@ impl FluidNode for FluidSimulation2D {
 
     fn with_driver(&mut self, f: impl FnOnce(&mut Driver<Space2>, &Settings<Space2>, &mut dyn Canvas)) {
         let settings = self.settings();
-        let target = self.canvas();
+        let target = self.canvas(settings.params.particle_spacing as f32);
         f(&mut self.driver, &settings, &mut target.with(&mut self.drawing));
     }
 
@@ -290,23 +346,17 @@ impl FluidNode for FluidSimulation2D {
     }
 }
 
-/// Where the particles are drawn, before it is tied to the node's drawing slot.
+/// Where and how the particles are drawn, before it is tied to the node's drawing slot.
 struct CanvasTarget {
     parent: Rid,
     mesh: Gd<Mesh>,
-    material: Option<Rid>,
+    look: Look,
     bounds: Rect2,
 }
 
 impl CanvasTarget {
     fn with(self, drawing: &mut Option<Drawing>) -> Canvas2D<'_> {
-        Canvas2D {
-            drawing,
-            parent: self.parent,
-            mesh: self.mesh,
-            material: self.material,
-            bounds: self.bounds,
-        }
+        Canvas2D { drawing, target: self }
     }
 }
 
@@ -372,18 +422,70 @@ impl FluidSimulation2D {
         }
     }
 
-    /// Where and with what the particles are drawn now.
-    fn canvas(&mut self) -> CanvasTarget {
+    /// Where and how the particles are drawn now, for particles `spacing` apart.
+    fn canvas(&mut self, spacing: f32) -> CanvasTarget {
+        let mut v = Validator::new("FluidSimulation2D");
+        let look = match self.render_mode {
+            RenderMode::Particles => Look::Particles(self.particle_material()),
+            RenderMode::Surface => {
+                let scale = v.check("surface_resolution_scale", self.surface_resolution_scale, 0.5);
+                let (layout, capped) = FieldLayout::new(self.bounds.abs(), spacing, scale as f32);
+                if capped {
+                    v.messages.push(format!(
+                        "FluidSimulation2D.surface_resolution_scale = {scale} over bounds {} asks for \
+                         more than {MAX_FIELD_TEXELS} texels a side: the field is capped at {}",
+                        self.bounds, layout.texels
+                    ));
+                }
+                let viewport = self
+                    .base()
+                    .get_viewport()
+                    .map_or(Rid::Invalid, |v| v.get_viewport_rid());
+                let materials = self.surface_materials.get_or_insert_with(SurfaceMaterials::new);
+                Look::Surface(layout, viewport, materials.clone())
+            }
+        };
+        self.warn_all(v.messages);
         CanvasTarget {
             parent: self.base().get_canvas_item(),
             mesh: self.particle_mesh(),
-            material: self.particle_material(),
+            look,
             bounds: self.bounds.abs(),
         }
     }
 
+    /// Rebuilds the drawing's layer when `render_mode`, the field's layout or the particles'
+    /// material changed; the MultiMesh, which the simulation writes, stays.
+    fn restyle(&mut self) {
+        if self.drawing.is_none() {
+            return;
+        }
+        let spacing = self.spacing();
+        let target = self.canvas(spacing as f32);
+        let Some(drawing) = &mut self.drawing else {
+            return;
+        };
+        if target.look.drawn_by(&drawing.layer) {
+            return;
+        }
+        drawing.multimesh.set_mesh(&target.mesh);
+        drawing.layer = target.look.build(target.parent, &drawing.multimesh);
+    }
+
+    /// The particle spacing of `parameters` (the spacing the rest density assumes), validated
+    /// silently: `settings()` reports its problems.
+    fn spacing(&self) -> f64 {
+        let mut params = FluidParams::<Space2>::water();
+        if let Some(p) = &self.parameters {
+            FluidParameters2D::to_core(p, &mut params, &mut Validator::new("FluidParameters2D"));
+        }
+        params.particle_spacing
+    }
+
+    /// The mesh of one particle: the node's, or the quad (always in SURFACE mode, whose blobs
+    /// are drawn on it).
     fn particle_mesh(&mut self) -> Gd<Mesh> {
-        if let Some(mesh) = &self.mesh {
+        if let (Some(mesh), RenderMode::Particles) = (&self.mesh, self.render_mode) {
             return mesh.clone();
         }
         self.quad.get_or_insert_with(unit_quad).clone().upcast()
@@ -399,7 +501,7 @@ impl FluidSimulation2D {
     }
 
     fn stop(&mut self) {
-        let target = self.canvas();
+        let target = self.canvas(self.spacing() as f32);
         self.driver.stop(&mut target.with(&mut self.drawing));
     }
 
@@ -407,13 +509,9 @@ impl FluidSimulation2D {
         let Some(spawner) = self.spawner.clone() else {
             return;
         };
-        let mut params = FluidParams::<Space2>::water();
-        if let Some(p) = &self.parameters {
-            FluidParameters2D::to_core(p, &mut params, &mut Validator::new("FluidParameters2D"));
-        }
         let spec = spawner
             .bind()
-            .spec(&mut Validator::new("ParticleSpawner2D"), params.particle_spacing);
+            .spec(&mut Validator::new("ParticleSpawner2D"), self.spacing());
         for region in &spec.regions {
             let rect = Rect2::new(
                 Vector2::new(region.min.x as f32, region.min.y as f32),

@@ -6,4 +6,5 @@ pub mod fluid_simulation_2d;
 pub mod fluid_simulation_3d;
 pub mod parameters;
 pub mod spawner;
+mod surface_2d;
 mod validate;
