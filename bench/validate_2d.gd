@@ -8,6 +8,7 @@
 #   --speed-budget=200 (s of wall clock for the N sweep)  --max-step-ms=2000
 #   --measure-to=65536 (every series is measured at least up to this N, whatever its cost)
 #   --only=convergence (only the convergence table, for probes; not a full benchmarks.json)
+#   --only=surface (only the render-mode series, into <out>/surface_2d.json instead)
 #   --across=10,20,40,80 (the convergence table's particles across the column; smoke: 10)
 #   --conv-sets=forces,forces:cfl,pbd:2:120,pbd:6:120,accurate (its row sets: the force solver,
 #     "forces:HZ" with 1/HZ s steps, "forces:cfl" with 1/1200 s scaled by spacing / 6.4 cm, the
@@ -40,6 +41,8 @@ const HYDRO_H := 150.0
 const FRAME_N := 16384
 const FRAME_TANK := Vector2(1800, 900)
 const SOLVERS := ["FORCES", "POSITION_BASED"]
+# The render-mode series: SURFACE at these resolution scales (texels per px).
+const SURFACE_SCALES := [1.0, 0.5, 0.25, 0.1]
 
 var _args := {
 	"out": "res://docs",
@@ -85,6 +88,12 @@ func _run() -> void:
 	var conv := _convergence_settings()
 	_cases = frame_sizes.size() * 2 + 1 + sizes.size() * 4 + 10 + trade.size() * 2 + 1
 	_cases += conv.size() * 2
+	if _args["only"] == "surface":
+		_cases = 1 + SURFACE_SCALES.size()
+		result["surface"] = await _surface_series()
+		BenchMath.write_json(_args["out"], "surface_2d.json", result, _started)
+		quit(0)
+		return
 	if _args["only"] == "convergence":
 		_cases = conv.size() * 2
 		result["convergence"] = await _convergence(conv)
@@ -182,6 +191,30 @@ func _frame_series(sizes: Array[int]) -> Array:
 	)
 	DisplayServer.window_set_vsync_mode(vsync)
 	Engine.max_fps = max_fps
+	return rows
+
+
+# Drawing only, at FRAME_N (the realtime preset, 90 frames into its dam break, then paused):
+# FPS of PARTICLES, then of SURFACE at each resolution scale, and what SURFACE adds to a frame.
+func _surface_series() -> Array:
+	DisplayServer.window_set_vsync_mode(DisplayServer.VSYNC_DISABLED)
+	Engine.max_fps = 0
+	var sim := _frame_sim(256 if _smoke else FRAME_N, "realtime")
+	sim.paused = true
+	sim.step(90)
+	var rows := []
+	for scale in [0.0] + SURFACE_SCALES:
+		var t0 := Time.get_ticks_msec()
+		sim.render_mode = FluidSimulation2D.SURFACE if scale > 0.0 else FluidSimulation2D.PARTICLES
+		sim.surface_resolution_scale = maxf(scale, 0.05)
+		var fps: float = (await _frame_window(sim, false))["fps"]
+		var row := {"particles": sim.get_particle_count(), "scale": scale, "fps": fps}
+		if scale > 0.0:
+			row["ratio"] = fps / rows[0]["fps"]
+			row["extra_ms"] = 1000.0 / fps - 1000.0 / rows[0]["fps"]
+		rows.append(row)
+		_progress("%s %.1f fps" % ["SURFACE %.2f" % scale if scale > 0.0 else "PARTICLES", fps], t0)
+	sim.free()
 	return rows
 
 

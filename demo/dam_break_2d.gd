@@ -1,5 +1,6 @@
 # The dam-break demo: a column of water collapses in a tank. Left mouse button pulls the fluid
-# towards the cursor, right button pushes it away, R starts again.
+# towards the cursor, right button pushes it away, R starts again, S switches between particles
+# and a water surface (render_mode).
 extends Node2D
 
 const DemoHud := preload("res://demo/demo_hud.gd")
@@ -18,9 +19,15 @@ func _ready() -> void:
 
 
 func _unhandled_input(event: InputEvent) -> void:
-	if event is InputEventKey and event.pressed and not event.echo and event.keycode == KEY_R:
+	var key := event as InputEventKey
+	if key == null or not key.pressed or key.echo:
+		return
+	if key.keycode == KEY_R:
 		_sim.reset()
 		_hud.restart_clock()
+	elif key.keycode == KEY_S:
+		var surface := _sim.render_mode == FluidSimulation2D.SURFACE
+		_sim.render_mode = FluidSimulation2D.PARTICLES if surface else FluidSimulation2D.SURFACE
 
 
 func _physics_process(_delta: float) -> void:
