@@ -71,8 +71,8 @@ func _near(a: Color, b: Color, tolerance: float) -> bool:
 ## The frame's pixels over the tank sorted into the interior and the far, through the node's
 ## canvas transform (so the node's transform and the camera are accounted for): the share of
 ## interior pixels that are fluid-coloured and of far pixels that are the background.
-func _measure(image: Image) -> Dictionary:
-	var positions := _sim.get_positions()
+func _measure(image: Image, sim := _sim) -> Dictionary:
+	var positions := sim.get_positions()
 	var area := BOUNDS.grow(FAR + CELL)
 	var cells := Vector2i((area.size / CELL).ceil())
 	var occupied := PackedByteArray()
@@ -90,7 +90,7 @@ func _measure(image: Image) -> Dictionary:
 				var q := c + Vector2i(dx, dy)
 				if q.x >= 0 and q.y >= 0 and q.x < cells.x and q.y < cells.y:
 					near[q.y * cells.x + q.x] = 1
-	var to_screen := _sim.get_global_transform_with_canvas()
+	var to_screen := sim.get_global_transform_with_canvas()
 	var to_local := to_screen.affine_inverse()
 	var box := Rect2(to_screen * area.position, Vector2.ZERO)
 	for corner in [
@@ -123,8 +123,8 @@ func _measure(image: Image) -> Dictionary:
 	}
 
 
-## Whether `colour` is one of the gradient's (sampled at 64 speeds), remembered by colour: the
-## frame holds few distinct ones.
+## Whether `colour` is one of the (default) gradient's, sampled at 64 speeds, remembered by
+## colour: the frame holds few distinct ones.
 func _fluid_coloured(colour: Color) -> bool:
 	var key := colour.to_rgba32()
 	if not _fluid_colours.has(key):
@@ -248,3 +248,27 @@ func test_bad_resolution_scale_is_clamped_with_a_warning() -> void:
 		text.contains("surface_resolution_scale = 50 is outside its range"), "warned: " + text
 	)
 	assert_gt(shares.fluid, 0.95, "drawn at the clamped scale")
+
+
+## The CPU backend fills the same MultiMesh, so SURFACE draws it too: a block of water at rest
+## (two steps after its spawn, so every cell of its inside holds particles). Freed in SURFACE
+## mode, the node takes its field texture with it.
+func test_surface_of_the_cpu_backend_and_freed_in_surface_mode() -> void:
+	_sim.hide()
+	var rd := RenderingServer.get_rendering_device()
+	await _frame()
+	var baseline := rd.get_memory_usage(RenderingDevice.MEMORY_TEXTURES)
+	var cpu := _make_sim(BOUNDS, [Rect2(100, 150, 220, 170)])
+	cpu.position = _sim.position
+	cpu.show_bounds = false
+	cpu.force_cpu = true
+	cpu.render_mode = FluidSimulation2D.SURFACE
+	cpu.step(2)
+	assert_eq(cpu.get_backend(), "cpu")
+	_assert_surface(_measure(await _frame(), cpu), "the CPU backend")
+	cpu.free()
+	await wait_frames(3)
+	assert_eq(
+		rd.get_memory_usage(RenderingDevice.MEMORY_TEXTURES), baseline, "texture freed (bytes)"
+	)
+	_sim.show()
