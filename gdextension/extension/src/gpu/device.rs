@@ -81,6 +81,11 @@ impl StorageBuffer {
         self.rid
     }
 
+    /// The buffer's size (bytes).
+    pub fn size(&self) -> u32 {
+        self.size
+    }
+
     /// Overwrites the start of the buffer (a CPU to GPU copy).
     pub fn write(&self, data: &[u8]) {
         self.write_at(0, data);
@@ -157,14 +162,25 @@ impl ComputePipeline {
 
     /// Binds `buffers` (binding, buffer RID) as set 0 of this pipeline's shader.
     pub fn uniform_set(&self, buffers: &[(u32, Rid)]) -> Result<UniformSet, String> {
-        let mut uniforms = Array::<Gd<RdUniform>>::new();
-        for &(binding, rid) in buffers {
-            let mut u = RdUniform::new_gd();
-            u.set_uniform_type(UniformType::STORAGE_BUFFER);
-            u.set_binding(binding as i32);
-            u.add_id(rid);
-            uniforms.push(&u);
-        }
+        let typed: Vec<_> = buffers
+            .iter()
+            .map(|&(binding, rid)| (binding, UniformType::STORAGE_BUFFER, rid))
+            .collect();
+        self.uniform_set_of(&typed)
+    }
+
+    /// Binds `uniforms` (binding, type, RID) as set 0 of this pipeline's shader.
+    pub fn uniform_set_of(&self, uniforms: &[(u32, UniformType, Rid)]) -> Result<UniformSet, String> {
+        let uniforms: Array<Gd<RdUniform>> = uniforms
+            .iter()
+            .map(|&(binding, kind, rid)| {
+                let mut u = RdUniform::new_gd();
+                u.set_uniform_type(kind);
+                u.set_binding(binding as i32);
+                u.add_id(rid);
+                u
+            })
+            .collect();
         let rid = self.rd.clone().uniform_set_create(&uniforms, self.shader, 0);
         if !rid.is_valid() {
             return Err(format!("could not bind the buffers of shader {}", self.name));

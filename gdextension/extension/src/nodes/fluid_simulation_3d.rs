@@ -5,16 +5,17 @@ use godot::classes::multi_mesh::TransformFormat;
 use godot::classes::node::InternalMode;
 use godot::classes::{
     Engine, Gradient, INode3D, ImmediateMesh, Material, Mesh, MeshInstance3D, MultiMesh, MultiMeshInstance3D, Node3D,
-    QuadMesh, Shader, ShaderMaterial, StandardMaterial3D,
+    QuadMesh, RenderingServer, Shader, ShaderMaterial, StandardMaterial3D, Texture2Drd,
 };
 use godot::prelude::*;
 use sph_core::{FluidParams, Space3, SpawnSpec};
 
 use super::common::{
-    default_gradient, fluid_node_api, gradient_table, particle_multimesh, FluidNode, NeighbourSearchMode,
+    default_gradient, fluid_node_api, gradient_table, particle_multimesh, FluidNode, NeighbourSearchMode, RenderMode,
 };
 use super::parameters::FluidParameters3D;
 use super::spawner::ParticleSpawner3D;
+use super::surface_3d::{ScreenSurface, SurfaceFrame};
 use super::validate::Validator;
 use crate::sim::driver::{Canvas, Driver, Settings};
 use crate::sim::{Backend, RenderSettings};
@@ -107,8 +108,22 @@ pub struct FluidSimulation3D {
     #[export(range = (0.0, 100.0, 0.001, suffix = "m"))]
     interaction_radius: f64,
 
-    /// Drawn radius of a particle (m, 0 to 1).
+    /// How the fluid is drawn: `PARTICLES` (0) draws each particle (`mesh`,
+    /// `material_override`, `cast_shadows`); `SURFACE` (1) draws one body of water for the
+    /// viewport's current camera, by screen-space fluid rendering: the particles as spheres of
+    /// `particle_size` into per-pixel depth and thickness, the depth smoothed by a bilateral
+    /// filter that keeps silhouettes, normals from it, the scene behind refracted and absorbed
+    /// (Beer-Lambert) in the speed colours of `gradient`, and a Fresnel reflection with a
+    /// highlight. GPU only, no readback; switches live (the CPU backend's particles are drawn
+    /// the same way).
     #[export_group(name = "Rendering")]
+    #[export]
+    render_mode: RenderMode,
+    /// SURFACE's resolution, as a share of the viewport's (0.1 to 1): lower is faster and
+    /// blockier.
+    #[export(range = (0.1, 1.0, 0.01))]
+    surface_resolution_scale: f64,
+    /// Drawn radius of a particle (m, 0 to 1).
     #[export(range = (0.0, 1.0, 0.0001, suffix = "m"))]
     particle_size: f64,
     /// Speed (m/s, 0.001 to 1e4) at the end of `gradient`; slower particles take colours from
@@ -139,6 +154,7 @@ pub struct FluidSimulation3D {
     /// What the outline was last drawn from, so that the editor rebuilds it only on a change.
     outline_of: Option<(Aabb, SpawnSpec<Space3>, bool)>,
     sphere: Option<Gd<Mesh>>,
+    surface: Option<ScreenSurface>,
     base: Base<Node3D>,
 }
 
@@ -164,6 +180,9 @@ impl INode3D for FluidSimulation3D {
             mesh: None,
             material_override: None,
             cast_shadows: true,
+            render_mode: RenderMode::Particles,
+            surface_resolution_scale: 1.0,
+            surface: None,
             driver: Driver::new("FluidSimulation3D"),
             instance: None,
             outline: None,
@@ -189,6 +208,9 @@ impl INode3D for FluidSimulation3D {
                 instance.set_cast_shadows_setting(shadows);
             }
         }
+        if !Engine::singleton().is_editor_hint() {
+            self.update_surface();
+        }
     }
 
     fn physics_process(&mut self, delta: f64) {
@@ -207,6 +229,7 @@ impl INode3D for FluidSimulation3D {
     }
 
     fn exit_tree(&mut self) {
+        self.surface = None;
         let mesh = self.particle_mesh();
         let mut instance = self.ensure_children();
         self.driver.stop(&mut Canvas3D {
@@ -221,6 +244,13 @@ fluid_node_api!(FluidSimulation3D);
 
 #[godot_api]
 impl FluidSimulation3D {
+    /// `render_mode`: each particle drawn on its own.
+    #[constant]
+    const PARTICLES: i32 = RenderMode::Particles as i32;
+    /// `render_mode`: one body of water.
+    #[constant]
+    const SURFACE: i32 = RenderMode::Surface as i32;
+
     /// Positions (m, local) by particle id. Reads the GPU back: call it when needed, not every
     /// frame.
     #[func]
@@ -232,6 +262,15 @@ impl FluidSimulation3D {
     #[func]
     fn get_velocities(&self) -> PackedVector3Array {
         self.read(|b| b.velocities())
+    }
+
+    /// SURFACE's texture for the viewport's camera, or null in PARTICLES mode: per pixel (rows
+    /// from the top) the smoothed view depth (m; 0 where there is no fluid), the thickness (m),
+    /// the speed colour as RGBA8 bits in a float, and 1. For your own compositing; its image
+    /// reads the GPU back.
+    #[func]
+    fn get_surface_texture(&self) -> Option<Gd<Texture2Drd>> {
+        self.surface.as_ref().map(ScreenSurface::texture)
     }
 }
 
@@ -348,6 +387,70 @@ impl FluidSimulation3D {
             search: self.neighbour_search.into(),
             force_cpu: self.force_cpu,
         }
+    }
+
+    /// Draws this frame's SURFACE, or frees it (and shows the particles) in PARTICLES mode, while
+    /// stopped, without a camera, or where it cannot run (said once).
+    fn update_surface(&mut self) {
+        let mut v = Validator::new("FluidSimulation3D");
+        let scale = v.check("surface_resolution_scale", self.surface_resolution_scale, 1.0) as f32;
+        let radius = v.check("particle_size", self.particle_size, 0.012) as f32;
+        let frame = match self.render_mode {
+            RenderMode::Surface => self.surface_frame(scale, radius),
+            RenderMode::Particles => None,
+        };
+        let mut drawn = Ok(false);
+        if let Some(frame) = frame {
+            if self.surface.is_none() {
+                let made = ScreenSurface::new(&mut self.base_mut());
+                self.surface = made.map_err(|e| v.messages.push(e)).ok();
+            }
+            if let Some(surface) = &mut self.surface {
+                drawn = surface.draw(&frame).map(|()| true);
+            }
+        }
+        match drawn {
+            Ok(true) => {}
+            Ok(false) => self.surface = None,
+            Err(e) => {
+                v.messages.push(e);
+                self.surface = None;
+            }
+        }
+        for m in v.messages.drain(..) {
+            let m = if m.starts_with("FluidSimulation3D.") {
+                m
+            } else {
+                format!("FluidSimulation3D.render_mode = SURFACE cannot run ({m}): drawing particles")
+            };
+            self.driver.warn_once(m);
+        }
+        let particles = self.surface.is_none();
+        if let Some(instance) = &mut self.instance {
+            if instance.is_visible() != particles {
+                instance.set_visible(particles);
+            }
+        }
+    }
+
+    /// The SURFACE frame for the viewport's camera, while the simulation runs.
+    fn surface_frame(&self, scale: f32, radius: f32) -> Option<SurfaceFrame> {
+        self.driver.backend()?;
+        let instance = self.instance.as_ref()?;
+        let multimesh = instance.get_multimesh()?;
+        let viewport = self.base().get_viewport()?;
+        let camera = viewport.get_camera_3d()?;
+        let size = viewport.get_visible_rect().size * scale;
+        Some(SurfaceFrame {
+            camera: camera.get_camera_transform(),
+            projection: camera.get_camera_projection(),
+            size: Vector2i::new(size.x.ceil() as i32, size.y.ceil() as i32),
+            local_to_world: instance.get_global_transform(),
+            instances: RenderingServer::singleton().multimesh_get_buffer_rd_rid(multimesh.get_rid()),
+            count: multimesh.get_instance_count().max(0) as u32,
+            radius,
+            centre: self.bounds.abs().center(),
+        })
     }
 
     fn particle_mesh(&mut self) -> Gd<Mesh> {

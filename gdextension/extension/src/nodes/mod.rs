@@ -7,4 +7,5 @@ pub mod fluid_simulation_3d;
 pub mod parameters;
 pub mod spawner;
 mod surface_2d;
+mod surface_3d;
 mod validate;

@@ -1,0 +1,256 @@
+extends "res://tests/support/fluid_checks.gd"
+## FluidSimulation3D.render_mode = SURFACE (screen-space fluid rendering), judged on rendered
+## frames read back from the window: a block of water seen from the front is drawn where its
+## particles are and nowhere else, its silhouette stays sharp through the depth-aware filter,
+## and the mode switches live with its GPU textures freed on the way back.
+
+const SPACING := 0.025  # the 3D presets' spawn spacing (m)
+const TANK := Vector3(0.8, 0.6, 0.3)
+const BLOCK := AABB(Vector3(0.02, 0.02, 0.02), Vector3(0.4, 0.3, 0.26))
+## Screen cells (px) of the interior test: a cell whose 3 x 3 neighbourhood all holds projected
+## particles is inside the water's picture.
+const CELL := 12.0
+## A pixel with no projected particle within this many pixels is far from the water.
+const FAR := 24.0
+const BACKGROUND_TOLERANCE := 3.0 / 255.0
+
+var _sim: FluidSimulation3D
+var _camera: Camera3D
+
+
+## One block of about 1600 particles, 20 frames after its spawn, seen from the front.
+func before_all() -> void:
+	_sim = FluidSimulation3D.new()
+	_sim.parameters = FluidParameters3D.preset("realtime")
+	_sim.paused = true
+	_sim.show_bounds = false
+	_sim.bounds = AABB(Vector3.ZERO, TANK)
+	var spawner := ParticleSpawner3D.new()
+	var regions: Array[AABB] = [BLOCK]
+	spawner.regions = regions
+	spawner.spacing = SPACING
+	spawner.jitter = 0.1 * SPACING
+	spawner.random_seed = 7
+	_sim.spawner = spawner
+	add_child(_sim)
+	_sim.step(20)
+	_camera = Camera3D.new()
+	add_child(_camera)
+	_camera.position = Vector3(0.3, 0.25, 1.3)
+	_camera.look_at(Vector3(0.3, 0.18, 0.15))
+	_camera.make_current()
+
+
+func after_all() -> void:
+	_camera.free()
+	_sim.free()
+
+
+func after_each() -> void:
+	_sim.render_mode = FluidSimulation3D.PARTICLES
+
+
+## The window's frame after the node's next process() and draw.
+func _frame() -> Image:
+	await wait_frames(2)
+	await RenderingServer.frame_post_draw
+	return get_viewport().get_texture().get_image()
+
+
+func _background() -> Color:
+	return ProjectSettings.get_setting("rendering/environment/defaults/default_clear_color")
+
+
+func _is_background(colour: Color) -> bool:
+	var b := _background()
+	return (
+		absf(colour.r - b.r) <= BACKGROUND_TOLERANCE
+		and absf(colour.g - b.g) <= BACKGROUND_TOLERANCE
+		and absf(colour.b - b.b) <= BACKGROUND_TOLERANCE
+	)
+
+
+## The particles' spheres (radius particle_size) projected by the camera: centre and radius in
+## pixels, for every particle in front of it.
+func _discs() -> Array[Vector3]:
+	var to_view := _camera.global_transform.affine_inverse()
+	var focal := 0.5 * get_viewport().get_visible_rect().size.y / tan(deg_to_rad(_camera.fov) * 0.5)
+	var discs: Array[Vector3] = []
+	for p in _sim.get_positions():
+		var world := _sim.global_transform * p
+		var depth := -(to_view * world).z
+		if depth > _sim.particle_size:
+			var centre := _camera.unproject_position(world)
+			discs.append(Vector3(centre.x, centre.y, _sim.particle_size * focal / depth))
+	return discs
+
+
+## The frame judged against the projected spheres: the shares of pixels well inside a sphere's
+## disc (2 px in) that are water, of pixels just outside every disc (2 to 4 px out: the
+## silhouette's neighbourhood) and of pixels far from every disc (FAR px) that are background,
+## and of the interior (screen cells of CELL px whose 3 x 3 neighbourhood all holds a projected
+## centre) that is water.
+func _measure(image: Image) -> Dictionary:
+	var size := image.get_size()
+	# Per pixel: 1 more than 2 px inside a disc, 4 on a disc's edge (2 px in to 2 px out: the
+	# rasterisation's tolerance), 2 from 2 to 4 px outside, 3 within FAR; each ring drawn over
+	# the wider ones.
+	var mask := PackedByteArray()
+	mask.resize(size.x * size.y)
+	var cells := Vector2i((Vector2(size) / CELL).ceil())
+	var occupied := PackedByteArray()
+	occupied.resize(cells.x * cells.y)
+	var discs := _discs()
+	for d in discs:
+		occupied[int(d.y / CELL) * cells.x + int(d.x / CELL)] = 1
+	for ring in [[FAR, 3], [4.0, 2], [2.0, 4], [-2.0, 1]]:
+		for d in discs:
+			var reach: float = d.z + ring[0]
+			if reach <= 0.0:
+				continue
+			for y in range(maxi(0, int(d.y - reach)), mini(size.y, int(d.y + reach) + 1)):
+				for x in range(maxi(0, int(d.x - reach)), mini(size.x, int(d.x + reach) + 1)):
+					if Vector2(x + 0.5 - d.x, y + 0.5 - d.y).length_squared() <= reach * reach:
+						mask[y * size.x + x] = ring[1]
+	var counts := [0, 0, 0, 0, 0, 0, 0, 0]  # inside, inside water, near, near kept, far, far kept
+	for y in size.y:
+		for x in size.x:
+			var m := mask[y * size.x + x]
+			var kind := 2 if m == 0 else (0 if m == 1 else (1 if m == 2 else -1))
+			var c := Vector2i(x / int(CELL), y / int(CELL))
+			var interior := (
+				c.x > 0
+				and c.y > 0
+				and c.x < cells.x - 1
+				and c.y < cells.y - 1
+				and _interior(occupied, cells, c)
+			)
+			if kind < 0 and not interior:
+				continue
+			var background := _is_background(image.get_pixel(x, y))
+			if kind >= 0:
+				counts[2 * kind] += 1
+				counts[2 * kind + 1] += int(background != (kind == 0))
+			if interior:
+				counts[6] += 1
+				counts[7] += int(not background)
+	assert_gt(counts[0], 5000, "pixels inside the spheres")
+	assert_gt(counts[6], 5000, "pixels inside the water")
+	return {
+		"inside": counts[1] / maxf(counts[0], 1.0),
+		"silhouette": counts[3] / maxf(counts[2], 1.0),
+		"far": counts[5] / maxf(counts[4], 1.0),
+		"interior": counts[7] / maxf(counts[6], 1.0),
+	}
+
+
+func _interior(occupied: PackedByteArray, cells: Vector2i, c: Vector2i) -> bool:
+	for dy in range(-1, 2):
+		for dx in range(-1, 2):
+			if occupied[(c.y + dy) * cells.x + c.x + dx] == 0:
+				return false
+	return true
+
+
+## SURFACE draws the water where the particles are: 95% of its interior and 99% of the pixels
+## well inside a sphere are water, 97% of the pixels far from every sphere are background. And
+## the silhouette is sharp: the depth-aware filter does not spread the water past the spheres'
+## outline (99% of the pixels 2 to 4 px outside every disc keep the background), where a
+## filter that averaged in the empty pixels around it would smear the edge.
+func test_surface_shows_the_water_where_the_particles_are_with_a_sharp_silhouette() -> void:
+	_sim.render_mode = FluidSimulation3D.SURFACE
+	var shares := _measure(await _frame())
+	print(
+		(
+			(
+				"  SURFACE: %.1f%% of the interior and %.1f%% inside the spheres water; %.1f%% just"
+				+ " outside and %.1f%% far away background"
+			)
+			% [
+				100 * shares.interior,
+				100 * shares.inside,
+				100 * shares.silhouette,
+				100 * shares.far
+			]
+		)
+	)
+	assert_gt(shares.interior, 0.95, "the water's interior is drawn")
+	assert_gt(shares.inside, 0.99, "inside the spheres is water")
+	assert_gt(shares.silhouette, 0.99, "the silhouette is sharp: nothing past the spheres")
+	assert_gt(shares.far, 0.97, "far from the particles the background stays")
+
+
+## PARTICLES -> SURFACE -> PARTICLES, live, twice: the same simulation goes on, SURFACE holds its
+## texture and buffers, and they are freed on each switch back.
+func test_switching_modes_live_frees_the_surface() -> void:
+	var rd := RenderingServer.get_rendering_device()
+	var time := _sim.get_simulated_time()
+	await _frame()
+	var textures := rd.get_memory_usage(RenderingDevice.MEMORY_TEXTURES)
+	var buffers := rd.get_memory_usage(RenderingDevice.MEMORY_BUFFERS)
+	for round in 2:
+		_sim.render_mode = FluidSimulation3D.SURFACE
+		var shares := _measure(await _frame())
+		assert_gt(shares.interior, 0.95, "round %d: SURFACE drawn" % round)
+		assert_gt(rd.get_memory_usage(RenderingDevice.MEMORY_TEXTURES), textures, "its texture")
+		assert_gt(rd.get_memory_usage(RenderingDevice.MEMORY_BUFFERS), buffers, "its buffers")
+		_sim.render_mode = FluidSimulation3D.PARTICLES
+		await _frame()
+		await wait_frames(3)
+		assert_eq(rd.get_memory_usage(RenderingDevice.MEMORY_TEXTURES), textures, "texture freed")
+		assert_eq(rd.get_memory_usage(RenderingDevice.MEMORY_BUFFERS), buffers, "buffers freed")
+	assert_eq(_sim.get_simulated_time(), time, "no restart: the same simulation")
+	assert_eq(_sim.get_failure(), "")
+
+
+## The depth-aware filter keeps a depth edge sharp: a small block of water 0.14 m in front of a
+## wide one, read back from the surface texture along the rows that cross both, over the small
+## block's left and right edges. The smoothed depth steps from one block to the other within
+## 2 px; the same filter blind to depth blends them over about 11 px an edge (23 px a row, tried).
+func test_the_filter_keeps_a_depth_edge_sharp() -> void:
+	_sim.hide()
+	var sim := FluidSimulation3D.new()
+	sim.parameters = FluidParameters3D.preset("realtime")
+	sim.paused = true
+	sim.show_bounds = false
+	sim.bounds = AABB(Vector3.ZERO, TANK)
+	var spawner := ParticleSpawner3D.new()
+	var regions: Array[AABB] = [
+		AABB(Vector3(0.02, 0.05, 0.02), Vector3(0.7, 0.5, 0.06)),
+		AABB(Vector3(0.25, 0.15, 0.2), Vector3(0.2, 0.2, 0.06)),
+	]
+	spawner.regions = regions
+	spawner.spacing = SPACING
+	spawner.jitter = 0.0
+	sim.spawner = spawner
+	add_child(sim)
+	sim.step(0)
+	sim.render_mode = FluidSimulation3D.SURFACE
+	await _frame()
+	var image := sim.get_surface_texture().get_image()
+	sim.free()
+	_sim.show()
+	var ramps := 0
+	var rows := 0
+	var radius := 0.012  # the default particle_size (m)
+	for y in range(0, image.get_height(), 4):
+		var depths: PackedFloat32Array = []
+		for x in image.get_width():
+			depths.append(image.get_pixel(x, y).r)
+		# The front block's depth, and the back one's: the row's nearest and furthest water.
+		var front := INF
+		var back := 0.0
+		for d in depths:
+			if d > 0.0:
+				front = minf(front, d)
+				back = maxf(back, d)
+		# Only rows across both blocks (0.14 m apart, at least 0.1 m between their faces).
+		if back - front < 0.1:
+			continue
+		# Pixels between the two, well away from either (a block's own bumps are a radius).
+		for d in depths:
+			ramps += int(d > front + 3.0 * radius and d < back - 3.0 * radius)
+		rows += 1
+	print("  %d rows: %.1f pixels a row between the two depths" % [rows, float(ramps) / rows])
+	assert_gt(rows, 10, "rows across both blocks")
+	assert_lt(float(ramps) / rows, 4.0, "each edge within 2 px")
