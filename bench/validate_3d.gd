@@ -10,6 +10,7 @@
 #   --shadows (the frame series' light casts shadows; default off, DirectionalLight3D's default)
 #   --only=column|frame (only the one-column runs or the frame series, for probes; not a full
 #     benchmarks_3d.json)
+#   --only=surface (only the render-mode series, into <out>/surface_3d.json instead)
 #   --column-jitter=0.05 (the one-column run's spawn jitter, in spacings)
 #   --column-cpu (the one-column run on the f64 CPU backend, both nodes; for probes)
 #   --column-viscosity=1 (a factor on both nodes' viscosity in the one-column run; for probes)
@@ -17,6 +18,8 @@ extends SceneTree
 
 const BenchMath := preload("res://bench/bench_math.gd")
 const Frame := preload("res://bench/frame.gd")
+# The render-mode series: SURFACE at these resolution scales (shares of the viewport's).
+const SURFACE_SCALES := [1.0, 0.5, 0.25]
 # The 3D presets' spawn spacing (m).
 const SPACING := 0.025
 # The frame series: the realtime preset's tank (m) at N = FRAME_N, scaled by cbrt(N / FRAME_N).
@@ -80,6 +83,12 @@ func _run() -> void:
 		result["column_planar"] = await _one_column(PLANAR_DEPTH)
 		_write(result)
 		return
+	if _args["only"] == "surface":
+		_cases = 1 + SURFACE_SCALES.size()
+		result["surface"] = await _surface_series()
+		BenchMath.write_json(_args["out"], "surface_3d.json", result, _started)
+		quit(0)
+		return
 	if _args["only"] == "frame":
 		_cases = frame_sizes.size()
 		result["frame"] = await _frame_series(frame_sizes)
@@ -117,24 +126,17 @@ func _frame_series(sizes: Array[int]) -> Array:
 	var max_fps := Engine.max_fps
 	DisplayServer.window_set_vsync_mode(DisplayServer.VSYNC_DISABLED)
 	Engine.max_fps = 0
-	var light := DirectionalLight3D.new()
-	light.shadow_enabled = _args["shadows"] == "true"
-	root.add_child(light)
-	# Each window counts at least this many frames (a frame can take a second on lavapipe).
-	var min_frames := 2 if _smoke else 8
-	light.rotation_degrees = Vector3(-50, 30, 0)
+	var light := _frame_light()
 	var camera := Camera3D.new()
 	root.add_child(camera)
 	camera.current = true
+	# Each window counts at least this many frames (a frame can take a second on lavapipe).
+	var min_frames := 2 if _smoke else 8
 	var rows := []
 	for n in sizes:
 		var t0 := Time.get_ticks_msec()
-		var sim := _frame_sim(n)
+		var sim := _frame_sim(n, camera)
 		var tank := sim.bounds.size
-		var centre := tank * 0.5
-		camera.look_at_from_position(
-			centre + Vector3(0.0, 0.35 * tank.y, 1.5 * tank.x), centre, Vector3.UP
-		)
 		var run: Dictionary = await Frame.window(self, sim, true, _smoke, min_frames)
 		sim.paused = true
 		var still: Dictionary = await Frame.window(self, sim, false, _smoke, min_frames)
@@ -171,9 +173,49 @@ func _frame_series(sizes: Array[int]) -> Array:
 	return rows
 
 
+# The frame series' light (shadows with --shadows).
+func _frame_light() -> DirectionalLight3D:
+	var light := DirectionalLight3D.new()
+	light.shadow_enabled = _args["shadows"] == "true"
+	root.add_child(light)
+	light.rotation_degrees = Vector3(-50, 30, 0)
+	return light
+
+
+# Drawing only at FRAME_N, 90 frames into the frame series' dam break, then paused: FPS of
+# PARTICLES, then of SURFACE at each resolution scale, and what SURFACE adds to a frame.
+func _surface_series() -> Array:
+	DisplayServer.window_set_vsync_mode(DisplayServer.VSYNC_DISABLED)
+	Engine.max_fps = 0
+	var light := _frame_light()
+	var camera := Camera3D.new()
+	root.add_child(camera)
+	camera.current = true
+	var sim := _frame_sim(1024 if _smoke else FRAME_N, camera)
+	sim.paused = true
+	sim.step(90)
+	var rows := []
+	var min_frames := 2 if _smoke else 8
+	for scale in [0.0] + SURFACE_SCALES:
+		var t0 := Time.get_ticks_msec()
+		sim.render_mode = FluidSimulation3D.SURFACE if scale > 0.0 else FluidSimulation3D.PARTICLES
+		sim.surface_resolution_scale = maxf(scale, 0.1)
+		var fps: float = (await Frame.window(self, sim, false, _smoke, min_frames))["fps"]
+		var row := {"particles": sim.get_particle_count(), "scale": scale, "fps": fps}
+		if scale > 0.0:
+			row["ratio"] = fps / rows[0]["fps"]
+			row["extra_ms"] = 1000.0 / fps - 1000.0 / rows[0]["fps"]
+		rows.append(row)
+		_progress("%s %.1f fps" % ["SURFACE %.2f" % scale if scale > 0.0 else "PARTICLES", fps], t0)
+	sim.free()
+	camera.free()
+	light.free()
+	return rows
+
+
 # A block of N particles (volume N * 0.025^3 m^3, 0.8 of the tank high, the tank's full depth)
-# at the left of the tank, running (not paused), drawn.
-func _frame_sim(n: int) -> FluidSimulation3D:
+# at the left of the tank, running (not paused), drawn, and `camera` placed to see its tank.
+func _frame_sim(n: int, camera: Camera3D) -> FluidSimulation3D:
 	var tank := FRAME_TANK * pow(float(n) / FRAME_N, 1.0 / 3.0)
 	var height := tank.y * 0.8
 	var width := n * SPACING * SPACING * SPACING / (height * tank.z)
@@ -188,6 +230,10 @@ func _frame_sim(n: int) -> FluidSimulation3D:
 	sim.spawner = spawner
 	sim.parameters = FluidParameters3D.preset("realtime")
 	root.add_child(sim)
+	var centre := tank * 0.5
+	camera.look_at_from_position(
+		centre + Vector3(0.0, 0.35 * tank.y, 1.5 * tank.x), centre, Vector3.UP
+	)
 	return sim
 
 

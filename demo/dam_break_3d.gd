@@ -1,7 +1,7 @@
 # The 3D dam-break demo: a column of water collapses in a glass tank. Left mouse button pulls the
 # fluid towards the point under the cursor (on the tank's middle plane), right button pushes it
 # away; drag with the middle button or use the arrow keys to orbit, the wheel to zoom; R starts
-# again.
+# again, S switches between particles and a water surface (render_mode).
 extends Node3D
 
 const DemoHud := preload("res://demo/demo_hud.gd")
@@ -30,6 +30,9 @@ func _unhandled_input(event: InputEvent) -> void:
 	if event is InputEventKey and event.pressed and not event.echo and event.keycode == KEY_R:
 		_sim.reset()
 		_hud.restart_clock()
+	elif event is InputEventKey and event.pressed and not event.echo and event.keycode == KEY_S:
+		var surface := _sim.render_mode == FluidSimulation3D.SURFACE
+		_sim.render_mode = FluidSimulation3D.PARTICLES if surface else FluidSimulation3D.SURFACE
 	elif event is InputEventMouseMotion and event.button_mask & MOUSE_BUTTON_MASK_MIDDLE:
 		_orbit(-event.relative.x * ORBIT_SPEED, -event.relative.y * ORBIT_SPEED)
 	elif event is InputEventMouseButton and event.pressed:

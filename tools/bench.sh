@@ -7,8 +7,9 @@
 #   2. bench/validate_3d.gd: the 3D rows (frame series, speed against N, GPU vs f64 CPU, a dam
 #      break one column deep against the 2D node) -> docs/benchmarks_3d.json, rendered by
 #      report.py as the "3D" section of docs/benchmarks.md (docs/speed_3d.png, column_3d.png)
-#   3. bench/validate_2d.gd --only=surface: drawing-only FPS at 16k particles of each render_mode,
-#      SURFACE at each resolution scale -> docs/surface_2d.json (the README's table, by hand)
+#   3. bench/validate_2d.gd and validate_3d.gd --only=surface: drawing-only FPS at 16k particles
+#      of each render_mode, SURFACE at each resolution scale -> docs/surface_2d.json and
+#      docs/surface_3d.json (the README's tables, by hand)
 #   4. bench/soak_2d.gd: the long soak, water then realtime preset (docs/soak_2d.md;
 #      SPH_FLUID_SOAK_SUBSTEPS water substeps, default 100000)
 # Other arguments go to the 2D suite (see bench/validate_2d.gd), except:
@@ -43,6 +44,7 @@ timeout -k 10 3600 tools/run_in_env.sh godot --path . -s res://bench/validate_3d
 "$VENV/bin/python" bench/report.py docs
 log "suites: $((SECONDS - started)) s"
 timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/validate_2d.gd -- --only=surface --out=res://docs
+timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/validate_3d.gd -- --only=surface --out=res://docs
 timeout -k 10 3600 tools/run_in_env.sh godot --path . -s res://bench/soak_2d.gd -- \
     --substeps-total="${SPH_FLUID_SOAK_SUBSTEPS:-100000}" --out=res://docs/soak_2d.md
 log "make bench: $((SECONDS - started)) s"
