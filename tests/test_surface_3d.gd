@@ -185,7 +185,9 @@ func test_surface_shows_the_water_where_the_particles_are_with_a_sharp_silhouett
 func test_switching_modes_live_frees_the_surface() -> void:
 	var rd := RenderingServer.get_rendering_device()
 	var time := _sim.get_simulated_time()
+	# The device frees resources once the frames that used them are done (an earlier test's).
 	await _frame()
+	await wait_frames(3)
 	var textures := rd.get_memory_usage(RenderingDevice.MEMORY_TEXTURES)
 	var buffers := rd.get_memory_usage(RenderingDevice.MEMORY_BUFFERS)
 	for round in 2:

@@ -155,6 +155,8 @@ pub struct FluidSimulation3D {
     outline_of: Option<(Aabb, SpawnSpec<Space3>, bool)>,
     sphere: Option<Gd<Mesh>>,
     surface: Option<ScreenSurface>,
+    /// Connected to RenderingServer's `frame_pre_draw` while in the tree (not in the editor).
+    pre_draw: Option<Callable>,
     base: Base<Node3D>,
 }
 
@@ -183,6 +185,7 @@ impl INode3D for FluidSimulation3D {
             render_mode: RenderMode::Particles,
             surface_resolution_scale: 1.0,
             surface: None,
+            pre_draw: None,
             driver: Driver::new("FluidSimulation3D"),
             instance: None,
             outline: None,
@@ -208,9 +211,6 @@ impl INode3D for FluidSimulation3D {
                 instance.set_cast_shadows_setting(shadows);
             }
         }
-        if !Engine::singleton().is_editor_hint() {
-            self.update_surface();
-        }
     }
 
     fn physics_process(&mut self, delta: f64) {
@@ -226,9 +226,23 @@ impl INode3D for FluidSimulation3D {
         self.spawner.get_or_insert_with(ParticleSpawner3D::new_gd);
         self.gradient.get_or_insert_with(default_gradient);
         self.ensure_children();
+        if !Engine::singleton().is_editor_hint() {
+            // SURFACE follows the camera where it is drawn: after every _process of the frame.
+            let id = self.base().instance_id();
+            let pre_draw = Callable::from_fn("sph_fluid_surface_pre_draw", move |_: &[&Variant]| {
+                if let Ok(mut node) = Gd::<FluidSimulation3D>::try_from_instance_id(id) {
+                    node.bind_mut().update_surface();
+                }
+            });
+            RenderingServer::singleton().connect("frame_pre_draw", &pre_draw);
+            self.pre_draw = Some(pre_draw);
+        }
     }
 
     fn exit_tree(&mut self) {
+        if let Some(pre_draw) = self.pre_draw.take() {
+            RenderingServer::singleton().disconnect("frame_pre_draw", &pre_draw);
+        }
         self.surface = None;
         let mesh = self.particle_mesh();
         let mut instance = self.ensure_children();
@@ -389,8 +403,9 @@ impl FluidSimulation3D {
         }
     }
 
-    /// Draws this frame's SURFACE, or frees it (and shows the particles) in PARTICLES mode, while
-    /// stopped, without a camera, or where it cannot run (said once).
+    /// Draws this frame's SURFACE (just before Godot draws the frame), or frees it and shows the
+    /// particles in PARTICLES mode, while stopped, without a camera, or where it cannot run
+    /// (said once). Hidden, it keeps its buffers and records nothing.
     fn update_surface(&mut self) {
         let mut v = Validator::new("FluidSimulation3D");
         let scale = v.check("surface_resolution_scale", self.surface_resolution_scale, 1.0) as f32;
@@ -399,30 +414,22 @@ impl FluidSimulation3D {
             RenderMode::Surface => self.surface_frame(scale, radius),
             RenderMode::Particles => None,
         };
-        let mut drawn = Ok(false);
-        if let Some(frame) = frame {
-            if self.surface.is_none() {
-                let made = ScreenSurface::new(&mut self.base_mut());
-                self.surface = made.map_err(|e| v.messages.push(e)).ok();
-            }
-            if let Some(surface) = &mut self.surface {
-                drawn = surface.draw(&frame).map(|()| true);
-            }
-        }
+        let drawn = match frame {
+            None => Ok(false),
+            Some(_) if !self.base().is_visible_in_tree() => Ok(self.surface.is_some()),
+            Some(frame) => self.draw_surface(&frame).map(|()| true),
+        };
         match drawn {
             Ok(true) => {}
             Ok(false) => self.surface = None,
             Err(e) => {
-                v.messages.push(e);
+                v.messages.push(format!(
+                    "FluidSimulation3D.render_mode = SURFACE cannot run ({e}): drawing particles"
+                ));
                 self.surface = None;
             }
         }
-        for m in v.messages.drain(..) {
-            let m = if m.starts_with("FluidSimulation3D.") {
-                m
-            } else {
-                format!("FluidSimulation3D.render_mode = SURFACE cannot run ({m}): drawing particles")
-            };
+        for m in v.messages {
             self.driver.warn_once(m);
         }
         let particles = self.surface.is_none();
@@ -431,6 +438,14 @@ impl FluidSimulation3D {
                 instance.set_visible(particles);
             }
         }
+    }
+
+    fn draw_surface(&mut self, frame: &SurfaceFrame) -> Result<(), String> {
+        if self.surface.is_none() {
+            let made = ScreenSurface::new(&mut self.base_mut())?;
+            self.surface = Some(made);
+        }
+        self.surface.as_mut().expect("made above").draw(frame)
     }
 
     /// The SURFACE frame for the viewport's camera, while the simulation runs.
