@@ -50,3 +50,29 @@ func test_3d_falls_back_to_the_cpu_solver() -> void:
 	assert_lt(sim.get_positions()[0].y, start, "it falls")
 	assert_eq(sim.get_multimesh().instance_count, sim.get_particle_count(), "drawn")
 	sim.free()
+
+
+## SURFACE without a RenderingDevice: no 3D surface is made (headless Godot draws no frames, so
+## the node's pre-draw never asks for one), the 2D one (Godot drawing only) is built on the dummy
+## renderer as anywhere, and both simulations run on the CPU solver.
+func test_surface_mode_without_a_device() -> void:
+	var camera := Camera3D.new()
+	add_child(camera)
+	camera.make_current()
+	var sim := FluidSimulation3D.new()
+	sim.paused = true
+	sim.render_mode = FluidSimulation3D.SURFACE
+	add_child(sim)
+	var flat := _make_sim(Rect2(0, 0, 200, 200), [Rect2(10, 10, 60, 60)])
+	flat.render_mode = FluidSimulation2D.SURFACE
+	sim.step(2)
+	flat.step(2)
+	await wait_frames(4)
+	assert_null(sim.get_surface_texture(), "no surface")
+	for node: Node in [sim, flat]:
+		assert_eq(node.get_backend(), "cpu")
+		assert_eq(node.get_failure(), "")
+		assert_gt(node.get_particle_count(), 0)
+	sim.free()
+	flat.free()
+	camera.free()
