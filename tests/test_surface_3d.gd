@@ -208,7 +208,7 @@ func test_switching_modes_live_frees_the_surface() -> void:
 ## The depth-aware filter keeps a depth edge sharp: a small block of water 0.14 m in front of a
 ## wide one, read back from the surface texture along the rows that cross both, over the small
 ## block's left and right edges. The smoothed depth steps from one block to the other within
-## 2 px; the same filter blind to depth blends them over about 11 px an edge (23 px a row, tried).
+## 2 px; the same filter blind to depth blends them over about 13 px an edge (26 px a row, tried).
 func test_the_filter_keeps_a_depth_edge_sharp() -> void:
 	_sim.hide()
 	var sim := FluidSimulation3D.new()

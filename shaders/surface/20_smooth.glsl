@@ -1,21 +1,24 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Surface passes 2 to 5, one thread per pixel: a separable bilateral filter of the fluid's view
-// depth, in rounds of horizontal (from the splat's depth bits, or from depth_b, into depth_a)
-// then vertical (depth_a into depth_b). A neighbour counts by its distance on screen and by how far its depth is from this
-// pixel's, and pixels without fluid do not count at all: the surface is smoothed, and its
-// silhouette against what is behind stays sharp.
+// Surface passes 2 and 3, one thread per pixel: a bilateral filter of the fluid's view depth,
+// twice (the splat's depth bits into depth_a, then depth_a into depth_b). A neighbour counts by
+// its distance on screen and by how far its depth is from this pixel's, and pixels without fluid
+// do not count at all: the spheres' bumps even out, while the silhouette against what is behind
+// and the edges between bodies at different depths stay sharp. The taps are a 9 x 9 grid spread
+// over the filter's reach: a square kernel, without the streaks of a separable one.
 #include "common_3d.glsl"
 
 layout(local_size_x = 64) in;
 
 layout(push_constant, std430) uniform Pass {
-    // 0: horizontal, from depth_bits; 1: vertical, from depth_a; 2: horizontal, from depth_b.
+    // 0: from depth_bits into depth_a; 1: from depth_a into depth_b.
     uint mode;
     uint pad0;
     uint pad1;
     uint pad2;
 } pass;
+
+const int TAPS = 4;  // each side of the centre, on each axis
 
 float source_depth(ivec2 q) {
     uint p = uint(q.y) * uint(params.size.x) + uint(q.x);
@@ -23,7 +26,7 @@ float source_depth(ivec2 q) {
         uint bits = depth_bits[p];
         return bits == 0u ? 0.0 : uintBitsToFloat(~bits);
     }
-    return pass.mode == 1u ? depth_a[p] : depth_b[p];
+    return depth_a[p];
 }
 
 void main() {
@@ -35,28 +38,31 @@ void main() {
     float centre = source_depth(q);
     float result = 0.0;
     if (centre > 0.0) {
-        ivec2 step = pass.mode == 1u ? ivec2(0, 1) : ivec2(1, 0);
-        int reach = int(clamp(params.filter_pixels, 1.0, 16.0));
-        float sigma = max(params.filter_pixels * 0.5, 0.5);
+        float reach = clamp(params.filter_pixels, 1.0, 16.0);
+        float spacing = max(reach / float(TAPS), 1.0);
+        float sigma = max(reach * 0.5, 0.5);
         float sum = 0.0;
         float weights = 0.0;
-        for (int k = -reach; k <= reach; ++k) {
-            ivec2 n = q + step * k;
-            if (n.x < 0 || n.y < 0 || n.x >= int(params.size.x) || n.y >= int(params.size.y)) {
-                continue;
+        for (int ky = -TAPS; ky <= TAPS; ++ky) {
+            for (int kx = -TAPS; kx <= TAPS; ++kx) {
+                vec2 offset = vec2(kx, ky) * spacing;
+                ivec2 n = q + ivec2(round(offset));
+                if (n.x < 0 || n.y < 0 || n.x >= int(params.size.x) || n.y >= int(params.size.y)) {
+                    continue;
+                }
+                float d = source_depth(n);
+                if (d <= 0.0) {
+                    continue;
+                }
+                float dz = (d - centre) / params.filter_depth;
+                float w = exp(-0.5 * dot(offset, offset) / (sigma * sigma) - 0.693 * dz * dz);
+                sum += d * w;
+                weights += w;
             }
-            float d = source_depth(n);
-            if (d <= 0.0) {
-                continue;
-            }
-            float dz = (d - centre) / params.filter_depth;
-            float w = exp(-0.5 * float(k * k) / (sigma * sigma) - 0.693 * dz * dz);
-            sum += d * w;
-            weights += w;
         }
         result = sum / weights;
     }
-    if (pass.mode != 1u) {
+    if (pass.mode == 0u) {
         depth_a[p] = result;
     } else {
         depth_b[p] = result;

@@ -2,7 +2,7 @@
 //! Godot's Forward+ frame. Each frame, compute passes on Godot's own RenderingDevice, reading the
 //! MultiMesh buffer the simulation writes, ray-trace the particles as spheres into per-pixel
 //! buffers (nearest front, thickness, speed colour; `shaders/surface/10_splat.glsl`), smooth the
-//! depth with a separable bilateral filter that keeps silhouettes (`20_smooth.glsl`) and resolve
+//! depth with a bilateral filter (twice) that keeps silhouettes (`20_smooth.glsl`) and resolve
 //! it into a texture (`30_resolve.glsl`). A full-screen quad in the scene's transparent pass
 //! shades that texture: normals from the smoothed depth, the scene behind (Godot's screen
 //! texture) refracted and absorbed by the thickness (Beer-Lambert), a Fresnel sky reflection and
@@ -26,10 +26,9 @@ const PARAM_FLOATS: usize = 3 * 16 + 6;
 /// The per-pixel buffers' bytes per pixel: depth bits, thickness, three colour sums, two depths.
 const PIXEL_BUFFERS: [u32; 5] = [4, 4, 12, 4, 4];
 
-/// The smooth pass's modes (`Pass.mode` in `shaders/surface/20_smooth.glsl`).
-const FROM_SPLAT: u32 = 0;
-const VERTICAL: u32 = 1;
-const HORIZONTAL: u32 = 2;
+/// The smooth pass's rounds (`Pass.mode` in `shaders/surface/20_smooth.glsl`): from the splat,
+/// then from the first round.
+const SMOOTH_ROUNDS: [u32; 2] = [0, 1];
 
 /// What one frame of the surface needs from the node and its camera.
 pub struct SurfaceFrame {
@@ -169,8 +168,8 @@ impl ScreenSurface {
         let pixel_groups = groups_for((size.x * size.y) as u32);
         let mut list = ComputeList::begin(&self.rd);
         list.dispatch(&self.splat, splat_set, groups_for(frame.count), None);
-        // Two rounds of the separable filter: one leaves the spheres' bumps visible.
-        for pass in [FROM_SPLAT, VERTICAL, HORIZONTAL, VERTICAL] {
+        // Two rounds of the filter: one leaves the spheres' bumps visible.
+        for pass in SMOOTH_ROUNDS {
             let push: Vec<u8> = [pass, 0, 0, 0].iter().flat_map(|v| v.to_le_bytes()).collect();
             list.dispatch(&self.smooth, &pixels.smooth_set, pixel_groups, Some(&push));
         }
@@ -245,7 +244,7 @@ fn param_bytes(frame: &SurfaceFrame, size: Vector2i) -> Vec<u8> {
     // Lengths in view units: the node's scale applies to the radius too.
     let radius = frame.radius * local_to_view.basis.col_a().length();
     let centre = local_to_view * frame.centre;
-    // The filter reaches about three particle radii on screen at the fluid's distance, and
+    // The filter reaches about four particle radii on screen at the fluid's distance, and
     // neighbours a few radii nearer or further count less: the spheres' bumps even out, edges
     // between bodies at different depths stay.
     let scale = frame.projection.cols[1].y * 0.5 * size.y as f32;
@@ -254,7 +253,7 @@ fn param_bytes(frame: &SurfaceFrame, size: Vector2i) -> Vec<u8> {
     } else {
         1.0
     };
-    let filter_pixels = (3.0 * radius * scale / distance).clamp(1.0, 16.0);
+    let filter_pixels = (4.0 * radius * scale / distance).clamp(1.0, 16.0);
     let mut floats = Vec::with_capacity(PARAM_FLOATS);
     for matrix in [
         Projection::from(local_to_view),
@@ -269,7 +268,7 @@ fn param_bytes(frame: &SurfaceFrame, size: Vector2i) -> Vec<u8> {
     let mut bytes: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
     bytes.extend(frame.count.to_le_bytes());
     bytes.extend(filter_pixels.to_le_bytes());
-    bytes.extend((3.0 * radius).to_le_bytes());
+    bytes.extend((4.0 * radius).to_le_bytes());
     bytes
 }
 
