@@ -116,8 +116,9 @@ impl Canvas for Canvas2D<'_> {
 }
 
 /// A 2D SPH particle fluid (density and near density, pressure and near pressure, viscosity and
-/// gravity) simulated in compute shaders and drawn
-/// as one MultiMesh, with no GPU-to-CPU copy per frame. Drop it in a scene, press play.
+/// gravity) simulated in compute shaders and drawn as one MultiMesh, or in `SURFACE` mode as a
+/// body of water built from it, with no GPU-to-CPU copy per frame. Drop it in a scene, press
+/// play.
 /// Lengths are in this node's local units (pixels at scale 1), times in seconds.
 #[derive(GodotClass)]
 #[class(tool, base = Node2D)]
@@ -455,21 +456,25 @@ impl FluidSimulation2D {
     }
 
     /// Rebuilds the drawing's layer when `render_mode`, the field's layout or the particles'
-    /// material changed; the MultiMesh, which the simulation writes, stays.
+    /// material changed; the MultiMesh, which the simulation writes, stays. A hidden node's
+    /// surface field is not rendered.
     fn restyle(&mut self) {
         if self.drawing.is_none() {
             return;
         }
         let spacing = self.spacing();
         let target = self.canvas(spacing as f32);
+        let visible = self.base().is_visible_in_tree();
         let Some(drawing) = &mut self.drawing else {
             return;
         };
-        if target.look.drawn_by(&drawing.layer) {
-            return;
+        if !target.look.drawn_by(&drawing.layer) {
+            drawing.multimesh.set_mesh(&target.mesh);
+            drawing.layer = target.look.build(target.parent, &drawing.multimesh);
         }
-        drawing.multimesh.set_mesh(&target.mesh);
-        drawing.layer = target.look.build(target.parent, &drawing.multimesh);
+        if let Layer::Surface(surface) = &mut drawing.layer {
+            surface.set_active(visible);
+        }
     }
 
     /// The particle spacing of `parameters` (the spacing the rest density assumes), validated

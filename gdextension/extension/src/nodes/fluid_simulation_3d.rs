@@ -47,8 +47,9 @@ impl Canvas for Canvas3D<'_> {
 
 /// A 3D SPH particle fluid simulated in compute shaders, the same pipeline as
 /// `FluidSimulation2D` with the dimension as a parameter, and drawn as one MultiMesh of small
-/// spheres coloured by speed, written on the GPU with no per-frame readback. Drop it in a scene,
-/// press play. Lengths are in this node's local units (metres), times in seconds, y up.
+/// spheres coloured by speed (or in `SURFACE` mode as a screen-space water surface), written on
+/// the GPU with no per-frame readback. Drop it in a scene, press play. Lengths are in this
+/// node's local units (metres), times in seconds, y up.
 #[derive(GodotClass)]
 #[class(tool, base = Node3D)]
 pub struct FluidSimulation3D {

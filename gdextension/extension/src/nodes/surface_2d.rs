@@ -112,6 +112,8 @@ pub struct SurfaceLayer {
     splat: Rid,
     item: Rid,
     pub layout: FieldLayout,
+    /// Whether the field's viewport renders (not while the node is hidden).
+    active: bool,
 }
 
 impl SurfaceLayer {
@@ -159,6 +161,15 @@ impl SurfaceLayer {
             splat,
             item,
             layout,
+            active: true,
+        }
+    }
+
+    /// Renders the field each frame, or not (a hidden node's blobs cost nothing).
+    pub fn set_active(&mut self, active: bool) {
+        if active != self.active {
+            RenderingServer::singleton().viewport_set_active(self.viewport, active);
+            self.active = active;
         }
     }
 }
