@@ -1,6 +1,7 @@
 # The dam-break demo: a column of water collapses in a tank, around a rock and a plank, and
 # carries a floating crate. Left mouse button pulls the fluid towards the cursor (or drags the
-# crate when it starts on it), right button pushes it away, R starts again.
+# crate when it starts on it), right button pushes it away, R starts again, S switches between
+# particles and a water surface (render_mode).
 extends Node2D
 
 const DemoHud := preload("res://demo/demo_hud.gd")
@@ -22,14 +23,20 @@ func _ready() -> void:
 
 
 func _unhandled_input(event: InputEvent) -> void:
-	if event is InputEventKey and event.pressed and not event.echo and event.keycode == KEY_R:
+	var button := event as InputEventMouseButton
+	if button and button.button_index == MOUSE_BUTTON_LEFT:
+		_dragged = _rigid_body_at(get_global_mouse_position()) if button.pressed else null
+	var key := event as InputEventKey
+	if key == null or not key.pressed or key.echo:
+		return
+	if key.keycode == KEY_R:
 		_sim.reset()
 		_crate.position = _crate_start
 		_crate.linear_velocity = Vector2.ZERO
 		_hud.restart_clock()
-	var button := event as InputEventMouseButton
-	if button and button.button_index == MOUSE_BUTTON_LEFT:
-		_dragged = _rigid_body_at(get_global_mouse_position()) if button.pressed else null
+	elif key.keycode == KEY_S:
+		var surface := _sim.render_mode == FluidSimulation2D.SURFACE
+		_sim.render_mode = FluidSimulation2D.PARTICLES if surface else FluidSimulation2D.SURFACE
 
 
 func _physics_process(_delta: float) -> void:

@@ -9,7 +9,10 @@
 #      report.py as the "3D" section of docs/benchmarks.md (docs/speed_3d.png, column_3d.png)
 #   3. bench/colliders_2d.gd: the 16k realtime scene with 0, 16 and 256 colliders
 #      (docs/colliders_2d.json).
-#   4. bench/soak_2d.gd: the long soak, water then realtime preset (docs/soak_2d.md;
+#   4. bench/validate_2d.gd and validate_3d.gd --only=surface: drawing-only FPS at 16k particles
+#      of each render_mode, SURFACE at each resolution scale -> docs/surface_2d.json and
+#      docs/surface_3d.json (the README's tables, by hand)
+#   5. bench/soak_2d.gd: the long soak, water then realtime preset (docs/soak_2d.md;
 #      SPH_FLUID_SOAK_SUBSTEPS water substeps, default 100000)
 # Other arguments go to the 2D suite (see bench/validate_2d.gd), except:
 #   tools/bench.sh --smoke   the suites (1) and (2) only, tiny N and few steps, into
@@ -45,6 +48,8 @@ timeout -k 10 3600 tools/run_in_env.sh godot --path . -s res://bench/validate_3d
 timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/colliders_2d.gd -- --out=res://docs
 "$VENV/bin/python" bench/report.py docs
 log "suites: $((SECONDS - started)) s"
+timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/validate_2d.gd -- --only=surface --out=res://docs
+timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/validate_3d.gd -- --only=surface --out=res://docs
 timeout -k 10 3600 tools/run_in_env.sh godot --path . -s res://bench/soak_2d.gd -- \
     --substeps-total="${SPH_FLUID_SOAK_SUBSTEPS:-100000}" --out=res://docs/soak_2d.md
 log "make bench: $((SECONDS - started)) s"

@@ -5,17 +5,19 @@ use godot::classes::multi_mesh::TransformFormat;
 use godot::classes::node::InternalMode;
 use godot::classes::{
     Engine, Gradient, INode3D, ImmediateMesh, Material, Mesh, MeshInstance3D, MultiMesh, MultiMeshInstance3D, Node3D,
-    QuadMesh, Shader, ShaderMaterial, StandardMaterial3D,
+    QuadMesh, RenderingServer, Shader, ShaderMaterial, StandardMaterial3D, Texture2Drd,
 };
 use godot::prelude::*;
 use sph_core::{FluidParams, Space3, SpawnSpec};
 
 use super::common::{
     default_gradient, fluid_node_api, gradient_table, mass_scale, particle_multimesh, FluidNode, NeighbourSearchMode,
+    RenderMode,
 };
 use super::parameters::FluidParameters3D;
 use super::scene_colliders::SceneColliders3D;
 use super::spawner::ParticleSpawner3D;
+use super::surface_3d::{ScreenSurface, SurfaceFrame};
 use super::validate::Validator;
 use crate::sim::driver::{Canvas, Driver, Settings};
 use crate::sim::{Backend, RenderSettings};
@@ -47,8 +49,9 @@ impl Canvas for Canvas3D<'_> {
 
 /// A 3D SPH particle fluid simulated in compute shaders, the same pipeline as
 /// `FluidSimulation2D` with the dimension as a parameter, and drawn as one MultiMesh of small
-/// spheres coloured by speed, written on the GPU with no per-frame readback. Drop it in a scene,
-/// press play. Lengths are in this node's local units (metres), times in seconds, y up.
+/// spheres coloured by speed (or in `SURFACE` mode as a screen-space water surface), written on
+/// the GPU with no per-frame readback. Drop it in a scene, press play. Lengths are in this
+/// node's local units (metres), times in seconds, y up.
 #[derive(GodotClass)]
 #[class(tool, base = Node3D)]
 pub struct FluidSimulation3D {
@@ -127,8 +130,22 @@ pub struct FluidSimulation3D {
     #[export(range = (0.0, 100.0, 0.001, suffix = "m"))]
     interaction_radius: f64,
 
-    /// Drawn radius of a particle (m, 0 to 1).
+    /// How the fluid is drawn: `PARTICLES` (0) draws each particle (`mesh`,
+    /// `material_override`, `cast_shadows`); `SURFACE` (1) draws one body of water for the
+    /// viewport's current camera, by screen-space fluid rendering: the particles as spheres of
+    /// `particle_size` into per-pixel depth and thickness, the depth smoothed by a bilateral
+    /// filter that keeps silhouettes, normals from it, the scene behind refracted and absorbed
+    /// (Beer-Lambert) in the speed colours of `gradient`, and a Fresnel reflection with a
+    /// highlight. GPU only, no readback; switches live (the CPU backend's particles are drawn
+    /// the same way).
     #[export_group(name = "Rendering")]
+    #[export]
+    render_mode: RenderMode,
+    /// SURFACE's resolution, as a share of the viewport's (0.1 to 1): lower is faster and
+    /// blockier.
+    #[export(range = (0.1, 1.0, 0.01))]
+    surface_resolution_scale: f64,
+    /// Drawn radius of a particle (m, 0 to 1).
     #[export(range = (0.0, 1.0, 0.0001, suffix = "m"))]
     particle_size: f64,
     /// Speed (m/s, 0.001 to 1e4) at the end of `gradient`; slower particles take colours from
@@ -160,6 +177,9 @@ pub struct FluidSimulation3D {
     /// What the outline was last drawn from, so that the editor rebuilds it only on a change.
     outline_of: Option<(Aabb, SpawnSpec<Space3>, bool)>,
     sphere: Option<Gd<Mesh>>,
+    surface: Option<ScreenSurface>,
+    /// Connected to RenderingServer's `frame_pre_draw` while in the tree (not in the editor).
+    pre_draw: Option<Callable>,
     base: Base<Node3D>,
 }
 
@@ -188,6 +208,10 @@ impl INode3D for FluidSimulation3D {
             mesh: None,
             material_override: None,
             cast_shadows: true,
+            render_mode: RenderMode::Particles,
+            surface_resolution_scale: 1.0,
+            surface: None,
+            pre_draw: None,
             driver: Driver::new("FluidSimulation3D"),
             scene_colliders: SceneColliders3D::default(),
             instance: None,
@@ -229,9 +253,24 @@ impl INode3D for FluidSimulation3D {
         self.spawner.get_or_insert_with(ParticleSpawner3D::new_gd);
         self.gradient.get_or_insert_with(default_gradient);
         self.ensure_children();
+        if !Engine::singleton().is_editor_hint() {
+            // SURFACE follows the camera where it is drawn: after every _process of the frame.
+            let id = self.base().instance_id();
+            let pre_draw = Callable::from_fn("sph_fluid_surface_pre_draw", move |_: &[&Variant]| {
+                if let Ok(mut node) = Gd::<FluidSimulation3D>::try_from_instance_id(id) {
+                    node.bind_mut().update_surface();
+                }
+            });
+            RenderingServer::singleton().connect("frame_pre_draw", &pre_draw);
+            self.pre_draw = Some(pre_draw);
+        }
     }
 
     fn exit_tree(&mut self) {
+        if let Some(pre_draw) = self.pre_draw.take() {
+            RenderingServer::singleton().disconnect("frame_pre_draw", &pre_draw);
+        }
+        self.surface = None;
         let mesh = self.particle_mesh();
         let mut instance = self.ensure_children();
         self.driver.stop(&mut Canvas3D {
@@ -246,6 +285,13 @@ fluid_node_api!(FluidSimulation3D);
 
 #[godot_api]
 impl FluidSimulation3D {
+    /// `render_mode`: each particle drawn on its own.
+    #[constant]
+    const PARTICLES: i32 = RenderMode::Particles as i32;
+    /// `render_mode`: one body of water.
+    #[constant]
+    const SURFACE: i32 = RenderMode::Surface as i32;
+
     /// Positions (m, local) by particle id. Reads the GPU back: call it when needed, not every
     /// frame.
     #[func]
@@ -257,6 +303,15 @@ impl FluidSimulation3D {
     #[func]
     fn get_velocities(&self) -> PackedVector3Array {
         self.read(|b| b.velocities())
+    }
+
+    /// SURFACE's texture for the viewport's camera, or null in PARTICLES mode: per pixel (rows
+    /// from the top) the smoothed view depth (m; 0 where there is no fluid), the thickness (m),
+    /// the speed colour as RGBA8 bits in a float, and 1. For your own compositing; its image
+    /// reads the GPU back.
+    #[func]
+    fn get_surface_texture(&self) -> Option<Gd<Texture2Drd>> {
+        self.surface.as_ref().map(ScreenSurface::texture)
     }
 }
 
@@ -394,6 +449,71 @@ impl FluidSimulation3D {
             force_cpu: self.force_cpu,
             colliders: found.colliders,
         }
+    }
+
+    /// Draws this frame's SURFACE (just before Godot draws the frame), or frees it and shows the
+    /// particles in PARTICLES mode, while stopped, without a camera, or where it cannot run
+    /// (said once). Hidden, it keeps its buffers and records nothing.
+    fn update_surface(&mut self) {
+        let mut v = Validator::new("FluidSimulation3D");
+        let scale = v.check("surface_resolution_scale", self.surface_resolution_scale, 1.0) as f32;
+        let radius = v.check("particle_size", self.particle_size, 0.012) as f32;
+        let frame = match self.render_mode {
+            RenderMode::Surface => self.surface_frame(scale, radius),
+            RenderMode::Particles => None,
+        };
+        let drawn = match frame {
+            None => Ok(false),
+            Some(_) if !self.base().is_visible_in_tree() => Ok(self.surface.is_some()),
+            Some(frame) => self.draw_surface(&frame).map(|()| true),
+        };
+        match drawn {
+            Ok(true) => {}
+            Ok(false) => self.surface = None,
+            Err(e) => {
+                v.messages.push(format!(
+                    "FluidSimulation3D.render_mode = SURFACE cannot run ({e}): drawing particles"
+                ));
+                self.surface = None;
+            }
+        }
+        for m in v.messages {
+            self.driver.warn_once(m);
+        }
+        let particles = self.surface.is_none();
+        if let Some(instance) = &mut self.instance {
+            if instance.is_visible() != particles {
+                instance.set_visible(particles);
+            }
+        }
+    }
+
+    fn draw_surface(&mut self, frame: &SurfaceFrame) -> Result<(), String> {
+        if self.surface.is_none() {
+            let made = ScreenSurface::new(&mut self.base_mut())?;
+            self.surface = Some(made);
+        }
+        self.surface.as_mut().expect("made above").draw(frame)
+    }
+
+    /// The SURFACE frame for the viewport's camera, while the simulation runs.
+    fn surface_frame(&self, scale: f32, radius: f32) -> Option<SurfaceFrame> {
+        self.driver.backend()?;
+        let instance = self.instance.as_ref()?;
+        let multimesh = instance.get_multimesh()?;
+        let viewport = self.base().get_viewport()?;
+        let camera = viewport.get_camera_3d()?;
+        let size = viewport.get_visible_rect().size * scale;
+        Some(SurfaceFrame {
+            camera: camera.get_camera_transform(),
+            projection: camera.get_camera_projection(),
+            size: Vector2i::new(size.x.ceil() as i32, size.y.ceil() as i32),
+            local_to_world: instance.get_global_transform(),
+            instances: RenderingServer::singleton().multimesh_get_buffer_rd_rid(multimesh.get_rid()),
+            count: multimesh.get_instance_count().max(0) as u32,
+            radius,
+            centre: self.bounds.abs().center(),
+        })
     }
 
     fn particle_mesh(&mut self) -> Gd<Mesh> {

@@ -7,4 +7,6 @@ pub mod fluid_simulation_3d;
 pub mod parameters;
 mod scene_colliders;
 pub mod spawner;
+mod surface_2d;
+mod surface_3d;
 mod validate;
