@@ -143,9 +143,9 @@ func test_gpu_follows_its_cpu_twin_in_3d() -> void:
 
 
 ## With its gravity off, a RigidBody3D box held under the surface and let go is pushed up by
-## the water (nothing else moves it). Where a light box floats varies from run to run on this
-## machine (half the water's density: 0.23 to 0.38 of its height under, Archimedes' 0.5), so it
-## is not asserted.
+## the water (nothing else moves it). Where a light box floats is not asserted: on this machine
+## a box of half the water's density floated 0.22 to 0.35 of its height under in most runs
+## (Archimedes: 0.5; the 3D realtime fluid settles denser than its spawn) and sank in others.
 func test_water_lifts_a_submerged_box_in_3d() -> void:
 	var sim := _sim_3d([AABB(Vector3(0.005, 0.005, 0.005), Vector3(0.79, 0.2, 0.19))])
 	sim.max_ticks_per_frame = 8
@@ -157,7 +157,7 @@ func test_water_lifts_a_submerged_box_in_3d() -> void:
 	Engine.max_physics_steps_per_frame = 1
 	var size := Vector3(0.12, 0.06, 0.12)
 	var box: RigidBody3D = _body_3d(
-		"RigidBody3D", _box(size), Transform3D(Basis(), Vector3(0.4, 0.06, 0.1))
+		"RigidBody3D", _box(size), Transform3D(Basis(), Vector3(0.4, 0.04, 0.1))
 	)
 	box.mass = 0.5 * sim.water_density * size.x * size.y * size.z
 	box.gravity_scale = 0.0

@@ -10,7 +10,7 @@ use std::collections::{HashMap, VecDeque};
 use godot::classes::{Engine, Node, SceneTree};
 use godot::obj::Inherits;
 use godot::prelude::*;
-use sph_core::{rigid_motion, Collider, Shape, Space, MAX_COLLIDERS, MAX_COLLIDER_VERTICES};
+use sph_core::{rigid_motion, BodySum, Collider, Shape, Space, MAX_COLLIDERS, MAX_COLLIDER_VERTICES};
 
 pub use three_d::SceneColliders3D;
 pub use two_d::SceneColliders2D;
@@ -18,6 +18,13 @@ pub use two_d::SceneColliders2D;
 /// Physics frames between two scans of the tree for bodies when its node count stays the same
 /// (a body added and another removed in one frame).
 const RESCAN_FRAMES: u64 = 30;
+
+/// The share of the push held back by the cap ([`sph_core::push_share`]) that is kept for the
+/// next frames, which give it as the cap allows: the pushes are noisy from frame to frame, and
+/// dropping what the cap holds back would take the spikes out of the support but leave the
+/// dips, so that a floating body sinks. The rest fades, so that a real spike (a body slammed
+/// into the water) is spread and damped, not given later in full.
+const KEPT_PUSH: f64 = 0.8;
 
 /// Stable push slots for the bodies the fluid pushes: a body keeps its slot while it is in
 /// range, and a freed slot is reused last (the readbacks that may still name it arrive a few
@@ -83,6 +90,8 @@ struct Tracker<S: Space, B: GodotClass> {
     frame: u64,
     /// The physics frame the last pushes were given to the bodies in.
     pushed_at: Option<u64>,
+    /// Per push slot, what the cap held back and is kept for the next frames.
+    held: HashMap<u32, BodySum<S>>,
 }
 
 impl<S: Space, B: GodotClass + Inherits<Node>> Default for Tracker<S, B> {
@@ -98,6 +107,7 @@ impl<S: Space, B: GodotClass + Inherits<Node>> Default for Tracker<S, B> {
             entries: 0,
             frame: 0,
             pushed_at: None,
+            held: HashMap::new(),
         }
     }
 }
@@ -169,11 +179,35 @@ impl<S: Space, B: GodotClass + Inherits<Node>> Tracker<S, B> {
         ticks as f64 * tick
     }
 
+    /// `sum` with what was held back for `slot` before.
+    fn with_held(&mut self, slot: u32, mut sum: BodySum<S>) -> BodySum<S> {
+        if let Some(held) = self.held.remove(&slot) {
+            sum.impulse += held.impulse;
+            sum.angular_impulse += held.angular_impulse;
+        }
+        sum
+    }
+
+    /// Keeps `KEPT_PUSH` of what `slot`'s body did not take of `sum` (it took `share`).
+    fn hold(&mut self, slot: u32, sum: &BodySum<S>, share: f64) {
+        let rest = (1.0 - share) * KEPT_PUSH;
+        if rest > 0.0 {
+            let held = BodySum {
+                impulse: sum.impulse * rest,
+                angular_impulse: sum.angular_impulse * rest,
+                ..BodySum::default()
+            };
+            self.held.insert(slot, held);
+        }
+    }
+
     /// Ends a gathering: forgets what was not seen, and says when shapes were left out.
     fn end(&mut self, found: &mut Gathered<S>) {
         let seen = &self.seen;
         self.poses.retain(|id, _| seen.contains(id));
         self.slots.retain(&self.pushed);
+        let slots = &self.slots.by_body;
+        self.held.retain(|slot, _| slots.values().any(|s| s == slot));
         if self.shapes > found.colliders.len() {
             found.messages.push(format!(
                 "{} collider shapes are in range, more than the {MAX_COLLIDERS} shapes with \

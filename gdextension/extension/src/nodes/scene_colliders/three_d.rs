@@ -170,7 +170,7 @@ impl SceneColliders3D {
     /// Gives the rigid bodies what the fluid gave their slots (`pushes`, in `fluid`'s frame
     /// and mass units), times `mass_scale` (Godot mass per fluid mass unit), at most what brings
     /// each to the speed of the fluid that touched it and a few gravities over the time the
-    /// pushes cover ([`push_share`]).
+    /// pushes cover ([`push_share`]); what that holds back is mostly kept for the next frames.
     pub fn apply_pushes(&mut self, fluid: &Gd<Node3D>, pushes: Vec<BodySum<Space3>>, mass_scale: f64) {
         let to_world = fluid.get_global_transform().basis;
         // An angular impulse r x J maps by the basis' cofactor matrix, det(B) B^-T.
@@ -183,6 +183,7 @@ impl SceneColliders3D {
             if !body.is_inside_tree() || body.is_freeze_enabled() {
                 continue;
             }
+            let sum = self.tracker.with_held(slot as u32, sum);
             let impulse = dvec(to_world * gvec(sum.impulse * mass_scale));
             let angular = dvec(cofactor * gvec(sum.angular_impulse * mass_scale));
             let share = sum.contact_velocity().map_or(1.0, |v| {
@@ -194,6 +195,7 @@ impl SceneColliders3D {
             if impulse.is_finite() && angular.is_finite() {
                 body.apply_central_impulse(gvec(impulse * share));
                 body.apply_torque_impulse(gvec(angular * share));
+                self.tracker.hold(slot as u32, &sum, share);
             }
         }
     }

@@ -196,7 +196,7 @@ impl SceneColliders2D {
     /// Gives the rigid bodies what the fluid gave their slots (`pushes`, in `fluid`'s frame
     /// and mass units), times `mass_scale` (Godot mass per fluid mass unit), at most what brings
     /// each to the speed of the fluid that touched it and a few gravities over the time the
-    /// pushes cover ([`push_share`]).
+    /// pushes cover ([`push_share`]); what that holds back is mostly kept for the next frames.
     pub fn apply_pushes(&mut self, fluid: &Gd<Node2D>, pushes: Vec<BodySum<Space2>>, mass_scale: f64) {
         let to_world = fluid.get_global_transform();
         let interval = self.tracker.push_interval();
@@ -207,6 +207,7 @@ impl SceneColliders2D {
             if !body.is_inside_tree() || body.is_freeze_enabled() {
                 continue;
             }
+            let sum = self.tracker.with_held(slot as u32, sum);
             let impulse = dvec(to_world.basis_xform(gvec(sum.impulse * mass_scale)));
             // An angular impulse scales with the frame's area (and turns with its mirror).
             let angular = sum.angular_impulse.z * mass_scale * to_world.determinant() as f64;
@@ -219,6 +220,7 @@ impl SceneColliders2D {
             if impulse.is_finite() && angular.is_finite() {
                 body.apply_central_impulse_ex().impulse(gvec(impulse * share)).done();
                 body.apply_torque_impulse((angular * share) as f32);
+                self.tracker.hold(slot as u32, &sum, share);
             }
         }
     }
