@@ -22,6 +22,9 @@ use super::validate::Validator;
 use crate::sim::driver::{Canvas, Driver, Settings};
 use crate::sim::{Backend, RenderSettings};
 
+/// The surface's spheres are at least this many particle spacings in radius.
+const SURFACE_SPHERE_SPACINGS: f64 = 0.75;
+
 /// The editor previews the spawned particles only up to this many (past it, only the regions).
 const PREVIEW_MAX_PARTICLES: u64 = 20_000;
 
@@ -145,7 +148,8 @@ pub struct FluidSimulation3D {
     /// blockier.
     #[export(range = (0.1, 1.0, 0.01))]
     surface_resolution_scale: f64,
-    /// Drawn radius of a particle (m, 0 to 1).
+    /// Drawn radius of a particle (m, 0 to 1). SURFACE draws spheres of at least 0.75 of the
+    /// parameters' particle_spacing, so that a settled fluid leaves no holes.
     #[export(range = (0.0, 1.0, 0.0001, suffix = "m"))]
     particle_size: f64,
     /// Speed (m/s, 0.001 to 1e4) at the end of `gradient`; slower particles take colours from
@@ -457,7 +461,15 @@ impl FluidSimulation3D {
     fn update_surface(&mut self) {
         let mut v = Validator::new("FluidSimulation3D");
         let scale = v.check("surface_resolution_scale", self.surface_resolution_scale, 1.0) as f32;
-        let radius = v.check("particle_size", self.particle_size, 0.012) as f32;
+        let size = v.check("particle_size", self.particle_size, 0.012);
+        // The spheres of the surface overlap however small the particles are drawn: at least
+        // 0.75 spacing, so that a settled fluid leaves no holes between them (holes are depth
+        // steps, whose normals sparkle).
+        let mut params = FluidParams::<Space3>::realtime();
+        if let Some(p) = &self.parameters {
+            FluidParameters3D::to_core(p, &mut params, &mut Validator::new("FluidParameters3D"));
+        }
+        let radius = size.max(SURFACE_SPHERE_SPACINGS * params.particle_spacing) as f32;
         let frame = match self.render_mode {
             RenderMode::Surface => self.surface_frame(scale, radius),
             RenderMode::Particles => None,
