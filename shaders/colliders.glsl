@@ -9,6 +9,71 @@ layout(set = 0, binding = BINDING_COLLIDERS, std430) readonly buffer CollidersBu
 layout(set = 0, binding = BINDING_COLLIDER_TABLE, std430) readonly buffer ColliderTableBuffer { vec4 collider_table[]; };
 layout(set = 0, binding = BINDING_BODY_PUSHES, std430) buffer BodyPushesBuffer { uint body_pushes[]; };
 
+// The colliders near this workgroup's particles, as a bit per collider (ascending order, as the
+// CPU visits them): the passes run in the neighbour-search order, sorted by cell, so a
+// workgroup's particles are close together and most colliders are far from all of them.
+shared uint near_colliders[(MAX_COLLIDERS + 31u) / 32u];
+// The workgroup's box, as order-preserving uint keys of its corners' floats.
+shared uint group_lo[DIM];
+shared uint group_hi[DIM];
+
+// A float as a uint that orders as the float does (negatives flipped), for atomicMin/Max.
+uint ordered_key(float f) {
+    uint bits = floatBitsToUint(f);
+    return (bits & 0x80000000u) != 0u ? ~bits : bits | 0x80000000u;
+}
+
+float ordered_value(uint key) {
+    return uintBitsToFloat((key & 0x80000000u) != 0u ? key & 0x7FFFFFFFu : ~key);
+}
+
+// Every thread of the workgroup calls this before it may return (it has barriers): the
+// colliders whose bounding spheres come within reach of the box of every running thread's
+// segment a-b grown by its `reach`.
+void find_near_colliders(bool running, VEC a, VEC b, float reach) {
+    uint t = gl_LocalInvocationID.x;
+    if (t < DIM) {
+        group_lo[t] = 0xFFFFFFFFu;
+        group_hi[t] = 0u;
+    }
+    for (uint w = t; w < (MAX_COLLIDERS + 31u) / 32u; w += WORKGROUP_SIZE) {
+        near_colliders[w] = 0u;
+    }
+    barrier();
+    if (running) {
+        VEC lo = min(a, b) - reach;
+        VEC hi = max(a, b) + reach;
+        for (int axis = 0; axis < DIM; ++axis) {
+            atomicMin(group_lo[axis], ordered_key(lo[axis]));
+            atomicMax(group_hi[axis], ordered_key(hi[axis]));
+        }
+    }
+    barrier();
+    if (group_hi[0] != 0u) {
+        VEC lo;
+        VEC hi;
+        for (int axis = 0; axis < DIM; ++axis) {
+            lo[axis] = ordered_value(group_lo[axis]);
+            hi[axis] = ordered_value(group_hi[axis]);
+        }
+        for (uint k = t; k < params.collider_count; k += WORKGROUP_SIZE) {
+            VEC c = colliders[k].centre.AXES;
+            float radius = colliders[k].centre.w;
+            if (isinf(radius) || length(c - clamp(c, lo, hi)) <= radius) {
+                atomicOr(near_colliders[k / 32u], 1u << (k % 32u));
+            }
+        }
+    }
+    barrier();
+}
+
+// Visits the colliders find_near_colliders found, in ascending order.
+#define FOR_EACH_NEAR_COLLIDER(k)                                                              \
+    for (uint w_ = 0u; w_ < (params.collider_count + 31u) / 32u; ++w_)                         \
+        for (uint bits_ = near_colliders[w_]; bits_ != 0u; bits_ &= bits_ - 1u) {               \
+            uint k = w_ * 32u + uint(findLSB(bits_));
+#define END_FOR_EACH_NEAR_COLLIDER }
+
 // r applied to v, or its inverse: an angle's (cos, sin) in 2D, a quaternion in 3D.
 VEC rotate_by(vec4 r, VEC v, bool inverse) {
 #if DIM == 3
@@ -160,7 +225,7 @@ float first_contact(VEC a, VEC delta, float margin, out int hit) {
     float first = 1.0;
     hit = -1;
     if (len > 0.0) {
-        for (uint k = 0u; k < params.collider_count; ++k) {
+        FOR_EACH_NEAR_COLLIDER(k)
             if (!collider_near(k, a, a + delta, margin)) {
                 continue;
             }
@@ -169,7 +234,7 @@ float first_contact(VEC a, VEC delta, float margin, out int hit) {
                 first = t;
                 hit = int(k);
             }
-        }
+        END_FOR_EACH_NEAR_COLLIDER
     }
     return first;
 }
@@ -249,6 +314,9 @@ float wall_distance(uint k, VEC p) {
     return d < h ? d : -1.0;
 }
 
+// The passes below visit only the colliders find_near_colliders found, which the pass called
+// with every point they may reach.
+
 // Where a particle moving from a (outside every collider) towards b ends, in the tank: swept
 // to its first contact, sliding from there by the rest of the move less its inward part (swept
 // too), then pushed out of any shape it is still within. With `momentum` > 0 (the
@@ -271,14 +339,12 @@ VEC constrain_move(VEC a, VEC b, float momentum) {
         }
         p = end;
     }
-    for (uint k = 0u; k < params.collider_count; ++k) {
+    FOR_EACH_NEAR_COLLIDER(k)
         if (!collider_near(k, p, p, margin)) {
             continue;
         }
         float d = collider_distance(k, p) - margin;
         if (d < 0.0) {
-            // Only what the tank lets it move counts: a particle caught between a body and a
-            // wall gives the body nothing.
             VEC n = collider_normal(k, p);
             VEC pushed = clamp_to_bounds(p - n * d);
             if (momentum > 0.0) {
@@ -289,7 +355,7 @@ VEC constrain_move(VEC a, VEC b, float momentum) {
             }
             p = pushed;
         }
-    }
+    END_FOR_EACH_NEAR_COLLIDER
     return p;
 }
 
@@ -299,7 +365,7 @@ VEC constrain_move(VEC a, VEC b, float momentum) {
 // body, reversed, and each contact is counted with the velocity after it.
 VEC respond(VEC p, VEC v) {
     float touch = 1.2 * COLLIDER_MARGIN_FRACTION * params.smoothing_radius;
-    for (uint k = 0u; k < params.collider_count; ++k) {
+    FOR_EACH_NEAR_COLLIDER(k)
         if (!collider_near(k, p, p, touch) || collider_distance(k, p) > touch) {
             continue;
         }
@@ -315,7 +381,7 @@ VEC respond(VEC p, VEC v) {
             v = after;
         }
         touch_body(k, v);
-    }
+    END_FOR_EACH_NEAR_COLLIDER
     return v;
 }
 

@@ -13,6 +13,12 @@
 
 void main() {
     uint s = gl_GlobalInvocationID.x;
+#if COLLIDERS
+    // Before any thread returns: the walk over the colliders near the workgroup has barriers.
+    bool running = s < params.particle_count;
+    VEC at = running ? LOAD(view_predicted[s]) : VEC(0.0);
+    find_near_colliders(running, at, at, params.smoothing_radius);
+#endif
     if (s >= params.particle_count) {
         return;
     }
@@ -49,14 +55,14 @@ void main() {
 #endif
     density *= params.particle_mass;
 #if COLLIDERS
-    for (uint k = 0u; k < params.collider_count; ++k) {
+    FOR_EACH_NEAR_COLLIDER(k)
         float d = wall_distance(k, p);
         if (d >= 0.0) {
             vec2 wall = wall_fraction(d);
             density += rest * wall.x;
             own_gradient += collider_normal(k, p) * wall.y;
         }
-    }
+    END_FOR_EACH_NEAR_COLLIDER
 #endif
     float c = max(density / rest - 1.0, 0.0);
     view_densities[s] = vec2(density, 0.0);

@@ -17,6 +17,16 @@
 
 void main() {
     uint s = gl_GlobalInvocationID.x;
+#if COLLIDERS
+    // Before any thread returns: the walk over the colliders near the workgroup has barriers.
+    // The move is swept from the step's start to within a correction of the iterate (a slide
+    // stays within the move's length of it), and the colliders' density term reaches h.
+    bool running = s < params.particle_count;
+    VEC start = running ? LOAD(positions[view_ids[s]]) : VEC(0.0);
+    VEC at = running ? LOAD(view_predicted[s]) : VEC(0.0);
+    float reach = (1.0 + 2.0 * MAX_CORRECTION_FRACTION + COLLIDER_MARGIN_FRACTION) * params.smoothing_radius;
+    find_near_colliders(running, start, at, reach + length(at - start));
+#endif
     if (s >= params.particle_count) {
         return;
     }
@@ -39,12 +49,12 @@ void main() {
     END_FOR_EACH_NEIGHBOUR
 #if COLLIDERS
     // The colliders' part of the constraint: lambda times its gradient, away from each wall.
-    for (uint k = 0u; k < params.collider_count; ++k) {
+    FOR_EACH_NEAR_COLLIDER(k)
         float d = wall_distance(k, p);
         if (d >= 0.0) {
             dp += collider_normal(k, p) * (own_lambda * wall_fraction(d).y);
         }
-    }
+    END_FOR_EACH_NEAR_COLLIDER
 #endif
     float len = length(dp);
     float max_correction = MAX_CORRECTION_FRACTION * h;
@@ -54,12 +64,12 @@ void main() {
 #if COLLIDERS
     float momentum = params.particle_mass / params.time_step;
     // What a wall pushed the particle by, the particle pushes it back.
-    for (uint k = 0u; k < params.collider_count; ++k) {
+    FOR_EACH_NEAR_COLLIDER(k)
         float d = wall_distance(k, p);
         if (d >= 0.0) {
             push_body(k, p, collider_normal(k, p) * (own_lambda * wall_fraction(d).y * -kept * momentum));
         }
-    }
+    END_FOR_EACH_NEAR_COLLIDER
     corrected = constrain_move(LOAD(positions[id]), corrected, momentum);
 #endif
     view_corrected[s] = STORE(corrected);

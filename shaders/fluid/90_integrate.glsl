@@ -10,13 +10,21 @@
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
-    if (i >= params.particle_count) {
+    bool running = i < params.particle_count;
+    VEC v = running ? clamp_speed(LOAD(velocities_next[i])) : VEC(0.0);
+    VEC start = running ? LOAD(positions[i]) : VEC(0.0);
+    VEC x = start + v * params.time_step;
+#if COLLIDERS
+    // Before any thread returns: the walk over the colliders near the workgroup has barriers.
+    // A slide after a contact stays within the rest of the move.
+    float margin = COLLIDER_MARGIN_FRACTION * params.smoothing_radius;
+    find_near_colliders(running, start, x, length(x - start) + 2.0 * margin);
+#endif
+    if (!running) {
         return;
     }
-    VEC v = clamp_speed(LOAD(velocities_next[i]));
-    VEC x = LOAD(positions[i]) + v * params.time_step;
 #if COLLIDERS
-    x = constrain_move(LOAD(positions[i]), x, 0.0);
+    x = constrain_move(start, x, 0.0);
     v = respond(x, v);
 #endif
     for (int axis = 0; axis < DIM; ++axis) {

@@ -11,6 +11,12 @@
 
 void main() {
     uint s = gl_GlobalInvocationID.x;
+#if COLLIDERS
+    // Before any thread returns: the walk over the colliders near the workgroup has barriers.
+    bool running = s < params.particle_count;
+    VEC at = running ? LOAD(view_predicted[s]) : VEC(0.0);
+    find_near_colliders(running, at, at, 2.0 * COLLIDER_MARGIN_FRACTION * params.smoothing_radius);
+#endif
     if (s >= params.particle_count) {
         return;
     }
