@@ -70,18 +70,25 @@ func _is_background(colour: Color) -> bool:
 	)
 
 
-## The particles' spheres (radius particle_size) projected by the camera: centre and radius in
+## The radius (m) of the spheres SURFACE draws: particle_size, but at least 0.75 of the
+## parameters' particle_spacing (as the property documents).
+static func _sphere_radius(sim: FluidSimulation3D) -> float:
+	return maxf(sim.particle_size, 0.75 * sim.parameters.particle_spacing)
+
+
+## The particles' spheres (radius _sphere_radius) projected by the camera: centre and radius in
 ## pixels, for every particle in front of it.
 func _discs() -> Array[Vector3]:
 	var to_view := _camera.global_transform.affine_inverse()
 	var focal := 0.5 * get_viewport().get_visible_rect().size.y / tan(deg_to_rad(_camera.fov) * 0.5)
+	var radius := _sphere_radius(_sim)
 	var discs: Array[Vector3] = []
 	for p in _sim.get_positions():
 		var world := _sim.global_transform * p
 		var depth := -(to_view * world).z
-		if depth > _sim.particle_size:
+		if depth > radius:
 			var centre := _camera.unproject_position(world)
-			discs.append(Vector3(centre.x, centre.y, _sim.particle_size * focal / depth))
+			discs.append(Vector3(centre.x, centre.y, radius * focal / depth))
 	return discs
 
 
@@ -230,11 +237,11 @@ func test_the_filter_keeps_a_depth_edge_sharp() -> void:
 	sim.render_mode = FluidSimulation3D.SURFACE
 	await _frame()
 	var image := sim.get_surface_texture().get_image()
+	var radius := _sphere_radius(sim)
 	sim.free()
 	_sim.show()
 	var ramps := 0
 	var rows := 0
-	var radius := 0.012  # the default particle_size (m)
 	for y in range(0, image.get_height(), 4):
 		var depths: PackedFloat32Array = []
 		for x in image.get_width():
