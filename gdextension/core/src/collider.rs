@@ -627,6 +627,35 @@ mod tests {
 
     const TURN_30: Rotation = [0.866_025_403_784_438_6, 0.5, 0.0, 0.0];
 
+    /// The GPU's shape numbers (generated from `KIND_NAMES`) are `kind()`'s.
+    #[test]
+    fn kind_numbers_follow_their_names() {
+        let shapes = [
+            Shape::<Space3>::Ball { radius: 1.0 },
+            Shape::Box {
+                half_extents: DVec3::ONE,
+            },
+            Shape::Capsule {
+                radius: 1.0,
+                half_height: 1.0,
+            },
+            Shape::Cylinder {
+                radius: 1.0,
+                half_height: 1.0,
+            },
+            Shape::HalfSpace {
+                normal: DVec3::Y,
+                offset: 0.0,
+            },
+            Shape::Polygon { vertices: vec![] },
+            Shape::Segments { points: vec![] },
+            Shape::ConvexHull { planes: vec![] },
+        ];
+        let kinds: Vec<u32> = shapes.iter().map(Shape::kind).collect();
+        assert_eq!(kinds, (0..Shape::<Space3>::KIND_NAMES.len() as u32).collect::<Vec<_>>());
+        assert_eq!(Shape::<Space3>::KIND_NAMES[7], "CONVEX_HULL");
+    }
+
     #[test]
     fn distances_of_the_2d_shapes() {
         let ball = Shape::<Space2>::Ball { radius: 2.0 };
