@@ -49,10 +49,14 @@ void main() {
     END_FOR_EACH_NEIGHBOUR
 #if COLLIDERS
     // The colliders' part of the constraint: lambda times its gradient, away from each wall.
+    // What a wall pushes the particle by, the particle pushes it back.
+    float momentum = params.particle_mass / params.time_step;
     FOR_EACH_NEAR_COLLIDER(k)
         float d = wall_distance(k, p);
         if (d >= 0.0) {
-            dp += collider_normal(k, p) * (own_lambda * wall_fraction(d).y);
+            VEC push = collider_normal(k, p) * (own_lambda * wall_fraction(d).y);
+            dp += push;
+            push_body(k, p, push * -momentum);
         }
     END_FOR_EACH_NEAR_COLLIDER
 #endif
@@ -62,14 +66,16 @@ void main() {
     dp *= kept;
     VEC corrected = clamp_to_bounds(p + dp);
 #if COLLIDERS
-    float momentum = params.particle_mass / params.time_step;
-    // What a wall pushed the particle by, the particle pushes it back.
-    FOR_EACH_NEAR_COLLIDER(k)
-        float d = wall_distance(k, p);
-        if (d >= 0.0) {
-            push_body(k, p, collider_normal(k, p) * (own_lambda * wall_fraction(d).y * -kept * momentum));
-        }
-    END_FOR_EACH_NEAR_COLLIDER
+    // A capped correction pushed the walls by only `kept` of that: the rest goes back (the walls
+    // are visited again only then, which is rare).
+    if (kept < 1.0) {
+        FOR_EACH_NEAR_COLLIDER(k)
+            float d = wall_distance(k, p);
+            if (d >= 0.0) {
+                push_body(k, p, collider_normal(k, p) * (own_lambda * wall_fraction(d).y * (1.0 - kept) * momentum));
+            }
+        END_FOR_EACH_NEAR_COLLIDER
+    }
     corrected = constrain_move(LOAD(positions[id]), corrected, momentum);
 #endif
     view_corrected[s] = STORE(corrected);

@@ -414,6 +414,7 @@ impl<S: Space> CpuSolver<S> {
         let (neighbours, lists, positions) = (&self.neighbours, &self.lists, &self.predicted);
         let (colliders, wall) = (&self.colliders, &self.wall_table);
         let h = params.smoothing_radius;
+        let normal_step = ColliderScale::new(h).normal_step;
         let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
         let m = params.particle_mass;
         let rho0 = params.target_density.max(MIN_DENSITY);
@@ -445,7 +446,7 @@ impl<S: Space> CpuSolver<S> {
                 for (c, d) in colliders_within(colliders, positions[i], h) {
                     let (fraction, slope) = wall_fraction(wall, d, h);
                     rho += rho0 * fraction;
-                    grad_i += c.normal(positions[i], ColliderScale::new(h).normal_step) * slope;
+                    grad_i += c.normal(positions[i], normal_step) * slope;
                 }
                 let c = (rho / rho0 - 1.0).max(0.0);
                 (rho, -c / (sum_sq + S::dot(grad_i, grad_i) + eps))

@@ -375,17 +375,10 @@ impl FluidNode for FluidSimulation2D {
 
     fn push_bodies(&mut self) {
         let pushes = self.driver.take_body_pushes();
-        if pushes.is_empty() {
-            return;
+        if !pushes.is_empty() {
+            let fluid = self.to_gd().upcast::<Node2D>();
+            self.scene_colliders.apply_pushes(&fluid, pushes);
         }
-        let mut params = FluidParams::<Space2>::water();
-        if let Some(p) = &self.parameters {
-            FluidParameters2D::to_core(p, &mut params, &mut Validator::new("FluidParameters2D"));
-        }
-        let density = Validator::new("FluidSimulation2D").check("water_density", self.water_density, 0.001);
-        let scale = mass_scale(density, &params);
-        let fluid = self.to_gd().upcast::<Node2D>();
-        self.scene_colliders.apply_pushes(&fluid, pushes, scale);
     }
 }
 
@@ -453,11 +446,12 @@ impl FluidSimulation2D {
             particle_size: v.check("particle_size", self.particle_size, 3.0) as f32,
             speed_range: v.check("speed_range", self.speed_range, 600.0) as f32,
         };
+        let push_scale = mass_scale(v.check("water_density", self.water_density, 0.001), &params);
         messages.append(&mut v.messages);
         let fluid = self.to_gd().upcast::<Node2D>();
         let found = self
             .scene_colliders
-            .gather(&fluid, self.collision_mask, self.two_way_coupling);
+            .gather(&fluid, self.collision_mask, self.two_way_coupling, push_scale);
         messages.extend(found.messages.into_iter().map(|m| format!("FluidSimulation2D: {m}")));
         self.warn_all(messages);
         Settings {

@@ -354,17 +354,10 @@ impl FluidNode for FluidSimulation3D {
 
     fn push_bodies(&mut self) {
         let pushes = self.driver.take_body_pushes();
-        if pushes.is_empty() {
-            return;
+        if !pushes.is_empty() {
+            let fluid = self.to_gd().upcast::<Node3D>();
+            self.scene_colliders.apply_pushes(&fluid, pushes);
         }
-        let mut params = FluidParams::<Space3>::realtime();
-        if let Some(p) = &self.parameters {
-            FluidParameters3D::to_core(p, &mut params, &mut Validator::new("FluidParameters3D"));
-        }
-        let density = Validator::new("FluidSimulation3D").check("water_density", self.water_density, 1000.0);
-        let fluid = self.to_gd().upcast::<Node3D>();
-        self.scene_colliders
-            .apply_pushes(&fluid, pushes, mass_scale(density, &params));
     }
 }
 
@@ -435,11 +428,12 @@ impl FluidSimulation3D {
             particle_size: v.check("particle_size", self.particle_size, 0.012) as f32,
             speed_range: v.check("speed_range", self.speed_range, 3.0) as f32,
         };
+        let push_scale = mass_scale(v.check("water_density", self.water_density, 1000.0), &params);
         messages.append(&mut v.messages);
         let fluid = self.to_gd().upcast::<Node3D>();
         let found = self
             .scene_colliders
-            .gather(&fluid, self.collision_mask, self.two_way_coupling);
+            .gather(&fluid, self.collision_mask, self.two_way_coupling, push_scale);
         messages.extend(found.messages.into_iter().map(|m| format!("FluidSimulation3D: {m}")));
         for m in messages {
             self.driver.warn_once(m);

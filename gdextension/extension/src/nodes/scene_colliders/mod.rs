@@ -69,6 +69,7 @@ impl BodySlots {
 }
 
 /// What one gathering found.
+#[derive(Default)]
 pub struct Gathered<S: Space> {
     /// The colliders, at most `MAX_COLLIDERS` with `MAX_COLLIDER_VERTICES` table entries.
     pub colliders: Vec<Collider<S>>,
@@ -87,7 +88,9 @@ struct Tracker<S: Space, B: GodotClass> {
     pushed: Vec<InstanceId>,
     shapes: usize,
     entries: usize,
+    /// The gathering's physics frame, and the length of a physics tick (s).
     frame: u64,
+    tick: f64,
     /// The physics frame the last pushes were given to the bodies in.
     pushed_at: Option<u64>,
     /// Per push slot, what the cap held back and is kept for the next frames.
@@ -106,6 +109,7 @@ impl<S: Space, B: GodotClass + Inherits<Node>> Default for Tracker<S, B> {
             shapes: 0,
             entries: 0,
             frame: 0,
+            tick: 0.0,
             pushed_at: None,
             held: HashMap::new(),
         }
@@ -116,7 +120,9 @@ impl<S: Space, B: GodotClass + Inherits<Node>> Tracker<S, B> {
     /// Starts a gathering: the bodies of `tree` (scanned again when its node count changed, or
     /// every `RESCAN_FRAMES` physics frames), still valid.
     fn begin(&mut self, tree: &Gd<SceneTree>) -> Vec<Gd<B>> {
-        self.frame = Engine::singleton().get_physics_frames();
+        let engine = Engine::singleton();
+        self.frame = engine.get_physics_frames();
+        self.tick = 1.0 / engine.get_physics_ticks_per_second().max(1) as f64;
         let count = tree.get_node_count();
         let frame = self.frame;
         if self
@@ -159,12 +165,11 @@ impl<S: Space, B: GodotClass + Inherits<Node>> Tracker<S, B> {
         self.seen.push(id);
         let frame = self.frame;
         let previous = self.poses.insert(id, (centre, rotation, frame))?;
-        let tick = 1.0 / Engine::singleton().get_physics_ticks_per_second().max(1) as f64;
         (previous.2 < frame).then(|| {
             rigid_motion::<S>(
                 (previous.0, previous.1),
                 (centre, rotation),
-                (frame - previous.2) as f64 * tick,
+                (frame - previous.2) as f64 * self.tick,
             )
         })
     }

@@ -11,9 +11,10 @@ use sph_core::{push_share, BodySum, Collider, Shape, Space3, MAX_PUSH_GRAVITIES,
 use super::{Gathered, Tracker};
 
 /// The colliders of a 3D fluid node's world.
-#[derive(Default)]
 pub struct SceneColliders3D {
     tracker: Tracker<Space3, PhysicsBody3D>,
+    /// Godot mass units per fluid mass unit, as of the last gathering.
+    mass_scale: f64,
 }
 
 fn dvec(v: Vector3) -> DVec3 {
@@ -87,14 +88,22 @@ fn shape_geometry(shape: Gd<Shape3D>, scale: DVec3) -> Result<Shape<Space3>, Str
     }
 }
 
+impl Default for SceneColliders3D {
+    fn default() -> Self {
+        Self {
+            tracker: Tracker::default(),
+            mass_scale: 1.0,
+        }
+    }
+}
+
 impl SceneColliders3D {
     /// The shapes of the bodies in `fluid`'s world on a layer of `mask`, in `fluid`'s frame,
-    /// with their velocities; the rigid ones get push slots when `coupling` is on.
-    pub fn gather(&mut self, fluid: &Gd<Node3D>, mask: u32, coupling: bool) -> Gathered<Space3> {
-        let mut found = Gathered {
-            colliders: Vec::new(),
-            messages: Vec::new(),
-        };
+    /// with their velocities; the rigid ones get push slots when `coupling` is on, and their
+    /// pushes will be scaled by `mass_scale` (Godot mass per fluid mass unit).
+    pub fn gather(&mut self, fluid: &Gd<Node3D>, mask: u32, coupling: bool, mass_scale: f64) -> Gathered<Space3> {
+        self.mass_scale = mass_scale;
+        let mut found = Gathered::default();
         if mask == 0 || !fluid.is_inside_tree() {
             return found;
         }
@@ -168,10 +177,10 @@ impl SceneColliders3D {
     }
 
     /// Gives the rigid bodies what the fluid gave their slots (`pushes`, in `fluid`'s frame
-    /// and mass units), times `mass_scale` (Godot mass per fluid mass unit), at most what brings
+    /// and mass units), times the last gathering's `mass_scale`, at most what brings
     /// each to the speed of the fluid that touched it and a few gravities over the time the
     /// pushes cover ([`push_share`]); what that holds back is mostly kept for the next frames.
-    pub fn apply_pushes(&mut self, fluid: &Gd<Node3D>, pushes: Vec<BodySum<Space3>>, mass_scale: f64) {
+    pub fn apply_pushes(&mut self, fluid: &Gd<Node3D>, pushes: Vec<BodySum<Space3>>) {
         let to_world = fluid.get_global_transform().basis;
         // An angular impulse r x J maps by the basis' cofactor matrix, det(B) B^-T.
         let cofactor = to_world.inverse().transposed() * to_world.determinant();
@@ -184,8 +193,8 @@ impl SceneColliders3D {
                 continue;
             }
             let sum = self.tracker.with_held(slot as u32, sum);
-            let impulse = dvec(to_world * gvec(sum.impulse * mass_scale));
-            let angular = dvec(cofactor * gvec(sum.angular_impulse * mass_scale));
+            let impulse = dvec(to_world * gvec(sum.impulse * self.mass_scale));
+            let angular = dvec(cofactor * gvec(sum.angular_impulse * self.mass_scale));
             let share = sum.contact_velocity().map_or(1.0, |v| {
                 let fluid_velocity = dvec(to_world * gvec(v));
                 let velocity = dvec(body.get_linear_velocity());

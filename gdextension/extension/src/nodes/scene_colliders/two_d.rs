@@ -14,9 +14,10 @@ use sph_core::{push_share, BodySum, Collider, Shape, Space2, MAX_PUSH_GRAVITIES,
 use super::{Gathered, Tracker};
 
 /// The colliders of a 2D fluid node's world.
-#[derive(Default)]
 pub struct SceneColliders2D {
     tracker: Tracker<Space2, PhysicsBody2D>,
+    /// Godot mass units per fluid mass unit, as of the last gathering.
+    mass_scale: f64,
 }
 
 fn dvec(v: Vector2) -> DVec2 {
@@ -96,14 +97,22 @@ fn shape_geometry(shape: Gd<Shape2D>, scale: DVec2) -> Result<Shape<Space2>, Str
     }
 }
 
+impl Default for SceneColliders2D {
+    fn default() -> Self {
+        Self {
+            tracker: Tracker::default(),
+            mass_scale: 1.0,
+        }
+    }
+}
+
 impl SceneColliders2D {
     /// The shapes of the bodies in `fluid`'s world on a layer of `mask`, in `fluid`'s frame,
-    /// with their velocities; the rigid ones get push slots when `coupling` is on.
-    pub fn gather(&mut self, fluid: &Gd<Node2D>, mask: u32, coupling: bool) -> Gathered<Space2> {
-        let mut found = Gathered {
-            colliders: Vec::new(),
-            messages: Vec::new(),
-        };
+    /// with their velocities; the rigid ones get push slots when `coupling` is on, and their
+    /// pushes will be scaled by `mass_scale` (Godot mass per fluid mass unit).
+    pub fn gather(&mut self, fluid: &Gd<Node2D>, mask: u32, coupling: bool, mass_scale: f64) -> Gathered<Space2> {
+        self.mass_scale = mass_scale;
+        let mut found = Gathered::default();
         if mask == 0 || !fluid.is_inside_tree() {
             return found;
         }
@@ -194,10 +203,10 @@ impl SceneColliders2D {
     }
 
     /// Gives the rigid bodies what the fluid gave their slots (`pushes`, in `fluid`'s frame
-    /// and mass units), times `mass_scale` (Godot mass per fluid mass unit), at most what brings
+    /// and mass units), times the last gathering's `mass_scale`, at most what brings
     /// each to the speed of the fluid that touched it and a few gravities over the time the
     /// pushes cover ([`push_share`]); what that holds back is mostly kept for the next frames.
-    pub fn apply_pushes(&mut self, fluid: &Gd<Node2D>, pushes: Vec<BodySum<Space2>>, mass_scale: f64) {
+    pub fn apply_pushes(&mut self, fluid: &Gd<Node2D>, pushes: Vec<BodySum<Space2>>) {
         let to_world = fluid.get_global_transform();
         let interval = self.tracker.push_interval();
         for (slot, sum) in pushes.into_iter().enumerate() {
@@ -208,9 +217,9 @@ impl SceneColliders2D {
                 continue;
             }
             let sum = self.tracker.with_held(slot as u32, sum);
-            let impulse = dvec(to_world.basis_xform(gvec(sum.impulse * mass_scale)));
+            let impulse = dvec(to_world.basis_xform(gvec(sum.impulse * self.mass_scale)));
             // An angular impulse scales with the frame's area (and turns with its mirror).
-            let angular = sum.angular_impulse.z * mass_scale * to_world.determinant() as f64;
+            let angular = sum.angular_impulse.z * self.mass_scale * to_world.determinant() as f64;
             let share = sum.contact_velocity().map_or(1.0, |v| {
                 let fluid_velocity = dvec(to_world.basis_xform(gvec(v)));
                 let velocity = dvec(body.get_linear_velocity());
