@@ -57,3 +57,34 @@ static func window(
 		"max_ticks_per_frame": sim.get("max_ticks_per_frame"),
 		"frame_budget_ms": sim.get("frame_budget_ms"),
 	}
+
+
+## Drawing only, for a paused `sim`: the FPS of PARTICLES, then of SURFACE at each of `scales`
+## (its `surface_resolution_scale`, at least `min_scale`), each with its ratio to PARTICLES and
+## the milliseconds SURFACE adds to a frame. `progress(label, started_ms)` is told each row.
+static func render_mode_rows(
+	tree: SceneTree,
+	sim: Node,
+	scales: Array,
+	min_scale: float,
+	smoke: bool,
+	min_frames: int,
+	progress: Callable
+) -> Array:
+	const PARTICLES := 0
+	const SURFACE := 1
+	var rows := []
+	for scale: float in [0.0] + scales:
+		var t0 := Time.get_ticks_msec()
+		sim.set("render_mode", SURFACE if scale > 0.0 else PARTICLES)
+		sim.set("surface_resolution_scale", maxf(scale, min_scale))
+		var fps: float = (await window(tree, sim, false, smoke, min_frames))["fps"]
+		var row := {"particles": sim.call("get_particle_count"), "scale": scale, "fps": fps}
+		if scale > 0.0:
+			row["ratio"] = fps / rows[0]["fps"]
+			row["extra_ms"] = 1000.0 / fps - 1000.0 / rows[0]["fps"]
+		rows.append(row)
+		progress.call(
+			"%s %.1f fps" % ["SURFACE %.2f" % scale if scale > 0.0 else "PARTICLES", fps], t0
+		)
+	return rows

@@ -202,18 +202,7 @@ func _surface_series() -> Array:
 	var sim := _frame_sim(256 if _smoke else FRAME_N, "realtime")
 	sim.paused = true
 	sim.step(90)
-	var rows := []
-	for scale in [0.0] + SURFACE_SCALES:
-		var t0 := Time.get_ticks_msec()
-		sim.render_mode = FluidSimulation2D.SURFACE if scale > 0.0 else FluidSimulation2D.PARTICLES
-		sim.surface_resolution_scale = maxf(scale, 0.05)
-		var fps: float = (await _frame_window(sim, false))["fps"]
-		var row := {"particles": sim.get_particle_count(), "scale": scale, "fps": fps}
-		if scale > 0.0:
-			row["ratio"] = fps / rows[0]["fps"]
-			row["extra_ms"] = 1000.0 / fps - 1000.0 / rows[0]["fps"]
-		rows.append(row)
-		_progress("%s %.1f fps" % ["SURFACE %.2f" % scale if scale > 0.0 else "PARTICLES", fps], t0)
+	var rows := await Frame.render_mode_rows(self, sim, SURFACE_SCALES, 0.05, _smoke, 0, _progress)
 	sim.free()
 	return rows
 

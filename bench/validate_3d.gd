@@ -194,19 +194,10 @@ func _surface_series() -> Array:
 	var sim := _frame_sim(1024 if _smoke else FRAME_N, camera)
 	sim.paused = true
 	sim.step(90)
-	var rows := []
 	var min_frames := 2 if _smoke else 8
-	for scale in [0.0] + SURFACE_SCALES:
-		var t0 := Time.get_ticks_msec()
-		sim.render_mode = FluidSimulation3D.SURFACE if scale > 0.0 else FluidSimulation3D.PARTICLES
-		sim.surface_resolution_scale = maxf(scale, 0.1)
-		var fps: float = (await Frame.window(self, sim, false, _smoke, min_frames))["fps"]
-		var row := {"particles": sim.get_particle_count(), "scale": scale, "fps": fps}
-		if scale > 0.0:
-			row["ratio"] = fps / rows[0]["fps"]
-			row["extra_ms"] = 1000.0 / fps - 1000.0 / rows[0]["fps"]
-		rows.append(row)
-		_progress("%s %.1f fps" % ["SURFACE %.2f" % scale if scale > 0.0 else "PARTICLES", fps], t0)
+	var rows := await Frame.render_mode_rows(
+		self, sim, SURFACE_SCALES, 0.1, _smoke, min_frames, _progress
+	)
 	sim.free()
 	camera.free()
 	light.free()
