@@ -293,17 +293,6 @@ void touch_body(uint k, VEC v) {
     add_fixed(w + 18u, 1.0);
 }
 
-// The fraction of the density kernel's weight beyond a wall at distance d (what the wall adds
-// to a particle's density, relative to rest, had it particles) and its derivative in d: the
-// CPU's table, linearly interpolated.
-vec2 wall_fraction(float d) {
-    float h = params.smoothing_radius;
-    float at = clamp(d / h, 0.0, 1.0) * float(WALL_SAMPLES - 1);
-    int k = min(int(at), WALL_SAMPLES - 2);
-    float slope = WALL_FRACTION[k + 1] - WALL_FRACTION[k];
-    return vec2(WALL_FRACTION[k] + slope * (at - float(k)), slope * float(WALL_SAMPLES - 1) / h);
-}
-
 // Collider k's distance from p (at least 0) where its surface is within h, else -1.
 float wall_distance(uint k, VEC p) {
     float h = params.smoothing_radius;

@@ -279,6 +279,42 @@ VEC clamp_to_bounds(VEC p) {
     return clamp(p, params.bounds_min.AXES, params.bounds_max.AXES);
 }
 
+// The fraction of the density kernel's weight beyond a wall at distance d (what the wall adds
+// to a particle's density, relative to rest, had it particles) and its derivative in d: the
+// CPU's table, linearly interpolated.
+vec2 wall_fraction(float d) {
+    float h = params.smoothing_radius;
+    float at = clamp(d / h, 0.0, 1.0) * float(WALL_SAMPLES - 1);
+    int k = min(int(at), WALL_SAMPLES - 2);
+    float slope = WALL_FRACTION[k + 1] - WALL_FRACTION[k];
+    return vec2(WALL_FRACTION[k] + slope * (at - float(k)), slope * float(WALL_SAMPLES - 1) / h);
+}
+
+// The tank's walls within h of p, as the colliders' density term sees them (fluid at rest
+// beyond each, so the fluid near them is not squeezed to make up for the neighbours it lacks):
+// the sum of their wall fractions (x), and in `gradient` the constraint gradient they give
+// (each wall's normal into the tank times its slope), as the CPU's `tank_walls_within`.
+float tank_walls(VEC p, out VEC gradient) {
+    float h = params.smoothing_radius;
+    float fraction = 0.0;
+    gradient = VEC(0.0);
+    for (int axis = 0; axis < DIM; ++axis) {
+        float low = max(p[axis] - params.bounds_min[axis], 0.0);
+        float high = max(params.bounds_max[axis] - p[axis], 0.0);
+        if (low < h) {
+            vec2 wall = wall_fraction(low);
+            fraction += wall.x;
+            gradient[axis] += wall.y;
+        }
+        if (high < h) {
+            vec2 wall = wall_fraction(high);
+            fraction += wall.x;
+            gradient[axis] -= wall.y;
+        }
+    }
+    return fraction;
+}
+
 // The speed limit both integrate passes apply: v, at most max_speed long.
 VEC clamp_speed(VEC v) {
     float speed = length(v);

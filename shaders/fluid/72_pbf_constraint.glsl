@@ -4,8 +4,8 @@
 // density constraint's multiplier lambda = -C / (sum |grad C|^2 + relaxation), with
 // C = max(density / rest density - 1, 0): only compression is corrected. The first iteration
 // walks the cells and writes each slot's neighbour list; later ones (NEIGHBOURS_FROM_LIST) walk
-// the lists. A collider within h fills the part of the neighbourhood it takes, as fluid at
-// rest would (its weight beyond the wall).
+// the lists. A tank wall or a collider within h fills the part of the neighbourhood it takes, as
+// fluid at rest would (its weight beyond the wall).
 #include "../common.glsl"
 #if COLLIDERS
 #include "../colliders.glsl"
@@ -54,6 +54,9 @@ void main() {
     close_neighbour_list(s, listed);
 #endif
     density *= params.particle_mass;
+    VEC walls_gradient;
+    density += rest * tank_walls(p, walls_gradient);
+    own_gradient += walls_gradient;
 #if COLLIDERS
     FOR_EACH_NEAR_COLLIDER(k)
         float d = wall_distance(k, p);

@@ -47,6 +47,10 @@ void main() {
         VEC dir = pair_direction(id, view_ids[j], offset, d, d2, coincident2);
         dp -= dir * ((own_lambda + view_lambdas[j]) * scale * spiky2_derivative(d, h));
     END_FOR_EACH_NEIGHBOUR
+    // The tank's walls' part of the constraint: lambda times its gradient, away from them.
+    VEC walls_gradient;
+    tank_walls(p, walls_gradient);
+    dp += walls_gradient * own_lambda;
 #if COLLIDERS
     // The colliders' part of the constraint: lambda times its gradient, away from each wall.
     // What a wall pushes the particle by, the particle pushes it back.

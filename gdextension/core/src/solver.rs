@@ -88,6 +88,26 @@ fn colliders_within<S: Space>(
         .filter(move |&(_, d)| d < h)
 }
 
+/// The tank's walls within `h` of `p`, as the colliders' density term sees them (fluid at rest
+/// beyond each): for each, its normal into the tank and its distance (at least 0). Without them
+/// the fluid near the floor and the walls lacks neighbours, and is squeezed until it counts as
+/// dense enough: a settled column of the 3D realtime preset filled half its spawn's height.
+fn tank_walls_within<S: Space>(
+    params: &FluidParams<S>,
+    p: S::Vector,
+    h: f64,
+) -> impl Iterator<Item = (S::Vector, f64)> {
+    let (min, max) = (params.bounds_min, params.bounds_max);
+    (0..S::DIM).flat_map(move |axis| {
+        let mut inwards = S::splat(0.0);
+        inwards[axis] = 1.0;
+        [(inwards, p[axis] - min[axis]), (-inwards, max[axis] - p[axis])]
+            .into_iter()
+            .map(|(normal, d)| (normal, d.max(0.0)))
+            .filter(move |&(_, d)| d < h)
+    })
+}
+
 /// Records the impulse `j` given at `p` to `c`'s body, if the collider has one, and a contact
 /// of a particle moving at `touching` (when it is one).
 fn push_body<S: Space>(
@@ -448,6 +468,11 @@ impl<S: Space> CpuSolver<S> {
                     rho += rho0 * fraction;
                     grad_i += c.normal(positions[i], normal_step) * slope;
                 }
+                for (normal, d) in tank_walls_within(params, positions[i], h) {
+                    let (fraction, slope) = wall_fraction(wall, d, h);
+                    rho += rho0 * fraction;
+                    grad_i += normal * slope;
+                }
                 let c = (rho / rho0 - 1.0).max(0.0);
                 (rho, -c / (sum_sq + S::dot(grad_i, grad_i) + eps))
             })
@@ -487,6 +512,9 @@ impl<S: Space> CpuSolver<S> {
                     let push = c.normal(positions[i], scale.normal_step) * (lambdas[i] * slope);
                     dp += push;
                     walls.push((c, push));
+                }
+                for (normal, d) in tank_walls_within(params, positions[i], h) {
+                    dp += normal * (lambdas[i] * wall_fraction(wall, d, h).1);
                 }
                 let len = S::dot(dp, dp).sqrt();
                 let kept = if len > max_correction {
@@ -907,9 +935,9 @@ mod tests {
 mod dam_break_tests {
     use super::*;
     use crate::params::WATER_SPACING_2D;
-    use crate::space::Space2;
+    use crate::space::{Space2, Space3};
     use crate::spawn::{Amount, Region, SpawnSpec};
-    use glam::DVec2;
+    use glam::{DVec2, DVec3};
 
     /// The mean density of the interior of the fluid in `tank`, relative to rho0, minus 1: 2h
     /// below the free surface (the 5th percentile of y) and 2h from the walls and the floor,
@@ -1093,6 +1121,65 @@ mod dam_break_tests {
                 "{solver:?} crossed the thin wall"
             );
         }
+    }
+
+    /// Twice the mean height of the particles above the floor (`axis` 1, the floor the side
+    /// gravity points to): the height of a column of uniform density.
+    fn column_height<S: Space>(solver: &CpuSolver<S>, params: &FluidParams<S>) -> f64 {
+        let height = |p: &S::Vector| {
+            if params.gravity[1] > 0.0 {
+                params.bounds_max[1] - p[1]
+            } else {
+                p[1] - params.bounds_min[1]
+            }
+        };
+        2.0 * solver.positions().iter().map(height).sum::<f64>() / solver.len() as f64
+    }
+
+    /// A column of the realtime preset spanning its tank, `depth` deep, settled for 2 s: its
+    /// height over the spawn's (the tank's walls count as fluid at rest, so the fluid near
+    /// them and near the floor is not squeezed to make up for the neighbours it lacks).
+    fn settled_fill<S: Space>(params: &FluidParams<S>, depth: f64) -> f64 {
+        let mut min = params.bounds_min;
+        let mut max = params.bounds_max;
+        if params.gravity[1] > 0.0 {
+            min[1] = max[1] - depth;
+        } else {
+            max[1] = min[1] + depth;
+        }
+        let spec = SpawnSpec {
+            regions: vec![Region { min, max }],
+            amount: Amount::Spacing(params.particle_spacing),
+            initial_velocity: S::splat(0.0),
+            jitter: 0.0,
+            seed: 1,
+        };
+        let mut solver = CpuSolver::new(spec.spawn());
+        let spawned = column_height(&solver, params);
+        for _ in 0..120 {
+            solver.step_frame(params);
+        }
+        assert_eq!(solver.rejected_count(), 0);
+        column_height(&solver, params) / spawned
+    }
+
+    /// The realtime presets' columns, 15 (6) particles deep in 2D (3D), settle within 7% of
+    /// their spawn's height: measured 0.969 and 0.959 with the tank's walls in the density
+    /// constraint, 0.779 and 0.497 without them.
+    #[test]
+    fn settled_columns_keep_their_height() {
+        let flat = FluidParams {
+            bounds_max: DVec2::new(160.0, 300.0),
+            ..FluidParams::<Space2>::realtime()
+        };
+        let fill_2d = settled_fill(&flat, 96.0);
+        let box_3d = FluidParams {
+            bounds_max: DVec3::new(0.3, 0.5, 0.3),
+            ..FluidParams::<Space3>::realtime()
+        };
+        let fill_3d = settled_fill(&box_3d, 0.15);
+        eprintln!("settled fill: 2D {fill_2d:.3}, 3D {fill_3d:.3}");
+        assert!(fill_2d > 0.93 && fill_3d > 0.93, "2D {fill_2d}, 3D {fill_3d}");
     }
 
     /// The seed preset (tiny acceleration scale) stays finite and in bounds.
