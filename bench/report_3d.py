@@ -200,7 +200,9 @@ def column_section(d3):
              "square lattice (the 3D kernel over one plane), so each starts at rest, and the "
              "position-based density constraint is then the same function of the positions in "
              "both while the particles stay in one plane; the viscosity is set from each "
-             "kernel's lattice sum to relax relative velocities at the same %.1f/s. A second 3D "
+             "kernel's lattice sum to relax relative velocities at the same %.1f/s. The tank's "
+             "walls count as empty space in both (wall_fill 0: as water at rest, the 3D tank's "
+             "front and back walls would stand for more layers). A second 3D "
              "run holds the layer in its plane (the tank %g spacings deep): the same flow in "
              "the 3D pipeline. Reported, not asserted.\n" % (
                  c["spacing_m"], c["iterations"], c["substeps"], 1.0 / c["time_step"],

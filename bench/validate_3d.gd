@@ -499,7 +499,10 @@ func _front_3d(positions: PackedVector3Array, s: float) -> float:
 # spacing) is reported for both on the same frames, with their difference, and each against
 # Martin & Moyce. `depth`: the 3D tank's z extent in spacings, centred on the layer (1: the tank
 # one column deep; PLANAR_DEPTH: the layer held in its plane, a 2D flow in the 3D pipeline).
-# How far the particles left the layer's plane is reported (off_plane_*).
+# How far the particles left the layer's plane is reported (off_plane_*). The tank's walls count
+# as empty space in both nodes (wall_fill 0): counted as water at rest, the 3D tank's front and
+# back walls, half a spacing from the layer, would stand for more layers (a 3D bulk, far denser
+# than the plane's rest density).
 func _one_column(depth: float) -> Dictionary:
 	var t0 := Time.get_ticks_msec()
 	var s := 0.05 if _smoke else SPACING
@@ -514,6 +517,7 @@ func _one_column(depth: float) -> Dictionary:
 	p3.target_density = rho3
 	p3.viscosity_strength = mu3
 	p3.particle_mass = 1.0
+	p3.wall_fill = 0.0
 	var sim3 := FluidSimulation3D.new()
 	var z0 := 0.5 * s * (1.0 - depth)
 	sim3.bounds = AABB(Vector3(0.0, 0.0, z0), Vector3(TANK * A, TANK_H * A, depth * s))
@@ -536,6 +540,7 @@ func _one_column(depth: float) -> Dictionary:
 	p2.solver = p3.solver
 	p2.iterations = p3.iterations
 	p2.relaxation = p3.relaxation
+	p2.wall_fill = p3.wall_fill
 	p2.time_step = p3.time_step
 	p2.substeps = p3.substeps
 	p2.smoothing_radius = h * CM

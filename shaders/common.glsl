@@ -291,14 +291,16 @@ vec2 wall_fraction(float d) {
 }
 
 // The tank's walls within h of p, as the colliders' density term sees them (fluid at rest
-// beyond each, so the fluid near them is not squeezed to make up for the neighbours it lacks):
-// the sum of their wall fractions (x), and in `gradient` the constraint gradient they give
-// (each wall's normal into the tank times its slope), as the CPU's `tank_walls_within`.
+// beyond each, counted wall_fill times, so the fluid near them is not squeezed to make up for
+// the neighbours it lacks): the sum of their wall fractions, and in `gradient` the constraint
+// gradient they give (each wall's normal into the tank times its slope), as the CPU's
+// `tank_walls_within`.
 float tank_walls(VEC p, out VEC gradient) {
     float h = params.smoothing_radius;
     float fraction = 0.0;
     gradient = VEC(0.0);
-    for (int axis = 0; axis < DIM; ++axis) {
+    int axes = params.wall_fill > 0.0 ? DIM : 0;
+    for (int axis = 0; axis < axes; ++axis) {
         float low = max(p[axis] - params.bounds_min[axis], 0.0);
         float high = max(params.bounds_max[axis] - p[axis], 0.0);
         if (low < h) {
@@ -312,7 +314,8 @@ float tank_walls(VEC p, out VEC gradient) {
             gradient[axis] -= wall.y;
         }
     }
-    return fraction;
+    gradient *= params.wall_fill;
+    return fraction * params.wall_fill;
 }
 
 // The speed limit both integrate passes apply: v, at most max_speed long.

@@ -51,6 +51,7 @@ func test_parameter_list_is_complete() -> void:
 		"solver",
 		"iterations",
 		"relaxation",
+		"wall_fill",
 	]:
 		assert_has(names, expected, "a stored property the comparisons below cover")
 

@@ -102,6 +102,10 @@ struct SimParams {
     uint table_mask;
     uint collider_count;
     float collision_friction;
+    float wall_fill;
+    uint padding_0;
+    uint padding_1;
+    uint padding_2;
 };
 
 struct FrameStatsBlock {

@@ -91,6 +91,12 @@ pub struct FluidParams<S: Space> {
     /// neighbourhood's constraint gradient (dimensionless; the denominator gets `relaxation /
     /// h²`). Larger is softer and more stable.
     pub relaxation: f64,
+    /// [`Solver::PositionBased`]: how much the tank's walls count as fluid at rest in the
+    /// density constraint (0 to 1). At 1 the fluid beside a wall or on the floor has a full
+    /// neighbourhood and keeps its volume; at 0 the walls count as empty space, and the fluid
+    /// near them is squeezed until it counts as dense enough (a settled 3D column six particles
+    /// deep then fills half its height). Colliders always count in full.
+    pub wall_fill: f64,
 }
 
 /// Particle spacing (px) the 2D presets assume for their rest density.
@@ -142,6 +148,7 @@ impl FluidParams<Space2> {
             solver: Solver::Forces,
             iterations: 2,
             relaxation: 1.0,
+            wall_fill: 1.0,
         }
     }
 
@@ -253,6 +260,7 @@ impl FluidParams<Space3> {
             solver: Solver::PositionBased,
             iterations: 3,
             relaxation: 1.0,
+            wall_fill: 1.0,
         }
     }
 

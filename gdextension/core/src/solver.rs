@@ -89,16 +89,18 @@ fn colliders_within<S: Space>(
 }
 
 /// The tank's walls within `h` of `p`, as the colliders' density term sees them (fluid at rest
-/// beyond each): for each, its normal into the tank and its distance (at least 0). Without them
-/// the fluid near the floor and the walls lacks neighbours, and is squeezed until it counts as
-/// dense enough: a settled column of the 3D realtime preset filled half its spawn's height.
+/// beyond each, counted `wall_fill` times): for each, its normal into the tank and its
+/// distance (at least 0); none where `wall_fill` is 0. Without them the fluid near the floor
+/// and the walls lacks neighbours, and is squeezed until it counts as dense enough: a settled
+/// column of the 3D realtime preset filled half its spawn's height.
 fn tank_walls_within<S: Space>(
     params: &FluidParams<S>,
     p: S::Vector,
     h: f64,
 ) -> impl Iterator<Item = (S::Vector, f64)> {
     let (min, max) = (params.bounds_min, params.bounds_max);
-    (0..S::DIM).flat_map(move |axis| {
+    let axes = if params.wall_fill > 0.0 { S::DIM } else { 0 };
+    (0..axes).flat_map(move |axis| {
         let mut inwards = S::splat(0.0);
         inwards[axis] = 1.0;
         [(inwards, p[axis] - min[axis]), (-inwards, max[axis] - p[axis])]
@@ -470,8 +472,8 @@ impl<S: Space> CpuSolver<S> {
                 }
                 for (normal, d) in tank_walls_within(params, positions[i], h) {
                     let (fraction, slope) = wall_fraction(wall, d, h);
-                    rho += rho0 * fraction;
-                    grad_i += normal * slope;
+                    rho += rho0 * fraction * params.wall_fill;
+                    grad_i += normal * (slope * params.wall_fill);
                 }
                 let c = (rho / rho0 - 1.0).max(0.0);
                 (rho, -c / (sum_sq + S::dot(grad_i, grad_i) + eps))
@@ -514,7 +516,7 @@ impl<S: Space> CpuSolver<S> {
                     walls.push((c, push));
                 }
                 for (normal, d) in tank_walls_within(params, positions[i], h) {
-                    dp += normal * (lambdas[i] * wall_fraction(wall, d, h).1);
+                    dp += normal * (lambdas[i] * wall_fraction(wall, d, h).1 * params.wall_fill);
                 }
                 let len = S::dot(dp, dp).sqrt();
                 let kept = if len > max_correction {
@@ -734,6 +736,7 @@ mod tests {
             solver: Solver::Forces,
             iterations: 3,
             relaxation: 1.0,
+            wall_fill: 1.0,
         }
     }
 
@@ -1165,7 +1168,7 @@ mod dam_break_tests {
 
     /// The realtime presets' columns, 15 (6) particles deep in 2D (3D), settle within 7% of
     /// their spawn's height: measured 0.969 and 0.959 with the tank's walls in the density
-    /// constraint, 0.779 and 0.497 without them.
+    /// constraint, 0.779 and 0.497 without them (`wall_fill` 0).
     #[test]
     fn settled_columns_keep_their_height() {
         let flat = FluidParams {
@@ -1178,8 +1181,16 @@ mod dam_break_tests {
             ..FluidParams::<Space3>::realtime()
         };
         let fill_3d = settled_fill(&box_3d, 0.15);
-        eprintln!("settled fill: 2D {fill_2d:.3}, 3D {fill_3d:.3}");
+        let empty_walls = settled_fill(
+            &FluidParams {
+                wall_fill: 0.0,
+                ..box_3d
+            },
+            0.15,
+        );
+        eprintln!("settled fill: 2D {fill_2d:.3}, 3D {fill_3d:.3}, 3D with wall_fill 0 {empty_walls:.3}");
         assert!(fill_2d > 0.93 && fill_3d > 0.93, "2D {fill_2d}, 3D {fill_3d}");
+        assert!(empty_walls < 0.6, "wall_fill 0: {empty_walls}");
     }
 
     /// The seed preset (tiny acceleration scale) stays finite and in bounds.

@@ -191,6 +191,14 @@ gpu_struct! {
         pub collider_count: u32,
         /// Fraction of the tangential speed lost at a collider contact, 0..1.
         pub collision_friction: f32,
+        /// Position-based solver: how much the tank's walls count as fluid at rest, 0..1.
+        pub wall_fill: f32,
+        /// Unused: std430 rounds the block up to a multiple of 16 bytes.
+        pub padding_0: u32,
+        /// Unused.
+        pub padding_1: u32,
+        /// Unused.
+        pub padding_2: u32,
     }
 }
 

@@ -57,6 +57,13 @@ pub struct FluidParameters2D {
     /// full neighbourhood's own stiffness). Larger is softer: more compression, calmer splashes.
     #[export(range = (0.01, 100.0, 0.01, exp))]
     relaxation: f64,
+    /// PositionBased: how much the tank's walls count as water at rest in the density
+    /// constraint (dimensionless, 0 to 1). 1 (the presets): water beside a wall or on the floor
+    /// has a full neighbourhood and keeps its volume. 0: the walls count as empty space, and the
+    /// water near them is squeezed (a settled column then fills less than its height: a 3D one
+    /// six particles deep half). Colliders always count in full.
+    #[export(range = (0.0, 1.0, 0.01))]
+    wall_fill: f64,
 
     /// Smoothing radius h (px): how far a particle feels its neighbours; also the spatial-hash
     /// cell size. Larger is smoother and slower. Range 1 to 200 px.
@@ -174,6 +181,7 @@ impl FluidParameters2D {
             solver: p.solver.into(),
             iterations: p.iterations as i32,
             relaxation: p.relaxation,
+            wall_fill: p.wall_fill,
             smoothing_radius: p.smoothing_radius,
             target_density: p.target_density,
             particle_spacing: p.particle_spacing,
@@ -261,6 +269,7 @@ fn scalars_to_core<S: Space>(
     let mut check = |name: &str, fallback: f64| v.check(name, number(resource, name), fallback);
     into.iterations = check("iterations", d.iterations as f64) as u32;
     into.relaxation = check("relaxation", d.relaxation);
+    into.wall_fill = check("wall_fill", d.wall_fill);
     into.smoothing_radius = check("smoothing_radius", d.smoothing_radius);
     into.target_density = check("target_density", d.target_density);
     into.particle_spacing = check("particle_spacing", d.particle_spacing);
@@ -303,6 +312,13 @@ pub struct FluidParameters3D {
     /// full neighbourhood's own stiffness). Larger is softer: more compression, calmer splashes.
     #[export(range = (0.01, 100.0, 0.01, exp))]
     relaxation: f64,
+    /// PositionBased: how much the tank's walls count as water at rest in the density
+    /// constraint (dimensionless, 0 to 1). 1 (the presets): water beside a wall or on the floor
+    /// has a full neighbourhood and keeps its volume. 0: the walls count as empty space, and the
+    /// water near them is squeezed (a settled column then fills less than its height: a 3D one
+    /// six particles deep half). Colliders always count in full.
+    #[export(range = (0.0, 1.0, 0.01))]
+    wall_fill: f64,
 
     /// Smoothing radius h (m): how far a particle feels its neighbours; also the spatial-hash
     /// cell size. About twice the spawn spacing. Range 0.001 to 10 m.
@@ -418,6 +434,7 @@ impl FluidParameters3D {
             solver: p.solver.into(),
             iterations: p.iterations as i32,
             relaxation: p.relaxation,
+            wall_fill: p.wall_fill,
             smoothing_radius: p.smoothing_radius,
             target_density: p.target_density,
             particle_spacing: p.particle_spacing,

@@ -102,6 +102,8 @@ pub fn sim_params<S: Space>(p: &FluidParams<S>, render: RenderSettings, particle
         // The backend counts its own colliders.
         collider_count: 0,
         collision_friction: p.collision_friction as f32,
+        wall_fill: p.wall_fill as f32,
+        ..SimParams::default()
     }
 }
 
