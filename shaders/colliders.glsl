@@ -293,14 +293,67 @@ void touch_body(uint k, VEC v) {
     add_fixed(w + 18u, 1.0);
 }
 
-// Collider k's distance from p (at least 0) where its surface is within h, else -1.
-float wall_distance(uint k, VEC p) {
+// The kernel's share beyond a plane at signed distance a, and its derivative in a.
+vec2 share_beyond(float a) {
+    if (abs(a) >= params.smoothing_radius) {
+        return vec2(a > 0.0 ? 0.0 : 1.0, 0.0);
+    }
+    vec2 wall = wall_fraction(abs(a));
+    return a >= 0.0 ? wall : vec2(1.0 - wall.x, wall.y);
+}
+
+// What collider k adds to the density constraint of a particle at p, as fluid at rest filling
+// it would: the share of a full neighbourhood it takes (0 beyond h), and in `gradient` that
+// share's gradient in p. A box takes the product over its axes of the kernel's share between
+// its two faces (within 2% of the true share at a corner, where the plane through the nearest
+// point counts two to three times too much); other shapes that plane. A particle inside
+// counts as on the surface. As the CPU's `Collider::wall_term`.
+float wall_term(uint k, VEC p, out VEC gradient) {
+    gradient = VEC(0.0);
     float h = params.smoothing_radius;
     if (!collider_near(k, p, p, h)) {
-        return -1.0;
+        return 0.0;
     }
-    float d = max(collider_distance(k, p), 0.0);
-    return d < h ? d : -1.0;
+    ColliderBlock c = colliders[k];
+    VEC q = rotate_by(c.rotation, p - c.centre.AXES, true);
+    float distance = shape_distance(c, q);
+    if (distance >= h) {
+        return 0.0;
+    }
+    if (c.kind != SHAPE_BOX) {
+        vec2 wall = wall_fraction(max(distance, 0.0));
+        gradient = collider_normal(k, p) * wall.y;
+        return wall.x;
+    }
+    VEC e = c.extents.AXES;
+    if (distance < 0.0) {
+        int nearest = 0;
+        for (int axis = 1; axis < DIM; ++axis) {
+            if (abs(q[axis]) - e[axis] > abs(q[nearest]) - e[nearest]) {
+                nearest = axis;
+            }
+        }
+        q[nearest] = q[nearest] < 0.0 ? -e[nearest] : e[nearest];
+    }
+    VEC shares;
+    VEC slopes;
+    for (int axis = 0; axis < DIM; ++axis) {
+        vec2 low = share_beyond(-e[axis] - q[axis]);
+        vec2 high = share_beyond(e[axis] - q[axis]);
+        shares[axis] = low.x - high.x;
+        slopes[axis] = high.y - low.y;
+    }
+    float share = 1.0;
+    for (int axis = 0; axis < DIM; ++axis) {
+        share *= shares[axis];
+        for (int other = 0; other < DIM; ++other) {
+            if (other != axis) {
+                slopes[axis] *= shares[other];
+            }
+        }
+    }
+    gradient = rotate_by(c.rotation, slopes, false);
+    return share;
 }
 
 // The passes below visit only the colliders find_near_colliders found, which the pass called

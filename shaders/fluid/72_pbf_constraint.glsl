@@ -59,12 +59,9 @@ void main() {
     own_gradient += walls_gradient;
 #if COLLIDERS
     FOR_EACH_NEAR_COLLIDER(k)
-        float d = wall_distance(k, p);
-        if (d >= 0.0) {
-            vec2 wall = wall_fraction(d);
-            density += rest * wall.x;
-            own_gradient += collider_normal(k, p) * wall.y;
-        }
+        VEC gradient;
+        density += rest * wall_term(k, p, gradient);
+        own_gradient += gradient;
     END_FOR_EACH_NEAR_COLLIDER
 #endif
     float c = max(density / rest - 1.0, 0.0);

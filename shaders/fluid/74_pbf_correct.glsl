@@ -56,9 +56,9 @@ void main() {
     // What a wall pushes the particle by, the particle pushes it back.
     float momentum = params.particle_mass / params.time_step;
     FOR_EACH_NEAR_COLLIDER(k)
-        float d = wall_distance(k, p);
-        if (d >= 0.0) {
-            VEC push = collider_normal(k, p) * (own_lambda * wall_fraction(d).y);
+        VEC gradient;
+        if (wall_term(k, p, gradient) > 0.0) {
+            VEC push = gradient * own_lambda;
             dp += push;
             push_body(k, p, push * -momentum);
         }
@@ -74,9 +74,9 @@ void main() {
     // are visited again only then, which is rare).
     if (kept < 1.0) {
         FOR_EACH_NEAR_COLLIDER(k)
-            float d = wall_distance(k, p);
-            if (d >= 0.0) {
-                push_body(k, p, collider_normal(k, p) * (own_lambda * wall_fraction(d).y * (1.0 - kept) * momentum));
+            VEC gradient;
+            if (wall_term(k, p, gradient) > 0.0) {
+                push_body(k, p, gradient * (own_lambda * (1.0 - kept) * momentum));
             }
         END_FOR_EACH_NEAR_COLLIDER
     }

@@ -75,17 +75,19 @@ fn clamp_speed<S: Space>(v: S::Vector, max_speed: f64) -> S::Vector {
     }
 }
 
-/// The colliders whose surface is within `h` of `p`, with their distance (at least 0).
-fn colliders_within<S: Space>(
-    colliders: &[Collider<S>],
+/// The colliders whose surface is within `h` of `p`, with what each adds to the particle's
+/// density constraint ([`Collider::wall_term`]: its share of a full neighbourhood, and the
+/// share's gradient).
+fn colliders_within<'a, S: Space>(
+    colliders: &'a [Collider<S>],
+    wall: &'a [f64; WALL_SAMPLES],
     p: S::Vector,
     h: f64,
-) -> impl Iterator<Item = (&Collider<S>, f64)> + '_ {
+) -> impl Iterator<Item = (&'a Collider<S>, f64, S::Vector)> + 'a {
     colliders
         .iter()
         .filter(move |c| c.near(p, p, h))
-        .map(move |c| (c, c.distance(p).max(0.0)))
-        .filter(move |&(_, d)| d < h)
+        .filter_map(move |c| c.wall_term(wall, p, h).map(|(share, gradient)| (c, share, gradient)))
 }
 
 /// The tank's walls within `h` of `p`, as the colliders' density term sees them (fluid at rest
@@ -436,7 +438,6 @@ impl<S: Space> CpuSolver<S> {
         let (neighbours, lists, positions) = (&self.neighbours, &self.lists, &self.predicted);
         let (colliders, wall) = (&self.colliders, &self.wall_table);
         let h = params.smoothing_radius;
-        let normal_step = ColliderScale::new(h).normal_step;
         let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
         let m = params.particle_mass;
         let rho0 = params.target_density.max(MIN_DENSITY);
@@ -465,10 +466,9 @@ impl<S: Space> CpuSolver<S> {
                 }
                 let mut rho = m * rho;
                 // A collider within h fills the neighbourhood it takes, as fluid at rest would.
-                for (c, d) in colliders_within(colliders, positions[i], h) {
-                    let (fraction, slope) = wall_fraction(wall, d, h);
-                    rho += rho0 * fraction;
-                    grad_i += c.normal(positions[i], normal_step) * slope;
+                for (_, share, gradient) in colliders_within(colliders, wall, positions[i], h) {
+                    rho += rho0 * share;
+                    grad_i += gradient;
                 }
                 for (normal, d) in tank_walls_within(params, positions[i], h) {
                     let (fraction, slope) = wall_fraction(wall, d, h);
@@ -509,9 +509,8 @@ impl<S: Space> CpuSolver<S> {
                 // The colliders' part of the constraint: lambda times its gradient, away from
                 // each wall; what a wall pushes the particle by, the particle pushes it back.
                 let mut walls = Vec::new();
-                for (c, d) in colliders_within(colliders, positions[i], h) {
-                    let slope = wall_fraction(wall, d, h).1;
-                    let push = c.normal(positions[i], scale.normal_step) * (lambdas[i] * slope);
+                for (c, _, gradient) in colliders_within(colliders, wall, positions[i], h) {
+                    let push = gradient * lambdas[i];
                     dp += push;
                     walls.push((c, push));
                 }
