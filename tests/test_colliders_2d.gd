@@ -230,10 +230,13 @@ func test_bodies_freed_or_moved_by_a_script() -> void:
 
 
 ## Buoyancy: with its gravity off, a box held under the surface and let go is pushed up by the
-## water (nothing else moves it); a box of half the water's density set afloat floats, its mean
-## depth over the last two seconds between 0.25 and 0.7 of its height (Archimedes: 0.5; this
-## machine measures 0.35 to 0.41, so the issue's 15% is not met), and its motion settles; a box
-## of twice the water's density dropped in sinks to the floor, all of it under the surface.
+## water (nothing else moves it); a box of half the water's density set afloat (upright) floats
+## as Archimedes says, within 15%: over the last two seconds, the water its submerged part
+## displaces (the water above its bottom's level away from it, this fluid's own mass per width,
+## times its width) weighs as much as the box; its motion settles; a box of twice the water's
+## density dropped in sinks to the floor, all of it under the surface. Its depth against the
+## water line, between 0.25 and 0.7 of its height, is checked as well: 0.5 would be Archimedes'
+## in water of exactly water_density, but this fluid's top layers are denser than that.
 func test_water_lifts_a_submerged_box_and_a_heavy_one_sinks() -> void:
 	var tank := Rect2(0, 0, 400, 300)
 	var sim := _make_sim(tank, [Rect2(2, 150, 396, 148)])
@@ -269,23 +272,31 @@ func test_water_lifts_a_submerged_box_and_a_heavy_one_sinks() -> void:
 	var light: RigidBody2D = _body("RigidBody2D", _rectangle(size), Vector2(200, 125))
 	light.mass = 0.5 * sim.water_density * size.x * size.y
 	light.can_sleep = false
+	light.lock_rotation = true
 	var heights: Array[float] = []
+	var displaced: Array[float] = []
 	var speeds: Array[float] = []
 	for frame in 300:
 		await wait_physics_frames(1)
 		speeds.append(light.linear_velocity.length())
 		if frame >= 180:
-			heights.append(light.position.y)
-	var mean_y: float = heights.reduce(func(a: float, b: float) -> float: return a + b, 0.0)
-	var floated := (mean_y / heights.size() + size.y * 0.5 - _water_line(sim, 200.0)) / size.y
+			var bottom := light.position.y + size.y * 0.5
+			heights.append(bottom)
+			displaced.append(_water_above(sim, tank, bottom, 200.0) * size.x / light.mass)
+	var floated := (_mean(heights) - _water_line(sim, 200.0)) / size.y
+	var archimedes := _mean(displaced)
 	var early: float = speeds.slice(20, 80).max()
 	var late: float = speeds.slice(240).max()
 	print(
 		(
-			"  light box: %.2f of its height under; top speed %.0f px/s early, %.0f late"
-			% [floated, early, late]
+			(
+				"  light box: displaces %.3f of its mass, %.2f of its height under;"
+				+ " top speed %.0f px/s early, %.0f late"
+			)
+			% [archimedes, floated, early, late]
 		)
 	)
+	assert_between(archimedes, 0.85, 1.15, "the water it displaces weighs as much as the box")
 	assert_between(floated, 0.25, 0.7, "the light box floats, about half under")
 	assert_lt(late, early, "its motion settles")
 	light.free()
@@ -313,6 +324,21 @@ func test_water_lifts_a_submerged_box_and_a_heavy_one_sinks() -> void:
 	heavy.free()
 	sim.free()
 	floor_body.free()
+
+
+## The fluid's mass (Godot mass, water_density per spacing^2 a particle) per px of width above
+## the level y, away from x: in the strips more than 80 px from it.
+func _water_above(sim: FluidSimulation2D, tank: Rect2, y: float, x: float) -> float:
+	var count := 0
+	for p in sim.get_positions():
+		if absf(p.x - x) > 80.0 and p.y < y:
+			count += 1
+	var spacing: float = sim.parameters.particle_spacing
+	return count * sim.water_density * spacing * spacing / (tank.size.x - 160.0)
+
+
+func _mean(values: Array[float]) -> float:
+	return values.reduce(func(a: float, b: float) -> float: return a + b, 0.0) / values.size()
 
 
 ## The water line (px, y down) away from x: the mean of the highest particle of each strip two
