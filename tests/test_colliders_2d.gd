@@ -252,12 +252,16 @@ func test_water_lifts_a_submerged_box_and_a_heavy_one_sinks() -> void:
 	Engine.max_physics_steps_per_frame = 1
 	var ground := WorldBoundaryShape2D.new()
 	ground.normal = Vector2.UP
+	# The tank's floor for the bodies, on a layer the fluid leaves out: the fluid's own floor
+	# already counts in its density constraint.
 	var floor_body := _body("StaticBody2D", _shape(ground), Vector2(0, tank.end.y))
+	floor_body.collision_layer = 2
 	var size := Vector2(60, 40)
 	var buoy: RigidBody2D = _body("RigidBody2D", _rectangle(size), Vector2(200, 240))
 	buoy.gravity_scale = 0.0
 	buoy.mass = 0.5 * sim.water_density * size.x * size.y
 	buoy.can_sleep = false
+	buoy.collision_mask = 3
 	# The water closes over it first.
 	sim.step(30)
 	sim.paused = false
@@ -272,6 +276,7 @@ func test_water_lifts_a_submerged_box_and_a_heavy_one_sinks() -> void:
 	var light: RigidBody2D = _body("RigidBody2D", _rectangle(size), Vector2(200, 125))
 	light.mass = 0.5 * sim.water_density * size.x * size.y
 	light.can_sleep = false
+	light.collision_mask = 3
 	light.lock_rotation = true
 	var heights: Array[float] = []
 	var displaced: Array[float] = []
@@ -305,6 +310,7 @@ func test_water_lifts_a_submerged_box_and_a_heavy_one_sinks() -> void:
 	var heavy: RigidBody2D = _body("RigidBody2D", _rectangle(size), Vector2(200, 125))
 	heavy.mass = 2.0 * sim.water_density * size.x * size.y
 	heavy.can_sleep = false
+	heavy.collision_mask = 3
 	for frame in 180:
 		await wait_physics_frames(1)
 	sim.paused = true
