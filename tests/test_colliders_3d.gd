@@ -174,3 +174,73 @@ func test_water_lifts_a_submerged_box_in_3d() -> void:
 	assert_gt(rise, 0.005, "the water lifted the box (m)")
 	sim.free()
 	box.free()
+
+
+## A box of half the water's density set on the surface (upright) floats and settles: over the
+## last two seconds, its depth against the water line (the highest particles away from it, plus
+## half a spacing) is between 0.25 and 0.7 of its height (Archimedes: 0.5 in water of exactly
+## water_density; this fluid's top layers are denser). Printed too: the water above its bottom's
+## level away from it (particle centres, this fluid's own mass per area) times its footprint,
+## against its mass, which counts a layer of particles whole or not at all.
+func test_a_light_box_floats_in_3d() -> void:
+	var sim := _sim_3d([AABB(Vector3(0.005, 0.005, 0.005), Vector3(0.79, 0.2, 0.19))])
+	sim.max_ticks_per_frame = 8
+	sim.frame_budget_ms = 1000.0
+	sim.step(60)
+	var steps_per_frame := Engine.max_physics_steps_per_frame
+	Engine.max_physics_steps_per_frame = 1
+	# The tank's floor for the box, on a layer the fluid leaves out (its own floor counts in its
+	# density constraint already).
+	var floor_body := _body_3d("StaticBody3D", WorldBoundaryShape3D.new(), Transform3D())
+	floor_body.collision_layer = 2
+	var size := Vector3(0.12, 0.06, 0.12)
+	var box: RigidBody3D = _body_3d(
+		"RigidBody3D", _box(size), Transform3D(Basis(), Vector3(0.4, 0.18, 0.1))
+	)
+	box.mass = 0.5 * sim.water_density * size.x * size.y * size.z
+	box.can_sleep = false
+	box.lock_rotation = true
+	box.collision_mask = 3
+	sim.paused = false
+	var bottoms: Array[float] = []
+	var displaced: Array[float] = []
+	var speeds: Array[float] = []
+	var particle_mass := sim.water_density * pow(SPACING, 3)
+	for frame in 300:
+		await wait_physics_frames(1)
+		speeds.append(box.linear_velocity.length())
+		if frame >= 180:
+			var bottom := box.position.y - size.y * 0.5
+			bottoms.append(bottom)
+			var above := 0
+			for p in sim.get_positions():
+				if absf(p.x - 0.4) > 0.15 and p.y > bottom:
+					above += 1
+			var per_area := above * particle_mass / ((TANK.size.x - 0.3) * TANK.size.z)
+			displaced.append(per_area * size.x * size.z / box.mass)
+	sim.paused = true
+	Engine.max_physics_steps_per_frame = steps_per_frame
+	var top := -INF
+	for p in sim.get_positions():
+		if absf(p.x - 0.4) > 0.15:
+			top = maxf(top, p.y)
+	var mean_bottom: float = bottoms.reduce(func(a: float, b: float) -> float: return a + b, 0.0)
+	var floated := (top + 0.5 * SPACING - mean_bottom / bottoms.size()) / size.y
+	var archimedes: float = displaced.reduce(func(a: float, b: float) -> float: return a + b, 0.0)
+	var early: float = speeds.slice(20, 80).max()
+	var late: float = speeds.slice(240).max()
+	print(
+		(
+			(
+				"  3D light box: %.2f of its height under, displaces %.3f of its mass;"
+				+ " top speed %.2f m/s early, %.2f late"
+			)
+			% [floated, archimedes / displaced.size(), early, late]
+		)
+	)
+	assert_between(floated, 0.25, 0.7, "the light box floats, about half under")
+	assert_lt(late, early, "its motion settles")
+	assert_eq(await settled_rejected_count(sim), 0)
+	sim.free()
+	box.free()
+	floor_body.free()
