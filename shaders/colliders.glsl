@@ -293,6 +293,23 @@ void touch_body(uint k, VEC v) {
     add_fixed(w + 18u, 1.0);
 }
 
+// The fraction of the density kernel's weight inside a ball of `radius` whose surface is at
+// distance d, and its derivative in d: the CPU's table, bilinearly interpolated (as its
+// `ball_fraction`).
+vec2 ball_fraction(float d, float radius) {
+    float h = params.smoothing_radius;
+    float at_u = h / (max(radius, 0.0) + h) * float(BALL_CURVATURES - 1);
+    int j = min(int(at_u), BALL_CURVATURES - 2);
+    float tu = at_u - float(j);
+    float at = clamp(d / h, 0.0, 1.0) * float(WALL_SAMPLES - 1);
+    int k = min(int(at), WALL_SAMPLES - 2);
+    float td = at - float(k);
+    int row = j * WALL_SAMPLES + k;
+    float here = mix(BALL_FRACTION[row], BALL_FRACTION[row + WALL_SAMPLES], tu);
+    float next = mix(BALL_FRACTION[row + 1], BALL_FRACTION[row + WALL_SAMPLES + 1], tu);
+    return vec2(mix(here, next, td), (next - here) * float(WALL_SAMPLES - 1) / h);
+}
+
 // The kernel's share beyond a plane at signed distance a, and its derivative in a.
 vec2 share_beyond(float a) {
     if (abs(a) >= params.smoothing_radius) {
@@ -304,10 +321,10 @@ vec2 share_beyond(float a) {
 
 // What collider k adds to the density constraint of a particle at p, as fluid at rest filling
 // it would: the share of a full neighbourhood it takes (0 beyond h), and in `gradient` that
-// share's gradient in p. A box takes the product over its axes of the kernel's share between
-// its two faces (within 2% of the true share at a corner, where the plane through the nearest
-// point counts two to three times too much); other shapes that plane. A particle inside
-// counts as on the surface. As the CPU's `Collider::wall_term`.
+// share's gradient in p. A ball takes its own table; a box the product over its axes of the
+// kernel's share between its two faces (within 2% of the true share at a corner, where the
+// plane through the nearest point counts two to three times too much); other shapes that
+// plane. A particle inside counts as on the surface. As the CPU's `Collider::wall_term`.
 float wall_term(uint k, VEC p, out VEC gradient) {
     gradient = VEC(0.0);
     float h = params.smoothing_radius;
@@ -321,7 +338,8 @@ float wall_term(uint k, VEC p, out VEC gradient) {
         return 0.0;
     }
     if (c.kind != SHAPE_BOX) {
-        vec2 wall = wall_fraction(max(distance, 0.0));
+        float d = max(distance, 0.0);
+        vec2 wall = c.kind == SHAPE_BALL ? ball_fraction(d, c.extents.x) : wall_fraction(d);
         gradient = collider_normal(k, p) * wall.y;
         return wall.x;
     }

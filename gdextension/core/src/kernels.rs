@@ -57,6 +57,65 @@ pub fn wall_fraction(table: &[f64; WALL_SAMPLES], d: f64, h: f64) -> (f64, f64) 
     )
 }
 
+/// Rows of [`ball_fraction_table`]: balls with `h / (radius + h) = j / (BALL_CURVATURES - 1)`.
+pub const BALL_CURVATURES: usize = 17;
+
+/// The fraction of the spiky² kernel's weight inside a ball (a disc in 2D) whose surface is at
+/// distance `k h / (WALL_SAMPLES - 1)` from the kernel's centre, for the radius with
+/// `h / (radius + h) = j / (BALL_CURVATURES - 1)`: entry `j * WALL_SAMPLES + k`. Row 0 (an
+/// infinite radius) is the plane's [`wall_fraction_table`], the last row (a point) is 0; a ball
+/// of radius `h` takes 0.44 of a neighbourhood at its surface in 2D and 0.38 in 3D, where the
+/// plane takes 0.5. Integrated numerically in the unit support.
+pub fn ball_fraction_table<S: Space>() -> Vec<f64> {
+    let steps = 4096;
+    let mut table = wall_fraction_table::<S>().to_vec();
+    for j in 1..BALL_CURVATURES {
+        let u = j as f64 / (BALL_CURVATURES - 1) as f64;
+        let radius = (1.0 - u) / u;
+        for k in 0..WALL_SAMPLES {
+            let x = k as f64 / (WALL_SAMPLES - 1) as f64;
+            let centre = radius + x;
+            let dr = (1.0 - x) / steps as f64;
+            // Midpoint rule over r from x to 1: the kernel times the measure of the sphere
+            // (circle) of radius r inside the ball, whose points at angle theta from the
+            // ball's centre are inside where cos(theta) > (r² + centre² - radius²) / (2 r centre).
+            let sum: f64 = (0..steps)
+                .map(|i| {
+                    let r = x + (i as f64 + 0.5) * dr;
+                    let cos = ((r * r + centre * centre - radius * radius) / (2.0 * r * centre)).clamp(-1.0, 1.0);
+                    let inside = if S::DIM == 2 {
+                        2.0 * r * cos.acos()
+                    } else {
+                        2.0 * std::f64::consts::PI * r * r * (1.0 - cos)
+                    };
+                    S::SPIKY2_NORM * (1.0 - r).powi(2) * inside * dr
+                })
+                .sum();
+            table.push(if j == BALL_CURVATURES - 1 { 0.0 } else { sum });
+        }
+    }
+    table
+}
+
+/// The ball fraction at distance `d` from the surface of a ball of `radius` for support `h`,
+/// and its derivative with respect to `d`: the table of [`ball_fraction_table`], bilinearly
+/// interpolated (as the GPU does).
+pub fn ball_fraction(table: &[f64], d: f64, radius: f64, h: f64) -> (f64, f64) {
+    let at_u = (h / (radius.max(0.0) + h)) * (BALL_CURVATURES - 1) as f64;
+    let j = (at_u.floor() as usize).min(BALL_CURVATURES - 2);
+    let tu = at_u - j as f64;
+    let at = (d / h).clamp(0.0, 1.0) * (WALL_SAMPLES - 1) as f64;
+    let k = (at.floor() as usize).min(WALL_SAMPLES - 2);
+    let td = at - k as f64;
+    let entry = |row: usize, col: usize| table[row * WALL_SAMPLES + col];
+    let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
+    let (low, high) = (entry(j, k), entry(j + 1, k));
+    let (low_next, high_next) = (entry(j, k + 1), entry(j + 1, k + 1));
+    let here = lerp(low, high, tu);
+    let next = lerp(low_next, high_next, tu);
+    (lerp(here, next, td), (next - here) * (WALL_SAMPLES - 1) as f64 / h)
+}
+
 /// The kernels for one support radius, with the `h`-dependent scale factors
 /// computed once so the per-pair evaluation is a few multiplications.
 #[derive(Clone, Copy, Debug)]

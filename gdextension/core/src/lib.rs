@@ -28,7 +28,9 @@ pub use collider::{
     MAX_PUSH_GRAVITIES, NO_BODY,
 };
 pub use hash::{table_size, NeighbourLists, NeighbourSearch, Neighbours, SpatialHash, EMPTY, HASH_PRIMES};
-pub use kernels::{wall_fraction, wall_fraction_table, Kernels, WALL_SAMPLES};
+pub use kernels::{
+    ball_fraction, ball_fraction_table, wall_fraction, wall_fraction_table, Kernels, BALL_CURVATURES, WALL_SAMPLES,
+};
 pub use params::{FluidParams, Solver};
 pub use solver::CpuSolver;
 pub use space::{Space, Space2, Space3};

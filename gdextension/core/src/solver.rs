@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use crate::collider::{angular_impulse, constrain_move, respond, BodyPush, BodySum, Collider, ColliderScale, NO_BODY};
 use crate::hash::{NeighbourLists, NeighbourSearch, Neighbours};
-use crate::kernels::{wall_fraction, wall_fraction_table, Kernels, WALL_SAMPLES};
+use crate::kernels::{ball_fraction_table, wall_fraction, wall_fraction_table, Kernels, WALL_SAMPLES};
 use crate::params::{FluidParams, Solver};
 use crate::space::Space;
 use crate::spawn::SpawnData;
@@ -52,6 +52,8 @@ pub struct CpuSolver<S: Space> {
     body_pushes: Vec<BodySum<S>>,
     /// The kernel's weight beyond a wall, by distance ([`wall_fraction_table`]).
     wall_table: [f64; WALL_SAMPLES],
+    /// The kernel's weight inside a ball, by distance and radius ([`ball_fraction_table`]).
+    ball_table: Vec<f64>,
 }
 
 /// The unit direction from a particle `i` to its neighbour `j` at `offset` (of length `d`,
@@ -80,14 +82,14 @@ fn clamp_speed<S: Space>(v: S::Vector, max_speed: f64) -> S::Vector {
 /// share's gradient).
 fn colliders_within<'a, S: Space>(
     colliders: &'a [Collider<S>],
-    wall: &'a [f64; WALL_SAMPLES],
+    (wall, ball): (&'a [f64; WALL_SAMPLES], &'a [f64]),
     p: S::Vector,
     h: f64,
 ) -> impl Iterator<Item = (&'a Collider<S>, f64, S::Vector)> + 'a {
-    colliders
-        .iter()
-        .filter(move |c| c.near(p, p, h))
-        .filter_map(move |c| c.wall_term(wall, p, h).map(|(share, gradient)| (c, share, gradient)))
+    colliders.iter().filter(move |c| c.near(p, p, h)).filter_map(move |c| {
+        c.wall_term(wall, ball, p, h)
+            .map(|(share, gradient)| (c, share, gradient))
+    })
 }
 
 /// The tank's walls within `h` of `p`, as the colliders' density term sees them (fluid at rest
@@ -167,6 +169,7 @@ impl<S: Space> CpuSolver<S> {
             colliders: Vec::new(),
             body_pushes: Vec::new(),
             wall_table: wall_fraction_table::<S>(),
+            ball_table: ball_fraction_table::<S>(),
         }
     }
 
@@ -436,7 +439,7 @@ impl<S: Space> CpuSolver<S> {
     /// which builds the lists there), later ones the lists.
     fn compute_lambdas(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, first: bool) {
         let (neighbours, lists, positions) = (&self.neighbours, &self.lists, &self.predicted);
-        let (colliders, wall) = (&self.colliders, &self.wall_table);
+        let (colliders, wall, ball) = (&self.colliders, &self.wall_table, &self.ball_table);
         let h = params.smoothing_radius;
         let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
         let m = params.particle_mass;
@@ -466,7 +469,7 @@ impl<S: Space> CpuSolver<S> {
                 }
                 let mut rho = m * rho;
                 // A collider within h fills the neighbourhood it takes, as fluid at rest would.
-                for (_, share, gradient) in colliders_within(colliders, wall, positions[i], h) {
+                for (_, share, gradient) in colliders_within(colliders, (wall, ball), positions[i], h) {
                     rho += rho0 * share;
                     grad_i += gradient;
                 }
@@ -488,6 +491,7 @@ impl<S: Space> CpuSolver<S> {
     fn correct_positions(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, dt: f64) {
         let (lists, positions, lambdas) = (&self.lists, &self.predicted, &self.lambdas);
         let (starts, colliders, wall) = (&self.positions, &self.colliders, &self.wall_table);
+        let ball = &self.ball_table;
         let scale = ColliderScale::new(params.smoothing_radius);
         let h = params.smoothing_radius;
         let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
@@ -509,7 +513,7 @@ impl<S: Space> CpuSolver<S> {
                 // The colliders' part of the constraint: lambda times its gradient, away from
                 // each wall; what a wall pushes the particle by, the particle pushes it back.
                 let mut walls = Vec::new();
-                for (c, _, gradient) in colliders_within(colliders, wall, positions[i], h) {
+                for (c, _, gradient) in colliders_within(colliders, (wall, ball), positions[i], h) {
                     let push = gradient * lambdas[i];
                     dp += push;
                     walls.push((c, push));

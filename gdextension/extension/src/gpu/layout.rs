@@ -8,7 +8,8 @@ use sph_core::collider::{COLLIDER_MARGIN_FRACTION, MAX_SWEEP_STEPS, NORMAL_STEP_
 use sph_core::hash::HASH_PRIMES;
 use sph_core::solver::{COINCIDENT_FRACTION, MAX_CORRECTION_FRACTION, MIN_DENSITY};
 use sph_core::{
-    wall_fraction_table, Shape, Space, Space2, Space3, MAX_COLLIDERS, MAX_COLLIDER_VERTICES, NO_BODY, WALL_SAMPLES,
+    ball_fraction_table, wall_fraction_table, Shape, Space, Space2, Space3, BALL_CURVATURES, MAX_COLLIDERS,
+    MAX_COLLIDER_VERTICES, NO_BODY, WALL_SAMPLES,
 };
 
 /// Threads per compute workgroup in every pass.
@@ -372,6 +373,15 @@ fn dimension_constants<S: Space>() -> String {
         "const float WALL_FRACTION[WALL_SAMPLES] = float[]({});\n",
         wall.join(", ")
     ));
+    // The kernel's weight inside a ball, by curvature and distance (sph_core::ball_fraction_table).
+    let ball: Vec<String> = ball_fraction_table::<S>()
+        .iter()
+        .map(|f| format!("{:?}", *f as f32))
+        .collect();
+    s.push_str(&format!(
+        "const float BALL_FRACTION[BALL_CURVATURES * WALL_SAMPLES] = float[]({});\n",
+        ball.join(", ")
+    ));
     s.push_str("#endif\n");
     s
 }
@@ -403,6 +413,7 @@ pub fn generated_header() -> String {
     s.push_str(&format!("#define MAX_SWEEP_STEPS {MAX_SWEEP_STEPS}\n"));
     s.push_str(&format!("#define NO_BODY {NO_BODY}u\n"));
     s.push_str(&format!("#define WALL_SAMPLES {WALL_SAMPLES}\n"));
+    s.push_str(&format!("#define BALL_CURVATURES {BALL_CURVATURES}\n"));
     s.push_str(&format!("#define BODY_PUSH_CHANNELS {BODY_PUSH_CHANNELS}u\n"));
     s.push_str(&format!("#define PUSH_QUANTUM_FRACTION {PUSH_QUANTUM_FRACTION:e}\n"));
     for (kind, name) in Shape::<Space2>::KIND_NAMES.iter().enumerate() {
