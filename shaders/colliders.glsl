@@ -7,6 +7,8 @@
 
 layout(set = 0, binding = BINDING_COLLIDERS, std430) readonly buffer CollidersBuffer { ColliderBlock colliders[]; };
 layout(set = 0, binding = BINDING_COLLIDER_TABLE, std430) readonly buffer ColliderTableBuffer { vec4 collider_table[]; };
+// The CPU's ball_fraction_table (a buffer, not a constant array: see Binding::BallFraction).
+layout(set = 0, binding = BINDING_BALL_FRACTION, std430) readonly buffer BallFractionBuffer { float ball_fraction_table[]; };
 layout(set = 0, binding = BINDING_BODY_PUSHES, std430) buffer BodyPushesBuffer { uint body_pushes[]; };
 
 // The colliders near this workgroup's particles, as a bit per collider (ascending order, as the
@@ -305,8 +307,8 @@ vec2 ball_fraction(float d, float radius) {
     int k = min(int(at), WALL_SAMPLES - 2);
     float td = at - float(k);
     int row = j * WALL_SAMPLES + k;
-    float here = mix(BALL_FRACTION[row], BALL_FRACTION[row + WALL_SAMPLES], tu);
-    float next = mix(BALL_FRACTION[row + 1], BALL_FRACTION[row + WALL_SAMPLES + 1], tu);
+    float here = mix(ball_fraction_table[row], ball_fraction_table[row + WALL_SAMPLES], tu);
+    float next = mix(ball_fraction_table[row + 1], ball_fraction_table[row + WALL_SAMPLES + 1], tu);
     return vec2(mix(here, next, td), (next - here) * float(WALL_SAMPLES - 1) / h);
 }
 

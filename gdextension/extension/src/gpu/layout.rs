@@ -8,8 +8,8 @@ use sph_core::collider::{COLLIDER_MARGIN_FRACTION, MAX_SWEEP_STEPS, NORMAL_STEP_
 use sph_core::hash::HASH_PRIMES;
 use sph_core::solver::{COINCIDENT_FRACTION, MAX_CORRECTION_FRACTION, MIN_DENSITY};
 use sph_core::{
-    ball_fraction_table, wall_fraction_table, Shape, Space, Space2, Space3, BALL_CURVATURES, MAX_COLLIDERS,
-    MAX_COLLIDER_VERTICES, NO_BODY, WALL_SAMPLES,
+    wall_fraction_table, Shape, Space, Space2, Space3, BALL_CURVATURES, MAX_COLLIDERS, MAX_COLLIDER_VERTICES, NO_BODY,
+    WALL_SAMPLES,
 };
 
 /// Threads per compute workgroup in every pass.
@@ -309,11 +309,15 @@ pub enum Binding {
     /// Per body slot, `BODY_PUSH_CHANNELS` 64-bit fixed-point sums of what the fluid gave it
     /// in the frame.
     BodyPushes,
+    /// `sph_core::ball_fraction_table` in f32. A buffer, not a constant array: indexed per
+    /// particle as a constant array of this size, it took the colliders benchmark's 16- and
+    /// 256-circle scenes from about 20 and 15 FPS to 14.5 and 9 on lavapipe.
+    BallFraction,
 }
 
 impl Binding {
     /// Every binding, in order.
-    pub const ALL: [Binding; 26] = [
+    pub const ALL: [Binding; 27] = [
         Binding::Params,
         Binding::Positions,
         Binding::Velocities,
@@ -340,6 +344,7 @@ impl Binding {
         Binding::Colliders,
         Binding::ColliderTable,
         Binding::BodyPushes,
+        Binding::BallFraction,
     ];
 
     fn glsl_name(self) -> String {
@@ -372,15 +377,6 @@ fn dimension_constants<S: Space>() -> String {
     s.push_str(&format!(
         "const float WALL_FRACTION[WALL_SAMPLES] = float[]({});\n",
         wall.join(", ")
-    ));
-    // The kernel's weight inside a ball, by curvature and distance (sph_core::ball_fraction_table).
-    let ball: Vec<String> = ball_fraction_table::<S>()
-        .iter()
-        .map(|f| format!("{:?}", *f as f32))
-        .collect();
-    s.push_str(&format!(
-        "const float BALL_FRACTION[BALL_CURVATURES * WALL_SAMPLES] = float[]({});\n",
-        ball.join(", ")
     ));
     s.push_str("#endif\n");
     s

@@ -252,6 +252,7 @@ struct Buffers {
     colliders: StorageBuffer,
     collider_table: StorageBuffer,
     body_pushes: StorageBuffer,
+    ball_fraction: StorageBuffer,
 }
 
 impl Buffers {
@@ -268,6 +269,7 @@ impl Buffers {
         let density_bytes = n * std::mem::size_of::<[f32; 2]>();
         let table = params.table_mask as usize + 1;
         let ids: Vec<u32> = (0..n as u32).collect();
+        let ball_fraction: Vec<f32> = sph_core::ball_fraction_table::<S>().iter().map(|&f| f as f32).collect();
         Ok(Buffers {
             params: StorageBuffer::with_data(rd, bytemuck::bytes_of(params))?,
             positions: StorageBuffer::with_data(rd, bytemuck::cast_slice(positions))?,
@@ -295,6 +297,7 @@ impl Buffers {
             colliders: StorageBuffer::zeroed(rd, MAX_COLLIDERS * std::mem::size_of::<ColliderBlock>())?,
             collider_table: StorageBuffer::zeroed(rd, MAX_COLLIDER_VERTICES * 16)?,
             body_pushes: StorageBuffer::zeroed(rd, MAX_COLLIDERS * BODY_PUSH_BYTES)?,
+            ball_fraction: StorageBuffer::with_data(rd, bytemuck::cast_slice(&ball_fraction))?,
         })
     }
 
@@ -336,6 +339,7 @@ impl Buffers {
             (Binding::Colliders, self.colliders.rid()),
             (Binding::ColliderTable, self.collider_table.rid()),
             (Binding::BodyPushes, self.body_pushes.rid()),
+            (Binding::BallFraction, self.ball_fraction.rid()),
         ])
     }
 }
