@@ -294,7 +294,7 @@ vec2 wall_fraction(float d) {
 // beyond each, counted wall_fill times, so the fluid near them is not squeezed to make up for
 // the neighbours it lacks): the sum of their wall fractions, and in `gradient` the constraint
 // gradient they give (each wall's normal into the tank times its slope), as the CPU's
-// `tank_walls_within`.
+// `tank_walls`.
 float tank_walls(VEC p, out VEC gradient) {
     float h = params.smoothing_radius;
     float fraction = 0.0;

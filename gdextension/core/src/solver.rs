@@ -92,26 +92,31 @@ fn colliders_within<'a, S: Space>(
     })
 }
 
-/// The tank's walls within `h` of `p`, as the colliders' density term sees them (fluid at rest
-/// beyond each, counted `wall_fill` times): for each, its normal into the tank and its
-/// distance (at least 0); none where `wall_fill` is 0. Without them the fluid near the floor
-/// and the walls lacks neighbours, and is squeezed until it counts as dense enough: a settled
-/// column of the 3D realtime preset filled half its spawn's height.
-fn tank_walls_within<S: Space>(
-    params: &FluidParams<S>,
-    p: S::Vector,
-    h: f64,
-) -> impl Iterator<Item = (S::Vector, f64)> {
-    let (min, max) = (params.bounds_min, params.bounds_max);
-    let axes = if params.wall_fill > 0.0 { S::DIM } else { 0 };
-    (0..axes).flat_map(move |axis| {
-        let mut inwards = S::splat(0.0);
-        inwards[axis] = 1.0;
-        [(inwards, p[axis] - min[axis]), (-inwards, max[axis] - p[axis])]
-            .into_iter()
-            .map(|(normal, d)| (normal, d.max(0.0)))
-            .filter(move |&(_, d)| d < h)
-    })
+/// What the tank's walls within `h` of `p` add to its density constraint, as the colliders'
+/// term does (fluid at rest beyond each, counted `wall_fill` times): the sum of their shares of
+/// a full neighbourhood, and its gradient (each wall's normal into the tank times its slope),
+/// as the GPU's `tank_walls`. Without them the fluid near the floor and the walls lacks
+/// neighbours, and is squeezed until it counts as dense enough: a settled column of the 3D
+/// realtime preset filled half its spawn's height.
+fn tank_walls<S: Space>(params: &FluidParams<S>, wall: &[f64; WALL_SAMPLES], p: S::Vector, h: f64) -> (f64, S::Vector) {
+    let (mut share, mut gradient) = (0.0, S::splat(0.0));
+    if params.wall_fill <= 0.0 {
+        return (share, gradient);
+    }
+    for axis in 0..S::DIM {
+        for (sign, d) in [
+            (1.0, p[axis] - params.bounds_min[axis]),
+            (-1.0, params.bounds_max[axis] - p[axis]),
+        ] {
+            let d = d.max(0.0);
+            if d < h {
+                let (fraction, slope) = wall_fraction(wall, d, h);
+                share += fraction;
+                gradient[axis] += sign * slope;
+            }
+        }
+    }
+    (share * params.wall_fill, gradient * params.wall_fill)
 }
 
 /// Records the impulse `j` given at `p` to `c`'s body, if the collider has one, and a contact
@@ -473,11 +478,9 @@ impl<S: Space> CpuSolver<S> {
                     rho += rho0 * share;
                     grad_i += gradient;
                 }
-                for (normal, d) in tank_walls_within(params, positions[i], h) {
-                    let (fraction, slope) = wall_fraction(wall, d, h);
-                    rho += rho0 * fraction * params.wall_fill;
-                    grad_i += normal * (slope * params.wall_fill);
-                }
+                let (share, gradient) = tank_walls(params, wall, positions[i], h);
+                rho += rho0 * share;
+                grad_i += gradient;
                 let c = (rho / rho0 - 1.0).max(0.0);
                 (rho, -c / (sum_sq + S::dot(grad_i, grad_i) + eps))
             })
@@ -518,9 +521,7 @@ impl<S: Space> CpuSolver<S> {
                     dp += push;
                     walls.push((c, push));
                 }
-                for (normal, d) in tank_walls_within(params, positions[i], h) {
-                    dp += normal * (lambdas[i] * wall_fraction(wall, d, h).1 * params.wall_fill);
-                }
+                dp += tank_walls(params, wall, positions[i], h).1 * lambdas[i];
                 let len = S::dot(dp, dp).sqrt();
                 let kept = if len > max_correction {
                     max_correction / len
@@ -1184,7 +1185,7 @@ mod dam_break_tests {
     /// The realtime presets' columns, 15 (6) particles deep in 2D (3D), settle within 7% of
     /// their spawn's height: measured 0.969 and 0.959 with the tank's walls in the density
     /// constraint, 0.779 and 0.497 without them (`wall_fill` 0). Fewer particles line up on the
-    /// walls: 0.5% in 2D, and in 3D 8.8% against 57% with `wall_fill` 0.
+    /// walls: 0.5% in 2D, and in 3D 8.3-8.8% against 57% with `wall_fill` 0.
     #[test]
     fn settled_columns_keep_their_height() {
         let flat = FluidParams {
