@@ -119,22 +119,10 @@ func test_a_body_on_another_layer_is_ignored() -> void:
 	var circle := _body("StaticBody2D", _circle(25), Vector2(230, 250))
 	circle.collision_layer = 2
 	var sim := _dam_break("realtime")
-	var inside := 0
-	for check in 6:
-		sim.step(10)
-		for p in sim.get_positions():
-			if _distance(circle, p) < -0.5 * WATER_SPACING:
-				inside += 1
-	assert_gt(inside, 10, "particles flowed through the circle on layer 2")
+	assert_gt(_deep_inside_while_flowing(sim, circle), 10, "particles flowed through layer 2")
 	sim.collision_mask = 3
 	sim.reset()
-	var after := 0
-	for check in 6:
-		sim.step(10)
-		for p in sim.get_positions():
-			if _distance(circle, p) < -0.5 * WATER_SPACING:
-				after += 1
-	assert_eq(after, 0, "with layer 2 in the mask, none get in")
+	assert_eq(_deep_inside_while_flowing(sim, circle), 0, "with layer 2 in the mask, none get in")
 	sim.free()
 	circle.free()
 
@@ -332,6 +320,17 @@ func test_water_lifts_a_submerged_box_and_a_heavy_one_sinks() -> void:
 	floor_body.free()
 
 
+## Over six checks 10 frames apart, the particles more than half a spacing inside `body`.
+func _deep_inside_while_flowing(sim: FluidSimulation2D, body: PhysicsBody2D) -> int:
+	var inside := 0
+	for check in 6:
+		sim.step(10)
+		for p in sim.get_positions():
+			if _distance(body, p) < -0.5 * WATER_SPACING:
+				inside += 1
+	return inside
+
+
 ## The fluid's mass (Godot mass, water_density per spacing^2 a particle) per px of width above
 ## the level y, away from x: in the strips more than 80 px from it.
 func _water_above(sim: FluidSimulation2D, tank: Rect2, y: float, x: float) -> float:
@@ -341,10 +340,6 @@ func _water_above(sim: FluidSimulation2D, tank: Rect2, y: float, x: float) -> fl
 			count += 1
 	var spacing: float = sim.parameters.particle_spacing
 	return count * sim.water_density * spacing * spacing / (tank.size.x - 160.0)
-
-
-func _mean(values: Array[float]) -> float:
-	return values.reduce(func(a: float, b: float) -> float: return a + b, 0.0) / values.size()
 
 
 ## The water line (px, y down) away from x: the mean of the highest particle of each strip two

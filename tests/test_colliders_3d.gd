@@ -5,6 +5,7 @@ extends "res://tests/support/fluid_checks.gd"
 const SPACING := 0.025  # the 3D presets' spawn spacing (m)
 const TANK := AABB(Vector3.ZERO, Vector3(0.8, 0.5, 0.2))
 const COLUMN := AABB(Vector3(0.005, 0.005, 0.005), Vector3(0.25, 0.4, 0.19))
+const BOX_SIZE := Vector3(0.12, 0.06, 0.12)  # the floating and submerged boxes (m)
 
 
 func _sim_3d(regions: Array[AABB], cpu := false) -> FluidSimulation3D:
@@ -142,26 +143,37 @@ func test_gpu_follows_its_cpu_twin_in_3d() -> void:
 	sphere.free()
 
 
-## With its gravity off, a RigidBody3D box held under the surface and let go is pushed up by
-## the water (nothing else moves it). Where a light box floats is not asserted: on this machine
-## a box of half the water's density floated 0.22 to 0.35 of its height under in most runs
-## (Archimedes: 0.5; the 3D realtime fluid settles denser than its spawn) and sank in others.
-func test_water_lifts_a_submerged_box_in_3d() -> void:
+## A pool 0.2 m deep over the whole tank, settled for 60 frames, whose ticks are never skipped
+## (a skipped fluid tick is a tick without the fluid's push on the bodies).
+func _settled_pool_3d() -> FluidSimulation3D:
 	var sim := _sim_3d([AABB(Vector3(0.005, 0.005, 0.005), Vector3(0.79, 0.2, 0.19))])
 	sim.max_ticks_per_frame = 8
 	sim.frame_budget_ms = 1000.0
 	sim.step(60)
+	return sim
+
+
+## A RigidBody3D box of BOX_SIZE and half the water's density, its centre `height` up, in the
+## middle of the tank's width and depth.
+func _half_density_box(sim: FluidSimulation3D, height: float) -> RigidBody3D:
+	var box: RigidBody3D = _body_3d(
+		"RigidBody3D", _box(BOX_SIZE), Transform3D(Basis(), Vector3(0.4, height, 0.1))
+	)
+	box.mass = 0.5 * sim.water_density * BOX_SIZE.x * BOX_SIZE.y * BOX_SIZE.z
+	box.can_sleep = false
+	return box
+
+
+## With its gravity off, a RigidBody3D box held under the surface and let go is pushed up by
+## the water (nothing else moves it).
+func test_water_lifts_a_submerged_box_in_3d() -> void:
+	var sim := _settled_pool_3d()
 	# One physics tick per rendered frame, as on a GPU that keeps 60 FPS: the pushes then
 	# arrive the same few ticks late on any machine.
 	var steps_per_frame := Engine.max_physics_steps_per_frame
 	Engine.max_physics_steps_per_frame = 1
-	var size := Vector3(0.12, 0.06, 0.12)
-	var box: RigidBody3D = _body_3d(
-		"RigidBody3D", _box(size), Transform3D(Basis(), Vector3(0.4, 0.04, 0.1))
-	)
-	box.mass = 0.5 * sim.water_density * size.x * size.y * size.z
+	var box := _half_density_box(sim, 0.04)
 	box.gravity_scale = 0.0
-	box.can_sleep = false
 	sim.step(20)
 	sim.paused = false
 	var start := box.position.y
@@ -183,22 +195,14 @@ func test_water_lifts_a_submerged_box_in_3d() -> void:
 ## level away from it (particle centres, this fluid's own mass per area) times its footprint,
 ## against its mass, which counts a layer of particles whole or not at all.
 func test_a_light_box_floats_in_3d() -> void:
-	var sim := _sim_3d([AABB(Vector3(0.005, 0.005, 0.005), Vector3(0.79, 0.2, 0.19))])
-	sim.max_ticks_per_frame = 8
-	sim.frame_budget_ms = 1000.0
-	sim.step(60)
+	var sim := _settled_pool_3d()
 	var steps_per_frame := Engine.max_physics_steps_per_frame
 	Engine.max_physics_steps_per_frame = 1
 	# The tank's floor for the box, on a layer the fluid leaves out (its own floor counts in its
 	# density constraint already).
 	var floor_body := _body_3d("StaticBody3D", WorldBoundaryShape3D.new(), Transform3D())
 	floor_body.collision_layer = 2
-	var size := Vector3(0.12, 0.06, 0.12)
-	var box: RigidBody3D = _body_3d(
-		"RigidBody3D", _box(size), Transform3D(Basis(), Vector3(0.4, 0.18, 0.1))
-	)
-	box.mass = 0.5 * sim.water_density * size.x * size.y * size.z
-	box.can_sleep = false
+	var box := _half_density_box(sim, 0.18)
 	box.lock_rotation = true
 	box.collision_mask = 3
 	sim.paused = false
@@ -210,23 +214,22 @@ func test_a_light_box_floats_in_3d() -> void:
 		await wait_physics_frames(1)
 		speeds.append(box.linear_velocity.length())
 		if frame >= 180:
-			var bottom := box.position.y - size.y * 0.5
+			var bottom := box.position.y - BOX_SIZE.y * 0.5
 			bottoms.append(bottom)
 			var above := 0
 			for p in sim.get_positions():
 				if absf(p.x - 0.4) > 0.15 and p.y > bottom:
 					above += 1
 			var per_area := above * particle_mass / ((TANK.size.x - 0.3) * TANK.size.z)
-			displaced.append(per_area * size.x * size.z / box.mass)
+			displaced.append(per_area * BOX_SIZE.x * BOX_SIZE.z / box.mass)
 	sim.paused = true
 	Engine.max_physics_steps_per_frame = steps_per_frame
 	var top := -INF
 	for p in sim.get_positions():
 		if absf(p.x - 0.4) > 0.15:
 			top = maxf(top, p.y)
-	var mean_bottom: float = bottoms.reduce(func(a: float, b: float) -> float: return a + b, 0.0)
-	var floated := (top + 0.5 * SPACING - mean_bottom / bottoms.size()) / size.y
-	var archimedes: float = displaced.reduce(func(a: float, b: float) -> float: return a + b, 0.0)
+	var floated := (top + 0.5 * SPACING - _mean(bottoms)) / BOX_SIZE.y
+	var archimedes := _mean(displaced)
 	var early: float = speeds.slice(20, 80).max()
 	var late: float = speeds.slice(240).max()
 	print(
@@ -235,7 +238,7 @@ func test_a_light_box_floats_in_3d() -> void:
 				"  3D light box: %.2f of its height under, displaces %.3f of its mass;"
 				+ " top speed %.2f m/s early, %.2f late"
 			)
-			% [floated, archimedes / displaced.size(), early, late]
+			% [floated, archimedes, early, late]
 		)
 	)
 	assert_between(floated, 0.25, 0.7, "the light box floats, about half under")

@@ -130,6 +130,11 @@ func _count_outside(positions: PackedVector2Array, bounds: Rect2, tolerance: flo
 	return outside
 
 
+## The mean of `values`.
+func _mean(values: Array[float]) -> float:
+	return values.reduce(func(a: float, b: float) -> float: return a + b, 0.0) / values.size()
+
+
 ## Mean kinetic energy per particle (mass 1): 0.5 |v|^2, in (units/s)^2 (2D or 3D).
 func _mean_kinetic_energy(velocities: Variant) -> float:
 	var sum := 0.0
