@@ -324,6 +324,18 @@ VEC clamp_speed(VEC v) {
     return speed > params.max_speed ? v * (params.max_speed / speed) : v;
 }
 
+// atomicMax on a word of the frame's statistics, taken only by a value above the word as read:
+// one atomic per particle on the same word serialised a pass (0.44 ms of the 16k realtime
+// integrate pass's 0.73 on lavapipe). The word only grows, so a stale read costs an atomic, never
+// a lost maximum. A macro: a function cannot take a buffer's word for an atomic.
+#define RAISE_MAX(word, value)         \
+    {                                  \
+        uint value_ = (value);         \
+        if (value_ > (word)) {         \
+            atomicMax((word), value_); \
+        }                              \
+    }
+
 // The end of a step for particle `id` (both integrate passes): the new state, or, where it is
 // not finite, the old position kept and the particle stopped, and counted.
 void store_state(uint id, VEC x, VEC v) {
@@ -334,7 +346,7 @@ void store_state(uint id, VEC x, VEC v) {
     }
     positions[id] = STORE(x);
     velocities[id] = STORE(v);
-    atomicMax(stats.max_speed_bits, floatBitsToUint(length(v)));
+    RAISE_MAX(stats.max_speed_bits, floatBitsToUint(length(v)));
 }
 
 // The pass that walks the cells writes each slot's list: every slot within h (s itself

@@ -57,6 +57,6 @@ void main() {
     VEC body = params.gravity.AXES + interaction_acceleration(LOAD(positions[id]));
     float total = length(dv + params.acceleration_scale * body);
     if (!isnan(total)) {
-        atomicMax(stats.max_acceleration_bits, floatBitsToUint(total));
+        RAISE_MAX(stats.max_acceleration_bits, floatBitsToUint(total));
     }
 }
