@@ -178,6 +178,13 @@ uint cell_key(IVEC cell) {
     return key & params.table_mask;
 }
 
+// The first slot of a key's run in the sorted order: its start within its block of the scan
+// plus the block's offset (added here, where it is read, instead of by a pass of its own over
+// the whole table: one dispatch less per step).
+uint run_start(uint key) {
+    return cell_start[key] + block_totals[key / SCAN_BLOCK];
+}
+
 // PCG hash (Jarzynski and Olano 2020), as the CPU's `pcg_hash`.
 uint pcg_hash(uint x) {
     uint state = x * 747796405u + 2891336453u;
@@ -245,8 +252,8 @@ VEC pair_direction(uint i, uint j, VEC offset, float d, float d2, float coincide
         if (y_ < grid_min().y || y_ > last_cell_.y || !LAYER_INSIDE_) continue;                 \
         uint first_ = cell_key(LAYER_CELL_(max(centre_cell_.x - 1, grid_min().x), y_));         \
         uint last_ = cell_key(LAYER_CELL_(min(centre_cell_.x + 1, last_cell_.x), y_));          \
-        uint end_ = cell_start[last_] + cell_count[last_];                                      \
-        for (uint j = cell_start[first_]; j < end_; ++j) {
+        uint end_ = run_start(last_) + cell_count[last_];                                       \
+        for (uint j = run_start(first_); j < end_; ++j) {
 #define END_FOR_EACH_NEIGHBOUR }}
 #elif NEIGHBOUR_SEARCH_HASH
 #define FOR_EACH_NEIGHBOUR(s, j)                                                                \
@@ -256,8 +263,9 @@ VEC pair_direction(uint i, uint j, VEC offset, float d, float d2, float coincide
         for (int ox_ = -1; ox_ <= 1; ++ox_) {                                                   \
             IVEC cell_ = LAYER_CELL_(centre_cell_.x + ox_, centre_cell_.y + oy_);               \
             uint key_ = cell_key(cell_);                                                        \
-            uint end_ = cell_start[key_] + cell_count[key_];                                    \
-            for (uint j = cell_start[key_]; j < end_; ++j) {                                    \
+            uint start_ = run_start(key_);                                                      \
+            uint end_ = start_ + cell_count[key_];                                              \
+            for (uint j = start_; j < end_; ++j) {                                              \
                 if (LOAD(view_cells[j]) != cell_) continue;
 #define END_FOR_EACH_NEIGHBOUR }}
 #else

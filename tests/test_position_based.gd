@@ -163,7 +163,7 @@ func test_realtime_dam_break_is_stable() -> void:
 
 
 ## The dispatches a frame records follow the pipeline: per step predict (with the count), the
-## hash's scan blocks, scan totals, block offsets, scatter and reorder (6), then density, forces
+## hash's scan blocks, scan totals, scatter and reorder (5), then density, forces
 ## and integrate (3) for the force solver, or per iteration a constraint and a correction and
 ## then the integrate pass (2 k + 1) for the position-based one; and one instance pass per
 ## frame. A pass added or lost shows here (the bench measures what they cost).
@@ -171,11 +171,11 @@ func test_dispatches_per_frame_follow_the_pipeline() -> void:
 	var sim := _make_sim(DAM_BOUNDS, [Rect2(10, 20, 160, 270)])
 	sim.parameters.substeps = 3
 	sim.step(1)
-	assert_eq(sim.get_last_dispatches(), 3 * (6 + 3) + 1, "forces, 3 substeps")
+	assert_eq(sim.get_last_dispatches(), 3 * (5 + 3) + 1, "forces, 3 substeps")
 	sim.parameters = FluidParameters2D.preset("realtime")
 	for iterations in [1, 2, 4]:
 		sim.parameters.iterations = iterations
 		sim.step(1)
-		var expected: int = 2 * (6 + 2 * iterations + 1) + 1
+		var expected: int = 2 * (5 + 2 * iterations + 1) + 1
 		assert_eq(sim.get_last_dispatches(), expected, "position-based, %d iterations" % iterations)
 	sim.free()

@@ -1,7 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Step 2a: exclusive prefix sum of the counts within each block of SCAN_BLOCK keys (the start of
-// each key's run, relative to its block), and each block's total.
+// each key's run, relative to its block: run_start adds the block's offset), and each block's
+// total.
 #include "../common.glsl"
 #include "../scan.glsl"
 

@@ -1,6 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Step 2d: each particle id into its key's run, at its arrival index.
+// Step 2c: each particle id into its key's run, at its arrival index.
 #include "../common.glsl"
 
 void main() {
@@ -9,5 +9,5 @@ void main() {
         return;
     }
     uvec2 entry = cell_keys[id];
-    arrival_ids[cell_start[entry.x] + entry.y] = id;
+    arrival_ids[run_start(entry.x) + entry.y] = id;
 }

@@ -1,6 +1,6 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Step 2e: order each key's run by particle id (a particle's rank among the ids of its run), and
+// Step 2d: order each key's run by particle id (a particle's rank among the ids of its run), and
 // gather the predicted positions, velocities, ids and cells into that order, so neighbours that
 // are close in space are close in memory and every float sum runs in a fixed order.
 #include "../common.glsl"
@@ -12,7 +12,7 @@ void main() {
     }
     uint id = arrival_ids[arrival];
     uvec2 entry = cell_keys[id];
-    uint start = cell_start[entry.x];
+    uint start = run_start(entry.x);
     uint end = start + cell_count[entry.x];
     uint slot = start;
     for (uint t = start; t < end; ++t) {

@@ -54,7 +54,6 @@ struct CommonPasses {
     predict: Pass,
     scan_blocks: Pass,
     scan_totals: Pass,
-    add_block_offsets: Pass,
     scatter: Pass,
     reorder: Pass,
 }
@@ -67,7 +66,6 @@ impl CommonPasses {
             predict: pass("10_predict")?,
             scan_blocks: pass("30_scan_blocks")?,
             scan_totals: pass("32_scan_totals")?,
-            add_block_offsets: pass("34_add_block_offsets")?,
             scatter: pass("40_scatter")?,
             reorder: pass("60_reorder")?,
         })
@@ -717,10 +715,8 @@ impl<S: Dimension> GpuFluid<S> {
         c.predict.dispatch(list, n);
         match search {
             NeighbourSearch::Hash => {
-                let table = groups_for(self.params.table_mask + 1);
                 c.scan_blocks.dispatch(list, self.params.scan_blocks);
                 c.scan_totals.dispatch(list, 1);
-                c.add_block_offsets.dispatch(list, table);
                 c.scatter.dispatch(list, n);
                 c.reorder.dispatch(list, n);
             }
