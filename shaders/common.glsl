@@ -274,10 +274,11 @@ VEC pair_direction(uint i, uint j, VEC offset, float d, float d2, float coincide
 #endif
 
 // The end of a step clears the hash's per-key counts for the next step's predict pass, which
-// counts into them: each of the N threads clears every N-th key of the table (at least 2N keys).
+// counts into them: each of the N threads clears every N-th key the step counted into (the dense
+// grid's, or the table's 2N or more). Keys beyond the grid's stay 0 since the last hashed step.
 // No pass after an integrate pass reads the counts (its neighbours come from the lists).
 void clear_cell_counts(uint i) {
-    for (uint k = i; k <= params.table_mask; k += params.particle_count) {
+    for (uint k = i; k < params.scanned_keys; k += params.particle_count) {
         cell_count[k] = 0u;
     }
 }

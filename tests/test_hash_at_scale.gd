@@ -68,3 +68,22 @@ func test_brute_force_densities_match_the_cpu() -> void:
 	print("  N=3001 brute force: worst relative density difference %s" % _sci(seen.worst))
 	gpu.free()
 	cpu.free()
+
+
+## The tank grows live until its grid no longer fits the table (the GPU hashes its cells), then
+## shrinks back (a dense grid again): each step's densities still match the CPU's. The dense
+## grid's steps count, scan and clear only its own keys, so a count left beyond them would
+## misfile the hashed step after it.
+func test_cells_switch_between_dense_grid_and_hash() -> void:
+	var n := 1000
+	var twins: Array[FluidSimulation2D] = [_block(n, false), _block(n, true)]
+	var small := twins[0].bounds
+	for tank in [small.grow(4000.0), small, small.grow(4000.0), small]:
+		for sim in twins:
+			sim.bounds = tank
+			sim.step(1)
+		var seen := _compare(twins[0].get_densities(), twins[1].get_densities())
+		assert_eq(seen.bad, 0, "tank %s: particles off by more than %s" % [tank.size, TOLERANCE])
+		print("  tank %s: worst relative density difference %s" % [tank.size, _sci(seen.worst)])
+	for sim in twins:
+		sim.free()

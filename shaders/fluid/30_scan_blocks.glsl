@@ -7,15 +7,15 @@
 #include "../scan.glsl"
 
 void main() {
-    uint table = params.table_mask + 1u;
+    uint keys = params.scanned_keys;
     uint first = gl_WorkGroupID.x * SCAN_BLOCK + gl_LocalInvocationID.x * SCAN_ITEMS_PER_THREAD;
     uint sum = 0u;
-    for (uint k = first; k < min(first + SCAN_ITEMS_PER_THREAD, table); ++k) {
+    for (uint k = first; k < min(first + SCAN_ITEMS_PER_THREAD, keys); ++k) {
         sum += cell_count[k];
     }
     uint block_total;
     uint running = workgroup_exclusive_scan(sum, block_total);
-    for (uint k = first; k < min(first + SCAN_ITEMS_PER_THREAD, table); ++k) {
+    for (uint k = first; k < min(first + SCAN_ITEMS_PER_THREAD, keys); ++k) {
         cell_start[k] = running;
         running += cell_count[k];
     }

@@ -105,7 +105,7 @@ struct SimParams {
     uint collider_count;
     float collision_friction;
     float wall_fill;
-    uint padding_0;
+    uint scanned_keys;
     uint padding_1;
     uint padding_2;
 };

@@ -184,7 +184,7 @@ gpu_struct! {
         pub relaxation: f32,
         /// Number of particles N.
         pub particle_count: u32,
-        /// Workgroups of the prefix sum over the hash table: table size / `SCAN_BLOCK`, rounded up.
+        /// Workgroups of the prefix sum: `scanned_keys / SCAN_BLOCK`, rounded up.
         pub scan_blocks: u32,
         /// Hash table size - 1 (the size is a power of two).
         pub table_mask: u32,
@@ -194,8 +194,9 @@ gpu_struct! {
         pub collision_friction: f32,
         /// Position-based solver: how much the tank's walls count as fluid at rest, 0..1.
         pub wall_fill: f32,
-        /// Unused: std430 rounds the block up to a multiple of 16 bytes.
-        pub padding_0: u32,
+        /// Keys the step counts, scans and clears: the dense grid's cells, or the whole table
+        /// where the cells are hashed (a 16k tank's grid is a fifth of its table).
+        pub scanned_keys: u32,
         /// Unused.
         pub padding_1: u32,
         /// Unused.

@@ -22,7 +22,7 @@ use super::{sim_params, Backend, Dimension, FrameStats, RenderSettings};
 use crate::gpu::device::{bindings, groups_for, ComputeList, ComputePipeline, StorageBuffer, UniformSet};
 use crate::gpu::layout::{
     Binding, ColliderBlock, FrameStatsBlock, SimParams, BODY_PUSH_CHANNELS, GRADIENT_SAMPLES, PUSH_QUANTUM_FRACTION,
-    WORKGROUP_SIZE,
+    SCAN_BLOCK, WORKGROUP_SIZE,
 };
 use crate::gpu::source::{ExpandedSource, ShaderError};
 
@@ -278,7 +278,8 @@ impl Buffers {
             cells: StorageBuffer::zeroed(rd, vector_bytes)?,
             cell_count: StorageBuffer::zeroed(rd, table * 4)?,
             cell_start: StorageBuffer::zeroed(rd, table * 4)?,
-            block_totals: StorageBuffer::zeroed(rd, params.scan_blocks as usize * 4)?,
+            // As many blocks as a scan of the whole table has (a dense grid has fewer keys).
+            block_totals: StorageBuffer::zeroed(rd, table.div_ceil(SCAN_BLOCK as usize) * 4)?,
             arrival_ids: StorageBuffer::zeroed(rd, n * 4)?,
             sorted_predicted: StorageBuffer::zeroed(rd, vector_bytes)?,
             sorted_velocities: StorageBuffer::zeroed(rd, vector_bytes)?,
@@ -554,10 +555,9 @@ impl<S: Dimension> GpuFluid<S> {
         self.iterations = iterations.max(1);
     }
 
-    /// Uploads the parameter block (the particle count and table sizes stay as built).
+    /// Uploads the parameter block (the particle count and table size stay as built).
     pub fn set_params(&mut self, mut params: SimParams) {
         params.particle_count = self.params.particle_count;
-        params.scan_blocks = self.params.scan_blocks;
         params.table_mask = self.params.table_mask;
         params.collider_count = self.collider_blocks.len() as u32;
         if params != self.params {

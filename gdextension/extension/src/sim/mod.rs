@@ -74,6 +74,12 @@ pub struct RenderSettings {
 /// The parameter block of a step, as the shaders read it.
 pub fn sim_params<S: Space>(p: &FluidParams<S>, render: RenderSettings, particle_count: u32) -> SimParams {
     let (grid_min, grid_size) = dense_grid(p, particle_count);
+    let table = sph_core::table_size(particle_count as usize);
+    let scanned_keys = if grid_size[0] == 0 {
+        table
+    } else {
+        grid_size.iter().product()
+    };
     SimParams {
         gravity: lanes::<S>(p.gravity),
         bounds_min: lanes::<S>(p.bounds_min),
@@ -95,8 +101,9 @@ pub fn sim_params<S: Space>(p: &FluidParams<S>, render: RenderSettings, particle
         max_speed: p.max_speed as f32,
         relaxation: (p.relaxation / (p.smoothing_radius * p.smoothing_radius)) as f32,
         particle_count,
-        scan_blocks: sph_core::table_size(particle_count as usize).div_ceil(SCAN_BLOCK),
-        table_mask: sph_core::table_size(particle_count as usize) - 1,
+        scan_blocks: scanned_keys.div_ceil(SCAN_BLOCK),
+        table_mask: table - 1,
+        scanned_keys,
         grid_min,
         grid_size,
         // The backend counts its own colliders.
