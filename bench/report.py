@@ -210,6 +210,7 @@ def frame_section(d):
                 "%.2f" % r["step_ms"] if r["step_ms"] > 0 else "n/a", r["substeps"],
                 r["dispatches_per_substep"], r["backend"]))
         L.append("")
+    L.extend(pass_table(rows))
     for r in demo:
         L.append("The demo scene (res://demo/dam_break_2d.tscn, %d particles, %s solver, %s "
                  "backend), measured the same way: %.1f FPS, %.3f fluid s per wall s.\n" % (
@@ -235,6 +236,26 @@ def frame_section(d):
     L.append("")
     L.extend("- " + s for s in frame_sentences(d))
     L.append("")
+    return L
+
+
+def pass_table(rows):
+    """GPU ms of each pass of one step, per preset at the largest N that has them."""
+    timed = [r for r in rows if r.get("pass_ms")]
+    if not timed:
+        return []
+    n = max(r["particles"] for r in timed)
+    L = ["GPU ms of each pass of one step at N = %d (`profile_passes`: a timestamp after every "
+         "pass, the median over running frames after the windows above; the pass's number and "
+         "shader, in the order they run):\n" % n]
+    for r in [r for r in timed if r["particles"] == n]:
+        passes = r["pass_ms"]
+        L.append("| %s (%s) | ms |" % (r["preset"], solver_name(r["solver"])))
+        L.append("|---|---:|")
+        for name in sorted(passes):
+            L.append("| %s | %.3f |" % (name, passes[name]))
+        L.append("| sum | %.3f |" % sum(passes.values()))
+        L.append("")
     return L
 
 

@@ -179,3 +179,32 @@ func test_dispatches_per_frame_follow_the_pipeline() -> void:
 		var expected: int = 2 * (5 + 2 * iterations + 1) + 1
 		assert_eq(sim.get_last_dispatches(), expected, "position-based, %d iterations" % iterations)
 	sim.free()
+
+
+## With profile_passes on, get_pass_times() has one entry per pass of a step, in the pipeline's
+## order, each with a GPU time; off, it is empty again.
+func test_pass_times_follow_the_pipeline() -> void:
+	var sim := _make_sim(DAM_BOUNDS, [Rect2(10, 20, 160, 270)])
+	sim.parameters = FluidParameters2D.preset("realtime")
+	sim.profile_passes = true
+	# The timestamps arrive a few frames after the frame that recorded them.
+	for frame in 6:
+		sim.step(1)
+		await wait_process_frames(1)
+	var times: Dictionary = sim.get_pass_times()
+	var names: Array = times.keys()
+	print("  %s" % times)
+	var iterations: int = sim.parameters.iterations
+	assert_eq(names.size(), 5 + 2 * iterations + 1, "one entry per pass of a step")
+	if names.size() == 5 + 2 * iterations + 1:
+		assert_true(names[0].ends_with("10_predict.glsl"), "first: %s" % names[0])
+		assert_true(names[5].ends_with("72_pbf_constraint.glsl"), "sixth: %s" % names[5])
+		assert_true(names[-1].ends_with("94_pbf_integrate.glsl"), "last: %s" % names[-1])
+	for name: String in names:
+		assert_gt(times[name], 0.0, name)
+	sim.profile_passes = false
+	for frame in 6:
+		sim.step(1)
+		await wait_process_frames(1)
+	assert_eq(sim.get_pass_times().size(), 0, "no pass times with profile_passes off")
+	sim.free()

@@ -225,6 +225,9 @@ pub struct ComputeList {
     rd: Gd<RenderingDevice>,
     list: i64,
     dispatches: u32,
+    /// While set, a GPU timestamp after each dispatch, named this prefix, the dispatch's
+    /// number and its shader.
+    profile: Option<String>,
 }
 
 impl ComputeList {
@@ -236,7 +239,13 @@ impl ComputeList {
             rd,
             list,
             dispatches: 0,
+            profile: None,
         }
+    }
+
+    /// Timestamps the dispatches from now on (`Some(prefix)`), or no longer (`None`).
+    pub fn set_profile(&mut self, prefix: Option<String>) {
+        self.profile = prefix;
     }
 
     /// Dispatches recorded so far.
@@ -258,6 +267,10 @@ impl ComputeList {
         self.rd.compute_list_dispatch(self.list, groups, 1, 1);
         self.dispatches += 1;
         self.rd.compute_list_end();
+        if let Some(prefix) = &self.profile {
+            let name = format!("{prefix}{:02} {}", self.dispatches, pipeline.name);
+            self.rd.capture_timestamp(&name);
+        }
         self.list = self.rd.compute_list_begin();
     }
 

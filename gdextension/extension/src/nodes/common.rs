@@ -257,6 +257,24 @@ macro_rules! fluid_node_api {
                     .unwrap_or(-1.0)
             }
 
+            /// With `profile_passes` on: the GPU milliseconds of each pass of the first step of
+            /// a recent frame (timestamps, a few frames late), keyed by their order and shader,
+            /// as `"03 fluid/32_scan_totals.glsl"`, in the order they ran. Empty otherwise, and
+            /// on the CPU backend.
+            #[func]
+            fn get_pass_times(&self) -> VarDictionary {
+                let mut times = VarDictionary::new();
+                for (name, ms) in self
+                    .driver()
+                    .backend()
+                    .map(|b| b.pass_times())
+                    .unwrap_or_default()
+                {
+                    times.set(name, ms);
+                }
+                times
+            }
+
             /// The MultiMesh that draws the particles (one instance per particle), or null.
             #[func]
             fn get_multimesh(&self) -> Option<Gd<MultiMesh>> {

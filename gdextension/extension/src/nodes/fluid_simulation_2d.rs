@@ -157,6 +157,10 @@ pub struct FluidSimulation2D {
     /// there is no RenderingDevice). Takes effect on `reset()`.
     #[export]
     force_cpu: bool,
+    /// GPU timestamps around every pass of one step per frame, read by `get_pass_times()`: for
+    /// profiling (it adds a timestamp per pass; off by default).
+    #[export]
+    profile_passes: bool,
     /// The frame budget, in ticks: at most this many physics ticks (1 to 8) are simulated per
     /// rendered frame. When a frame is late, Godot runs several physics ticks before the next
     /// draw; past the budget the node skips them, so the fluid runs slower than real time
@@ -255,6 +259,7 @@ impl INode2D for FluidSimulation2D {
             neighbour_search: NeighbourSearchMode::Hash,
             paused: false,
             force_cpu: false,
+            profile_passes: false,
             max_ticks_per_frame: 4,
             frame_budget_ms: 25.0,
             collision_mask: 1,
@@ -461,6 +466,7 @@ impl FluidSimulation2D {
             gradient: gradient_table(self.gradient.as_ref()),
             search: self.neighbour_search.into(),
             force_cpu: self.force_cpu,
+            profile_passes: self.profile_passes,
             colliders: found.colliders,
         }
     }

@@ -26,6 +26,8 @@ pub struct Settings<S: Dimension> {
     pub search: NeighbourSearch,
     /// The CPU solver even where the GPU could run (applies on a start).
     pub force_cpu: bool,
+    /// GPU timestamps around the passes of one step per frame ([`Backend::pass_times`]).
+    pub profile_passes: bool,
     /// The scene's shapes the particles cannot enter, this frame.
     pub colliders: Vec<Collider<S>>,
 }
@@ -206,6 +208,7 @@ impl<S: Dimension> Driver<S> {
                 ..params
             };
             running.backend.set_params(&step, settings.render);
+            running.backend.set_pass_profiling(settings.profile_passes);
             if let Err(e) = running.backend.run_frame(plan.count, settings.search) {
                 error = Some(e);
                 break;

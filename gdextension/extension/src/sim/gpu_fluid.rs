@@ -477,6 +477,9 @@ pub struct GpuFluid<S: Dimension> {
     /// The engine frame whose first run is being timed (the device holds few timestamps).
     timed_frame: Option<u64>,
     last_step_ms: Option<f64>,
+    /// Timestamps around the passes of the timed frame's first step, and what they measured.
+    profile_passes: bool,
+    pass_times: Vec<(String, f64)>,
     /// Filled by asynchronous readbacks a few frames late.
     stats: Rc<Cell<StatsState>>,
     stats_callback: Callable,
@@ -530,6 +533,8 @@ impl<S: Dimension> GpuFluid<S> {
             ),
             timed_frame: None,
             last_step_ms: None,
+            profile_passes: false,
+            pass_times: Vec::new(),
             stats_callback: stats_callback(&stats),
             stats,
             collider_blocks: Vec::new(),
@@ -682,9 +687,13 @@ impl<S: Dimension> GpuFluid<S> {
             self.rd.capture_timestamp(&format!("{}begin", self.timestamp_prefix));
         }
         let mut list = ComputeList::begin(&self.rd);
-        for _ in 0..substeps {
+        let profiled = timed && self.profile_passes;
+        for step in 0..substeps {
+            // Each pass of the first step between two timestamps.
+            list.set_profile((profiled && step == 0).then(|| format!("{}pass ", self.timestamp_prefix)));
             self.record_step(&mut list, &self.solver_passes[&features], search);
         }
+        list.set_profile(None);
         if let Some(set) = &self.instance_set {
             list.dispatch(&self.write_instances, set, groups_for(n), None);
         }
@@ -756,12 +765,19 @@ impl<S: Dimension> GpuFluid<S> {
 
     fn read_timestamps(&mut self) {
         let mut begin = None;
+        // The time of the timestamp before a pass's.
+        let mut previous = None;
+        let mut passes = Vec::new();
         for i in 0..self.rd.get_captured_timestamps_count() {
             let name = self.rd.get_captured_timestamp_name(i).to_string();
             let Some(what) = name.strip_prefix(&self.timestamp_prefix) else {
                 continue;
             };
             let time = self.rd.get_captured_timestamp_gpu_time(i);
+            if let (Some(pass), Some(previous)) = (what.strip_prefix("pass "), previous) {
+                passes.push((pass.to_owned(), time.saturating_sub(previous) as f64 / 1.0e6));
+            }
+            previous = Some(time);
             if what == "begin" {
                 begin = Some(time);
             } else if let (Some(begin), Some(Ok(substeps))) = (begin, what.strip_prefix("end ").map(str::parse::<u32>))
@@ -770,6 +786,7 @@ impl<S: Dimension> GpuFluid<S> {
                 self.last_step_ms = Some(time.saturating_sub(begin) as f64 / 1.0e6 / substeps.max(1) as f64);
             }
         }
+        self.pass_times = passes;
     }
 
     /// Stored vectors of every particle, by slot of `buffer` (a readback).
@@ -847,6 +864,12 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
     }
     fn rejected_count(&self) -> u64 {
         self.stats.get().rejected
+    }
+    fn set_pass_profiling(&mut self, on: bool) {
+        self.profile_passes = on;
+    }
+    fn pass_times(&self) -> Vec<(String, f64)> {
+        self.pass_times.clone()
     }
     fn last_dispatches(&self) -> u32 {
         self.last_dispatches

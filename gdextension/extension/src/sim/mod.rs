@@ -191,6 +191,14 @@ pub trait Backend<S: Dimension> {
     fn last_dispatches(&self) -> u32 {
         0
     }
+    /// Times each pass of one step per frame from the next frame on (the GPU; the CPU has no
+    /// passes to time).
+    fn set_pass_profiling(&mut self, _on: bool) {}
+    /// The passes of the first step of the last profiled frame, in order, with their GPU
+    /// milliseconds (empty while profiling is off or its timestamps have not arrived).
+    fn pass_times(&self) -> Vec<(String, f64)> {
+        Vec::new()
+    }
 }
 
 /// The most particles a simulation can have here: on the GPU what the device's dispatch limit
