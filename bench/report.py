@@ -240,11 +240,13 @@ def frame_section(d):
 
 
 def pass_table(rows):
-    """GPU ms of each pass of one step, per preset at the largest N that has them."""
+    """GPU ms of each pass of one step, per preset, at the frame series' 16384 particles (or the
+    largest N that has them, as in the smoke run)."""
     timed = [r for r in rows if r.get("pass_ms")]
     if not timed:
         return []
-    n = max(r["particles"] for r in timed)
+    sizes = {r["particles"] for r in timed}
+    n = 16384 if 16384 in sizes else max(sizes)
     L = ["GPU ms of each pass of one step at N = %d (`profile_passes`: a timestamp after every "
          "pass, the median over running frames after the windows above; the pass's number and "
          "shader, in the order they run):\n" % n]
