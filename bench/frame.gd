@@ -88,3 +88,25 @@ static func render_mode_rows(
 			"%s %.1f fps" % ["SURFACE %.2f" % scale if scale > 0.0 else "PARTICLES", fps], t0
 		)
 	return rows
+
+
+## GPU ms of each pass of a step (`profile_passes`: a timestamp after every pass, so taken after
+## the frame windows, which it would slow): the median over `frames` running frames (fewer in
+## the smoke run). The simulation must be running.
+static func pass_times(tree: SceneTree, sim: Node, smoke: bool, frames := 20) -> Dictionary:
+	sim.set("profile_passes", true)
+	var samples := {}
+	for frame in 8 if smoke else frames:
+		await tree.process_frame
+		var times: Dictionary = sim.call("get_pass_times")
+		for pass_name: String in times:
+			if not samples.has(pass_name):
+				samples[pass_name] = []
+			samples[pass_name].append(times[pass_name])
+	sim.set("profile_passes", false)
+	var medians := {}
+	for pass_name: String in samples:
+		var list: Array = samples[pass_name]
+		list.sort()
+		medians[pass_name] = list[list.size() / 2]
+	return medians

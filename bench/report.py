@@ -210,7 +210,7 @@ def frame_section(d):
                 "%.2f" % r["step_ms"] if r["step_ms"] > 0 else "n/a", r["substeps"],
                 r["dispatches_per_substep"], r["backend"]))
         L.append("")
-    L.extend(pass_table(rows))
+    L.extend(report_3d.pass_table(rows))
     for r in demo:
         L.append("The demo scene (res://demo/dam_break_2d.tscn, %d particles, %s solver, %s "
                  "backend), measured the same way: %.1f FPS, %.3f fluid s per wall s.\n" % (
@@ -236,28 +236,6 @@ def frame_section(d):
     L.append("")
     L.extend("- " + s for s in frame_sentences(d))
     L.append("")
-    return L
-
-
-def pass_table(rows):
-    """GPU ms of each pass of one step, per preset, at the frame series' 16384 particles (or the
-    largest N that has them, as in the smoke run)."""
-    timed = [r for r in rows if r.get("pass_ms")]
-    if not timed:
-        return []
-    sizes = {r["particles"] for r in timed}
-    n = 16384 if 16384 in sizes else max(sizes)
-    L = ["GPU ms of each pass of one step at N = %d (`profile_passes`: a timestamp after every "
-         "pass, the median over running frames after the windows above; the pass's number and "
-         "shader, in the order they run):\n" % n]
-    for r in [r for r in timed if r["particles"] == n]:
-        passes = r["pass_ms"]
-        L.append("| %s (%s) | ms |" % (r["preset"], solver_name(r["solver"])))
-        L.append("|---|---:|")
-        for name in sorted(passes):
-            L.append("| %s | %.3f |" % (name, passes[name]))
-        L.append("| sum | %.3f |" % sum(passes.values()))
-        L.append("")
     return L
 
 

@@ -96,6 +96,28 @@ def markdown(d3, fitted):
     return "\n".join(L)
 
 
+def pass_table(rows):
+    """GPU ms of each pass of one step, per preset, at the frame series' 16384 particles (or the
+    largest N that has them, as in the smoke run); for the 2D and the 3D frame series alike."""
+    timed = [r for r in rows if r.get("pass_ms")]
+    if not timed:
+        return []
+    sizes = {r["particles"] for r in timed}
+    n = 16384 if 16384 in sizes else max(sizes)
+    L = ["GPU ms of each pass of one step at N = %d (`profile_passes`: a timestamp after every "
+         "pass, the median over running frames after the windows above; the pass's number and "
+         "shader, in the order they run):\n" % n]
+    for r in [r for r in timed if r["particles"] == n]:
+        passes = r["pass_ms"]
+        L.append("| %s (%s) | ms |" % (r["preset"], SOLVERS[r["solver"]]))
+        L.append("|---|---:|")
+        for name in sorted(passes):
+            L.append("| %s | %.3f |" % (name, passes[name]))
+        L.append("| sum | %.3f |" % sum(passes.values()))
+        L.append("")
+    return L
+
+
 def frame_section(d3):
     L = ["## 3D: frame rate and real time\n"]
     rows = d3["frame"]
@@ -126,6 +148,7 @@ def frame_section(d3):
             "%.2f" % r["step_ms"] if r["step_ms"] > 0 else "n/a", r["substeps"],
             r["skipped_ticks"], r["backend"]))
     L.append("")
+    L.extend(pass_table(rows))
     for r in rows:
         line = ("At N = %d the fluid runs %.3f s per wall s at %.1f FPS; drawing alone runs at "
                 "%.1f FPS" % (r["particles"], r["fluid_per_wall"], r["fps"], r["fps_paused"]))

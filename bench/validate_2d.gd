@@ -41,8 +41,6 @@ const HYDRO_H := 150.0
 const FRAME_N := 16384
 const FRAME_TANK := Vector2(1800, 900)
 const SOLVERS := ["FORCES", "POSITION_BASED"]
-# Running frames whose pass times the frame series takes the median of.
-const PASS_FRAMES := 20
 # The render-mode series: SURFACE at these resolution scales (texels per px).
 const SURFACE_SCALES := [1.0, 0.5, 0.25, 0.1]
 
@@ -147,7 +145,7 @@ func _frame_series(sizes: Array[int]) -> Array:
 			sim.paused = true
 			var still := await _frame_window(sim, false)
 			sim.paused = false
-			var passes := await _pass_times(sim)
+			var passes: Dictionary = await Frame.pass_times(self, sim, _smoke)
 			var row := {
 				"n": n,
 				"particles": sim.get_particle_count(),
@@ -197,27 +195,6 @@ func _frame_series(sizes: Array[int]) -> Array:
 	DisplayServer.window_set_vsync_mode(vsync)
 	Engine.max_fps = max_fps
 	return rows
-
-
-# GPU ms of each pass of a step (profile_passes: timestamps around every pass, so after the
-# frame windows, which it would slow), the median over PASS_FRAMES running frames.
-func _pass_times(sim: FluidSimulation2D) -> Dictionary:
-	sim.profile_passes = true
-	var samples := {}
-	for frame in 8 if _smoke else PASS_FRAMES:
-		await process_frame
-		var times: Dictionary = sim.get_pass_times()
-		for pass_name: String in times:
-			if not samples.has(pass_name):
-				samples[pass_name] = []
-			samples[pass_name].append(times[pass_name])
-	sim.profile_passes = false
-	var medians := {}
-	for pass_name: String in samples:
-		var list: Array = samples[pass_name]
-		list.sort()
-		medians[pass_name] = list[list.size() / 2]
-	return medians
 
 
 # Drawing only, at FRAME_N (the realtime preset, 90 frames into its dam break, then paused):

@@ -140,6 +140,8 @@ func _frame_series(sizes: Array[int]) -> Array:
 		var run: Dictionary = await Frame.window(self, sim, true, _smoke, min_frames)
 		sim.paused = true
 		var still: Dictionary = await Frame.window(self, sim, false, _smoke, min_frames)
+		sim.paused = false
+		var passes: Dictionary = await Frame.pass_times(self, sim, _smoke)
 		var row := {
 			"n": n,
 			"particles": sim.get_particle_count(),
@@ -154,6 +156,7 @@ func _frame_series(sizes: Array[int]) -> Array:
 			"particle_size_m": sim.particle_size,
 			"shadows": light.shadow_enabled,
 			"min_frames": min_frames,
+			"pass_ms": passes,
 		}
 		row.merge(run)
 		rows.append(row)
