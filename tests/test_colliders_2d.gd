@@ -278,20 +278,17 @@ func test_water_lifts_a_submerged_box_and_a_heavy_one_sinks() -> void:
 			displaced.append(_water_above(sim, tank, bottom, 200.0) * size.x / light.mass)
 	var floated := (_mean(heights) - _water_line(sim, 200.0)) / size.y
 	var archimedes := _mean(displaced)
-	var early: float = speeds.slice(20, 80).max()
-	var late: float = speeds.slice(240).max()
+	assert_between(archimedes, 0.85, 1.15, "the water it displaces weighs as much as the box")
+	var speed_tops := _assert_floats_and_settles(floated, speeds)
 	print(
 		(
 			(
 				"  light box: displaces %.3f of its mass, %.2f of its height under;"
 				+ " top speed %.0f px/s early, %.0f late"
 			)
-			% [archimedes, floated, early, late]
+			% [archimedes, floated, speed_tops[0], speed_tops[1]]
 		)
 	)
-	assert_between(archimedes, 0.85, 1.15, "the water it displaces weighs as much as the box")
-	assert_between(floated, 0.25, 0.7, "the light box floats, about half under")
-	assert_lt(late, early, "its motion settles")
 	light.free()
 	sim.reset()
 	sim.step(60)

@@ -230,19 +230,16 @@ func test_a_light_box_floats_in_3d() -> void:
 			top = maxf(top, p.y)
 	var floated := (top + 0.5 * SPACING - _mean(bottoms)) / BOX_SIZE.y
 	var archimedes := _mean(displaced)
-	var early: float = speeds.slice(20, 80).max()
-	var late: float = speeds.slice(240).max()
+	var speed_tops := _assert_floats_and_settles(floated, speeds)
 	print(
 		(
 			(
 				"  3D light box: %.2f of its height under, displaces %.3f of its mass;"
 				+ " top speed %.2f m/s early, %.2f late"
 			)
-			% [floated, archimedes, early, late]
+			% [floated, archimedes, speed_tops[0], speed_tops[1]]
 		)
 	)
-	assert_between(floated, 0.25, 0.7, "the light box floats, about half under")
-	assert_lt(late, early, "its motion settles")
 	assert_eq(await settled_rejected_count(sim), 0)
 	sim.free()
 	box.free()

@@ -135,6 +135,17 @@ func _mean(values: Array[float]) -> float:
 	return values.reduce(func(a: float, b: float) -> float: return a + b, 0.0) / values.size()
 
 
+## A floating body's shared checks (2D and 3D): `floated` of its height under the water line,
+## about half, and its top speed over `speeds` (one per physics frame) lower after frame 240 than
+## in frames 20-80. Returns those two top speeds, [early, late], for the test's report.
+func _assert_floats_and_settles(floated: float, speeds: Array[float]) -> Array[float]:
+	var early: float = speeds.slice(20, 80).max()
+	var late: float = speeds.slice(240).max()
+	assert_between(floated, 0.25, 0.7, "the light box floats, about half under")
+	assert_lt(late, early, "its motion settles")
+	return [early, late]
+
+
 ## Mean kinetic energy per particle (mass 1): 0.5 |v|^2, in (units/s)^2 (2D or 3D).
 func _mean_kinetic_energy(velocities: Variant) -> float:
 	var sum := 0.0
