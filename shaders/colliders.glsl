@@ -7,8 +7,6 @@
 
 layout(set = 0, binding = BINDING_COLLIDERS, std430) readonly buffer CollidersBuffer { ColliderBlock colliders[]; };
 layout(set = 0, binding = BINDING_COLLIDER_TABLE, std430) readonly buffer ColliderTableBuffer { vec4 collider_table[]; };
-// The CPU's ball_fraction_table (a buffer, not a constant array: see Binding::BallFraction).
-layout(set = 0, binding = BINDING_BALL_FRACTION, std430) readonly buffer BallFractionBuffer { float ball_fraction_table[]; };
 layout(set = 0, binding = BINDING_BODY_PUSHES, std430) buffer BodyPushesBuffer { uint body_pushes[]; };
 
 // The colliders near this workgroup's particles, as a bit per collider (ascending order, as the

@@ -84,6 +84,9 @@ layout(set = 0, binding = BINDING_VIEW_LAMBDAS, std430) buffer ViewLambdasBuffer
 layout(set = 0, binding = BINDING_NEIGHBOUR_LISTS, std430) buffer NeighbourListsBuffer { uint neighbour_lists[]; };
 layout(set = 0, binding = BINDING_NEIGHBOUR_COUNTS, std430) buffer NeighbourCountsBuffer { uint neighbour_counts[]; };
 layout(set = 0, binding = BINDING_VIEW_CORRECTED, std430) buffer ViewCorrectedBuffer { STORED_VEC view_corrected[]; };
+// The CPU's ball_fraction_table, whose first row is the plane's wall fraction (a buffer, not a
+// constant array: see Binding::BallFraction).
+layout(set = 0, binding = BINDING_BALL_FRACTION, std430) readonly buffer BallFractionBuffer { float ball_fraction_table[]; };
 // Read back a few frames late for the adaptive substeps and the rejected count; positive floats
 // keep their order as uint bits, so atomicMax works on them.
 layout(set = 0, binding = BINDING_STATS, std430) buffer StatsBuffer { FrameStatsBlock stats; };
@@ -290,13 +293,13 @@ VEC clamp_to_bounds(VEC p) {
 
 // The fraction of the density kernel's weight beyond a wall at distance d (what the wall adds
 // to a particle's density, relative to rest, had it particles) and its derivative in d: the
-// CPU's table, linearly interpolated.
+// CPU's table (the ball table's first row), linearly interpolated.
 vec2 wall_fraction(float d) {
     float h = params.smoothing_radius;
     float at = clamp(d / h, 0.0, 1.0) * float(WALL_SAMPLES - 1);
     int k = min(int(at), WALL_SAMPLES - 2);
-    float slope = WALL_FRACTION[k + 1] - WALL_FRACTION[k];
-    return vec2(WALL_FRACTION[k] + slope * (at - float(k)), slope * float(WALL_SAMPLES - 1) / h);
+    float slope = ball_fraction_table[k + 1] - ball_fraction_table[k];
+    return vec2(ball_fraction_table[k] + slope * (at - float(k)), slope * float(WALL_SAMPLES - 1) / h);
 }
 
 // The tank's walls within h of p, as the colliders' density term sees them (fluid at rest

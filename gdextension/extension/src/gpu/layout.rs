@@ -8,8 +8,7 @@ use sph_core::collider::{COLLIDER_MARGIN_FRACTION, MAX_SWEEP_STEPS, NORMAL_STEP_
 use sph_core::hash::HASH_PRIMES;
 use sph_core::solver::{COINCIDENT_FRACTION, MAX_CORRECTION_FRACTION, MIN_DENSITY};
 use sph_core::{
-    wall_fraction_table, Shape, Space, Space2, Space3, BALL_CURVATURES, MAX_COLLIDERS, MAX_COLLIDER_VERTICES, NO_BODY,
-    WALL_SAMPLES,
+    Shape, Space, Space2, Space3, BALL_CURVATURES, MAX_COLLIDERS, MAX_COLLIDER_VERTICES, NO_BODY, WALL_SAMPLES,
 };
 
 /// Threads per compute workgroup in every pass.
@@ -310,9 +309,12 @@ pub enum Binding {
     /// Per body slot, `BODY_PUSH_CHANNELS` 64-bit fixed-point sums of what the fluid gave it
     /// in the frame.
     BodyPushes,
-    /// `sph_core::ball_fraction_table` in f32. A buffer, not a constant array: indexed per
-    /// particle as a constant array of this size, it took the colliders benchmark's 16- and
-    /// 256-circle scenes from about 20 and 15 FPS to 14.5 and 9 on lavapipe.
+    /// `sph_core::ball_fraction_table` in f32, whose first row is the plane's
+    /// `wall_fraction_table` (the tank's walls read it too). A buffer, not a constant array:
+    /// indexed per particle as a constant array of this size, it took the colliders
+    /// benchmark's 16- and 256-circle scenes from about 20 and 15 FPS to 14.5 and 9 on
+    /// lavapipe, and the walls' 33 entries as a constant array cost about 6% of a
+    /// position-based step at 16k.
     BallFraction,
 }
 
@@ -370,15 +372,6 @@ fn dimension_constants<S: Space>() -> String {
     s.push_str(&format!("#define SPIKY2_NORM {:?}\n", S::SPIKY2_NORM as f32));
     s.push_str(&format!("#define SPIKY3_NORM {:?}\n", S::SPIKY3_NORM as f32));
     s.push_str(&format!("#define POLY6_NORM {:?}\n", S::POLY6_NORM as f32));
-    // The kernel's weight beyond a wall, by distance (sph_core::wall_fraction_table).
-    let wall: Vec<String> = wall_fraction_table::<S>()
-        .iter()
-        .map(|f| format!("{:?}", *f as f32))
-        .collect();
-    s.push_str(&format!(
-        "const float WALL_FRACTION[WALL_SAMPLES] = float[]({});\n",
-        wall.join(", ")
-    ));
     s.push_str("#endif\n");
     s
 }
