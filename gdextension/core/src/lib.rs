@@ -31,8 +31,8 @@ pub use hash::{table_size, NeighbourLists, NeighbourSearch, Neighbours, SpatialH
 pub use kernels::{
     ball_fraction, ball_fraction_table, wall_fraction, wall_fraction_table, Kernels, BALL_CURVATURES, WALL_SAMPLES,
 };
-pub use params::{FluidParams, Solver};
+pub use params::{FluidParams, Issue, IssueKind, Solver};
 pub use solver::CpuSolver;
 pub use space::{Space, Space2, Space3};
-pub use spawn::{Amount, Region, SpawnData, SpawnSpec, MAX_SPAWN_COUNT};
+pub use spawn::{Amount, Region, SpawnData, SpawnSpec, SpawnerParams, MAX_SPAWN_COUNT};
 pub use timestep::{plan_substeps, SubstepPlan};

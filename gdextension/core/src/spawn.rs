@@ -3,7 +3,10 @@
 use rand_core::{Rng, SeedableRng};
 use rand_pcg::Pcg32;
 
-use crate::space::Space;
+use glam::{DVec2, DVec3};
+
+use crate::params::{WATER_SPACING_2D, WATER_SPACING_3D};
+use crate::space::{Space, Space2, Space3};
 
 /// The most particles a spawner makes (the top of a spawner's `particle_count` range, and the
 /// limit of the CPU backend).
@@ -53,6 +56,81 @@ pub struct SpawnSpec<S: Space> {
     pub jitter: f64,
     /// Seed of the jitter: the same seed gives the same particles.
     pub seed: u64,
+}
+
+/// A spawner's settings besides its regions, as a user sets them (declared in
+/// [`crate::params::table::SPAWNER_PARAMETERS`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpawnerParams<S: Space> {
+    /// Total particles over all regions, used when `spacing` is 0.
+    pub particle_count: u32,
+    /// Grid spacing (length); above 0 it decides the count.
+    pub spacing: f64,
+    /// Velocity given to every particle.
+    pub initial_velocity: S::Vector,
+    /// Largest random offset per axis (length).
+    pub jitter: f64,
+    /// Seed of the jitter.
+    pub random_seed: i64,
+}
+
+/// A new spawner in 2D: 3000 particles at the 2D presets' spacing, half a pixel of jitter.
+impl Default for SpawnerParams<Space2> {
+    fn default() -> Self {
+        SpawnerParams {
+            particle_count: 3000,
+            spacing: WATER_SPACING_2D,
+            initial_velocity: DVec2::ZERO,
+            jitter: 0.5,
+            random_seed: 1,
+        }
+    }
+}
+
+/// A new spawner in 3D: 10000 particles at the 3D presets' spacing, a tenth of it of jitter.
+impl Default for SpawnerParams<Space3> {
+    fn default() -> Self {
+        SpawnerParams {
+            particle_count: 10000,
+            spacing: WATER_SPACING_3D,
+            initial_velocity: DVec3::ZERO,
+            jitter: 0.1 * WATER_SPACING_3D,
+            random_seed: 1,
+        }
+    }
+}
+
+impl<S: Space> SpawnerParams<S> {
+    /// These settings validated: out-of-range values clamped, a non-finite spacing, jitter or
+    /// velocity taken as 0 (a spacing of 0 spawns `particle_count`, or at the default spacing).
+    pub fn validated(&self) -> (Self, Vec<crate::params::Issue>) {
+        let zero = SpawnerParams {
+            spacing: 0.0,
+            jitter: 0.0,
+            initial_velocity: S::Vector::default(),
+            ..*self
+        };
+        self.validated_against(&zero)
+    }
+
+    /// What to spawn in `regions`: a grid at `spacing` when it is above 0, else `particle_count`
+    /// particles, else a grid at `default_spacing` (the parameters' `particle_spacing`).
+    pub fn spec(&self, regions: Vec<Region<S>>, default_spacing: f64) -> SpawnSpec<S> {
+        let amount = if self.spacing > 0.0 {
+            Amount::Spacing(self.spacing)
+        } else if self.particle_count > 0 {
+            Amount::Count(self.particle_count)
+        } else {
+            Amount::Spacing(default_spacing)
+        };
+        SpawnSpec {
+            regions,
+            amount,
+            initial_velocity: self.initial_velocity,
+            jitter: self.jitter,
+            seed: self.random_seed as u64,
+        }
+    }
 }
 
 /// Initial particle state.

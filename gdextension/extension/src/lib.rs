@@ -1,12 +1,14 @@
 //! `sph_fluid`: the Godot 4 GDExtension of the GPU particle-fluid plugin.
 //!
 //! Layers: `sph_core` (physics, no Godot types) <- `gpu` (RenderingDevice plumbing, no physics
-//! decisions) <- `nodes` (the classes a user sees).
+//! decisions) <- `sim` (the backends and the driver) <- `render` (drawing over the simulation's
+//! MultiMesh) <- `nodes` (the classes a user sees).
 
 use godot::prelude::*;
 
 pub mod gpu;
 pub mod nodes;
+pub mod render;
 pub mod sim;
 
 struct SphFluidExtension;

@@ -28,8 +28,30 @@ pub struct Settings<S: Dimension> {
     pub force_cpu: bool,
     /// GPU timestamps around the passes of one step per frame ([`Backend::pass_times`]).
     pub profile_passes: bool,
-    /// The scene's shapes the particles cannot enter, this frame.
-    pub colliders: Vec<Collider<S>>,
+}
+
+/// The kinds of warning a simulation gives, each printed once while its message stays the
+/// same ([`Driver::warn_once`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Warning {
+    /// A parameter's value was replaced: its class and its name.
+    Parameter(&'static str, &'static str),
+    /// Ticks were skipped by the frame budget.
+    FrameBudget,
+    /// Particles had more neighbours than their lists hold.
+    NeighbourOverflow,
+    /// An adaptive frame needed more than `max_substeps`.
+    SubstepCap,
+    /// The GPU could not run the simulation; the CPU does.
+    CpuFallback,
+    /// A call was given a time that cannot be simulated.
+    BadDelta,
+    /// More collider shapes are in range than the fluid takes.
+    ColliderLimit,
+    /// A collider shape (by its node) cannot be used.
+    UnsupportedShape(InstanceId),
+    /// A drawing setting was capped or a render mode cannot run.
+    Drawing,
 }
 
 /// What draws the particles: the node's MultiMesh and its place in the scene.
@@ -64,7 +86,7 @@ pub struct Driver<S: Dimension> {
     skipped_ticks: u64,
     failed: Option<String>,
     /// The last message printed of each kind of warning (see [`Driver::warn_once`]).
-    warned: HashMap<String, String>,
+    warned: HashMap<Warning, String>,
 }
 
 impl<S: Dimension> Driver<S> {
@@ -122,11 +144,10 @@ impl<S: Dimension> Driver<S> {
         self.last_substeps
     }
 
-    /// Prints `message` unless it is the last one printed of its kind (its wording, numbers
-    /// aside): a bad value warns once however many frames it stays, a new value warns again, and
-    /// what is remembered stays as small as the number of kinds.
-    pub fn warn_once(&mut self, message: String) {
-        let kind = warning_kind(&message);
+    /// Prints `message` unless it is the last one printed of its `kind`: a bad value warns once
+    /// however many frames it stays, a new value warns again, and what is remembered stays as
+    /// small as the number of kinds.
+    pub fn warn_once(&mut self, kind: Warning, message: String) {
         if self.warned.get(&kind) != Some(&message) {
             godot_warn!("{message}");
             self.warned.insert(kind, message);
@@ -134,10 +155,10 @@ impl<S: Dimension> Driver<S> {
     }
 
     /// Stops, forgets a failure and starts again from the spawner.
-    pub fn reset(&mut self, settings: &Settings<S>, canvas: &mut dyn Canvas) {
+    pub fn reset(&mut self, settings: &Settings<S>, colliders: &[Collider<S>], canvas: &mut dyn Canvas) {
         self.stop(canvas);
         self.failed = None;
-        self.start(settings, canvas);
+        self.start(settings, colliders, canvas);
     }
 
     /// Frees the simulation and takes its particles out of the scene.
@@ -167,18 +188,28 @@ impl<S: Dimension> Driver<S> {
             return true;
         }
         self.skipped_ticks += 1;
-        self.warn_once(format!(
-            "{} '{}': the simulation does not fit the frame budget (max_ticks_per_frame = {max_ticks}, \
+        self.warn_once(
+            Warning::FrameBudget,
+            format!(
+                "{} '{}': the simulation does not fit the frame budget (max_ticks_per_frame = {max_ticks}, \
              frame_budget_ms = {budget_ms}); physics ticks past it are skipped, so the fluid now runs \
              slower than real time",
-            self.class, self.name
-        ));
+                self.class, self.name
+            ),
+        );
         false
     }
 
-    /// Applies `settings` (a new spawner restarts, a stopped simulation starts) and runs
-    /// `frames` frames of `frame_time` seconds.
-    pub fn advance(&mut self, settings: &Settings<S>, canvas: &mut dyn Canvas, frame_time: f64, frames: u32) {
+    /// Applies `settings` and this frame's `colliders` (a new spawner restarts, a stopped
+    /// simulation starts) and runs `frames` frames of `frame_time` seconds.
+    pub fn advance(
+        &mut self,
+        settings: &Settings<S>,
+        colliders: &[Collider<S>],
+        canvas: &mut dyn Canvas,
+        frame_time: f64,
+        frames: u32,
+    ) {
         if self.failed.is_some() {
             return;
         }
@@ -186,7 +217,7 @@ impl<S: Dimension> Driver<S> {
             self.stop(canvas);
         }
         if self.running.is_none() {
-            self.start(settings, canvas);
+            self.start(settings, colliders, canvas);
         }
         let Some(running) = &mut self.running else {
             return;
@@ -195,7 +226,7 @@ impl<S: Dimension> Driver<S> {
             running.backend.set_gradient(&settings.gradient);
             running.gradient.clone_from(&settings.gradient);
         }
-        running.backend.set_colliders(&settings.colliders);
+        running.backend.set_colliders(colliders);
         let params = settings.params;
         let mut capped = false;
         let mut error = None;
@@ -222,25 +253,31 @@ impl<S: Dimension> Driver<S> {
             return self.fail(e);
         }
         if overflows > 0 {
-            self.warn_once(format!(
-                "{} '{}': particles with more than {} neighbours within smoothing_radius (the fluid is \
+            self.warn_once(
+                Warning::NeighbourOverflow,
+                format!(
+                    "{} '{}': particles with more than {} neighbours within smoothing_radius (the fluid is \
                  compressed far beyond its rest density, or spawned too densely for target_density): the \
                  extra neighbours are left out of those steps",
-                self.class,
-                self.name,
-                S::MAX_NEIGHBOURS
-            ));
+                    self.class,
+                    self.name,
+                    S::MAX_NEIGHBOURS
+                ),
+            );
         }
         if capped {
-            self.warn_once(format!(
-                "{} '{}': a frame needed more than max_substeps = {} adaptive substeps; the fluid now runs \
+            self.warn_once(
+                Warning::SubstepCap,
+                format!(
+                    "{} '{}': a frame needed more than max_substeps = {} adaptive substeps; the fluid now runs \
                  slower than real time",
-                self.class, self.name, params.max_substeps
-            ));
+                    self.class, self.name, params.max_substeps
+                ),
+            );
         }
     }
 
-    fn start(&mut self, settings: &Settings<S>, canvas: &mut dyn Canvas) {
+    fn start(&mut self, settings: &Settings<S>, colliders: &[Collider<S>], canvas: &mut dyn Canvas) {
         // Refuse before allocating: a tiny spacing in a big region asks for billions.
         let requested = settings.spawn.count();
         let max = max_particles(settings.force_cpu);
@@ -254,10 +291,13 @@ impl<S: Dimension> Driver<S> {
         let count = data.positions.len();
         let (mut backend, fallback) = create_backend(&settings.params, settings.render, data, settings.force_cpu);
         if let Some(reason) = fallback {
-            self.warn_once(format!(
-                "{} '{}': {reason}; running the CPU reference solver instead",
-                self.class, self.name
-            ));
+            self.warn_once(
+                Warning::CpuFallback,
+                format!(
+                    "{} '{}': {reason}; running the CPU reference solver instead",
+                    self.class, self.name
+                ),
+            );
         }
         let multimesh = canvas.show(count, &settings.render);
         if count > 0 {
@@ -267,7 +307,7 @@ impl<S: Dimension> Driver<S> {
             }
         }
         backend.set_gradient(&settings.gradient);
-        backend.set_colliders(&settings.colliders);
+        backend.set_colliders(colliders);
         backend.set_params(&settings.params, settings.render);
         // Draw the spawn state before the first step.
         if let Err(e) = backend.run_frame(0, settings.search) {
@@ -284,46 +324,5 @@ impl<S: Dimension> Driver<S> {
     fn fail(&mut self, reason: String) {
         godot_error!("{} '{}' stopped: {reason}", self.class, self.name);
         self.failed = Some(reason);
-    }
-}
-
-/// A warning's wording with its numbers (signs, decimals and exponents included) left out: what
-/// `warn_once` remembers.
-fn warning_kind(message: &str) -> String {
-    let chars: Vec<char> = message.chars().collect();
-    let mut kind = String::with_capacity(message.len());
-    let mut in_number = false;
-    for (i, &c) in chars.iter().enumerate() {
-        let next_is_digit = chars.get(i + 1).is_some_and(char::is_ascii_digit);
-        let numeric = c.is_ascii_digit()
-            || (matches!(c, '-' | '+') && next_is_digit)
-            || (in_number && matches!(c, '.' | 'e' | '-' | '+'));
-        if !numeric {
-            kind.push(c);
-        } else if !in_number {
-            kind.push('#');
-        }
-        in_number = numeric;
-    }
-    kind
-}
-
-#[cfg(test)]
-mod tests {
-    use super::warning_kind;
-
-    #[test]
-    fn warnings_differing_only_in_numbers_are_one_kind() {
-        let a = warning_kind("FluidParameters2D.smoothing_radius = 0.5 is outside its range [1, 200]: clamped to 1");
-        let b = warning_kind("FluidParameters2D.smoothing_radius = -3e-7 is outside its range [1, 200]: clamped to 1");
-        assert_eq!(a, b);
-        assert_eq!(
-            a,
-            "FluidParameters#D.smoothing_radius = # is outside its range [#, #]: clamped to #"
-        );
-        assert_ne!(
-            a,
-            warning_kind("FluidParameters2D.target_density = 20 is outside its range [0, 10]: clamped to 10")
-        );
     }
 }

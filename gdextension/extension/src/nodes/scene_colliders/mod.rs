@@ -7,6 +7,7 @@ mod two_d;
 
 use std::collections::{HashMap, VecDeque};
 
+use crate::sim::driver::Warning;
 use godot::classes::{Engine, Node, SceneTree};
 use godot::obj::Inherits;
 use godot::prelude::*;
@@ -74,7 +75,7 @@ pub struct Gathered<S: Space> {
     /// The colliders, at most `MAX_COLLIDERS` with `MAX_COLLIDER_VERTICES` table entries.
     pub colliders: Vec<Collider<S>>,
     /// Complaints (limits passed, unsupported shapes), for the node's warn-once.
-    pub messages: Vec<String>,
+    pub messages: Vec<(Warning, String)>,
 }
 
 /// The bookkeeping of a gathering, the same in both dimensions: the bodies found by the last
@@ -214,12 +215,15 @@ impl<S: Space, B: GodotClass + Inherits<Node>> Tracker<S, B> {
         let slots = &self.slots.by_body;
         self.held.retain(|slot, _| slots.values().any(|s| s == slot));
         if self.shapes > found.colliders.len() {
-            found.messages.push(format!(
-                "{} collider shapes are in range, more than the {MAX_COLLIDERS} shapes with \
+            found.messages.push((
+                Warning::ColliderLimit,
+                format!(
+                    "{} collider shapes are in range, more than the {MAX_COLLIDERS} shapes with \
                  {MAX_COLLIDER_VERTICES} polygon vertices or hull planes in all that the fluid takes: {} \
                  shapes are ignored",
-                self.shapes,
-                self.shapes - found.colliders.len()
+                    self.shapes,
+                    self.shapes - found.colliders.len()
+                ),
             ));
         }
     }

@@ -8,6 +8,8 @@ use godot::classes::{
 use godot::prelude::*;
 use sph_core::{push_share, BodySum, Collider, Shape, Space3, MAX_PUSH_GRAVITIES, NO_BODY};
 
+use crate::sim::driver::Warning;
+
 use super::{Gathered, Tracker};
 
 /// The colliders of a 3D fluid node's world.
@@ -133,11 +135,14 @@ impl SceneColliders3D {
                 let geometry = match shape_geometry(shape, scale) {
                     Ok(g) => g,
                     Err(why) => {
-                        found.messages.push(format!(
+                        let message = format!(
                             "collider '{}' of '{}': {why}; it is ignored",
                             node.get_name(),
                             body.get_name()
-                        ));
+                        );
+                        found
+                            .messages
+                            .push((Warning::UnsupportedShape(node.instance_id()), message));
                         continue;
                     }
                 };

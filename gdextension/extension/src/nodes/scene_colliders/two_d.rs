@@ -11,6 +11,8 @@ use godot::classes::{
 use godot::prelude::*;
 use sph_core::{push_share, BodySum, Collider, Shape, Space2, MAX_PUSH_GRAVITIES, NO_BODY};
 
+use crate::sim::driver::Warning;
+
 use super::{Gathered, Tracker};
 
 /// The colliders of a 2D fluid node's world.
@@ -154,11 +156,14 @@ impl SceneColliders2D {
                 let geometry = match geometry {
                     Ok(g) => g,
                     Err(why) => {
-                        found.messages.push(format!(
+                        let message = format!(
                             "collider '{}' of '{}': {why}; it is ignored",
                             node.get_name(),
                             body.get_name()
-                        ));
+                        );
+                        found
+                            .messages
+                            .push((Warning::UnsupportedShape(node.instance_id()), message));
                         continue;
                     }
                 };

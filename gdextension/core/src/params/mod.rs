@@ -9,6 +9,11 @@ use glam::{DVec2, DVec3};
 use crate::kernels::Kernels;
 use crate::space::{Space, Space2, Space3};
 
+pub mod table;
+pub mod validate;
+
+pub use validate::{Issue, IssueKind};
+
 /// Which step advances the fluid.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Solver {
@@ -196,9 +201,17 @@ impl FluidParams<Space2> {
     }
 }
 
+/// The realtime preset: what a new resource and a node without parameters use.
 impl Default for FluidParams<Space2> {
     fn default() -> Self {
-        Self::water()
+        Self::realtime()
+    }
+}
+
+/// The realtime preset: what a new resource and a node without parameters use.
+impl Default for FluidParams<Space3> {
+    fn default() -> Self {
+        Self::realtime()
     }
 }
 

@@ -89,8 +89,8 @@ pub struct SurfaceMaterials {
     threshold: Gd<ShaderMaterial>,
 }
 
-impl SurfaceMaterials {
-    pub fn new() -> Self {
+impl Default for SurfaceMaterials {
+    fn default() -> Self {
         let mut splat = material(SPLAT_SHADER);
         // The integral of the blob's weight (1 - r^2)^2 over its disc is pi R^2 / 3, and the
         // interior holds one particle per spacing^2: dividing by their product makes the field

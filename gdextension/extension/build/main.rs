@@ -1,6 +1,9 @@
 //! Embeds every file under `shaders/` into the library, so shaders behave the same in the editor,
-//! in an exported game and in tests (no resource import, no `res://` path to get wrong).
+//! in an exported game and in tests (no resource import, no `res://` path to get wrong), and
+//! generates the user-facing classes from the parameter and class tables ([`classes`]).
 use std::{env, fs, path::Path};
+
+mod classes;
 
 fn collect(dir: &Path, root: &Path, out: &mut Vec<(String, String)>) {
     let mut entries: Vec<_> = fs::read_dir(dir)
@@ -32,6 +35,10 @@ fn main() {
         code.push_str(&format!("    ({name:?}, include_str!({path:?})),\n"));
     }
     code.push_str("];\n");
-    let out = Path::new(&env::var("OUT_DIR").unwrap()).join("shader_files.rs");
-    fs::write(out, code).unwrap();
+    let out_dir = env::var("OUT_DIR").unwrap();
+    fs::write(Path::new(&out_dir).join("shader_files.rs"), code).unwrap();
+    for table in ["../core/src/params/table.rs", "src/nodes/class_table.rs"] {
+        println!("cargo:rerun-if-changed={manifest}/{table}");
+    }
+    fs::write(Path::new(&out_dir).join("classes.rs"), classes::generate()).unwrap();
 }

@@ -1,0 +1,375 @@
+//! The user-facing classes, generated from the parameter table (`sph_core::params::table`) and
+//! the class table (`src/nodes/class_table.rs`): each resource's and node's exported fields with
+//! their tooltips (doc, unit, range), setters that report a change, defaults, and typed
+//! conversions to and from `sph_core`. The generated code names every field, so a parameter
+//! renamed on one side only fails to compile.
+
+use std::fmt::Write;
+
+#[path = "../../core/src/params/table.rs"]
+#[allow(dead_code)]
+mod table;
+
+#[path = "../src/nodes/class_table.rs"]
+#[allow(dead_code)]
+mod class_table;
+
+use class_table::{Property, CLASS_DOCS, NODE_PROPERTIES, SPAWNER_REGIONS};
+#[allow(unused_imports)]
+use table::{exponential, linear, Declaration, Kind, FLUID_PARAMETERS, NONE, SPAWNER_PARAMETERS};
+
+/// One of the two dimensions, as the generated code names it.
+struct Dim {
+    n: usize,
+    /// `2D` or `3D`.
+    tag: &'static str,
+    space: &'static str,
+    vector: &'static str,
+    base: &'static str,
+    length: &'static str,
+}
+
+const DIMS: [Dim; 2] = [
+    Dim {
+        n: 2,
+        tag: "2D",
+        space: "Space2",
+        vector: "Vector2",
+        base: "Node2D",
+        length: "px",
+    },
+    Dim {
+        n: 3,
+        tag: "3D",
+        space: "Space3",
+        vector: "Vector3",
+        base: "Node3D",
+        length: "m",
+    },
+];
+
+impl Dim {
+    fn index(&self) -> usize {
+        self.n - 2
+    }
+}
+
+/// `x` as a tooltip shows it: `200`, `0.01`, `1e11`, `1e-5`.
+fn number(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// The tooltip of `d` in `dim`: its doc, what `note` adds, and its range and unit.
+fn tooltip(d: &Declaration, dim: &Dim, note: &str) -> String {
+    let mut text = format!("{}{note}", d.doc).replace("{D}", dim.tag);
+    let r = d.range(dim.n);
+    let (min, max) = (number(r.min), number(r.max));
+    match d.kind {
+        Kind::Count => write!(text, " Range: {min} to {max}."),
+        Kind::Number if r.unit.is_empty() => write!(text, " Range: {min} to {max} (dimensionless)."),
+        Kind::Number => write!(text, " Range: {min} to {max} {}.", r.unit),
+        _ if !r.unit.is_empty() => write!(text, " Unit: {}.", r.unit),
+        _ => Ok(()),
+    }
+    .unwrap();
+    text
+}
+
+/// The attributes and declaration of an exported field with a setter.
+fn field(out: &mut String, d: &Declaration, dim: &Dim, ty: &str, hint: &str, note: &str) {
+    writeln!(out, "    #[doc = {:?}]", tooltip(d, dim, note)).unwrap();
+    if !d.group.is_empty() {
+        writeln!(out, "    #[export_group(name = {:?})]", d.group).unwrap();
+    }
+    let r = d.range(dim.n);
+    if !hint.is_empty() {
+        writeln!(out, "    #[export({hint})]").unwrap();
+    } else if matches!(d.kind, Kind::Number | Kind::Count) {
+        let mut args = format!("{:?}, {:?}, {:?}", r.min, r.max, r.step);
+        if r.exp {
+            args.push_str(", exp");
+        }
+        if !r.unit.is_empty() && r.unit.chars().count() <= 8 {
+            write!(args, ", suffix = {:?}", r.unit).unwrap();
+        }
+        writeln!(out, "    #[export(range = ({args}))]").unwrap();
+    } else {
+        writeln!(out, "    #[export]").unwrap();
+    }
+    writeln!(out, "    #[var(set)]\n    pub(crate) {}: {ty},", d.name).unwrap();
+}
+
+/// A `#[func]` setter that stores the value and runs `notify`.
+fn setter(out: &mut String, name: &str, ty: &str, notify: &str) {
+    writeln!(
+        out,
+        "    /// Sets `{name}`.\n    #[func]\n    fn set_{name}(&mut self, value: {ty}) {{\n        \
+         self.{name} = value;\n        {notify}\n    }}"
+    )
+    .unwrap();
+}
+
+/// The Godot type of a parameter of `kind` in `dim`.
+fn parameter_type(d: &Declaration, dim: &Dim) -> String {
+    match d.kind {
+        Kind::Number => "f64".into(),
+        Kind::Count => "i32".into(),
+        Kind::Flag => "bool".into(),
+        Kind::Vector => dim.vector.into(),
+        Kind::Choice if d.name == "solver" => "FluidSolver".into(),
+        Kind::Integer => "i64".into(),
+        _ => panic!("parameter {} has no Godot type", d.name),
+    }
+}
+
+/// The core's value of parameter `d` from the resource's field.
+fn to_core(d: &Declaration) -> String {
+    let f = d.name;
+    match d.kind {
+        Kind::Count => format!("{f}: self.{f}.max(0) as u32"),
+        Kind::Vector => format!("{f}: GodotVector::to_core(self.{f})"),
+        Kind::Choice => format!("{f}: self.{f}.into()"),
+        _ => format!("{f}: self.{f}"),
+    }
+}
+
+/// The resource's field from the core's value of parameter `d`.
+fn from_core(d: &Declaration, dim: &Dim) -> String {
+    let f = d.name;
+    match d.kind {
+        Kind::Count => format!("{f}: p.{f}.min(i32::MAX as u32) as i32"),
+        Kind::Vector => format!("{f}: {}::from_core(p.{f})", dim.vector),
+        Kind::Choice => format!("{f}: p.{f}.into()"),
+        _ => format!("{f}: p.{f}"),
+    }
+}
+
+fn class_doc(class: &str, dim: &Dim) -> String {
+    let doc = CLASS_DOCS
+        .iter()
+        .find(|(name, _)| *name == class)
+        .unwrap_or_else(|| panic!("no doc for {class}"))
+        .1;
+    format!("#[doc = {:?}]", doc.replace("{D}", dim.tag))
+}
+
+/// A resource class over `table`, converting to and from the core's `core` struct; the
+/// spawner also has its regions.
+fn resource(out: &mut String, prefix: &str, core: &str, table: &[Declaration], dim: &Dim) {
+    let class = format!("{prefix}{}", dim.tag);
+    let regions = (prefix == "ParticleSpawner").then_some(&SPAWNER_REGIONS);
+    let i = dim.index();
+    writeln!(
+        out,
+        "{}\n#[derive(GodotClass)]\n#[class(tool, base = Resource)]\npub struct {class} {{",
+        class_doc(prefix, dim)
+    )
+    .unwrap();
+    if let Some(r) = regions {
+        field(out, &r.decl, dim, r.types[i], "", r.notes[i]);
+    }
+    for d in table {
+        field(out, d, dim, &parameter_type(d, dim), "", "");
+    }
+    writeln!(out, "    base: Base<Resource>,\n}}\n").unwrap();
+
+    let (extra_param, extra_arg, extra_field) = match regions {
+        Some(r) => (
+            format!(", regions: {}", r.types[i]),
+            format!(", {}", r.defaults[i]),
+            "regions, ",
+        ),
+        None => (String::new(), String::new(), ""),
+    };
+    let core = format!("{core}::<{}>", dim.space);
+    writeln!(
+        out,
+        "#[godot_api]\nimpl IResource for {class} {{\n    fn init(base: Base<Resource>) -> Self {{\n        \
+         Self::from_core(base, &{core}::default(){extra_arg})\n    }}\n}}\n\n#[godot_api]\nimpl {class} {{"
+    )
+    .unwrap();
+    let notify = "self.base_mut().emit_changed();";
+    if let Some(r) = regions {
+        setter(out, r.decl.name, r.types[i], notify);
+    }
+    for d in table {
+        setter(out, d.name, &parameter_type(d, dim), notify);
+    }
+    let from: Vec<String> = table.iter().map(|d| from_core(d, dim)).collect();
+    let to: Vec<String> = table.iter().map(to_core).collect();
+    writeln!(
+        out,
+        "}}\n\nimpl {class} {{
+    /// A new resource holding `p`.
+    pub fn from_params(p: &{core}{extra_param}) -> Gd<Self> {{
+        Gd::from_init_fn(|base| Self::from_core(base, p{}))
+    }}
+
+    fn from_core(base: Base<Resource>, p: &{core}{extra_param}) -> Self {{
+        Self {{ {extra_field}{}, base }}
+    }}
+
+    /// The values as the core takes them, not yet validated.
+    pub fn to_core(&self) -> {core} {{
+        {core} {{ {}{} }}
+    }}
+}}
+",
+        if regions.is_some() { ", regions" } else { "" },
+        from.join(", "),
+        to.join(", "),
+        // The physical parameters leave the tank and the pointer to the node.
+        if regions.is_some() {
+            String::new()
+        } else {
+            format!(", ..{core}::default()")
+        },
+    )
+    .unwrap();
+}
+
+/// The node properties whose type is the same in both dimensions and plain data: the ones in
+/// `NodeScalars`, with their index in the table.
+fn scalars() -> impl Iterator<Item = (usize, &'static Property)> {
+    const PLAIN: &[&str] = &["f64", "i32", "u32", "bool", "NeighbourSearchMode", "RenderMode"];
+    NODE_PROPERTIES
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.types[0] == p.types[1] && PLAIN.contains(&p.types[0]))
+}
+
+/// `NodeScalars`: the plain values of a node's properties, their defaults per dimension and
+/// their validation.
+fn node_scalars(out: &mut String) {
+    writeln!(
+        out,
+        "/// The plain values of a fluid node's properties (those of the same type in 2D and 3D).\n\
+         #[derive(Clone, Copy, Debug, PartialEq)]\npub struct NodeScalars {{"
+    )
+    .unwrap();
+    for (_, p) in scalars() {
+        writeln!(
+            out,
+            "    /// See the node's `{}`.\n    pub {}: {},",
+            p.decl.name, p.decl.name, p.types[0]
+        )
+        .unwrap();
+    }
+    writeln!(out, "}}\n\nimpl NodeScalars {{\n    /// A new node's values in `dim` dimensions.\n    pub fn defaults(dim: usize) -> Self {{").unwrap();
+    for dim in &DIMS {
+        let values: Vec<String> = scalars()
+            .map(|(_, p)| format!("{}: {}", p.decl.name, p.defaults[dim.index()]))
+            .collect();
+        writeln!(
+            out,
+            "        if dim == {} {{\n            return Self {{ {} }};\n        }}",
+            dim.n,
+            values.join(", ")
+        )
+        .unwrap();
+    }
+    writeln!(
+        out,
+        "        unreachable!(\"a fluid has 2 or 3 dimensions\")\n    }}\n\n    \
+         /// These values in their ranges in `dim` dimensions (non-finite ones take the defaults), and\n    \
+         /// what was changed.\n    pub fn validated(mut self, dim: usize) -> (Self, Vec<Issue>) {{\n        \
+         let (fallback, mut issues) = (Self::defaults(dim), Vec::new());"
+    )
+    .unwrap();
+    for (i, p) in scalars() {
+        let f = p.decl.name;
+        let decl = format!("&NODE_PROPERTIES[{i}].decl");
+        match p.decl.kind {
+            Kind::Number => writeln!(
+                out,
+                "        check_number(&mut self.{f}, fallback.{f}, {decl}, dim, &mut issues);"
+            ),
+            Kind::Count => writeln!(
+                out,
+                "        let mut {f} = self.{f} as f64;\n        \
+                 check_number(&mut {f}, fallback.{f} as f64, {decl}, dim, &mut issues);\n        \
+                 self.{f} = {f} as {};",
+                p.types[0]
+            ),
+            _ => Ok(()),
+        }
+        .unwrap();
+    }
+    writeln!(out, "        (self, issues)\n    }}\n}}\n").unwrap();
+}
+
+/// A fluid node class: its exports, setters, defaults, scalars and vector reads.
+fn node(out: &mut String, dim: &Dim) {
+    let class = format!("FluidSimulation{}", dim.tag);
+    let i = dim.index();
+    let present = || NODE_PROPERTIES.iter().filter(move |p| !p.types[i].is_empty());
+    writeln!(
+        out,
+        "{}\n#[derive(GodotClass)]\n#[class(tool, init, base = {})]\npub struct {class} {{",
+        class_doc(&class, dim),
+        dim.base
+    )
+    .unwrap();
+    for p in present() {
+        writeln!(out, "    #[init(val = {})]", p.defaults[i]).unwrap();
+        field(out, &p.decl, dim, p.types[i], p.hints[i], p.notes[i]);
+    }
+    writeln!(
+        out,
+        "    #[init(val = NodeCore::new({class:?}))]\n    pub(crate) core: NodeCore<{}>,\n    \
+         pub(crate) view: View{},\n    base: Base<{}>,\n}}\n",
+        dim.space, dim.tag, dim.base
+    )
+    .unwrap();
+    let scalar_fields: Vec<String> = scalars().map(|(_, p)| format!("{0}: self.{0}", p.decl.name)).collect();
+    writeln!(
+        out,
+        "impl {class} {{
+    /// The plain values of the properties, not yet validated.
+    pub(crate) fn scalars(&self) -> NodeScalars {{
+        NodeScalars {{ {} }}
+    }}
+}}
+
+#[godot_api]
+impl {class} {{",
+        scalar_fields.join(", ")
+    )
+    .unwrap();
+    for p in present() {
+        setter(out, p.decl.name, p.types[i], "self.core.touch();");
+    }
+    for (what, unit, read) in [
+        ("Positions", format!("{}, local", dim.length), "positions"),
+        ("Velocities", format!("{}/s", dim.length), "velocities"),
+    ] {
+        writeln!(
+            out,
+            "    /// {what} ({unit}) by particle id. Reads the GPU back: call it when needed, not every frame.
+    #[func]
+    fn get_{read}(&self) -> Packed{vector}Array {{
+        self.core.read(|b| b.{read}()).into_iter().map({vector}::from_core).collect()
+    }}",
+            vector = dim.vector
+        )
+        .unwrap();
+    }
+    writeln!(out, "}}\n").unwrap();
+}
+
+/// The source of every generated class.
+pub fn generate() -> String {
+    let mut out = String::from("// Generated by build/classes.rs from the parameter and class tables.\n\n");
+    for dim in &DIMS {
+        resource(&mut out, "FluidParameters", "FluidParams", FLUID_PARAMETERS, dim);
+        resource(&mut out, "ParticleSpawner", "SpawnerParams", SPAWNER_PARAMETERS, dim);
+        node(&mut out, dim);
+    }
+    node_scalars(&mut out);
+    out
+}

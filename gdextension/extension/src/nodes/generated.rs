@@ -1,0 +1,19 @@
+//! The classes generated from the parameter and class tables by `build/classes.rs`: the
+//! resources `FluidParameters2D/3D` and `ParticleSpawner2D/3D` and the nodes
+//! `FluidSimulation2D/3D` (their exports, setters, defaults and conversions), and
+//! [`NodeScalars`]. Each class's own behaviour is in the file named for it.
+
+use godot::classes::{Gradient, IResource, Material, Mesh, Node2D, Node3D, Resource};
+use godot::prelude::*;
+use sph_core::params::validate::check_number;
+use sph_core::{FluidParams, Issue, Space2, Space3, SpawnerParams};
+
+use super::choices::{FluidSolver, NeighbourSearchMode};
+use super::class_table::NODE_PROPERTIES;
+use super::convert::GodotVector;
+use super::core::NodeCore;
+use super::fluid_simulation_2d::View2D;
+use super::fluid_simulation_3d::View3D;
+use crate::render::RenderMode;
+
+include!(concat!(env!("OUT_DIR"), "/classes.rs"));
