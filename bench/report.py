@@ -14,6 +14,9 @@ import os
 import sys
 
 import report_3d
+from report_common import (FRAME_COLUMNS, check_json, check_plots, check_sections, device_line,
+                           fitted, frame_cells, load, pass_table, save, series, slope_min_n,
+                           solver_name)
 
 MM_REF = (
     "J. C. Martin and W. J. Moyce (1952), An experimental study of the collapse of liquid "
@@ -28,61 +31,9 @@ FULL_KEYS = ["convergence"]
 CONVERGENCE_ACROSS = [10, 20, 40, 80]
 CONVERGENCE_NUMBERS = ["across", "particles", "spacing_m", "rms_z", "rms_rel", "compressibility",
                        "ms_per_sim_s", "wall_s_per_sim_s"]
-SOLVERS = ["FORCES", "POSITION_BASED"]
 FRAME_NUMBERS = ["fps", "fluid_per_wall", "step_ms", "substeps", "dispatches_per_substep"]
 HYDRO_NUMBERS = ["density_offset", "compressibility", "density_residual_rms", "column_depth_m"]
 PRESSURE_NUMBERS = ["pressure_slope", "predicted_slope", "slope_ratio", "pressure_accel_over_g"]
-
-
-def device_line(d):
-    dev = d["device"]
-    return "GPU: %s; CPU: %s, %d threads; Godot %s; %s" % (
-        dev["gpu"], dev["cpu"], dev["threads"], dev["godot"], d["date"])
-
-
-def fit_slope(points):
-    """Least squares slope of log(ms) on log(N)."""
-    if len(points) < 2:
-        return float("nan")
-    xs = [math.log(n) for n, _ in points]
-    ys = [math.log(ms) for _, ms in points]
-    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
-    sxx = sum((x - mx) ** 2 for x in xs)
-    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx else float("nan")
-
-
-def series(d):
-    out = {}
-    for r in d["speed"]:
-        if r["ms_per_step"] > 0:
-            out.setdefault("%s %s" % (r["backend"], r["search"]), []).append(
-                (r["particles"], r["ms_per_step"]))
-    return out
-
-
-def fitted(points, min_n):
-    """Slope over the range where it means something: N >= min_n (small N is dispatch
-    overhead, not work), falling back to all points."""
-    big = [p for p in points if p[0] >= min_n]
-    return fit_slope(big if len(big) >= 2 else points), (big if len(big) >= 2 else points)
-
-
-def fmt(x, digits=3):
-    if isinstance(x, (int,)) or (isinstance(x, float) and x.is_integer() and abs(x) < 1e7):
-        return str(int(x))
-    return "%.*g" % (digits, x)
-
-
-def save(plt, fig, ax, path, xlabel, ylabel, title, legend_size=8, grid_which="major"):
-    """Labels, legend and grid of a one-axes figure, then writes it to `path`."""
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title, fontsize=8)
-    ax.legend(fontsize=legend_size)
-    ax.grid(True, which=grid_which, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def plots(d, out_dir, min_n):
@@ -175,10 +126,6 @@ def plots(d, out_dir, min_n):
     plt.close(fig)
 
 
-def solver_name(solver):
-    return SOLVERS[solver] if 0 <= solver < len(SOLVERS) else str(solver)
-
-
 def frame_section(d):
     """The frame series (what a user sees), the demo row and the quality floor per solver."""
     L = []
@@ -199,18 +146,14 @@ def frame_section(d):
                  "drawing-only FPS. ms per substep from GPU timestamps.\n" % (
                      r0["window"][0], r0["window"][1], r0["tick_hz"], r0["max_ticks_per_frame"],
                      r0["frame_budget_ms"], r0["wall_s"]))
-        L.append("| N | preset (solver) | FPS | fluid s per wall s | drawing-only FPS | "
-                 "simulation share | ms per substep | substeps per frame | dispatches per "
-                 "substep | backend |")
+        L.append("| N | preset (solver) | %s | dispatches per substep | backend |" % FRAME_COLUMNS)
         L.append("|---:|---|---:|---:|---:|---:|---:|---:|---:|---|")
         for r in rows:
-            L.append("| %d | %s (%s) | %.1f | %.3f | %.1f | %.0f%% | %s | %d | %.1f | %s |" % (
-                r["particles"], r["preset"], solver_name(r["solver"]), r["fps"],
-                r["fluid_per_wall"], r["fps_paused"], 100.0 * r["sim_share"],
-                "%.2f" % r["step_ms"] if r["step_ms"] > 0 else "n/a", r["substeps"],
+            L.append("| %d | %s (%s) | %s | %.1f | %s |" % (
+                r["particles"], r["preset"], solver_name(r["solver"]), frame_cells(r),
                 r["dispatches_per_substep"], r["backend"]))
         L.append("")
-    L.extend(report_3d.pass_table(rows))
+    L.extend(pass_table(rows))
     for r in demo:
         L.append("The demo scene (res://demo/dam_break_2d.tscn, %d particles, %s solver, %s "
                  "backend), measured the same way: %.1f FPS, %.3f fluid s per wall s.\n" % (
@@ -687,18 +630,6 @@ def trade_conclusions(rows, cost):
     return out
 
 
-def finite_numbers(x):
-    if isinstance(x, bool):
-        return True
-    if isinstance(x, (int, float)):
-        return math.isfinite(x)
-    if isinstance(x, dict):
-        return all(finite_numbers(v) for v in x.values())
-    if isinstance(x, list):
-        return all(finite_numbers(v) for v in x)
-    return True
-
-
 def check(out_dir):
     results = []
 
@@ -706,16 +637,8 @@ def check(out_dir):
         results.append(bool(cond))
         print("bench check %s: %s" % ("ok  " if cond else "FAIL", name))
 
-    d = None
-    try:
-        with open(os.path.join(out_dir, "benchmarks.json")) as f:
-            d = json.load(f)
-        ok("benchmarks.json parses", True)
-    except Exception as e:  # noqa: BLE001
-        ok("benchmarks.json parses (%s)" % e, False)
+    d = check_json(out_dir, "benchmarks.json", KEYS, ok)
     if d is not None:
-        ok("benchmarks.json has %s" % ", ".join(KEYS), all(k in d for k in KEYS))
-        ok("benchmarks.json numbers are finite", finite_numbers(d))
         ok("speed rows measured (ms > 0)",
            d.get("speed") and all(r["ms_per_step"] > 0 for r in d["speed"]))
         ok("dam break compared with the experiment",
@@ -749,9 +672,7 @@ def check(out_dir):
                r["hydrostatic"].get("pressure_applicable") is False
                and all(r["hydrostatic"].get(k, 0) is None for k in PRESSURE_NUMBERS)
                for r in trade))
-    for p in PLOTS:
-        path = os.path.join(out_dir, p)
-        ok("%s exists and is non-empty" % p, os.path.isfile(path) and os.path.getsize(path) > 0)
+    check_plots(out_dir, PLOTS, ok)
     md = ""
     try:
         with open(os.path.join(out_dir, "benchmarks.md")) as f:
@@ -782,9 +703,7 @@ def check(out_dir):
                 "## Hydrostatic tank", "## GPU (f32)", "## Cost against error"]
     if d is not None and (not d.get("smoke") or d.get("convergence")):
         sections.append("## Convergence")
-    for section in sections:
-        ok("benchmarks.md has '%s' with a table" % section,
-           section in md and "|---" in md.split(section, 1)[1])
+    check_sections(md, sections, ok)
     report_3d.check(out_dir, md, ok)
     passed = sum(results)
     failed = len(results) - passed
@@ -804,15 +723,15 @@ def main():
     out_dir = args[0]
     with open(os.path.join(out_dir, "benchmarks.json")) as f:
         d = json.load(f)
-    min_n = 2048 if d["smoke"] else 8192
+    min_n = slope_min_n(d)
     plots(d, out_dir, min_n)
     md = markdown(d, min_n)
     written = list(PLOTS)
     # The 3D rows (bench/validate_3d.gd), where they were measured: a section of their own.
-    d3 = report_3d.load(out_dir)
+    d3 = load(out_dir, report_3d.JSON)
     if d3 is not None:
-        report_3d.plots(d3, out_dir, fitted)
-        md += "\n" + report_3d.markdown(d3, fitted)
+        report_3d.plots(d3, out_dir)
+        md += "\n" + report_3d.markdown(d3)
         written += report_3d.PLOTS
     with open(os.path.join(out_dir, "benchmarks.md"), "w") as f:
         f.write(md)

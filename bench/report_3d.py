@@ -1,8 +1,9 @@
 """The 3D section of benchmarks.md (bench/report.py): tables and plots of bench/validate_3d.gd's
 raw numbers (benchmarks_3d.json), and their checks for `report.py --check`."""
-import json
-import math
 import os
+
+from report_common import (FRAME_COLUMNS, check_json, check_plots, check_sections, device_line,
+                           fitted, frame_cells, pass_table, save, series, slope_min_n, solver_name)
 
 JSON = "benchmarks_3d.json"
 PLOTS = ["speed_3d.png", "column_3d.png"]
@@ -12,39 +13,9 @@ SECTIONS = ["## 3D: frame rate and real time", "## 3D: speed",
             "## 3D: GPU (f32) against the f64 CPU", "## 3D: one column deep against the 2D node"]
 FRAME_NUMBERS = ["fps", "fluid_per_wall", "fps_paused", "sim_share", "step_ms", "substeps"]
 SERIES = ["gpu hash", "cpu hash", "gpu brute"]
-SOLVERS = ["FORCES", "POSITION_BASED"]
 
 
-def load(out_dir):
-    """The 3D numbers in out_dir, or None where there are none."""
-    path = os.path.join(out_dir, JSON)
-    if not os.path.isfile(path):
-        return None
-    with open(path) as f:
-        return json.load(f)
-
-
-def series(d3):
-    out = {}
-    for r in d3["speed"]:
-        if r["ms_per_step"] > 0:
-            out.setdefault("%s %s" % (r["backend"], r["search"]), []).append(
-                (r["particles"], r["ms_per_step"]))
-    return out
-
-
-def min_n(d3):
-    """Slopes from this N up (smaller N is dispatch overhead, not work)."""
-    return 2048 if d3["smoke"] else 8192
-
-
-def device_line(d3):
-    dev = d3["device"]
-    return "GPU: %s; CPU: %s, %d threads; Godot %s; %s" % (
-        dev["gpu"], dev["cpu"], dev["threads"], dev["godot"], d3["date"])
-
-
-def plots(d3, out_dir, fitted):
+def plots(d3, out_dir):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -52,17 +23,11 @@ def plots(d3, out_dir, fitted):
     stamp = device_line(d3)
     fig, ax = plt.subplots(figsize=(8, 5.5))
     for name, pts in series(d3).items():
-        slope, used = fitted(pts, min_n(d3))
+        slope, used = fitted(pts, slope_min_n(d3))
         ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o-",
                   label="%s (slope %.2f over N %d-%d)" % (name, slope, used[0][0], used[-1][0]))
-    ax.set_xlabel("N (particles)")
-    ax.set_ylabel("ms per substep")
-    ax.set_title("Speed in 3D, water preset cube\n" + stamp, fontsize=8)
-    ax.legend(fontsize=8)
-    ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out_dir, "speed_3d.png"), dpi=110)
-    plt.close(fig)
+    save(plt, fig, ax, os.path.join(out_dir, "speed_3d.png"), "N (particles)", "ms per substep",
+         "Speed in 3D, water preset cube\n" + stamp, grid_which="both")
 
     c, flat = d3["column"], d3.get("column_planar")
     fig, ax = plt.subplots(figsize=(8, 5.5))
@@ -71,18 +36,11 @@ def plots(d3, out_dir, fitted):
     if flat:
         ax.plot(flat["t"], flat["front_3d_m"], ":",
                 label="3D node, %g spacings deep (held in the plane)" % flat["depth_spacings"])
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("surge front (m)")
-    ax.set_title("Dam break, spacing %g m, one column deep in 3D against 2D\n%s" % (
-        c["spacing_m"], stamp), fontsize=8)
-    ax.legend(fontsize=8)
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out_dir, "column_3d.png"), dpi=110)
-    plt.close(fig)
+    save(plt, fig, ax, os.path.join(out_dir, "column_3d.png"), "t (s)", "surge front (m)",
+         "Dam break, spacing %g m, one column deep in 3D against 2D\n%s" % (c["spacing_m"], stamp))
 
 
-def markdown(d3, fitted):
+def markdown(d3):
     L = ["# 3D\n"]
     L.append("Measured in one run by bench/validate_3d.gd (after validate_2d.gd in `make bench`). "
              "%s. Suite wall clock %.0f s.%s Units: metres, seconds; spacing %g m (the 3D "
@@ -90,32 +48,10 @@ def markdown(d3, fitted):
                                " SMOKE RUN: tiny N, not real numbers." if d3["smoke"] else "",
                                d3["spacing_m"]))
     L.extend(frame_section(d3))
-    L.extend(speed_section(d3, fitted))
+    L.extend(speed_section(d3))
     L.extend(divergence_section(d3))
     L.extend(column_section(d3))
     return "\n".join(L)
-
-
-def pass_table(rows):
-    """GPU ms of each pass of one step, per preset, at the frame series' 16384 particles (or the
-    largest N that has them, as in the smoke run); for the 2D and the 3D frame series alike."""
-    timed = [r for r in rows if r.get("pass_ms")]
-    if not timed:
-        return []
-    sizes = {r["particles"] for r in timed}
-    n = 16384 if 16384 in sizes else max(sizes)
-    L = ["GPU ms of each pass of one step at N = %d (`profile_passes`: a timestamp after every "
-         "pass, the median over running frames after the windows above; the pass's number and "
-         "shader, in the order they run):\n" % n]
-    for r in [r for r in timed if r["particles"] == n]:
-        passes = r["pass_ms"]
-        L.append("| %s (%s) | ms |" % (r["preset"], SOLVERS[r["solver"]]))
-        L.append("|---|---:|")
-        for name in sorted(passes):
-            L.append("| %s | %.3f |" % (name, passes[name]))
-        L.append("| sum | %.3f |" % sum(passes.values()))
-        L.append("")
-    return L
 
 
 def frame_section(d3):
@@ -138,14 +74,11 @@ def frame_section(d3):
                      "with shadows" if r0.get("shadows") else "without shadows (its default)",
                      r0["window"][0], r0["window"][1], r0["tick_hz"], r0["max_ticks_per_frame"],
                      r0["frame_budget_ms"], r0["wall_s"], r0.get("min_frames", 0)))
-    L.append("| N | tank (m) | FPS | fluid s per wall s | drawing-only FPS | simulation share | "
-             "ms per substep | substeps per frame | skipped ticks | backend |")
+    L.append("| N | tank (m) | %s | skipped ticks | backend |" % FRAME_COLUMNS)
     L.append("|---:|---|---:|---:|---:|---:|---:|---:|---:|---|")
     for r in rows:
-        L.append("| %d | %s | %.1f | %.3f | %.1f | %.0f%% | %s | %d | %d | %s |" % (
-            r["particles"], " x ".join("%.2f" % x for x in r["tank_m"]), r["fps"],
-            r["fluid_per_wall"], r["fps_paused"], 100.0 * r["sim_share"],
-            "%.2f" % r["step_ms"] if r["step_ms"] > 0 else "n/a", r["substeps"],
+        L.append("| %d | %s | %s | %d | %s |" % (
+            r["particles"], " x ".join("%.2f" % x for x in r["tank_m"]), frame_cells(r),
             r["skipped_ticks"], r["backend"]))
     L.append("")
     L.extend(pass_table(rows))
@@ -163,13 +96,13 @@ def frame_section(d3):
     return L
 
 
-def speed_section(d3, fitted):
+def speed_section(d3):
     L = ["## 3D: speed\n"]
     L.append("ms per substep (particle-steps per second), water preset (force solver), a cube of "
              "N particles; GPU times from device timestamps, CPU times the wall clock (the f64 "
              "solver on every core), the median of a few frames of one substep. N doubles from "
              "1024 until the next size would pass 1 s per substep or the series' largest N; "
-             "slopes of log(ms) on log(N) from N = %d up.\n" % min_n(d3))
+             "slopes of log(ms) on log(N) from N = %d up.\n" % slope_min_n(d3))
     by = series(d3)
     names = [n for n in SERIES if n in by] + [n for n in by if n not in SERIES]
     sizes = sorted({n for pts in by.values() for n, _ in pts})
@@ -186,7 +119,7 @@ def speed_section(d3, fitted):
     L.append("| series | slope | over N |")
     L.append("|---|---:|---|")
     for name in names:
-        slope, used = fitted(by[name], min_n(d3))
+        slope, used = fitted(by[name], slope_min_n(d3))
         L.append("| %s | %.2f | %d-%d |" % (name, slope, used[0][0], used[-1][0]))
     L.append("\n![speed 3D](speed_3d.png)\n")
     return L
@@ -205,7 +138,7 @@ def divergence_section(d3):
     for s in d3["divergence"]["solvers"]:
         for r in s["rows"]:
             L.append("| %s (%s) | %d | %d | %.4g | %.3g | %.3g | %.2e | %.3g | %.2e | %.2e |" % (
-                s["preset"], SOLVERS[s["solver"]], s["particles"], r["K"], r["simulated_s"],
+                s["preset"], solver_name(s["solver"]), s["particles"], r["K"], r["simulated_s"],
                 r["max_position_m"], r["mean_position_m"], r["density_rel"], r["com_m"],
                 r["kinetic_rel"], r["front_rel"]))
     L.append("")
@@ -296,29 +229,10 @@ def column_sentences(c, flat):
     return out
 
 
-def finite(x):
-    if isinstance(x, bool):
-        return True
-    if isinstance(x, (int, float)):
-        return math.isfinite(x)
-    if isinstance(x, dict):
-        return all(finite(v) for v in x.values())
-    if isinstance(x, list):
-        return all(finite(v) for v in x)
-    return True
-
-
 def check(out_dir, md, ok):
     """The checks of the 3D outputs in out_dir (`ok(name, condition)` counts each)."""
-    d3 = None
-    try:
-        d3 = load(out_dir)
-        ok("%s exists and parses" % JSON, d3 is not None)
-    except Exception as e:  # noqa: BLE001
-        ok("%s parses (%s)" % (JSON, e), False)
+    d3 = check_json(out_dir, JSON, KEYS, ok)
     if d3 is not None:
-        ok("%s has %s" % (JSON, ", ".join(KEYS)), all(k in d3 for k in KEYS))
-        ok("%s numbers are finite" % JSON, finite(d3))
         frame = d3.get("frame") or []
         ok("3D frame series measured (fps, fluid time, drawing-only fps > 0)",
            frame and all(all(isinstance(r.get(k), (int, float)) for k in FRAME_NUMBERS)
@@ -331,15 +245,10 @@ def check(out_dir, md, ok):
         div = (d3.get("divergence") or {}).get("solvers") or []
         ok("3D GPU vs CPU: both solvers, rows of both backends",
            len(div) == 2 and all(s["rows"] and s["backends"][1] == "cpu" for s in div))
-        c = d3.get("column") or {}
         for key in ["column", "column_planar"]:
             c = d3.get(key) or {}
             ok("3D %s: one layer, fronts of both nodes on the same frames" % key,
                c.get("layers_3d") == 1 and len(c.get("t", [])) > 1
                and len(c["t"]) == len(c.get("front_3d_m", [])) == len(c.get("front_2d_m", [])))
-    for p in PLOTS:
-        path = os.path.join(out_dir, p)
-        ok("%s exists and is non-empty" % p, os.path.isfile(path) and os.path.getsize(path) > 0)
-    for section in SECTIONS:
-        ok("benchmarks.md has '%s' with a table" % section,
-           section in md and "|---" in md.split(section, 1)[1])
+    check_plots(out_dir, PLOTS, ok)
+    check_sections(md, SECTIONS, ok)
