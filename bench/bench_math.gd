@@ -1,45 +1,7 @@
-# Pure helpers of the benchmark suites (bench/validate_2d.gd, bench/validate_3d.gd): Martin &
-# Moyce's points and the comparison of a front with them, a line fit, thinning for the report's
-# plots, statistics and the kernels' sums over a lattice; and the suites' arguments, progress
-# lines and JSON output.
+# The benchmark suites' arithmetic (bench/validate_2d.gd, bench/validate_3d.gd): the surge front,
+# Martin & Moyce's points and the comparison of a front with them, a line fit, thinning for the
+# report's plots, statistics and the kernels' sums over a lattice.
 extends RefCounted
-
-
-## Overrides the values of `args` from the command line's `--name=value` (a bare `--name` is
-## "true"); unknown names are ignored.
-static func read_args(args: Dictionary) -> void:
-	for arg in OS.get_cmdline_user_args():
-		var parts: PackedStringArray = arg.trim_prefix("--").split("=", true, 1)
-		if args.has(parts[0]):
-			args[parts[0]] = parts[1] if parts.size() == 2 else "true"
-
-
-## The machine a suite ran on: GPU, CPU, its threads and Godot's version.
-static func device_info() -> Dictionary:
-	var rd := RenderingServer.get_rendering_device()
-	return {
-		"gpu": rd.get_device_name() if rd else "none",
-		"cpu": OS.get_processor_name(),
-		"threads": OS.get_processor_count(),
-		"godot": Engine.get_version_info().string,
-	}
-
-
-## "[case/cases] label ... seconds since started_ms".
-static func progress_line(case_index: int, cases: int, label: String, started_ms: int) -> String:
-	var seconds := (Time.get_ticks_msec() - started_ms) / 1000.0
-	return "[%d/%d] %s ... %.1f s" % [case_index, cases, label, seconds]
-
-
-## Writes `result`, with the suite's wall clock since `started_ms`, as `out`/`file_name`.
-static func write_json(out: String, file_name: String, result: Dictionary, started_ms: int) -> void:
-	result["wall_s"] = (Time.get_ticks_msec() - started_ms) / 1000.0
-	var dir := ProjectSettings.globalize_path(out)
-	DirAccess.make_dir_recursive_absolute(dir)
-	var file := FileAccess.open(dir.path_join(file_name), FileAccess.WRITE)
-	file.store_string(JSON.stringify(result, "  "))
-	file.close()
-	print("wrote ", dir.path_join(file_name), " in %.0f s" % result["wall_s"])
 
 
 ## Martin & Moyce (1952) Fig. 3, n^2 = 2, as digitised in PySPH's dam-break validation data:
@@ -62,6 +24,26 @@ static func martin_moyce() -> Array:
 		[8.633, 13.005],
 		[9.237, 13.970],
 	]
+
+
+## The surge front of a 2D state (y down, the floor at `floor_y`): the largest x among particles
+## within 3 spacings `s` of the floor (airborne droplets do not count), plus half a spacing (the
+## particle's own extent, so the spawned column's front is its width).
+static func front_2d(positions: PackedVector2Array, floor_y: float, s: float) -> float:
+	var front := 0.0
+	for p in positions:
+		if p.y > floor_y - 3.0 * s and p.x > front:
+			front = p.x
+	return front + 0.5 * s
+
+
+## The surge front of a 3D state (y up, the floor at 0), as front_2d.
+static func front_3d(positions: PackedVector3Array, s: float) -> float:
+	var front := 0.0
+	for p in positions:
+		if p.y < 3.0 * s and p.x > front:
+			front = p.x
+	return front + 0.5 * s
 
 
 ## The front (T, Z) against Martin & Moyce: the RMS of Z over the experiment's points that lie

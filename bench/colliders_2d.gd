@@ -9,9 +9,7 @@ const RADIUS := 10.0  # px
 
 
 func _run() -> void:
-	_started = Time.get_ticks_msec()
-	DisplayServer.window_set_vsync_mode(DisplayServer.VSYNC_DISABLED)
-	Engine.max_fps = 0
+	_uncap_frame_rate()
 	var n := 1024 if _smoke else FRAME_N
 	var rows := []
 	_cases = COUNTS.size()
@@ -19,7 +17,7 @@ func _run() -> void:
 		var t0 := Time.get_ticks_msec()
 		var sim := _frame_sim(n, "realtime")
 		var bodies := _circles(sim, count)
-		var run := await _frame_window(sim, true)
+		var run := await Frame.window(self, sim, true, _smoke)
 		var row := {"colliders": count, "particles": sim.get_particle_count()}
 		row.merge(run)
 		rows.append(row)
@@ -34,14 +32,9 @@ func _run() -> void:
 			),
 			t0
 		)
-	var result := {
-		"device": BenchMath.device_info(),
-		"date": Time.get_datetime_string_from_system(true) + "Z",
-		"smoke": _smoke,
-		"colliders": rows,
-	}
-	BenchMath.write_json(_args["out"], "colliders_2d.json", result, _started)
-	quit(0)
+	var result := _result()
+	result["colliders"] = rows
+	_finish("colliders_2d.json", result)
 
 
 # `count` static circles on a grid over the lower half of `sim`'s tank (in its frame, which the

@@ -17,10 +17,8 @@
 #     scale or set a FluidParameters2D property after the scaling, for probes)
 #     --force-max-across=80 (the force solver's cap), --cfl-max-across=40
 #     (that of "forces:cfl" and "accurate": at 80 across their steps take minutes on lavapipe)
-extends SceneTree
+extends "res://bench/suite.gd"
 
-const BenchMath := preload("res://bench/bench_math.gd")
-const Frame := preload("res://bench/frame.gd")
 const PX_SPACING := 6.4
 # SI water in centimetres: the node clamps smoothing_radius to >= 1 and target_density to <= 10,
 # so lengths are given in cm (1 px = 1 cm, the px water preset is exactly this water) and
@@ -40,41 +38,19 @@ const HYDRO_H := 150.0
 # The frame series: a tank of FRAME_TANK px at N = FRAME_N, scaled by sqrt(N / FRAME_N).
 const FRAME_N := 16384
 const FRAME_TANK := Vector2(1800, 900)
-const SOLVERS := ["FORCES", "POSITION_BASED"]
 # The render-mode series: SURFACE at these resolution scales (texels per px).
 const SURFACE_SCALES := [1.0, 0.5, 0.25, 0.1]
 
-var _args := {
-	"out": "res://docs",
-	"smoke": "false",
-	"speed-budget": "200",
-	"max-step-ms": "2000",
-	"measure-to": "65536",
-	"only": "",
-	"across": "10,20,40,80",
-	"conv-sets": "forces,forces:cfl,pbd:2:120,pbd:6:120,accurate",
-	"force-max-across": "80",
-	"cfl-max-across": "40",
-}
-var _smoke := false
-var _case := 0
-var _cases := 0
-var _started := 0
 
-
-func _initialize() -> void:
-	BenchMath.read_args(_args)
-	_smoke = _args["smoke"] == "true"
-	_run.call_deferred()
+func _arg_defaults() -> Dictionary:
+	var speed := {"speed-budget": "200", "max-step-ms": "2000", "measure-to": "65536"}
+	var convergence := {"across": "10,20,40,80", "force-max-across": "80", "cfl-max-across": "40"}
+	convergence["conv-sets"] = "forces,forces:cfl,pbd:2:120,pbd:6:120,accurate"
+	return speed.merged(convergence)
 
 
 func _run() -> void:
-	_started = Time.get_ticks_msec()
-	var result := {
-		"device": BenchMath.device_info(),
-		"date": Time.get_datetime_string_from_system(true) + "Z",
-		"smoke": _smoke,
-	}
+	var result := _result()
 	var sizes: Array[int] = []
 	var n := 1024
 	var top := 4096 if _smoke else 4194304
@@ -89,16 +65,14 @@ func _run() -> void:
 	_cases = frame_sizes.size() * 2 + 1 + sizes.size() * 4 + 10 + trade.size() * 2 + 1
 	_cases += conv.size() * 2
 	if _args["only"] == "surface":
-		_cases = 1 + SURFACE_SCALES.size()
-		result["surface"] = await _surface_series()
-		BenchMath.write_json(_args["out"], "surface_2d.json", result, _started)
-		quit(0)
+		var sim := _frame_sim(256 if _smoke else FRAME_N, "realtime")
+		await _surface_probe(result, "surface_2d.json", sim, SURFACE_SCALES, 0.05)
 		return
 	if _args["only"] == "convergence":
 		_cases = conv.size() * 2
 		result["convergence"] = await _convergence(conv)
 		result["experiment"] = BenchMath.martin_moyce()
-		_write(result)
+		_finish("benchmarks.json", result)
 		return
 	# First: what a user sees, before anything else has warmed the device up.
 	result["frame"] = await _frame_series(frame_sizes)
@@ -112,17 +86,7 @@ func _run() -> void:
 	result["convergence"] = await _convergence(conv)
 	result["divergence"] = await _divergence()
 	result["experiment"] = BenchMath.martin_moyce()
-	_write(result)
-
-
-func _write(result: Dictionary) -> void:
-	BenchMath.write_json(_args["out"], "benchmarks.json", result, _started)
-	quit(0)
-
-
-func _progress(label: String, started_ms: int) -> void:
-	_case += 1
-	print(BenchMath.progress_line(_case, _cases, label, started_ms))
+	_finish("benchmarks.json", result)
 
 
 # --- frame rate ----------------------------------------------------------------------------
@@ -132,51 +96,19 @@ func _progress(label: String, started_ms: int) -> void:
 # rate), for each N and preset: frames per second and fluid seconds per wall second, then the
 # same scene paused (drawing only). Then the demo scene itself.
 func _frame_series(sizes: Array[int]) -> Array:
-	var vsync := DisplayServer.window_get_vsync_mode()
-	var max_fps := Engine.max_fps
-	DisplayServer.window_set_vsync_mode(DisplayServer.VSYNC_DISABLED)
-	Engine.max_fps = 0
+	var saved := _uncap_frame_rate()
 	var rows := []
 	for n in sizes:
 		for preset in ["water", "realtime"]:
-			var t0 := Time.get_ticks_msec()
 			var sim := _frame_sim(n, preset)
-			var run := await _frame_window(sim, true)
-			sim.paused = true
-			var still := await _frame_window(sim, false)
-			sim.paused = false
-			var passes: Dictionary = await Frame.pass_times(self, sim, _smoke)
-			var row := {
-				"n": n,
-				"particles": sim.get_particle_count(),
-				"preset": preset,
-				"solver": sim.parameters.solver,
-				"iterations": sim.parameters.iterations,
-				"fps_paused": still["fps"],
-				"sim_share": 1.0 - run["fps"] / still["fps"] if still["fps"] > 0.0 else -1.0,
-				"backend": sim.get_backend(),
-				"tank": [sim.bounds.size.x, sim.bounds.size.y],
-				"window": [root.get_visible_rect().size.x, root.get_visible_rect().size.y],
-				"draw_scale": sim.scale.x,
-				"pass_ms": passes,
-			}
-			row.merge(run)
-			rows.append(row)
-			sim.free()
-			await process_frame
-			_progress(
-				(
-					"frame %s N=%d %.1f fps, %.3f fluid s per wall s, %.1f fps drawing only"
-					% [preset, row.particles, row.fps, row.fluid_per_wall, row.fps_paused]
-				),
-				t0
-			)
+			var extra := {"tank": [sim.bounds.size.x, sim.bounds.size.y], "draw_scale": sim.scale.x}
+			rows.append(await _frame_row("frame " + preset, sim, n, preset, extra))
 	var t0 := Time.get_ticks_msec()
 	var demo: Node = load("res://demo/dam_break_2d.tscn").instantiate()
 	root.add_child(demo)
 	var demo_sim: FluidSimulation2D = demo.get_node("Fluid")
 	var row := {"n": 0, "preset": "demo"}
-	row.merge(await _frame_window(demo_sim, true))
+	row.merge(await Frame.window(self, demo_sim, true, _smoke))
 	row["n"] = demo_sim.get_particle_count()
 	row["particles"] = demo_sim.get_particle_count()
 	row["solver"] = demo_sim.parameters.solver
@@ -192,21 +124,7 @@ func _frame_series(sizes: Array[int]) -> Array:
 		),
 		t0
 	)
-	DisplayServer.window_set_vsync_mode(vsync)
-	Engine.max_fps = max_fps
-	return rows
-
-
-# Drawing only, at FRAME_N (the realtime preset, 90 frames into its dam break, then paused):
-# FPS of PARTICLES, then of SURFACE at each resolution scale, and what SURFACE adds to a frame.
-func _surface_series() -> Array:
-	DisplayServer.window_set_vsync_mode(DisplayServer.VSYNC_DISABLED)
-	Engine.max_fps = 0
-	var sim := _frame_sim(256 if _smoke else FRAME_N, "realtime")
-	sim.paused = true
-	sim.step(90)
-	var rows := await Frame.render_mode_rows(self, sim, SURFACE_SCALES, 0.05, _smoke, 0, _progress)
-	sim.free()
+	_restore_frame_rate(saved)
 	return rows
 
 
@@ -219,12 +137,8 @@ func _frame_sim(n: int, preset: String) -> FluidSimulation2D:
 	var sim := FluidSimulation2D.new()
 	sim.bounds = Rect2(Vector2.ZERO, tank)
 	sim.show_bounds = true
-	var spawner := ParticleSpawner2D.new()
-	var regions: Array[Rect2] = [Rect2(0, tank.y - height, width, height)]
-	spawner.regions = regions
-	spawner.spacing = 0.0
-	spawner.particle_count = n
-	sim.spawner = spawner
+	var region := Rect2(0, tank.y - height, width, height)
+	sim.spawner = _count_spawn(ParticleSpawner2D.new(), region, n)
 	sim.parameters = FluidParameters2D.preset(preset)
 	var view := root.get_visible_rect().size
 	var fit := minf(view.x / tank.x, view.y / tank.y) * 0.95
@@ -234,106 +148,48 @@ func _frame_sim(n: int, preset: String) -> FluidSimulation2D:
 	return sim
 
 
-# The shared frame window (bench/frame.gd). `running`: the simulation runs (else it is paused:
-# drawing only).
-func _frame_window(sim: FluidSimulation2D, running: bool) -> Dictionary:
-	return await Frame.window(self, sim, running, _smoke)
-
-
 # --- speed ---------------------------------------------------------------------------------
 
 
+# Each series up to N = --measure-to (not in the smoke run), and past it until its next N would
+# pass --max-step-ms per substep or the sweep has run --speed-budget seconds.
 func _speed(sizes: Array[int]) -> Array:
 	var rows := []
-	var budget_ms := float(_args["speed-budget"]) * 1000.0
 	var limit := float(_args["max-step-ms"])
-	var began := Time.get_ticks_msec()
+	var measure_to := 0 if _smoke else int(_args["measure-to"])
+	var deadline := Time.get_ticks_msec() + float(_args["speed-budget"]) * 1000.0
+	var measure := _measure_speed.bind({})
 	for backend in ["gpu", "cpu"]:
-		for mode in ["hash", "brute"]:
-			var last := 0.0
-			var stop := false
-			for n in sizes:
-				var label := "speed %s %s N=%d" % [backend, mode, n]
-				var t0 := Time.get_ticks_msec()
-				# Stop a series when its next size would pass the per-substep limit (brute force
-				# grows about 4x per doubling, the hash about 2x) or the sweep's budget is spent.
-				var growth := 4.0 if mode == "brute" else 2.0
-				var spent := Time.get_ticks_msec() - began
-				var wanted := n <= int(_args["measure-to"]) and not _smoke
-				if stop or (not wanted and (last * growth > limit or spent > budget_ms)):
-					stop = true
-					_progress(label + " skipped", t0)
-					continue
-				var row := await _measure_speed(n, backend == "cpu", mode == "brute", {})
-				if row["ms_per_step"] <= 0.0 or row["particles"] < n:
-					# Past the largest count the backend takes (get_max_particles).
-					stop = true
-					_progress(label + " skipped (%d particles taken)" % row["particles"], t0)
-					continue
-				row["backend"] = backend
-				row["search"] = mode
-				rows.append(row)
-				last = row["ms_per_step"]
-				_progress(label + " %.2f ms/substep" % last, t0)
+		for search in ["hash", "brute"]:
+			rows.append_array(
+				await _speed_series_rows(
+					"speed", backend, search, sizes, measure, limit, measure_to, deadline
+				)
+			)
 	return rows
 
 
 func _block_sim(n: int, cpu: bool, brute: bool, overrides: Dictionary) -> FluidSimulation2D:
 	var side := sqrt(float(n)) * PX_SPACING
-	var sim := FluidSimulation2D.new()
-	sim.force_cpu = cpu
-	sim.neighbour_search = 1 if brute else 0
-	sim.bounds = Rect2(0, 0, side * 1.6, side * 1.2)
-	sim.show_bounds = false
-	sim.visible = false
-	var spawner := ParticleSpawner2D.new()
-	var regions: Array[Rect2] = [Rect2(PX_SPACING * 0.5, side * 0.2 - PX_SPACING * 0.5, side, side)]
-	spawner.regions = regions
-	spawner.spacing = 0.0
-	spawner.particle_count = n
-	sim.spawner = spawner
+	var region := Rect2(PX_SPACING * 0.5, side * 0.2 - PX_SPACING * 0.5, side, side)
 	var params := FluidParameters2D.preset("water")
 	params.substeps = 1
 	for key in overrides:
 		params.set(key, overrides[key])
-	sim.parameters = params
-	sim.paused = true
-	root.add_child(sim)
+	var sim := FluidSimulation2D.new()
+	sim.neighbour_search = 1 if brute else 0
+	var spawner := _count_spawn(ParticleSpawner2D.new(), region, n)
+	_add_paused(sim, Rect2(0, 0, side * 1.6, side * 1.2), spawner, params, cpu)
 	return sim
 
 
-# GPU timestamps arrive a few frames after the work: step once per frame and keep the readings
-# once they appear (the CPU backend reports its wall clock the same way).
+# A speed row (_speed_row) of the water preset block with `overrides`, and its ms per frame.
 func _measure_speed(n: int, cpu: bool, brute: bool, overrides: Dictionary) -> Dictionary:
 	var sim := _block_sim(n, cpu, brute, overrides)
-	var wanted := 2 if _smoke else 3
-	var samples: Array[float] = []
-	var wall0 := Time.get_ticks_usec()
-	var frames := 0
-	for frame in wanted + 6:
-		sim.step(1)
-		frames += 1
-		await process_frame
-		var ms: float = sim.get_step_ms()
-		if frame >= 2 and ms > 0.0:
-			samples.append(ms)
-			if samples.size() >= wanted:
-				break
-	var wall_ms := (Time.get_ticks_usec() - wall0) / 1000.0
-	var ms_step := BenchMath.median(samples)
+	var row := await _speed_row(sim, n)
 	var substeps: int = sim.parameters.substeps
-	var row := {
-		"requested": n,
-		"particles": sim.get_particle_count(),
-		"backend_name": sim.get_backend(),
-		"ms_per_step": ms_step,
-		"ms_per_frame": ms_step * substeps,
-		"substeps": substeps,
-		"particle_steps_per_s":
-		sim.get_particle_count() * 1000.0 / ms_step if ms_step > 0 else -1.0,
-		"samples": samples,
-		"wall_ms_per_frame": wall_ms / frames,
-	}
+	row["ms_per_frame"] = row["ms_per_step"] * substeps
+	row["substeps"] = substeps
 	sim.free()
 	await process_frame
 	return row
@@ -568,32 +424,11 @@ func _si_params(setting: Dictionary) -> FluidParameters2D:
 
 
 func _si_sim(setting: Dictionary, bounds: Rect2, region: Rect2, cpu: bool) -> FluidSimulation2D:
+	var s: float = setting["spacing"]
+	var spawner := _lattice_spawn(ParticleSpawner2D.new(), region, s, s * 0.05)
 	var sim := FluidSimulation2D.new()
-	sim.force_cpu = cpu
-	sim.bounds = bounds
-	sim.show_bounds = false
-	sim.visible = false
-	var spawner := ParticleSpawner2D.new()
-	var regions: Array[Rect2] = [region]
-	spawner.regions = regions
-	spawner.spacing = setting["spacing"]
-	spawner.jitter = setting["spacing"] * 0.05
-	spawner.random_seed = 1
-	sim.spawner = spawner
-	sim.parameters = _si_params(setting)
-	sim.paused = true
-	root.add_child(sim)
+	_add_paused(sim, bounds, spawner, _si_params(setting), cpu)
 	return sim
-
-
-# The front: the largest x among particles within 3 spacings of the floor (airborne droplets
-# do not count), plus half a spacing (the particle's own extent, so the column starts at z = a).
-func _front(positions: PackedVector2Array, floor_y: float, s: float) -> float:
-	var front := 0.0
-	for p in positions:
-		if p.y > floor_y - 3.0 * s and p.x > front:
-			front = p.x
-	return front + 0.5 * s
 
 
 # The column's width a is the spawned one, not the spawn region's A: the grid fits whole spacings
@@ -621,7 +456,7 @@ func _dam_break(setting: Dictionary) -> Dictionary:
 	var scale := sqrt(2.0 * G / a)
 	var curve_t: Array[float] = [0.0]
 	# At T = 0 the front is the spawned column's edge.
-	var curve_z: Array[float] = [_front(spawned, floor_y, s) / a]
+	var curve_z: Array[float] = [BenchMath.front_2d(spawned, floor_y, s) / a]
 	var ms_samples: Array[float] = []
 	var wall0 := Time.get_ticks_usec()
 	# The first frames (T < 0.5, before the experiment's first point) time the step from GPU
@@ -636,7 +471,7 @@ func _dam_break(setting: Dictionary) -> Dictionary:
 				ms_samples.append(ms)
 			continue
 		curve_t.append((frame + 1) * frame_t * scale)
-		curve_z.append(_front(sim.get_positions(), floor_y, s) / a)
+		curve_z.append(BenchMath.front_2d(sim.get_positions(), floor_y, s) / a)
 	var wall_s := (Time.get_ticks_usec() - wall0) / 1e6
 	var finite := BenchMath.all_finite(sim.get_positions())
 	var out := {

@@ -14,10 +14,8 @@
 #   --column-jitter=0.05 (the one-column run's spawn jitter, in spacings)
 #   --column-cpu (the one-column run on the f64 CPU backend, both nodes; for probes)
 #   --column-viscosity=1 (a factor on both nodes' viscosity in the one-column run; for probes)
-extends SceneTree
+extends "res://bench/suite.gd"
 
-const BenchMath := preload("res://bench/bench_math.gd")
-const Frame := preload("res://bench/frame.gd")
 # The render-mode series: SURFACE at these resolution scales (shares of the viewport's).
 const SURFACE_SCALES := [1.0, 0.5, 0.25]
 # The 3D presets' spawn spacing (m).
@@ -37,39 +35,17 @@ const PLANAR_DEPTH := 0.01
 # The relaxation rate of relative velocities of the presets (mu rho0 / m, 1/s).
 const VISCOUS_RATE := 13.0
 
-var _args := {
-	"out": "res://docs",
-	"smoke": "false",
-	"max-step-ms": "1000",
-	"max-n": "262144",
-	"cpu-max-n": "32768",
-	"brute-max-n": "16384",
-	"only": "",
-	"column-jitter": "0.05",
-	"column-cpu": "false",
-	"column-viscosity": "1",
-	"shadows": "false",
-}
-var _smoke := false
-var _case := 0
-var _cases := 0
-var _started := 0
 
-
-func _initialize() -> void:
-	BenchMath.read_args(_args)
-	_smoke = _args["smoke"] == "true"
-	_run.call_deferred()
+func _arg_defaults() -> Dictionary:
+	var speed := {"max-step-ms": "1000", "max-n": "262144", "cpu-max-n": "32768"}
+	speed["brute-max-n"] = "16384"
+	var column := {"column-jitter": "0.05", "column-cpu": "false", "column-viscosity": "1"}
+	return speed.merged(column).merged({"shadows": "false"})
 
 
 func _run() -> void:
-	_started = Time.get_ticks_msec()
-	var result := {
-		"device": BenchMath.device_info(),
-		"date": Time.get_datetime_string_from_system(true) + "Z",
-		"smoke": _smoke,
-		"spacing_m": SPACING,
-	}
+	var result := _result()
+	result["spacing_m"] = SPACING
 	var frame_sizes: Array[int] = [4096, 16384]
 	if _smoke:
 		frame_sizes = [1024]
@@ -81,18 +57,18 @@ func _run() -> void:
 		_cases = 2
 		result["column"] = await _one_column(1.0)
 		result["column_planar"] = await _one_column(PLANAR_DEPTH)
-		_write(result)
+		_finish("benchmarks_3d.json", result)
 		return
 	if _args["only"] == "surface":
-		_cases = 1 + SURFACE_SCALES.size()
-		result["surface"] = await _surface_series()
-		BenchMath.write_json(_args["out"], "surface_3d.json", result, _started)
-		quit(0)
+		var view := _frame_view()
+		var sim := _frame_sim(1024 if _smoke else FRAME_N, view.get_node("Camera") as Camera3D)
+		await _surface_probe(result, "surface_3d.json", sim, SURFACE_SCALES, 0.1, _min_frames())
+		view.free()
 		return
 	if _args["only"] == "frame":
 		_cases = frame_sizes.size()
 		result["frame"] = await _frame_series(frame_sizes)
-		_write(result)
+		_finish("benchmarks_3d.json", result)
 		return
 	# First: what a user sees, before anything else has warmed the device up.
 	result["frame"] = await _frame_series(frame_sizes)
@@ -101,17 +77,7 @@ func _run() -> void:
 	result["column"] = await _one_column(1.0)
 	result["column_planar"] = await _one_column(PLANAR_DEPTH)
 	result["experiment"] = BenchMath.martin_moyce()
-	_write(result)
-
-
-func _write(result: Dictionary) -> void:
-	BenchMath.write_json(_args["out"], "benchmarks_3d.json", result, _started)
-	quit(0)
-
-
-func _progress(label: String, started_ms: int) -> void:
-	_case += 1
-	print(BenchMath.progress_line(_case, _cases, label, started_ms))
+	_finish("benchmarks_3d.json", result)
 
 
 # --- frame rate ----------------------------------------------------------------------------
@@ -122,89 +88,43 @@ func _progress(label: String, started_ms: int) -> void:
 # preset, for each N: frames per second and fluid seconds per wall second, then the same scene
 # paused (drawing only).
 func _frame_series(sizes: Array[int]) -> Array:
-	var vsync := DisplayServer.window_get_vsync_mode()
-	var max_fps := Engine.max_fps
-	DisplayServer.window_set_vsync_mode(DisplayServer.VSYNC_DISABLED)
-	Engine.max_fps = 0
-	var light := _frame_light()
-	var camera := Camera3D.new()
-	root.add_child(camera)
-	camera.current = true
-	# Each window counts at least this many frames (a frame can take a second on lavapipe).
-	var min_frames := 2 if _smoke else 8
+	var saved := _uncap_frame_rate()
+	var view := _frame_view()
 	var rows := []
 	for n in sizes:
-		var t0 := Time.get_ticks_msec()
-		var sim := _frame_sim(n, camera)
+		var sim := _frame_sim(n, view.get_node("Camera") as Camera3D)
 		var tank := sim.bounds.size
-		var run: Dictionary = await Frame.window(self, sim, true, _smoke, min_frames)
-		sim.paused = true
-		var still: Dictionary = await Frame.window(self, sim, false, _smoke, min_frames)
-		sim.paused = false
-		var passes: Dictionary = await Frame.pass_times(self, sim, _smoke)
-		var row := {
-			"n": n,
-			"particles": sim.get_particle_count(),
-			"preset": "realtime",
-			"solver": sim.parameters.solver,
-			"iterations": sim.parameters.iterations,
-			"fps_paused": still["fps"],
-			"sim_share": 1.0 - run["fps"] / still["fps"] if still["fps"] > 0.0 else -1.0,
-			"backend": sim.get_backend(),
+		var extra := {
 			"tank_m": [tank.x, tank.y, tank.z],
-			"window": [root.get_visible_rect().size.x, root.get_visible_rect().size.y],
 			"particle_size_m": sim.particle_size,
-			"shadows": light.shadow_enabled,
-			"min_frames": min_frames,
-			"pass_ms": passes,
+			"shadows": _args["shadows"] == "true",
+			"min_frames": _min_frames(),
 		}
-		row.merge(run)
-		rows.append(row)
-		sim.free()
-		await process_frame
-		_progress(
-			(
-				"frame 3D realtime N=%d %.1f fps, %.3f fluid s per wall s, %.1f fps drawing only"
-				% [row.particles, row.fps, row.fluid_per_wall, row.fps_paused]
-			),
-			t0
-		)
-	camera.free()
-	light.free()
-	DisplayServer.window_set_vsync_mode(vsync)
-	Engine.max_fps = max_fps
+		rows.append(await _frame_row("frame 3D realtime", sim, n, "realtime", extra, _min_frames()))
+	view.free()
+	_restore_frame_rate(saved)
 	return rows
 
 
-# The frame series' light (shadows with --shadows).
-func _frame_light() -> DirectionalLight3D:
+# What the frame series' windows count at least (a frame can take a second on lavapipe).
+func _min_frames() -> int:
+	return 2 if _smoke else 8
+
+
+# The frame series' Camera and Light (shadows with --shadows), under one node to free.
+func _frame_view() -> Node3D:
+	var view := Node3D.new()
 	var light := DirectionalLight3D.new()
+	light.name = "Light"
 	light.shadow_enabled = _args["shadows"] == "true"
-	root.add_child(light)
-	light.rotation_degrees = Vector3(-50, 30, 0)
-	return light
-
-
-# Drawing only at FRAME_N, 90 frames into the frame series' dam break, then paused: FPS of
-# PARTICLES, then of SURFACE at each resolution scale, and what SURFACE adds to a frame.
-func _surface_series() -> Array:
-	DisplayServer.window_set_vsync_mode(DisplayServer.VSYNC_DISABLED)
-	Engine.max_fps = 0
-	var light := _frame_light()
+	view.add_child(light)
 	var camera := Camera3D.new()
-	root.add_child(camera)
+	camera.name = "Camera"
+	view.add_child(camera)
+	root.add_child(view)
+	light.rotation_degrees = Vector3(-50, 30, 0)
 	camera.current = true
-	var sim := _frame_sim(1024 if _smoke else FRAME_N, camera)
-	sim.paused = true
-	sim.step(90)
-	var min_frames := 2 if _smoke else 8
-	var rows := await Frame.render_mode_rows(
-		self, sim, SURFACE_SCALES, 0.1, _smoke, min_frames, _progress
-	)
-	sim.free()
-	camera.free()
-	light.free()
-	return rows
+	return view
 
 
 # A block of N particles (volume N * 0.025^3 m^3, 0.8 of the tank high, the tank's full depth)
@@ -216,12 +136,8 @@ func _frame_sim(n: int, camera: Camera3D) -> FluidSimulation3D:
 	var sim := FluidSimulation3D.new()
 	sim.bounds = AABB(Vector3.ZERO, tank)
 	sim.show_bounds = true
-	var spawner := ParticleSpawner3D.new()
-	var regions: Array[AABB] = [AABB(Vector3.ZERO, Vector3(width, height, tank.z))]
-	spawner.regions = regions
-	spawner.spacing = 0.0
-	spawner.particle_count = n
-	sim.spawner = spawner
+	var region := AABB(Vector3.ZERO, Vector3(width, height, tank.z))
+	sim.spawner = _count_spawn(ParticleSpawner3D.new(), region, n)
 	sim.parameters = FluidParameters3D.preset("realtime")
 	root.add_child(sim)
 	var centre := tank * 0.5
@@ -254,34 +170,16 @@ func _sizes(max_n: int) -> Array[int]:
 	return sizes
 
 
+# Each series until its next N would pass --max-step-ms per substep.
 func _speed(series: Array) -> Array:
 	var rows := []
 	var limit := float(_args["max-step-ms"])
 	for s in series:
-		var brute: bool = s["search"] == "brute"
-		var last := 0.0
-		var stop := false
-		for n in _sizes(s["max_n"]):
-			var label := "speed 3D %s %s N=%d" % [s["backend"], s["search"], n]
-			var t0 := Time.get_ticks_msec()
-			# Stop a series when its next size would pass the per-substep limit (brute force
-			# grows about 4x per doubling, the hash about 2x).
-			var growth := 4.0 if brute else 2.0
-			if stop or last * growth > limit:
-				stop = true
-				_progress(label + " skipped", t0)
-				continue
-			var row := await _measure_speed(n, s["backend"] == "cpu", brute)
-			if row["ms_per_step"] <= 0.0 or row["particles"] < n:
-				# Past the largest count the backend takes (get_max_particles).
-				stop = true
-				_progress(label + " skipped (%d particles taken)" % row["particles"], t0)
-				continue
-			row["backend"] = s["backend"]
-			row["search"] = s["search"]
-			rows.append(row)
-			last = row["ms_per_step"]
-			_progress(label + " %.2f ms/substep" % last, t0)
+		rows.append_array(
+			await _speed_series_rows(
+				"speed 3D", s["backend"], s["search"], _sizes(s["max_n"]), _measure_speed, limit
+			)
+		)
 	return rows
 
 
@@ -289,59 +187,22 @@ func _speed(series: Array) -> Array:
 # paused and not drawn.
 func _block_sim(n: int, cpu: bool, brute: bool) -> FluidSimulation3D:
 	var side := pow(float(n), 1.0 / 3.0) * SPACING
-	var sim := FluidSimulation3D.new()
-	sim.force_cpu = cpu
-	sim.neighbour_search = 1 if brute else 0
-	sim.bounds = AABB(Vector3.ZERO, Vector3(side * 1.6, side * 1.3, side))
-	sim.show_bounds = false
-	sim.visible = false
-	var spawner := ParticleSpawner3D.new()
-	var regions: Array[AABB] = [
-		AABB(Vector3(0.5 * SPACING, 0.2 * side, 0.0), Vector3(side, side, side))
-	]
-	spawner.regions = regions
-	spawner.spacing = 0.0
-	spawner.particle_count = n
-	sim.spawner = spawner
+	var region := AABB(Vector3(0.5 * SPACING, 0.2 * side, 0.0), Vector3(side, side, side))
 	var params := FluidParameters3D.preset("water")
 	params.substeps = 1
-	sim.parameters = params
-	sim.paused = true
-	root.add_child(sim)
+	var sim := FluidSimulation3D.new()
+	sim.neighbour_search = 1 if brute else 0
+	var bounds := AABB(Vector3.ZERO, Vector3(side * 1.6, side * 1.3, side))
+	_add_paused(sim, bounds, _count_spawn(ParticleSpawner3D.new(), region, n), params, cpu)
 	return sim
 
 
-# GPU timestamps arrive a few frames after the work: step once per frame and keep the readings
-# once they appear (the CPU backend reports its wall clock the same way).
+# A speed row (_speed_row) of the water preset cube, with its solver and dispatches per substep.
 func _measure_speed(n: int, cpu: bool, brute: bool) -> Dictionary:
 	var sim := _block_sim(n, cpu, brute)
-	var wanted := 2 if _smoke else 3
-	var samples: Array[float] = []
-	var wall0 := Time.get_ticks_usec()
-	var frames := 0
-	for frame in wanted + 6:
-		sim.step(1)
-		frames += 1
-		await process_frame
-		var ms: float = sim.get_step_ms()
-		if frame >= 2 and ms > 0.0:
-			samples.append(ms)
-			if samples.size() >= wanted:
-				break
-	var wall_ms := (Time.get_ticks_usec() - wall0) / 1000.0
-	var ms_step := BenchMath.median(samples)
-	var row := {
-		"requested": n,
-		"particles": sim.get_particle_count(),
-		"backend_name": sim.get_backend(),
-		"solver": sim.parameters.solver,
-		"ms_per_step": ms_step,
-		"particle_steps_per_s":
-		sim.get_particle_count() * 1000.0 / ms_step if ms_step > 0 else -1.0,
-		"samples": samples,
-		"wall_ms_per_frame": wall_ms / frames,
-		"dispatches_per_substep": sim.get_last_dispatches(),
-	}
+	var row := await _speed_row(sim, n)
+	row["solver"] = sim.parameters.solver
+	row["dispatches_per_substep"] = sim.get_last_dispatches()
 	sim.free()
 	await process_frame
 	return row
@@ -365,23 +226,11 @@ func _divergence() -> Dictionary:
 	for plan in plans:
 		var twins: Array[FluidSimulation3D] = []
 		for cpu in [false, true]:
-			var sim := FluidSimulation3D.new()
-			sim.force_cpu = cpu
-			sim.bounds = bounds
-			sim.show_bounds = false
-			sim.visible = false
-			var spawner := ParticleSpawner3D.new()
-			var regions: Array[AABB] = [column]
-			spawner.regions = regions
-			spawner.spacing = SPACING
-			spawner.jitter = 0.05 * SPACING
-			spawner.random_seed = 1
-			sim.spawner = spawner
 			var params := FluidParameters3D.preset(plan[0])
 			params.substeps = 1
-			sim.parameters = params
-			sim.paused = true
-			root.add_child(sim)
+			var spawner := _lattice_spawn(ParticleSpawner3D.new(), column, SPACING, 0.05 * SPACING)
+			var sim := FluidSimulation3D.new()
+			_add_paused(sim, bounds, spawner, params, cpu)
 			twins.append(sim)
 		var gpu := twins[0]
 		var cpu_sim := twins[1]
@@ -460,7 +309,7 @@ func _stats(sim: FluidSimulation3D) -> Dictionary:
 		"density": density / n,
 		"com": com / n,
 		"kinetic": kinetic,
-		"front": _front_3d(positions, SPACING),
+		"front": BenchMath.front_3d(positions, SPACING),
 	}
 
 
@@ -476,14 +325,6 @@ func _plain(stats: Dictionary) -> Dictionary:
 
 func _rel(a: float, b: float) -> float:
 	return absf(a - b) / absf(b) if b != 0.0 else absf(a - b)
-
-
-func _front_3d(positions: PackedVector3Array, s: float) -> float:
-	var front := 0.0
-	for p in positions:
-		if p.y < 3.0 * s and p.x > front:
-			front = p.x
-	return front + 0.5 * s
 
 
 # --- one column deep against 2D -------------------------------------------------------------
@@ -521,24 +362,13 @@ func _one_column(depth: float) -> Dictionary:
 	p3.viscosity_strength = mu3
 	p3.particle_mass = 1.0
 	p3.wall_fill = 0.0
-	var sim3 := FluidSimulation3D.new()
-	var z0 := 0.5 * s * (1.0 - depth)
-	sim3.bounds = AABB(Vector3(0.0, 0.0, z0), Vector3(TANK * A, TANK_H * A, depth * s))
-	sim3.show_bounds = false
-	sim3.visible = false
-	var sp3 := ParticleSpawner3D.new()
-	var regions3: Array[AABB] = [AABB(Vector3.ZERO, Vector3(A, 2.0 * A, s))]
-	sp3.regions = regions3
-	sp3.spacing = s
 	var jitter := float(_args["column-jitter"]) * s
 	var cpu: bool = _args["column-cpu"] == "true"
-	sim3.force_cpu = cpu
-	sp3.jitter = jitter
-	sp3.random_seed = 1
-	sim3.spawner = sp3
-	sim3.parameters = p3
-	sim3.paused = true
-	root.add_child(sim3)
+	var z0 := 0.5 * s * (1.0 - depth)
+	var bounds3 := AABB(Vector3(0.0, 0.0, z0), Vector3(TANK * A, TANK_H * A, depth * s))
+	var region3 := AABB(Vector3.ZERO, Vector3(A, 2.0 * A, s))
+	var sim3 := FluidSimulation3D.new()
+	_add_paused(sim3, bounds3, _lattice_spawn(ParticleSpawner3D.new(), region3, s, jitter), p3, cpu)
 	var p2 := FluidParameters2D.preset("realtime")
 	p2.solver = p3.solver
 	p2.iterations = p3.iterations
@@ -556,21 +386,11 @@ func _one_column(depth: float) -> Dictionary:
 	p2.max_speed = p3.max_speed * CM
 	p2.adaptive_substeps = false
 	var floor_y := TANK_H * A * CM
+	var bounds2 := Rect2(0, 0, TANK * A * CM, floor_y)
+	var region2 := Rect2(0, floor_y - 2.0 * A * CM, A * CM, 2.0 * A * CM)
+	var sp2 := _lattice_spawn(ParticleSpawner2D.new(), region2, s * CM, jitter * CM)
 	var sim2 := FluidSimulation2D.new()
-	sim2.bounds = Rect2(0, 0, TANK * A * CM, floor_y)
-	sim2.show_bounds = false
-	sim2.visible = false
-	var sp2 := ParticleSpawner2D.new()
-	var regions2: Array[Rect2] = [Rect2(0, floor_y - 2.0 * A * CM, A * CM, 2.0 * A * CM)]
-	sp2.regions = regions2
-	sp2.spacing = s * CM
-	sp2.jitter = jitter * CM
-	sim2.force_cpu = cpu
-	sp2.random_seed = 1
-	sim2.spawner = sp2
-	sim2.parameters = p2
-	sim2.paused = true
-	root.add_child(sim2)
+	_add_paused(sim2, bounds2, sp2, p2, cpu)
 	sim3.step(0)
 	sim2.step(0)
 	var start3 := sim3.get_positions()
@@ -581,15 +401,15 @@ func _one_column(depth: float) -> Dictionary:
 	var t_end := 0.25 if _smoke else 1.2
 	var frames := ceili(t_end / frame_t)
 	var t: Array[float] = [0.0]
-	var z3: Array[float] = [_front_3d(start3, s)]
-	var z2: Array[float] = [_front_2d(start2, floor_y, s * CM) / CM]
+	var z3: Array[float] = [BenchMath.front_3d(start3, s)]
+	var z2: Array[float] = [BenchMath.front_2d(start2, floor_y, s * CM) / CM]
 	for frame in frames:
 		sim3.step(1)
 		sim2.step(1)
 		await process_frame
 		t.append((frame + 1) * frame_t)
-		z3.append(_front_3d(sim3.get_positions(), s))
-		z2.append(_front_2d(sim2.get_positions(), floor_y, s * CM) / CM)
+		z3.append(BenchMath.front_3d(sim3.get_positions(), s))
+		z2.append(BenchMath.front_2d(sim2.get_positions(), floor_y, s * CM) / CM)
 	var end3 := sim3.get_positions()
 	var off := 0
 	var z_sq := 0.0
@@ -700,11 +520,3 @@ func _layers(positions: PackedVector3Array, s: float) -> int:
 		lo = minf(lo, p.z)
 		hi = maxf(hi, p.z)
 	return roundi((hi - lo) / s) + 1
-
-
-func _front_2d(positions: PackedVector2Array, floor_y: float, s: float) -> float:
-	var front := 0.0
-	for p in positions:
-		if p.y > floor_y - 3.0 * s and p.x > front:
-			front = p.x
-	return front + 0.5 * s
