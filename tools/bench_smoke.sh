@@ -7,6 +7,7 @@
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 cd "$ROOT_DIR"
 rm -rf build/bench-smoke
+mkdir -p build
 if ! tools/bench.sh --smoke >build/bench-smoke.log 2>&1; then
     tail -30 build/bench-smoke.log
     if [[ ! -f build/bench-smoke/benchmarks.json ]]; then
