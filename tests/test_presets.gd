@@ -9,10 +9,10 @@ const PRESETS: PackedStringArray = ["water", "realtime", "accurate", "seed", "vi
 const LATTICE_DENSITY := 1.052
 
 
-## Names of the stored physical properties of FluidParameters2D (not Resource's own).
-func _parameter_names() -> PackedStringArray:
+## Names of the stored physical properties of `class_name` (not Resource's own).
+func _parameter_names(class_name := "FluidParameters2D") -> PackedStringArray:
 	var names: PackedStringArray = []
-	for property in ClassDB.class_get_property_list("FluidParameters2D", true):
+	for property in ClassDB.class_get_property_list(class_name, true):
 		if property["usage"] & PROPERTY_USAGE_STORAGE:
 			names.append(property["name"])
 	return names
@@ -20,9 +20,9 @@ func _parameter_names() -> PackedStringArray:
 
 ## "name: a != b" for every property that differs. Floats compare to 1e-12 relative: Godot's
 ## .tres parser may read a decimal one ulp away from the nearest double (1/120 s does).
-func _differences(a: FluidParameters2D, b: FluidParameters2D) -> PackedStringArray:
+func _differences(a: Resource, b: Resource) -> PackedStringArray:
 	var out: PackedStringArray = []
-	for property in _parameter_names():
+	for property in _parameter_names(a.get_class()):
 		var x: Variant = a.get(property)
 		var y: Variant = b.get(property)
 		var same: bool = x == y
@@ -86,10 +86,16 @@ func test_every_tres_equals_its_preset() -> void:
 		assert_eq(differences.size(), 0, "%s.tres vs preset: %s" % [preset_name, differences])
 
 
-func test_water_is_the_default_and_presets_are_distinct() -> void:
+## A new resource holds the realtime preset, in both dimensions: what a new node gets.
+func test_realtime_is_the_default_and_presets_are_distinct() -> void:
+	var pairs := [
+		[FluidParameters2D.new(), FluidParameters2D.preset("realtime")],
+		[FluidParameters3D.new(), FluidParameters3D.preset("realtime")],
+	]
+	for pair: Array in pairs:
+		var others := _differences(pair[0], pair[1])
+		assert_eq(others.size(), 0, "a new %s holds realtime: %s" % [pair[0].get_class(), others])
 	var water := FluidParameters2D.preset("water")
-	var default_params := FluidParameters2D.new()
-	assert_eq(_differences(default_params, water).size(), 0, "a new resource holds water")
 	assert_eq(water.smoothing_radius, 16.0)
 	assert_eq(water.target_density, 0.026)
 	assert_eq(water.time_step, 1.0 / 1200.0)
@@ -152,6 +158,23 @@ func test_a_new_node_gets_the_realtime_preset() -> void:
 			others.size(), 0, "a new node's parameters are the realtime preset: %s" % [others]
 		)
 	sim.free()
+
+
+## A node whose parameters are emptied runs the realtime preset (two substeps a frame) in both
+## dimensions, not the force-based water preset (twenty or fifty).
+func test_a_node_without_parameters_runs_realtime() -> void:
+	for sim: Node in [FluidSimulation2D.new(), FluidSimulation3D.new()]:
+		sim.paused = true
+		add_child(sim)
+		sim.parameters = null
+		sim.spawner.spacing = 0.0
+		sim.spawner.particle_count = 200
+		sim.step(1)
+		assert_eq(sim.get_failure(), "", sim.get_class() + " runs")
+		assert_eq(
+			sim.get_last_substeps(), 2, sim.get_class() + " without parameters: realtime's substeps"
+		)
+		sim.free()
 
 
 func test_unknown_preset_is_null() -> void:

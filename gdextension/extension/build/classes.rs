@@ -14,7 +14,7 @@ mod table;
 #[allow(dead_code)]
 mod class_table;
 
-use class_table::{Property, CLASS_DOCS, NODE_PROPERTIES, SPAWNER_REGIONS};
+use class_table::{Property, CLASS_DOCS, NODE_PROPERTIES, SPAWNER_REGIONS, WATCHED};
 #[allow(unused_imports)]
 use table::{exponential, linear, Declaration, Kind, FLUID_PARAMETERS, NONE, SPAWNER_PARAMETERS};
 
@@ -219,7 +219,7 @@ fn resource(out: &mut String, prefix: &str, core: &str, table: &[Declaration], d
         {core} {{ {}{} }}
     }}
 }}
-",
+{}",
         if regions.is_some() { ", regions" } else { "" },
         from.join(", "),
         to.join(", "),
@@ -229,8 +229,47 @@ fn resource(out: &mut String, prefix: &str, core: &str, table: &[Declaration], d
         } else {
             format!(", ..{core}::default()")
         },
+        if regions.is_some() {
+            spawner_reads(dim)
+        } else {
+            String::new()
+        },
     )
     .unwrap();
+}
+
+/// The spawner's reads: its settings for the node and its spawn data for scripts.
+fn spawner_reads(dim: &Dim) -> String {
+    let (class, space, vector) = (format!("ParticleSpawner{}", dim.tag), dim.space, dim.vector);
+    let spacing = if dim.n == 2 {
+        "WATER_SPACING_2D"
+    } else {
+        "WATER_SPACING_3D"
+    };
+    format!(
+        "
+impl {class} {{
+    /// The settings and regions as the core takes them, not yet validated.
+    pub fn spawn_settings(&self) -> (SpawnerParams<{space}>, Vec<Region<{space}>>) {{
+        (self.to_core(), regions(&self.regions))
+    }}
+}}
+
+#[godot_api(secondary)]
+impl {class} {{
+    /// The spawn data: `{{ \"positions\": Packed{vector}Array, \"velocities\": Packed{vector}Array }}`.
+    /// With spacing and particle_count both 0 it spawns at the presets' particle spacing (a node
+    /// uses its parameters' particle_spacing). A spawner that asks for more than 4194304
+    /// particles (a tiny spacing over a large region) gets an error and empty arrays, at once.
+    #[func]
+    fn get_spawn_data(&self) -> VarDictionary {{
+        let (settings, regions) = self.spawn_settings();
+        let data = spawn_data(settings, regions, {spacing}, {class:?});
+        spawn_dictionary::<_, {vector}, Packed{vector}Array>(&data)
+    }}
+}}
+"
+    )
 }
 
 /// The node properties whose type is the same in both dimensions and plain data: the ones in
@@ -336,9 +375,61 @@ fn node(out: &mut String, dim: &Dim) {
     }}
 }}
 
+impl NodeClass for {class} {{
+    type Space = {space};
+
+    fn core(&self) -> &NodeCore<{space}> {{
+        &self.core
+    }}
+
+    fn core_mut(&mut self) -> &mut NodeCore<{space}> {{
+        &mut self.core
+    }}
+
+    fn name(&self) -> String {{
+        self.base().get_name().to_string()
+    }}
+
+    fn resources(&self) -> Vec<Gd<Resource>> {{
+        [{watched}].into_iter().flatten().collect()
+    }}
+
+    fn inputs(&self) -> Inputs<{space}> {{
+        let spawner = self.spawner.clone().unwrap_or_else(ParticleSpawner{tag}::new_gd);
+        let spawner = spawner.bind().spawn_settings();
+        Inputs {{
+            params: self.parameters.as_ref().map(|p| p.bind().to_core()),
+            spawner,
+            bounds: (self.bounds.position.to_core(), self.bounds.size.to_core()),
+            interaction_point: self.interaction_point.to_core(),
+            scalars: self.scalars(),
+            gradient: self.gradient.clone(),
+        }}
+    }}
+
+    fn gather_colliders(&mut self, s: &NodeSettings<{space}>) -> Gathered<{space}> {{
+        let fluid = self.to_gd().upcast::<{base}>();
+        let (mask, coupling) = (s.scalars.collision_mask, s.scalars.two_way_coupling);
+        self.view.colliders.gather(&fluid, mask, coupling, s.push_scale)
+    }}
+
+    fn apply_pushes(&mut self, pushes: Vec<BodySum<{space}>>) {{
+        let fluid = self.to_gd().upcast::<{base}>();
+        self.view.colliders.apply_pushes(&fluid, pushes);
+    }}
+}}
+
 #[godot_api]
 impl {class} {{",
-        scalar_fields.join(", ")
+        scalar_fields.join(", "),
+        space = dim.space,
+        tag = dim.tag,
+        base = dim.base,
+        watched = WATCHED
+            .iter()
+            .map(|name| format!("self.{name}.clone().map(Gd::upcast)"))
+            .collect::<Vec<_>>()
+            .join(", "),
     )
     .unwrap();
     for p in present() {

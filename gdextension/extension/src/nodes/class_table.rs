@@ -78,6 +78,10 @@ pub const CLASS_DOCS: &[(&str, &str)] = &[
     ),
 ];
 
+/// The node properties holding resources whose `changed` makes the node's settings stale.
+#[allow(dead_code)] // Read by the build script only.
+pub const WATCHED: &[&str] = &["parameters", "spawner", "gradient"];
+
 /// The fluid nodes' properties, in the inspector's order.
 pub const NODE_PROPERTIES: &[Property] = &[
     shared(

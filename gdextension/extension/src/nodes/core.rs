@@ -228,8 +228,8 @@ pub fn mass_scale<S: Space>(water_density: f64, params: &FluidParams<S>) -> f64 
     water_density * params.particle_spacing.powi(S::DIM as i32) / params.particle_mass
 }
 
-/// What a fluid node class gives the shared code.
-pub trait FluidNode {
+/// What a fluid node class gives the shared code, generated with the class from its table.
+pub trait NodeClass {
     /// The node's dimension.
     type Space: Dimension;
 
@@ -248,12 +248,15 @@ pub trait FluidNode {
     /// The properties in the core's types.
     fn inputs(&self) -> Inputs<Self::Space>;
 
-    /// The scene's bodies whose layer meets `mask`, as colliders in the node's frame.
+    /// The scene's bodies whose layer meets the collision mask, as colliders in the node's frame.
     fn gather_colliders(&mut self, settings: &NodeSettings<Self::Space>) -> Gathered<Self::Space>;
 
     /// Gives the bodies what the fluid pushed them with.
     fn apply_pushes(&mut self, pushes: Vec<BodySum<Self::Space>>);
+}
 
+/// What a fluid node class says itself: how it draws.
+pub trait FluidNode: NodeClass {
     /// Runs `f` on the shared state with the canvas that draws in `settings`' style.
     fn with_canvas(
         &mut self,
@@ -264,7 +267,7 @@ pub trait FluidNode {
 
 /// The node's validated settings: the cached ones, or new ones when a property or a watched
 /// resource changed.
-pub fn settings<N: FluidNode>(node: &mut N) -> Rc<NodeSettings<N::Space>>
+pub fn settings<N: NodeClass>(node: &mut N) -> Rc<NodeSettings<N::Space>>
 where
     FluidParams<N::Space>: Default,
 {
@@ -281,7 +284,7 @@ where
 }
 
 /// This frame's colliders, their complaints reported once.
-fn colliders<N: FluidNode>(node: &mut N, settings: &NodeSettings<N::Space>) -> Vec<Collider<N::Space>> {
+fn colliders<N: NodeClass>(node: &mut N, settings: &NodeSettings<N::Space>) -> Vec<Collider<N::Space>> {
     let found = node.gather_colliders(settings);
     let core = node.core_mut();
     let class = core.names.node;

@@ -1,14 +1,14 @@
 //! `FluidSimulation2D`: what the 2D node does beyond the shared core ([`super::core`]) and its
 //! generated properties: its canvas, its scene colliders and its editor preview.
 
-use godot::classes::{Engine, INode2D, MultiMesh, Node2D, Resource};
+use godot::classes::{Engine, INode2D, MultiMesh};
 use godot::prelude::*;
-use sph_core::{BodySum, Space2};
+use sph_core::Space2;
 
 use super::convert::GodotVector;
-use super::core::{self, fluid_node_api, FluidNode, Inputs, NodeCore, NodeSettings};
+use super::core::{self, fluid_node_api, FluidNode, NodeCore, NodeSettings};
 use super::generated::{FluidParameters2D, FluidSimulation2D, ParticleSpawner2D};
-use super::scene_colliders::{Gathered, SceneColliders2D};
+use super::scene_colliders::SceneColliders2D;
 use crate::render::canvas_2d::{Canvas2D, Style2D};
 use crate::render::surface_2d::MAX_FIELD_TEXELS;
 use crate::render::{default_gradient, RenderMode};
@@ -21,7 +21,7 @@ const PREVIEW_MAX_PARTICLES: u64 = 20_000;
 #[derive(Default)]
 pub struct View2D {
     canvas: Canvas2D,
-    colliders: SceneColliders2D,
+    pub(crate) colliders: SceneColliders2D,
 }
 
 impl View2D {
@@ -84,51 +84,6 @@ impl INode2D for FluidSimulation2D {
 fluid_node_api!(FluidSimulation2D);
 
 impl FluidNode for FluidSimulation2D {
-    type Space = Space2;
-
-    fn core(&self) -> &NodeCore<Space2> {
-        &self.core
-    }
-
-    fn core_mut(&mut self) -> &mut NodeCore<Space2> {
-        &mut self.core
-    }
-
-    fn name(&self) -> String {
-        self.base().get_name().to_string()
-    }
-
-    fn resources(&self) -> Vec<Gd<Resource>> {
-        let parameters = self.parameters.clone().map(Gd::upcast);
-        let spawner = self.spawner.clone().map(Gd::upcast);
-        let gradient = self.gradient.clone().map(Gd::upcast);
-        [parameters, spawner, gradient].into_iter().flatten().collect()
-    }
-
-    fn inputs(&self) -> Inputs<Space2> {
-        let spawner = self.spawner.clone().unwrap_or_else(ParticleSpawner2D::new_gd);
-        let spawner = spawner.bind().spawn_settings();
-        Inputs {
-            params: self.parameters.as_ref().map(|p| p.bind().to_core()),
-            spawner,
-            bounds: (self.bounds.position.to_core(), self.bounds.size.to_core()),
-            interaction_point: self.interaction_point.to_core(),
-            scalars: self.scalars(),
-            gradient: self.gradient.clone(),
-        }
-    }
-
-    fn gather_colliders(&mut self, s: &NodeSettings<Space2>) -> Gathered<Space2> {
-        let fluid = self.to_gd().upcast::<Node2D>();
-        let (mask, coupling) = (s.scalars.collision_mask, s.scalars.two_way_coupling);
-        self.view.colliders.gather(&fluid, mask, coupling, s.push_scale)
-    }
-
-    fn apply_pushes(&mut self, pushes: Vec<BodySum<Space2>>) {
-        let fluid = self.to_gd().upcast::<Node2D>();
-        self.view.colliders.apply_pushes(&fluid, pushes);
-    }
-
     fn with_canvas(&mut self, s: &NodeSettings<Space2>, f: impl FnOnce(&mut NodeCore<Space2>, &mut dyn Canvas)) {
         let style = self.style(s);
         let (mut canvas, capped) = self.view.canvas.styled(&style);

@@ -3,14 +3,13 @@
 //! colliders.
 
 use godot::classes::node::InternalMode;
-use godot::classes::{Engine, INode3D, MultiMesh, Node3D, RenderingServer, Resource, Texture2Drd};
+use godot::classes::{Engine, INode3D, MultiMesh, RenderingServer, Texture2Drd};
 use godot::prelude::*;
-use sph_core::{BodySum, Space3};
+use sph_core::Space3;
 
-use super::convert::GodotVector;
-use super::core::{self, fluid_node_api, FluidNode, Inputs, NodeCore, NodeSettings};
+use super::core::{self, fluid_node_api, FluidNode, NodeCore, NodeSettings};
 use super::generated::{FluidParameters3D, FluidSimulation3D, ParticleSpawner3D};
-use super::scene_colliders::{Gathered, SceneColliders3D};
+use super::scene_colliders::SceneColliders3D;
 use crate::render::outline_3d::{Outline3D, OutlineSpec};
 use crate::render::particles_3d::Particles3D;
 use crate::render::surface_3d::{ScreenSurface, SurfaceFrame};
@@ -29,7 +28,7 @@ pub struct View3D {
     surface: Option<ScreenSurface>,
     /// Connected to RenderingServer's `frame_pre_draw` while in the tree (not in the editor).
     pre_draw: Option<Callable>,
-    colliders: SceneColliders3D,
+    pub(crate) colliders: SceneColliders3D,
 }
 
 impl View3D {
@@ -104,56 +103,6 @@ impl FluidSimulation3D {
 }
 
 impl FluidNode for FluidSimulation3D {
-    type Space = Space3;
-
-    fn core(&self) -> &NodeCore<Space3> {
-        &self.core
-    }
-
-    fn core_mut(&mut self) -> &mut NodeCore<Space3> {
-        &mut self.core
-    }
-
-    fn name(&self) -> String {
-        self.base().get_name().to_string()
-    }
-
-    fn resources(&self) -> Vec<Gd<Resource>> {
-        let parameters = self.parameters.clone().map(Gd::upcast);
-        let spawner = self.spawner.clone().map(Gd::upcast);
-        [parameters, spawner, self.gradient.clone().map(Gd::upcast)]
-            .into_iter()
-            .flatten()
-            .collect()
-    }
-
-    fn inputs(&self) -> Inputs<Space3> {
-        let spawner = self.spawner.clone().unwrap_or_else(ParticleSpawner3D::new_gd);
-        let (corner, size) = (self.bounds.position, self.bounds.size);
-        let spawner = spawner.bind().spawn_settings();
-        Inputs {
-            params: self.parameters.as_ref().map(|p| p.bind().to_core()),
-            spawner,
-            bounds: (corner.to_core(), size.to_core()),
-            interaction_point: self.interaction_point.to_core(),
-            scalars: self.scalars(),
-            gradient: self.gradient.clone(),
-        }
-    }
-
-    fn gather_colliders(&mut self, s: &NodeSettings<Space3>) -> Gathered<Space3> {
-        let fluid = self.to_gd().upcast::<Node3D>();
-        let scalars = &s.scalars;
-        self.view
-            .colliders
-            .gather(&fluid, scalars.collision_mask, scalars.two_way_coupling, s.push_scale)
-    }
-
-    fn apply_pushes(&mut self, pushes: Vec<BodySum<Space3>>) {
-        let fluid = self.to_gd().upcast::<Node3D>();
-        self.view.colliders.apply_pushes(&fluid, pushes);
-    }
-
     fn with_canvas(&mut self, _: &NodeSettings<Space3>, f: impl FnOnce(&mut NodeCore<Space3>, &mut dyn Canvas)) {
         self.ensure_children();
         let mut canvas = self.view.particles.canvas(self.mesh.clone(), self.bounds.abs());

@@ -10,6 +10,7 @@ pub mod surface_3d;
 
 use godot::classes::multi_mesh::TransformFormat;
 use godot::classes::{Gradient, Mesh, MultiMesh};
+use godot::obj::{Inherits, NewAlloc};
 use godot::prelude::*;
 
 use crate::gpu::layout::GRADIENT_SAMPLES;
@@ -60,4 +61,16 @@ pub fn particle_multimesh(format: TransformFormat, mesh: &Gd<Mesh>, count: usize
     multimesh.set_instance_count(count as i32);
     multimesh.set_custom_aabb(bounds);
     multimesh
+}
+
+/// A node for `slot`, made now when the slot is empty and returned for the fluid node to add as
+/// an internal child (through its base, which Godot's notifications may re-enter); `None` once
+/// made.
+pub fn new_child<T: GodotClass + NewAlloc + Inherits<Node>>(slot: &mut Option<Gd<T>>) -> Option<Gd<Node>> {
+    if slot.is_some() {
+        return None;
+    }
+    let node = T::new_alloc();
+    *slot = Some(node.clone());
+    Some(node.upcast())
 }

@@ -35,12 +35,7 @@ impl Outline3D {
     /// The node that draws the outline when it is still to be added (as an internal child of
     /// the fluid node); made once.
     pub fn new_child(&mut self) -> Option<Gd<Node>> {
-        if self.instance.is_some() {
-            return None;
-        }
-        let instance = MeshInstance3D::new_alloc();
-        self.instance = Some(instance.clone());
-        Some(instance.upcast())
+        super::new_child(&mut self.instance)
     }
 
     /// Redraws the outline when `spec` changed (once [`Self::new_child`] made it).

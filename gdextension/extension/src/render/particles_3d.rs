@@ -43,12 +43,7 @@ impl Particles3D {
     /// The node that draws the particles when it is still to be added (as an internal child of
     /// the fluid node); made once.
     pub fn new_child(&mut self) -> Option<Gd<Node>> {
-        if self.instance.is_some() {
-            return None;
-        }
-        let instance = MultiMeshInstance3D::new_alloc();
-        self.instance = Some(instance.clone());
-        Some(instance.upcast())
+        super::new_child(&mut self.instance)
     }
 
     /// The node that draws the particles ([`Self::new_child`] made it).
