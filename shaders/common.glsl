@@ -337,9 +337,9 @@ VEC clamp_speed(VEC v) {
 }
 
 // atomicMax on a word of the frame's statistics, taken only by a value above the word as read:
-// one atomic per particle on the same word serialised a pass (0.44 ms of the 16k realtime
-// integrate pass's 0.73 on lavapipe). The word only grows, so a stale read costs an atomic, never
-// a lost maximum. A macro: a function cannot take a buffer's word for an atomic.
+// one atomic per particle on the same word would serialise the pass. The word only grows, so a
+// stale read costs an atomic, never a lost maximum. A macro: a function cannot take a buffer's
+// word for an atomic.
 #define RAISE_MAX(word, value)         \
     {                                  \
         uint value_ = (value);         \

@@ -9,10 +9,10 @@ const PRESETS: PackedStringArray = ["water", "realtime", "accurate", "seed", "vi
 const LATTICE_DENSITY := 1.052
 
 
-## Names of the stored physical properties of `class_name` (not Resource's own).
-func _parameter_names(class_name := "FluidParameters2D") -> PackedStringArray:
+## Names of the stored physical properties of `type_name` (not Resource's own).
+func _parameter_names(type_name := "FluidParameters2D") -> PackedStringArray:
 	var names: PackedStringArray = []
-	for property in ClassDB.class_get_property_list(class_name, true):
+	for property in ClassDB.class_get_property_list(type_name, true):
 		if property["usage"] & PROPERTY_USAGE_STORAGE:
 			names.append(property["name"])
 	return names

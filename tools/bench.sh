@@ -11,11 +11,11 @@
 #      (docs/colliders_2d.json).
 #   4. bench/validate_2d.gd and validate_3d.gd --only=surface: drawing-only FPS at 16k particles
 #      of each render_mode, SURFACE at each resolution scale -> docs/surface_2d.json and
-#      docs/surface_3d.json (the README's tables, by hand)
+#      docs/surface_3d.json
 #   5. bench/soak_2d.gd: the long soak, water then realtime preset (docs/soak_2d.md;
 #      SPH_FLUID_SOAK_SUBSTEPS water substeps, default 100000)
 # Other arguments go to the 2D suite (see bench/validate_2d.gd), except:
-#   tools/bench.sh --smoke   the suites (1) and (2) only, tiny N and few steps, into
+#   tools/bench.sh --smoke   the suites (1) to (3) only, tiny N and few steps, into
 #                            build/bench-smoke/
 #                            (what tools/bench_smoke.sh checks; SPH_FLUID_BENCH_SMOKE=1 too)
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"

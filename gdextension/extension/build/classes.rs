@@ -127,11 +127,12 @@ fn parameter_type(d: &Declaration, dim: &Dim) -> String {
     }
 }
 
-/// The core's value of parameter `d` from the resource's field.
-fn to_core(d: &Declaration) -> String {
+/// The core's value of parameter `d` (entry `i` of `table`) from the resource's field.
+fn to_core(d: &Declaration, table: &str, i: usize, dim: &Dim) -> String {
     let f = d.name;
     match d.kind {
-        Kind::Count => format!("{f}: self.{f}.max(0) as u32"),
+        // A count the core cannot hold (a negative one) is checked here, where its value is known.
+        Kind::Count => format!("{f}: count_to_core(self.{f}, &{table}[{i}], {}, &mut issues)", dim.n),
         Kind::Vector => format!("{f}: GodotVector::to_core(self.{f})"),
         Kind::Choice => format!("{f}: self.{f}.into()"),
         _ => format!("{f}: self.{f}"),
@@ -201,7 +202,16 @@ fn resource(out: &mut String, prefix: &str, core: &str, table: &[Declaration], d
         setter(out, d.name, &parameter_type(d, dim), notify);
     }
     let from: Vec<String> = table.iter().map(|d| from_core(d, dim)).collect();
-    let to: Vec<String> = table.iter().map(to_core).collect();
+    let table_name = if regions.is_some() {
+        "SPAWNER_PARAMETERS"
+    } else {
+        "FLUID_PARAMETERS"
+    };
+    let to: Vec<String> = table
+        .iter()
+        .enumerate()
+        .map(|(i, d)| to_core(d, table_name, i, dim))
+        .collect();
     writeln!(
         out,
         "}}\n\nimpl {class} {{
@@ -214,9 +224,12 @@ fn resource(out: &mut String, prefix: &str, core: &str, table: &[Declaration], d
         Self {{ {extra_field}{}, base }}
     }}
 
-    /// The values as the core takes them, not yet validated.
-    pub fn to_core(&self) -> {core} {{
-        {core} {{ {}{} }}
+    /// The values as the core takes them, not yet validated but for the counts (which the
+    /// core's type cannot hold when negative), with what was wrong with those.
+    pub fn to_core(&self) -> ({core}, Vec<Issue>) {{
+        let mut issues = Vec::new();
+        let values = {core} {{ {}{} }};
+        (values, issues)
     }}
 }}
 {}",
@@ -249,9 +262,10 @@ fn spawner_reads(dim: &Dim) -> String {
     format!(
         "
 impl {class} {{
-    /// The settings and regions as the core takes them, not yet validated.
-    pub fn spawn_settings(&self) -> (SpawnerParams<{space}>, Vec<Region<{space}>>) {{
-        (self.to_core(), regions(&self.regions))
+    /// The settings and regions as the core takes them.
+    pub fn spawn_settings(&self) -> SpawnerValues<{space}> {{
+        let (settings, issues) = self.to_core();
+        SpawnerValues {{ settings, issues, regions: regions(&self.regions) }}
     }}
 }}
 
@@ -263,8 +277,7 @@ impl {class} {{
     /// particles (a tiny spacing over a large region) gets an error and empty arrays, at once.
     #[func]
     fn get_spawn_data(&self) -> VarDictionary {{
-        let (settings, regions) = self.spawn_settings();
-        let data = spawn_data(settings, regions, {spacing}, {class:?});
+        let data = spawn_data(self.spawn_settings(), {spacing}, {class:?});
         spawn_dictionary::<_, {vector}, Packed{vector}Array>(&data)
     }}
 }}

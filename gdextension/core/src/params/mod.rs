@@ -158,10 +158,9 @@ impl FluidParams<Space2> {
     }
 
     /// Water for games: [`Self::water`] advanced by the position-based solver in two steps of
-    /// 1/120 s per 60 Hz frame, with two constraint iterations per step. In `make bench` its
-    /// dam-break surge is far closer to Martin & Moyce's than the force-based preset's, its
-    /// hydrostatic density within about 1% of `rho0`, at a fifth of the neighbour passes per
-    /// frame. More iterations compress less (a deeper column needs more).
+    /// 1/120 s per 60 Hz frame, with two constraint iterations per step: a fifth of the
+    /// neighbour passes per frame of [`Self::water`] (its accuracy is in `docs/benchmarks.md`).
+    /// More iterations compress less (a deeper column needs more).
     pub fn realtime() -> Self {
         Self {
             solver: Solver::PositionBased,
@@ -173,12 +172,10 @@ impl FluidParams<Space2> {
 
     /// The dam break closest to experiment: [`Self::water`] with a tenth of its near pressure
     /// (`kn = 3e6`). Water's near pressure is a background pressure that makes the surge lag
-    /// (its front is 18% RMS behind Martin & Moyce's at 40 particles across the column); a
-    /// tenth still keeps particles from pairing up. Measured in `make bench` at 40 across, the
-    /// step scaled with the spacing (1/3072 s): front within 3.7% RMS of the mean Z of the
-    /// experiment, 0.52% compressibility. Clamping negative pressure made the front worse (9-95%
-    /// RMS), and so did no near pressure at all (6.7%), 0.05x (3.8%), 0.15x (4.8%) or 0.3x
-    /// (8.2%). The cost is water's: the same step and substeps.
+    /// behind Martin & Moyce's; a tenth still keeps particles from pairing up, and of the
+    /// fractions of water's near pressure it is the one whose front lies closest to the
+    /// experiment (`docs/benchmarks.md`, the convergence table). The cost is water's: the same
+    /// step and substeps.
     pub fn accurate() -> Self {
         Self {
             near_pressure_multiplier: 3e6,

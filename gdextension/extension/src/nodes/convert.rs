@@ -1,7 +1,19 @@
-//! Godot's f32 vectors to and from the core's f64 vectors.
+//! Godot's values to the core's: f32 vectors to f64 ones and back, and signed counts to
+//! unsigned ones.
 
 use glam::{DVec2, DVec3};
 use godot::prelude::*;
+use sph_core::params::table::Declaration;
+use sph_core::params::validate::check_number;
+use sph_core::Issue;
+
+/// Godot's `int` count `value` of parameter `d` as the core's `u32`, clamped into its range in
+/// `dim` dimensions (a negative count has no `u32`), with an issue naming the value given.
+pub fn count_to_core(value: i32, d: &Declaration, dim: usize, issues: &mut Vec<Issue>) -> u32 {
+    let mut v = value as f64;
+    check_number(&mut v, d.range(dim).min, d, dim, issues);
+    v as u32
+}
 
 /// A Godot vector with its `sph_core` counterpart.
 pub trait GodotVector: Copy {

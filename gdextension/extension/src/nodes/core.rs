@@ -10,11 +10,12 @@ use godot::classes::{Gradient, Resource};
 use godot::prelude::*;
 use sph_core::params::table::Declaration;
 use sph_core::params::validate::check_vector;
-use sph_core::{BodySum, Collider, FluidParams, Issue, Region, Space, SpawnerParams};
+use sph_core::{BodySum, Collider, FluidParams, Issue, Space};
 
 use super::class_table::NODE_PROPERTIES;
 use super::generated::NodeScalars;
 use super::scene_colliders::Gathered;
+use super::spawner::SpawnerValues;
 use crate::render::gradient_table;
 use crate::sim::driver::{Canvas, Driver, Settings, Warning};
 use crate::sim::{Backend, Dimension, RenderSettings};
@@ -32,10 +33,10 @@ pub struct ClassNames {
 
 /// A node's properties in the core's types, before validation.
 pub struct Inputs<S: Space> {
-    /// The parameter resource's values, if there is one.
-    pub params: Option<FluidParams<S>>,
-    /// The spawner's settings and regions (a default spawner's when there is none).
-    pub spawner: (SpawnerParams<S>, Vec<Region<S>>),
+    /// The parameter resource's values, if there is one, with what their conversion found.
+    pub params: Option<(FluidParams<S>, Vec<Issue>)>,
+    /// The spawner's values (a default spawner's when there is none).
+    pub spawner: SpawnerValues<S>,
     /// The tank's corner and size.
     pub bounds: (S::Vector, S::Vector),
     /// Where the pointer pushes or pulls.
@@ -149,8 +150,9 @@ impl<S: Dimension> NodeCore<S> {
         };
         let defaults = FluidParams::<S>::default();
         let mut params = match inputs.params {
-            Some(p) => {
-                let (p, issues) = p.validated();
+            Some((p, mut issues)) => {
+                let (p, more) = p.validated();
+                issues.extend(more);
                 report(names.parameters, issues, &mut self.driver);
                 p
             }
@@ -161,8 +163,7 @@ impl<S: Dimension> NodeCore<S> {
                 defaults
             }
         };
-        let (spawner, regions) = inputs.spawner;
-        let (spawner, issues) = spawner.validated();
+        let (spawn, issues) = inputs.spawner.spec(params.particle_spacing);
         report(names.spawner, issues, &mut self.driver);
         let (scalars, issues) = inputs.scalars.validated(S::DIM);
         let mut issues = issues;
@@ -192,7 +193,7 @@ impl<S: Dimension> NodeCore<S> {
         params.interaction_radius = scalars.interaction_radius;
         let settings = Rc::new(NodeSettings {
             sim: Settings {
-                spawn: spawner.spec(regions, params.particle_spacing),
+                spawn,
                 params,
                 render: RenderSettings {
                     particle_size: scalars.particle_size as f32,

@@ -3,7 +3,7 @@
 
 use godot::meta::Element;
 use godot::prelude::*;
-use sph_core::{Region, Space, Space2, Space3, SpawnData, SpawnerParams, MAX_SPAWN_COUNT};
+use sph_core::{Issue, Region, Space, Space2, Space3, SpawnData, SpawnSpec, SpawnerParams, MAX_SPAWN_COUNT};
 
 use super::convert::GodotVector;
 
@@ -38,20 +38,35 @@ pub(crate) fn regions<S: Space, R: GodotRegion<S> + Element>(array: &Array<R>) -
     array.iter_shared().map(GodotRegion::to_region).collect()
 }
 
-/// The particles `settings` spawns in `regions` at `default_spacing` (the presets'), the
-/// settings' problems printed as warnings, or an error naming `class` and nothing, at once,
-/// when it asks for more than a spawner allows (a tiny spacing over a large region).
-pub(crate) fn spawn_data<S: Space>(
-    settings: SpawnerParams<S>,
-    regions: Vec<Region<S>>,
-    default_spacing: f64,
-    class: &str,
-) -> SpawnData<S> {
-    let (settings, issues) = settings.validated();
+/// A spawner's values in the core's types.
+pub struct SpawnerValues<S: Space> {
+    /// The settings, not yet validated but for their counts.
+    pub settings: SpawnerParams<S>,
+    /// What was wrong with the counts.
+    pub issues: Vec<Issue>,
+    /// The regions to fill.
+    pub regions: Vec<Region<S>>,
+}
+
+impl<S: Space> SpawnerValues<S> {
+    /// The validated settings' spawn description (at `default_spacing` when they name no
+    /// spacing or count), and every problem found.
+    pub fn spec(self, default_spacing: f64) -> (SpawnSpec<S>, Vec<Issue>) {
+        let (settings, more) = self.settings.validated();
+        let mut issues = self.issues;
+        issues.extend(more);
+        (settings.spec(self.regions, default_spacing), issues)
+    }
+}
+
+/// The particles `values` spawn at `default_spacing` (the presets'), their problems printed as
+/// warnings, or an error naming `class` and nothing, at once, when they ask for more than a
+/// spawner allows (a tiny spacing over a large region).
+pub(crate) fn spawn_data<S: Space>(values: SpawnerValues<S>, default_spacing: f64, class: &str) -> SpawnData<S> {
+    let (spec, issues) = values.spec(default_spacing);
     for issue in issues {
         godot_warn!("{class}.{issue}");
     }
-    let spec = settings.spec(regions, default_spacing);
     let requested = spec.count();
     if requested > MAX_SPAWN_COUNT {
         godot_error!(
