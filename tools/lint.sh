@@ -28,7 +28,7 @@ validate_shaders() {
     for f in shaders/*.glsl shaders/*/*.glsl; do
         # Files without main() are includes, validated through the passes that include them.
         grep -q 'void main()' "$f" || continue
-        # Every variant the library compiles (Features in sim/gpu_fluid.rs), in both dimensions.
+        # Every variant the library compiles (Features in sim/gpu/passes.rs), in both dimensions.
         for dim in 2 3; do
             for variant in 000 001 010 011 100 101 110 111; do
                 defines=(-DDIM="$dim" -DNEIGHBOUR_SEARCH_HASH="${variant:0:1}"

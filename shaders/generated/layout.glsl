@@ -1,4 +1,4 @@
-// Generated from gdextension/extension/src/gpu/layout.rs: do not edit.
+// Generated from gdextension/extension/src/sim/gpu/layout.rs: do not edit.
 // `UPDATE_GENERATED=1 cargo test` rewrites it; a test fails while it is stale.
 #ifndef SPH_GENERATED_LAYOUT
 #define SPH_GENERATED_LAYOUT
@@ -74,6 +74,14 @@
 #define BINDING_COLLIDER_TABLE 24
 #define BINDING_BODY_PUSHES 25
 #define BINDING_BALL_FRACTION 26
+#define SURFACE_BINDING_PARAMS 0
+#define SURFACE_BINDING_DEPTH_BITS 1
+#define SURFACE_BINDING_THICKNESS 2
+#define SURFACE_BINDING_COLOUR_SUMS 3
+#define SURFACE_BINDING_DEPTH_A 4
+#define SURFACE_BINDING_DEPTH_B 5
+#define SURFACE_BINDING_INSTANCES 6
+#define SURFACE_BINDING_IMAGE 7
 
 struct SimParams {
     vec4 gravity;
@@ -126,6 +134,19 @@ struct ColliderBlock {
     uint first_entry;
     uint entry_count;
     uint body;
+};
+
+struct SurfaceParams {
+    mat4 local_to_view;
+    mat4 projection;
+    mat4 inverse_projection;
+    vec2 size;
+    float radius;
+    uint count;
+    float filter_pixels;
+    float filter_depth;
+    uint padding_1;
+    uint padding_2;
 };
 
 #endif

@@ -4,9 +4,7 @@
 // its disc covers, into the nearest-front depth, the thickness and the colour sums.
 #include "common_3d.glsl"
 
-layout(local_size_x = 64) in;
-
-layout(set = 0, binding = 6, std430) readonly buffer Instances { float instances[]; };
+layout(set = 0, binding = SURFACE_BINDING_INSTANCES, std430) readonly buffer Instances { float instances[]; };
 
 // A sphere covers at most this many pixels across: nearer than that, its disc is cut (a sphere
 // filling the screen is not what SURFACE is for, and the cost is the square of this).

@@ -8,8 +8,6 @@
 // over the filter's reach: a square kernel, without the streaks of a separable one.
 #include "common_3d.glsl"
 
-layout(local_size_x = 64) in;
-
 layout(push_constant, std430) uniform Pass {
     // 0: from depth_bits into depth_a; 1: from depth_a into depth_b.
     uint mode;

@@ -5,9 +5,7 @@
 // material reads; (0, 0, 0, 0) where there is no fluid.
 #include "common_3d.glsl"
 
-layout(local_size_x = 64) in;
-
-layout(set = 0, binding = 6, rgba32f) writeonly uniform image2D fluid;
+layout(set = 0, binding = SURFACE_BINDING_IMAGE, rgba32f) writeonly uniform image2D fluid;
 
 void main() {
     ivec2 q = thread_pixel();

@@ -1,31 +1,26 @@
 // What the screen-space surface passes (FluidSimulation3D.render_mode = SURFACE) share: the
 // frame's parameters and the per-pixel buffers, one thread per pixel in rows from the image's
 // top, at the fluid's resolution (the viewport's times surface_resolution_scale).
-#define INSTANCE_FLOATS 16u
 
-layout(set = 0, binding = 0, std430) readonly buffer SurfaceParams {
-    // Local (the node's particles) to view space, the camera's projection and its inverse.
-    mat4 local_to_view;
-    mat4 projection;
-    mat4 inverse_projection;
-    vec2 size;
-    float radius;
-    uint count;
-    // Bilateral filter: reach in pixels, and the depth difference (view units) that halves a
-    // neighbour's weight.
-    float filter_pixels;
-    float filter_depth;
-} params;
+// The instances are the 3D fluid's, whatever DIM a validator is given.
+#undef DIM
+#define DIM 3
+#include "../generated/layout.glsl"
+
+layout(local_size_x = WORKGROUP_SIZE) in;
+
+// SurfaceParams: the frame's matrices, size and filter.
+layout(set = 0, binding = SURFACE_BINDING_PARAMS, std430) readonly buffer SurfaceParamsBuffer { SurfaceParams params; };
 
 // Per pixel: the nearest sphere's front as ~floatBitsToUint(view depth) (0: no fluid; atomicMax
 // keeps the nearest), the summed chord lengths in 1/128 radius and the speed colours weighted by
 // chord.
-layout(set = 0, binding = 1, std430) buffer DepthBits { uint depth_bits[]; };
-layout(set = 0, binding = 2, std430) buffer Thickness { uint thickness[]; };
-layout(set = 0, binding = 3, std430) buffer ColourSums { uint colour_sums[]; };
+layout(set = 0, binding = SURFACE_BINDING_DEPTH_BITS, std430) buffer DepthBits { uint depth_bits[]; };
+layout(set = 0, binding = SURFACE_BINDING_THICKNESS, std430) buffer Thickness { uint thickness[]; };
+layout(set = 0, binding = SURFACE_BINDING_COLOUR_SUMS, std430) buffer ColourSums { uint colour_sums[]; };
 // The filter's two float buffers (view depth, 0 where there is no fluid).
-layout(set = 0, binding = 4, std430) buffer DepthA { float depth_a[]; };
-layout(set = 0, binding = 5, std430) buffer DepthB { float depth_b[]; };
+layout(set = 0, binding = SURFACE_BINDING_DEPTH_A, std430) buffer DepthA { float depth_a[]; };
+layout(set = 0, binding = SURFACE_BINDING_DEPTH_B, std430) buffer DepthB { float depth_b[]; };
 
 const float CHORD_UNITS = 128.0;
 

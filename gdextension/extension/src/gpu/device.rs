@@ -5,13 +5,7 @@ use godot::classes::rendering_device::{ShaderStage, UniformType};
 use godot::classes::{RdShaderSource, RdUniform, RenderingDevice, RenderingServer};
 use godot::prelude::*;
 
-use super::layout::{Binding, WORKGROUP_SIZE};
 use super::source::{ExpandedSource, ShaderError};
-
-/// Workgroups needed to cover `count` invocations.
-pub fn groups_for(count: u32) -> u32 {
-    count.div_ceil(WORKGROUP_SIZE)
-}
 
 /// A device of one's own, for tests and offline work; freed when dropped, after whatever owns
 /// resources on it (declare it last in a struct, so it drops last).
@@ -278,9 +272,4 @@ impl ComputeList {
     pub fn end(mut self) {
         self.rd.compute_list_end();
     }
-}
-
-/// The `(binding, rid)` pairs of a set, from named bindings.
-pub fn bindings(pairs: &[(Binding, Rid)]) -> Vec<(u32, Rid)> {
-    pairs.iter().map(|&(b, rid)| (b as u32, rid)).collect()
 }

@@ -1,6 +1,5 @@
-//! GPU plumbing that knows nothing of physics: shader sources, shared layouts, owned
-//! RenderingDevice resources.
+//! GPU plumbing that knows nothing of physics: shader sources and owned RenderingDevice
+//! resources.
 
 pub mod device;
-pub mod layout;
 pub mod source;

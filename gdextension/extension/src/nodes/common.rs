@@ -7,8 +7,8 @@ use godot::prelude::*;
 use sph_core::NeighbourSearch;
 
 use super::validate::Validator;
-use crate::gpu::layout::GRADIENT_SAMPLES;
 use crate::sim::driver::{Canvas, Driver, Settings};
+use crate::sim::gpu::layout::GRADIENT_SAMPLES;
 use crate::sim::Dimension;
 
 /// How the simulation finds each particle's neighbours.

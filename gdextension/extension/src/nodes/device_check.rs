@@ -1,7 +1,8 @@
 use godot::prelude::*;
 
-use crate::gpu::device::{groups_for, ComputeList, ComputePipeline, LocalDevice, StorageBuffer};
+use crate::gpu::device::{ComputeList, ComputePipeline, LocalDevice, StorageBuffer};
 use crate::gpu::source::{ExpandedSource, ShaderError, SHADER_FILES};
+use crate::sim::gpu::layout::groups_for;
 
 /// Checks that this machine can run the plugin's compute shaders, and reports shader compile
 /// errors with their file and line. Works on a local RenderingDevice of its own, so it can be
@@ -120,6 +121,6 @@ fn smoke_test(src: &ExpandedSource, values: &[f32]) -> Result<Vec<f32>, String> 
     rd.submit();
     rd.sync();
     let bytes = buffer.read();
-    let out: &[f32] = bytemuck::cast_slice(&bytes.as_slice()[..values.len() * 4]);
-    Ok(out.to_vec())
+    // A copy: the readback's bytes need not be aligned for f32.
+    Ok(bytemuck::pod_collect_to_vec(&bytes.as_slice()[..values.len() * 4]))
 }

@@ -17,14 +17,19 @@ use godot::classes::{
 };
 use godot::prelude::*;
 
-use crate::gpu::device::{groups_for, ComputeList, ComputePipeline, StorageBuffer, UniformSet};
+use crate::gpu::device::{ComputeList, ComputePipeline, StorageBuffer, UniformSet};
 use crate::gpu::source::ExpandedSource;
+use crate::sim::gpu::layout::{groups_for, SurfaceBinding, SurfaceParams};
 
-/// Floats of the parameter block (`SurfaceParams` in `shaders/surface/common_3d.glsl`): three
-/// matrices, then size, radius, count and the filter's two values.
-const PARAM_FLOATS: usize = 3 * 16 + 6;
-/// The per-pixel buffers' bytes per pixel: depth bits, thickness, three colour sums, two depths.
-const PIXEL_BUFFERS: [u32; 5] = [4, 4, 12, 4, 4];
+/// The per-pixel buffers and their bytes per pixel: depth bits, thickness, three colour sums,
+/// two depths. The splat accumulates into the first three.
+const PIXEL_BUFFERS: [(SurfaceBinding, u32); 5] = [
+    (SurfaceBinding::DepthBits, 4),
+    (SurfaceBinding::Thickness, 4),
+    (SurfaceBinding::ColourSums, 12),
+    (SurfaceBinding::DepthA, 4),
+    (SurfaceBinding::DepthB, 4),
+];
 
 /// The smooth pass's rounds (`Pass.mode` in `shaders/surface/20_smooth.glsl`): from the splat,
 /// then from the first round.
@@ -99,7 +104,7 @@ impl ScreenSurface {
         let splat = pipeline("surface/10_splat.glsl")?;
         let smooth = pipeline("surface/20_smooth.glsl")?;
         let resolve = pipeline("surface/30_resolve.glsl")?;
-        let params = StorageBuffer::zeroed(&rd, PARAM_FLOATS * 4)?;
+        let params = StorageBuffer::zeroed(&rd, std::mem::size_of::<SurfaceParams>())?;
         let texture = Texture2Drd::new_gd();
         let mut shader = Shader::new_gd();
         shader.set_code(COMPOSITE_SHADER);
@@ -156,12 +161,16 @@ impl ScreenSurface {
             .is_none_or(|(rid, at, _)| *rid != frame.instances || *at != size)
         {
             let mut uniforms = buffer_uniforms(self.params.rid(), &pixels.buffers);
-            uniforms.push((6, UniformType::STORAGE_BUFFER, frame.instances));
+            uniforms.push((
+                SurfaceBinding::Instances as u32,
+                UniformType::STORAGE_BUFFER,
+                frame.instances,
+            ));
             self.splat_set = Some((frame.instances, size, self.splat.uniform_set_of(&uniforms)?));
         }
         let (_, _, splat_set) = self.splat_set.as_ref().expect("made above");
 
-        self.params.write(&param_bytes(frame, size));
+        self.params.write(bytemuck::bytes_of(&surface_params(frame, size)));
         for buffer in &pixels.buffers[..3] {
             self.rd.buffer_clear(buffer.rid(), 0, buffer.size());
         }
@@ -183,7 +192,7 @@ impl ScreenSurface {
         let count = (size.x * size.y) as usize;
         let buffers = PIXEL_BUFFERS
             .iter()
-            .map(|&bytes| StorageBuffer::zeroed(&self.rd, count * bytes as usize))
+            .map(|&(_, bytes)| StorageBuffer::zeroed(&self.rd, count * bytes as usize))
             .collect::<Result<Vec<_>, _>>()?;
         let mut format = RdTextureFormat::new_gd();
         format.set_format(DataFormat::R32G32B32A32_SFLOAT);
@@ -201,7 +210,7 @@ impl ScreenSurface {
         let uniforms = buffer_uniforms(self.params.rid(), &buffers);
         let smooth_set = self.smooth.uniform_set_of(&uniforms);
         let mut with_image = uniforms;
-        with_image.push((6, UniformType::IMAGE, image));
+        with_image.push((SurfaceBinding::Image as u32, UniformType::IMAGE, image));
         let resolve_set = self.resolve.uniform_set_of(&with_image);
         let (smooth_set, resolve_set) = match (smooth_set, resolve_set) {
             (Ok(s), Ok(r)) => (s, r),
@@ -229,17 +238,20 @@ impl Drop for ScreenSurface {
     }
 }
 
-/// Bindings 0 to 5: the parameters and the per-pixel buffers.
+/// The bindings of the parameters and of the per-pixel `buffers` (made from `PIXEL_BUFFERS`).
 fn buffer_uniforms(params: Rid, buffers: &[StorageBuffer]) -> Vec<(u32, UniformType, Rid)> {
-    std::iter::once(params)
-        .chain(buffers.iter().map(StorageBuffer::rid))
-        .enumerate()
-        .map(|(i, rid)| (i as u32, UniformType::STORAGE_BUFFER, rid))
+    let pixels = PIXEL_BUFFERS
+        .iter()
+        .zip(buffers)
+        .map(|(&(binding, _), buffer)| (binding, buffer.rid()));
+    std::iter::once((SurfaceBinding::Params, params))
+        .chain(pixels)
+        .map(|(binding, rid)| (binding as u32, UniformType::STORAGE_BUFFER, rid))
         .collect()
 }
 
-/// The parameter block of a frame, as `SurfaceParams` lays it out (std430).
-fn param_bytes(frame: &SurfaceFrame, size: Vector2i) -> Vec<u8> {
+/// The parameter block of a frame.
+fn surface_params(frame: &SurfaceFrame, size: Vector2i) -> SurfaceParams {
     let local_to_view = frame.camera.affine_inverse() * frame.local_to_world;
     // Lengths in view units: the node's scale applies to the radius too.
     let radius = frame.radius * local_to_view.basis.col_a().length();
@@ -253,23 +265,18 @@ fn param_bytes(frame: &SurfaceFrame, size: Vector2i) -> Vec<u8> {
     } else {
         1.0
     };
-    let filter_pixels = (4.0 * radius * scale / distance).clamp(1.0, 16.0);
-    let mut floats = Vec::with_capacity(PARAM_FLOATS);
-    for matrix in [
-        Projection::from(local_to_view),
-        frame.projection,
-        frame.projection.inverse(),
-    ] {
-        for col in matrix.cols {
-            floats.extend([col.x, col.y, col.z, col.w]);
-        }
+    let mat4 = |m: Projection| m.cols.map(|c| [c.x, c.y, c.z, c.w]);
+    SurfaceParams {
+        local_to_view: mat4(Projection::from(local_to_view)),
+        projection: mat4(frame.projection),
+        inverse_projection: mat4(frame.projection.inverse()),
+        size: [size.x as f32, size.y as f32],
+        radius,
+        count: frame.count,
+        filter_pixels: (4.0 * radius * scale / distance).clamp(1.0, 16.0),
+        filter_depth: 4.0 * radius,
+        ..SurfaceParams::default()
     }
-    floats.extend([size.x as f32, size.y as f32, radius]);
-    let mut bytes: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
-    bytes.extend(frame.count.to_le_bytes());
-    bytes.extend(filter_pixels.to_le_bytes());
-    bytes.extend((4.0 * radius).to_le_bytes());
-    bytes
 }
 
 /// Shades the resolved fluid texture over the scene, in the transparent pass (it reads the

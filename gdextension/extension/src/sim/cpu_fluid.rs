@@ -8,7 +8,7 @@ use godot::prelude::*;
 use sph_core::{BodySum, Collider, CpuSolver, FluidParams, NeighbourSearch, SpawnData};
 
 use super::{Backend, Dimension, FrameStats, RenderSettings};
-use crate::gpu::layout::{instance_floats, GRADIENT_SAMPLES};
+use crate::sim::gpu::layout::{instance_floats, GRADIENT_SAMPLES};
 
 /// The fluid of dimension `S` on the CPU.
 pub struct CpuFluid<S: Dimension> {

@@ -4,7 +4,7 @@
 
 pub mod cpu_fluid;
 pub mod driver;
-pub mod gpu_fluid;
+pub mod gpu;
 
 use glam::{DVec2, DVec3};
 use godot::classes::RenderingServer;
@@ -12,9 +12,9 @@ use godot::prelude::*;
 use sph_core::{BodySum, Collider};
 use sph_core::{FluidParams, NeighbourSearch, Space, Space2, Space3, SpawnData, MAX_SPAWN_COUNT};
 
-use crate::gpu::layout::{SimParams, SCAN_BLOCK};
+use crate::sim::gpu::layout::{SimParams, SCAN_BLOCK};
 use cpu_fluid::CpuFluid;
-use gpu_fluid::GpuFluid;
+use gpu::GpuFluid;
 
 /// A dimension as the GPU stores it: what the generic pipeline needs beyond [`Space`].
 pub trait Dimension: Space + PartialEq {

@@ -1,5 +1,5 @@
-//! The single source of truth for everything Rust and GLSL share: the parameter block, buffer
-//! bindings and constants. `shaders/generated/layout.glsl` is written from these definitions
+//! The single source of truth for everything Rust and GLSL share: the fluid's parameter block,
+//! buffer bindings and constants, and those of the 3D surface's passes. `shaders/generated/layout.glsl` is written from these definitions
 //! (a test fails while the committed file is stale; `UPDATE_GENERATED=1 cargo test` rewrites it),
 //! and a test checks that the Rust field offsets equal GLSL's std430 offsets. The seed's 3D port
 //! broke on exactly such a mismatch.
@@ -13,6 +13,10 @@ use sph_core::{
 
 /// Threads per compute workgroup in every pass.
 pub const WORKGROUP_SIZE: u32 = 64;
+/// Workgroups of `WORKGROUP_SIZE` threads needed to cover `count` invocations.
+pub fn groups_for(count: u32) -> u32 {
+    count.div_ceil(WORKGROUP_SIZE)
+}
 /// Entries of the speed-colour lookup table sampled from the user's `Gradient`.
 pub const GRADIENT_SAMPLES: u32 = 64;
 /// Floats per MultiMesh instance in Godot's layout with colours for `dim` dimensions: a 2x4 (2D)
@@ -73,6 +77,11 @@ impl GlslType for [i32; 4] {
 }
 impl GlslType for [u32; 4] {
     const NAME: &'static str = "uvec4";
+    const ALIGN: usize = 16;
+}
+/// Four columns.
+impl GlslType for [[f32; 4]; 4] {
+    const NAME: &'static str = "mat4";
     const ALIGN: usize = 16;
 }
 
@@ -248,6 +257,33 @@ gpu_struct! {
     }
 }
 
+gpu_struct! {
+    /// What the 3D surface's passes read about a frame (`FluidSimulation3D.render_mode =
+    /// SURFACE`), uploaded each frame it draws. Lengths are in view units.
+    pub struct SurfaceParams {
+        /// The particles' local space (the node's) to view space.
+        pub local_to_view: [[f32; 4]; 4],
+        /// The camera's projection.
+        pub projection: [[f32; 4]; 4],
+        /// Its inverse.
+        pub inverse_projection: [[f32; 4]; 4],
+        /// The fluid's resolution (px).
+        pub size: [f32; 2],
+        /// A particle's radius.
+        pub radius: f32,
+        /// Particles in the instance buffer.
+        pub count: u32,
+        /// The bilateral filter's reach (px).
+        pub filter_pixels: f32,
+        /// The depth difference that halves a neighbour's weight in the filter.
+        pub filter_depth: f32,
+        /// Unused.
+        pub padding_1: u32,
+        /// Unused.
+        pub padding_2: u32,
+    }
+}
+
 /// Storage-buffer bindings of set 0, shared by every pass (a pass declares the ones it uses).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u32)]
@@ -351,16 +387,60 @@ impl Binding {
     ];
 
     fn glsl_name(self) -> String {
-        let name = format!("{self:?}");
-        let mut out = String::from("BINDING");
-        for c in name.chars() {
-            if c.is_uppercase() {
-                out.push('_');
-            }
-            out.push(c.to_ascii_uppercase());
-        }
-        out
+        constant_name("BINDING", &format!("{self:?}"))
     }
+}
+
+/// Bindings of set 0 of the 3D surface's passes (a pass declares the ones it uses).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum SurfaceBinding {
+    /// `SurfaceParams`.
+    Params = 0,
+    /// Per pixel, the nearest sphere's front as `~floatBitsToUint(view depth)` (0: no fluid).
+    DepthBits,
+    /// Per pixel, the summed chord lengths through the spheres (fixed point).
+    Thickness,
+    /// Per pixel, the speed colours' RGB sums weighted by chord.
+    ColourSums,
+    /// Per pixel, the first smoothing round's view depth (0: no fluid).
+    DepthA,
+    /// Per pixel, the second round's.
+    DepthB,
+    /// The MultiMesh instance buffer the simulation writes.
+    Instances,
+    /// The resolved RGBA32F image the composite material shows.
+    Image,
+}
+
+impl SurfaceBinding {
+    /// Every binding, in order.
+    pub const ALL: [SurfaceBinding; 8] = [
+        SurfaceBinding::Params,
+        SurfaceBinding::DepthBits,
+        SurfaceBinding::Thickness,
+        SurfaceBinding::ColourSums,
+        SurfaceBinding::DepthA,
+        SurfaceBinding::DepthB,
+        SurfaceBinding::Instances,
+        SurfaceBinding::Image,
+    ];
+
+    fn glsl_name(self) -> String {
+        constant_name("SURFACE_BINDING", &format!("{self:?}"))
+    }
+}
+
+/// A CamelCase name as an upper-case GLSL constant after `prefix`: `BINDING_VIEW_PREDICTED`.
+fn constant_name(prefix: &str, name: &str) -> String {
+    let mut out = String::from(prefix);
+    for c in name.chars() {
+        if c.is_uppercase() {
+            out.push('_');
+        }
+        out.push(c.to_ascii_uppercase());
+    }
+    out
 }
 
 /// The constants of one dimension, for the generated header's `#if DIM == ...` branch.
@@ -379,7 +459,7 @@ fn dimension_constants<S: Space>() -> String {
 /// The text of `shaders/generated/layout.glsl` (included after the pass has set `DIM`).
 pub fn generated_header() -> String {
     let mut s = String::from(
-        "// Generated from gdextension/extension/src/gpu/layout.rs: do not edit.\n\
+        "// Generated from gdextension/extension/src/sim/gpu/layout.rs: do not edit.\n\
          // `UPDATE_GENERATED=1 cargo test` rewrites it; a test fails while it is stale.\n\
          #ifndef SPH_GENERATED_LAYOUT\n#define SPH_GENERATED_LAYOUT\n\n",
     );
@@ -419,12 +499,17 @@ pub fn generated_header() -> String {
     for b in Binding::ALL {
         s.push_str(&format!("#define {} {}\n", b.glsl_name(), b as u32));
     }
+    for b in SurfaceBinding::ALL {
+        s.push_str(&format!("#define {} {}\n", b.glsl_name(), b as u32));
+    }
     s.push('\n');
     s.push_str(&SimParams::glsl_declaration());
     s.push('\n');
     s.push_str(&FrameStatsBlock::glsl_declaration());
     s.push('\n');
     s.push_str(&ColliderBlock::glsl_declaration());
+    s.push('\n');
+    s.push_str(&SurfaceParams::glsl_declaration());
     s.push_str("\n#endif\n");
     s
 }
@@ -466,6 +551,14 @@ mod tests {
             .all(|f| f.glsl_type != "vec3" && f.glsl_type != "ivec3"));
     }
 
+    /// The 3D surface's block: three matrices, then the frame's numbers after them.
+    #[test]
+    fn surface_layout_equals_std430() {
+        assert_std430::<SurfaceParams>();
+        let offset = |name| SurfaceParams::fields().iter().find(|f| f.name == name).unwrap().offset;
+        assert_eq!((offset("size"), offset("filter_depth")), (192, 212));
+    }
+
     #[test]
     fn generated_header_is_current() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shaders/generated/layout.glsl");
@@ -481,5 +574,7 @@ mod tests {
     fn binding_names() {
         assert_eq!(Binding::ViewPredicted.glsl_name(), "BINDING_VIEW_PREDICTED");
         assert!(Binding::ALL.iter().enumerate().all(|(i, b)| *b as usize == i));
+        assert_eq!(SurfaceBinding::DepthBits.glsl_name(), "SURFACE_BINDING_DEPTH_BITS");
+        assert!(SurfaceBinding::ALL.iter().enumerate().all(|(i, b)| *b as usize == i));
     }
 }

@@ -1,0 +1,208 @@
+//! The passes of the step and how each variant of it is compiled: the ones every variant shares,
+//! and the solver's, which depend on the features a frame needs.
+
+use godot::classes::RenderingDevice;
+use godot::prelude::*;
+use sph_core::{NeighbourSearch, Solver};
+
+use super::buffers::Buffers;
+use super::layout::SimParams;
+use super::GpuError;
+use crate::gpu::device::{ComputeList, ComputePipeline, UniformSet};
+use crate::gpu::source::{ExpandedSource, ShaderError};
+
+/// Environment variable naming a pass (e.g. `10_predict`) to make fail to compile: tests use it
+/// to prove the CPU fallback.
+pub const SHADER_FAULT_VARIABLE: &str = "SPH_FLUID_INJECT_SHADER_FAULT";
+
+/// A pass with its uniform set (the set first, so that it drops before its pipeline).
+pub(super) struct Pass {
+    set: UniformSet,
+    pipeline: ComputePipeline,
+}
+
+impl Pass {
+    fn new(rd: &Gd<RenderingDevice>, file: &str, dim: usize, bindings: &[(u32, Rid)]) -> Result<Self, GpuError> {
+        let pipeline = compile_pass(rd, file, dimension_define(dim)).map_err(GpuError::Shader)?;
+        let set = pipeline.uniform_set(bindings).map_err(GpuError::Device)?;
+        Ok(Pass { set, pipeline })
+    }
+
+    pub(super) fn dispatch(&self, list: &mut ComputeList, groups: u32) {
+        list.dispatch(&self.pipeline, &self.set, groups, None);
+    }
+}
+
+/// The passes every variant shares: prediction with the counting sort's count, and the rest of
+/// the hash's counting sort.
+pub(super) struct CommonPasses {
+    pub(super) predict: Pass,
+    pub(super) scan_blocks: Pass,
+    pub(super) scan_totals: Pass,
+    pub(super) scatter: Pass,
+    pub(super) reorder: Pass,
+}
+
+impl CommonPasses {
+    pub(super) fn new(rd: &Gd<RenderingDevice>, dim: usize, buffers: &Buffers) -> Result<Self, GpuError> {
+        let hash = buffers.bindings(NeighbourSearch::Hash, false);
+        let pass = |file: &str| Pass::new(rd, file, dim, &hash);
+        Ok(CommonPasses {
+            predict: pass("10_predict")?,
+            scan_blocks: pass("30_scan_blocks")?,
+            scan_totals: pass("32_scan_totals")?,
+            scatter: pass("40_scatter")?,
+            reorder: pass("60_reorder")?,
+        })
+    }
+}
+
+/// The define that compiles a pass for `dim` dimensions.
+pub(super) fn dimension_define(dim: usize) -> Vec<(&'static str, String)> {
+    vec![("DIM", dim.to_string())]
+}
+
+/// Compiles `shaders/fluid/<file>.glsl` with `defines`.
+pub(super) fn compile_pass(
+    rd: &Gd<RenderingDevice>,
+    file: &str,
+    mut defines: Vec<(&'static str, String)>,
+) -> Result<ComputePipeline, ShaderError> {
+    // Fault injection for tests of the fallback: the pass named by this variable gets a
+    // malformed macro, a preprocessor error on its `#version` line, so the real error path runs.
+    if std::env::var(SHADER_FAULT_VARIABLE).is_ok_and(|v| v == file) {
+        defines.push(("SPH_FLUID_INJECTED_FAULT(", String::new()));
+    }
+    ComputePipeline::new(rd, &ExpandedSource::embedded(&format!("fluid/{file}.glsl"), &defines)?)
+}
+
+/// The step a frame runs and how it is compiled. A feature that is off is compiled out of the
+/// hot loop, so it costs nothing; each variant is compiled on first use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Features {
+    /// Axes: 2 or 3.
+    pub dim: usize,
+    /// Force-based SPH or the position-based solver.
+    pub solver: Solver,
+    /// Spatial hash or brute force.
+    pub search: NeighbourSearch,
+    /// Near density and near pressure (off when the near-pressure multiplier is 0, and in the
+    /// position-based solver, which has none).
+    pub near_pressure: bool,
+    /// Viscosity (off when its strength is 0).
+    pub viscosity: bool,
+    /// Hash mode over a dense grid (when the tank's grid fits the table): row walks.
+    pub dense_grid: bool,
+    /// Colliders in the scene (the passes that move particles sweep against them).
+    pub colliders: bool,
+}
+
+impl Features {
+    /// The variant `params` need.
+    pub fn of(dim: usize, params: &SimParams, solver: Solver, search: NeighbourSearch) -> Self {
+        Features {
+            dim,
+            solver,
+            search,
+            near_pressure: solver == Solver::Forces && params.near_pressure_multiplier != 0.0,
+            viscosity: params.viscosity_strength != 0.0,
+            dense_grid: search == NeighbourSearch::Hash && params.grid_size[0] != 0,
+            colliders: params.collider_count > 0,
+        }
+    }
+
+    fn defines(self) -> Vec<(&'static str, String)> {
+        let flag = |on: bool| u32::from(on).to_string();
+        let mut defines = dimension_define(self.dim);
+        defines.extend([
+            ("NEIGHBOUR_SEARCH_HASH", flag(self.search == NeighbourSearch::Hash)),
+            ("NEAR_PRESSURE", flag(self.near_pressure)),
+            ("VISCOSITY", flag(self.viscosity)),
+            ("DENSE_GRID", flag(self.dense_grid)),
+            ("COLLIDERS", flag(self.colliders)),
+        ]);
+        defines
+    }
+}
+
+/// A pass of one variant with its uniform set, or its two sets where it reads the
+/// position-based iterate (one per side of the ping-pong). The sets come first so that they
+/// drop before the pipeline they were made for.
+pub(super) struct VariantPass {
+    sets: Vec<UniformSet>,
+    pipeline: ComputePipeline,
+}
+
+impl VariantPass {
+    fn new(
+        rd: &Gd<RenderingDevice>,
+        file: &str,
+        defines: Vec<(&'static str, String)>,
+        bindings: &[Vec<(u32, Rid)>],
+    ) -> Result<Self, GpuError> {
+        let pipeline = compile_pass(rd, file, defines).map_err(GpuError::Shader)?;
+        let sets = bindings
+            .iter()
+            .map(|b| pipeline.uniform_set(b))
+            .collect::<Result<_, _>>()
+            .map_err(GpuError::Device)?;
+        Ok(VariantPass { sets, pipeline })
+    }
+
+    /// Records the pass over `groups` workgroups with the set of `side`.
+    pub(super) fn dispatch(&self, list: &mut ComputeList, side: usize, groups: u32) {
+        list.dispatch(&self.pipeline, &self.sets[side.min(self.sets.len() - 1)], groups, None);
+    }
+}
+
+/// The solver passes of one variant, those that depend on the features.
+// A handful of these live in a map for the simulation's life: their size does not matter.
+#[allow(clippy::large_enum_variant)]
+pub(super) enum SolverPasses {
+    /// Density, forces (the seed's eqs. 1-8), then the move.
+    Forces {
+        density: VariantPass,
+        forces: VariantPass,
+        integrate: VariantPass,
+    },
+    /// Per iteration the constraint (the first one walks the cells and writes the neighbour
+    /// lists, the others walk the lists), then the correction (ping-pong; the last one also
+    /// writes the velocities); then the integrate pass with viscosity.
+    PositionBased {
+        first_constraint: VariantPass,
+        constraint: VariantPass,
+        correct: VariantPass,
+        last_correct: VariantPass,
+        integrate: VariantPass,
+    },
+}
+
+impl SolverPasses {
+    pub(super) fn new(rd: &Gd<RenderingDevice>, features: Features, buffers: &Buffers) -> Result<Self, GpuError> {
+        let plain = [buffers.bindings(features.search, false)];
+        let sides = [
+            buffers.bindings(features.search, false),
+            buffers.bindings(features.search, true),
+        ];
+        let pass = |file: &str, bindings: &[Vec<(u32, Rid)>]| VariantPass::new(rd, file, features.defines(), bindings);
+        let with = |name: &'static str| {
+            let mut defines = features.defines();
+            defines.push((name, "1".to_owned()));
+            defines
+        };
+        Ok(match features.solver {
+            Solver::Forces => SolverPasses::Forces {
+                density: pass("70_density", &plain)?,
+                forces: pass("80_forces", &plain)?,
+                integrate: pass("90_integrate", &plain)?,
+            },
+            Solver::PositionBased => SolverPasses::PositionBased {
+                first_constraint: pass("72_pbf_constraint", &sides)?,
+                constraint: VariantPass::new(rd, "72_pbf_constraint", with("NEIGHBOURS_FROM_LIST"), &sides)?,
+                correct: pass("74_pbf_correct", &sides)?,
+                last_correct: VariantPass::new(rd, "74_pbf_correct", with("LAST_ITERATION"), &sides)?,
+                integrate: pass("94_pbf_integrate", &sides)?,
+            },
+        })
+    }
+}

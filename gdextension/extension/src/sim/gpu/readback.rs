@@ -1,0 +1,169 @@
+//! What comes back from the device: the frame statistics, the bodies' pushes and the timestamps
+//! asynchronously (a few frames late, never a stall), and the particles' state on request.
+
+use godot::prelude::*;
+use sph_core::{BodySum, NeighbourSearch};
+
+use std::cell::Cell;
+use std::rc::Rc;
+
+use super::buffers::BODY_PUSH_BYTES;
+use super::colliders::decode_pushes;
+use super::layout::{FrameStatsBlock, PUSH_QUANTUM_FRACTION};
+use super::GpuFluid;
+use crate::gpu::device::StorageBuffer;
+use crate::sim::{Dimension, FrameStats};
+
+/// What the asynchronous statistics readbacks have brought so far.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct StatsState {
+    /// The latest frame's statistics.
+    pub(super) frame: FrameStats,
+    /// The GPU's rejected count (mod 2^32) at the latest readback.
+    rejected_word: u32,
+    /// The rejected count widened to 64 bits: the sum of the word's wrapping differences
+    /// between readbacks (a frame rejects fewer than 2^32 particle-substeps).
+    pub(super) rejected: u64,
+}
+
+impl StatsState {
+    /// Takes a readback of the statistics block.
+    fn record(&mut self, block: FrameStatsBlock) {
+        self.rejected += block.rejected.wrapping_sub(self.rejected_word) as u64;
+        self.rejected_word = block.rejected;
+        self.frame = FrameStats {
+            max_speed: f32::from_bits(block.max_speed_bits) as f64,
+            max_acceleration: f32::from_bits(block.max_acceleration_bits) as f64,
+            list_overflows: block.list_overflows,
+        };
+    }
+}
+
+impl<S: Dimension> GpuFluid<S> {
+    /// Sums the frame's body pushes from zero and asks for them back (they arrive a few frames
+    /// later, without a stall), in the units of the frame's parameters.
+    pub(super) fn read_body_pushes_async(&mut self) {
+        // The shader's units, from the same f32 parameters.
+        let quantum = PUSH_QUANTUM_FRACTION as f32 * self.params.particle_mass * self.params.max_speed;
+        let (h, mass) = (self.params.smoothing_radius, self.params.particle_mass);
+        let pushes = Rc::clone(&self.pushes);
+        let callback = Callable::from_fn("sph_fluid_body_pushes", move |args: &[&Variant]| {
+            let Some(bytes) = args.first().and_then(|v| v.try_to::<PackedByteArray>().ok()) else {
+                return;
+            };
+            let frame = decode_pushes::<S>(bytes.as_slice(), quantum as f64, h as f64, mass as f64);
+            let mut sums = pushes.borrow_mut();
+            if sums.len() < frame.len() {
+                sums.resize(frame.len(), BodySum::default());
+            }
+            for (sum, add) in sums.iter_mut().zip(&frame) {
+                sum.add(add);
+            }
+        });
+        let size = (self.body_slots * BODY_PUSH_BYTES) as u32;
+        self.rd
+            .buffer_get_data_async_ex(self.buffers.body_pushes.rid(), &callback)
+            .size_bytes(size)
+            .done();
+    }
+
+    /// What the readbacks brought since the last call.
+    pub(super) fn take_body_pushes(&mut self) -> Vec<BodySum<S>> {
+        std::mem::take(&mut *self.pushes.borrow_mut())
+    }
+
+    /// Reads the timed frame's timestamps back: the time per substep and, when profiled, each
+    /// pass's.
+    pub(super) fn read_timestamps(&mut self) {
+        let mut begin = None;
+        // The time of the timestamp before a pass's.
+        let mut previous = None;
+        let mut passes = Vec::new();
+        for i in 0..self.rd.get_captured_timestamps_count() {
+            let name = self.rd.get_captured_timestamp_name(i).to_string();
+            let Some(what) = name.strip_prefix(&self.timestamp_prefix) else {
+                continue;
+            };
+            let time = self.rd.get_captured_timestamp_gpu_time(i);
+            if let (Some(pass), Some(previous)) = (what.strip_prefix("pass "), previous) {
+                passes.push((pass.to_owned(), time.saturating_sub(previous) as f64 / 1.0e6));
+            }
+            previous = Some(time);
+            if what == "begin" {
+                begin = Some(time);
+            } else if let (Some(begin), Some(Ok(substeps))) = (begin, what.strip_prefix("end ").map(str::parse::<u32>))
+            {
+                // Godot reports GPU timestamps in nanoseconds.
+                self.last_step_ms = Some(time.saturating_sub(begin) as f64 / 1.0e6 / substeps.max(1) as f64);
+            }
+        }
+        self.pass_times = passes;
+    }
+
+    /// Stored vectors of every particle, by slot of `buffer` (a readback).
+    pub(super) fn read_vectors(&self, buffer: &StorageBuffer) -> Vec<S::Vector> {
+        let bytes = buffer.read();
+        let used = self.len() * std::mem::size_of::<S::Stored>();
+        bytemuck::pod_collect_to_vec::<u8, S::Stored>(&bytes.as_slice()[..used])
+            .into_iter()
+            .map(S::load)
+            .collect()
+    }
+
+    /// `[density, near density]` by particle id, as of the last step (a readback).
+    pub fn densities(&self) -> Vec<[f32; 2]> {
+        let bytes = self.buffers.densities.read();
+        let by_slot = bytemuck::pod_collect_to_vec::<u8, [f32; 2]>(&bytes.as_slice()[..self.len() * 8]);
+        let ids_buffer = match self.last_search {
+            NeighbourSearch::Hash => &self.buffers.sorted_ids,
+            NeighbourSearch::BruteForce => &self.buffers.identity_ids,
+        };
+        let bytes = ids_buffer.read();
+        let ids = bytemuck::pod_collect_to_vec::<u8, u32>(&bytes.as_slice()[..self.len() * 4]);
+        let mut by_id = vec![[0.0; 2]; self.len()];
+        for (slot, &id) in ids.iter().enumerate() {
+            by_id[id as usize] = by_slot[slot];
+        }
+        by_id
+    }
+}
+
+/// The callback of the asynchronous stats readback: keeps the latest statistics in `cell` and
+/// widens the rejected count.
+pub(super) fn stats_callback(cell: &Rc<Cell<StatsState>>) -> Callable {
+    let cell = Rc::clone(cell);
+    Callable::from_fn("sph_fluid_frame_stats", move |args: &[&Variant]| {
+        let Some(bytes) = args.first().and_then(|v| v.try_to::<PackedByteArray>().ok()) else {
+            return;
+        };
+        let size = std::mem::size_of::<FrameStatsBlock>();
+        if bytes.len() < size {
+            return;
+        }
+        let mut state = cell.get();
+        state.record(bytemuck::pod_read_unaligned(&bytes.as_slice()[..size]));
+        cell.set(state);
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The GPU's 32-bit rejected count wraps; the readbacks' differences widen it to 64 bits.
+    #[test]
+    fn rejected_count_widens_across_the_wrap() {
+        let mut state = StatsState::default();
+        let block = |rejected: u32| FrameStatsBlock {
+            rejected,
+            max_speed_bits: 2.5f32.to_bits(),
+            ..FrameStatsBlock::default()
+        };
+        state.record(block(7));
+        assert_eq!(state.rejected, 7);
+        state.record(block(u32::MAX - 1));
+        state.record(block(3));
+        assert_eq!(state.rejected, u32::MAX as u64 + 4);
+        assert_eq!(state.frame.max_speed, 2.5);
+    }
+}
