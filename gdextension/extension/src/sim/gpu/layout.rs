@@ -79,7 +79,6 @@ impl GlslType for [u32; 4] {
     const NAME: &'static str = "uvec4";
     const ALIGN: usize = 16;
 }
-/// Four columns.
 impl GlslType for [[f32; 4]; 4] {
     const NAME: &'static str = "mat4";
     const ALIGN: usize = 16;
@@ -346,11 +345,8 @@ pub enum Binding {
     /// in the frame.
     BodyPushes,
     /// `sph_core::ball_fraction_table` in f32, whose first row is the plane's
-    /// `wall_fraction_table` (the tank's walls read it too). A buffer, not a constant array:
-    /// indexed per particle as a constant array of this size, it took the colliders
-    /// benchmark's 16- and 256-circle scenes from about 20 and 15 FPS to 14.5 and 9 on
-    /// lavapipe, and the walls' 33 entries as a constant array cost about 6% of a
-    /// position-based step at 16k.
+    /// `wall_fraction_table` (the tank's walls read it too). A buffer, not a constant array: a
+    /// constant array indexed per particle makes the passes that read it markedly slower.
     BallFraction,
 }
 
