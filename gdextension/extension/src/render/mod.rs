@@ -13,7 +13,7 @@ use godot::classes::{Gradient, Mesh, MultiMesh};
 use godot::obj::{Inherits, NewAlloc};
 use godot::prelude::*;
 
-use crate::gpu::layout::GRADIENT_SAMPLES;
+use crate::sim::gpu::layout::GRADIENT_SAMPLES;
 
 /// How a fluid node draws its particles.
 #[derive(GodotConvert, Var, Export, Clone, Copy, Debug, PartialEq, Eq)]
