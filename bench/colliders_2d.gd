@@ -1,6 +1,7 @@
-# The cost of colliders (docs/usage.md, "Colliders and floating bodies"): the 16k realtime frame-series
-# scene of bench/validate_2d.gd with 0, 16 and 256 static circles standing in the flow, in one
-# run, as frames per second and fluid seconds per wall second. Writes <out>/colliders_2d.json.
+# The cost of colliders (docs/usage.md, "Colliders and floating bodies"): the 16k realtime
+# frame-series scene of bench/validate_2d.gd with 0, 16 and 256 static circles standing in the
+# flow, in one run, as frames per second and fluid seconds per wall second. Writes
+# <out>/colliders_2d.json.
 #   tools/run_in_env.sh godot --path . -s res://bench/colliders_2d.gd -- --out=res://docs
 extends "res://bench/validate_2d.gd"
 

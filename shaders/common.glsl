@@ -36,7 +36,7 @@
 // A stored vector (or cell) as the maths type.
 #define LOAD(v) ((v).AXES)
 
-// Variants the library compiles (see Features in sim/gpu_fluid.rs); a feature that is off is
+// Variants the library compiles (see Features in sim/gpu/passes.rs); a feature that is off is
 // compiled out. The defaults are what glslangValidator sees without -D.
 #ifndef NEIGHBOUR_SEARCH_HASH
 #define NEIGHBOUR_SEARCH_HASH 1
