@@ -423,7 +423,9 @@ pub const SPAWNER_REGIONS: Property = Property {
             "regions",
             Kind::Other,
             "",
-            "The regions to fill, in the simulation node's local coordinates.",
+            "The regions to fill, in the simulation node's local coordinates. A running node sees a \
+             new array assigned here; an array changed in place is seen after emit_changed() or the \
+             node's reset().",
         ),
         ["Array<Rect2>", "Array<Aabb>"],
         [

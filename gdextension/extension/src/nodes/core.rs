@@ -213,6 +213,13 @@ impl<S: Dimension> NodeCore<S> {
     }
 }
 
+impl<S: Dimension> Drop for NodeCore<S> {
+    /// A node freed without leaving the tree (never added, say) leaves no connection behind.
+    fn drop(&mut self) {
+        self.unwatch();
+    }
+}
+
 /// A node property's declaration.
 fn declaration(name: &str) -> &'static Declaration {
     &NODE_PROPERTIES
