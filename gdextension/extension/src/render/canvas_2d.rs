@@ -7,7 +7,7 @@
 use godot::classes::mesh::PrimitiveType;
 use godot::classes::multi_mesh::TransformFormat;
 use godot::classes::rendering_server::ArrayType;
-use godot::classes::{ArrayMesh, Mesh, MultiMesh, RenderingServer, Shader, ShaderMaterial};
+use godot::classes::{ArrayMesh, Mesh, MultiMesh, RenderingServer, ShaderMaterial};
 use godot::prelude::*;
 
 use super::particle_multimesh;
@@ -250,9 +250,5 @@ void fragment() {
 ";
 
 fn disc_material() -> Gd<ShaderMaterial> {
-    let mut shader = Shader::new_gd();
-    shader.set_code(DISC_SHADER);
-    let mut material = ShaderMaterial::new_gd();
-    material.set_shader(&shader);
-    material
+    super::shader_material(DISC_SHADER)
 }

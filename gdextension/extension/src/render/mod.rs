@@ -9,7 +9,7 @@ pub mod surface_2d;
 pub mod surface_3d;
 
 use godot::classes::multi_mesh::TransformFormat;
-use godot::classes::{Gradient, Mesh, MultiMesh};
+use godot::classes::{Gradient, Mesh, MultiMesh, Shader, ShaderMaterial};
 use godot::obj::{Inherits, NewAlloc};
 use godot::prelude::*;
 
@@ -73,4 +73,13 @@ pub fn new_child<T: GodotClass + NewAlloc + Inherits<Node>>(slot: &mut Option<Gd
     let node = T::new_alloc();
     *slot = Some(node.clone());
     Some(node.upcast())
+}
+
+/// A material running the Godot shader `code`.
+pub fn shader_material(code: &str) -> Gd<ShaderMaterial> {
+    let mut shader = Shader::new_gd();
+    shader.set_code(code);
+    let mut material = ShaderMaterial::new_gd();
+    material.set_shader(&shader);
+    material
 }

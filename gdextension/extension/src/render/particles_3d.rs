@@ -4,7 +4,7 @@
 
 use godot::classes::geometry_instance_3d::ShadowCastingSetting;
 use godot::classes::multi_mesh::TransformFormat;
-use godot::classes::{Material, Mesh, MultiMesh, MultiMeshInstance3D, QuadMesh, Shader, ShaderMaterial};
+use godot::classes::{Material, Mesh, MultiMesh, MultiMeshInstance3D, QuadMesh};
 use godot::prelude::*;
 
 use super::particle_multimesh;
@@ -117,10 +117,7 @@ void fragment() {
 
 /// A 2 x 2 quad (unit radius, scaled by `particle_size` per instance) drawn as a sphere impostor.
 fn unit_sphere() -> Gd<Mesh> {
-    let mut shader = Shader::new_gd();
-    shader.set_code(IMPOSTOR_SHADER);
-    let mut material = ShaderMaterial::new_gd();
-    material.set_shader(&shader);
+    let material = super::shader_material(IMPOSTOR_SHADER);
     let mut quad = QuadMesh::new_gd();
     quad.set_size(Vector2::new(2.0, 2.0));
     quad.set_material(&material);

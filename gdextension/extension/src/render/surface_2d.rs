@@ -8,8 +8,10 @@
 //! (texels per local px) is fixed by the node, not by the zoom.
 
 use godot::classes::rendering_server::{CanvasItemTextureFilter, ViewportUpdateMode};
-use godot::classes::{MultiMesh, RenderingServer, Shader, ShaderMaterial};
+use godot::classes::{MultiMesh, RenderingServer, ShaderMaterial};
 use godot::prelude::*;
+
+use super::shader_material;
 
 /// A blob reaches this many particle spacings: at 2, a point inside the water lies under about
 /// a dozen blobs, enough for a field without the bumps of single particles.
@@ -91,7 +93,7 @@ pub struct SurfaceMaterials {
 
 impl Default for SurfaceMaterials {
     fn default() -> Self {
-        let mut splat = material(SPLAT_SHADER);
+        let mut splat = shader_material(SPLAT_SHADER);
         // The integral of the blob's weight (1 - r^2)^2 over its disc is pi R^2 / 3, and the
         // interior holds one particle per spacing^2: dividing by their product makes the field
         // about 1 inside the water whatever the spacing.
@@ -99,7 +101,7 @@ impl Default for SurfaceMaterials {
         splat.set_shader_parameter("weight_scale", &(1.0 / interior).to_variant());
         SurfaceMaterials {
             splat,
-            threshold: material(THRESHOLD_SHADER),
+            threshold: shader_material(THRESHOLD_SHADER),
         }
     }
 }
@@ -181,14 +183,6 @@ impl Drop for SurfaceLayer {
             rs.free_rid(rid);
         }
     }
-}
-
-fn material(code: &str) -> Gd<ShaderMaterial> {
-    let mut shader = Shader::new_gd();
-    shader.set_code(code);
-    let mut material = ShaderMaterial::new_gd();
-    material.set_shader(&shader);
-    material
 }
 
 /// One blob per particle, added into the field. The quad's corners are at +-1 around the

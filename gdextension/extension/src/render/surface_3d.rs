@@ -12,8 +12,8 @@ use godot::classes::geometry_instance_3d::ShadowCastingSetting;
 use godot::classes::node::InternalMode;
 use godot::classes::rendering_device::{DataFormat, TextureUsageBits, UniformType};
 use godot::classes::{
-    MeshInstance3D, Node3D, QuadMesh, RdTextureFormat, RdTextureView, RenderingDevice, RenderingServer, Shader,
-    ShaderMaterial, Texture2Drd,
+    MeshInstance3D, Node3D, QuadMesh, RdTextureFormat, RdTextureView, RenderingDevice, RenderingServer, ShaderMaterial,
+    Texture2Drd,
 };
 use godot::prelude::*;
 
@@ -106,10 +106,7 @@ impl ScreenSurface {
         let resolve = pipeline("surface/30_resolve.glsl")?;
         let params = StorageBuffer::zeroed(&rd, std::mem::size_of::<SurfaceParams>())?;
         let texture = Texture2Drd::new_gd();
-        let mut shader = Shader::new_gd();
-        shader.set_code(COMPOSITE_SHADER);
-        let mut material = ShaderMaterial::new_gd();
-        material.set_shader(&shader);
+        let material = super::shader_material(COMPOSITE_SHADER);
         let mut mesh = QuadMesh::new_gd();
         mesh.set_size(Vector2::new(2.0, 2.0));
         let mut quad = MeshInstance3D::new_alloc();
