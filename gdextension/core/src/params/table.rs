@@ -168,9 +168,9 @@ pub const FLUID_PARAMETERS: &[Declaration] = &[
         name: "particle_mass",
         kind: Kind::Number,
         group: "",
-        doc: "Mass of one particle (fluid mass units); scales density.",
-        d2: exponential("", 0.001, 1000.0, 0.001),
-        d3: exponential("", 0.000001, 1000.0, 0.000001),
+        doc: "Mass of one particle, in fluid mass units (the presets use 1); scales density.",
+        d2: exponential("mass", 0.001, 1000.0, 0.001),
+        d3: exponential("mass", 0.000001, 1000.0, 0.000001),
     },
     Declaration {
         name: "gravity",
