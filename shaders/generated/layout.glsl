@@ -148,5 +148,11 @@ struct SurfaceParams {
     uint padding_1;
     uint padding_2;
 };
+struct SmoothRound {
+    uint mode;
+    uint padding_0;
+    uint padding_1;
+    uint padding_2;
+};
 
 #endif

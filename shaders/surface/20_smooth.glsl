@@ -8,13 +8,7 @@
 // over the filter's reach: a square kernel, without the streaks of a separable one.
 #include "common_3d.glsl"
 
-layout(push_constant, std430) uniform Pass {
-    // 0: from depth_bits into depth_a; 1: from depth_a into depth_b.
-    uint mode;
-    uint pad0;
-    uint pad1;
-    uint pad2;
-} pass;
+layout(push_constant, std430) uniform Round { SmoothRound pass; };
 
 const int TAPS = 4;  // each side of the centre, on each axis
 

@@ -19,7 +19,7 @@ use godot::prelude::*;
 
 use crate::gpu::device::{ComputeList, ComputePipeline, StorageBuffer, UniformSet};
 use crate::gpu::source::ExpandedSource;
-use crate::sim::gpu::layout::{groups_for, SurfaceBinding, SurfaceParams};
+use crate::sim::gpu::layout::{groups_for, SmoothRound, SurfaceBinding, SurfaceParams};
 
 /// The per-pixel buffers and their bytes per pixel: depth bits, thickness, three colour sums,
 /// two depths. The splat accumulates into the first three.
@@ -176,8 +176,16 @@ impl ScreenSurface {
         list.dispatch(&self.splat, splat_set, groups_for(frame.count), None);
         // Two rounds of the filter: one leaves the spheres' bumps visible.
         for pass in SMOOTH_ROUNDS {
-            let push: Vec<u8> = [pass, 0, 0, 0].iter().flat_map(|v| v.to_le_bytes()).collect();
-            list.dispatch(&self.smooth, &pixels.smooth_set, pixel_groups, Some(&push));
+            let round = SmoothRound {
+                mode: pass,
+                ..SmoothRound::default()
+            };
+            list.dispatch(
+                &self.smooth,
+                &pixels.smooth_set,
+                pixel_groups,
+                Some(bytemuck::bytes_of(&round)),
+            );
         }
         list.dispatch(&self.resolve, &pixels.resolve_set, pixel_groups, None);
         list.end();

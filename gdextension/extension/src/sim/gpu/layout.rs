@@ -283,6 +283,21 @@ gpu_struct! {
     }
 }
 
+gpu_struct! {
+    /// The 3D surface's smooth pass's push constant: which round of the filter it runs.
+    pub struct SmoothRound {
+        /// 0: from the splat's depth bits into the first depth buffer; 1: from the first into
+        /// the second.
+        pub mode: u32,
+        /// Unused.
+        pub padding_0: u32,
+        /// Unused.
+        pub padding_1: u32,
+        /// Unused.
+        pub padding_2: u32,
+    }
+}
+
 /// Storage-buffer bindings of set 0, shared by every pass (a pass declares the ones it uses).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u32)]
@@ -506,6 +521,7 @@ pub fn generated_header() -> String {
     s.push_str(&ColliderBlock::glsl_declaration());
     s.push('\n');
     s.push_str(&SurfaceParams::glsl_declaration());
+    s.push_str(&SmoothRound::glsl_declaration());
     s.push_str("\n#endif\n");
     s
 }
@@ -551,6 +567,7 @@ mod tests {
     #[test]
     fn surface_layout_equals_std430() {
         assert_std430::<SurfaceParams>();
+        assert_std430::<SmoothRound>();
         let offset = |name| SurfaceParams::fields().iter().find(|f| f.name == name).unwrap().offset;
         assert_eq!((offset("size"), offset("filter_depth")), (192, 212));
     }
