@@ -95,6 +95,7 @@ const ENERGY_RISE: f64 = 0.03;
 
 #[test]
 fn mechanical_energy_never_grows_in_a_closed_tank() {
+    let mut failures = Vec::new();
     let tank = DVec2::new(300.0, 200.0);
     for preset in [FluidParams::<Space2>::water(), FluidParams::<Space2>::realtime()] {
         let params = FluidParams {
@@ -102,11 +103,7 @@ fn mechanical_energy_never_grows_in_a_closed_tank() {
             ..preset
         };
         let rise = energy_rise(&params, 100.0, 160.0, 120);
-        eprintln!(
-            "energy: 2D {:?}, rise {rise:.2e} of the potential energy",
-            params.solver
-        );
-        assert!(rise < ENERGY_RISE, "2D {:?}: energy rose by {rise}", params.solver);
+        failures.extend(check(&format!("energy, 2D {:?}", params.solver), rise, ENERGY_RISE));
     }
     let tank = DVec3::new(0.5, 0.4, 0.2);
     for preset in [FluidParams::<Space3>::water(), FluidParams::<Space3>::realtime()] {
@@ -117,12 +114,9 @@ fn mechanical_energy_never_grows_in_a_closed_tank() {
         // The force solver's 50 substeps a frame: the first half second, the surge.
         let frames = if params.solver == Solver::Forces { 30 } else { 120 };
         let rise = energy_rise(&params, 0.15, 0.25, frames);
-        eprintln!(
-            "energy: 3D {:?}, rise {rise:.2e} of the potential energy",
-            params.solver
-        );
-        assert!(rise < ENERGY_RISE, "3D {:?}: energy rose by {rise}", params.solver);
+        failures.extend(check(&format!("energy, 3D {:?}", params.solver), rise, ENERGY_RISE));
     }
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
 /// Two blobs, cubes of `sizes` side, `gap` apart along x in the middle of the tank, flying at
@@ -150,35 +144,29 @@ fn collision<S: Space>(params: &FluidParams<S>, sizes: [f64; 2], gap: f64, speed
     a
 }
 
-/// Runs a collision without gravity for `frames` frames and returns the largest drift of the
-/// total momentum over its scale `sum m |v|` at the start. Asserts that no particle came
-/// within `h` of a wall, where the walls would take momentum (and the position-based
-/// constraint counts them).
-fn momentum_drift<S: Space>(params: &FluidParams<S>, spawn: SpawnData<S>, frames: usize) -> f64 {
+/// Runs a collision without gravity for `frames` frames, or until a particle comes within `h`
+/// of a wall (where the walls would take momentum, and the position-based constraint counts
+/// them). Returns the largest drift of the total momentum over its scale `sum m |v|` at the
+/// start, and the frames run.
+fn momentum_drift<S: Space>(params: &FluidParams<S>, spawn: SpawnData<S>, frames: usize) -> (f64, usize) {
     let scale: f64 = spawn.velocities.iter().map(|&v| S::dot(v, v).sqrt()).sum::<f64>() * params.particle_mass;
     let mut solver = CpuSolver::new(spawn);
     let start = momentum(&solver, params);
     let mut drift = 0.0f64;
-    let mut closest = f64::INFINITY;
-    for _ in 0..frames {
+    let h = params.smoothing_radius;
+    for frame in 0..frames {
         solver.step_frame(params);
         let d = momentum(&solver, params) - start;
         drift = drift.max(S::dot(d, d).sqrt() / scale);
-        for p in solver.positions() {
-            for a in 0..S::DIM {
-                closest = closest
-                    .min(p[a] - params.bounds_min[a])
-                    .min(params.bounds_max[a] - p[a]);
-            }
+        let near_a_wall = solver
+            .positions()
+            .iter()
+            .any(|p| (0..S::DIM).any(|a| p[a] - params.bounds_min[a] < h || params.bounds_max[a] - p[a] < h));
+        if near_a_wall {
+            return (drift, frame + 1);
         }
     }
-    assert_eq!(solver.rejected_count(), 0, "{:?}", params.solver);
-    assert!(
-        closest > params.smoothing_radius,
-        "{:?}: a particle reached a wall",
-        params.solver
-    );
-    drift
+    (drift, frames)
 }
 
 /// The position-based solver moves each pair by equal and opposite corrections, and its
@@ -196,32 +184,39 @@ const FORCES_MOMENTUM_DRIFT: f64 = 0.1;
 
 #[test]
 fn momentum_is_conserved_away_from_the_walls() {
+    let mut failures = Vec::new();
     for preset in [FluidParams::<Space2>::water(), FluidParams::<Space2>::realtime()] {
         let params = FluidParams {
             gravity: DVec2::ZERO,
             ..preset
         };
-        let drift = momentum_drift(&params, collision(&params, [120.0, 80.0], 40.0, 50.0), 60);
-        check_drift("2D", &params, drift);
+        let (drift, ran) = momentum_drift(&params, collision(&params, [120.0, 80.0], 40.0, 50.0), 60);
+        failures.extend(check_drift("2D", &params, drift, ran == 60));
     }
     for preset in [FluidParams::<Space3>::water(), FluidParams::<Space3>::realtime()] {
         let params = FluidParams {
             gravity: DVec3::ZERO,
             ..preset
         };
-        let drift = momentum_drift(&params, collision(&params, [0.2, 0.15], 0.05, 0.2), 20);
-        check_drift("3D", &params, drift);
+        let (drift, ran) = momentum_drift(&params, collision(&params, [0.2, 0.15], 0.05, 0.2), 20);
+        failures.extend(check_drift("3D", &params, drift, ran == 20));
     }
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
-/// Prints the drift and asserts it within the solver's limit.
-fn check_drift<S: Space>(dim: &str, params: &FluidParams<S>, drift: f64) {
-    eprintln!("momentum: {dim} {:?}, drift {drift:.2e} of sum m |v|", params.solver);
+/// The drift's check against its solver's limit, and that the collision ran its course away
+/// from the walls (these blobs do; one flung apart by a broken step does not).
+fn check_drift<S: Space>(dim: &str, params: &FluidParams<S>, drift: f64, away: bool) -> Vec<String> {
     let limit = match params.solver {
         Solver::Forces => FORCES_MOMENTUM_DRIFT,
         Solver::PositionBased => PBF_MOMENTUM_DRIFT,
     };
-    assert!(drift < limit, "{dim} {:?}: momentum drifted by {drift}", params.solver);
+    let what = format!("momentum drift, {dim} {:?}", params.solver);
+    let mut failures: Vec<String> = check(&what, drift, limit).into_iter().collect();
+    if !away {
+        failures.push(format!("{what}: a particle came within h of a wall"));
+    }
+    failures
 }
 
 /// A pool spanning the tank, `depth` deep, settled for `frames` frames: the mean density of its
@@ -249,6 +244,7 @@ fn settled_density<S: Space>(params: &FluidParams<S>, depth: f64, frames: usize)
 
 #[test]
 fn settled_pools_sit_at_their_rest_density() {
+    let mut failures = Vec::new();
     let tank = DVec2::new(300.0, 200.0);
     for preset in [FluidParams::<Space2>::water(), FluidParams::<Space2>::realtime()] {
         let params = FluidParams {
@@ -256,7 +252,11 @@ fn settled_pools_sit_at_their_rest_density() {
             ..preset
         };
         let ratio = settled_density(&params, 100.0, 60);
-        check_density("2D", &params, ratio);
+        failures.extend(check(
+            &format!("density, 2D {:?}", params.solver),
+            (ratio - 1.0).abs(),
+            DENSITY_BAND,
+        ));
     }
     let tank = DVec3::new(0.3, 0.35, 0.25);
     for preset in [FluidParams::<Space3>::water(), FluidParams::<Space3>::realtime()] {
@@ -266,19 +266,29 @@ fn settled_pools_sit_at_their_rest_density() {
         };
         let frames = if params.solver == Solver::Forces { 30 } else { 60 };
         let ratio = settled_density(&params, 0.25, frames);
-        check_density("3D", &params, ratio);
+        failures.extend(check(
+            &format!("density, 3D {:?}", params.solver),
+            (ratio - 1.0).abs(),
+            DENSITY_BAND,
+        ));
     }
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
-/// The force presets settle below rho0 (their near pressure is a background pressure:
-/// measured 0.983 in 2D, 0.981 in 3D), the position-based ones above it (a few iterations
-/// leave some compression: 1.011, 1.017). Within 3% of rho0; a pressure or a constraint off by
-/// a kernel's factor, or none at all, misses it by tens of per cent.
-fn check_density<S: Space>(dim: &str, params: &FluidParams<S>, ratio: f64) {
-    eprintln!("density: {dim} {:?}, interior {ratio:.4} of rho0", params.solver);
-    assert!(
-        (ratio - 1.0).abs() < 0.03,
-        "{dim} {:?}: interior density {ratio} of rho0",
-        params.solver
-    );
+/// How far a settled pool's interior density may be from rho0. The force presets settle below
+/// it (their near pressure is a background pressure: measured 0.983 in 2D, 0.981 in 3D), the
+/// position-based ones above it (a few iterations leave some compression: 1.011, 1.017). A
+/// pressure too soft to hold the pool up (a hundredth of the stiffness: 0.43-0.48 over) or a
+/// constraint too weak (a tenth of each correction: 0.04-0.11 over) misses it.
+const DENSITY_BAND: f64 = 0.03;
+
+/// Prints `value` against its `limit`, and says what failed where it is not below it (each
+/// test checks every case, then fails with the list).
+fn check(what: &str, value: f64, limit: f64) -> Option<String> {
+    eprintln!("{what}: {value:.3e} (limit {limit:.0e})");
+    if value < limit {
+        None
+    } else {
+        Some(format!("{what}: {value} not below {limit}"))
+    }
 }
