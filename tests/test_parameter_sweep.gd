@@ -1,11 +1,12 @@
 extends "res://tests/support/fluid_checks.gd"
 ## A random sweep of FluidParameters2D (fixed seed): every numeric parameter drawn from
 ## [min - span, max + span] (span = max - min, the exported range read from ClassDB), now and
-## then NaN or +-Inf, gravity from +-100 g or non-finite, adaptive mode on or off. One
-## simulation node of ~150 particles is reset for each set and runs 2 frames. In every run:
-## no failure, the state finite and inside the bounds, speeds within the (clamped) max_speed;
-## every out-of-range or non-finite value warned, naming "FluidParameters2D.<name>", and an
-## in-range value did not.
+## then NaN or +-Inf, gravity from +-100 g or non-finite, adaptive mode on or off, the force
+## solver for even sets and the position-based one for odd sets. One simulation node of ~150
+## particles is reset for each set and runs 2 frames. In every run: no failure, no step rejected,
+## the state finite and inside the bounds, speeds within the (clamped) max_speed; every
+## out-of-range or non-finite value warned, naming "FluidParameters2D.<name>", and an in-range
+## value did not.
 
 const SETS := 200
 const SEED := 12345
@@ -92,7 +93,8 @@ func test_random_parameter_sets_stay_finite_and_warn() -> void:
 		"spurious": 0,
 		"bad_state": 0,
 		"substeps": 0,
-		"rejected": 0,
+		"rejected": [0, 0],
+		"sets_per_solver": [0, 0],
 		"adaptive": 0,
 	}
 	var started := Time.get_ticks_msec()
@@ -109,6 +111,8 @@ func test_random_parameter_sets_stay_finite_and_warn() -> void:
 			g[rng.randi_range(0, 1)] = [NAN, INF, -INF][rng.randi_range(0, 2)]
 		params.gravity = g
 		params.adaptive_substeps = rng.randi_range(0, 1) == 1
+		# 0 FORCES, 1 POSITION_BASED: half the sets each.
+		params.solver = set_index % 2
 		log.messages = []
 		sim.parameters = params
 		sim.reset()
@@ -120,8 +124,8 @@ func test_random_parameter_sets_stay_finite_and_warn() -> void:
 		stats["warnings"] += messages.size()
 		stats["adaptive"] += 1 if params.adaptive_substeps else 0
 		var label := (
-			"set %d (%s, gravity %s, adaptive %s)"
-			% [set_index, values, g, params.adaptive_substeps]
+			"set %d (%s, gravity %s, adaptive %s, solver %d)"
+			% [set_index, values, g, params.adaptive_substeps, params.solver]
 		)
 
 		# Warnings: one per out-of-range or non-finite value, naming the parameter; none for an
@@ -180,7 +184,11 @@ func test_random_parameter_sets_stay_finite_and_warn() -> void:
 		)
 		if sim.get_last_substeps() > cap:
 			problems.append("%d substeps > %d" % [sim.get_last_substeps(), cap])
-		stats["rejected"] += await settled_rejected_count(sim)
+		var rejected := await settled_rejected_count(sim)
+		stats["rejected"][params.solver] += rejected
+		stats["sets_per_solver"][params.solver] += 1
+		if rejected > 0:
+			problems.append("%d particle-substeps rejected" % rejected)
 		if not problems.is_empty():
 			stats["bad_state"] += 1
 			fail_test("%s: %s" % [label, ", ".join(problems)])
@@ -190,12 +198,14 @@ func test_random_parameter_sets_stay_finite_and_warn() -> void:
 	assert_gt(stats["out_of_range"], SETS, "the sweep did go out of range")
 	assert_eq(stats["missing"], 0, "every out-of-range or non-finite value warned")
 	assert_eq(stats["spurious"], 0, "no in-range value warned")
-	assert_eq(stats["bad_state"], 0, "every run finite, inside, under max_speed")
+	assert_eq(stats["bad_state"], 0, "every run finite, inside, under max_speed, nothing rejected")
+	assert_eq(stats["sets_per_solver"], [SETS / 2, SETS / 2], "half the sets on each solver")
+	assert_eq(stats["rejected"], [0, 0], "no step rejected, [forces, position-based]")
 	print(
 		(
 			(
 				"  sweep: %d sets (%d adaptive), %d out-of-range/non-finite values, %d warnings,"
-				+ " %d substeps, %d rejected particle-substeps, %.1f s"
+				+ " %d substeps, rejected particle-substeps %s ([forces, position-based]), %.1f s"
 			)
 			% [
 				stats["sets"],
@@ -203,7 +213,7 @@ func test_random_parameter_sets_stay_finite_and_warn() -> void:
 				stats["out_of_range"],
 				stats["warnings"],
 				stats["substeps"],
-				stats["rejected"],
+				str(stats["rejected"]),
 				elapsed_s
 			]
 		)
