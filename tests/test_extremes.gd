@@ -3,13 +3,18 @@ extends "res://tests/support/fluid_checks.gd"
 ## fixed mode, the ends of the force and radius ranges, degenerate spawns and bounds, and the
 ## particle counts 0, 1, 2, the device's largest and one more.
 ##
-## Every case checks the same invariants (_check_state): no failure, no NaN/Inf in any position
-## or velocity, every particle inside the bounds (1e-3 px), no speed above max_speed and a mean
-## kinetic energy below 0.5 max_speed^2 per particle.
+## Every case checks the same invariants (check_sound_state): no failure, no NaN/Inf in any
+## position or velocity, every particle inside the bounds (1e-3 px), no speed above max_speed and
+## a mean kinetic energy below 0.5 max_speed^2 per particle. Those hold by construction (the
+## integrate passes clamp the speed and the position, and reject a non-finite state), so each case
+## also asserts that no step was rejected: a step whose state went non-finite shows there. The
+## forces, the radius, the degenerate spawns and bounds and the small counts run with both
+## solvers (the water preset's force solver, the realtime preset's position-based one).
 
 const BOUNDS := Rect2(0, 0, 300, 200)
 const BLOCK := Rect2(40, 40, 100, 100)  # 256 particles at the water spacing
 const ULP_1024 := 1.0 / 8192.0  # one f32 ulp at 1024
+const PRESETS := ["water", "realtime"]
 
 
 ## A paused simulation of `count` particles placed at random in `region` (spacing 0).
@@ -22,6 +27,15 @@ func _make_counted(bounds: Rect2, region: Rect2, count: int) -> FluidSimulation2
 	var sim := _make_sim(bounds, regions, 0.0, 0.0)
 	sim.spawner.particle_count = count
 	return sim
+
+
+## check_sound_state, and no step rejected (the count once the GPU's statistics are back, put in
+## the returned numbers).
+func _check_extreme(sim: FluidSimulation2D, label: String) -> Dictionary:
+	var s := check_sound_state(sim, label)
+	s["rejected"] = await settled_rejected_count(sim)
+	assert_eq(s["rejected"], 0, label + ": no step rejected")
+	return s
 
 
 func _summary(label: String, s: Dictionary) -> String:
@@ -67,7 +81,7 @@ func test_adaptive_frame_deltas() -> void:
 		counts.append(n)
 		# At least delta / time_step; more where the CFL bounds of the last frame ask for it.
 		assert_between(n, ceili(delta / 0.01), 256, "delta %s: substeps" % delta)
-		check_sound_state(sim, "adaptive delta %s" % delta)
+		await _check_extreme(sim, "adaptive delta %s" % delta)
 	var early_warnings := _count_containing(log.messages, "max_substeps")
 	if counts.max() < 256:
 		assert_eq(early_warnings, 0, "no cap warning while under the cap")
@@ -80,7 +94,7 @@ func test_adaptive_frame_deltas() -> void:
 	assert_eq(sim.get_last_substeps(), 256)
 	OS.remove_logger(log)
 	assert_eq(_count_containing(log.messages, "max_substeps"), 1, "one cap warning")
-	var s := check_sound_state(sim, "adaptive delta 1 s capped")
+	var s := await _check_extreme(sim, "adaptive delta 1 s capped")
 	print(
 		(
 			"  adaptive substeps for 0, 1e-6, 1/30, 0.25 s: %s (cap warnings so far %d); 1 s: %d"
@@ -106,7 +120,7 @@ func test_negative_and_non_finite_deltas_are_rejected() -> void:
 	OS.remove_logger(log)
 	assert_eq(sim.get_positions(), before, "no step taken")
 	assert_gt(_count_containing(log.messages, "simulate"), 0, "a warning names simulate")
-	check_sound_state(sim, "after bad deltas")
+	await _check_extreme(sim, "after bad deltas")
 	sim.free()
 
 
@@ -129,7 +143,7 @@ func test_fixed_mode_ignores_the_delta() -> void:
 		a.parameters.substeps = substeps
 		a.simulate(1.0)
 		assert_eq(a.get_last_substeps(), substeps, "substeps %d" % substeps)
-		check_sound_state(a, "fixed, substeps %d" % substeps)
+		await _check_extreme(a, "fixed, substeps %d" % substeps)
 	a.free()
 	b.free()
 
@@ -138,8 +152,9 @@ func test_fixed_mode_ignores_the_delta() -> void:
 
 
 ## Pressure, near pressure and viscosity at 0 and at the top of their range (1e11, 1e11, 1e5),
-## gravity 0 and 100 g downwards: a dam break of 5 frames x 20 substeps stays finite, inside and
-## under max_speed.
+## gravity 0 and 100 g downwards, with both solvers: a dam break of 5 frames (of 20 substeps for
+## the force solver, 2 steps for the position-based one) stays finite, inside and under max_speed,
+## and no step is rejected.
 func test_force_parameters_at_their_extremes() -> void:
 	var cases := [
 		["pressure_multiplier", 0.0],
@@ -153,27 +168,31 @@ func test_force_parameters_at_their_extremes() -> void:
 	]
 	var log := WarningLog.new()
 	OS.add_logger(log)
-	for c in cases:
-		var sim := _make_sim(BOUNDS, [Rect2(2, 40, 100, 158)])
-		sim.parameters.set(c[0], c[1])
-		sim.step(5)
-		var label := "%s = %s" % [c[0], c[1]]
-		print(_summary(label, check_sound_state(sim, label)))
-		sim.free()
+	for preset in PRESETS:
+		for c in cases:
+			var sim := _make_sim(BOUNDS, [Rect2(2, 40, 100, 158)])
+			sim.parameters = FluidParameters2D.preset(preset)
+			sim.parameters.set(c[0], c[1])
+			sim.step(5)
+			var label := "%s, %s = %s" % [preset, c[0], c[1]]
+			print(_summary(label, await _check_extreme(sim, label)))
+			sim.free()
 	OS.remove_logger(log)
 	assert_eq(_count_containing(log.messages, "FluidParameters2D."), 0, "in range: no warning")
 
 
 ## The smoothing radius at the bottom (1 px: every particle alone) and the top (200 px: one cell
-## holds the whole tank) of its range.
+## holds the whole tank) of its range, with both solvers.
 func test_smoothing_radius_at_its_extremes() -> void:
-	for h in [1.0, 200.0]:
-		var sim := _make_sim(BOUNDS, [Rect2(2, 40, 100, 158)])
-		sim.parameters.smoothing_radius = h
-		sim.step(5)
-		var label := "smoothing_radius %s" % h
-		print(_summary(label, check_sound_state(sim, label)))
-		sim.free()
+	for preset in PRESETS:
+		for h in [1.0, 200.0]:
+			var sim := _make_sim(BOUNDS, [Rect2(2, 40, 100, 158)])
+			sim.parameters = FluidParameters2D.preset(preset)
+			sim.parameters.smoothing_radius = h
+			sim.step(5)
+			var label := "%s, smoothing_radius %s" % [preset, h]
+			print(_summary(label, await _check_extreme(sim, label)))
+			sim.free()
 
 
 # --- degenerate spawns and bounds --------------------------------------------------------------
@@ -182,12 +201,18 @@ func test_smoothing_radius_at_its_extremes() -> void:
 ## 500 particles spawned at one point, where the kernel gradients have no direction: a region
 ## of one f32 ulp (1.2e-4 px) at (1024, 1024), whose grid points round to its 4 corners (~125
 ## exactly coincident at each), in both searches; then a zero-size region, which stacks all 500
-## on its point. Checked after 1 and 10 frames.
+## on its point. Checked after 1 and 10 frames, with both solvers.
 func test_coincident_particles() -> void:
+	for preset in PRESETS:
+		await _check_coincident(preset)
+
+
+func _check_coincident(preset: String) -> void:
 	var point := Vector2(1024, 1024)
 	var bounds := Rect2(924, 924, 200, 200)
 	for search in [0, 1]:
 		var sim := _make_counted(bounds, Rect2(point, Vector2(ULP_1024, ULP_1024)), 500)
+		sim.parameters = FluidParameters2D.preset(preset)
 		sim.neighbour_search = search
 		sim.step(0)
 		var spawn := sim.get_positions()
@@ -199,16 +224,17 @@ func test_coincident_particles() -> void:
 			spawn_spread = maxf(spawn_spread, p.distance_to(point))
 		assert_gt(at_point, 100, "many start exactly at the one point")
 		assert_lt(spawn_spread, 2.0 * ULP_1024, "all within 1 ulp per axis")
+		var label := "%s, coincident, search %d" % [preset, search]
 		sim.step(1)
-		check_sound_state(sim, "coincident, search %d, 1 frame" % search)
+		await _check_extreme(sim, label + ", 1 frame")
 		sim.step(9)
-		var s := check_sound_state(sim, "coincident, search %d, 10 frames" % search)
+		var s := await _check_extreme(sim, label + ", 10 frames")
 		var spread := 0.0
 		for p in sim.get_positions():
 			spread = maxf(spread, p.distance_to(point))
 		print(
 			(
-				_summary("coincident, search %d" % search, s)
+				_summary(label, s)
 				+ (
 					", %d exactly at the point at the start, spread %.1f px after 10 frames"
 					% [at_point, spread]
@@ -218,49 +244,56 @@ func test_coincident_particles() -> void:
 		sim.free()
 	# A zero-size region stacks all its particles on its one point.
 	var empty := _make_counted(bounds, Rect2(point, Vector2.ZERO), 500)
+	empty.parameters = FluidParameters2D.preset(preset)
 	empty.step(0)
 	var stacked := 0
 	for p in empty.get_positions():
 		stacked += 1 if p == point else 0
 	assert_eq(stacked, 500, "a zero-size region: all 500 exactly at its point")
 	empty.step(10)
-	var s := check_sound_state(empty, "zero-size region, 10 frames")
-	print(_summary("zero-size region (%d stacked at the start)" % stacked, s))
+	var s := await _check_extreme(empty, preset + ", zero-size region, 10 frames")
+	print(_summary("%s, zero-size region (%d stacked at the start)" % [preset, stacked], s))
 	empty.free()
 
 
 ## Particles spawned outside the bounds (a region entirely outside, one across a wall) are
-## inside after one frame.
+## inside after one frame, with both solvers.
 func test_spawned_outside_the_bounds() -> void:
 	var bounds := Rect2(0, 0, 200, 200)
 	var regions: Array[Rect2] = [Rect2(300, -150, 60, 60), Rect2(-40, 100, 80, 50)]
-	var sim := _make_sim(bounds, regions)
-	sim.step(0)
-	var outside := _count_outside(sim.get_positions(), bounds, 1e-3)
-	assert_gt(outside, 100, "the spawn is (mostly) outside")
-	sim.step(1)
-	var s := check_sound_state(sim, "spawned outside, 1 frame")
-	sim.step(5)
-	check_sound_state(sim, "spawned outside, 6 frames")
-	print(_summary("spawned outside (%d of them)" % outside, s))
-	sim.free()
+	for preset in PRESETS:
+		var sim := _make_sim(bounds, regions)
+		sim.parameters = FluidParameters2D.preset(preset)
+		sim.step(0)
+		var outside := _count_outside(sim.get_positions(), bounds, 1e-3)
+		assert_gt(outside, 100, "the spawn is (mostly) outside")
+		sim.step(1)
+		var s := await _check_extreme(sim, preset + ", spawned outside, 1 frame")
+		sim.step(5)
+		await _check_extreme(sim, preset + ", spawned outside, 6 frames")
+		print(_summary("%s, spawned outside (%d of them)" % [preset, outside], s))
+		sim.free()
 
 
-## Bounds of 5 x 5 px, smaller than one cell (h = 16 px), holding 100 particles.
+## Bounds of 5 x 5 px, smaller than one cell (h = 16 px), holding 100 particles, with both
+## solvers.
 func test_bounds_smaller_than_a_cell() -> void:
 	var bounds := Rect2(50, 50, 5, 5)
-	var sim := _make_counted(bounds, Rect2(50, 50, 5, 5), 100)
-	sim.step(5)
-	var s := check_sound_state(sim, "5 x 5 px bounds")
-	assert_eq(s["n"], 100)
-	print(_summary("5 x 5 px bounds, h 16", s))
-	sim.free()
+	for preset in PRESETS:
+		var sim := _make_counted(bounds, Rect2(50, 50, 5, 5), 100)
+		sim.parameters = FluidParameters2D.preset(preset)
+		sim.step(5)
+		var s := await _check_extreme(sim, preset + ", 5 x 5 px bounds")
+		assert_eq(s["n"], 100)
+		print(_summary(preset + ", 5 x 5 px bounds, h 16", s))
+		sim.free()
 
 
 # --- particle counts ---------------------------------------------------------------------------
 
 
-## 0, 1 and 2 particles (2 both apart and coincident), in fixed and adaptive mode.
+## 0, 1 and 2 particles (2 both apart and coincident), in fixed and adaptive mode, with both
+## solvers.
 func test_zero_one_two_particles() -> void:
 	var cases := [
 		[0, Rect2(100, 50, 20, 20)],
@@ -268,18 +301,20 @@ func test_zero_one_two_particles() -> void:
 		[2, Rect2(100, 50, 20, 20)],
 		[2, Rect2(150, 150, 1.0 / 65536.0, 1.0 / 65536.0)],  # one ulp: coincident
 	]
-	for adaptive in [false, true]:
-		for c in cases:
-			var sim := _make_counted(BOUNDS, c[1], c[0])
-			sim.parameters.adaptive_substeps = adaptive
-			for delta in [1.0 / 60.0, 0.25, 0.0]:
-				sim.simulate(delta)
-			sim.step(10)
-			var label := "N=%d in %s, adaptive %s" % [c[0], c[1], adaptive]
-			var s := check_sound_state(sim, label)
-			assert_eq(s["n"], c[0], label + ": count")
-			assert_eq(sim.get_particle_count(), c[0])
-			sim.free()
+	for preset in PRESETS:
+		for adaptive in [false, true]:
+			for c in cases:
+				var sim := _make_counted(BOUNDS, c[1], c[0])
+				sim.parameters = FluidParameters2D.preset(preset)
+				sim.parameters.adaptive_substeps = adaptive
+				for delta in [1.0 / 60.0, 0.25, 0.0]:
+					sim.simulate(delta)
+				sim.step(10)
+				var label := "%s, N=%d in %s, adaptive %s" % [preset, c[0], c[1], adaptive]
+				var s := await _check_extreme(sim, label)
+				assert_eq(s["n"], c[0], label + ": count")
+				assert_eq(sim.get_particle_count(), c[0])
+				sim.free()
 
 
 ## The largest count the device allows runs one frame of one fixed substep (spread thin, h 1 px,
@@ -305,7 +340,7 @@ func test_largest_particle_count_and_one_more() -> void:
 	var frame_s := (Time.get_ticks_msec() - started) / 1000.0
 	assert_eq(sim.get_particle_count(), max_n, "all of them run")
 	assert_eq(positions.size(), max_n)
-	var s := check_sound_state(sim, "N = get_max_particles()")
+	var s := await _check_extreme(sim, "N = get_max_particles()")
 	print(
 		(
 			_summary("largest N", s)

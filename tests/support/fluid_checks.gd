@@ -298,9 +298,6 @@ func check_dam_break(backend: String) -> void:
 	sim.free()
 
 
-## The invariants any run must keep, however extreme its settings: no failure, no NaN/Inf, every
-## particle inside the bounds, no speed above max_speed, mean kinetic energy at most
-## 0.5 max_speed^2. Returns the numbers worth printing.
 ## The rejected count once the statistics of every step so far have come back: the GPU's arrive
 ## without a stall, a few rendered frames late.
 func settled_rejected_count(sim: Node) -> int:
@@ -308,6 +305,11 @@ func settled_rejected_count(sim: Node) -> int:
 	return sim.get_rejected_count()
 
 
+## The invariants any run must keep, however extreme its settings: no failure, no NaN/Inf, every
+## particle inside the bounds, no speed above max_speed, mean kinetic energy at most
+## 0.5 max_speed^2. The clamps and the rejection of non-finite states make these hold by
+## construction; a broken step shows in settled_rejected_count() instead. Returns the numbers
+## worth printing.
 func check_sound_state(sim: FluidSimulation2D, label: String) -> Dictionary:
 	var positions := sim.get_positions()
 	var velocities := sim.get_velocities()
