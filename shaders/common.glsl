@@ -303,31 +303,48 @@ vec2 wall_fraction(float d) {
 }
 
 // The tank's walls within h of p, as the colliders' density term sees them (fluid at rest
-// beyond each, counted wall_fill times, so the fluid near them is not squeezed to make up for
-// the neighbours it lacks): the sum of their wall fractions, and in `gradient` the constraint
-// gradient they give (each wall's normal into the tank times its slope), as the CPU's
-// `tank_walls`.
+// beyond them, counted wall_fill times, so the fluid near them is not squeezed to make up for
+// the neighbours it lacks): the share of a full neighbourhood outside the tank, and in
+// `gradient` its gradient, as the CPU's `tank_walls`. The share inside is the product over the
+// axes of the share between each axis' two walls, as a box collider's; a sum of the walls'
+// shares would count a corner's twice.
 float tank_walls(VEC p, out VEC gradient) {
     float h = params.smoothing_radius;
-    float fraction = 0.0;
     gradient = VEC(0.0);
-    int axes = params.wall_fill > 0.0 ? DIM : 0;
-    for (int axis = 0; axis < axes; ++axis) {
+    if (params.wall_fill <= 0.0) {
+        return 0.0;
+    }
+    // Per axis: the share between its two walls, and that share's derivative along the axis.
+    VEC inside = VEC(1.0);
+    VEC slopes = VEC(0.0);
+    for (int axis = 0; axis < DIM; ++axis) {
         float low = max(p[axis] - params.bounds_min[axis], 0.0);
         float high = max(params.bounds_max[axis] - p[axis], 0.0);
         if (low < h) {
             vec2 wall = wall_fraction(low);
-            fraction += wall.x;
-            gradient[axis] += wall.y;
+            inside[axis] -= wall.x;
+            slopes[axis] -= wall.y;
         }
         if (high < h) {
             vec2 wall = wall_fraction(high);
-            fraction += wall.x;
-            gradient[axis] -= wall.y;
+            inside[axis] -= wall.x;
+            slopes[axis] += wall.y;
         }
     }
+    float kept = 1.0;
+    for (int axis = 0; axis < DIM; ++axis) {
+        kept *= inside[axis];
+        // The outside share's derivative: minus the inside product's.
+        float g = -slopes[axis];
+        for (int other = 0; other < DIM; ++other) {
+            if (other != axis) {
+                g *= inside[other];
+            }
+        }
+        gradient[axis] = g;
+    }
     gradient *= params.wall_fill;
-    return fraction * params.wall_fill;
+    return (1.0 - kept) * params.wall_fill;
 }
 
 // The speed limit both integrate passes apply: v, at most max_speed long.

@@ -2,9 +2,10 @@
 #extension GL_GOOGLE_include_directive : require
 // Position-based step 3 (one per iteration): density at the current iterate (seed eq. 1) and the
 // density constraint's multiplier lambda = -C / (sum |grad C|^2 + relaxation), with
-// C = max(density / rest density - 1, 0): only compression is corrected. The first iteration
-// walks the cells and writes each slot's neighbour list; later ones (NEIGHBOURS_FROM_LIST) walk
-// the lists. A tank wall or a collider within h fills the part of the neighbourhood it takes, as
+// C = max(density / rest density - 1, 0): only compression is corrected; at most
+// MAX_PROJECTION_FRACTION h / |grad C|, which keeps the pairs' corrections antisymmetric. The
+// first iteration walks the cells and writes each slot's neighbour list; later ones
+// (NEIGHBOURS_FROM_LIST) walk the lists. A tank wall or a collider within h fills the part of the neighbourhood it takes, as
 // fluid at rest would (its weight beyond the wall).
 #include "../common.glsl"
 #if COLLIDERS
@@ -66,5 +67,11 @@ void main() {
 #endif
     float c = max(density / rest - 1.0, 0.0);
     view_densities[s] = vec2(density, 0.0);
-    view_lambdas[s] = -c / (squares + dot(own_gradient, own_gradient) + params.relaxation);
+    float gradient_squares = squares + dot(own_gradient, own_gradient);
+    float lambda = -c / (gradient_squares + params.relaxation);
+    // A gradient of 0 moves nothing: no cap.
+    if (gradient_squares > 0.0) {
+        lambda = max(lambda, -MAX_PROJECTION_FRACTION * h * inversesqrt(gradient_squares));
+    }
+    view_lambdas[s] = lambda;
 }

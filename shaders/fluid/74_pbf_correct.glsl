@@ -1,11 +1,12 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Position-based step 4 (one per iteration): move each particle by its own and its neighbours'
-// multipliers, at most MAX_CORRECTION_FRACTION h, into the other buffer (Jacobi: every particle
-// reads the same iterate), kept inside the tank and out of the colliders (swept from the
-// step's start; what a collider takes from the move is momentum its body gets). The last
-// iteration's (LAST_ITERATION) also gives each particle its velocity: the distance it moved
-// this step over dt.
+// multipliers (capped in pass 72, so each pair's correction stays antisymmetric), at most
+// MAX_CORRECTION_FRACTION h (a safety net), into the other buffer (Jacobi: every particle reads
+// the same iterate), kept inside the tank and out of the colliders (swept from the step's
+// start; what a collider takes from the move is momentum its body gets). The last iteration's
+// (LAST_ITERATION) also gives each particle its velocity: the distance it moved this step over
+// dt.
 #define NEIGHBOURS_FROM_LIST 1
 #include "../common.glsl"
 #if COLLIDERS

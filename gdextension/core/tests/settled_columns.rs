@@ -57,9 +57,10 @@ fn settled_fill<S: Space>(params: &FluidParams<S>, depth: f64) -> (f64, f64) {
 }
 
 /// The realtime presets' columns, 15 (6) particles deep in 2D (3D), settle within 7% of
-/// their spawn's height: measured 0.969 and 0.959 with the tank's walls in the density
-/// constraint, 0.779 and 0.497 without them (`wall_fill` 0). Fewer particles line up on the
-/// walls: 0.5% in 2D, and in 3D 8.3-8.8% against 57% with `wall_fill` 0.
+/// their spawn's height: measured 0.966 and 0.940 with the tank's walls in the density
+/// constraint (their shares multiplied at the edges and corners), 0.779 and 0.497 without them
+/// (`wall_fill` 0). Fewer particles line up on the walls: 0.5% in 2D, and in 3D 10.8% against
+/// 57% with `wall_fill` 0.
 #[test]
 fn settled_columns_keep_their_height() {
     let flat = FluidParams {

@@ -94,7 +94,10 @@ pub struct FluidParams<S: Space> {
     pub iterations: u32,
     /// [`Solver::PositionBased`]: relaxation of the density constraint, relative to a full
     /// neighbourhood's constraint gradient (dimensionless; the denominator gets `relaxation /
-    /// h²`). Larger is softer and more stable.
+    /// h²`, at the presets' spacing 1.25 times a rest neighbourhood's sum of squared
+    /// gradients). About 1 suits the Jacobi iterations: both particles of a pair move by both
+    /// multipliers, so halved multipliers correct a uniformly compressed neighbourhood about
+    /// once. Smaller is stiffer and jitters; larger is softer and calmer.
     pub relaxation: f64,
     /// [`Solver::PositionBased`]: how much the tank's walls count as fluid at rest in the
     /// density constraint (0 to 1). At 1 the fluid beside a wall or on the floor has a full

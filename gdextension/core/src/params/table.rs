@@ -119,7 +119,9 @@ pub const FLUID_PARAMETERS: &[Declaration] = &[
         kind: Kind::Number,
         group: "",
         doc: "PositionBased: softening of the density constraint, relative to a full neighbourhood's own \
-              stiffness (1). Larger is softer: more compression, calmer splashes.",
+              stiffness (1 is 1.25 times its sum of squared gradients). About 1 suits the Jacobi iterations, \
+              which move both particles of a pair by both multipliers. Smaller is stiffer and jitters; larger \
+              is softer: more compression, calmer splashes.",
         d2: exponential("", 0.01, 100.0, 0.01),
         d3: exponential("", 0.01, 100.0, 0.01),
     },

@@ -20,7 +20,7 @@ mod forces;
 mod position_based;
 mod tank_boundary;
 
-pub use position_based::MAX_CORRECTION_FRACTION;
+pub use position_based::{MAX_CORRECTION_FRACTION, MAX_PROJECTION_FRACTION};
 
 /// Floor for the density a pressure force is divided by.
 pub const MIN_DENSITY: f64 = 1e-12;

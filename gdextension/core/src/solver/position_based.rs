@@ -11,10 +11,18 @@ use crate::kernels::{Kernels, WALL_SAMPLES};
 use crate::params::FluidParams;
 use crate::space::Space;
 
+/// Position-based solver: the longest move one constraint's projection gives its particles (the
+/// norm over all of them), as a fraction of `h`; it caps each multiplier. Jacobi iterations
+/// overshoot where many compressed neighbours push at once (a splash into a corner); without a
+/// cap that overshoot becomes a velocity of tens of `h` per second. Capping the multipliers
+/// keeps every pair's correction antisymmetric, so the corrections add no momentum.
+pub const MAX_PROJECTION_FRACTION: f64 = 0.1;
+
 /// Position-based solver: the longest move one iteration gives a particle, as a fraction of
-/// `h`. Jacobi iterations overshoot where many compressed neighbours push at once (a splash
-/// into a corner); without this cap that overshoot becomes a velocity of tens of `h` per second.
-pub const MAX_CORRECTION_FRACTION: f64 = 0.1;
+/// `h`. A safety net only: it scales a particle's whole correction, which breaks the pairs'
+/// symmetry, so it lies well above what [`MAX_PROJECTION_FRACTION`] lets the neighbours add up
+/// to in a flow (the colliders near a particle are looked for this far beyond it).
+pub const MAX_CORRECTION_FRACTION: f64 = 0.5;
 
 /// The colliders whose surface is within `h` of `p`, with what each adds to the particle's
 /// density constraint ([`Collider::wall_term`]: its share of a full neighbourhood, and the
@@ -50,7 +58,7 @@ impl<S: Space> CpuSolver<S> {
 
     /// Density and constraint multiplier `lambda_i = -C_i / (sum_k |grad_k C_i|^2 + eps)` at the
     /// current iterate, with `C_i = max(rho_i / rho0 - 1, 0)` (only compression is corrected, so
-    /// the free surface does not clump). The first iteration walks the cells (as the GPU's,
+    /// the free surface does not clump), at most [`MAX_PROJECTION_FRACTION`] `h / |grad C_i|`. The first iteration walks the cells (as the GPU's,
     /// which builds the lists there), later ones the lists.
     fn compute_lambdas(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, first: bool) {
         let (neighbours, lists, positions) = (&self.neighbours, &self.lists, &self.predicted);
@@ -61,6 +69,7 @@ impl<S: Space> CpuSolver<S> {
         let rho0 = params.target_density.max(MIN_DENSITY);
         let scale = m / rho0;
         let eps = params.relaxation / (h * h);
+        let max_projection = MAX_PROJECTION_FRACTION * h;
         (0..positions.len())
             .into_par_iter()
             .map(|i| {
@@ -92,14 +101,16 @@ impl<S: Space> CpuSolver<S> {
                 rho += rho0 * share;
                 grad_i += gradient;
                 let c = (rho / rho0 - 1.0).max(0.0);
-                (rho, -c / (sum_sq + S::dot(grad_i, grad_i) + eps))
+                let squares = sum_sq + S::dot(grad_i, grad_i);
+                // A gradient of 0 moves nothing: no cap (the division gives infinity).
+                (rho, (-c / (squares + eps)).max(-max_projection / squares.sqrt()))
             })
             .unzip_into_vecs(&mut self.densities, &mut self.lambdas);
         self.near_densities.iter_mut().for_each(|n| *n = 0.0);
     }
 
     /// Moves each particle by `-(m / rho0) sum_j (lambda_i + lambda_j) W'(d) dir_ij`, at most
-    /// [`MAX_CORRECTION_FRACTION`] `h`, reading the old iterate (Jacobi), and keeps it inside the
+    /// [`MAX_CORRECTION_FRACTION`] `h` (a safety net), reading the old iterate (Jacobi), and keeps it inside the
     /// bounds.
     fn correct_positions(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, dt: f64) {
         let (lists, positions, lambdas) = (&self.lists, &self.predicted, &self.lambdas);

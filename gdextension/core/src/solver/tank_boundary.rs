@@ -6,21 +6,24 @@ use crate::params::FluidParams;
 use crate::space::Space;
 
 /// What the tank's walls within `h` of `p` add to its density constraint, as the colliders'
-/// term does (fluid at rest beyond each, counted `wall_fill` times): the sum of their shares of
-/// a full neighbourhood, and its gradient (each wall's normal into the tank times its slope),
-/// as the GPU's `tank_walls`. Without them the fluid near the floor and the walls lacks
-/// neighbours, and is squeezed until it counts as dense enough (a settled 3D column of the
-/// realtime preset keeps about half its height: `tests/settled_columns.rs`).
+/// term does (fluid at rest beyond them, counted `wall_fill` times): the share of a full
+/// neighbourhood outside the tank, and its gradient, as the GPU's `tank_walls`. The share inside
+/// is the product over the axes of the share between each axis' two walls, as a box collider's
+/// (exact for a separable kernel); a sum of the walls' shares would count a corner's twice.
+/// Without the walls the fluid near the floor and the walls lacks neighbours, and is squeezed
+/// until it counts as dense enough (a settled 3D column of the realtime preset keeps about half
+/// its height: `tests/settled_columns.rs`).
 pub(super) fn tank_walls<S: Space>(
     params: &FluidParams<S>,
     wall: &[f64; WALL_SAMPLES],
     p: S::Vector,
     h: f64,
 ) -> (f64, S::Vector) {
-    let (mut share, mut gradient) = (0.0, S::splat(0.0));
     if params.wall_fill <= 0.0 {
-        return (share, gradient);
+        return (0.0, S::splat(0.0));
     }
+    // Per axis: the share between its two walls, and that share's derivative along the axis.
+    let (mut inside, mut slopes) = (S::splat(1.0), S::splat(0.0));
     for axis in 0..S::DIM {
         for (sign, d) in [
             (1.0, p[axis] - params.bounds_min[axis]),
@@ -29,11 +32,20 @@ pub(super) fn tank_walls<S: Space>(
             let d = d.max(0.0);
             if d < h {
                 let (fraction, slope) = wall_fraction(wall, d, h);
-                share += fraction;
-                gradient[axis] += sign * slope;
+                inside[axis] -= fraction;
+                slopes[axis] -= sign * slope;
             }
         }
     }
+    let mut gradient = S::splat(0.0);
+    for axis in 0..S::DIM {
+        // The outside share's derivative: minus the inside product's.
+        gradient[axis] = -slopes[axis];
+        for other in (0..S::DIM).filter(|&other| other != axis) {
+            gradient[axis] *= inside[other];
+        }
+    }
+    let share = 1.0 - (0..S::DIM).map(|axis| inside[axis]).product::<f64>();
     (share * params.wall_fill, gradient * params.wall_fill)
 }
 
@@ -76,4 +88,42 @@ pub(super) fn turn_back<S: Space>(params: &FluidParams<S>, p: S::Vector, mut v: 
         }
     }
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernels::wall_fraction_table;
+    use crate::space::{Space2, Space3};
+    use glam::{DVec2, DVec3};
+
+    /// On a wall a particle's kernel is half outside; in a 2D corner three quarters, in a 3D
+    /// corner seven eighths (a sum of the walls' shares would give 1 and 1.5); the gradient
+    /// is the share's by finite differences.
+    #[test]
+    fn walls_multiply_at_the_corners() {
+        let h = 1.0;
+        let flat = FluidParams::<Space2> {
+            bounds_max: DVec2::new(10.0, 10.0),
+            ..FluidParams::<Space2>::realtime()
+        };
+        let wall2 = wall_fraction_table::<Space2>();
+        assert!((tank_walls(&flat, &wall2, DVec2::new(5.0, 0.0), h).0 - 0.5).abs() < 1e-6);
+        assert!((tank_walls(&flat, &wall2, DVec2::new(0.0, 0.0), h).0 - 0.75).abs() < 1e-6);
+        let cube = FluidParams::<Space3> {
+            bounds_max: DVec3::splat(10.0),
+            ..FluidParams::<Space3>::realtime()
+        };
+        let wall3 = wall_fraction_table::<Space3>();
+        assert!((tank_walls(&cube, &wall3, DVec3::ZERO, h).0 - 0.875).abs() < 1e-6);
+        let p = DVec3::new(0.3, 0.45, 9.6);
+        let (_, gradient) = tank_walls(&cube, &wall3, p, h);
+        let step = 1e-3 * h / (WALL_SAMPLES - 1) as f64;
+        for axis in 0..3 {
+            let mut e = DVec3::ZERO;
+            e[axis] = step;
+            let difference = (tank_walls(&cube, &wall3, p + e, h).0 - tank_walls(&cube, &wall3, p - e, h).0) / (2.0 * step);
+            assert!((difference - gradient[axis]).abs() < 1e-6, "axis {axis}: {difference} against {}", gradient[axis]);
+        }
+    }
 }

@@ -6,7 +6,7 @@
 
 use sph_core::collider::{COLLIDER_MARGIN_FRACTION, MAX_SWEEP_STEPS, NORMAL_STEP_FRACTION};
 use sph_core::hash::HASH_PRIMES;
-use sph_core::solver::{COINCIDENT_FRACTION, MAX_CORRECTION_FRACTION, MIN_DENSITY};
+use sph_core::solver::{COINCIDENT_FRACTION, MAX_CORRECTION_FRACTION, MAX_PROJECTION_FRACTION, MIN_DENSITY};
 use sph_core::{
     Shape, Space, Space2, Space3, BALL_CURVATURES, MAX_COLLIDERS, MAX_COLLIDER_VERTICES, NO_BODY, WALL_SAMPLES,
 };
@@ -468,6 +468,9 @@ pub fn generated_header() -> String {
     s.push_str(&format!("#define COINCIDENT_FRACTION {COINCIDENT_FRACTION:e}\n"));
     s.push_str(&format!(
         "#define MAX_CORRECTION_FRACTION {MAX_CORRECTION_FRACTION:e}\n"
+    ));
+    s.push_str(&format!(
+        "#define MAX_PROJECTION_FRACTION {MAX_PROJECTION_FRACTION:e}\n"
     ));
     // The colliders' constants, shared with the CPU reference.
     s.push_str(&format!("#define MAX_COLLIDERS {MAX_COLLIDERS}u\n"));
