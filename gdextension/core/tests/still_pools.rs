@@ -34,7 +34,13 @@ fn squeezed_blob_keeps_its_momentum() {
     let v = solver.velocities();
     let momentum = v.iter().copied().sum::<DVec2>().length();
     let moved = v.iter().map(|v| v.length()).sum::<f64>();
-    eprintln!("{} particles: |sum v| = {momentum:.3e}, sum |v| = {moved:.3e} px/s", v.len());
+    eprintln!(
+        "{} particles: |sum v| = {momentum:.3e}, sum |v| = {moved:.3e} px/s",
+        v.len()
+    );
     assert!(moved > 1e3, "the blob expands: sum |v| = {moved}");
-    assert!(momentum < 1e-9 * moved, "|sum v| = {momentum} against sum |v| = {moved}");
+    assert!(
+        momentum < 1e-9 * moved,
+        "|sum v| = {momentum} against sum |v| = {moved}"
+    );
 }

@@ -122,8 +122,13 @@ mod tests {
         for axis in 0..3 {
             let mut e = DVec3::ZERO;
             e[axis] = step;
-            let difference = (tank_walls(&cube, &wall3, p + e, h).0 - tank_walls(&cube, &wall3, p - e, h).0) / (2.0 * step);
-            assert!((difference - gradient[axis]).abs() < 1e-6, "axis {axis}: {difference} against {}", gradient[axis]);
+            let difference =
+                (tank_walls(&cube, &wall3, p + e, h).0 - tank_walls(&cube, &wall3, p - e, h).0) / (2.0 * step);
+            assert!(
+                (difference - gradient[axis]).abs() < 1e-6,
+                "axis {axis}: {difference} against {}",
+                gradient[axis]
+            );
         }
     }
 }

@@ -1,0 +1,101 @@
+//! A still pool of the realtime preset: `depth` layers spawned at rest on the lattice over the
+//! tank's width, and the height of its top layer over the incompressible height (`depth`
+//! spacings) as it settles; issue 25's measure. `cargo run --release -p sph_core --example
+//! still_pool DIM DEPTH WIDTH SECONDS [key=value ...]` with `DIM` 2 or 3, `WIDTH` the tank's
+//! (px in 2D, m in 3D, both horizontal axes in 3D) and keys `iterations relaxation substeps`
+//! (a 60 Hz frame split into that many steps) and `every` (frames between printed lines).
+
+use sph_core::{Amount, CpuSolver, FluidParams, Region, Space, Space2, Space3, SpawnSpec};
+
+fn run<S: Space>(mut params: FluidParams<S>, depth: usize, width: f64, seconds: f64, args: &[(String, f64)]) {
+    let arg = |key: &str| args.iter().find(|(k, _)| k == key).map(|a| a.1);
+    if let Some(v) = arg("relaxation") {
+        params.relaxation = v;
+    }
+    if let Some(v) = arg("iterations") {
+        params.iterations = v as u32;
+    }
+    if let Some(v) = arg("substeps") {
+        params.substeps = v as u32;
+        params.time_step = 1.0 / 60.0 / v;
+    }
+    let every = arg("every").unwrap_or(15.0).max(1.0) as usize;
+    let s = params.particle_spacing;
+    let height = depth as f64 * s;
+    // The floor is the side gravity points to (2D: y down).
+    let down = params.gravity[1] > 0.0;
+    params.bounds_min = S::splat(0.0);
+    params.bounds_max = S::splat(width);
+    params.bounds_max[1] = (1.5 * height).max(height + 20.0 * s);
+    let (mut min, mut max) = (params.bounds_min, params.bounds_max);
+    if down {
+        min[1] = max[1] - height;
+    } else {
+        max[1] = min[1] + height;
+    }
+    let spec = SpawnSpec {
+        regions: vec![Region { min, max }],
+        amount: Amount::Spacing(s),
+        initial_velocity: S::splat(0.0),
+        jitter: 0.0,
+        seed: 1,
+    };
+    let mut solver = CpuSolver::new(spec.spawn());
+    let up = |p: &S::Vector| {
+        if down {
+            params.bounds_max[1] - p[1]
+        } else {
+            p[1] - params.bounds_min[1]
+        }
+    };
+    let top = solver.positions().iter().map(up).fold(0.0, f64::max);
+    let layer: Vec<usize> = (0..solver.len())
+        .filter(|&i| up(&solver.positions()[i]) > top - 0.25 * s)
+        .collect();
+    println!("{} particles, {} in the top layer", solver.len(), layer.len());
+    let frame = params.time_step * params.substeps as f64;
+    let frames = (seconds / frame).round() as usize;
+    let (mut low, mut high) = (f64::MAX, f64::MIN);
+    let start = std::time::Instant::now();
+    for f in 1..=frames {
+        solver.step_frame(&params);
+        let t = f as f64 * frame;
+        // The top layer's centres lie half a spacing below the surface.
+        let mean = layer.iter().map(|&i| up(&solver.positions()[i])).sum::<f64>() / layer.len() as f64;
+        let ratio = (mean + 0.5 * s) / height;
+        if t >= 1.0 - 1e-9 {
+            low = low.min(ratio);
+            high = high.max(ratio);
+        }
+        if f % every == 0 {
+            let n = solver.len() as f64;
+            let speed = (solver.velocities().iter().map(|v| S::dot(*v, *v)).sum::<f64>() / n).sqrt();
+            println!("t {t:5.2} height {ratio:.4} rms speed {speed:.3}");
+        }
+    }
+    println!(
+        "from 1 s: {low:.4}..{high:.4} (peak to peak {:.4}); rejected {}; {:.1} s",
+        high - low,
+        solver.rejected_count(),
+        start.elapsed().as_secs_f64()
+    );
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let usage = "usage: still_pool DIM DEPTH WIDTH SECONDS [key=value ...]";
+    let number = |i: usize| -> f64 { args.get(i).and_then(|a| a.parse().ok()).expect(usage) };
+    let (dim, depth, width, seconds) = (number(0), number(1) as usize, number(2), number(3));
+    let rest: Vec<(String, f64)> = args[4..]
+        .iter()
+        .map(|a| {
+            let (key, value) = a.split_once('=').expect("key=value");
+            (key.to_owned(), value.parse().expect("a number"))
+        })
+        .collect();
+    if dim == 2.0 {
+        run(FluidParams::<Space2>::realtime(), depth, width, seconds, &rest);
+    } else {
+        run(FluidParams::<Space3>::realtime(), depth, width, seconds, &rest);
+    }
+}
