@@ -33,7 +33,9 @@ names = set(z.namelist())
 need = ["sph_fluid.gdextension", "sph_fluid.gdextension.uid", "README.md", "LICENSE",
         "CHANGELOG.md", "bin/libsph_fluid.so", "bin/sph_fluid.dll",
         "icons/fluid_simulation_2d.svg", "icons/fluid_resource.svg", "presets/realtime.tres",
-        "presets/water.tres", "presets/seed.tres", "presets/viscous.tres"]
+        "presets/water.tres", "presets/seed.tres", "presets/viscous.tres", "presets/accurate.tres",
+        "presets/3d/realtime.tres", "presets/3d/water.tres", "presets/3d/seed.tres",
+        "presets/3d/viscous.tres"]
 missing = [n for n in need if "addons/sph_fluid/" + n not in names]
 outside = sorted(n for n in names if not n.startswith("addons/"))
 if missing or outside:

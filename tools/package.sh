@@ -3,7 +3,8 @@
 # (tools/build_windows.sh) and writes build/sph_fluid-<version>.zip in the Asset Library layout,
 # one top folder addons/sph_fluid/ that unzips into a project's root:
 #   addons/sph_fluid/{sph_fluid.gdextension(.uid), README.md, LICENSE, CHANGELOG.md,
-#                     bin/libsph_fluid.so, bin/sph_fluid.dll, icons/*, presets/*.tres}
+#                     bin/libsph_fluid.so, bin/sph_fluid.dll, icons/*, presets/*.tres,
+#                     presets/3d/*.tres}
 # The version comes from gdextension/extension/Cargo.toml. The zip is reproducible: fixed entry
 # order and timestamps. Prints the zip's path and size last.
 #   tools/package.sh [--no-build]   --no-build: zip the libraries already in addons/sph_fluid/bin/
@@ -28,7 +29,7 @@ required = ["sph_fluid.gdextension", "sph_fluid.gdextension.uid", "README.md",
             "bin/libsph_fluid.so", "bin/sph_fluid.dll"]
 for rel in required:
     files.append((f"{addon}/{rel}", f"{addon}/{rel}"))
-for pattern in ("icons/*.svg", "icons/*.svg.import", "presets/*.tres"):
+for pattern in ("icons/*.svg", "icons/*.svg.import", "presets/*.tres", "presets/3d/*.tres"):
     matches = sorted(glob.glob(f"{addon}/{pattern}"))
     if not matches:
         sys.exit(f"package: nothing matches {addon}/{pattern}")
