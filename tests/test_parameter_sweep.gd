@@ -15,7 +15,9 @@ const FRAME_DELTA := 1.0 / 60.0
 
 ## Each range: name -> {min, max, int}.
 var _ranges := {}
-var _defaults := FluidParameters2D.new()
+## The fallback of a non-finite value, by solver (0 FORCES, 1 POSITION_BASED): the preset it is
+## tuned in.
+var _defaults := [FluidParameters2D.preset("water"), FluidParameters2D.preset("realtime")]
 
 
 func before_all() -> void:
@@ -31,7 +33,7 @@ func before_all() -> void:
 
 
 func after_all() -> void:
-	_defaults = null
+	_defaults = []
 
 
 ## A value for `name`: uniform in [min - span, max + span], or 1 in 12 NaN / Inf / -Inf for
@@ -51,11 +53,12 @@ func _draw(rng: RandomNumberGenerator, name: String) -> Variant:
 	return rng.randf_range(r["min"] - span, r["max"] + span)
 
 
-## What the node must use for `value`: the default for NaN/Inf, else clamped into the range.
-func _effective(name: String, value: Variant) -> float:
+## What the node must use for `value` under `solver`: its solver's preset's value for NaN/Inf,
+## else clamped into the range.
+func _effective(name: String, value: Variant, solver: int) -> float:
 	var r: Dictionary = _ranges[name]
 	if not is_finite(float(value)):
-		return float(_defaults.get(name))
+		return float(_defaults[solver].get(name))
 	return clampf(float(value), r["min"], r["max"])
 
 
@@ -158,7 +161,7 @@ func test_random_parameter_sets_stay_finite_and_warn() -> void:
 		# State.
 		var positions := sim.get_positions()
 		var velocities := sim.get_velocities()
-		var max_speed := _effective("max_speed", values["max_speed"])
+		var max_speed := _effective("max_speed", values["max_speed"], params.solver)
 		var top := 0.0
 		for v in velocities:
 			top = maxf(top, v.length())
@@ -178,9 +181,9 @@ func test_random_parameter_sets_stay_finite_and_warn() -> void:
 		if not _mean_kinetic_energy(velocities) <= 0.5 * max_speed * max_speed * (1.0 + 1e-5):
 			problems.append("mean KE %s" % _mean_kinetic_energy(velocities))
 		var cap := (
-			int(_effective("max_substeps", values["max_substeps"]))
+			int(_effective("max_substeps", values["max_substeps"], params.solver))
 			if params.adaptive_substeps
-			else int(_effective("substeps", values["substeps"]))
+			else int(_effective("substeps", values["substeps"], params.solver))
 		)
 		if sim.get_last_substeps() > cap:
 			problems.append("%d substeps > %d" % [sim.get_last_substeps(), cap])

@@ -12,7 +12,7 @@ use crate::space::{Space, Space2, Space3};
 pub mod table;
 pub mod validate;
 
-pub use validate::{Issue, IssueKind};
+pub use validate::{Issue, IssueKind, SolverPreset};
 
 /// Which step advances the fluid.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]

@@ -6,8 +6,8 @@
 use std::fmt;
 
 use super::table::{Declaration, FLUID_PARAMETERS, SPAWNER_PARAMETERS};
-use super::FluidParams;
-use crate::space::Space;
+use super::{FluidParams, Solver};
+use crate::space::{Space, Space2, Space3};
 use crate::spawn::SpawnerParams;
 
 /// What was wrong with a parameter, and what is used instead.
@@ -111,21 +111,46 @@ pub fn check_vector<S: Space>(value: &mut S::Vector, fallback: S::Vector, d: &De
 
 include!(concat!(env!("OUT_DIR"), "/validation.rs"));
 
+/// The preset each solver is tuned in: what a non-finite parameter falls back to.
+pub trait SolverPreset: Sized {
+    /// `water` for the force solver, `realtime` for the position-based one.
+    fn solver_preset(solver: Solver) -> Self;
+}
+
+impl SolverPreset for FluidParams<Space2> {
+    fn solver_preset(solver: Solver) -> Self {
+        match solver {
+            Solver::Forces => Self::water(),
+            Solver::PositionBased => Self::realtime(),
+        }
+    }
+}
+
+impl SolverPreset for FluidParams<Space3> {
+    fn solver_preset(solver: Solver) -> Self {
+        match solver {
+            Solver::Forces => Self::water(),
+            Solver::PositionBased => Self::realtime(),
+        }
+    }
+}
+
 impl<S: Space> FluidParams<S>
 where
-    Self: Default,
+    Self: SolverPreset,
 {
-    /// These parameters with every declared one in its range (non-finite values take the
-    /// default preset's), and what was changed. The tank and the pointer are not checked here.
+    /// These parameters with every declared one in its range, and what was changed. A
+    /// non-finite value takes the value of the preset its solver is tuned in (`water` for
+    /// `Forces`, `realtime` for `PositionBased`), so that a NaN time step stays one the solver
+    /// is stable at. The tank and the pointer are not checked here.
     pub fn validated(&self) -> (Self, Vec<Issue>) {
-        self.validated_against(&Self::default())
+        self.validated_against(&Self::solver_preset(self.solver))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::space::{Space2, Space3};
 
     #[test]
     fn out_of_range_and_non_finite_values_are_replaced_and_named() {
@@ -144,6 +169,19 @@ mod tests {
         assert_eq!(
             issues[1].to_string(),
             "smoothing_radius = 500 is outside its range [1, 200]: clamped to 200"
+        );
+    }
+
+    #[test]
+    fn a_non_finite_value_takes_its_solvers_preset() {
+        let mut water = FluidParams::<Space2>::water();
+        water.time_step = f64::NAN;
+        assert_eq!(water.validated().0.time_step, FluidParams::<Space2>::water().time_step);
+        let mut realtime = FluidParams::<Space3>::realtime();
+        realtime.time_step = f64::INFINITY;
+        assert_eq!(
+            realtime.validated().0.time_step,
+            FluidParams::<Space3>::realtime().time_step
         );
     }
 

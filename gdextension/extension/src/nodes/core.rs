@@ -10,6 +10,7 @@ use godot::classes::{Gradient, Resource};
 use godot::prelude::*;
 use sph_core::params::table::Declaration;
 use sph_core::params::validate::check_vector;
+use sph_core::params::SolverPreset;
 use sph_core::{BodySum, Collider, FluidParams, Issue, Space};
 
 use super::class_table::NODE_PROPERTIES;
@@ -140,7 +141,7 @@ impl<S: Dimension> NodeCore<S> {
     /// Validates `inputs` into new settings, reporting each problem once.
     fn rebuild(&mut self, inputs: Inputs<S>) -> Rc<NodeSettings<S>>
     where
-        FluidParams<S>: Default,
+        FluidParams<S>: Default + SolverPreset,
     {
         let names = self.names;
         let report = |class: &'static str, issues: Vec<Issue>, driver: &mut Driver<S>| {
@@ -277,7 +278,7 @@ pub trait FluidNode: NodeClass {
 /// resource changed.
 pub fn settings<N: NodeClass>(node: &mut N) -> Rc<NodeSettings<N::Space>>
 where
-    FluidParams<N::Space>: Default,
+    FluidParams<N::Space>: Default + SolverPreset,
 {
     let resources = node.resources();
     let name = node.name();
@@ -306,7 +307,7 @@ fn colliders<N: NodeClass>(node: &mut N, settings: &NodeSettings<N::Space>) -> V
 /// bodies their pushes.
 pub fn advance<N: FluidNode>(node: &mut N, frame_time: f64, frames: u32)
 where
-    FluidParams<N::Space>: Default,
+    FluidParams<N::Space>: Default + SolverPreset,
 {
     let s = settings(node);
     let colliders = colliders(node, &s);
@@ -323,7 +324,7 @@ where
 /// (unpaused) only the settings.
 pub fn physics_tick<N: FluidNode>(node: &mut N, delta: f64)
 where
-    FluidParams<N::Space>: Default,
+    FluidParams<N::Space>: Default + SolverPreset,
 {
     let s = settings(node);
     if s.scalars.paused {
@@ -341,7 +342,7 @@ where
 /// Respawns the particles and starts again.
 pub fn reset<N: FluidNode>(node: &mut N)
 where
-    FluidParams<N::Space>: Default,
+    FluidParams<N::Space>: Default + SolverPreset,
 {
     node.core().touch();
     let s = settings(node);
@@ -352,7 +353,7 @@ where
 /// Stops the simulation and takes its drawing out of the scene.
 pub fn stop<N: FluidNode>(node: &mut N)
 where
-    FluidParams<N::Space>: Default,
+    FluidParams<N::Space>: Default + SolverPreset,
 {
     let s = settings(node);
     node.with_canvas(&s, |core, canvas| core.driver.stop(canvas));
