@@ -399,8 +399,8 @@ impl NodeClass for {class} {{
         &mut self.core
     }}
 
-    fn name(&self) -> String {{
-        self.base().get_name().to_string()
+    fn name(&self) -> StringName {{
+        self.base().get_name()
     }}
 
     fn resources(&self) -> Vec<Gd<Resource>> {{

@@ -64,6 +64,9 @@ pub struct NodeCore<S: Dimension> {
     /// The simulation.
     pub driver: Driver<S>,
     names: ClassNames,
+    /// The node's name as the driver's messages last took it (compared each frame without a
+    /// copy: names are interned).
+    name: StringName,
     /// Set by a property's setter and by a watched resource's `changed`.
     stale: Rc<Cell<bool>>,
     /// The resources whose `changed` is connected, with the connection.
@@ -90,6 +93,7 @@ impl<S: Dimension> NodeCore<S> {
         NodeCore {
             driver: Driver::new(class),
             names,
+            name: StringName::default(),
             stale: Rc::new(Cell::new(true)),
             watched: Vec::new(),
             cached: None,
@@ -166,8 +170,7 @@ impl<S: Dimension> NodeCore<S> {
         };
         let (spawn, issues) = inputs.spawner.spec(params.particle_spacing);
         report(names.spawner, issues, &mut self.driver);
-        let (scalars, issues) = inputs.scalars.validated(S::DIM);
-        let mut issues = issues;
+        let (scalars, mut issues) = inputs.scalars.validated(S::DIM);
         let (mut corner, mut size) = inputs.bounds;
         let mut point = inputs.interaction_point;
         check_vector::<S>(&mut corner, defaults.bounds_min, declaration("bounds"), &mut issues);
@@ -249,7 +252,7 @@ pub trait NodeClass {
     fn core_mut(&mut self) -> &mut NodeCore<Self::Space>;
 
     /// The node's name, for messages.
-    fn name(&self) -> String;
+    fn name(&self) -> StringName;
 
     /// The resources whose `changed` makes the settings stale.
     fn resources(&self) -> Vec<Gd<Resource>>;
@@ -283,7 +286,10 @@ where
     let resources = node.resources();
     let name = node.name();
     let core = node.core_mut();
-    core.driver.set_name(name);
+    if core.name != name {
+        core.driver.set_name(name.to_string());
+        core.name = name;
+    }
     core.watch(resources);
     if let (false, Some(cached)) = (core.stale.get(), &core.cached) {
         return cached.clone();
@@ -310,8 +316,13 @@ where
     FluidParams<N::Space>: Default + SolverPreset,
 {
     let s = settings(node);
-    let colliders = colliders(node, &s);
-    node.with_canvas(&s, |core, canvas| {
+    advance_with(node, &s, frame_time, frames);
+}
+
+/// [`advance`] with the settings already at hand.
+fn advance_with<N: FluidNode>(node: &mut N, s: &NodeSettings<N::Space>, frame_time: f64, frames: u32) {
+    let colliders = colliders(node, s);
+    node.with_canvas(s, |core, canvas| {
         core.driver.advance(&s.sim, &colliders, canvas, frame_time, frames);
     });
     let pushes = node.core_mut().driver.take_body_pushes();
@@ -336,7 +347,7 @@ where
         .driver
         .within_frame_budget(ticks, s.scalars.frame_budget_ms);
     // A skipped tick still applies what changed (a new spawner restarts), without a step.
-    advance(node, delta, u32::from(within));
+    advance_with(node, &s, delta, u32::from(within));
 }
 
 /// Respawns the particles and starts again.

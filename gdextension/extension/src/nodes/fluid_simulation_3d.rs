@@ -50,9 +50,7 @@ impl INode3D for FluidSimulation3D {
         };
         self.ensure_children();
         self.view.outline.update(spec);
-        let particles = self.view.surface.is_none();
-        let material = self.material_override.clone();
-        self.view.particles.restyle(material, self.cast_shadows, particles);
+        self.restyle_particles();
     }
 
     fn physics_process(&mut self, delta: f64) {
@@ -148,9 +146,15 @@ impl FluidSimulation3D {
                 self.view.surface = None;
             }
         }
-        let particles = self.view.surface.is_none();
+        self.restyle_particles();
+    }
+
+    /// The particles in the node's material and shadow setting, shown unless the surface draws
+    /// them.
+    fn restyle_particles(&mut self) {
+        let shown = self.view.surface.is_none();
         let material = self.material_override.clone();
-        self.view.particles.restyle(material, self.cast_shadows, particles);
+        self.view.particles.restyle(material, self.cast_shadows, shown);
     }
 
     fn draw_surface(&mut self, frame: &SurfaceFrame) -> Result<(), String> {
