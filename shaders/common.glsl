@@ -52,6 +52,12 @@
 #ifndef COLLIDERS
 #define COLLIDERS 1
 #endif
+// Position-based solver with a max_density_error: the constraint pass sums the compression per
+// workgroup, 76_pbf_converged decides the stop, and the later passes of a converged step skip
+// their work.
+#ifndef ERROR_CONTROL
+#define ERROR_CONTROL 1
+#endif
 // Hash mode over a dense grid (SimParams.grid_size is not 0): neighbour walks take rows.
 #ifndef DENSE_GRID
 #define DENSE_GRID 1
@@ -90,6 +96,12 @@ layout(set = 0, binding = BINDING_BALL_FRACTION, std430) readonly buffer BallFra
 // Read back a few frames late for the adaptive substeps and the rejected count; positive floats
 // keep their order as uint bits, so atomicMax works on them.
 layout(set = 0, binding = BINDING_STATS, std430) buffer StatsBuffer { FrameStatsBlock stats; };
+// The position-based step's stop under a max_density_error (ConvergenceBlock), then the
+// constraint pass's compression sum per workgroup.
+layout(set = 0, binding = BINDING_CONVERGENCE, std430) buffer ConvergenceBuffer {
+    ConvergenceBlock convergence;
+    float error_partials[];
+};
 
 const float PI = 3.14159265358979323846;
 

@@ -54,6 +54,39 @@ func test_one_step_agrees_per_particle() -> void:
 			sim.free()
 
 
+## With a max_density_error the iterations stop on the device: the GPU runs the CPU's number of
+## iterations, fewer than the cap, more for a tighter error, and the step agrees per particle (a
+## stop that left the iterate on the wrong side of the ping-pong, or skipped a needed correction,
+## would be off by a whole correction). The column is spawned squeezed (at 0.96 of the rest
+## spacing: 8% denser), so its first step iterates; tolerance as
+## test_the_correction_moves_particles'.
+func test_density_error_stops_on_the_device() -> void:
+	var counts := {}
+	for error in [0.01, 0.004]:
+		var twins := _make_twins(40)
+		for sim in twins:
+			sim.parameters.max_density_error = error
+			sim.spawner.spacing = 0.96 * WATER_SPACING
+			sim.step(1)
+		var dx := _max_distance(twins[0].get_positions(), twins[1].get_positions())
+		var ran: Array[int] = [await settled_iterations(twins[0]), twins[1].get_last_iterations()]
+		var label := "max_density_error %s: " % error
+		print("  %siterations GPU %d, CPU %d; position %s px" % [label, ran[0], ran[1], _sci(dx)])
+		assert_between(ran[1], 1, 39, label + "the CPU stopped before the cap")
+		assert_between(ran[0], ran[1] - 1, ran[1] + 1, label + "the GPU ran the CPU's iterations")
+		assert_lt(dx, 1e-2, label + "position (px)")
+		counts[error] = ran[1]
+		for sim in twins:
+			sim.free()
+	assert_gt(counts[0.004], counts[0.01], "a tighter error runs more iterations")
+
+
+## The most iterations a step of the last frame ran, once the GPU's statistics have arrived.
+func settled_iterations(sim: FluidSimulation2D) -> int:
+	await wait_frames(5)
+	return sim.get_last_iterations()
+
+
 ## The corrections must matter: the same step without any pressure response (iterations have
 ## a constraint only where the fluid is compressed) moves particles by far more than the
 ## tolerance above, so a GPU that skipped its correction passes could not pass unseen.

@@ -12,10 +12,12 @@
 #   4. bench/validate_2d.gd and validate_3d.gd --only=surface: drawing-only FPS at 16k particles
 #      of each render_mode, SURFACE at each resolution scale -> docs/surface_2d.json and
 #      docs/surface_3d.json
-#   5. bench/soak_2d.gd: the long soak, water then realtime preset (docs/soak_2d.md;
+#   5. bench/still_pools.gd: still pools by depth, fixed iterations against a max_density_error
+#      (docs/still_pools.md)
+#   6. bench/soak_2d.gd: the long soak, water then realtime preset (docs/soak_2d.md;
 #      SPH_FLUID_SOAK_SUBSTEPS water substeps, default 100000)
 # Other arguments go to the 2D suite (see bench/validate_2d.gd), except:
-#   tools/bench.sh --smoke   the suites (1) to (3) only, tiny N and few steps, into
+#   tools/bench.sh --smoke   the suites (1) to (3) and (5) only, tiny N and few steps, into
 #                            build/bench-smoke/
 #                            (what tools/bench_smoke.sh checks; SPH_FLUID_BENCH_SMOKE=1 too)
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
@@ -33,6 +35,10 @@ ensure_imported build/bench/import.log
 started=$SECONDS
 # A script error leaves a SceneTree script running instead of quitting: bound every run.
 if [[ "$smoke" == 1 ]]; then
+    # First: a failure here leaves no benchmarks.json, which the smoke check reports.
+    mkdir -p build/bench-smoke
+    timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/still_pools.gd -- --smoke \
+        --out=res://build/bench-smoke/still_pools.md
     timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/validate_2d.gd -- --smoke \
         --out=res://build/bench-smoke
     timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/validate_3d.gd -- --smoke \
@@ -50,6 +56,7 @@ timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/colliders_2d
 log "suites: $((SECONDS - started)) s"
 timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/validate_2d.gd -- --only=surface --out=res://docs
 timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/validate_3d.gd -- --only=surface --out=res://docs
+timeout -k 10 3600 tools/run_in_env.sh godot --path . -s res://bench/still_pools.gd -- --out=res://docs/still_pools.md
 timeout -k 10 3600 tools/run_in_env.sh godot --path . -s res://bench/soak_2d.gd -- \
     --substeps-total="${SPH_FLUID_SOAK_SUBSTEPS:-100000}" --out=res://docs/soak_2d.md
 log "make bench: $((SECONDS - started)) s"

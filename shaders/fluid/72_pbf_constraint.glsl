@@ -5,24 +5,20 @@
 // C = max(density / rest density - 1, 0): only compression is corrected; at most
 // MAX_PROJECTION_FRACTION h / |grad C|, which keeps the pairs' corrections antisymmetric. The
 // first iteration walks the cells and writes each slot's neighbour list; later ones
-// (NEIGHBOURS_FROM_LIST) walk the lists. A tank wall or a collider within h fills the part of the neighbourhood it takes, as
-// fluid at rest would (its weight beyond the wall).
+// (NEIGHBOURS_FROM_LIST) walk the lists. A tank wall or a collider within h fills the part of
+// the neighbourhood it takes, as fluid at rest would (its weight beyond the wall). With
+// ERROR_CONTROL each workgroup sums its C for 76_pbf_converged, and a later iteration of a
+// step that has converged does nothing.
 #include "../common.glsl"
 #if COLLIDERS
 #include "../colliders.glsl"
 #endif
-
-void main() {
-    uint s = gl_GlobalInvocationID.x;
-#if COLLIDERS
-    // Before any thread returns: the walk over the colliders near the workgroup has barriers.
-    bool running = s < params.particle_count;
-    VEC at = running ? LOAD(view_predicted[s]) : VEC(0.0);
-    find_near_colliders(running, at, at, params.smoothing_radius);
+#if ERROR_CONTROL
+#include "../reduce.glsl"
 #endif
-    if (s >= params.particle_count) {
-        return;
-    }
+
+// The constraint of slot s: writes its density and lambda and returns C.
+float constrain(uint s) {
     float h = params.smoothing_radius;
     float coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
     float rest = max(params.target_density, MIN_DENSITY);
@@ -74,4 +70,28 @@ void main() {
         lambda = max(lambda, -MAX_PROJECTION_FRACTION * h * inversesqrt(gradient_squares));
     }
     view_lambdas[s] = lambda;
+    return c;
+}
+
+void main() {
+#if ERROR_CONTROL && NEIGHBOURS_FROM_LIST
+    // The same word for every thread: the whole workgroup returns, before any barrier.
+    if (convergence.converged != 0u) {
+        return;
+    }
+#endif
+    uint s = gl_GlobalInvocationID.x;
+    bool running = s < params.particle_count;
+#if COLLIDERS
+    // Every thread: the walk over the colliders near the workgroup has barriers.
+    VEC at = running ? LOAD(view_predicted[s]) : VEC(0.0);
+    find_near_colliders(running, at, at, params.smoothing_radius);
+#endif
+    float c = running ? constrain(s) : 0.0;
+#if ERROR_CONTROL
+    float total = workgroup_sum(c);
+    if (gl_LocalInvocationID.x == 0u) {
+        error_partials[gl_WorkGroupID.x] = total;
+    }
+#endif
 }

@@ -6,7 +6,8 @@
 // the same iterate), kept inside the tank and out of the colliders (swept from the step's
 // start; what a collider takes from the move is momentum its body gets). The last iteration's
 // (LAST_ITERATION) also gives each particle its velocity: the distance it moved this step over
-// dt.
+// dt. With ERROR_CONTROL, once 76_pbf_converged found the step's compression within
+// max_density_error, the pass copies the iterate instead.
 #define NEIGHBOURS_FROM_LIST 1
 #include "../common.glsl"
 #if COLLIDERS
@@ -18,6 +19,19 @@
 
 void main() {
     uint s = gl_GlobalInvocationID.x;
+#if ERROR_CONTROL
+    // The same word for every thread: the whole workgroup takes this branch, before any barrier.
+    if (convergence.converged != 0u) {
+        if (s < params.particle_count) {
+            VEC p = LOAD(view_predicted[s]);
+            view_corrected[s] = STORE(p);
+#if LAST_ITERATION
+            velocities_next[s] = STORE((p - LOAD(positions[view_ids[s]])) / params.time_step);
+#endif
+        }
+        return;
+    }
+#endif
 #if COLLIDERS
     // Before any thread returns: the walk over the colliders near the workgroup has barriers.
     // The move is swept from the step's start to within a correction of the iterate (a slide

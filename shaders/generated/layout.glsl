@@ -75,6 +75,7 @@
 #define BINDING_COLLIDER_TABLE 24
 #define BINDING_BODY_PUSHES 25
 #define BINDING_BALL_FRACTION 26
+#define BINDING_CONVERGENCE 27
 #define SURFACE_BINDING_PARAMS 0
 #define SURFACE_BINDING_DEPTH_BITS 1
 #define SURFACE_BINDING_THICKNESS 2
@@ -113,7 +114,7 @@ struct SimParams {
     float collision_friction;
     float wall_fill;
     uint scanned_keys;
-    uint padding_1;
+    float max_density_error;
     uint padding_2;
 };
 
@@ -122,6 +123,13 @@ struct FrameStatsBlock {
     uint max_speed_bits;
     uint max_acceleration_bits;
     uint list_overflows;
+    uint max_iterations;
+};
+struct ConvergenceBlock {
+    uint converged;
+    uint iterations;
+    uint padding_1;
+    uint padding_2;
 };
 
 struct ColliderBlock {

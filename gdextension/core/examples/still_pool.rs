@@ -1,16 +1,23 @@
 //! A still pool of the realtime preset: `depth` layers spawned at rest on the lattice over the
-//! tank's width, and the height of its top layer over the incompressible height (`depth`
-//! spacings) as it settles; issue 25's measure. `cargo run --release -p sph_core --example
+//! tank's width, and the height of its top layer over the incompressible height (the layers'
+//! height at the spacing whose lattice has the rest density) as it settles; issue 25's measure. `cargo run --release -p sph_core --example
 //! still_pool DIM DEPTH WIDTH SECONDS [key=value ...]` with `DIM` 2 or 3, `WIDTH` the tank's
 //! (px in 2D, m in 3D, both horizontal axes in 3D) and keys `iterations relaxation substeps`
-//! (a 60 Hz frame split into that many steps) and `every` (frames between printed lines).
+//! (a 60 Hz frame split into that many steps), `error` (the `max_density_error`), `rest` (a factor on the rest density) and `every`
+//! (frames between printed lines). It prints the iterations the steps ran from 1 s on.
 
-use sph_core::{Amount, CpuSolver, FluidParams, Region, Space, Space2, Space3, SpawnSpec};
+use sph_core::{Amount, Kernels, CpuSolver, FluidParams, Region, Space, Space2, Space3, SpawnSpec};
 
 fn run<S: Space>(mut params: FluidParams<S>, depth: usize, width: f64, seconds: f64, args: &[(String, f64)]) {
     let arg = |key: &str| args.iter().find(|(k, _)| k == key).map(|a| a.1);
     if let Some(v) = arg("relaxation") {
         params.relaxation = v;
+    }
+    if let Some(v) = arg("rest") {
+        params.target_density *= v;
+    }
+    if let Some(v) = arg("error") {
+        params.max_density_error = v;
     }
     if let Some(v) = arg("iterations") {
         params.iterations = v as u32;
@@ -52,17 +59,33 @@ fn run<S: Space>(mut params: FluidParams<S>, depth: usize, width: f64, seconds: 
     let layer: Vec<usize> = (0..solver.len())
         .filter(|&i| up(&solver.positions()[i]) > top - 0.25 * s)
         .collect();
-    println!("{} particles, {} in the top layer", solver.len(), layer.len());
+    // The lattice's height at the spacing whose lattice density is the rest density.
+    let lattice = Kernels::<S>::new(params.smoothing_radius).lattice_density(s, params.particle_mass);
+    let incompressible = height * (lattice / params.target_density).powf(1.0 / S::DIM as f64);
+    println!(
+        "{} particles, {} in the top layer; incompressible height {:.4} spacings",
+        solver.len(),
+        layer.len(),
+        incompressible / s
+    );
     let frame = params.time_step * params.substeps as f64;
     let frames = (seconds / frame).round() as usize;
     let (mut low, mut high) = (f64::MAX, f64::MIN);
+    let (mut steps, mut iterations, mut most) = (0u64, 0u64, 0u32);
     let start = std::time::Instant::now();
     for f in 1..=frames {
-        solver.step_frame(&params);
         let t = f as f64 * frame;
+        for _ in 0..params.substeps {
+            solver.step(&params, params.time_step);
+            if t >= 1.0 - 1e-9 {
+                steps += 1;
+                iterations += u64::from(solver.last_iterations());
+                most = most.max(solver.last_iterations());
+            }
+        }
         // The top layer's centres lie half a spacing below the surface.
         let mean = layer.iter().map(|&i| up(&solver.positions()[i])).sum::<f64>() / layer.len() as f64;
-        let ratio = (mean + 0.5 * s) / height;
+        let ratio = (mean + 0.5 * s) / incompressible;
         if t >= 1.0 - 1e-9 {
             low = low.min(ratio);
             high = high.max(ratio);
@@ -74,8 +97,10 @@ fn run<S: Space>(mut params: FluidParams<S>, depth: usize, width: f64, seconds: 
         }
     }
     println!(
-        "from 1 s: {low:.4}..{high:.4} (peak to peak {:.4}); rejected {}; {:.1} s",
+        "from 1 s: {low:.4}..{high:.4} (peak to peak {:.4}); iterations per step {:.2} (most {most}); \
+         rejected {}; {:.1} s",
         high - low,
+        iterations as f64 / steps.max(1) as f64,
         solver.rejected_count(),
         start.elapsed().as_secs_f64()
     );

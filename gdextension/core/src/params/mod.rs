@@ -99,6 +99,10 @@ pub struct FluidParams<S: Space> {
     /// multipliers, so halved multipliers correct a uniformly compressed neighbourhood about
     /// once. Smaller is stiffer and jitters; larger is softer and calmer.
     pub relaxation: f64,
+    /// [`Solver::PositionBased`]: the mean compression (a fraction of the rest density, over
+    /// every particle, the uncompressed counting 0) at which a step's iterations stop early;
+    /// `iterations` is then the most a step runs. 0 runs every iteration.
+    pub max_density_error: f64,
     /// [`Solver::PositionBased`]: how much the tank's walls count as fluid at rest in the
     /// density constraint (0 to 1). At 1 the fluid beside a wall or on the floor has a full
     /// neighbourhood and keeps its volume; at 0 the walls count as empty space, and the fluid
@@ -156,6 +160,7 @@ impl FluidParams<Space2> {
             solver: Solver::Forces,
             iterations: 2,
             relaxation: 1.0,
+            max_density_error: 0.0,
             wall_fill: 1.0,
         }
     }
@@ -273,6 +278,7 @@ impl FluidParams<Space3> {
             solver: Solver::PositionBased,
             iterations: 3,
             relaxation: 1.0,
+            max_density_error: 0.0,
             wall_fill: 1.0,
         }
     }

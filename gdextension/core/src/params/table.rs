@@ -109,10 +109,10 @@ pub const FLUID_PARAMETERS: &[Declaration] = &[
         name: "iterations",
         kind: Kind::Count,
         group: "",
-        doc: "PositionBased: constraint iterations per step. More is stiffer and costs about two \
-              neighbour passes each.",
-        d2: linear("", 1.0, 20.0, 1.0),
-        d3: linear("", 1.0, 20.0, 1.0),
+        doc: "PositionBased: constraint iterations per step (with a max_density_error, the most a step \
+              runs). More is stiffer and costs about two neighbour passes each.",
+        d2: linear("", 1.0, 100.0, 1.0),
+        d3: linear("", 1.0, 100.0, 1.0),
     },
     Declaration {
         name: "relaxation",
@@ -124,6 +124,17 @@ pub const FLUID_PARAMETERS: &[Declaration] = &[
               is softer: more compression, calmer splashes.",
         d2: exponential("", 0.01, 100.0, 0.01),
         d3: exponential("", 0.01, 100.0, 0.01),
+    },
+    Declaration {
+        name: "max_density_error",
+        kind: Kind::Number,
+        group: "",
+        doc: "PositionBased: the mean compression, as a fraction of the rest density (0.01 is 1%), at which \
+              a step stops iterating; iterations is then the most a step runs. Deep water needs more \
+              iterations to hold its height, shallow water fewer: the step spends what the scene needs. \
+              0 runs every iteration.",
+        d2: linear("", 0.0, 0.2, 0.001),
+        d3: linear("", 0.0, 0.2, 0.001),
     },
     Declaration {
         name: "wall_fill",

@@ -16,6 +16,12 @@ impl<S: Space> CpuSolver<S> {
         self.rejected
     }
 
+    /// Position-based solver: the constraint iterations (corrections) the last step ran: its
+    /// `iterations`, or fewer where `max_density_error` stopped it early (0 for the force solver).
+    pub fn last_iterations(&self) -> u32 {
+        self.last_iterations
+    }
+
     /// Largest acceleration of the last step, gravity included (length / time²).
     pub fn max_acceleration(&self) -> f64 {
         self.max_acceleration

@@ -15,6 +15,7 @@ use crate::space::Space;
 impl<S: Space> CpuSolver<S> {
     /// One force-based substep (the seed's eqs. 1-8).
     pub(super) fn step_forces(&mut self, params: &FluidParams<S>, dt: f64) {
+        self.last_iterations = 0;
         self.predict(params, dt);
         self.find_neighbours(params);
         self.compute_densities(params);

@@ -52,6 +52,8 @@ pub struct CpuSolver<S: Space> {
     rejected: u64,
     /// Largest acceleration of the last step (length / time²).
     max_acceleration: f64,
+    /// Position-based solver: the corrections the last step ran.
+    last_iterations: u32,
     /// The shapes the particles cannot enter.
     colliders: Vec<Collider<S>>,
     /// Per body slot, what the fluid gave it since the last [`CpuSolver::take_body_pushes`].
@@ -135,6 +137,7 @@ impl<S: Space> CpuSolver<S> {
             list_overflows: 0,
             rejected: 0,
             max_acceleration: 0.0,
+            last_iterations: 0,
             colliders: Vec::new(),
             body_pushes: Vec::new(),
             wall_table: wall_fraction_table::<S>(),
@@ -313,6 +316,7 @@ mod tests {
             solver: Solver::Forces,
             iterations: 3,
             relaxation: 1.0,
+            max_density_error: 0.0,
             wall_fill: 1.0,
         }
     }

@@ -39,28 +39,41 @@ fn colliders_within<'a, S: Space>(
     })
 }
 
+/// Whether a step's iterations may stop at `mean_error` (the mean compression of the iterate).
+fn converged<S: Space>(params: &FluidParams<S>, mean_error: f64) -> bool {
+    params.max_density_error > 0.0 && mean_error <= params.max_density_error
+}
+
 impl<S: Space> CpuSolver<S> {
     /// One position-based step (Macklin & Müller 2013, Jacobi): predict, find neighbours once,
-    /// then `iterations` times compute each particle's density constraint multiplier and move
-    /// every particle by its neighbours' multipliers (kept inside the bounds); the velocity is
-    /// the distance moved over `dt`, then smoothed by viscosity (the seed's eq. 7 term). The
-    /// density kernel and its gradient are the seed's spiky² (eq. 1).
+    /// then up to `iterations` times compute each particle's density constraint multiplier and
+    /// move every particle by its neighbours' multipliers (kept inside the bounds); the velocity
+    /// is the distance moved over `dt`, then smoothed by viscosity (the seed's eq. 7 term). The
+    /// density kernel and its gradient are the seed's spiky² (eq. 1). With a
+    /// `max_density_error`, the iterations stop once the mean compression is within it (the
+    /// GPU decides the same after each constraint pass).
     pub(super) fn step_position_based(&mut self, params: &FluidParams<S>, dt: f64) {
         self.predict(params, dt);
         self.find_neighbours(params);
         let kernels = Kernels::<S>::new(params.smoothing_radius);
+        self.last_iterations = 0;
         for iteration in 0..params.iterations {
-            self.compute_lambdas(params, &kernels, iteration == 0);
+            let mean_error = self.compute_lambdas(params, &kernels, iteration == 0);
+            if converged(params, mean_error) {
+                break;
+            }
             self.correct_positions(params, &kernels, dt);
+            self.last_iterations += 1;
         }
         self.finish_position_based(params, &kernels, dt);
     }
 
     /// Density and constraint multiplier `lambda_i = -C_i / (sum_k |grad_k C_i|^2 + eps)` at the
     /// current iterate, with `C_i = max(rho_i / rho0 - 1, 0)` (only compression is corrected, so
-    /// the free surface does not clump), at most [`MAX_PROJECTION_FRACTION`] `h / |grad C_i|`. The first iteration walks the cells (as the GPU's,
-    /// which builds the lists there), later ones the lists.
-    fn compute_lambdas(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, first: bool) {
+    /// the free surface does not clump), at most [`MAX_PROJECTION_FRACTION`] `h / |grad C_i|`.
+    /// The first iteration walks the cells (as the GPU's, which builds the lists there), later
+    /// ones the lists. Returns the mean of `C_i` (0 without particles).
+    fn compute_lambdas(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, first: bool) -> f64 {
         let (neighbours, lists, positions) = (&self.neighbours, &self.lists, &self.predicted);
         let (colliders, wall, ball) = (&self.colliders, &self.wall_table, &self.ball_table);
         let h = params.smoothing_radius;
@@ -107,6 +120,8 @@ impl<S: Space> CpuSolver<S> {
             })
             .unzip_into_vecs(&mut self.densities, &mut self.lambdas);
         self.near_densities.iter_mut().for_each(|n| *n = 0.0);
+        let errors: f64 = self.densities.par_iter().map(|&rho| (rho / rho0 - 1.0).max(0.0)).sum();
+        errors / self.densities.len().max(1) as f64
     }
 
     /// Moves each particle by `-(m / rho0) sum_j (lambda_i + lambda_j) W'(d) dir_ij`, at most

@@ -440,6 +440,17 @@ macro_rules! fluid_node_api {
                     .map_or(0, |b| b.last_dispatches() as i64)
             }
 
+            /// The most constraint iterations a substep of the last frame ran: the parameters'
+            /// `iterations`, or fewer where `max_density_error` stopped them early (0 for the
+            /// Forces solver). On the GPU as of its latest statistics, two or three frames late.
+            #[func]
+            fn get_last_iterations(&self) -> i32 {
+                self.core
+                    .driver
+                    .backend()
+                    .map_or(0, |b| b.frame_stats().max_iterations as i32)
+            }
+
             /// Particle-substeps whose new state was NaN or infinite and was rejected (the
             /// particle kept its position and stopped), since the start. On the GPU as of its
             /// latest statistics, which arrive without a stall, two or three frames late.

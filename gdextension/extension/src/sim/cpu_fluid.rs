@@ -102,6 +102,7 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
                 stats.max_acceleration = stats.max_acceleration.max(self.solver.max_acceleration());
                 stats.max_speed = stats.max_speed.max(self.solver.max_speed());
                 stats.list_overflows += self.solver.list_overflows();
+                stats.max_iterations = stats.max_iterations.max(self.solver.last_iterations());
             }
             self.last_step_ms = Some(start.elapsed().as_secs_f64() * 1000.0 / substeps as f64);
             self.stats = stats;

@@ -110,6 +110,7 @@ pub fn sim_params<S: Space>(p: &FluidParams<S>, render: RenderSettings, particle
         collider_count: 0,
         collision_friction: p.collision_friction as f32,
         wall_fill: p.wall_fill as f32,
+        max_density_error: p.max_density_error as f32,
         ..SimParams::default()
     }
 }
@@ -151,6 +152,10 @@ pub struct FrameStats {
     /// Particle-substeps whose neighbours did not all fit their list (the later passes of that
     /// substep left the extra ones out).
     pub list_overflows: u32,
+    /// Position-based solver: the most constraint iterations (corrections) a substep of the
+    /// frame ran (fewer than `iterations` where `max_density_error` stopped them; 0 for the
+    /// force solver).
+    pub max_iterations: u32,
 }
 
 /// What a node needs from a simulation, whichever device runs it.

@@ -5,7 +5,8 @@ use godot::prelude::*;
 use sph_core::{NeighbourSearch, MAX_COLLIDERS, MAX_COLLIDER_VERTICES};
 
 use super::layout::{
-    Binding, ColliderBlock, FrameStatsBlock, SimParams, BODY_PUSH_CHANNELS, GRADIENT_SAMPLES, SCAN_BLOCK,
+    groups_for, Binding, ColliderBlock, ConvergenceBlock, FrameStatsBlock, SimParams, BODY_PUSH_CHANNELS,
+    GRADIENT_SAMPLES, SCAN_BLOCK,
 };
 use crate::gpu::device::StorageBuffer;
 use crate::sim::Dimension;
@@ -39,6 +40,7 @@ pub(super) struct Buffers {
     pub(super) collider_table: StorageBuffer,
     pub(super) body_pushes: StorageBuffer,
     ball_fraction: StorageBuffer,
+    convergence: StorageBuffer,
 }
 
 impl Buffers {
@@ -85,6 +87,11 @@ impl Buffers {
             collider_table: StorageBuffer::zeroed(rd, MAX_COLLIDER_VERTICES * 16)?,
             body_pushes: StorageBuffer::zeroed(rd, MAX_COLLIDERS * BODY_PUSH_BYTES)?,
             ball_fraction: StorageBuffer::with_data(rd, bytemuck::cast_slice(&ball_fraction))?,
+            // The block, then a compression sum per workgroup of the constraint pass.
+            convergence: StorageBuffer::zeroed(
+                rd,
+                std::mem::size_of::<ConvergenceBlock>() + groups_for(n as u32) as usize * 4,
+            )?,
         })
     }
 
@@ -127,6 +134,7 @@ impl Buffers {
             (Binding::ColliderTable, self.collider_table.rid()),
             (Binding::BodyPushes, self.body_pushes.rid()),
             (Binding::BallFraction, self.ball_fraction.rid()),
+            (Binding::Convergence, self.convergence.rid()),
         ])
     }
 }

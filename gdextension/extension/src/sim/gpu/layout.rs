@@ -204,8 +204,9 @@ gpu_struct! {
         /// Keys the step counts, scans and clears: the dense grid's cells, or the whole table
         /// where the cells are hashed (a 16k tank's grid is a fifth of its table).
         pub scanned_keys: u32,
-        /// Unused.
-        pub padding_1: u32,
+        /// Position-based solver: the mean compression at which a step's iterations stop (0:
+        /// every iteration runs).
+        pub max_density_error: f32,
         /// Unused.
         pub padding_2: u32,
     }
@@ -253,6 +254,26 @@ gpu_struct! {
         pub max_acceleration_bits: u32,
         /// The frame's particle-substeps whose neighbours did not all fit their list.
         pub list_overflows: u32,
+        /// Position-based solver with a `max_density_error`: the most corrections a substep of
+        /// the frame ran.
+        pub max_iterations: u32,
+    }
+}
+
+gpu_struct! {
+    /// The position-based step's stop under a `max_density_error`, decided on the device after
+    /// each constraint pass (no readback). Its buffer holds after it one float per workgroup of
+    /// the constraint pass: the sum of that workgroup's compressions.
+    pub struct ConvergenceBlock {
+        /// 1 once this step's mean compression was within the error: its later passes of the
+        /// iteration skip their work (predict clears it).
+        pub converged: u32,
+        /// The corrections this step has run (predict clears it).
+        pub iterations: u32,
+        /// Unused.
+        pub padding_1: u32,
+        /// Unused.
+        pub padding_2: u32,
     }
 }
 
@@ -363,11 +384,13 @@ pub enum Binding {
     /// `wall_fraction_table` (the tank's walls read it too). A buffer, not a constant array: a
     /// constant array indexed per particle makes the passes that read it markedly slower.
     BallFraction,
+    /// `ConvergenceBlock`, then the constraint pass's per-workgroup compression sums.
+    Convergence,
 }
 
 impl Binding {
     /// Every binding, in order.
-    pub const ALL: [Binding; 27] = [
+    pub const ALL: [Binding; 28] = [
         Binding::Params,
         Binding::Positions,
         Binding::Velocities,
@@ -395,6 +418,7 @@ impl Binding {
         Binding::ColliderTable,
         Binding::BodyPushes,
         Binding::BallFraction,
+        Binding::Convergence,
     ];
 
     fn glsl_name(self) -> String {
@@ -520,6 +544,7 @@ pub fn generated_header() -> String {
     s.push_str(&SimParams::glsl_declaration());
     s.push('\n');
     s.push_str(&FrameStatsBlock::glsl_declaration());
+    s.push_str(&ConvergenceBlock::glsl_declaration());
     s.push('\n');
     s.push_str(&ColliderBlock::glsl_declaration());
     s.push('\n');
@@ -560,6 +585,7 @@ mod tests {
     fn rust_layout_equals_std430() {
         assert_std430::<SimParams>();
         assert_std430::<FrameStatsBlock>();
+        assert_std430::<ConvergenceBlock>();
         assert_std430::<ColliderBlock>();
         assert!(SimParams::fields()
             .iter()

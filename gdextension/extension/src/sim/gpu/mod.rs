@@ -65,6 +65,10 @@ pub struct GpuFluid<S: Dimension> {
     params: SimParams,
     solver: Solver,
     iterations: u32,
+    /// With a `max_density_error`: the iterations a step records (see `update_iteration_bound`).
+    iteration_bound: u32,
+    /// The statistics readbacks that `iteration_bound` has seen.
+    readbacks_seen: u64,
     last_search: NeighbourSearch,
     /// Dispatches recorded by the last frame that ran substeps.
     last_dispatches: u32,
@@ -121,6 +125,8 @@ impl<S: Dimension> GpuFluid<S> {
             params,
             solver: Solver::Forces,
             iterations: 1,
+            iteration_bound: u32::MAX,
+            readbacks_seen: 0,
             last_search: NeighbourSearch::Hash,
             last_dispatches: 0,
             timestamp_prefix: format!(
@@ -154,6 +160,24 @@ impl<S: Dimension> GpuFluid<S> {
     fn set_solver(&mut self, solver: Solver, iterations: u32) {
         self.solver = solver;
         self.iterations = iterations.max(1);
+    }
+
+    /// With a `max_density_error` the device decides when a step's iterations stop, but the
+    /// frame records a bound on them, so that a step that stops early does not pay for the
+    /// skipped dispatches up to `iterations`: a quarter more than the most a recent frame ran
+    /// (its statistics, a few frames late), plus 1; doubled while a frame runs up to its bound.
+    /// A sudden need for more is met within a few frames. Without one, every iteration runs.
+    fn update_iteration_bound(&mut self) {
+        if self.params.max_density_error <= 0.0 {
+            self.iteration_bound = self.iterations;
+            return;
+        }
+        let stats = self.stats.get();
+        if stats.readbacks != self.readbacks_seen {
+            self.readbacks_seen = stats.readbacks;
+            self.iteration_bound = next_iteration_bound(self.iteration_bound, stats.frame.max_iterations);
+        }
+        self.iteration_bound = self.iteration_bound.clamp(1, self.iterations);
     }
 
     /// Uploads the parameter block (the particle count and table size stay as built).
@@ -233,6 +257,9 @@ impl<S: Dimension> GpuFluid<S> {
         }
         let features = Features::of(S::DIM, &self.params, self.solver, search);
         self.prepare(features)?;
+        if substeps > 0 {
+            self.update_iteration_bound();
+        }
         // A new frame's maxima and overflow count; the rejected count (first word) accumulates.
         self.buffers
             .stats
@@ -309,22 +336,35 @@ impl<S: Dimension> GpuFluid<S> {
             SolverPasses::PositionBased {
                 first_constraint,
                 constraint,
+                decide,
                 correct,
                 last_correct,
                 integrate,
             } => {
-                // Each correction writes the other side; the latest iterate ends on side
-                // `iterations % 2`.
-                let iterations = self.iterations as usize;
+                // Each correction writes the other side (once the error is within bounds, a
+                // copy); the latest iterate ends on side `iterations % 2`.
+                let iterations = self.iteration_bound.min(self.iterations) as usize;
                 for k in 0..iterations {
                     let first = if k == 0 { first_constraint } else { constraint };
                     first.dispatch(list, k % 2, n);
+                    if let Some(decide) = decide {
+                        decide[usize::from(k > 0)].dispatch(list, 0, 1);
+                    }
                     let correction = if k + 1 == iterations { last_correct } else { correct };
                     correction.dispatch(list, k % 2, n);
                 }
                 integrate.dispatch(list, iterations % 2, n);
             }
         }
+    }
+}
+
+/// The iterations to record after a frame that ran at most `ran` of `bound` recorded ones.
+fn next_iteration_bound(bound: u32, ran: u32) -> u32 {
+    if ran >= bound {
+        bound.saturating_mul(2)
+    } else {
+        ran + ran / 4 + 1
     }
 }
 
@@ -371,7 +411,12 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
         self.last_step_ms
     }
     fn frame_stats(&self) -> FrameStats {
-        self.stats.get().frame
+        let mut stats = self.stats.get().frame;
+        // Without a stop on the device every iteration runs.
+        if self.solver == Solver::PositionBased && self.params.max_density_error <= 0.0 {
+            stats.max_iterations = self.iterations;
+        }
+        stats
     }
     fn rejected_count(&self) -> u64 {
         self.stats.get().rejected
@@ -384,5 +429,19 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
     }
     fn last_dispatches(&self) -> u32 {
         self.last_dispatches
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::next_iteration_bound;
+
+    /// The bound follows what the steps ran with room to spare, and doubles while it binds.
+    #[test]
+    fn iteration_bound_follows_the_need() {
+        assert_eq!(next_iteration_bound(100, 10), 13);
+        assert_eq!(next_iteration_bound(13, 13), 26);
+        assert_eq!(next_iteration_bound(26, 0), 1);
+        assert_eq!(next_iteration_bound(u32::MAX, u32::MAX), u32::MAX);
     }
 }

@@ -95,6 +95,8 @@ pub struct Features {
     pub dense_grid: bool,
     /// Colliders in the scene (the passes that move particles sweep against them).
     pub colliders: bool,
+    /// Position-based solver with a `max_density_error`: the iterations stop on the device.
+    pub error_control: bool,
 }
 
 impl Features {
@@ -108,6 +110,7 @@ impl Features {
             viscosity: params.viscosity_strength != 0.0,
             dense_grid: search == NeighbourSearch::Hash && params.grid_size[0] != 0,
             colliders: params.collider_count > 0,
+            error_control: solver == Solver::PositionBased && params.max_density_error > 0.0,
         }
     }
 
@@ -120,6 +123,7 @@ impl Features {
             ("VISCOSITY", flag(self.viscosity)),
             ("DENSE_GRID", flag(self.dense_grid)),
             ("COLLIDERS", flag(self.colliders)),
+            ("ERROR_CONTROL", flag(self.error_control)),
         ]);
         defines
     }
@@ -166,11 +170,13 @@ pub(super) enum SolverPasses {
         integrate: VariantPass,
     },
     /// Per iteration the constraint (the first one walks the cells and writes the neighbour
-    /// lists, the others walk the lists), then the correction (ping-pong; the last one also
+    /// lists, the others walk the lists), with a `max_density_error` the stop's decision (the
+    /// first iteration's, then the others'), then the correction (ping-pong; the last one also
     /// writes the velocities); then the integrate pass with viscosity.
     PositionBased {
         first_constraint: VariantPass,
         constraint: VariantPass,
+        decide: Option<[VariantPass; 2]>,
         correct: VariantPass,
         last_correct: VariantPass,
         integrate: VariantPass,
@@ -200,6 +206,14 @@ impl SolverPasses {
                 first_constraint: pass("72_pbf_constraint", &sides)?,
                 constraint: VariantPass::new(rd, "72_pbf_constraint", with("NEIGHBOURS_FROM_LIST"), &sides)?,
                 correct: pass("74_pbf_correct", &sides)?,
+                decide: if features.error_control {
+                    Some([
+                        VariantPass::new(rd, "76_pbf_converged", with("FIRST_ITERATION"), &plain)?,
+                        pass("76_pbf_converged", &plain)?,
+                    ])
+                } else {
+                    None
+                },
                 last_correct: VariantPass::new(rd, "74_pbf_correct", with("LAST_ITERATION"), &sides)?,
                 integrate: pass("94_pbf_integrate", &sides)?,
             },
