@@ -27,27 +27,35 @@ func _run() -> void:
 	var depths: PackedStringArray = ["8"] if smoke else _args["depths"].split(",")
 	var seconds := 1.5 if smoke else 3.0
 	var lines := PackedStringArray()
-	lines.append("| depth (particles) | setting | height / spawned | peak to peak | iterations per step (most) | ms per step | rejected |")
+	lines.append(
+		(
+			"| depth (particles) | setting | height / spawned | peak to peak"
+			+ " | iterations per step (most) | ms per step | rejected |"
+		)
+	)
 	lines.append("|---:|---|---|---:|---|---:|---:|")
 	var failed := false
 	for depth in depths:
 		for setting in SETTINGS:
 			var r := await _pool(int(depth), setting[1], setting[2], seconds)
 			print("still pool %s deep, %s: %s" % [depth, setting[0], r])
-			lines.append(
-				(
-					"| %s | %s | %.4f to %.4f | %.4f | %.2f (%d) | %.2f | %d |"
-					% [
-						depth,
-						setting[0],
-						r.low,
-						r.high,
-						r.high - r.low,
-						r.iterations,
-						r.most,
-						r.ms,
-						r.rejected,
-					]
+			(
+				lines
+				. append(
+					(
+						"| %s | %s | %.4f to %.4f | %.4f | %.2f (%d) | %.2f | %d |"
+						% [
+							depth,
+							setting[0],
+							r.low,
+							r.high,
+							r.high - r.low,
+							r.iterations,
+							r.most,
+							r.ms,
+							r.rejected,
+						]
+					)
 				)
 			)
 			failed = failed or r.rejected > 0 or not is_finite(r.low)

@@ -3,10 +3,11 @@
 //! height at the spacing whose lattice has the rest density) as it settles; issue 25's measure. `cargo run --release -p sph_core --example
 //! still_pool DIM DEPTH WIDTH SECONDS [key=value ...]` with `DIM` 2 or 3, `WIDTH` the tank's
 //! (px in 2D, m in 3D, both horizontal axes in 3D) and keys `iterations relaxation substeps`
-//! (a 60 Hz frame split into that many steps), `error` (the `max_density_error`), `rest` (a factor on the rest density) and `every`
-//! (frames between printed lines). It prints the iterations the steps ran from 1 s on.
+//! (a 60 Hz frame split into that many steps), `error` (the `max_density_error`), `rest` (a
+//! factor on the rest density) and `every` (frames between printed lines). It prints the
+//! iterations the steps ran from 1 s on.
 
-use sph_core::{Amount, Kernels, CpuSolver, FluidParams, Region, Space, Space2, Space3, SpawnSpec};
+use sph_core::{Amount, CpuSolver, FluidParams, Kernels, Region, Space, Space2, Space3, SpawnSpec};
 
 fn run<S: Space>(mut params: FluidParams<S>, depth: usize, width: f64, seconds: f64, args: &[(String, f64)]) {
     let arg = |key: &str| args.iter().find(|(k, _)| k == key).map(|a| a.1);

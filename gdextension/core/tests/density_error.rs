@@ -90,7 +90,10 @@ fn the_density_error_sets_the_iterations_and_holds_a_deep_pool() {
     assert_eq!(fixed_most, 2);
     // The compression a step leaves grows with the depth: the deep pool needs more iterations.
     assert!(deep_most < controlled.iterations, "the deep pool ran into the cap");
-    assert!(deep > 3.0 * shallow, "{deep} iterations per step deep, {shallow} shallow");
+    assert!(
+        deep > 3.0 * shallow,
+        "{deep} iterations per step deep, {shallow} shallow"
+    );
     // The controlled deep pool stands higher than the fixed one and does not bounce.
     assert!(low > fixed_low + 0.01, "{low} against {fixed_low} with 2 iterations");
     assert!(high - low < 0.01, "the pool moves {:.4} peak to peak", high - low);
