@@ -10,6 +10,7 @@
 
 mod buffers;
 mod colliders;
+mod iteration_bound;
 pub mod layout;
 mod passes;
 mod readback;
@@ -30,6 +31,7 @@ use crate::gpu::device::{ComputeList, ComputePipeline, UniformSet};
 use crate::gpu::source::ShaderError;
 use buffers::{Buffers, BODY_PUSH_BYTES};
 use colliders::pack_colliders;
+use iteration_bound::IterationBound;
 use layout::{groups_for, Binding, ColliderBlock, FrameStatsBlock, SimParams, WORKGROUP_SIZE};
 use passes::{compile_pass, dimension_define, CommonPasses, SolverPasses};
 pub use passes::{Features, SHADER_FAULT_VARIABLE};
@@ -65,8 +67,8 @@ pub struct GpuFluid<S: Dimension> {
     params: SimParams,
     solver: Solver,
     iterations: u32,
-    /// With a `max_density_error`: the iterations a step records (see `update_iteration_bound`).
-    iteration_bound: u32,
+    /// With a `max_density_error`: the iterations a step records.
+    iteration_bound: IterationBound,
     /// The statistics readbacks that `iteration_bound` has seen.
     readbacks_seen: u64,
     last_search: NeighbourSearch,
@@ -125,7 +127,7 @@ impl<S: Dimension> GpuFluid<S> {
             params,
             solver: Solver::Forces,
             iterations: 1,
-            iteration_bound: u32::MAX,
+            iteration_bound: IterationBound::default(),
             readbacks_seen: 0,
             last_search: NeighbourSearch::Hash,
             last_dispatches: 0,
@@ -162,22 +164,13 @@ impl<S: Dimension> GpuFluid<S> {
         self.iterations = iterations.max(1);
     }
 
-    /// With a `max_density_error` the device decides when a step's iterations stop, but the
-    /// frame records a bound on them, so that a step that stops early does not pay for the
-    /// skipped dispatches up to `iterations`: a quarter more than the most a recent frame ran
-    /// (its statistics, a few frames late), plus 1; doubled while a frame runs up to its bound.
-    /// A sudden need for more is met within a few frames. Without one, every iteration runs.
+    /// Takes the statistics that arrived since the last frame into the iteration bound.
     fn update_iteration_bound(&mut self) {
-        if self.params.max_density_error <= 0.0 {
-            self.iteration_bound = self.iterations;
-            return;
-        }
         let stats = self.stats.get();
-        if stats.readbacks != self.readbacks_seen {
+        if stats.readbacks != self.readbacks_seen && self.params.max_density_error > 0.0 {
             self.readbacks_seen = stats.readbacks;
-            self.iteration_bound = next_iteration_bound(self.iteration_bound, stats.frame.max_iterations);
+            self.iteration_bound.record(stats.frame.max_iterations);
         }
-        self.iteration_bound = self.iteration_bound.clamp(1, self.iterations);
     }
 
     /// Uploads the parameter block (the particle count and table size stay as built).
@@ -343,7 +336,12 @@ impl<S: Dimension> GpuFluid<S> {
             } => {
                 // Each correction writes the other side (once the error is within bounds, a
                 // copy); the latest iterate ends on side `iterations % 2`.
-                let iterations = self.iteration_bound.min(self.iterations) as usize;
+                // With a max_density_error the device stops them; without one all of them run.
+                let iterations = if decide.is_some() {
+                    self.iteration_bound.get(self.iterations)
+                } else {
+                    self.iterations
+                } as usize;
                 for k in 0..iterations {
                     let first = if k == 0 { first_constraint } else { constraint };
                     first.dispatch(list, k % 2, n);
@@ -356,15 +354,6 @@ impl<S: Dimension> GpuFluid<S> {
                 integrate.dispatch(list, iterations % 2, n);
             }
         }
-    }
-}
-
-/// The iterations to record after a frame that ran at most `ran` of `bound` recorded ones.
-fn next_iteration_bound(bound: u32, ran: u32) -> u32 {
-    if ran >= bound {
-        bound.saturating_mul(2)
-    } else {
-        ran + ran / 4 + 1
     }
 }
 
@@ -432,16 +421,3 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::next_iteration_bound;
-
-    /// The bound follows what the steps ran with room to spare, and doubles while it binds.
-    #[test]
-    fn iteration_bound_follows_the_need() {
-        assert_eq!(next_iteration_bound(100, 10), 13);
-        assert_eq!(next_iteration_bound(13, 13), 26);
-        assert_eq!(next_iteration_bound(26, 0), 1);
-        assert_eq!(next_iteration_bound(u32::MAX, u32::MAX), u32::MAX);
-    }
-}
