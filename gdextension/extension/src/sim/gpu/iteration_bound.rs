@@ -5,6 +5,11 @@
 
 /// Readbacks whose most iterations the bound covers (about half a second at 60 Hz).
 const WINDOW: usize = 32;
+/// The fewest iterations a frame records: water at rest that begins to move (a pool spawned a
+/// little loose falls onto its floor) needs several at once, before the statistics can say so.
+const MIN_BOUND: u32 = 4;
+/// How much the bound grows after a frame that ran up to it.
+const GROWTH: u32 = 4;
 
 /// The bound on the iterations a frame records.
 #[derive(Clone, Debug)]
@@ -28,8 +33,8 @@ impl Default for IterationBound {
 
 impl IterationBound {
     /// Takes a readback's most iterations per step (`ran`): a frame that ran up to the bound
-    /// may have needed more, so the bound doubles; otherwise it is a quarter more than the most
-    /// of the window, plus 1. A still pool needs the same each frame, so its bound never binds;
+    /// may have needed more, so the bound grows fourfold; otherwise it is a quarter more than
+    /// the most of the window, plus 1, and at least [`MIN_BOUND`]. A still pool needs the same each frame, so its bound never binds;
     /// a sudden need above it (a splash) is met within a few frames, compressing a little more
     /// meanwhile.
     pub(super) fn record(&mut self, ran: u32) {
@@ -37,7 +42,7 @@ impl IterationBound {
         self.next = (self.next + 1) % WINDOW;
         let most = self.recent.iter().copied().max().unwrap_or(0);
         self.bound = if ran >= self.bound {
-            self.bound.saturating_mul(2)
+            self.bound.saturating_mul(GROWTH)
         } else {
             most + most / 4 + 1
         };
@@ -45,7 +50,8 @@ impl IterationBound {
 
     /// The iterations to record, of at most `iterations`.
     pub(super) fn get(&self, iterations: u32) -> u32 {
-        self.bound.clamp(1, iterations.max(1))
+        let iterations = iterations.max(1);
+        self.bound.clamp(MIN_BOUND.min(iterations), iterations)
     }
 }
 
@@ -53,8 +59,8 @@ impl IterationBound {
 mod tests {
     use super::IterationBound;
 
-    /// The bound follows the most of recent frames with room to spare and doubles while it
-    /// binds.
+    /// The bound follows the most of recent frames with room to spare and grows fourfold
+    /// while it binds.
     #[test]
     fn the_bound_follows_the_need() {
         let mut bound = IterationBound::default();
@@ -62,14 +68,14 @@ mod tests {
         bound.record(10);
         assert_eq!(bound.get(100), 13);
         bound.record(13);
-        assert_eq!(bound.get(100), 26);
+        assert_eq!(bound.get(100), 52);
         // One calm frame does not shrink it: the window still holds the 13.
         bound.record(0);
         assert_eq!(bound.get(100), 17);
         for _ in 0..32 {
-            bound.record(4);
+            bound.record(0);
         }
-        assert_eq!(bound.get(100), 6);
+        assert_eq!(bound.get(100), 4);
         assert_eq!(bound.get(3), 3);
     }
 }
