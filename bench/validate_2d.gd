@@ -243,6 +243,9 @@ func _trade_settings() -> Array:
 	list.append(_with(base, accurate_row))
 	list.append(_with(pbf, {"label": "realtime it 2", "iterations": 2}))
 	list.append(_with(pbf, {"label": "realtime it 6", "iterations": 6}))
+	# The iterations stop once the mean compression is within 1% (100 is only the cap).
+	var error_row := {"label": "realtime max_density_error 1%", "iterations": 100}
+	list.append(_with(pbf, error_row.merged({"overrides": ["max_density_error=0.01"]})))
 	list.append(_with(pbf, {"label": "realtime spacing 0.032 m", "spacing": 3.2}))
 	list.append(_with(base, {"label": "dt 1/2400", "dt": 1.0 / 2400.0}))
 	list.append(_with(base, {"label": "dt 1/600", "dt": 1.0 / 600.0}))
