@@ -7,7 +7,8 @@
 // start; what a collider takes from the move is momentum its body gets). The last iteration's
 // (LAST_ITERATION) also gives each particle its velocity: the distance it moved this step over
 // dt. With ERROR_CONTROL, once 76_pbf_converged found the step's compression within
-// max_density_error, the pass copies the iterate instead.
+// max_density_error, the pass moves nothing: it only keeps the iterate inside the tank and out of
+// the colliders (which changes nothing after a correction that did).
 #define NEIGHBOURS_FROM_LIST 1
 #include "../common.glsl"
 #if COLLIDERS
@@ -19,19 +20,6 @@
 
 void main() {
     uint s = gl_GlobalInvocationID.x;
-#if ERROR_CONTROL
-    // The same word for every thread: the whole workgroup takes this branch, before any barrier.
-    if (convergence.converged != 0u) {
-        if (s < params.particle_count) {
-            VEC p = LOAD(view_predicted[s]);
-            view_corrected[s] = STORE(p);
-#if LAST_ITERATION
-            velocities_next[s] = STORE((p - LOAD(positions[view_ids[s]])) / params.time_step);
-#endif
-        }
-        return;
-    }
-#endif
 #if COLLIDERS
     // Before any thread returns: the walk over the colliders near the workgroup has barriers.
     // The move is swept from the step's start to within a correction of the iterate (a slide
@@ -52,33 +40,42 @@ void main() {
     uint id = view_ids[s];
     float own_lambda = view_lambdas[s];
     VEC dp = VEC(0.0);
-    FOR_EACH_NEIGHBOUR(s, j)
-        VEC offset = LOAD(view_predicted[j]) - p;
-        float d2 = dot(offset, offset);
-        if (j == s || d2 >= h * h) {
-            continue;
-        }
-        float d = sqrt(d2);
-        VEC dir = pair_direction(id, view_ids[j], offset, d, d2, coincident2);
-        dp -= dir * ((own_lambda + view_lambdas[j]) * scale * spiky2_derivative(d, h));
-    END_FOR_EACH_NEIGHBOUR
-    // The tank's walls' part of the constraint: lambda times its gradient, away from them.
-    VEC walls_gradient;
-    tank_walls(p, walls_gradient);
-    dp += walls_gradient * own_lambda;
 #if COLLIDERS
-    // The colliders' part of the constraint: lambda times its gradient, away from each wall.
-    // What a wall pushes the particle by, the particle pushes it back.
     float momentum = params.particle_mass / params.time_step;
-    FOR_EACH_NEAR_COLLIDER(k)
-        VEC gradient;
-        if (wall_term(k, p, gradient) > 0.0) {
-            VEC push = gradient * own_lambda;
-            dp += push;
-            push_body(k, p, push * -momentum);
-        }
-    END_FOR_EACH_NEAR_COLLIDER
 #endif
+#if ERROR_CONTROL
+    bool project = convergence.converged == 0u;
+#else
+    const bool project = true;
+#endif
+    if (project) {
+        FOR_EACH_NEIGHBOUR(s, j)
+            VEC offset = LOAD(view_predicted[j]) - p;
+            float d2 = dot(offset, offset);
+            if (j == s || d2 >= h * h) {
+                continue;
+            }
+            float d = sqrt(d2);
+            VEC dir = pair_direction(id, view_ids[j], offset, d, d2, coincident2);
+            dp -= dir * ((own_lambda + view_lambdas[j]) * scale * spiky2_derivative(d, h));
+        END_FOR_EACH_NEIGHBOUR
+        // The tank's walls' part of the constraint: lambda times its gradient, away from them.
+        VEC walls_gradient;
+        tank_walls(p, walls_gradient);
+        dp += walls_gradient * own_lambda;
+#if COLLIDERS
+        // The colliders' part of the constraint: lambda times its gradient, away from each wall.
+        // What a wall pushes the particle by, the particle pushes it back.
+        FOR_EACH_NEAR_COLLIDER(k)
+            VEC gradient;
+            if (wall_term(k, p, gradient) > 0.0) {
+                VEC push = gradient * own_lambda;
+                dp += push;
+                push_body(k, p, push * -momentum);
+            }
+        END_FOR_EACH_NEAR_COLLIDER
+#endif
+    }
     float len = length(dp);
     float max_correction = MAX_CORRECTION_FRACTION * h;
     float kept = len > max_correction ? max_correction / len : 1.0;

@@ -3,9 +3,9 @@
 // Position-based step 3b (after each constraint pass, with a max_density_error): one workgroup
 // sums the constraint pass's per-workgroup compressions and decides on the device, without a
 // readback, whether the step has converged: mean C within max_density_error. Then this step's
-// later passes skip their work (72 returns, 74 copies the iterate). It counts the corrections
-// that run, and the frame's most per step goes to the statistics. The first iteration's
-// (FIRST_ITERATION) starts the step's count.
+// later passes skip their work (72 returns, 74 only keeps the iterate inside). It counts the
+// corrections that run, and the frame's most per step goes to the statistics. The first
+// iteration's (FIRST_ITERATION) starts the step's count.
 #include "../common.glsl"
 #include "../reduce.glsl"
 #ifndef FIRST_ITERATION

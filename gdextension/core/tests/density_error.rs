@@ -43,7 +43,7 @@ fn height_ratio(solver: &CpuSolver<Space2>, params: &FluidParams<Space2>, depth:
 
 /// Runs `seconds` and returns, from 1 s on, the mean and the most iterations per step and the
 /// lowest and highest height ratio; asserts on the way that every step that stopped early did
-/// so within the error.
+/// so within the error, and that no particle left the tank.
 fn settle(depth: usize, params: &FluidParams<Space2>, seconds: f64) -> (f64, u32, f64, f64) {
     let mut params = *params;
     let mut solver = pool(depth, &mut params);
@@ -61,6 +61,13 @@ fn settle(depth: usize, params: &FluidParams<Space2>, seconds: f64) -> (f64, u32
                 "step {step} stopped after {iterations} iterations at a mean compression of {error}"
             );
         }
+        // A step that stopped before correcting anything still keeps its particles inside.
+        let outside = solver
+            .positions()
+            .iter()
+            .filter(|p| p.cmplt(params.bounds_min).any() || p.cmpgt(params.bounds_max).any())
+            .count();
+        assert_eq!(outside, 0, "step {step}: particles outside the tank");
         if step as f64 * params.time_step >= 1.0 {
             ran += u64::from(iterations);
             counted += 1;

@@ -60,9 +60,14 @@ impl<S: Space> CpuSolver<S> {
         for iteration in 0..params.iterations {
             let mean_error = self.compute_lambdas(params, &kernels, iteration == 0);
             if converged(params, mean_error) {
+                // A step that corrected nothing still keeps its moves inside and out of the
+                // colliders (the GPU's later converged passes repeat this, which changes nothing).
+                if iteration == 0 {
+                    self.correct_positions(params, &kernels, dt, false);
+                }
                 break;
             }
-            self.correct_positions(params, &kernels, dt);
+            self.correct_positions(params, &kernels, dt, true);
             self.last_iterations += 1;
         }
         self.finish_position_based(params, &kernels, dt);
@@ -125,9 +130,9 @@ impl<S: Space> CpuSolver<S> {
     }
 
     /// Moves each particle by `-(m / rho0) sum_j (lambda_i + lambda_j) W'(d) dir_ij`, at most
-    /// [`MAX_CORRECTION_FRACTION`] `h` (a safety net), reading the old iterate (Jacobi), and keeps it inside the
-    /// bounds.
-    fn correct_positions(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, dt: f64) {
+    /// [`MAX_CORRECTION_FRACTION`] `h` (a safety net), reading the old iterate (Jacobi), and
+    /// keeps it inside the bounds and out of the colliders; without `project`, only the last.
+    fn correct_positions(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, dt: f64, project: bool) {
         let (lists, positions, lambdas) = (&self.lists, &self.predicted, &self.lambdas);
         let (starts, colliders, wall) = (&self.positions, &self.colliders, &self.wall_table);
         let ball = &self.ball_table;
@@ -141,23 +146,25 @@ impl<S: Space> CpuSolver<S> {
             .into_par_iter()
             .map(|i| {
                 let mut dp = S::splat(0.0);
-                lists.for_each::<S>(positions, i, h, |j, offset, d2| {
-                    if j == i {
-                        return;
-                    }
-                    let d = d2.sqrt();
-                    let dir = pair_direction::<S>(i, j, offset, d, d2, coincident2);
-                    dp -= dir * ((lambdas[i] + lambdas[j]) * rest_volume * kernels.spiky2_derivative(d));
-                });
-                // The colliders' part of the constraint: lambda times its gradient, away from
-                // each wall; what a wall pushes the particle by, the particle pushes it back.
                 let mut walls = Vec::new();
-                for (c, _, gradient) in colliders_within(colliders, (wall, ball), positions[i], h) {
-                    let push = gradient * lambdas[i];
-                    dp += push;
-                    walls.push((c, push));
+                if project {
+                    lists.for_each::<S>(positions, i, h, |j, offset, d2| {
+                        if j == i {
+                            return;
+                        }
+                        let d = d2.sqrt();
+                        let dir = pair_direction::<S>(i, j, offset, d, d2, coincident2);
+                        dp -= dir * ((lambdas[i] + lambdas[j]) * rest_volume * kernels.spiky2_derivative(d));
+                    });
+                    // The colliders' part of the constraint: lambda times its gradient, away from
+                    // each wall; what a wall pushes the particle by, the particle pushes it back.
+                    for (c, _, gradient) in colliders_within(colliders, (wall, ball), positions[i], h) {
+                        let push = gradient * lambdas[i];
+                        dp += push;
+                        walls.push((c, push));
+                    }
+                    dp += tank_walls(params, wall, positions[i], h).1 * lambdas[i];
                 }
-                dp += tank_walls(params, wall, positions[i], h).1 * lambdas[i];
                 let len = S::dot(dp, dp).sqrt();
                 let kept = if len > max_correction {
                     max_correction / len

@@ -334,9 +334,9 @@ impl<S: Dimension> GpuFluid<S> {
                 last_correct,
                 integrate,
             } => {
-                // Each correction writes the other side (once the error is within bounds, a
-                // copy); the latest iterate ends on side `iterations % 2`.
-                // With a max_density_error the device stops them; without one all of them run.
+                // Each correction writes the other side (once the error is within bounds, the
+                // iterate kept inside); the latest iterate ends on side `iterations % 2`. With a
+                // max_density_error the device stops them; without one all of them run.
                 let iterations = if decide.is_some() {
                     self.iteration_bound.get(self.iterations)
                 } else {
@@ -420,4 +420,3 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
         self.last_dispatches
     }
 }
-
