@@ -10,7 +10,6 @@
 
 mod buffers;
 mod colliders;
-mod iteration_bound;
 pub mod layout;
 mod passes;
 mod readback;
@@ -31,7 +30,6 @@ use crate::gpu::device::{ComputeList, ComputePipeline, UniformSet};
 use crate::gpu::source::ShaderError;
 use buffers::{Buffers, BODY_PUSH_BYTES};
 use colliders::pack_colliders;
-use iteration_bound::IterationBound;
 use layout::{groups_for, Binding, ColliderBlock, FrameStatsBlock, SimParams, WORKGROUP_SIZE};
 use passes::{compile_pass, dimension_define, CommonPasses, SolverPasses};
 pub use passes::{Features, SHADER_FAULT_VARIABLE};
@@ -67,10 +65,6 @@ pub struct GpuFluid<S: Dimension> {
     params: SimParams,
     solver: Solver,
     iterations: u32,
-    /// With a `max_density_error`: the iterations a step records.
-    iteration_bound: IterationBound,
-    /// The statistics readbacks that `iteration_bound` has seen.
-    readbacks_seen: u64,
     last_search: NeighbourSearch,
     /// Dispatches recorded by the last frame that ran substeps.
     last_dispatches: u32,
@@ -127,8 +121,6 @@ impl<S: Dimension> GpuFluid<S> {
             params,
             solver: Solver::Forces,
             iterations: 1,
-            iteration_bound: IterationBound::default(),
-            readbacks_seen: 0,
             last_search: NeighbourSearch::Hash,
             last_dispatches: 0,
             timestamp_prefix: format!(
@@ -162,15 +154,6 @@ impl<S: Dimension> GpuFluid<S> {
     fn set_solver(&mut self, solver: Solver, iterations: u32) {
         self.solver = solver;
         self.iterations = iterations.max(1);
-    }
-
-    /// Takes the statistics that arrived since the last frame into the iteration bound.
-    fn update_iteration_bound(&mut self) {
-        let stats = self.stats.get();
-        if stats.readbacks != self.readbacks_seen && self.params.max_density_error > 0.0 {
-            self.readbacks_seen = stats.readbacks;
-            self.iteration_bound.record(stats.frame.max_iterations);
-        }
     }
 
     /// Uploads the parameter block (the particle count and table size stay as built).
@@ -250,9 +233,6 @@ impl<S: Dimension> GpuFluid<S> {
         }
         let features = Features::of(S::DIM, &self.params, self.solver, search);
         self.prepare(features)?;
-        if substeps > 0 {
-            self.update_iteration_bound();
-        }
         // A new frame's maxima and overflow count; the rejected count (first word) accumulates.
         self.buffers
             .stats
@@ -334,14 +314,12 @@ impl<S: Dimension> GpuFluid<S> {
                 last_correct,
                 integrate,
             } => {
-                // Each correction writes the other side (once the error is within bounds, the
-                // iterate kept inside); the latest iterate ends on side `iterations % 2`. With a
-                // max_density_error the device stops them; without one all of them run.
-                let iterations = if decide.is_some() {
-                    self.iteration_bound.get(self.iterations)
-                } else {
-                    self.iterations
-                } as usize;
+                // Each correction writes the other side (once the device found the error within
+                // bounds, the iterate only kept inside); the latest iterate ends on side
+                // `iterations % 2`. Every iteration is recorded: a bound from the statistics,
+                // which arrive a few frames late, left steps short of iterations and let a still
+                // pool bounce.
+                let iterations = self.iterations as usize;
                 for k in 0..iterations {
                     let first = if k == 0 { first_constraint } else { constraint };
                     first.dispatch(list, k % 2, n);

@@ -24,8 +24,6 @@ pub(super) struct StatsState {
     /// The rejected count widened to 64 bits: the sum of the word's wrapping differences
     /// between readbacks (a frame rejects fewer than 2^32 particle-substeps).
     pub(super) rejected: u64,
-    /// Readbacks taken so far.
-    pub(super) readbacks: u64,
 }
 
 impl StatsState {
@@ -33,7 +31,6 @@ impl StatsState {
     fn record(&mut self, block: FrameStatsBlock) {
         self.rejected += block.rejected.wrapping_sub(self.rejected_word) as u64;
         self.rejected_word = block.rejected;
-        self.readbacks += 1;
         self.frame = FrameStats {
             max_speed: f32::from_bits(block.max_speed_bits) as f64,
             max_acceleration: f32::from_bits(block.max_acceleration_bits) as f64,
