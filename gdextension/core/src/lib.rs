@@ -15,6 +15,7 @@
 #![warn(missing_docs)]
 
 pub mod collider;
+pub mod field;
 pub mod hash;
 pub mod kernels;
 pub mod params;
@@ -27,6 +28,7 @@ pub use collider::{
     push_share, rigid_motion, BodySum, Collider, ColliderScale, Shape, MAX_COLLIDERS, MAX_COLLIDER_VERTICES,
     MAX_PUSH_GRAVITIES, NO_BODY,
 };
+pub use field::{FieldGrid, FieldSums, FluidField, Submersion};
 pub use hash::{table_size, NeighbourLists, NeighbourSearch, Neighbours, SpatialHash, EMPTY, HASH_PRIMES};
 pub use kernels::{
     ball_fraction, ball_fraction_table, wall_fraction, wall_fraction_table, Kernels, BALL_CURVATURES, WALL_SAMPLES,
