@@ -21,6 +21,8 @@
 #define BALL_CURVATURES 17
 #define BODY_PUSH_CHANNELS 10u
 #define PUSH_QUANTUM_FRACTION 9.5367431640625e-7
+#define FIELD_CELL_WORDS 5u
+#define FIELD_SHARE_QUANTUM 2.44140625e-4
 #define SHAPE_BALL 0u
 #define SHAPE_BOX 1u
 #define SHAPE_CAPSULE 2u
@@ -75,6 +77,7 @@
 #define BINDING_COLLIDER_TABLE 24
 #define BINDING_BODY_PUSHES 25
 #define BINDING_BALL_FRACTION 26
+#define BINDING_FIELD 27
 #define SURFACE_BINDING_PARAMS 0
 #define SURFACE_BINDING_DEPTH_BITS 1
 #define SURFACE_BINDING_THICKNESS 2
@@ -135,6 +138,16 @@ struct ColliderBlock {
     uint first_entry;
     uint entry_count;
     uint body;
+};
+
+struct FieldPush {
+    vec4 origin;
+    vec4 cell_size;
+    uvec4 dims;
+    float velocity_quantum;
+    uint padding_0;
+    uint padding_1;
+    uint padding_2;
 };
 
 struct SurfaceParams {

@@ -5,10 +5,13 @@
 //! ([`FieldSums::from_fixed`]), which bin the particles the same way; sampled with multilinear
 //! interpolation between cell centres. Generic over the dimension.
 //!
-//! The fill is the cell's particle count over the number a cell holds at rest: its volume over
-//! `particle_spacing^DIM`, the spawn lattice's volume per particle (the same rest volume the
-//! bodies' mass scale uses). A settled fluid is a few per cent denser than the lattice, so the
-//! fill is clamped to 1.
+//! The fill is the cell's share of the particles over the number a cell holds at rest: its
+//! volume over `particle_spacing^DIM`, the spawn lattice's volume per particle (the same rest
+//! volume the bodies' mass scale uses). Each particle is shared between the cells whose centres
+//! surround it with multilinear weights ("cloud in cell"): a cell of 2.5 spacings holds 4 or 9
+//! particles of a lattice by where its edges fall, and counting them would alias the lattice
+//! into the fill. A settled fluid is a few per cent denser than the lattice, so the fill is
+//! clamped to 1. The mean velocity is that of the particles inside the cell.
 
 use crate::{Collider, FluidParams, Space};
 
@@ -19,9 +22,12 @@ pub const MAX_FIELD_CELLS: usize = 65536;
 pub const FIELD_VELOCITY_QUANTUM_FRACTION: f64 = 1.0 / 65536.0;
 /// The fill from which a point counts as under water, and a cell as below the surface.
 pub const SUBMERGED_FILL: f64 = 0.5;
-/// Words per cell of the GPU's sums: the particle count, then the velocity's axes (3D: x, y, z;
-/// 2D leaves z 0), as i32 fixed point.
-pub const FIELD_CELL_WORDS: usize = 4;
+/// Words per cell of the GPU's sums: the particles inside it, the sum of their velocities (3D:
+/// x, y, z; 2D leaves z 0) and the cell's share of the particles, as i32 (the last two in fixed
+/// point).
+pub const FIELD_CELL_WORDS: usize = 5;
+/// The unit of the GPU's particle shares: an i32 holds 2^19 particles' worth in one cell.
+pub const FIELD_SHARE_QUANTUM: f64 = 1.0 / 4096.0;
 
 /// How the tank is cut into cells.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -103,6 +109,32 @@ impl<S: Space> FieldGrid<S> {
         index
     }
 
+    /// The cells that share a particle at `p` and their shares (summing to 1): the cells
+    /// whose centres surround it, multilinear weights, folded into the edge cells at the walls
+    /// (the GPU shares the same way).
+    pub fn shares(&self, p: S::Vector) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let mut base = [0i64; 3];
+        let mut t = [0.0f64; 3];
+        for axis in 0..S::DIM {
+            let u = (p[axis] - self.origin[axis]) / self.cell_size[axis] - 0.5;
+            let u = if u.is_nan() { 0.0 } else { u.clamp(-1.0, self.dims[axis] as f64) };
+            let lo = u.floor();
+            base[axis] = lo as i64;
+            t[axis] = u - lo;
+        }
+        (0..1usize << S::DIM).map(move |mask| {
+            let mut index = 0;
+            let mut w = 1.0;
+            for axis in (0..S::DIM).rev() {
+                let up = mask >> axis & 1 == 1;
+                let c = (base[axis] + i64::from(up)).clamp(0, self.dims[axis] as i64 - 1) as usize;
+                w *= if up { t[axis] } else { 1.0 - t[axis] };
+                index = index * self.dims[axis] + c;
+            }
+            (index, w)
+        })
+    }
+
     /// The index of the cell at `c` (axes past the dimension's 0).
     fn index(&self, c: [usize; 3]) -> usize {
         c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])
@@ -158,13 +190,16 @@ impl<S: Space> FieldGrid<S> {
     }
 }
 
-/// Per cell, the particles in it and the sum of their velocities.
+/// Per cell, the particles in it, the sum of their velocities, and its share of the particles
+/// ([`FieldGrid::shares`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct FieldSums<S: Space> {
     /// Particles per cell.
     pub counts: Vec<u32>,
     /// Their velocities' sum per cell.
     pub velocity_sums: Vec<S::Vector>,
+    /// The cell's share of the particles.
+    pub shares: Vec<f64>,
 }
 
 impl<S: Space> FieldSums<S> {
@@ -173,24 +208,30 @@ impl<S: Space> FieldSums<S> {
         let mut sums = FieldSums {
             counts: vec![0; grid.len()],
             velocity_sums: vec![S::splat(0.0); grid.len()],
+            shares: vec![0.0; grid.len()],
         };
         for (&x, &v) in positions.iter().zip(velocities) {
             let cell = grid.bin(x);
             sums.counts[cell] += 1;
             sums.velocity_sums[cell] += v;
+            for (cell, w) in grid.shares(x) {
+                sums.shares[cell] += w;
+            }
         }
         sums
     }
 
-    /// The GPU's sums: [`FIELD_CELL_WORDS`] i32 words per cell (count, then the velocity in
-    /// units of `quantum`); missing cells are empty.
+    /// The GPU's sums: [`FIELD_CELL_WORDS`] i32 words per cell (count, the velocity in units
+    /// of `quantum`, the share in [`FIELD_SHARE_QUANTUM`]); missing cells are empty.
     pub fn from_fixed(grid: &FieldGrid<S>, words: &[i32], quantum: f64) -> Self {
         let mut sums = FieldSums {
             counts: vec![0; grid.len()],
             velocity_sums: vec![S::splat(0.0); grid.len()],
+            shares: vec![0.0; grid.len()],
         };
         for (cell, w) in words.chunks_exact(FIELD_CELL_WORDS).take(grid.len()).enumerate() {
             sums.counts[cell] = w[0].max(0) as u32;
+            sums.shares[cell] = w[4] as f64 * FIELD_SHARE_QUANTUM;
             let sum: &mut S::Vector = &mut sums.velocity_sums[cell];
             for axis in 0..S::DIM {
                 sum[axis] = w[1 + axis] as f64 * quantum;
@@ -208,7 +249,8 @@ pub struct Submersion<S: Space> {
     pub volume: f64,
     /// The part of it under water: the fill summed over the shapes.
     pub submerged_volume: f64,
-    /// The water's velocity averaged over the submerged part (0 where none is).
+    /// The water's velocity averaged over the water in the shapes' volume, weighted by its fill
+    /// (0 where none is).
     pub velocity: S::Vector,
 }
 
@@ -221,6 +263,26 @@ impl<S: Space> Submersion<S> {
             0.0
         }
     }
+
+    /// The acceleration the water gives a body of density `body_density` moving at
+    /// `velocity` under `gravity`, in water of density `water_density`: Archimedes' buoyancy
+    /// over the body's mass (`water_density * submerged_volume * -gravity` over
+    /// `body_density * volume`), and a drag that brings the body to the water's velocity at
+    /// the rate `drag` (1/s) times the submerged fraction. Zero out of the water.
+    pub fn acceleration(
+        &self,
+        water_density: f64,
+        body_density: f64,
+        gravity: S::Vector,
+        velocity: S::Vector,
+        drag: f64,
+    ) -> S::Vector {
+        let fraction = self.fraction();
+        if fraction <= 0.0 || !(body_density > 0.0) {
+            return S::splat(0.0);
+        }
+        -gravity * (fraction * water_density / body_density) + (self.velocity - velocity) * (drag * fraction)
+    }
 }
 
 /// The field of one frame.
@@ -230,6 +292,8 @@ pub struct FluidField<S: Space> {
     pub grid: FieldGrid<S>,
     fill: Vec<f64>,
     velocity: Vec<S::Vector>,
+    /// Whether a particle is inside the cell (its mean velocity is known).
+    occupied: Vec<bool>,
     /// Per column (x fastest, then z), the water's depth in cells from the bottom.
     depth: Vec<f64>,
 }
@@ -238,9 +302,9 @@ impl<S: Space> FluidField<S> {
     /// The field of `sums` over `grid`.
     pub fn new(grid: FieldGrid<S>, sums: &FieldSums<S>) -> Self {
         let fill: Vec<f64> = sums
-            .counts
+            .shares
             .iter()
-            .map(|&n| (n as f64 / grid.rest_particles).min(1.0))
+            .map(|&n| (n / grid.rest_particles).clamp(0.0, 1.0))
             .collect();
         let velocity = sums
             .counts
@@ -264,6 +328,7 @@ impl<S: Space> FluidField<S> {
             grid,
             fill,
             velocity,
+            occupied: sums.counts.iter().map(|&n| n > 0).collect(),
             depth,
         }
     }
@@ -292,24 +357,26 @@ impl<S: Space> FluidField<S> {
     }
 
     /// The water's velocity at `p`: the cells' mean velocities interpolated with their fill as
-    /// weights (so empty cells near the surface do not slow it); 0 outside the bounds and where
-    /// no water is near.
+    /// weights (cells without a particle inside have none, so empty cells near the surface do
+    /// not slow it); 0 outside the bounds and where no water is near.
     pub fn sample_velocity(&self, p: S::Vector) -> S::Vector {
+        self.velocity_at(p).unwrap_or(S::splat(0.0))
+    }
+
+    /// [`Self::sample_velocity`], `None` where it is not known.
+    fn velocity_at(&self, p: S::Vector) -> Option<S::Vector> {
         if !self.grid.contains(p) {
-            return S::splat(0.0);
+            return None;
         }
         let axes: Vec<usize> = (0..S::DIM).collect();
         let (mut sum, mut weight) = (S::splat(0.0), 0.0);
         for (c, w) in self.grid.corners(p, &axes) {
             let i = self.grid.index(c);
-            sum += self.velocity[i] * (w * self.fill[i]);
-            weight += w * self.fill[i];
+            let w = if self.occupied[i] { w * self.fill[i] } else { 0.0 };
+            sum += self.velocity[i] * w;
+            weight += w;
         }
-        if weight > 0.0 {
-            sum / weight
-        } else {
-            S::splat(0.0)
-        }
+        (weight > 0.0).then(|| sum / weight)
     }
 
     /// Whether `p` is under water: the fill there is at least [`SUBMERGED_FILL`].
@@ -338,8 +405,13 @@ impl<S: Space> FluidField<S> {
 
     /// How far `colliders` (a body's shapes, in the fluid's frame) are under water: each
     /// shape's bounding cube sampled on a lattice of `samples` points a side, the points inside
-    /// the shape weighted by their volume and the fill there. Shapes without a finite bound
-    /// (half spaces, 3D convex hulls) are left out.
+    /// the shape weighted by their volume and by how far they are under water: the fill there,
+    /// or where it is more, 1 below the water level (fading over one cell around it). A body
+    /// the fluid flows around has no water inside it, but what lies below the level displaces
+    /// water all the same; the level is the higher of the point's column's surface and the
+    /// mean surface of the columns one cell beside the shape (the shape's own columns hold
+    /// less water than the level). Shapes without a finite bound (half spaces, 3D convex hulls)
+    /// are left out.
     pub fn submersion(&self, colliders: &[Collider<S>], samples: usize) -> Submersion<S> {
         let mut out = Submersion {
             volume: 0.0,
@@ -347,11 +419,14 @@ impl<S: Space> FluidField<S> {
             velocity: S::splat(0.0),
         };
         let samples = samples.max(1);
+        // The water's velocity is averaged where there is water.
+        let mut wet = 0.0;
         for collider in colliders {
             let r = collider.shape.bounding_radius();
             if !(r.is_finite() && r > 0.0) {
                 continue;
             }
+            let beside = self.level_beside(collider.centre, r);
             let step = 2.0 * r / samples as f64;
             let volume = step.powi(S::DIM as i32);
             for k in 0..samples.pow(S::DIM as u32) {
@@ -364,16 +439,46 @@ impl<S: Space> FluidField<S> {
                 if collider.distance(x) >= 0.0 {
                     continue;
                 }
+                let up = self.grid.up;
+                let level = match (self.surface_height(x), beside) {
+                    (Some(a), Some(b)) => Some(if up * (b - a) > 0.0 { b } else { a }),
+                    (a, b) => a.or(b),
+                };
+                let below = level.map_or(0.0, |top| {
+                    (up * (top - x[1]) / self.grid.cell_size[1] + 0.5).clamp(0.0, 1.0)
+                });
                 let fill = self.sample_fill(x);
                 out.volume += volume;
-                out.submerged_volume += volume * fill;
-                out.velocity += self.sample_velocity(x) * (volume * fill);
+                out.submerged_volume += volume * fill.max(below);
+                if let Some(v) = self.velocity_at(x) {
+                    out.velocity += v * (volume * fill);
+                    wet += volume * fill;
+                }
             }
         }
-        if out.submerged_volume > 0.0 {
-            out.velocity = out.velocity / out.submerged_volume;
+        if wet > 0.0 {
+            out.velocity = out.velocity / wet;
         }
         out
+    }
+}
+
+impl<S: Space> FluidField<S> {
+    /// The mean surface height of the columns one cell beyond `reach` of `centre` on each
+    /// horizontal axis, those inside the bounds.
+    fn level_beside(&self, centre: S::Vector, reach: f64) -> Option<f64> {
+        let (mut sum, mut count) = (0.0, 0);
+        for axis in (0..S::DIM).filter(|&a| a != 1) {
+            for sign in [-1.0, 1.0] {
+                let mut p = centre;
+                p[axis] += sign * (reach + self.grid.cell_size[axis]);
+                if let Some(y) = self.surface_height(p) {
+                    sum += y;
+                    count += 1;
+                }
+            }
+        }
+        (count > 0).then(|| sum / count as f64)
     }
 }
 
@@ -507,6 +612,7 @@ mod tests {
         // Particles outside the grid (a NaN one too) are clamped into it, never out of range.
         let sums = FieldSums::from_particles(&grid, &[DVec2::new(-5.0, 1e9), DVec2::NAN], &[DVec2::ZERO; 2]);
         assert_eq!(sums.counts.iter().sum::<u32>(), 2);
+        assert!((sums.shares.iter().sum::<f64>() - 2.0).abs() < 1e-12);
     }
 
     /// The GPU's fixed-point words decode to the same sums.
@@ -515,11 +621,33 @@ mod tests {
         let grid = FieldGrid::new(&params2());
         let quantum = 0.01;
         let mut words = vec![0i32; grid.len() * FIELD_CELL_WORDS];
-        words[FIELD_CELL_WORDS * 7..FIELD_CELL_WORDS * 8].copy_from_slice(&[3, -150, 200, 0]);
+        words[FIELD_CELL_WORDS * 7..FIELD_CELL_WORDS * 8].copy_from_slice(&[3, -150, 200, 0, 6144]);
         let sums = FieldSums::<Space2>::from_fixed(&grid, &words, quantum);
         assert_eq!(sums.counts[7], 3);
         assert!((sums.velocity_sums[7] - DVec2::new(-1.5, 2.0)).length() < 1e-12);
         assert_eq!(sums.counts.iter().sum::<u32>(), 3);
+        assert_eq!(sums.shares[7], 1.5);
+    }
+
+    /// Half under water, a body of half the water's density floats (buoyancy cancels its
+    /// weight); drag pulls it towards the current; out of the water nothing acts.
+    #[test]
+    fn buoyancy_balances_the_weight_of_a_floating_body() {
+        let half = Submersion::<Space2> {
+            volume: 2.0,
+            submerged_volume: 1.0,
+            velocity: DVec2::new(3.0, 0.0),
+        };
+        let g = DVec2::new(0.0, 980.0);
+        let a = half.acceleration(0.001, 0.0005, g, DVec2::ZERO, 0.0);
+        assert!((a + g).length() < 1e-9, "{a}");
+        let pulled = half.acceleration(0.001, 0.0005, DVec2::ZERO, DVec2::new(1.0, 0.0), 2.0);
+        assert!((pulled - DVec2::new(2.0, 0.0)).length() < 1e-12, "{pulled}");
+        let dry = Submersion::<Space2> {
+            submerged_volume: 0.0,
+            ..half
+        };
+        assert_eq!(dry.acceleration(0.001, 0.0005, g, DVec2::ONE, 2.0), DVec2::ZERO);
     }
 
     /// A ball half in a 3D pool is half submerged and feels the water's current; one in the
@@ -556,7 +684,18 @@ mod tests {
         assert!((half.velocity - DVec3::new(0.3, 0.0, 0.0)).length() < 1e-9);
         let under = field.submersion(&[ball(0.25)], 16);
         assert!(under.fraction() > 0.95, "{}", under.fraction());
-        let dry = field.submersion(&[ball(0.8)], 16);
+        // The fluid flows around a body: no water inside it, but half of it is still below the
+        // surface.
+        let outside: Vec<DVec3> = x
+            .iter()
+            .copied()
+            .filter(|p| (*p - DVec3::new(0.5, 0.5, 0.5)).length() > 0.2)
+            .collect();
+        let v = vec![DVec3::ZERO; outside.len()];
+        let around = FluidField::new(grid, &FieldSums::from_particles(&grid, &outside, &v));
+        let displaced = around.submersion(&[ball(0.5)], 16);
+        assert!((displaced.fraction() - 0.5).abs() < 0.1, "{}", displaced.fraction());
+        let dry = field.submersion(&[ball(0.85)], 16);
         assert_eq!(dry.fraction(), 0.0);
         assert_eq!(dry.velocity, DVec3::ZERO);
     }

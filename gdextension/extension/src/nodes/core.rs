@@ -15,6 +15,7 @@ use sph_core::{BodySum, Collider, FluidParams, Issue, Space};
 
 use super::class_table::NODE_PROPERTIES;
 use super::generated::NodeScalars;
+use super::queries::FieldDemand;
 use super::scene_colliders::Gathered;
 use super::spawner::SpawnerValues;
 use crate::render::gradient_table;
@@ -72,6 +73,8 @@ pub struct NodeCore<S: Dimension> {
     /// The resources whose `changed` is connected, with the connection.
     watched: Vec<(Gd<Resource>, Callable)>,
     cached: Option<Rc<NodeSettings<S>>>,
+    /// When gameplay last asked the water (the field is built while it does).
+    pub field_demand: FieldDemand,
 }
 
 impl<S: Dimension> NodeCore<S> {
@@ -97,6 +100,7 @@ impl<S: Dimension> NodeCore<S> {
             stale: Rc::new(Cell::new(true)),
             watched: Vec::new(),
             cached: None,
+            field_demand: FieldDemand::default(),
         }
     }
 
@@ -323,6 +327,7 @@ where
 fn advance_with<N: FluidNode>(node: &mut N, s: &NodeSettings<N::Space>, frame_time: f64, frames: u32) {
     let colliders = colliders(node, s);
     node.with_canvas(s, |core, canvas| {
+        core.driver.set_field(core.field_demand.wanted());
         core.driver.advance(&s.sim, &colliders, canvas, frame_time, frames);
     });
     let pushes = node.core_mut().driver.take_body_pushes();

@@ -2,6 +2,7 @@
 //! properties are declared once, in `sph_core`'s parameter table and in [`class_table`], and
 //! generated ([`generated`]); [`core`] is what both fluid nodes share.
 
+mod buoyancy;
 mod choices;
 mod class_table;
 mod convert;
@@ -11,6 +12,7 @@ pub mod fluid_simulation_2d;
 pub mod fluid_simulation_3d;
 pub mod generated;
 pub mod parameters;
+mod queries;
 mod scene_colliders;
 pub mod spawner;
 

@@ -5,7 +5,9 @@ use std::time::Instant;
 
 use godot::classes::RenderingServer;
 use godot::prelude::*;
-use sph_core::{BodySum, Collider, CpuSolver, FluidParams, NeighbourSearch, SpawnData};
+use std::rc::Rc;
+
+use sph_core::{BodySum, Collider, CpuSolver, FieldGrid, FieldSums, FluidField, FluidParams, NeighbourSearch, SpawnData};
 
 use super::{Backend, Dimension, FrameStats, RenderSettings};
 use crate::sim::gpu::layout::{instance_floats, GRADIENT_SAMPLES};
@@ -19,6 +21,9 @@ pub struct CpuFluid<S: Dimension> {
     multimesh: Option<Rid>,
     last_step_ms: Option<f64>,
     stats: FrameStats,
+    /// The gameplay field's cells while it is wanted, and the last frame's field.
+    field_grid: Option<FieldGrid<S>>,
+    field: Option<Rc<FluidField<S>>>,
 }
 
 impl<S: Dimension> CpuFluid<S> {
@@ -32,6 +37,8 @@ impl<S: Dimension> CpuFluid<S> {
             multimesh: None,
             last_step_ms: None,
             stats: FrameStats::default(),
+            field_grid: None,
+            field: None,
         }
     }
 
@@ -109,6 +116,10 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
         if let Some(multimesh) = self.multimesh {
             self.write_instances(multimesh);
         }
+        if let Some(grid) = &self.field_grid {
+            let sums = FieldSums::from_particles(grid, self.solver.positions(), self.solver.velocities());
+            self.field = Some(Rc::new(FluidField::new(*grid, &sums)));
+        }
         Ok(())
     }
     fn positions(&self) -> Vec<S::Vector> {
@@ -133,5 +144,14 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
     }
     fn rejected_count(&self) -> u64 {
         self.solver.rejected_count()
+    }
+    fn set_field(&mut self, grid: Option<FieldGrid<S>>) {
+        if grid.is_none() {
+            self.field = None;
+        }
+        self.field_grid = grid;
+    }
+    fn field(&self) -> Option<Rc<FluidField<S>>> {
+        self.field.clone()
     }
 }

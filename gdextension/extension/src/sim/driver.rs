@@ -7,7 +7,7 @@ use std::collections::HashMap;
 
 use godot::classes::Engine;
 use godot::prelude::*;
-use sph_core::{plan_substeps, BodySum, Collider, FluidParams, NeighbourSearch, SpawnSpec};
+use sph_core::{plan_substeps, BodySum, Collider, FieldGrid, FluidParams, NeighbourSearch, SpawnSpec};
 
 use super::{create_backend, max_particles, Backend, Dimension, RenderSettings};
 
@@ -87,6 +87,8 @@ pub struct Driver<S: Dimension> {
     failed: Option<String>,
     /// The last message printed of each kind of warning (see [`Driver::warn_once`]).
     warned: HashMap<Warning, String>,
+    /// Whether the gameplay field is built after each frame.
+    field: bool,
 }
 
 impl<S: Dimension> Driver<S> {
@@ -103,6 +105,7 @@ impl<S: Dimension> Driver<S> {
             skipped_ticks: 0,
             failed: None,
             warned: HashMap::new(),
+            field: false,
         }
     }
 
@@ -132,6 +135,11 @@ impl<S: Dimension> Driver<S> {
         self.running
             .as_mut()
             .map_or_else(Vec::new, |r| r.backend.take_body_pushes())
+    }
+
+    /// Builds the gameplay field after each frame from the next one on, or no longer.
+    pub fn set_field(&mut self, on: bool) {
+        self.field = on;
     }
 
     /// Physics ticks the frame budget skipped since the start.
@@ -228,6 +236,7 @@ impl<S: Dimension> Driver<S> {
         }
         running.backend.set_colliders(colliders);
         let params = settings.params;
+        running.backend.set_field(self.field.then(|| FieldGrid::new(&params)));
         let mut capped = false;
         let mut error = None;
         for _ in 0..frames {

@@ -9,7 +9,9 @@ pub mod gpu;
 use glam::{DVec2, DVec3};
 use godot::classes::RenderingServer;
 use godot::prelude::*;
-use sph_core::{BodySum, Collider};
+use std::rc::Rc;
+
+use sph_core::{BodySum, Collider, FieldGrid, FluidField};
 use sph_core::{FluidParams, NeighbourSearch, Space, Space2, Space3, SpawnData, MAX_SPAWN_COUNT};
 
 use crate::sim::gpu::layout::{SimParams, SCAN_BLOCK};
@@ -199,6 +201,12 @@ pub trait Backend<S: Dimension> {
     fn pass_times(&self) -> Vec<(String, f64)> {
         Vec::new()
     }
+    /// Builds the gameplay field over `grid` after each frame from the next one on, or no
+    /// longer (`None`).
+    fn set_field(&mut self, grid: Option<FieldGrid<S>>);
+    /// The latest field while it is built: on the GPU a few frames old (read back without a
+    /// stall; `None` until the first arrives), on the CPU the last frame's.
+    fn field(&self) -> Option<Rc<FluidField<S>>>;
 }
 
 /// The most particles a simulation can have here: on the GPU what the device's dispatch limit

@@ -129,11 +129,9 @@ impl SceneColliders3D {
                     continue;
                 };
                 let at = to_fluid * node.get_global_transform();
-                let [x, y, z] = at.basis.to_cols().map(dvec);
                 let mirror = (at.basis.determinant() as f64).signum();
-                let scale = DVec3::new(x.length(), y.length(), z.length() * mirror);
-                let geometry = match shape_geometry(shape, scale) {
-                    Ok(g) => g,
+                let mut collider = match place(at, shape) {
+                    Ok(c) => c,
                     Err(why) => {
                         let message = format!(
                             "collider '{}' of '{}': {why}; it is ignored",
@@ -146,15 +144,11 @@ impl SceneColliders3D {
                         continue;
                     }
                 };
-                if !t.fits(&geometry, found.colliders.len()) {
+                if !t.fits(&collider.shape, found.colliders.len()) {
                     continue;
                 }
-                let centre = dvec(at.origin);
-                let q = DQuat::from_mat3(&glam::DMat3::from_cols(x / scale.x, y / scale.y, z / scale.z)).normalize();
-                let rotation = [q.x, q.y, q.z, q.w];
-                let mut collider = Collider::fixed(geometry, centre, rotation);
                 collider.body = slot;
-                let motion = t.motion(node.instance_id(), centre, rotation);
+                let motion = t.motion(node.instance_id(), collider.centre, collider.rotation);
                 match &rigid {
                     Some(r) => {
                         collider.linear_velocity = dvec(to_fluid.basis * r.get_linear_velocity());
@@ -213,6 +207,28 @@ impl SceneColliders3D {
             }
         }
     }
+}
+
+/// The shapes of `body` in `fluid`'s frame, still (those that cannot be used left out).
+pub fn body_colliders(fluid: &Gd<Node3D>, body: &Gd<PhysicsBody3D>) -> Vec<Collider<Space3>> {
+    let to_fluid = fluid.get_global_transform().affine_inverse();
+    body_shapes(body)
+        .into_iter()
+        .filter_map(|node| {
+            let shape = node.get_shape()?;
+            place(to_fluid * node.get_global_transform(), shape).ok()
+        })
+        .collect()
+}
+
+/// `shape` placed by `at` (its node's transform in the fluid's frame), still.
+fn place(at: Transform3D, shape: Gd<Shape3D>) -> Result<Collider<Space3>, String> {
+    let [x, y, z] = at.basis.to_cols().map(dvec);
+    let mirror = (at.basis.determinant() as f64).signum();
+    let scale = DVec3::new(x.length(), y.length(), z.length() * mirror);
+    let geometry = shape_geometry(shape, scale)?;
+    let q = DQuat::from_mat3(&glam::DMat3::from_cols(x / scale.x, y / scale.y, z / scale.z)).normalize();
+    Ok(Collider::fixed(geometry, dvec(at.origin), [q.x, q.y, q.z, q.w]))
 }
 
 /// The enabled `CollisionShape3D` children of `body`.

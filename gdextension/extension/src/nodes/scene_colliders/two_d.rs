@@ -132,29 +132,8 @@ impl SceneColliders2D {
                 _ => NO_BODY,
             };
             for (node, shape) in body_shapes(&body) {
-                let at = to_fluid * node.get_global_transform();
-                let scale = DVec2::new(
-                    at.a.length() as f64,
-                    at.b.length() as f64 * (at.determinant() as f64).signum(),
-                );
-                let geometry = match shape {
-                    BodyShape::Shape(s) => shape_geometry(s, scale),
-                    BodyShape::Polygon(outline, build) => {
-                        let v: Vec<DVec2> = outline.as_slice().iter().map(|&p| dvec(p) * scale).collect();
-                        Ok(match build {
-                            BuildMode::SEGMENTS => Shape::Segments {
-                                points: v
-                                    .iter()
-                                    .zip(v.iter().cycle().skip(1))
-                                    .flat_map(|(&a, &b)| [a, b])
-                                    .collect(),
-                            },
-                            _ => Shape::Polygon { vertices: v },
-                        })
-                    }
-                };
-                let geometry = match geometry {
-                    Ok(g) => g,
+                let mut collider = match place(to_fluid * node.get_global_transform(), shape) {
+                    Ok(c) => c,
                     Err(why) => {
                         let message = format!(
                             "collider '{}' of '{}': {why}; it is ignored",
@@ -167,15 +146,11 @@ impl SceneColliders2D {
                         continue;
                     }
                 };
-                if !t.fits(&geometry, found.colliders.len()) {
+                if !t.fits(&collider.shape, found.colliders.len()) {
                     continue;
                 }
-                let centre = dvec(at.origin);
-                let angle = (at.a.y as f64).atan2(at.a.x as f64);
-                let rotation = [angle.cos(), angle.sin(), 0.0, 0.0];
-                let mut collider = Collider::fixed(geometry, centre, rotation);
                 collider.body = slot;
-                let motion = t.motion(node.instance_id(), centre, rotation);
+                let motion = t.motion(node.instance_id(), collider.centre, collider.rotation);
                 match &rigid {
                     Some(r) => {
                         // Godot's velocities, in the fluid's frame (a mirrored frame turns the
@@ -238,6 +213,41 @@ impl SceneColliders2D {
             }
         }
     }
+}
+
+/// The shapes of `body` in `fluid`'s frame, still (those that cannot be used left out).
+pub fn body_colliders(fluid: &Gd<Node2D>, body: &Gd<PhysicsBody2D>) -> Vec<Collider<Space2>> {
+    let to_fluid = fluid.get_global_transform().affine_inverse();
+    body_shapes(body)
+        .into_iter()
+        .filter_map(|(node, shape)| place(to_fluid * node.get_global_transform(), shape).ok())
+        .collect()
+}
+
+/// A shape placed by `at` (the shape node's transform in the fluid's frame), still.
+fn place(at: Transform2D, shape: BodyShape) -> Result<Collider<Space2>, String> {
+    let scale = DVec2::new(
+        at.a.length() as f64,
+        at.b.length() as f64 * (at.determinant() as f64).signum(),
+    );
+    let geometry = match shape {
+        BodyShape::Shape(s) => shape_geometry(s, scale)?,
+        BodyShape::Polygon(outline, build) => {
+            let v: Vec<DVec2> = outline.as_slice().iter().map(|&p| dvec(p) * scale).collect();
+            match build {
+                BuildMode::SEGMENTS => Shape::Segments {
+                    points: v
+                        .iter()
+                        .zip(v.iter().cycle().skip(1))
+                        .flat_map(|(&a, &b)| [a, b])
+                        .collect(),
+                },
+                _ => Shape::Polygon { vertices: v },
+            }
+        }
+    };
+    let angle = (at.a.y as f64).atan2(at.a.x as f64);
+    Ok(Collider::fixed(geometry, dvec(at.origin), [angle.cos(), angle.sin(), 0.0, 0.0]))
 }
 
 /// One shape of a body: a shape resource, or a polygon outline with its build mode.

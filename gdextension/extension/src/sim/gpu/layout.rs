@@ -5,6 +5,7 @@
 //! broke on exactly such a mismatch.
 
 use sph_core::collider::{COLLIDER_MARGIN_FRACTION, MAX_SWEEP_STEPS, NORMAL_STEP_FRACTION};
+use sph_core::field::{FIELD_CELL_WORDS, FIELD_SHARE_QUANTUM};
 use sph_core::hash::HASH_PRIMES;
 use sph_core::solver::{COINCIDENT_FRACTION, MAX_CORRECTION_FRACTION, MAX_PROJECTION_FRACTION, MIN_DENSITY};
 use sph_core::{
@@ -257,6 +258,26 @@ gpu_struct! {
 }
 
 gpu_struct! {
+    /// The field pass's push constant: the cells of `sph_core::FieldGrid` in f32.
+    pub struct FieldPush {
+        /// The tank's lower corner.
+        pub origin: [f32; 4],
+        /// A cell's edge on each axis.
+        pub cell_size: [f32; 4],
+        /// Cells on each axis (1 past the dimension's).
+        pub dims: [u32; 4],
+        /// The velocity sums' unit (`FIELD_VELOCITY_QUANTUM_FRACTION * max_speed`).
+        pub velocity_quantum: f32,
+        /// Unused.
+        pub padding_0: u32,
+        /// Unused.
+        pub padding_1: u32,
+        /// Unused.
+        pub padding_2: u32,
+    }
+}
+
+gpu_struct! {
     /// What the 3D surface's passes read about a frame (`FluidSimulation3D.render_mode =
     /// SURFACE`), uploaded each frame it draws. Lengths are in view units.
     pub struct SurfaceParams {
@@ -363,11 +384,13 @@ pub enum Binding {
     /// `wall_fraction_table` (the tank's walls read it too). A buffer, not a constant array: a
     /// constant array indexed per particle makes the passes that read it markedly slower.
     BallFraction,
+    /// The gameplay field's sums, `FIELD_CELL_WORDS` i32 per cell (`sph_core::field`).
+    Field,
 }
 
 impl Binding {
     /// Every binding, in order.
-    pub const ALL: [Binding; 27] = [
+    pub const ALL: [Binding; 28] = [
         Binding::Params,
         Binding::Positions,
         Binding::Velocities,
@@ -395,6 +418,7 @@ impl Binding {
         Binding::ColliderTable,
         Binding::BodyPushes,
         Binding::BallFraction,
+        Binding::Field,
     ];
 
     fn glsl_name(self) -> String {
@@ -500,6 +524,8 @@ pub fn generated_header() -> String {
     s.push_str(&format!("#define BALL_CURVATURES {BALL_CURVATURES}\n"));
     s.push_str(&format!("#define BODY_PUSH_CHANNELS {BODY_PUSH_CHANNELS}u\n"));
     s.push_str(&format!("#define PUSH_QUANTUM_FRACTION {PUSH_QUANTUM_FRACTION:e}\n"));
+    s.push_str(&format!("#define FIELD_CELL_WORDS {FIELD_CELL_WORDS}u\n"));
+    s.push_str(&format!("#define FIELD_SHARE_QUANTUM {FIELD_SHARE_QUANTUM:e}\n"));
     for (kind, name) in Shape::<Space2>::KIND_NAMES.iter().enumerate() {
         s.push_str(&format!("#define SHAPE_{name} {kind}u\n"));
     }
@@ -522,6 +548,8 @@ pub fn generated_header() -> String {
     s.push_str(&FrameStatsBlock::glsl_declaration());
     s.push('\n');
     s.push_str(&ColliderBlock::glsl_declaration());
+    s.push('\n');
+    s.push_str(&FieldPush::glsl_declaration());
     s.push('\n');
     s.push_str(&SurfaceParams::glsl_declaration());
     s.push_str(&SmoothRound::glsl_declaration());
@@ -561,6 +589,7 @@ mod tests {
         assert_std430::<SimParams>();
         assert_std430::<FrameStatsBlock>();
         assert_std430::<ColliderBlock>();
+        assert_std430::<FieldPush>();
         assert!(SimParams::fields()
             .iter()
             .all(|f| f.glsl_type != "vec3" && f.glsl_type != "ivec3"));

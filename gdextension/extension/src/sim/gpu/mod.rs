@@ -6,10 +6,12 @@
 //!
 //! `layout` is the ABI the passes share with Rust, `passes` compiles them per variant, `buffers`
 //! holds the state they bind, `colliders` packs the scene's colliders and decodes what the fluid
-//! gave them, `readback` brings statistics, pushes, timestamps and state back.
+//! gave them, `readback` brings statistics, pushes, timestamps and state back, `field` bins
+//! the gameplay field when something asks the water.
 
 mod buffers;
 mod colliders;
+mod field;
 pub mod layout;
 mod passes;
 mod readback;
@@ -17,7 +19,9 @@ mod readback;
 use godot::classes::rendering_device::Limit;
 use godot::classes::{Engine, RenderingDevice, RenderingServer};
 use godot::prelude::*;
-use sph_core::{BodySum, Collider, FluidParams, NeighbourSearch, Solver, MAX_COLLIDERS, NO_BODY};
+use sph_core::{
+    BodySum, Collider, FieldGrid, FluidField, FluidParams, NeighbourSearch, Solver, MAX_COLLIDERS, NO_BODY,
+};
 
 use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
@@ -30,6 +34,7 @@ use crate::gpu::device::{ComputeList, ComputePipeline, UniformSet};
 use crate::gpu::source::ShaderError;
 use buffers::{Buffers, BODY_PUSH_BYTES};
 use colliders::pack_colliders;
+use field::FieldPass;
 use layout::{groups_for, Binding, ColliderBlock, FrameStatsBlock, SimParams, WORKGROUP_SIZE};
 use passes::{compile_pass, dimension_define, CommonPasses, SolverPasses};
 pub use passes::{Features, SHADER_FAULT_VARIABLE};
@@ -60,6 +65,8 @@ pub struct GpuFluid<S: Dimension> {
     solver_passes: HashMap<Features, SolverPasses>,
     instance_set: Option<UniformSet>,
     write_instances: ComputePipeline,
+    /// The gameplay field's pass, made when it is first wanted (or why it could not be).
+    field: Option<Result<FieldPass<S>, String>>,
     buffers: Buffers,
     rd: Gd<RenderingDevice>,
     params: SimParams,
@@ -116,6 +123,7 @@ impl<S: Dimension> GpuFluid<S> {
             solver_passes: HashMap::new(),
             instance_set: None,
             write_instances,
+            field: None,
             buffers,
             rd,
             params,
@@ -250,6 +258,9 @@ impl<S: Dimension> GpuFluid<S> {
             self.timed_frame = Some(frame);
             self.rd.capture_timestamp(&format!("{}begin", self.timestamp_prefix));
         }
+        if let Some(Ok(field)) = &mut self.field {
+            field.clear();
+        }
         let mut list = ComputeList::begin(&self.rd);
         let profiled = timed && self.profile_passes;
         for step in 0..substeps {
@@ -260,6 +271,9 @@ impl<S: Dimension> GpuFluid<S> {
         list.set_profile(None);
         if let Some(set) = &self.instance_set {
             list.dispatch(&self.write_instances, set, groups_for(n), None);
+        }
+        if let Some(Ok(field)) = &self.field {
+            field.record(&mut list, n, self.params.max_speed);
         }
         if substeps > 0 {
             self.last_dispatches = list.dispatches();
@@ -276,6 +290,9 @@ impl<S: Dimension> GpuFluid<S> {
         }
         if pushing {
             self.read_body_pushes_async();
+        }
+        if let Some(Ok(field)) = &mut self.field {
+            field.read_async(self.params.max_speed);
         }
         Ok(())
     }
@@ -384,5 +401,20 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
     }
     fn last_dispatches(&self) -> u32 {
         self.last_dispatches
+    }
+    fn set_field(&mut self, grid: Option<FieldGrid<S>>) {
+        if grid.is_some() && self.field.is_none() {
+            let made = FieldPass::new(&self.rd, &self.buffers).map_err(|e| e.to_string());
+            if let Err(e) = &made {
+                godot_error!("the fluid's field cannot be built on the GPU: {e}");
+            }
+            self.field = Some(made);
+        }
+        if let Some(Ok(field)) = &mut self.field {
+            field.set_grid(grid);
+        }
+    }
+    fn field(&self) -> Option<Rc<FluidField<S>>> {
+        self.field.as_ref()?.as_ref().ok()?.latest()
     }
 }
