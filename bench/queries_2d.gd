@@ -19,7 +19,10 @@ class Asker:
 		var size: Vector2 = sim.bounds.size
 		var t0 := Time.get_ticks_usec()
 		for k in QUERIES / 4:
-			var p: Vector2 = sim.position + sim.scale * size * Vector2(fmod(k * 0.618, 1.0), fmod(k * 0.382, 1.0))
+			var p: Vector2 = (
+				sim.position
+				+ sim.scale * size * Vector2(fmod(k * 0.618, 1.0), fmod(k * 0.382, 1.0))
+			)
 			sim.sample_fill(p)
 			sim.sample_velocity(p)
 			sim.is_submerged(p)
@@ -40,7 +43,9 @@ func _run() -> void:
 		if asking:
 			root.add_child(asker)
 		var run := await Frame.window(self, sim, true, _smoke)
-		var row := {"queries_per_frame": QUERIES if asking else 0, "particles": sim.get_particle_count()}
+		var row := {
+			"queries_per_frame": QUERIES if asking else 0, "particles": sim.get_particle_count()
+		}
 		row.merge(run)
 		row["query_ms_per_frame"] = BenchMath.median(asker.usec) / 1000.0 if asking else 0.0
 		row["field_ready"] = sim.is_field_ready() if asking else false

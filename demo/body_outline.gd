@@ -1,5 +1,5 @@
-# Draws a physics body's circle and rectangle shapes, filled: the demo's obstacles and crate
-# need a look of their own (the fluid needs nothing from them but their collision shapes).
+# Draws a physics body's circle and rectangle shapes, filled: the demo's obstacles, crate and
+# swimmer need a look of their own (the fluid needs nothing from them but their collision shapes).
 extends PhysicsBody2D
 
 @export var colour := Color(0.55, 0.45, 0.35)

@@ -56,14 +56,21 @@ func test_a_settled_pool_is_full_below_its_surface() -> void:
 			var top := _top_layer(positions, x - 16.0, x + 16.0)
 			var mid := Vector2(x, 0.5 * (top + TANK.end.y)) + OFFSET
 			worst_fill = minf(worst_fill, sim.sample_fill(mid))
-			assert_true(sim.is_submerged(mid), "%s: submerged at mid-depth at x = %.0f" % [label, x])
+			assert_true(
+				sim.is_submerged(mid), "%s: submerged at mid-depth at x = %.0f" % [label, x]
+			)
 			var above := Vector2(x, top - 2.0 * h) + OFFSET
 			# The particles' shares reach half a cell past them: a trace, not water.
 			assert_lt(sim.sample_fill(above), 0.01, "%s: no water two cells above the top" % label)
 			assert_false(sim.is_submerged(above))
 			var surface := sim.get_surface_height(x + OFFSET.x) - OFFSET.y
 			worst_surface = maxf(worst_surface, absf(surface - top))
-		print("  %s pool: lowest mid-depth fill %.3f, surface off by %.1f px" % [label, worst_fill, worst_surface])
+		print(
+			(
+				"  %s pool: lowest mid-depth fill %.3f, surface off by %.1f px"
+				% [label, worst_fill, worst_surface]
+			)
+		)
 		assert_gt(worst_fill, 0.9, label + ": full at mid-depth")
 		# Cells are at most one smoothing radius high.
 		assert_lt(worst_surface, h, label + ": the surface within one cell of the top layer")
@@ -87,7 +94,9 @@ func test_a_dam_break_flows_as_its_particles() -> void:
 		var positions := sim.get_positions()
 		var velocities := sim.get_velocities()
 		for i in positions.size():
-			var c := Vector2i((positions[i] / cell).floor()).clamp(Vector2i.ZERO, cells - Vector2i.ONE)
+			var c := Vector2i((positions[i] / cell).floor()).clamp(
+				Vector2i.ZERO, cells - Vector2i.ONE
+			)
 			counts[c] = counts.get(c, 0) + 1
 			sums[c] = sums.get(c, Vector2.ZERO) + velocities[i]
 		var checked := 0
@@ -100,7 +109,12 @@ func test_a_dam_break_flows_as_its_particles() -> void:
 			var error := sim.sample_velocity(centre).distance_to(mean) / mean.length()
 			worst = maxf(worst, error)
 			checked += 1
-		print("  %s dam break: %d full moving cells, worst velocity error %.4f" % [label, checked, worst])
+		print(
+			(
+				"  %s dam break: %d full moving cells, worst velocity error %.4f"
+				% [label, checked, worst]
+			)
+		)
 		assert_gt(checked, 10, label + ": full cells that move")
 		assert_lt(worst, 0.1, label + ": the field's velocity is its particles' mean")
 		sim.free()
@@ -145,7 +159,12 @@ func test_a_settled_pool_3d() -> void:
 		var h: float = sim.parameters.smoothing_radius
 		var fill := sim.sample_fill(Vector3(0.2, 0.5 * top, 0.1))
 		var surface := sim.get_surface_height(0.2, 0.1)
-		print("  %s 3D pool: mid-depth fill %.3f, surface %.3f m, top particle %.3f m" % [label, fill, surface, top])
+		print(
+			(
+				"  %s 3D pool: mid-depth fill %.3f, surface %.3f m, top particle %.3f m"
+				% [label, fill, surface, top]
+			)
+		)
 		assert_gt(fill, 0.9, label + ": full at mid-depth")
 		assert_lt(sim.sample_fill(Vector3(0.2, top + 2.0 * h, 0.1)), 0.01, label + ": empty above")
 		assert_lt(absf(surface - top), h, label + ": the surface within one cell of the top")

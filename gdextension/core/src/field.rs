@@ -103,7 +103,11 @@ impl<S: Space> FieldGrid<S> {
         let mut index = 0;
         for axis in (0..S::DIM).rev() {
             let u = ((p[axis] - self.origin[axis]) / self.cell_size[axis]).floor();
-            let c = if u.is_nan() { 0 } else { u.clamp(0.0, (self.dims[axis] - 1) as f64) as usize };
+            let c = if u.is_nan() {
+                0
+            } else {
+                u.clamp(0.0, (self.dims[axis] - 1) as f64) as usize
+            };
             index = index * self.dims[axis] + c;
         }
         index
@@ -117,7 +121,11 @@ impl<S: Space> FieldGrid<S> {
         let mut t = [0.0f64; 3];
         for axis in 0..S::DIM {
             let u = (p[axis] - self.origin[axis]) / self.cell_size[axis] - 0.5;
-            let u = if u.is_nan() { 0.0 } else { u.clamp(-1.0, self.dims[axis] as f64) };
+            let u = if u.is_nan() {
+                0.0
+            } else {
+                u.clamp(-1.0, self.dims[axis] as f64)
+            };
             let lo = u.floor();
             base[axis] = lo as i64;
             t[axis] = u - lo;
@@ -540,7 +548,11 @@ mod tests {
             ..FluidParams::<Space3>::realtime()
         };
         let grid = FieldGrid::new(&big);
-        assert!(grid.len() <= MAX_FIELD_CELLS && grid.len() > MAX_FIELD_CELLS / 2, "{:?}", grid.dims);
+        assert!(
+            grid.len() <= MAX_FIELD_CELLS && grid.len() > MAX_FIELD_CELLS / 2,
+            "{:?}",
+            grid.dims
+        );
         assert_eq!(grid.up, 1.0);
     }
 
@@ -676,7 +688,13 @@ mod tests {
         let field = FluidField::new(grid, &FieldSums::from_particles(&grid, &x, &v));
         let surface = field.surface_height(DVec3::new(0.5, 0.0, 0.5)).unwrap();
         assert!((surface - 0.5).abs() < 1e-9, "{surface}");
-        let ball = |y: f64| Collider::fixed(Shape::Ball { radius: 0.2 }, DVec3::new(0.5, y, 0.5), [0.0, 0.0, 0.0, 1.0]);
+        let ball = |y: f64| {
+            Collider::fixed(
+                Shape::Ball { radius: 0.2 },
+                DVec3::new(0.5, y, 0.5),
+                [0.0, 0.0, 0.0, 1.0],
+            )
+        };
         let half = field.submersion(&[ball(0.5)], 16);
         let volume = 4.0 / 3.0 * std::f64::consts::PI * 0.2f64.powi(3);
         assert!((half.volume / volume - 1.0).abs() < 0.05, "{} of {volume}", half.volume);

@@ -36,7 +36,10 @@ fn a_settled_pool_2d() {
     let top = x.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
     let fill = field.sample_fill(DVec2::new(100.0, 0.5 * (top + 150.0)));
     let surface = field.surface_height(DVec2::new(100.0, 0.0)).unwrap();
-    let in_box = x.iter().filter(|p| (p.x - 100.0).abs() < 32.0 && (p.y - 0.5 * (top + 150.0)).abs() < 16.0).count();
+    let in_box = x
+        .iter()
+        .filter(|p| (p.x - 100.0).abs() < 32.0 && (p.y - 0.5 * (top + 150.0)).abs() < 16.0)
+        .count();
     eprintln!(
         "{} particles, top {top:.1}, fill {fill:.3}, surface {surface:.1}, lattice share in a box {:.3}",
         x.len(),
@@ -45,5 +48,8 @@ fn a_settled_pool_2d() {
     assert!(fill > 0.9, "{fill}");
     let h = field.grid.cell_size[1];
     assert_eq!(field.sample_fill(DVec2::new(100.0, top - 2.0 * h)), 0.0);
-    assert!((surface - top).abs() < h, "surface {surface} against the top layer {top}");
+    assert!(
+        (surface - top).abs() < h,
+        "surface {surface} against the top layer {top}"
+    );
 }

@@ -7,7 +7,9 @@ use godot::classes::RenderingServer;
 use godot::prelude::*;
 use std::rc::Rc;
 
-use sph_core::{BodySum, Collider, CpuSolver, FieldGrid, FieldSums, FluidField, FluidParams, NeighbourSearch, SpawnData};
+use sph_core::{
+    BodySum, Collider, CpuSolver, FieldGrid, FieldSums, FluidField, FluidParams, NeighbourSearch, SpawnData,
+};
 
 use super::{Backend, Dimension, FrameStats, RenderSettings};
 use crate::sim::gpu::layout::{instance_floats, GRADIENT_SAMPLES};

@@ -247,7 +247,11 @@ fn place(at: Transform2D, shape: BodyShape) -> Result<Collider<Space2>, String> 
         }
     };
     let angle = (at.a.y as f64).atan2(at.a.x as f64);
-    Ok(Collider::fixed(geometry, dvec(at.origin), [angle.cos(), angle.sin(), 0.0, 0.0]))
+    Ok(Collider::fixed(
+        geometry,
+        dvec(at.origin),
+        [angle.cos(), angle.sin(), 0.0, 0.0],
+    ))
 }
 
 /// One shape of a body: a shape resource, or a polygon outline with its build mode.

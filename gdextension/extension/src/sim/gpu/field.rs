@@ -68,7 +68,8 @@ impl<S: Dimension> FieldPass<S> {
     /// Clears the sums (before the frame's compute list begins), while the field is wanted.
     pub(super) fn clear(&mut self) {
         if let Some(grid) = &self.grid {
-            self.rd.buffer_clear(self.sums.rid(), 0, (grid.len() * CELL_BYTES) as u32);
+            self.rd
+                .buffer_clear(self.sums.rid(), 0, (grid.len() * CELL_BYTES) as u32);
         }
     }
 
@@ -78,7 +79,12 @@ impl<S: Dimension> FieldPass<S> {
             return;
         };
         let push = push_constant(grid, quantum(max_speed));
-        list.dispatch(&self.pipeline, &self.set, groups_for(particles), Some(bytemuck::bytes_of(&push)));
+        list.dispatch(
+            &self.pipeline,
+            &self.set,
+            groups_for(particles),
+            Some(bytemuck::bytes_of(&push)),
+        );
     }
 
     /// Asks for the sums the last recorded frame made; they become the latest field when they
