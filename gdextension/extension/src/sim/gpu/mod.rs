@@ -12,6 +12,7 @@
 mod buffers;
 mod colliders;
 mod field;
+mod iteration_bound;
 pub mod layout;
 mod passes;
 mod readback;
@@ -35,6 +36,7 @@ use crate::gpu::source::ShaderError;
 use buffers::{Buffers, BODY_PUSH_BYTES};
 use colliders::pack_colliders;
 use field::FieldPass;
+use iteration_bound::IterationBound;
 use layout::{groups_for, Binding, ColliderBlock, FrameStatsBlock, SimParams, WORKGROUP_SIZE};
 use passes::{compile_pass, dimension_define, CommonPasses, SolverPasses};
 pub use passes::{Features, SHADER_FAULT_VARIABLE};
@@ -72,6 +74,10 @@ pub struct GpuFluid<S: Dimension> {
     params: SimParams,
     solver: Solver,
     iterations: u32,
+    /// With a `max_density_error`: the iterations a step records.
+    iteration_bound: IterationBound,
+    /// The statistics readbacks that `iteration_bound` has seen.
+    readbacks_seen: u64,
     last_search: NeighbourSearch,
     /// Dispatches recorded by the last frame that ran substeps.
     last_dispatches: u32,
@@ -129,6 +135,8 @@ impl<S: Dimension> GpuFluid<S> {
             params,
             solver: Solver::Forces,
             iterations: 1,
+            iteration_bound: IterationBound::default(),
+            readbacks_seen: 0,
             last_search: NeighbourSearch::Hash,
             last_dispatches: 0,
             timestamp_prefix: format!(
@@ -162,6 +170,15 @@ impl<S: Dimension> GpuFluid<S> {
     fn set_solver(&mut self, solver: Solver, iterations: u32) {
         self.solver = solver;
         self.iterations = iterations.max(1);
+    }
+
+    /// Takes the statistics that arrived since the last frame into the iteration bound.
+    fn update_iteration_bound(&mut self) {
+        let stats = self.stats.get();
+        if stats.readbacks != self.readbacks_seen && self.params.max_density_error > 0.0 {
+            self.readbacks_seen = stats.readbacks;
+            self.iteration_bound.record(stats.frame.max_iterations);
+        }
     }
 
     /// Uploads the parameter block (the particle count and table size stay as built).
@@ -241,6 +258,9 @@ impl<S: Dimension> GpuFluid<S> {
         }
         let features = Features::of(S::DIM, &self.params, self.solver, search);
         self.prepare(features)?;
+        if substeps > 0 {
+            self.update_iteration_bound();
+        }
         // A new frame's maxima and overflow count; the rejected count (first word) accumulates.
         self.buffers
             .stats
@@ -326,16 +346,25 @@ impl<S: Dimension> GpuFluid<S> {
             SolverPasses::PositionBased {
                 first_constraint,
                 constraint,
+                decide,
                 correct,
                 last_correct,
                 integrate,
             } => {
-                // Each correction writes the other side; the latest iterate ends on side
-                // `iterations % 2`.
-                let iterations = self.iterations as usize;
+                // Each correction writes the other side (once the error is within bounds, a
+                // copy); the latest iterate ends on side `iterations % 2`.
+                // With a max_density_error the device stops them; without one all of them run.
+                let iterations = if decide.is_some() {
+                    self.iteration_bound.get(self.iterations)
+                } else {
+                    self.iterations
+                } as usize;
                 for k in 0..iterations {
                     let first = if k == 0 { first_constraint } else { constraint };
                     first.dispatch(list, k % 2, n);
+                    if let Some(decide) = decide {
+                        decide[usize::from(k > 0)].dispatch(list, 0, 1);
+                    }
                     let correction = if k + 1 == iterations { last_correct } else { correct };
                     correction.dispatch(list, k % 2, n);
                 }
@@ -388,7 +417,12 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
         self.last_step_ms
     }
     fn frame_stats(&self) -> FrameStats {
-        self.stats.get().frame
+        let mut stats = self.stats.get().frame;
+        // Without a stop on the device every iteration runs.
+        if self.solver == Solver::PositionBased && self.params.max_density_error <= 0.0 {
+            stats.max_iterations = self.iterations;
+        }
+        stats
     }
     fn rejected_count(&self) -> u64 {
         self.stats.get().rejected
