@@ -286,7 +286,7 @@ impl<S: Space> Submersion<S> {
         drag: f64,
     ) -> S::Vector {
         let fraction = self.fraction();
-        if fraction <= 0.0 || !(body_density > 0.0) {
+        if fraction <= 0.0 || body_density.is_nan() || body_density <= 0.0 {
             return S::splat(0.0);
         }
         -gravity * (fraction * water_density / body_density) + (self.velocity - velocity) * (drag * fraction)
