@@ -73,7 +73,7 @@ macro_rules! buoyancy_node {
             /// How fast a submerged body takes the water's velocity (1/s, 0 or more): the drag's
             /// rate when fully under water, in proportion to the submerged fraction.
             #[export(range = (0.0, 100.0, or_greater))]
-            #[init(val = 2.0)]
+            #[init(val = 4.0)]
             drag: f64,
             /// Adds the velocity change to a character body's `velocity` each physics tick (off:
             /// read `get_velocity_change()` and use it in the body's own script).
