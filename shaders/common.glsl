@@ -87,6 +87,10 @@ layout(set = 0, binding = BINDING_VIEW_CORRECTED, std430) buffer ViewCorrectedBu
 // The CPU's ball_fraction_table, whose first row is the plane's wall fraction (a buffer, not a
 // constant array: see Binding::BallFraction).
 layout(set = 0, binding = BINDING_BALL_FRACTION, std430) readonly buffer BallFractionBuffer { float ball_fraction_table[]; };
+layout(set = 0, binding = BINDING_IDS, std430) buffer IdsBuffer { uint ids[]; };
+layout(set = 0, binding = BINDING_VIEW_POSITIONS, std430) buffer ViewPositionsBuffer { STORED_VEC view_positions[]; };
+// Which slots hold particles (the CPU's sph_core::population); read back with the statistics.
+layout(set = 0, binding = BINDING_POPULATION, std430) buffer PopulationBuffer { PopulationBlock population; };
 // Read back a few frames late for the adaptive substeps and the rejected count; positive floats
 // keep their order as uint bits, so atomicMax works on them.
 layout(set = 0, binding = BINDING_STATS, std430) buffer StatsBuffer { FrameStatsBlock stats; };
@@ -188,6 +192,21 @@ uint run_start(uint key) {
     return cell_start[key] + block_totals[key / SCAN_BLOCK];
 }
 
+// The key a removed particle gets: the last one counted, past every cell's, so that the
+// counting sort puts the removed after the live particles.
+#define REMOVED_KEY (params.scanned_keys - 1u)
+
+// Slots holding particles at the step's start (the live ones, then those appended since; the
+// count passes the budget when an append found no room).
+uint stored_count() {
+    return min(population.count, params.particle_count);
+}
+
+// Live particles, once the step's sort has run: the removed ones' run starts where they end.
+uint live_count() {
+    return run_start(REMOVED_KEY);
+}
+
 // PCG hash (Jarzynski and Olano 2020), as the CPU's `pcg_hash`.
 uint pcg_hash(uint x) {
     uint state = x * 747796405u + 2891336453u;
@@ -272,17 +291,26 @@ VEC pair_direction(uint i, uint j, VEC offset, float d, float d2, float coincide
                 if (LOAD(view_cells[j]) != cell_) continue;
 #define END_FOR_EACH_NEIGHBOUR }}
 #else
-#define FOR_EACH_NEIGHBOUR(s, j) for (uint j = 0u; j < params.particle_count; ++j) {
+#define FOR_EACH_NEIGHBOUR(s, j) for (uint j = 0u; j < live_count(); ++j) {
 #define END_FOR_EACH_NEIGHBOUR }
 #endif
 
 // The end of a step clears the hash's per-key counts for the next step's predict pass, which
-// counts into them: each of the N threads clears every N-th key the step counted into (the dense
-// grid's, or the table's 2N or more). Keys beyond the grid's stay 0 since the last hashed step.
-// No pass after an integrate pass reads the counts (its neighbours come from the lists).
-void clear_cell_counts(uint i) {
+// counts into them: each of the N threads (one per slot of the budget, live or not) clears every
+// N-th key the step counted into (the dense grid's, or the table's 2N or more). Keys beyond the
+// grid's stay 0 since the last hashed step. No pass after an integrate pass reads the counts
+// (its neighbours come from the lists).
+// Thread 0 also counts the particles that the sort put past the live ones as removed, and
+// makes the live count the next step's. Every thread of the budget calls it, before it returns
+// (no other thread of an integrate pass reads the counts it writes).
+void finish_step(uint i) {
     for (uint k = i; k < params.scanned_keys; k += params.particle_count) {
         cell_count[k] = 0u;
+    }
+    if (i == 0u) {
+        uint live = live_count();
+        population.removed += stored_count() - live;
+        population.count = live;
     }
 }
 
@@ -365,16 +393,19 @@ VEC clamp_speed(VEC v) {
         }                              \
     }
 
-// The end of a step for particle `id` (both integrate passes): the new state, or, where it is
-// not finite, the old position kept and the particle stopped, and counted.
-void store_state(uint id, VEC x, VEC v) {
+// The end of a step for the particle in slot s of the neighbour-search order (both integrate
+// passes): its new state into slot s, which packs the live particles at the front, or, where the
+// state is not finite, its position at the step's start and no speed, counted.
+void store_state(uint s, VEC x, VEC v, VEC start) {
+    ids[s] = view_ids[s];
     if (any(isnan(x)) || any(isinf(x)) || any(isnan(v)) || any(isinf(v))) {
-        velocities[id] = STORE(VEC(0.0));
+        positions[s] = STORE(start);
+        velocities[s] = STORE(VEC(0.0));
         atomicAdd(stats.rejected, 1u);
         return;
     }
-    positions[id] = STORE(x);
-    velocities[id] = STORE(v);
+    positions[s] = STORE(x);
+    velocities[s] = STORE(v);
     RAISE_MAX(stats.max_speed_bits, floatBitsToUint(length(v)));
 }
 

@@ -4,16 +4,21 @@
 // density and force passes evaluate (seed section 2.2); then the hash's first step, a counting
 // sort's count: the predicted position's cell and key, counted per key (the counts were cleared
 // by the previous step's integrate pass). The counter's old value is the particle's arrival
-// index within its key (in no fixed order: 60_reorder orders each run by id).
+// index within its key (in no fixed order: 60_reorder orders each run by id). A removed particle
+// (NaN, from 05_remove) gets the key past the cells' instead, so the sort puts it after the live.
 #include "../common.glsl"
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
-    if (i >= params.particle_count) {
+    if (i >= stored_count()) {
         return;
     }
     float dt = params.time_step;
     VEC x = LOAD(positions[i]);
+    if (isnan(x.x)) {
+        cell_keys[i] = uvec2(REMOVED_KEY, atomicAdd(cell_count[REMOVED_KEY], 1u));
+        return;
+    }
     VEC a = params.gravity.AXES + interaction_acceleration(x);
     VEC v = LOAD(velocities[i]) + params.acceleration_scale * a * dt;
     VEC p = x + v * dt;

@@ -6,7 +6,7 @@
 
 void main() {
     uint s = gl_GlobalInvocationID.x;
-    if (s >= params.particle_count) {
+    if (s >= live_count()) {
         return;
     }
     float h = params.smoothing_radius;

@@ -16,11 +16,11 @@ void main() {
     uint s = gl_GlobalInvocationID.x;
 #if COLLIDERS
     // Before any thread returns: the walk over the colliders near the workgroup has barriers.
-    bool running = s < params.particle_count;
+    bool running = s < live_count();
     VEC at = running ? LOAD(view_predicted[s]) : VEC(0.0);
     find_near_colliders(running, at, at, params.smoothing_radius);
 #endif
-    if (s >= params.particle_count) {
+    if (s >= live_count()) {
         return;
     }
     float h = params.smoothing_radius;

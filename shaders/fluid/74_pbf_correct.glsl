@@ -22,13 +22,13 @@ void main() {
     // Before any thread returns: the walk over the colliders near the workgroup has barriers.
     // The move is swept from the step's start to within a correction of the iterate (a slide
     // stays within the move's length of it), and the colliders' density term reaches h.
-    bool running = s < params.particle_count;
-    VEC start = running ? LOAD(positions[view_ids[s]]) : VEC(0.0);
+    bool running = s < live_count();
+    VEC start = running ? LOAD(view_positions[s]) : VEC(0.0);
     VEC at = running ? LOAD(view_predicted[s]) : VEC(0.0);
     float reach = (1.0 + 2.0 * MAX_CORRECTION_FRACTION + COLLIDER_MARGIN_FRACTION) * params.smoothing_radius;
     find_near_colliders(running, start, at, reach + length(at - start));
 #endif
-    if (s >= params.particle_count) {
+    if (s >= live_count()) {
         return;
     }
     float h = params.smoothing_radius;
@@ -81,10 +81,10 @@ void main() {
             }
         END_FOR_EACH_NEAR_COLLIDER
     }
-    corrected = constrain_move(LOAD(positions[id]), corrected, momentum);
+    corrected = constrain_move(LOAD(view_positions[s]), corrected, momentum);
 #endif
     view_corrected[s] = STORE(corrected);
 #if LAST_ITERATION
-    velocities_next[s] = STORE((corrected - LOAD(positions[id])) / params.time_step);
+    velocities_next[s] = STORE((corrected - LOAD(view_positions[s])) / params.time_step);
 #endif
 }

@@ -16,7 +16,7 @@ float near_pressure(float near_density) {
 
 void main() {
     uint s = gl_GlobalInvocationID.x;
-    if (s >= params.particle_count) {
+    if (s >= live_count()) {
         return;
     }
     float h = params.smoothing_radius;
@@ -51,10 +51,10 @@ void main() {
     END_FOR_EACH_NEIGHBOUR
     float dt = params.time_step;
     VEC dv = params.acceleration_scale * force / max(own.x, MIN_DENSITY) + params.viscosity_strength * viscosity;
-    velocities_next[id] = STORE(v + dv * dt);
+    velocities_next[s] = STORE(v + dv * dt);
     // The whole acceleration of the step, gravity and the interaction included, for the adaptive
     // bound.
-    VEC body = params.gravity.AXES + interaction_acceleration(LOAD(positions[id]));
+    VEC body = params.gravity.AXES + interaction_acceleration(LOAD(view_positions[s]));
     float total = length(dv + params.acceleration_scale * body);
     if (!isnan(total)) {
         RAISE_MAX(stats.max_acceleration_bits, floatBitsToUint(total));

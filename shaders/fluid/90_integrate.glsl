@@ -1,18 +1,19 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Step 5: clamp the speed, move (around the colliders, whose surfaces reflect and slow the
-// velocity), and bounce off the tank walls losing part of the speed. A particle whose new
-// state is not finite keeps its position and stops, and is counted.
+// velocity), and bounce off the tank walls losing part of the speed; the new state by slot of
+// the neighbour-search order, which packs out the removed. A particle whose new state is not
+// finite keeps its position and stops, and is counted.
 #include "../common.glsl"
 #if COLLIDERS
 #include "../colliders.glsl"
 #endif
 
 void main() {
-    uint i = gl_GlobalInvocationID.x;
-    bool running = i < params.particle_count;
-    VEC v = running ? clamp_speed(LOAD(velocities_next[i])) : VEC(0.0);
-    VEC start = running ? LOAD(positions[i]) : VEC(0.0);
+    uint s = gl_GlobalInvocationID.x;
+    bool running = s < live_count();
+    VEC v = running ? clamp_speed(LOAD(velocities_next[s])) : VEC(0.0);
+    VEC start = running ? LOAD(view_positions[s]) : VEC(0.0);
     VEC x = start + v * params.time_step;
 #if COLLIDERS
     // Before any thread returns: the walk over the colliders near the workgroup has barriers.
@@ -20,6 +21,9 @@ void main() {
     float margin = COLLIDER_MARGIN_FRACTION * params.smoothing_radius;
     find_near_colliders(running, start, x, length(x - start) + 2.0 * margin);
 #endif
+    if (s < params.particle_count) {
+        finish_step(s);
+    }
     if (!running) {
         return;
     }
@@ -36,6 +40,5 @@ void main() {
             v[axis] = -abs(v[axis]) * params.collision_damping;
         }
     }
-    store_state(i, x, v);
-    clear_cell_counts(i);
+    store_state(s, x, v, start);
 }

@@ -1,8 +1,9 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Position-based step 5: viscosity (the seed's eq. 7 term, Jacobi), the speed clamp, the
-// colliders' and the walls' bounce, then the new state by particle id. A particle whose new state is not finite keeps its
-// position and stops, and is counted.
+// colliders' and the walls' bounce, then the new state by slot of the neighbour-search order,
+// which packs out the removed. A particle whose new state is not finite keeps its position at
+// the step's start and stops, and is counted.
 #define NEIGHBOURS_FROM_LIST 1
 #include "../common.glsl"
 #if COLLIDERS
@@ -13,14 +14,16 @@ void main() {
     uint s = gl_GlobalInvocationID.x;
 #if COLLIDERS
     // Before any thread returns: the walk over the colliders near the workgroup has barriers.
-    bool running = s < params.particle_count;
+    bool running = s < live_count();
     VEC at = running ? LOAD(view_predicted[s]) : VEC(0.0);
     find_near_colliders(running, at, at, 2.0 * COLLIDER_MARGIN_FRACTION * params.smoothing_radius);
 #endif
-    if (s >= params.particle_count) {
+    if (s < params.particle_count) {
+        finish_step(s);
+    }
+    if (s >= live_count()) {
         return;
     }
-    uint id = view_ids[s];
     VEC p = LOAD(view_predicted[s]);
     VEC v = LOAD(velocities_next[s]);
 #if VISCOSITY
@@ -47,6 +50,5 @@ void main() {
             v[axis] = -v[axis] * params.collision_damping;
         }
     }
-    store_state(id, p, v);
-    clear_cell_counts(s);
+    store_state(s, p, v, LOAD(view_positions[s]));
 }

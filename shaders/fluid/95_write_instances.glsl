@@ -2,7 +2,8 @@
 #extension GL_GOOGLE_include_directive : require
 // Render: write each particle's MultiMesh instance straight into the MultiMesh buffer on the GPU,
 // coloured by speed. No CPU copy. Godot's layout with colours: a 2x4 (2D) or 3x4 (3D) row-major
-// transform, then RGBA; a particle is its position with a uniform scale.
+// transform, then RGBA; a particle is its position with a uniform scale. The budget's free slots
+// (and a removed particle not yet packed out) are drawn at scale 0, transparent.
 #include "../common.glsl"
 
 layout(set = 0, binding = BINDING_INSTANCES, std430) writeonly buffer InstancesBuffer { float instances[]; };
@@ -14,12 +15,18 @@ void main() {
         return;
     }
     VEC x = LOAD(positions[i]);
+    uint base = i * INSTANCE_FLOATS;
+    if (i >= stored_count() || isnan(x.x)) {
+        for (uint k = 0u; k < INSTANCE_FLOATS; ++k) {
+            instances[base + k] = 0.0;
+        }
+        return;
+    }
     float t = clamp(length(LOAD(velocities[i])) / max(params.speed_range, 1e-6), 0.0, 1.0);
     float at = t * float(GRADIENT_SAMPLES - 1);
     uint lo = uint(floor(at));
     uint hi = min(lo + 1u, uint(GRADIENT_SAMPLES - 1));
     vec4 colour = mix(gradient[lo], gradient[hi], at - float(lo));
-    uint base = i * INSTANCE_FLOATS;
     for (uint row = 0u; row < uint(DIM); ++row) {
         for (uint column = 0u; column < uint(DIM); ++column) {
             instances[base + row * 4u + column] = row == column ? params.particle_size : 0.0;

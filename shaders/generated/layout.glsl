@@ -7,6 +7,7 @@
 #define GRADIENT_SAMPLES 64
 #define SCAN_ITEMS_PER_THREAD 16
 #define SCAN_BLOCK 1024
+#define MAX_REMOVAL_SHAPES 64u
 #define MIN_DENSITY 1e-12
 #define COINCIDENT_FRACTION 1e-6
 #define MAX_CORRECTION_FRACTION 5e-1
@@ -75,6 +76,11 @@
 #define BINDING_COLLIDER_TABLE 24
 #define BINDING_BODY_PUSHES 25
 #define BINDING_BALL_FRACTION 26
+#define BINDING_IDS 27
+#define BINDING_VIEW_POSITIONS 28
+#define BINDING_POPULATION 29
+#define BINDING_APPENDED 30
+#define BINDING_REMOVALS 31
 #define SURFACE_BINDING_PARAMS 0
 #define SURFACE_BINDING_DEPTH_BITS 1
 #define SURFACE_BINDING_THICKNESS 2
@@ -122,6 +128,20 @@ struct FrameStatsBlock {
     uint max_speed_bits;
     uint max_acceleration_bits;
     uint list_overflows;
+};
+
+struct PopulationBlock {
+    uint count;
+    uint added;
+    uint dropped;
+    uint removed;
+};
+
+struct BatchBlock {
+    uint count;
+    uint first_id;
+    uint padding_1;
+    uint padding_2;
 };
 
 struct ColliderBlock {

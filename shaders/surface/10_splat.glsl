@@ -16,6 +16,10 @@ void main() {
         return;
     }
     uint b = i * INSTANCE_FLOATS;
+    // A free slot of the budget is an instance of scale 0: no fluid.
+    if (instances[b] == 0.0) {
+        return;
+    }
     vec3 local = vec3(instances[b + 3u], instances[b + 7u], instances[b + 11u]);
     vec3 colour = vec3(instances[b + 12u], instances[b + 13u], instances[b + 14u]);
     vec3 centre = (params.local_to_view * vec4(local, 1.0)).xyz;

@@ -18,6 +18,7 @@ pub mod collider;
 pub mod hash;
 pub mod kernels;
 pub mod params;
+pub mod population;
 pub mod solver;
 pub mod space;
 pub mod spawn;
@@ -32,6 +33,7 @@ pub use kernels::{
     ball_fraction, ball_fraction_table, wall_fraction, wall_fraction_table, Kernels, BALL_CURVATURES, WALL_SAMPLES,
 };
 pub use params::{FluidParams, Issue, IssueKind, Solver};
+pub use population::{Population, PopulationCounts};
 pub use solver::CpuSolver;
 pub use space::{Space, Space2, Space3};
 pub use spawn::{Amount, Region, SpawnData, SpawnSpec, SpawnerParams, MAX_SPAWN_COUNT};

@@ -454,7 +454,7 @@ impl {class} {{",
     ] {
         writeln!(
             out,
-            "    /// {what} ({unit}) by particle id. Reads the GPU back: call it when needed, not every frame.
+            "    /// {what} ({unit}) in id order (get_particle_ids()). Reads the GPU back: call it when needed, not every frame.
     #[func]
     fn get_{read}(&self) -> Packed{vector}Array {{
         self.core.read(|b| b.{read}()).into_iter().map({vector}::from_core).collect()
@@ -463,6 +463,39 @@ impl {class} {{",
         )
         .unwrap();
     }
+    writeln!(
+        out,
+        "    /// Adds particles at `positions` ({length}, local) with `velocities` ({length}/s, as many), before the
+    /// next frame's steps; those the budget (`max_particles`) has no room for are dropped and counted
+    /// (get_particle_counts()). Bad input (lengths that differ, a value not finite, a position outside
+    /// the bounds) is refused with an error, and nothing is added.
+    #[func]
+    fn add_particles(&mut self, positions: Packed{vector}Array, velocities: Packed{vector}Array) {{
+        let convert = |a: &Packed{vector}Array| a.as_slice().iter().map(|&v| v.to_core()).collect::<Vec<_>>();
+        core::add_particles(self, convert(&positions), convert(&velocities));
+    }}
+    /// Removes every particle inside `shape` placed by `transform` (the node's local frame) before the
+    /// next frame's steps. On the GPU: circles, rectangles, capsules (and spheres, boxes, cylinders).
+    #[func]
+    fn remove_particles_in(&mut self, shape: Option<Gd<Shape{tag}>>, transform: Transform{tag}) {{
+        let placed = match shape {{
+            Some(shape) => crate::nodes::scene_colliders::placed_shape_{lower}(shape, transform),
+            None => Err(\"shape is null\".to_owned()),
+        }};
+        core::remove_particles_in(self, placed);
+    }}
+    /// The live particles' ids, ascending: the order of get_positions(). An id stays with its particle
+    /// while others come and go. Reads the GPU back.
+    #[func]
+    fn get_particle_ids(&self) -> PackedInt64Array {{
+        self.core.read(|b| b.ids()).into_iter().map(i64::from).collect()
+    }}",
+        length = dim.length,
+        vector = dim.vector,
+        tag = dim.tag,
+        lower = dim.tag.to_lowercase(),
+    )
+    .unwrap();
     writeln!(out, "}}\n").unwrap();
 }
 

@@ -48,6 +48,7 @@ impl<S: Space> CpuSolver<S> {
         let pressure = |k: usize| params.pressure_multiplier * (self.densities[k] - params.target_density);
         let near_pressure = |k: usize| params.near_pressure_multiplier * self.near_densities[k];
         let (p_i, pn_i, v_i) = (pressure(i), near_pressure(i), self.velocities[i]);
+        let ids = self.population.ids();
         let mut force = S::splat(0.0);
         let mut viscosity = S::splat(0.0);
         self.lists.for_each::<S>(&self.predicted, i, h, |j, offset, d2| {
@@ -55,7 +56,7 @@ impl<S: Space> CpuSolver<S> {
                 return;
             }
             let d = d2.sqrt();
-            let dir = pair_direction::<S>(i, j, offset, d, d2, coincident2);
+            let dir = pair_direction::<S>(ids[i], ids[j], offset, d, d2, coincident2);
             let shared = kernels.spiky2_derivative(d) * (p_i + pressure(j)) * 0.5
                 + kernels.spiky3_derivative(d) * (pn_i + near_pressure(j)) * 0.5;
             force += dir * shared;

@@ -12,6 +12,7 @@ use crate::collider::{angular_impulse, BodyPush, BodySum, Collider, NO_BODY};
 use crate::hash::{NeighbourLists, NeighbourSearch, Neighbours};
 use crate::kernels::{ball_fraction_table, wall_fraction_table, WALL_SAMPLES};
 use crate::params::{FluidParams, Solver};
+use crate::population::Population;
 use crate::space::Space;
 use crate::spawn::SpawnData;
 
@@ -60,14 +61,17 @@ pub struct CpuSolver<S: Space> {
     wall_table: [f64; WALL_SAMPLES],
     /// The kernel's weight inside a ball, by distance and radius ([`ball_fraction_table`]).
     ball_table: Vec<f64>,
+    /// The live particles' ids and the budget.
+    population: Population,
 }
 
-/// The unit direction from a particle `i` to its neighbour `j` at `offset` (of length `d`,
-/// squared `d2`); for a pair closer than the coincident distance (squared: `coincident2`), the
-/// deterministic, antisymmetric [`Space::coincident_direction`] instead of 0/0.
-fn pair_direction<S: Space>(i: usize, j: usize, offset: S::Vector, d: f64, d2: f64, coincident2: f64) -> S::Vector {
+/// The unit direction from a particle of id `i` to its neighbour of id `j` at `offset` (of
+/// length `d`, squared `d2`); for a pair closer than the coincident distance (squared:
+/// `coincident2`), the deterministic, antisymmetric [`Space::coincident_direction`] instead of
+/// 0/0. Ids, not slots: a particle's slot changes when others are removed.
+fn pair_direction<S: Space>(i: u32, j: u32, offset: S::Vector, d: f64, d2: f64, coincident2: f64) -> S::Vector {
     if d2 < coincident2 {
-        S::coincident_direction(i as u32, j as u32)
+        S::coincident_direction(i, j)
     } else {
         offset / d
     }
@@ -117,8 +121,15 @@ pub fn interaction_acceleration<S: Space>(params: &FluidParams<S>, x: S::Vector)
 }
 
 impl<S: Space> CpuSolver<S> {
-    /// A solver over the spawned particles, using the spatial hash.
+    /// A solver over the spawned particles, using the spatial hash, with no room for more.
     pub fn new(spawn: SpawnData<S>) -> Self {
+        let n = spawn.positions.len();
+        Self::with_capacity(spawn, n)
+    }
+
+    /// A solver over the spawned particles with room for `capacity` in all (at least the
+    /// spawned count).
+    pub fn with_capacity(spawn: SpawnData<S>, capacity: usize) -> Self {
         let n = spawn.positions.len();
         assert_eq!(n, spawn.velocities.len(), "one velocity per position");
         Self {
@@ -139,7 +150,56 @@ impl<S: Space> CpuSolver<S> {
             body_pushes: Vec::new(),
             wall_table: wall_fraction_table::<S>(),
             ball_table: ball_fraction_table::<S>(),
+            population: Population::new(n, capacity.max(n)),
         }
+    }
+
+    /// The live particles' ids (by slot) and the counts of what came and went.
+    pub fn population(&self) -> &Population {
+        &self.population
+    }
+
+    /// Appends particles at `positions` with `velocities` after the live ones, as many as the
+    /// budget has room for (the rest are dropped and counted). Returns how many were added.
+    pub fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) -> usize {
+        assert_eq!(positions.len(), velocities.len(), "one velocity per position");
+        let fit = self.population.append(positions.len());
+        self.positions.extend_from_slice(&positions[..fit]);
+        self.predicted.extend_from_slice(&positions[..fit]);
+        self.velocities.extend_from_slice(&velocities[..fit]);
+        let n = self.positions.len();
+        for array in [&mut self.densities, &mut self.near_densities, &mut self.lambdas] {
+            array.resize(n, 0.0);
+        }
+        fit
+    }
+
+    /// Removes every particle whose position is inside one of `shapes` (a signed distance
+    /// below 0), keeping the others in order. Returns how many left.
+    pub fn remove_inside(&mut self, shapes: &[Collider<S>]) -> usize {
+        let dead: Vec<bool> = self
+            .positions
+            .iter()
+            .map(|&x| shapes.iter().any(|c| c.distance(x) < 0.0))
+            .collect();
+        if !dead.contains(&true) {
+            return 0;
+        }
+        // The scratch arrays of a step are rewritten whole by the next one.
+        for array in [&mut self.densities, &mut self.near_densities, &mut self.lambdas] {
+            array.resize(dead.len(), 0.0);
+        }
+        self.population.remove(
+            &dead,
+            &mut [
+                &mut self.positions,
+                &mut self.velocities,
+                &mut self.predicted,
+                &mut self.densities,
+                &mut self.near_densities,
+                &mut self.lambdas,
+            ],
+        )
     }
 
     /// The shapes the particles cannot enter, from the next step on.

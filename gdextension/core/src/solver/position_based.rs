@@ -63,6 +63,7 @@ impl<S: Space> CpuSolver<S> {
     fn compute_lambdas(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, first: bool) {
         let (neighbours, lists, positions) = (&self.neighbours, &self.lists, &self.predicted);
         let (colliders, wall, ball) = (&self.colliders, &self.wall_table, &self.ball_table);
+        let ids = self.population.ids();
         let h = params.smoothing_radius;
         let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
         let m = params.particle_mass;
@@ -80,7 +81,7 @@ impl<S: Space> CpuSolver<S> {
                     let d = d2.sqrt();
                     rho += kernels.spiky2(d);
                     if j != i {
-                        let dir = pair_direction::<S>(i, j, offset, d, d2, coincident2);
+                        let dir = pair_direction::<S>(ids[i], ids[j], offset, d, d2, coincident2);
                         let g = scale * kernels.spiky2_derivative(d);
                         grad_i -= dir * g;
                         sum_sq += g * g;
@@ -115,6 +116,7 @@ impl<S: Space> CpuSolver<S> {
     fn correct_positions(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, dt: f64) {
         let (lists, positions, lambdas) = (&self.lists, &self.predicted, &self.lambdas);
         let (starts, colliders, wall) = (&self.positions, &self.colliders, &self.wall_table);
+        let ids = self.population.ids();
         let ball = &self.ball_table;
         let scale = ColliderScale::new(params.smoothing_radius);
         let h = params.smoothing_radius;
@@ -131,7 +133,7 @@ impl<S: Space> CpuSolver<S> {
                         return;
                     }
                     let d = d2.sqrt();
-                    let dir = pair_direction::<S>(i, j, offset, d, d2, coincident2);
+                    let dir = pair_direction::<S>(ids[i], ids[j], offset, d, d2, coincident2);
                     dp -= dir * ((lambdas[i] + lambdas[j]) * rest_volume * kernels.spiky2_derivative(d));
                 });
                 // The colliders' part of the constraint: lambda times its gradient, away from

@@ -206,6 +206,7 @@ impl<S: Dimension> NodeCore<S> {
                 gradient: gradient_table(inputs.gradient.as_ref()),
                 search: scalars.neighbour_search.into(),
                 force_cpu: scalars.force_cpu,
+                max_particles: scalars.max_particles.max(0) as usize,
                 profile_passes: scalars.profile_passes,
             },
             push_scale: mass_scale(scalars.water_density, &params),
@@ -371,6 +372,55 @@ where
     node.core_mut().unwatch();
 }
 
+/// Adds particles before the next frame's steps (see the generated `add_particles`): refused
+/// whole, with an error naming the problem, when the arrays differ in length, a value is not
+/// finite or a position is outside the tank.
+pub fn add_particles<N: FluidNode>(node: &mut N, positions: Vec<<N::Space as Space>::Vector>, velocities: Vec<<N::Space as Space>::Vector>)
+where
+    FluidParams<N::Space>: Default + SolverPreset,
+{
+    let s = settings(node);
+    let class = node.core().names.node;
+    let (lo, hi) = (s.sim.params.bounds_min, s.sim.params.bounds_max);
+    let finite = |v: &<N::Space as Space>::Vector| (0..N::Space::DIM).all(|a| v[a].is_finite());
+    let inside = |v: &<N::Space as Space>::Vector| (0..N::Space::DIM).all(|a| v[a] >= lo[a] && v[a] <= hi[a]);
+    let problem = if positions.len() != velocities.len() {
+        Some(format!(
+            "{} positions and {} velocities: one velocity per position",
+            positions.len(),
+            velocities.len()
+        ))
+    } else if let Some(i) = positions.iter().position(|p| !finite(p)) {
+        Some(format!("positions[{i}] is not finite"))
+    } else if let Some(i) = velocities.iter().position(|v| !finite(v)) {
+        Some(format!("velocities[{i}] is not finite"))
+    } else if let Some(i) = positions.iter().position(|p| !inside(p)) {
+        Some(format!("positions[{i}] = {:?} is outside the bounds", positions[i]))
+    } else {
+        None
+    };
+    if let Some(problem) = problem {
+        return godot_error!("{class}.add_particles: {problem}; nothing is added");
+    }
+    match node.core_mut().driver.backend_mut() {
+        Some(backend) => backend.add_particles(&positions, &velocities),
+        None => godot_error!("{class}.add_particles: the simulation is not running; nothing is added"),
+    }
+}
+
+/// Removes the particles inside a shape before the next frame's steps (see the generated
+/// `remove_particles_in`), or reports why it cannot.
+pub fn remove_particles_in<N: FluidNode>(node: &mut N, shape: Result<Collider<N::Space>, String>) {
+    let class = node.core().names.node;
+    let result = shape.and_then(|c| match node.core_mut().driver.backend_mut() {
+        Some(backend) => backend.remove_inside(&[c]),
+        None => Err("the simulation is not running".to_owned()),
+    });
+    if let Err(why) = result {
+        godot_error!("{class}.remove_particles_in: {why}; nothing is removed");
+    }
+}
+
 /// The `#[func]`s both fluid nodes have, over [`FluidNode`] (their positions and velocities,
 /// typed by dimension, are generated with the classes).
 macro_rules! fluid_node_api {
@@ -454,17 +504,38 @@ macro_rules! fluid_node_api {
             /// The most particles this node can simulate here: on the GPU, what the device's
             /// dispatch limit allows; on the CPU, what a spawner allows (4194304).
             #[func]
-            fn get_max_particles(&self) -> i64 {
+            fn get_device_max_particles(&self) -> i64 {
                 crate::sim::max_particles(self.force_cpu) as i64
             }
 
-            /// Number of simulated particles (0 before the first frame or after a failure).
+            /// Live particles (0 before the first frame or after a failure). On the GPU as of
+            /// its latest readback, which arrives without a stall, two or three frames late.
             #[func]
             fn get_particle_count(&self) -> i32 {
                 self.core
                     .driver
                     .backend()
                     .map_or(0, |b| b.particle_count() as i32)
+            }
+
+            /// What came and went since the start, as a Dictionary of ints: `spawned`, `added`
+            /// (asked for by add_particles()), `dropped` (of those, the ones the budget had no
+            /// room for), `removed` and `live` (spawned + added - dropped - removed), and
+            /// `budget` (the slots allocated). On the GPU as of its latest readback, like
+            /// get_particle_count(). Empty while stopped.
+            #[func]
+            fn get_particle_counts(&self) -> VarDictionary {
+                let mut counts = VarDictionary::new();
+                if let Some(b) = self.core.driver.backend() {
+                    let c = b.population();
+                    counts.set("spawned", c.spawned as i64);
+                    counts.set("added", c.added as i64);
+                    counts.set("dropped", c.dropped as i64);
+                    counts.set("removed", c.removed as i64);
+                    counts.set("live", b.particle_count() as i64);
+                    counts.set("budget", b.capacity() as i64);
+                }
+                counts
             }
 
             /// `"gpu"` or `"cpu"` while running, `""` otherwise.
@@ -479,7 +550,7 @@ macro_rules! fluid_node_api {
                 GString::from(self.core.driver.failure().unwrap_or(""))
             }
 
-            /// `Vector2(density, near density)` by particle id, as of the last step (the
+            /// `Vector2(density, near density)` in id order (get_particle_ids()), as of the last step (the
             /// position-based solver: the density at its last iteration, and near density 0).
             /// Reads the GPU back.
             #[func]

@@ -186,8 +186,8 @@ impl Drop for SurfaceLayer {
 }
 
 /// One blob per particle, added into the field. The quad's corners are at +-1 around the
-/// instance's origin; the drawn particle size (the instance's scale) plays no part, so the
-/// surface depends only on where the particles are.
+/// instance's origin; the drawn particle size (the instance's scale) plays no part beyond 0
+/// (a free slot), so the surface depends only on where the particles are.
 const SPLAT_SHADER: &str = "shader_type canvas_item;
 render_mode blend_add, skip_vertex_transform;
 
@@ -196,7 +196,9 @@ uniform float radius = 12.0;
 uniform float weight_scale = 0.24;
 
 void vertex() {
-    VERTEX = (MODEL_MATRIX * vec4(0.0, 0.0, 0.0, 1.0)).xy + VERTEX * radius;
+    // A free slot of the fluid's budget is an instance of scale 0: no blob.
+    float reach = MODEL_MATRIX[0][0] == 0.0 ? 0.0 : radius;
+    VERTEX = (MODEL_MATRIX * vec4(0.0, 0.0, 0.0, 1.0)).xy + VERTEX * reach;
 }
 
 void fragment() {

@@ -1,11 +1,12 @@
 //! The fallback backend: the f64 reference solver of `sph_core` on the CPU, in 2D or 3D, drawn
 //! through the same MultiMesh (one upload per frame, since the state lives in main memory).
+//! Particles and removal shapes given between frames wait for the next one, as on the GPU.
 
 use std::time::Instant;
 
 use godot::classes::RenderingServer;
 use godot::prelude::*;
-use sph_core::{BodySum, Collider, CpuSolver, FluidParams, NeighbourSearch, SpawnData};
+use sph_core::{BodySum, Collider, CpuSolver, FluidParams, NeighbourSearch, PopulationCounts, SpawnData};
 
 use super::{Backend, Dimension, FrameStats, RenderSettings};
 use crate::sim::gpu::layout::{instance_floats, GRADIENT_SAMPLES};
@@ -19,19 +20,24 @@ pub struct CpuFluid<S: Dimension> {
     multimesh: Option<Rid>,
     last_step_ms: Option<f64>,
     stats: FrameStats,
+    /// Shapes to remove particles in, then particles to append, before the next frame.
+    removals: Vec<Collider<S>>,
+    appended: (Vec<S::Vector>, Vec<S::Vector>),
 }
 
 impl<S: Dimension> CpuFluid<S> {
-    /// A CPU simulation of `spawn`.
-    pub fn new(spawn: SpawnData<S>, params: FluidParams<S>, render: RenderSettings) -> Self {
+    /// A CPU simulation of `spawn` in a budget of `capacity` particles.
+    pub fn new(spawn: SpawnData<S>, capacity: usize, params: FluidParams<S>, render: RenderSettings) -> Self {
         CpuFluid {
-            solver: CpuSolver::new(spawn),
+            solver: CpuSolver::with_capacity(spawn, capacity),
             params,
             render,
             gradient: vec![[1.0; 4]; GRADIENT_SAMPLES as usize],
             multimesh: None,
             last_step_ms: None,
             stats: FrameStats::default(),
+            removals: Vec::new(),
+            appended: (Vec::new(), Vec::new()),
         }
     }
 
@@ -47,11 +53,12 @@ impl<S: Dimension> CpuFluid<S> {
     }
 
     /// The instances in the layout the GPU's instance pass writes: per particle a DIM x 4
-    /// row-major transform (a uniform scale and the position), then RGBA.
+    /// row-major transform (a uniform scale and the position), then RGBA; the budget's free
+    /// slots at scale 0.
     fn write_instances(&self, multimesh: Rid) {
         let size = self.render.particle_size;
         let floats = instance_floats(S::DIM) as usize;
-        let mut data = Vec::with_capacity(self.solver.len() * floats);
+        let mut data = Vec::with_capacity(self.solver.population().capacity() * floats);
         for (x, v) in self.solver.positions().iter().zip(self.solver.velocities()) {
             for row in 0..S::DIM {
                 for column in 0..3 {
@@ -61,6 +68,7 @@ impl<S: Dimension> CpuFluid<S> {
             }
             data.extend_from_slice(&self.colour(S::dot(*v, *v).sqrt()));
         }
+        data.resize(self.solver.population().capacity() * floats, 0.0);
         RenderingServer::singleton().multimesh_set_buffer(multimesh, &PackedFloat32Array::from(data.as_slice()));
     }
 }
@@ -71,6 +79,23 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
     }
     fn particle_count(&self) -> usize {
         self.solver.len()
+    }
+    fn capacity(&self) -> usize {
+        self.solver.population().capacity()
+    }
+    fn population(&self) -> PopulationCounts {
+        self.solver.population().counts()
+    }
+    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) {
+        self.appended.0.extend_from_slice(positions);
+        self.appended.1.extend_from_slice(velocities);
+    }
+    fn remove_inside(&mut self, shapes: &[Collider<S>]) -> Result<(), String> {
+        self.removals.extend_from_slice(shapes);
+        Ok(())
+    }
+    fn ids(&self) -> Vec<u32> {
+        self.solver.population().ids().to_vec()
     }
     fn set_params(&mut self, params: &FluidParams<S>, render: RenderSettings) {
         self.params = *params;
@@ -92,6 +117,9 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
         Ok(())
     }
     fn run_frame(&mut self, substeps: u32, search: NeighbourSearch) -> Result<(), String> {
+        self.solver.remove_inside(&std::mem::take(&mut self.removals));
+        let (positions, velocities) = std::mem::take(&mut self.appended);
+        self.solver.add_particles(&positions, &velocities);
         if substeps > 0 {
             let start = Instant::now();
             self.solver.set_neighbour_search(search);

@@ -18,6 +18,8 @@ pub struct Settings<S: Dimension> {
     pub params: FluidParams<S>,
     /// Where the particles start; a change restarts the simulation.
     pub spawn: SpawnSpec<S>,
+    /// The particle budget (0: the spawner's count); a change restarts the simulation.
+    pub max_particles: usize,
     /// Drawing settings of the instance pass.
     pub render: RenderSettings,
     /// The speed-colour table (`GRADIENT_SAMPLES` RGBA entries).
@@ -52,6 +54,8 @@ pub enum Warning {
     UnsupportedShape(InstanceId),
     /// A drawing setting was capped or a render mode cannot run.
     Drawing,
+    /// The particle budget is below the spawner's count.
+    Budget,
 }
 
 /// What draws the particles: the node's MultiMesh and its place in the scene.
@@ -67,6 +71,7 @@ pub trait Canvas {
 struct Running<S: Dimension> {
     backend: Box<dyn Backend<S>>,
     spawn: SpawnSpec<S>,
+    max_particles: usize,
     gradient: Vec<[f32; 4]>,
 }
 
@@ -114,6 +119,14 @@ impl<S: Dimension> Driver<S> {
     /// The running backend, if any.
     pub fn backend(&self) -> Option<&dyn Backend<S>> {
         self.running.as_ref().map(|r| r.backend.as_ref())
+    }
+
+    /// The running backend, to change, if any.
+    pub fn backend_mut(&mut self) -> Option<&mut dyn Backend<S>> {
+        match &mut self.running {
+            Some(r) => Some(r.backend.as_mut()),
+            None => None,
+        }
     }
 
     /// Why the simulation stopped, if it did.
@@ -213,7 +226,11 @@ impl<S: Dimension> Driver<S> {
         if self.failed.is_some() {
             return;
         }
-        if self.running.as_ref().is_some_and(|r| r.spawn != settings.spawn) {
+        if self
+            .running
+            .as_ref()
+            .is_some_and(|r| r.spawn != settings.spawn || r.max_particles != settings.max_particles)
+        {
             self.stop(canvas);
         }
         if self.running.is_none() {
@@ -286,10 +303,27 @@ impl<S: Dimension> Driver<S> {
                 "the spawner asks for {requested} particles, more than the {max} this device allows"
             ));
         }
+        if settings.max_particles > max as usize {
+            return self.fail(format!(
+                "max_particles = {} is more than the {max} this device allows",
+                settings.max_particles
+            ));
+        }
         self.simulated_time = 0.0;
         let data = settings.spawn.spawn();
-        let count = data.positions.len();
-        let (mut backend, fallback) = create_backend(&settings.params, settings.render, data, settings.force_cpu);
+        let spawned = data.positions.len();
+        if settings.max_particles != 0 && settings.max_particles < spawned {
+            self.warn_once(
+                Warning::Budget,
+                format!(
+                    "{} '{}': max_particles = {} is below the spawner's {spawned} particles: the budget is {spawned}",
+                    self.class, self.name, settings.max_particles
+                ),
+            );
+        }
+        let count = settings.max_particles.max(spawned);
+        let (mut backend, fallback) =
+            create_backend(&settings.params, settings.render, data, count, settings.force_cpu);
         if let Some(reason) = fallback {
             self.warn_once(
                 Warning::CpuFallback,
@@ -317,6 +351,7 @@ impl<S: Dimension> Driver<S> {
         self.running = Some(Running {
             backend,
             spawn: settings.spawn.clone(),
+            max_particles: settings.max_particles,
             gradient: settings.gradient.clone(),
         });
     }

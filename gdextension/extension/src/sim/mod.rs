@@ -10,7 +10,7 @@ use glam::{DVec2, DVec3};
 use godot::classes::RenderingServer;
 use godot::prelude::*;
 use sph_core::{BodySum, Collider};
-use sph_core::{FluidParams, NeighbourSearch, Space, Space2, Space3, SpawnData, MAX_SPAWN_COUNT};
+use sph_core::{FluidParams, NeighbourSearch, PopulationCounts, Space, Space2, Space3, SpawnData, MAX_SPAWN_COUNT};
 
 use crate::sim::gpu::layout::{SimParams, SCAN_BLOCK};
 use cpu_fluid::CpuFluid;
@@ -75,11 +75,12 @@ pub struct RenderSettings {
 pub fn sim_params<S: Space>(p: &FluidParams<S>, render: RenderSettings, particle_count: u32) -> SimParams {
     let (grid_min, grid_size) = dense_grid(p, particle_count);
     let table = sph_core::table_size(particle_count as usize);
+    // The cells' keys, then the removed particles' key after them.
     let scanned_keys = if grid_size[0] == 0 {
         table
     } else {
         grid_size.iter().product()
-    };
+    } + 1;
     SimParams {
         gravity: lanes::<S>(p.gravity),
         bounds_min: lanes::<S>(p.bounds_min),
@@ -157,8 +158,20 @@ pub struct FrameStats {
 pub trait Backend<S: Dimension> {
     /// `"gpu"` or `"cpu"`.
     fn kind(&self) -> &'static str;
-    /// Number of particles.
+    /// Live particles (on the GPU as of its latest readback, a few frames old).
     fn particle_count(&self) -> usize;
+    /// The budget: slots allocated.
+    fn capacity(&self) -> usize;
+    /// What came and went since the start (on the GPU as of its latest readback).
+    fn population(&self) -> PopulationCounts;
+    /// Appends particles before the next frame's steps; those beyond the budget are dropped
+    /// and counted.
+    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]);
+    /// Removes the particles inside `shapes` before the next frame's steps (an error where the
+    /// backend cannot test a shape).
+    fn remove_inside(&mut self, shapes: &[Collider<S>]) -> Result<(), String>;
+    /// The live particles' ids, ascending: the order of [`Backend::positions`].
+    fn ids(&self) -> Vec<u32>;
     /// Takes the parameters for the next frames.
     fn set_params(&mut self, params: &FluidParams<S>, render: RenderSettings);
     /// Takes the speed-colour table (`GRADIENT_SAMPLES` RGBA entries).
@@ -174,11 +187,11 @@ pub trait Backend<S: Dimension> {
     fn attach_multimesh(&mut self, multimesh: Rid) -> Result<(), String>;
     /// Advances `substeps` substeps and updates the MultiMesh; an error stops the simulation.
     fn run_frame(&mut self, substeps: u32, search: NeighbourSearch) -> Result<(), String>;
-    /// Positions by particle id.
+    /// Positions in id order.
     fn positions(&self) -> Vec<S::Vector>;
-    /// Velocities by particle id.
+    /// Velocities in id order.
     fn velocities(&self) -> Vec<S::Vector>;
-    /// `[density, near density]` by particle id, as of the last step.
+    /// `[density, near density]` in id order, as of the last step.
     fn densities(&self) -> Vec<[f32; 2]>;
     /// Milliseconds per substep in the last measured frame, if known.
     fn last_step_ms(&self) -> Option<f64>;
@@ -214,22 +227,24 @@ pub fn max_particles(force_cpu: bool) -> u64 {
         })
 }
 
-/// A backend for `data`: the GPU pipeline on the main RenderingDevice where it can run, else the
-/// f64 CPU solver, with the reason the GPU could not be used.
+/// A backend for `data` in a budget of `capacity` particles (at least the spawned): the GPU
+/// pipeline on the main RenderingDevice where it can run, else the f64 CPU solver, with the
+/// reason the GPU could not be used.
 pub fn create_backend<S: Dimension>(
     params: &FluidParams<S>,
     render: RenderSettings,
     data: SpawnData<S>,
+    capacity: usize,
     force_cpu: bool,
 ) -> (Box<dyn Backend<S>>, Option<String>) {
     if force_cpu {
-        return (Box::new(CpuFluid::new(data, *params, render)), None);
+        return (Box::new(CpuFluid::new(data, capacity, *params, render)), None);
     }
     let reason = match RenderingServer::singleton().get_rendering_device() {
         Some(rd) => {
             let positions: Vec<S::Stored> = data.positions.iter().map(|&p| S::store(p)).collect();
             let velocities: Vec<S::Stored> = data.velocities.iter().map(|&v| S::store(v)).collect();
-            let block = sim_params(params, render, positions.len() as u32);
+            let block = sim_params(params, render, capacity as u32);
             match GpuFluid::<S>::new(rd, block, &positions, &velocities) {
                 Ok(gpu) => return (Box::new(gpu), None),
                 Err(e) => e.to_string(),
@@ -237,5 +252,5 @@ pub fn create_backend<S: Dimension>(
         }
         None => "there is no RenderingDevice (headless, or the Compatibility renderer)".to_owned(),
     };
-    (Box::new(CpuFluid::new(data, *params, render)), Some(reason))
+    (Box::new(CpuFluid::new(data, capacity, *params, render)), Some(reason))
 }

@@ -13,8 +13,8 @@ use godot::obj::Inherits;
 use godot::prelude::*;
 use sph_core::{rigid_motion, BodySum, Collider, Shape, Space, MAX_COLLIDERS, MAX_COLLIDER_VERTICES};
 
-pub use three_d::SceneColliders3D;
-pub use two_d::SceneColliders2D;
+pub use three_d::{placed_shape as placed_shape_3d, SceneColliders3D};
+pub use two_d::{placed_shape as placed_shape_2d, SceneColliders2D};
 
 /// Physics frames between two scans of the tree for bodies when its node count stays the same
 /// (a body added and another removed in one frame).

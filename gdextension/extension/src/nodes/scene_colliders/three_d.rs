@@ -27,6 +27,22 @@ fn gvec(v: DVec3) -> Vector3 {
     Vector3::new(v.x as f32, v.y as f32, v.z as f32)
 }
 
+/// A shape placed by `at` (its frame to the fluid's): its scale (z negative where `at` mirrors),
+/// where its origin is and how it is turned.
+fn placement(at: Transform3D) -> (DVec3, DVec3, [f64; 4]) {
+    let [x, y, z] = at.basis.to_cols().map(dvec);
+    let mirror = (at.basis.determinant() as f64).signum();
+    let scale = DVec3::new(x.length(), y.length(), z.length() * mirror);
+    let q = DQuat::from_mat3(&glam::DMat3::from_cols(x / scale.x, y / scale.y, z / scale.z)).normalize();
+    (scale, dvec(at.origin), [q.x, q.y, q.z, q.w])
+}
+
+/// `shape` placed by `at` (its frame to the fluid's) as a still collider.
+pub fn placed_shape(shape: Gd<Shape3D>, at: Transform3D) -> Result<Collider<Space3>, String> {
+    let (scale, centre, rotation) = placement(at);
+    Ok(Collider::fixed(shape_geometry(shape, scale)?, centre, rotation))
+}
+
 /// `shape` at `scale` (the node's scale on its axes, negative where mirrored) as the fluid's
 /// geometry, or why it cannot be.
 fn shape_geometry(shape: Gd<Shape3D>, scale: DVec3) -> Result<Shape<Space3>, String> {
@@ -129,9 +145,8 @@ impl SceneColliders3D {
                     continue;
                 };
                 let at = to_fluid * node.get_global_transform();
-                let [x, y, z] = at.basis.to_cols().map(dvec);
-                let mirror = (at.basis.determinant() as f64).signum();
-                let scale = DVec3::new(x.length(), y.length(), z.length() * mirror);
+                let (scale, centre, rotation) = placement(at);
+                let mirror = scale.z.signum();
                 let geometry = match shape_geometry(shape, scale) {
                     Ok(g) => g,
                     Err(why) => {
@@ -149,9 +164,6 @@ impl SceneColliders3D {
                 if !t.fits(&geometry, found.colliders.len()) {
                     continue;
                 }
-                let centre = dvec(at.origin);
-                let q = DQuat::from_mat3(&glam::DMat3::from_cols(x / scale.x, y / scale.y, z / scale.z)).normalize();
-                let rotation = [q.x, q.y, q.z, q.w];
                 let mut collider = Collider::fixed(geometry, centre, rotation);
                 collider.body = slot;
                 let motion = t.motion(node.instance_id(), centre, rotation);

@@ -30,6 +30,23 @@ fn gvec(v: DVec2) -> Vector2 {
     Vector2::new(v.x as f32, v.y as f32)
 }
 
+/// A shape placed by `at` (its frame to the fluid's): its scale (y negative where `at` mirrors),
+/// where its origin is and how it is turned.
+fn placement(at: Transform2D) -> (DVec2, DVec2, [f64; 4]) {
+    let scale = DVec2::new(
+        at.a.length() as f64,
+        at.b.length() as f64 * (at.determinant() as f64).signum(),
+    );
+    let angle = (at.a.y as f64).atan2(at.a.x as f64);
+    (scale, dvec(at.origin), [angle.cos(), angle.sin(), 0.0, 0.0])
+}
+
+/// `shape` placed by `at` (its frame to the fluid's) as a still collider.
+pub fn placed_shape(shape: Gd<Shape2D>, at: Transform2D) -> Result<Collider<Space2>, String> {
+    let (scale, centre, rotation) = placement(at);
+    Ok(Collider::fixed(shape_geometry(shape, scale)?, centre, rotation))
+}
+
 /// `shape` at `scale` (the node's scale on its x and y axes, negative where mirrored) as the
 /// fluid's geometry, or why it cannot be.
 fn shape_geometry(shape: Gd<Shape2D>, scale: DVec2) -> Result<Shape<Space2>, String> {
@@ -133,10 +150,7 @@ impl SceneColliders2D {
             };
             for (node, shape) in body_shapes(&body) {
                 let at = to_fluid * node.get_global_transform();
-                let scale = DVec2::new(
-                    at.a.length() as f64,
-                    at.b.length() as f64 * (at.determinant() as f64).signum(),
-                );
+                let (scale, centre, rotation) = placement(at);
                 let geometry = match shape {
                     BodyShape::Shape(s) => shape_geometry(s, scale),
                     BodyShape::Polygon(outline, build) => {
@@ -170,9 +184,6 @@ impl SceneColliders2D {
                 if !t.fits(&geometry, found.colliders.len()) {
                     continue;
                 }
-                let centre = dvec(at.origin);
-                let angle = (at.a.y as f64).atan2(at.a.x as f64);
-                let rotation = [angle.cos(), angle.sin(), 0.0, 0.0];
                 let mut collider = Collider::fixed(geometry, centre, rotation);
                 collider.body = slot;
                 let motion = t.motion(node.instance_id(), centre, rotation);

@@ -2,15 +2,16 @@
 
 use godot::classes::RenderingDevice;
 use godot::prelude::*;
-use sph_core::{NeighbourSearch, MAX_COLLIDERS, MAX_COLLIDER_VERTICES};
+use sph_core::{MAX_COLLIDERS, MAX_COLLIDER_VERTICES};
 
 use super::layout::{
-    Binding, ColliderBlock, FrameStatsBlock, SimParams, BODY_PUSH_CHANNELS, GRADIENT_SAMPLES, SCAN_BLOCK,
+    Binding, ColliderBlock, FrameStatsBlock, PopulationBlock, SimParams, BODY_PUSH_CHANNELS, GRADIENT_SAMPLES,
+    MAX_REMOVAL_SHAPES, SCAN_BLOCK,
 };
 use crate::gpu::device::StorageBuffer;
 use crate::sim::Dimension;
 
-/// Particle state and scratch buffers.
+/// Particle state and scratch buffers, each sized for the budget.
 pub(super) struct Buffers {
     pub(super) params: StorageBuffer,
     pub(super) positions: StorageBuffer,
@@ -27,7 +28,11 @@ pub(super) struct Buffers {
     sorted_velocities: StorageBuffer,
     pub(super) sorted_ids: StorageBuffer,
     sorted_cells: StorageBuffer,
-    pub(super) identity_ids: StorageBuffer,
+    sorted_positions: StorageBuffer,
+    pub(super) ids: StorageBuffer,
+    pub(super) population: StorageBuffer,
+    pub(super) appended: StorageBuffer,
+    pub(super) removals: StorageBuffer,
     pub(super) densities: StorageBuffer,
     lambdas: StorageBuffer,
     corrected: StorageBuffer,
@@ -42,38 +47,54 @@ pub(super) struct Buffers {
 }
 
 impl Buffers {
-    /// The buffers of `positions.len()` particles of `S` (`max_neighbours` list entries each).
+    /// The buffers of a budget of `params.particle_count` particles of `S` (`max_neighbours`
+    /// list entries each), the first holding `positions` and `velocities` (ids from 0).
     pub(super) fn new<S: Dimension>(
         rd: &Gd<RenderingDevice>,
         params: &SimParams,
         positions: &[S::Stored],
         velocities: &[S::Stored],
     ) -> Result<Self, String> {
-        let n = positions.len();
+        let n = params.particle_count as usize;
         // A stored vector or cell: vec2/ivec2 in 2D, vec4/ivec4 in 3D.
-        let vector_bytes = std::mem::size_of_val(positions);
+        let vector_bytes = n * std::mem::size_of::<S::Stored>();
         let density_bytes = n * std::mem::size_of::<[f32; 2]>();
-        let table = params.table_mask as usize + 1;
+        // The table's keys and the removed particles' one after them.
+        let keys = params.table_mask as usize + 2;
         let ids: Vec<u32> = (0..n as u32).collect();
+        let population = PopulationBlock {
+            count: positions.len() as u32,
+            ..PopulationBlock::default()
+        };
+        let state = |data: &[S::Stored]| {
+            let mut bytes = bytemuck::cast_slice::<S::Stored, u8>(data).to_vec();
+            bytes.resize(vector_bytes, 0);
+            StorageBuffer::with_data(rd, &bytes)
+        };
         let ball_fraction: Vec<f32> = sph_core::ball_fraction_table::<S>().iter().map(|&f| f as f32).collect();
         Ok(Buffers {
             params: StorageBuffer::with_data(rd, bytemuck::bytes_of(params))?,
-            positions: StorageBuffer::with_data(rd, bytemuck::cast_slice(positions))?,
-            velocities: StorageBuffer::with_data(rd, bytemuck::cast_slice(velocities))?,
-            predicted: StorageBuffer::with_data(rd, bytemuck::cast_slice(positions))?,
+            positions: state(positions)?,
+            velocities: state(velocities)?,
+            predicted: state(positions)?,
             velocities_next: StorageBuffer::zeroed(rd, vector_bytes)?,
             cell_keys: StorageBuffer::zeroed(rd, n * 8)?,
             cells: StorageBuffer::zeroed(rd, vector_bytes)?,
-            cell_count: StorageBuffer::zeroed(rd, table * 4)?,
-            cell_start: StorageBuffer::zeroed(rd, table * 4)?,
+            cell_count: StorageBuffer::zeroed(rd, keys * 4)?,
+            cell_start: StorageBuffer::zeroed(rd, keys * 4)?,
             // As many blocks as a scan of the whole table has (a dense grid has fewer keys).
-            block_totals: StorageBuffer::zeroed(rd, table.div_ceil(SCAN_BLOCK as usize) * 4)?,
+            block_totals: StorageBuffer::zeroed(rd, keys.div_ceil(SCAN_BLOCK as usize) * 4)?,
             arrival_ids: StorageBuffer::zeroed(rd, n * 4)?,
             sorted_predicted: StorageBuffer::zeroed(rd, vector_bytes)?,
             sorted_velocities: StorageBuffer::zeroed(rd, vector_bytes)?,
             sorted_ids: StorageBuffer::with_data(rd, bytemuck::cast_slice(&ids))?,
             sorted_cells: StorageBuffer::zeroed(rd, vector_bytes)?,
-            identity_ids: StorageBuffer::with_data(rd, bytemuck::cast_slice(&ids))?,
+            sorted_positions: StorageBuffer::zeroed(rd, vector_bytes)?,
+            ids: StorageBuffer::with_data(rd, bytemuck::cast_slice(&ids))?,
+            population: StorageBuffer::with_data(rd, bytemuck::bytes_of(&population))?,
+            // A position and a velocity per slot: a frame appends at most the budget.
+            appended: StorageBuffer::zeroed(rd, 2 * vector_bytes)?,
+            removals: StorageBuffer::zeroed(rd, MAX_REMOVAL_SHAPES as usize * std::mem::size_of::<ColliderBlock>())?,
             densities: StorageBuffer::zeroed(rd, density_bytes)?,
             lambdas: StorageBuffer::zeroed(rd, n * 4)?,
             corrected: StorageBuffer::zeroed(rd, vector_bytes)?,
@@ -88,15 +109,10 @@ impl Buffers {
         })
     }
 
-    /// Every binding of set 0; the neighbour-search view is the sorted copy in hash mode and the
-    /// id-ordered state itself in brute-force mode. `flipped` swaps the view's positions with
-    /// the buffer the position-based correction writes (the other side of its ping-pong).
-    pub(super) fn bindings(&self, search: NeighbourSearch, flipped: bool) -> Vec<(u32, Rid)> {
-        let (mut view_predicted, view_velocities, view_ids) = match search {
-            NeighbourSearch::Hash => (&self.sorted_predicted, &self.sorted_velocities, &self.sorted_ids),
-            NeighbourSearch::BruteForce => (&self.predicted, &self.velocities, &self.identity_ids),
-        };
-        let mut corrected = &self.corrected;
+    /// Every binding of set 0. `flipped` swaps the view's positions with the buffer the
+    /// position-based correction writes (the other side of its ping-pong).
+    pub(super) fn bindings(&self, flipped: bool) -> Vec<(u32, Rid)> {
+        let (mut view_predicted, mut corrected) = (&self.sorted_predicted, &self.corrected);
         if flipped {
             std::mem::swap(&mut view_predicted, &mut corrected);
         }
@@ -113,8 +129,8 @@ impl Buffers {
             (Binding::BlockTotals, self.block_totals.rid()),
             (Binding::ArrivalIds, self.arrival_ids.rid()),
             (Binding::ViewPredicted, view_predicted.rid()),
-            (Binding::ViewVelocities, view_velocities.rid()),
-            (Binding::ViewIds, view_ids.rid()),
+            (Binding::ViewVelocities, self.sorted_velocities.rid()),
+            (Binding::ViewIds, self.sorted_ids.rid()),
             (Binding::ViewCells, self.sorted_cells.rid()),
             (Binding::ViewDensities, self.densities.rid()),
             (Binding::ViewLambdas, self.lambdas.rid()),
@@ -127,6 +143,11 @@ impl Buffers {
             (Binding::ColliderTable, self.collider_table.rid()),
             (Binding::BodyPushes, self.body_pushes.rid()),
             (Binding::BallFraction, self.ball_fraction.rid()),
+            (Binding::Ids, self.ids.rid()),
+            (Binding::ViewPositions, self.sorted_positions.rid()),
+            (Binding::Population, self.population.rid()),
+            (Binding::Appended, self.appended.rid()),
+            (Binding::Removals, self.removals.rid()),
         ])
     }
 }

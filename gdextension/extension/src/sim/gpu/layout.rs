@@ -39,6 +39,10 @@ pub const BODY_PUSH_CHANNELS: u32 = 10;
 /// velocities' unit is this fraction of `max_speed`, the contacts' 1.
 pub const PUSH_QUANTUM_FRACTION: f64 = 1.0 / 1048576.0;
 
+/// Shapes one frame's removal pass tests (`FluidSimulation.remove_particles_in` calls beyond
+/// it wait for the next frame).
+pub const MAX_REMOVAL_SHAPES: u32 = 64;
+
 /// A GLSL type with its std430 alignment and size.
 pub trait GlslType {
     /// The GLSL type name.
@@ -189,7 +193,8 @@ gpu_struct! {
         pub max_speed: f32,
         /// Position-based solver: relaxation added to the constraint's denominator (units^-2).
         pub relaxation: f32,
-        /// Number of particles N.
+        /// The particle budget N: slots allocated, and the thread count of the per-particle
+        /// passes (the live count is in `PopulationBlock`, and after the sort `live_count()`).
         pub particle_count: u32,
         /// Workgroups of the prefix sum: `scanned_keys / SCAN_BLOCK`, rounded up.
         pub scan_blocks: u32,
@@ -202,7 +207,8 @@ gpu_struct! {
         /// Position-based solver: how much the tank's walls count as fluid at rest, 0..1.
         pub wall_fill: f32,
         /// Keys the step counts, scans and clears: the dense grid's cells, or the whole table
-        /// where the cells are hashed (a 16k tank's grid is a fifth of its table).
+        /// where the cells are hashed (a 16k tank's grid is a fifth of its table), and one key
+        /// after them that removed particles get, so that they sort past the live ones.
         pub scanned_keys: u32,
         /// Unused.
         pub padding_1: u32,
@@ -257,6 +263,37 @@ gpu_struct! {
 }
 
 gpu_struct! {
+    /// Which slots hold particles and what came and went (see `sph_core::population`): the
+    /// passes keep it, the library reads it back asynchronously with the statistics. Counts since
+    /// the start are modulo 2^32.
+    pub struct PopulationBlock {
+        /// Slots in use from the first on: the live particles after the last step, then the
+        /// appended ones (it may pass the budget while appending: the passes read it capped).
+        pub count: u32,
+        /// Particles asked for since the start (appended or dropped).
+        pub added: u32,
+        /// Of those, the ones that found no slot in the budget.
+        pub dropped: u32,
+        /// Particles removed since the start.
+        pub removed: u32,
+    }
+}
+
+gpu_struct! {
+    /// The push constant of the passes that add or remove particles.
+    pub struct BatchBlock {
+        /// New particles (append pass) or removal shapes (remove pass).
+        pub count: u32,
+        /// Append pass: the first new particle's id (the others follow in order).
+        pub first_id: u32,
+        /// Unused.
+        pub padding_1: u32,
+        /// Unused.
+        pub padding_2: u32,
+    }
+}
+
+gpu_struct! {
     /// What the 3D surface's passes read about a frame (`FluidSimulation3D.render_mode =
     /// SURFACE`), uploaded each frame it draws. Lengths are in view units.
     pub struct SurfaceParams {
@@ -304,18 +341,19 @@ gpu_struct! {
 pub enum Binding {
     /// `SimParams`.
     Params = 0,
-    /// Positions, by particle id.
+    /// Positions, by slot (the live particles packed at the front; a removed one is NaN until
+    /// the next step packs it out).
     Positions,
-    /// Velocities, by particle id.
+    /// Velocities, by slot.
     Velocities,
-    /// Predicted positions, by particle id.
+    /// Predicted positions, by slot.
     Predicted,
-    /// Velocities after the force pass (by particle id), or the position-based solver's
-    /// velocities before viscosity (by slot).
+    /// Velocities after the force pass or the position-based solver's correction, in
+    /// neighbour-search order.
     VelocitiesNext,
-    /// `uvec2(hash key, arrival index within the key)`, by particle id.
+    /// `uvec2(hash key, arrival index within the key)`, by slot.
     CellKeys,
-    /// The integer cell of each particle, as hashed, by particle id.
+    /// The integer cell of each particle, as hashed, by slot.
     Cells,
     /// Particles per hash key.
     CellCount,
@@ -323,9 +361,10 @@ pub enum Binding {
     CellStart,
     /// Per prefix-sum workgroup: its total, then (after the second scan) its offset.
     BlockTotals,
-    /// Particle ids in arrival order within each key's run (before ordering by id).
+    /// Slots in arrival order within each key's run (before ordering by id).
     ArrivalIds,
-    /// Predicted positions in neighbour-search order (sorted by cell, or by id in brute force).
+    /// Predicted positions in neighbour-search order (sorted by cell, each cell by id; the
+    /// removed particles after the live ones).
     ViewPredicted,
     /// Velocities in neighbour-search order.
     ViewVelocities,
@@ -363,11 +402,22 @@ pub enum Binding {
     /// `wall_fraction_table` (the tank's walls read it too). A buffer, not a constant array: a
     /// constant array indexed per particle makes the passes that read it markedly slower.
     BallFraction,
+    /// Each particle's id, by slot: it stays with the particle while slots change.
+    Ids,
+    /// The positions at the step's start in neighbour-search order (the step writes the new
+    /// state by slot of this order, which packs out the removed).
+    ViewPositions,
+    /// `PopulationBlock`.
+    Population,
+    /// The append pass's new particles: position then velocity, each a stored vector.
+    Appended,
+    /// The remove pass's shapes, `ColliderBlock`s (`MAX_REMOVAL_SHAPES` of them).
+    Removals,
 }
 
 impl Binding {
     /// Every binding, in order.
-    pub const ALL: [Binding; 27] = [
+    pub const ALL: [Binding; 32] = [
         Binding::Params,
         Binding::Positions,
         Binding::Velocities,
@@ -395,6 +445,11 @@ impl Binding {
         Binding::ColliderTable,
         Binding::BodyPushes,
         Binding::BallFraction,
+        Binding::Ids,
+        Binding::ViewPositions,
+        Binding::Population,
+        Binding::Appended,
+        Binding::Removals,
     ];
 
     fn glsl_name(self) -> String {
@@ -478,6 +533,7 @@ pub fn generated_header() -> String {
     s.push_str(&format!("#define GRADIENT_SAMPLES {GRADIENT_SAMPLES}\n"));
     s.push_str(&format!("#define SCAN_ITEMS_PER_THREAD {SCAN_ITEMS_PER_THREAD}\n"));
     s.push_str(&format!("#define SCAN_BLOCK {SCAN_BLOCK}\n"));
+    s.push_str(&format!("#define MAX_REMOVAL_SHAPES {MAX_REMOVAL_SHAPES}u\n"));
     // The solver's guards, shared with the CPU reference.
     s.push_str(&format!("#define MIN_DENSITY {MIN_DENSITY:e}\n"));
     s.push_str(&format!("#define COINCIDENT_FRACTION {COINCIDENT_FRACTION:e}\n"));
@@ -521,6 +577,10 @@ pub fn generated_header() -> String {
     s.push('\n');
     s.push_str(&FrameStatsBlock::glsl_declaration());
     s.push('\n');
+    s.push_str(&PopulationBlock::glsl_declaration());
+    s.push('\n');
+    s.push_str(&BatchBlock::glsl_declaration());
+    s.push('\n');
     s.push_str(&ColliderBlock::glsl_declaration());
     s.push('\n');
     s.push_str(&SurfaceParams::glsl_declaration());
@@ -561,6 +621,8 @@ mod tests {
         assert_std430::<SimParams>();
         assert_std430::<FrameStatsBlock>();
         assert_std430::<ColliderBlock>();
+        assert_std430::<PopulationBlock>();
+        assert_std430::<BatchBlock>();
         assert!(SimParams::fields()
             .iter()
             .all(|f| f.glsl_type != "vec3" && f.glsl_type != "ivec3"));

@@ -6,18 +6,20 @@
 //!
 //! `layout` is the ABI the passes share with Rust, `passes` compiles them per variant, `buffers`
 //! holds the state they bind, `colliders` packs the scene's colliders and decodes what the fluid
-//! gave them, `readback` brings statistics, pushes, timestamps and state back.
+//! gave them, `readback` brings statistics, pushes and timestamps back, `population` adds and
+//! removes particles and brings the live count and the state back.
 
 mod buffers;
 mod colliders;
 pub mod layout;
 mod passes;
+mod population;
 mod readback;
 
 use godot::classes::rendering_device::Limit;
 use godot::classes::{Engine, RenderingDevice, RenderingServer};
 use godot::prelude::*;
-use sph_core::{BodySum, Collider, FluidParams, NeighbourSearch, Solver, MAX_COLLIDERS, NO_BODY};
+use sph_core::{BodySum, Collider, FluidParams, NeighbourSearch, PopulationCounts, Solver, MAX_COLLIDERS, NO_BODY};
 
 use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
@@ -33,6 +35,7 @@ use colliders::pack_colliders;
 use layout::{groups_for, Binding, ColliderBlock, FrameStatsBlock, SimParams, WORKGROUP_SIZE};
 use passes::{compile_pass, dimension_define, CommonPasses, SolverPasses};
 pub use passes::{Features, SHADER_FAULT_VARIABLE};
+use population::{Pending, PopulationState};
 use readback::{stats_callback, StatsState};
 
 /// Why the GPU simulation could not be made.
@@ -65,7 +68,6 @@ pub struct GpuFluid<S: Dimension> {
     params: SimParams,
     solver: Solver,
     iterations: u32,
-    last_search: NeighbourSearch,
     /// Dispatches recorded by the last frame that ran substeps.
     last_dispatches: u32,
     /// Names this simulation's timestamps start with; the end one carries the substep count.
@@ -85,6 +87,14 @@ pub struct GpuFluid<S: Dimension> {
     body_slots: usize,
     /// The body pushes the readbacks brought since the last `take_body_pushes`.
     pushes: Rc<RefCell<Vec<BodySum<S>>>>,
+    /// Particles and removal shapes for the next frame.
+    pending: Pending<S>,
+    /// The population as the readbacks brought it.
+    population: Rc<Cell<PopulationState>>,
+    /// Particles refused here: more in one frame than the budget.
+    refused: PopulationCounts,
+    /// The id the next appended particle gets.
+    next_id: u32,
     dimension: PhantomData<S>,
 }
 
@@ -92,14 +102,15 @@ pub struct GpuFluid<S: Dimension> {
 static NEXT_ID: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
 
 impl<S: Dimension> GpuFluid<S> {
-    /// Makes the simulation on `rd` (the main device, for drawing) from initial state.
+    /// Makes the simulation on `rd` (the main device, for drawing) from initial state, in a
+    /// budget of `params.particle_count` particles.
     pub fn new(
         rd: Gd<RenderingDevice>,
         params: SimParams,
         positions: &[S::Stored],
         velocities: &[S::Stored],
     ) -> Result<Self, GpuError> {
-        let count = positions.len() as u64;
+        let count = params.particle_count as u64;
         let max = Self::max_particles(&rd);
         if count > max {
             return Err(GpuError::Device(format!(
@@ -121,7 +132,6 @@ impl<S: Dimension> GpuFluid<S> {
             params,
             solver: Solver::Forces,
             iterations: 1,
-            last_search: NeighbourSearch::Hash,
             last_dispatches: 0,
             timestamp_prefix: format!(
                 "sph_fluid_{}_",
@@ -137,16 +147,15 @@ impl<S: Dimension> GpuFluid<S> {
             collider_table: Vec::new(),
             body_slots: 0,
             pushes: Rc::new(RefCell::new(Vec::new())),
+            pending: Pending::default(),
+            population: Rc::new(Cell::new(PopulationState::new(positions.len()))),
+            refused: PopulationCounts::default(),
+            next_id: positions.len() as u32,
             dimension: PhantomData,
         };
         // The variant of the starting parameters now, so that a broken shader shows at once.
         fluid.prepare(Features::of(S::DIM, &params, Solver::Forces, NeighbourSearch::Hash))?;
         Ok(fluid)
-    }
-
-    /// Number of particles.
-    fn len(&self) -> usize {
-        self.params.particle_count as usize
     }
 
     /// Chooses the step (from the next frame on) and, for the position-based solver, its
@@ -197,7 +206,7 @@ impl<S: Dimension> GpuFluid<S> {
     /// Where the instance pass writes: a MultiMesh buffer on the same device, with
     /// `instance_floats(DIM)` floats per particle.
     pub fn set_instance_buffer(&mut self, rid: Rid) -> Result<(), GpuError> {
-        let mut all = self.buffers.bindings(NeighbourSearch::Hash, false);
+        let mut all = self.buffers.bindings(false);
         all.push((Binding::Instances as u32, rid));
         self.instance_set = Some(self.write_instances.uniform_set(&all).map_err(GpuError::Device)?);
         Ok(())
@@ -238,6 +247,7 @@ impl<S: Dimension> GpuFluid<S> {
             .stats
             .write_at(4, &[0u8; std::mem::size_of::<FrameStatsBlock>() - 4]);
         let pushing = substeps > 0 && self.body_slots > 0;
+        let (removals, appended) = self.upload_pending();
         if pushing {
             self.buffers
                 .body_pushes
@@ -251,11 +261,12 @@ impl<S: Dimension> GpuFluid<S> {
             self.rd.capture_timestamp(&format!("{}begin", self.timestamp_prefix));
         }
         let mut list = ComputeList::begin(&self.rd);
+        self.record_pending(&mut list, removals, appended);
         let profiled = timed && self.profile_passes;
         for step in 0..substeps {
             // Each pass of the first step between two timestamps.
             list.set_profile((profiled && step == 0).then(|| format!("{}pass ", self.timestamp_prefix)));
-            self.record_step(&mut list, &self.solver_passes[&features], search);
+            self.record_step(&mut list, &self.solver_passes[&features]);
         }
         list.set_profile(None);
         if let Some(set) = &self.instance_set {
@@ -269,7 +280,6 @@ impl<S: Dimension> GpuFluid<S> {
             self.rd
                 .capture_timestamp(&format!("{}end {substeps}", self.timestamp_prefix));
         }
-        self.last_search = search;
         if substeps > 0 {
             self.rd
                 .buffer_get_data_async(self.buffers.stats.rid(), &self.stats_callback);
@@ -277,25 +287,22 @@ impl<S: Dimension> GpuFluid<S> {
         if pushing {
             self.read_body_pushes_async();
         }
+        if substeps > 0 || removals + appended > 0 {
+            self.read_population_async();
+        }
         Ok(())
     }
 
-    fn record_step(&self, list: &mut ComputeList, passes: &SolverPasses, search: NeighbourSearch) {
+    fn record_step(&self, list: &mut ComputeList, passes: &SolverPasses) {
         let c = &self.common;
         let n = groups_for(self.params.particle_count);
-        // Predict counts the cells in brute-force mode too (a few atomics): the integrate pass
-        // clears the counts either way, and a switch to hashing finds them right.
+        // Brute force sorts too: the sort packs out the removed particles, and the step's
+        // passes read the state in its order.
         c.predict.dispatch(list, n);
-        match search {
-            NeighbourSearch::Hash => {
-                c.scan_blocks.dispatch(list, self.params.scan_blocks);
-                c.scan_totals.dispatch(list, 1);
-                c.scatter.dispatch(list, n);
-                c.reorder.dispatch(list, n);
-            }
-            // Brute force reads the id-ordered state directly: nothing to sort.
-            NeighbourSearch::BruteForce => {}
-        }
+        c.scan_blocks.dispatch(list, self.params.scan_blocks);
+        c.scan_totals.dispatch(list, 1);
+        c.scatter.dispatch(list, n);
+        c.reorder.dispatch(list, n);
         match passes {
             SolverPasses::Forces {
                 density,
@@ -333,7 +340,22 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
         "gpu"
     }
     fn particle_count(&self) -> usize {
-        self.len()
+        self.live()
+    }
+    fn capacity(&self) -> usize {
+        GpuFluid::capacity(self)
+    }
+    fn population(&self) -> PopulationCounts {
+        self.population_counts()
+    }
+    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) {
+        self.queue_particles(positions, velocities);
+    }
+    fn remove_inside(&mut self, shapes: &[Collider<S>]) -> Result<(), String> {
+        self.queue_removals(shapes)
+    }
+    fn ids(&self) -> Vec<u32> {
+        self.read_ids()
     }
     fn set_params(&mut self, params: &FluidParams<S>, render: RenderSettings) {
         GpuFluid::set_params(self, sim_params(params, render, self.params.particle_count));

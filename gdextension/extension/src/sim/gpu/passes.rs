@@ -31,11 +31,18 @@ impl Pass {
     pub(super) fn dispatch(&self, list: &mut ComputeList, groups: u32) {
         list.dispatch(&self.pipeline, &self.set, groups, None);
     }
+
+    /// Records the pass with `push` as its push constant.
+    pub(super) fn dispatch_with(&self, list: &mut ComputeList, groups: u32, push: &[u8]) {
+        list.dispatch(&self.pipeline, &self.set, groups, Some(push));
+    }
 }
 
-/// The passes every variant shares: prediction with the counting sort's count, and the rest of
-/// the hash's counting sort.
+/// The passes every variant shares: removal and appending before a frame's steps, prediction
+/// with the counting sort's count, and the rest of the hash's counting sort.
 pub(super) struct CommonPasses {
+    pub(super) remove: Pass,
+    pub(super) append: Pass,
     pub(super) predict: Pass,
     pub(super) scan_blocks: Pass,
     pub(super) scan_totals: Pass,
@@ -45,9 +52,11 @@ pub(super) struct CommonPasses {
 
 impl CommonPasses {
     pub(super) fn new(rd: &Gd<RenderingDevice>, dim: usize, buffers: &Buffers) -> Result<Self, GpuError> {
-        let hash = buffers.bindings(NeighbourSearch::Hash, false);
-        let pass = |file: &str| Pass::new(rd, file, dim, &hash);
+        let all = buffers.bindings(false);
+        let pass = |file: &str| Pass::new(rd, file, dim, &all);
         Ok(CommonPasses {
+            remove: pass("05_remove")?,
+            append: pass("07_append")?,
             predict: pass("10_predict")?,
             scan_blocks: pass("30_scan_blocks")?,
             scan_totals: pass("32_scan_totals")?,
@@ -179,11 +188,8 @@ pub(super) enum SolverPasses {
 
 impl SolverPasses {
     pub(super) fn new(rd: &Gd<RenderingDevice>, features: Features, buffers: &Buffers) -> Result<Self, GpuError> {
-        let plain = [buffers.bindings(features.search, false)];
-        let sides = [
-            buffers.bindings(features.search, false),
-            buffers.bindings(features.search, true),
-        ];
+        let plain = [buffers.bindings(false)];
+        let sides = [buffers.bindings(false), buffers.bindings(true)];
         let pass = |file: &str, bindings: &[Vec<(u32, Rid)>]| VariantPass::new(rd, file, features.defines(), bindings);
         let with = |name: &'static str| {
             let mut defines = features.defines();

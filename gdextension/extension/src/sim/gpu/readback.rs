@@ -1,8 +1,9 @@
 //! What comes back from the device: the frame statistics, the bodies' pushes and the timestamps
-//! asynchronously (a few frames late, never a stall), and the particles' state on request.
+//! asynchronously (a few frames late, never a stall); the population and the particles' state
+//! come back in `population`.
 
 use godot::prelude::*;
-use sph_core::{BodySum, NeighbourSearch};
+use sph_core::BodySum;
 
 use std::cell::Cell;
 use std::rc::Rc;
@@ -11,7 +12,6 @@ use super::buffers::BODY_PUSH_BYTES;
 use super::colliders::decode_pushes;
 use super::layout::{FrameStatsBlock, PUSH_QUANTUM_FRACTION};
 use super::GpuFluid;
-use crate::gpu::device::StorageBuffer;
 use crate::sim::{Dimension, FrameStats};
 
 /// What the asynchronous statistics readbacks have brought so far.
@@ -98,33 +98,6 @@ impl<S: Dimension> GpuFluid<S> {
             }
         }
         self.pass_times = passes;
-    }
-
-    /// Stored vectors of every particle, by slot of `buffer` (a readback).
-    pub(super) fn read_vectors(&self, buffer: &StorageBuffer) -> Vec<S::Vector> {
-        let bytes = buffer.read();
-        let used = self.len() * std::mem::size_of::<S::Stored>();
-        bytemuck::pod_collect_to_vec::<u8, S::Stored>(&bytes.as_slice()[..used])
-            .into_iter()
-            .map(S::load)
-            .collect()
-    }
-
-    /// `[density, near density]` by particle id, as of the last step (a readback).
-    pub fn densities(&self) -> Vec<[f32; 2]> {
-        let bytes = self.buffers.densities.read();
-        let by_slot = bytemuck::pod_collect_to_vec::<u8, [f32; 2]>(&bytes.as_slice()[..self.len() * 8]);
-        let ids_buffer = match self.last_search {
-            NeighbourSearch::Hash => &self.buffers.sorted_ids,
-            NeighbourSearch::BruteForce => &self.buffers.identity_ids,
-        };
-        let bytes = ids_buffer.read();
-        let ids = bytemuck::pod_collect_to_vec::<u8, u32>(&bytes.as_slice()[..self.len() * 4]);
-        let mut by_id = vec![[0.0; 2]; self.len()];
-        for (slot, &id) in ids.iter().enumerate() {
-            by_id[id as usize] = by_slot[slot];
-        }
-        by_id
     }
 }
 
