@@ -46,7 +46,10 @@ impl Population {
     /// `spawned` particles (ids 0 to `spawned - 1`) in a budget of `capacity` (at least
     /// `spawned`: the caller sizes the budget).
     pub fn new(spawned: usize, capacity: usize) -> Self {
-        assert!(spawned <= capacity, "{spawned} particles spawned in a budget of {capacity}");
+        assert!(
+            spawned <= capacity,
+            "{spawned} particles spawned in a budget of {capacity}"
+        );
         Population {
             ids: (0..spawned as u32).collect(),
             next_id: spawned as u32,

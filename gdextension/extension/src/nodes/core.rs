@@ -375,8 +375,11 @@ where
 /// Adds particles before the next frame's steps (see the generated `add_particles`): refused
 /// whole, with an error naming the problem, when the arrays differ in length, a value is not
 /// finite or a position is outside the tank.
-pub fn add_particles<N: FluidNode>(node: &mut N, positions: Vec<<N::Space as Space>::Vector>, velocities: Vec<<N::Space as Space>::Vector>)
-where
+pub fn add_particles<N: FluidNode>(
+    node: &mut N,
+    positions: Vec<<N::Space as Space>::Vector>,
+    velocities: Vec<<N::Space as Space>::Vector>,
+) where
     FluidParams<N::Space>: Default + SolverPreset,
 {
     let s = settings(node);
@@ -384,22 +387,26 @@ where
     let (lo, hi) = (s.sim.params.bounds_min, s.sim.params.bounds_max);
     let finite = |v: &<N::Space as Space>::Vector| (0..N::Space::DIM).all(|a| v[a].is_finite());
     let inside = |v: &<N::Space as Space>::Vector| (0..N::Space::DIM).all(|a| v[a] >= lo[a] && v[a] <= hi[a]);
-    let problem = if positions.len() != velocities.len() {
-        Some(format!(
-            "{} positions and {} velocities: one velocity per position",
-            positions.len(),
-            velocities.len()
-        ))
-    } else if let Some(i) = positions.iter().position(|p| !finite(p)) {
-        Some(format!("positions[{i}] is not finite"))
-    } else if let Some(i) = velocities.iter().position(|v| !finite(v)) {
-        Some(format!("velocities[{i}] is not finite"))
-    } else if let Some(i) = positions.iter().position(|p| !inside(p)) {
-        Some(format!("positions[{i}] = {:?} is outside the bounds", positions[i]))
-    } else {
-        None
+    let check = || {
+        if positions.len() != velocities.len() {
+            return Err(format!(
+                "{} positions and {} velocities: one velocity per position",
+                positions.len(),
+                velocities.len()
+            ));
+        }
+        if let Some(i) = positions.iter().position(|p| !finite(p)) {
+            return Err(format!("positions[{i}] is not finite"));
+        }
+        if let Some(i) = velocities.iter().position(|v| !finite(v)) {
+            return Err(format!("velocities[{i}] is not finite"));
+        }
+        match positions.iter().position(|p| !inside(p)) {
+            Some(i) => Err(format!("positions[{i}] = {:?} is outside the bounds", positions[i])),
+            None => Ok(()),
+        }
     };
-    if let Some(problem) = problem {
+    if let Err(problem) = check() {
         return godot_error!("{class}.add_particles: {problem}; nothing is added");
     }
     match node.core_mut().driver.backend_mut() {

@@ -128,7 +128,9 @@ impl<S: Dimension> GpuFluid<S> {
                 ..BatchBlock::default()
             };
             let groups = groups_for(self.params.particle_count);
-            self.common.remove.dispatch_with(list, groups, bytemuck::bytes_of(&batch));
+            self.common
+                .remove
+                .dispatch_with(list, groups, bytemuck::bytes_of(&batch));
         }
         if appended > 0 {
             let batch = BatchBlock {
@@ -159,8 +161,7 @@ impl<S: Dimension> GpuFluid<S> {
             state.record(bytemuck::pod_read_unaligned(&bytes.as_slice()[..size]), capacity);
             cell.set(state);
         });
-        self.rd
-            .buffer_get_data_async(self.buffers.population.rid(), &callback);
+        self.rd.buffer_get_data_async(self.buffers.population.rid(), &callback);
     }
 
     /// The budget.
@@ -191,9 +192,7 @@ impl<S: Dimension> GpuFluid<S> {
         let stored = (block.count as usize).min(self.capacity());
         let ids: Vec<u32> = read_pods(&self.buffers.ids, stored);
         let positions: Vec<S::Stored> = read_pods(&self.buffers.positions, stored);
-        let mut slots: Vec<usize> = (0..stored)
-            .filter(|&s| !S::load(positions[s])[0].is_nan())
-            .collect();
+        let mut slots: Vec<usize> = (0..stored).filter(|&s| !S::load(positions[s])[0].is_nan()).collect();
         slots.sort_unstable_by_key(|&s| ids[s]);
         let sorted = slots.iter().map(|&s| ids[s]).collect();
         (slots, sorted)
