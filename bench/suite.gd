@@ -224,7 +224,7 @@ func _speed_series_rows(
 			continue
 		var row: Dictionary = await measure.call(n, backend == "cpu", search == "brute")
 		if row["ms_per_step"] <= 0.0 or row["particles"] < n:
-			# Past the largest count the backend takes (get_max_particles).
+			# Past the largest count the backend takes (get_device_max_particles).
 			stop = true
 			_progress(line + " skipped (%d particles taken)" % row["particles"], t0)
 			continue

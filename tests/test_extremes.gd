@@ -323,10 +323,10 @@ func test_zero_one_two_particles() -> void:
 func test_largest_particle_count_and_one_more() -> void:
 	var probe := FluidSimulation2D.new()
 	add_child(probe)
-	var max_n := probe.get_max_particles()
+	var max_n := probe.get_device_max_particles()
 	probe.free()
 	assert_gt(max_n, 0, "a positive limit")
-	print("  get_max_particles(): %d" % max_n)
+	print("  get_device_max_particles(): %d" % max_n)
 	var bounds := Rect2(0, 0, 2048, 2048)
 	var sim := _make_counted(bounds, bounds, max_n)
 	sim.parameters.smoothing_radius = 1.0
@@ -340,7 +340,7 @@ func test_largest_particle_count_and_one_more() -> void:
 	var frame_s := (Time.get_ticks_msec() - started) / 1000.0
 	assert_eq(sim.get_particle_count(), max_n, "all of them run")
 	assert_eq(positions.size(), max_n)
-	var s := await _check_extreme(sim, "N = get_max_particles()")
+	var s := await _check_extreme(sim, "N = get_device_max_particles()")
 	print(
 		(
 			_summary("largest N", s)
