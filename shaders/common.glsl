@@ -314,9 +314,14 @@ void finish_step(uint i) {
     }
 }
 
-// p inside the tank.
+// p inside the tank (open bounds hold nothing in).
 VEC clamp_to_bounds(VEC p) {
-    return clamp(p, params.bounds_min.AXES, params.bounds_max.AXES);
+    return params.open_bounds != 0u ? p : clamp(p, params.bounds_min.AXES, params.bounds_max.AXES);
+}
+
+// Whether p is outside the tank.
+bool outside_bounds(VEC p) {
+    return any(lessThan(p, params.bounds_min.AXES)) || any(greaterThan(p, params.bounds_max.AXES));
 }
 
 // The fraction of the density kernel's weight beyond a wall at distance d (what the wall adds
@@ -339,7 +344,7 @@ vec2 wall_fraction(float d) {
 float tank_walls(VEC p, out VEC gradient) {
     float h = params.smoothing_radius;
     gradient = VEC(0.0);
-    if (params.wall_fill <= 0.0) {
+    if (params.wall_fill <= 0.0 || params.open_bounds != 0u) {
         return 0.0;
     }
     // Per axis: the share between its two walls, and that share's derivative along the axis.

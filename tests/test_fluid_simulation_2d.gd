@@ -178,10 +178,18 @@ func test_multimesh_instances_follow_positions() -> void:
 	var wrong_origin := 0
 	var wrong_basis := 0
 	var bad_colour := 0
+	# The instances are in slot order (the last step's sorted order), the positions in id order:
+	# each origin must be one particle's position, each position one origin.
+	var unmatched := {}
+	for p in positions:
+		unmatched[p] = unmatched.get(p, 0) + 1
 	for i in n:
 		var at := i * INSTANCE_FLOATS
-		if buffer[at + 3] != positions[i].x or buffer[at + 7] != positions[i].y:
+		var origin := Vector2(buffer[at + 3], buffer[at + 7])
+		if unmatched.get(origin, 0) == 0:
 			wrong_origin += 1
+		else:
+			unmatched[origin] -= 1
 		var basis := [buffer[at], buffer[at + 1], buffer[at + 4], buffer[at + 5]]
 		if basis != [2.5, 0.0, 0.0, 2.5]:
 			wrong_basis += 1
@@ -203,7 +211,8 @@ func test_multimesh_instances_follow_positions() -> void:
 	reference.instance_count = n
 	for i in n:
 		var at := i * INSTANCE_FLOATS
-		var scale := Transform2D(0.0, Vector2(2.5, 2.5), 0.0, positions[i])
+		var origin := Vector2(buffer[at + 3], buffer[at + 7])
+		var scale := Transform2D(0.0, Vector2(2.5, 2.5), 0.0, origin)
 		reference.set_instance_transform_2d(i, scale)
 		var colour := Color(buffer[at + 8], buffer[at + 9], buffer[at + 10], buffer[at + 11])
 		reference.set_instance_color(i, colour)

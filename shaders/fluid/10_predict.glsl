@@ -5,7 +5,8 @@
 // sort's count: the predicted position's cell and key, counted per key (the counts were cleared
 // by the previous step's integrate pass). The counter's old value is the particle's arrival
 // index within its key (in no fixed order: 60_reorder orders each run by id). A removed particle
-// (NaN, from 05_remove) gets the key past the cells' instead, so the sort puts it after the live.
+// (NaN, from 05_remove, or outside open bounds) gets the key past the cells' instead, so the sort
+// puts it after the live.
 #include "../common.glsl"
 
 void main() {
@@ -15,7 +16,7 @@ void main() {
     }
     float dt = params.time_step;
     VEC x = LOAD(positions[i]);
-    if (isnan(x.x)) {
+    if (isnan(x.x) || (params.open_bounds != 0u && outside_bounds(x))) {
         cell_keys[i] = uvec2(REMOVED_KEY, atomicAdd(cell_count[REMOVED_KEY], 1u));
         return;
     }

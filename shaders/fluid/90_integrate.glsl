@@ -31,7 +31,7 @@ void main() {
     x = constrain_move(start, x, 0.0);
     v = respond(x, v);
 #endif
-    for (int axis = 0; axis < DIM; ++axis) {
+    for (int axis = 0; axis < DIM && params.open_bounds == 0u; ++axis) {
         if (x[axis] < params.bounds_min[axis]) {
             x[axis] = params.bounds_min[axis];
             v[axis] = abs(v[axis]) * params.collision_damping;

@@ -43,7 +43,7 @@ void main() {
 #if COLLIDERS
     v = respond(p, v);
 #endif
-    for (int axis = 0; axis < DIM; ++axis) {
+    for (int axis = 0; axis < DIM && params.open_bounds == 0u; ++axis) {
         bool outwards = (p[axis] <= params.bounds_min[axis] && v[axis] < 0.0)
             || (p[axis] >= params.bounds_max[axis] && v[axis] > 0.0);
         if (outwards) {

@@ -119,7 +119,7 @@ struct SimParams {
     float collision_friction;
     float wall_fill;
     uint scanned_keys;
-    uint padding_1;
+    uint open_bounds;
     uint padding_2;
 };
 

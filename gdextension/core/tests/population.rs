@@ -27,11 +27,7 @@ fn run<S: Space>(solver: &mut CpuSolver<S>, params: &FluidParams<S>, steps: usiz
 fn check<S: Space>(params: &FluidParams<S>, spawn: SpawnData<S>, ball: Collider<S>, extra: SpawnData<S>) {
     let mut solver = CpuSolver::with_capacity(spawn.clone(), spawn.positions.len() + extra.positions.len());
     run(&mut solver, params, 5);
-    let inside = solver
-        .positions()
-        .iter()
-        .filter(|&&x| ball.distance(x) < 0.0)
-        .count();
+    let inside = solver.positions().iter().filter(|&&x| ball.distance(x) < 0.0).count();
     assert!(inside > 5, "{}D: the ball holds particles", S::DIM);
     let removed = solver.remove_inside(std::slice::from_ref(&ball));
     assert_eq!(removed, inside);
@@ -51,7 +47,12 @@ fn check<S: Space>(params: &FluidParams<S>, spawn: SpawnData<S>, ball: Collider<
     fresh = CpuSolver::new(all);
     run(&mut solver, params, 10);
     run(&mut fresh, params, 10);
-    assert!(bits(&solver) == bits(&fresh), "{}D {:?}: the state differs", S::DIM, params.solver);
+    assert!(
+        bits(&solver) == bits(&fresh),
+        "{}D {:?}: the state differs",
+        S::DIM,
+        params.solver
+    );
     let counts = solver.population().counts();
     assert_eq!(counts.removed as usize, removed);
     assert_eq!(counts.live() as usize, solver.len());
@@ -78,7 +79,11 @@ fn removed_and_added_particles_leave_the_others_as_a_fresh_solver_2d() {
         let s = params.particle_spacing;
         let spawn = block::<Space2>(DVec2::new(0.0, 80.0), DVec2::new(150.0, 200.0), s, 3);
         let extra = block::<Space2>(DVec2::new(200.0, 20.0), DVec2::new(260.0, 40.0), s, 4);
-        let ball = Collider::fixed(Shape::Ball { radius: 25.0 }, DVec2::new(40.0, 170.0), [1.0, 0.0, 0.0, 0.0]);
+        let ball = Collider::fixed(
+            Shape::Ball { radius: 25.0 },
+            DVec2::new(40.0, 170.0),
+            [1.0, 0.0, 0.0, 0.0],
+        );
         check(&params, spawn, ball, extra);
     }
 }
@@ -98,4 +103,46 @@ fn removed_and_added_particles_leave_the_others_as_a_fresh_solver_3d() {
         [0.0, 0.0, 0.0, 1.0],
     );
     check(&params, spawn, ball, extra);
+}
+
+/// A dam break on a floor that reaches past the tank's right side, with open bounds: the water
+/// that runs over the side leaves and is counted, what stays is within a step of the bounds;
+/// with closed bounds none leaves.
+#[test]
+fn open_bounds_let_a_dam_break_leave_over_the_side() {
+    let tank = DVec2::new(200.0, 150.0);
+    let floor = Collider::fixed(
+        Shape::Box {
+            half_extents: DVec2::new(200.0, 10.0),
+        },
+        DVec2::new(150.0, tank.y + 10.0),
+        [1.0, 0.0, 0.0, 0.0],
+    );
+    let mut left = Vec::new();
+    for open in [false, true] {
+        let params = FluidParams {
+            bounds_max: tank,
+            open_bounds: open,
+            ..FluidParams::<Space2>::realtime()
+        };
+        let s = params.particle_spacing;
+        let spawn = block::<Space2>(DVec2::new(0.0, 50.0), DVec2::new(80.0, tank.y), s, 5);
+        let spawned = spawn.positions.len();
+        let mut solver = CpuSolver::new(spawn);
+        solver.set_colliders(vec![floor.clone()]);
+        run(&mut solver, &params, (2.0 / params.time_step) as usize);
+        // A particle leaves at the start of the step after the one that took it out.
+        let reach = params.max_speed * params.time_step;
+        let near = solver
+            .positions()
+            .iter()
+            .all(|p| p.x >= -reach && p.x <= tank.x + reach && p.y >= -reach && p.y <= tank.y + reach);
+        assert!(near, "open {open}: the particles left are within a step of the bounds");
+        let counts = solver.population().counts();
+        assert_eq!(counts.live() as usize, solver.len());
+        assert_eq!(counts.spawned as usize, spawned);
+        left.push(counts.removed as f64 / spawned as f64);
+    }
+    assert_eq!(left[0], 0.0, "closed bounds hold the water");
+    assert!(left[1] > 0.2, "open bounds: {:.0}% left over the side", 100.0 * left[1]);
 }

@@ -105,6 +105,9 @@ pub struct FluidParams<S: Space> {
     /// near them is squeezed until it counts as dense enough (a settled 3D column six particles
     /// deep then fills half its height). Colliders always count in full.
     pub wall_fill: f64,
+    /// The tank's walls are an open edge (a node's `remove_outside_bounds`): nothing holds the
+    /// particles in, and a particle outside the bounds at a step's start is removed.
+    pub open_bounds: bool,
 }
 
 /// Particle spacing (px) the 2D presets assume for their rest density.
@@ -157,6 +160,7 @@ impl FluidParams<Space2> {
             iterations: 2,
             relaxation: 1.0,
             wall_fill: 1.0,
+            open_bounds: false,
         }
     }
 
@@ -274,6 +278,7 @@ impl FluidParams<Space3> {
             iterations: 3,
             relaxation: 1.0,
             wall_fill: 1.0,
+            open_bounds: false,
         }
     }
 

@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use super::tank_boundary::bounce_off_walls;
+use super::tank_boundary::{bounce_off_walls, move_bounds};
 use super::{
     clamp_speed, interaction_acceleration, pair_direction, push_body, CpuSolver, COINCIDENT_FRACTION, MIN_DENSITY,
 };
@@ -95,7 +95,7 @@ impl<S: Space> CpuSolver<S> {
         let damping = params.collision_damping;
         let colliders = &self.colliders;
         let scale = ColliderScale::new(params.smoothing_radius);
-        let bounds = (params.bounds_min, params.bounds_max);
+        let bounds = move_bounds(params);
         let (rejected, pushes): (Vec<u64>, Vec<Vec<BodyPush<S>>>) = self
             .positions
             .par_iter_mut()

@@ -177,11 +177,13 @@ impl<S: Space> CpuSolver<S> {
     /// Removes every particle whose position is inside one of `shapes` (a signed distance
     /// below 0), keeping the others in order. Returns how many left.
     pub fn remove_inside(&mut self, shapes: &[Collider<S>]) -> usize {
-        let dead: Vec<bool> = self
-            .positions
-            .iter()
-            .map(|&x| shapes.iter().any(|c| c.distance(x) < 0.0))
-            .collect();
+        self.remove_where(|x| shapes.iter().any(|c| c.distance(x) < 0.0))
+    }
+
+    /// Removes every particle whose position `dead` is true of, keeping the others in order.
+    /// Returns how many left.
+    fn remove_where(&mut self, dead: impl Fn(S::Vector) -> bool) -> usize {
+        let dead: Vec<bool> = self.positions.iter().map(|&x| dead(x)).collect();
         if !dead.contains(&true) {
             return 0;
         }
@@ -286,8 +288,13 @@ impl<S: Space> CpuSolver<S> {
         &self.lambdas
     }
 
-    /// Advances one substep of `dt` seconds with `params.solver`.
+    /// Advances one substep of `dt` seconds with `params.solver`; with `params.open_bounds`,
+    /// the particles outside the bounds leave first (as the GPU's sort puts them past the live).
     pub fn step(&mut self, params: &FluidParams<S>, dt: f64) {
+        if params.open_bounds {
+            let (lo, hi) = (params.bounds_min, params.bounds_max);
+            self.remove_where(|x| (0..S::DIM).any(|a| x[a] < lo[a] || x[a] > hi[a]));
+        }
         match params.solver {
             Solver::Forces => self.step_forces(params, dt),
             Solver::PositionBased => self.step_position_based(params, dt),
@@ -374,6 +381,7 @@ mod tests {
             iterations: 3,
             relaxation: 1.0,
             wall_fill: 1.0,
+            open_bounds: false,
         }
     }
 

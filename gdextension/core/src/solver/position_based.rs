@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 
-use super::tank_boundary::{keep_inside, tank_walls, turn_back};
+use super::tank_boundary::{keep_inside, move_bounds, tank_walls, turn_back};
 use super::{clamp_speed, pair_direction, push_body, CpuSolver, COINCIDENT_FRACTION, MIN_DENSITY};
 use crate::collider::{constrain_move, respond, BodyPush, Collider, ColliderScale};
 use crate::kernels::{Kernels, WALL_SAMPLES};
@@ -159,7 +159,7 @@ impl<S: Space> CpuSolver<S> {
                 }
                 if !colliders.is_empty() {
                     // Swept from the step's start, which every earlier step left outside.
-                    let bounds = (params.bounds_min, params.bounds_max);
+                    let bounds = move_bounds(params);
                     p = constrain_move(colliders, scale, bounds, dt, starts[i], p, |c, at, taken| {
                         push_body(&mut pushes, c, at, taken * momentum, None);
                     });

@@ -1,5 +1,6 @@
 //! The tank, the box from `bounds_min` to `bounds_max` the particles are kept in: its walls'
 //! part in the position-based density constraint, and how each step keeps the particles inside.
+//! Open bounds (`FluidParams::open_bounds`) have no walls: each of these leaves the particle be.
 
 use crate::kernels::{wall_fraction, WALL_SAMPLES};
 use crate::params::FluidParams;
@@ -19,7 +20,7 @@ pub(super) fn tank_walls<S: Space>(
     p: S::Vector,
     h: f64,
 ) -> (f64, S::Vector) {
-    if params.wall_fill <= 0.0 {
+    if params.wall_fill <= 0.0 || params.open_bounds {
         return (0.0, S::splat(0.0));
     }
     // Per axis: the share between its two walls, and that share's derivative along the axis.
@@ -49,6 +50,16 @@ pub(super) fn tank_walls<S: Space>(
     (share * params.wall_fill, gradient * params.wall_fill)
 }
 
+/// The box a collider's swept move keeps a particle in: the tank's, or everywhere when the
+/// bounds are open.
+pub(super) fn move_bounds<S: Space>(params: &FluidParams<S>) -> (S::Vector, S::Vector) {
+    if params.open_bounds {
+        (S::splat(f64::NEG_INFINITY), S::splat(f64::INFINITY))
+    } else {
+        (params.bounds_min, params.bounds_max)
+    }
+}
+
 /// `x` put back inside the tank, and `v` turned back from each wall `x` had passed, keeping
 /// `collision_damping` of its speed across it: the force-based step's wall bounce.
 pub(super) fn bounce_off_walls<S: Space>(
@@ -57,6 +68,9 @@ pub(super) fn bounce_off_walls<S: Space>(
     mut v: S::Vector,
 ) -> (S::Vector, S::Vector) {
     let damping = params.collision_damping;
+    if params.open_bounds {
+        return (x, v);
+    }
     for axis in 0..S::DIM {
         if x[axis] < params.bounds_min[axis] {
             x[axis] = params.bounds_min[axis];
@@ -71,6 +85,9 @@ pub(super) fn bounce_off_walls<S: Space>(
 
 /// `p` clamped into the tank: how far a position-based correction may move a particle.
 pub(super) fn keep_inside<S: Space>(params: &FluidParams<S>, mut p: S::Vector) -> S::Vector {
+    if params.open_bounds {
+        return p;
+    }
     for axis in 0..S::DIM {
         p[axis] = p[axis].clamp(params.bounds_min[axis], params.bounds_max[axis]);
     }
@@ -80,6 +97,9 @@ pub(super) fn keep_inside<S: Space>(params: &FluidParams<S>, mut p: S::Vector) -
 /// `v` of a particle at `p` reflected on each wall `p` lies on that it points out of, keeping
 /// `collision_damping` of it: the position-based step's wall bounce.
 pub(super) fn turn_back<S: Space>(params: &FluidParams<S>, p: S::Vector, mut v: S::Vector) -> S::Vector {
+    if params.open_bounds {
+        return v;
+    }
     for axis in 0..S::DIM {
         let outwards = (p[axis] <= params.bounds_min[axis] && v[axis] < 0.0)
             || (p[axis] >= params.bounds_max[axis] && v[axis] > 0.0);

@@ -177,6 +177,18 @@ pub const NODE_PROPERTIES: &[Property] = &[
     ),
     shared(
         plain(
+            "remove_outside_bounds",
+            Kind::Flag,
+            "",
+            "The tank's walls become an open edge: nothing holds the particles in, and a particle outside \
+             the bounds at a step's start is removed (counted in get_particle_counts()). Colliders still \
+             hold the water: give the tank a floor and the walls it keeps.",
+        ),
+        ["bool", "bool"],
+        ["false", "false"],
+    ),
+    shared(
+        plain(
             "profile_passes",
             Kind::Flag,
             "",

@@ -193,6 +193,7 @@ impl<S: Dimension> NodeCore<S> {
             params.bounds_max[axis] = a.max(b);
         }
         params.interaction_point = point;
+        params.open_bounds = scalars.remove_outside_bounds;
         params.interaction_strength = scalars.interaction_strength;
         params.interaction_radius = scalars.interaction_radius;
         let settings = Rc::new(NodeSettings {

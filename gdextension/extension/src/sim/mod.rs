@@ -111,6 +111,7 @@ pub fn sim_params<S: Space>(p: &FluidParams<S>, render: RenderSettings, particle
         collider_count: 0,
         collision_friction: p.collision_friction as f32,
         wall_fill: p.wall_fill as f32,
+        open_bounds: u32::from(p.open_bounds),
         ..SimParams::default()
     }
 }

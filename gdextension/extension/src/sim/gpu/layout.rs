@@ -210,8 +210,9 @@ gpu_struct! {
         /// where the cells are hashed (a 16k tank's grid is a fifth of its table), and one key
         /// after them that removed particles get, so that they sort past the live ones.
         pub scanned_keys: u32,
-        /// Unused.
-        pub padding_1: u32,
+        /// 1: the tank's walls are an open edge (`FluidParams::open_bounds`): no wall, and a
+        /// particle outside the bounds at a step's start is removed.
+        pub open_bounds: u32,
         /// Unused.
         pub padding_2: u32,
     }
