@@ -134,13 +134,17 @@ func test_added_and_removed_particles_agree_with_the_cpu_twin() -> void:
 			assert_eq(counts.added, 3 * ROW, label + " " + backend + ": added")
 			assert_eq(counts.dropped, 0, label + " " + backend + ": within the budget")
 			assert_eq(counts.removed, script.removed.size(), label + " " + backend + ": removed")
-			assert_eq(counts.live, ids.size(), label + " " + backend + ": live = particles read back")
+			assert_eq(
+				counts.live, ids.size(), label + " " + backend + ": live = particles read back"
+			)
 			assert_eq(
 				counts.spawned + counts.added - counts.dropped - counts.removed,
 				counts.live,
 				label + " " + backend + ": the counts add up"
 			)
-			runs[backend] = {"ids": ids, "positions": sim.get_positions(), "removed": script.removed}
+			runs[backend] = {
+				"ids": ids, "positions": sim.get_positions(), "removed": script.removed
+			}
 			sim.free()
 		var gpu: Dictionary = runs.gpu
 		var cpu_run: Dictionary = runs.cpu
@@ -148,7 +152,12 @@ func test_added_and_removed_particles_agree_with_the_cpu_twin() -> void:
 		assert_eq(gpu.ids, cpu_run.ids, label + ": the same particles live")
 		if gpu.ids == cpu_run.ids:
 			var divergence := _max_distance(gpu.positions, cpu_run.positions)
-			print("  %s: %d live, GPU vs CPU max divergence %s" % [label, gpu.ids.size(), _sci(divergence)])
+			print(
+				(
+					"  %s: %d live, GPU vs CPU max divergence %s"
+					% [label, gpu.ids.size(), _sci(divergence)]
+				)
+			)
 			assert_lt(divergence, c[2], label + ": GPU against its CPU twin, by id")
 
 
@@ -249,7 +258,63 @@ func test_bad_input_is_refused_with_nothing_lost() -> void:
 	small.max_particles = 10
 	small.step(1)
 	OS.remove_logger(warnings)
-	assert_true(warnings.joined().contains("max_particles = 10 is below"), "a warning names the budget")
+	assert_true(
+		warnings.joined().contains("max_particles = 10 is below"), "a warning names the budget"
+	)
 	assert_eq(small.get_particle_counts().budget, spawned, "the budget is the spawner's count")
 	small.free()
 
+
+## remove_outside_bounds: a dam break on a floor (a StaticBody2D) that reaches past the tank's
+## right side runs over it and leaves, counted, on both backends alike; what stays is within a
+## step of the bounds. With the walls closed, none leaves.
+func test_open_bounds_let_a_dam_break_leave_over_the_side() -> void:
+	var body := StaticBody2D.new()
+	var floor_shape := CollisionShape2D.new()
+	var floor_rect := RectangleShape2D.new()
+	floor_rect.size = Vector2(400, 20)
+	floor_shape.shape = floor_rect
+	floor_shape.position = Vector2(150, BOUNDS_2D.end.y + 10)
+	body.add_child(floor_shape)
+	add_child(body)
+	var fractions := {}
+	for cpu in [false, true]:
+		var left := []
+		for open in [false, true]:
+			var label := "%s open %s" % ["cpu" if cpu else "gpu", open]
+			var sim := _make_sim(Rect2(0, 0, 200, 200), [Rect2(0, 60, 80, 140)])
+			sim.parameters = FluidParameters2D.preset("realtime")
+			sim.force_cpu = cpu
+			sim.remove_outside_bounds = open
+			var spawned := 0
+			for frame in 90:
+				sim.step(1)
+				if frame == 0:
+					spawned = sim.get_particle_count()
+			await wait_frames(4)
+			var counts: Dictionary = sim.get_particle_counts()
+			var positions: PackedVector2Array = sim.get_positions()
+			var reach: float = sim.parameters.max_speed * sim.parameters.time_step
+			var far := 0
+			for p in positions:
+				if not Rect2(0, 0, 200, 200).grow(reach).has_point(p):
+					far += 1
+			assert_eq(far, 0, label + ": what stays is within a step of the bounds")
+			assert_eq(counts.spawned, spawned, label)
+			assert_eq(counts.live, positions.size(), label + ": live = particles read back")
+			assert_eq(counts.spawned - counts.removed, counts.live, label + ": the counts add up")
+			left.append(float(counts.removed) / spawned)
+			sim.free()
+		print(
+			(
+				"  %s: %.0f%% left over the open side in 1.5 s"
+				% ["cpu" if cpu else "gpu", 100.0 * left[1]]
+			)
+		)
+		assert_eq(left[0], 0.0, "closed bounds hold the water")
+		assert_gt(left[1], 0.2, "open bounds: the water runs over the side")
+		fractions[cpu] = left[1]
+	assert_almost_eq(
+		fractions[false], fractions[true], 0.05, "the GPU's share that left, as its twin's"
+	)
+	body.free()
