@@ -76,11 +76,12 @@
 #define BINDING_COLLIDER_TABLE 24
 #define BINDING_BODY_PUSHES 25
 #define BINDING_BALL_FRACTION 26
-#define BINDING_IDS 27
-#define BINDING_VIEW_POSITIONS 28
-#define BINDING_POPULATION 29
-#define BINDING_APPENDED 30
-#define BINDING_REMOVALS 31
+#define BINDING_CONVERGENCE 27
+#define BINDING_IDS 28
+#define BINDING_VIEW_POSITIONS 29
+#define BINDING_POPULATION 30
+#define BINDING_APPENDED 31
+#define BINDING_REMOVALS 32
 #define SURFACE_BINDING_PARAMS 0
 #define SURFACE_BINDING_DEPTH_BITS 1
 #define SURFACE_BINDING_THICKNESS 2
@@ -119,8 +120,8 @@ struct SimParams {
     float collision_friction;
     float wall_fill;
     uint scanned_keys;
+    float max_density_error;
     uint open_bounds;
-    uint padding_2;
 };
 
 struct FrameStatsBlock {
@@ -128,6 +129,13 @@ struct FrameStatsBlock {
     uint max_speed_bits;
     uint max_acceleration_bits;
     uint list_overflows;
+    uint max_iterations;
+};
+struct ConvergenceBlock {
+    uint converged;
+    uint iterations;
+    uint padding_1;
+    uint padding_2;
 };
 
 struct PopulationBlock {

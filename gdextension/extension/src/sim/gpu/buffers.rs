@@ -5,8 +5,8 @@ use godot::prelude::*;
 use sph_core::{MAX_COLLIDERS, MAX_COLLIDER_VERTICES};
 
 use super::layout::{
-    Binding, ColliderBlock, FrameStatsBlock, PopulationBlock, SimParams, BODY_PUSH_CHANNELS, GRADIENT_SAMPLES,
-    MAX_REMOVAL_SHAPES, SCAN_BLOCK,
+    groups_for, Binding, ColliderBlock, ConvergenceBlock, FrameStatsBlock, PopulationBlock, SimParams,
+    BODY_PUSH_CHANNELS, GRADIENT_SAMPLES, MAX_REMOVAL_SHAPES, SCAN_BLOCK,
 };
 use crate::gpu::device::StorageBuffer;
 use crate::sim::Dimension;
@@ -44,6 +44,7 @@ pub(super) struct Buffers {
     pub(super) collider_table: StorageBuffer,
     pub(super) body_pushes: StorageBuffer,
     ball_fraction: StorageBuffer,
+    convergence: StorageBuffer,
 }
 
 impl Buffers {
@@ -106,6 +107,11 @@ impl Buffers {
             collider_table: StorageBuffer::zeroed(rd, MAX_COLLIDER_VERTICES * 16)?,
             body_pushes: StorageBuffer::zeroed(rd, MAX_COLLIDERS * BODY_PUSH_BYTES)?,
             ball_fraction: StorageBuffer::with_data(rd, bytemuck::cast_slice(&ball_fraction))?,
+            // The block, then a compression sum per workgroup of the constraint pass.
+            convergence: StorageBuffer::zeroed(
+                rd,
+                std::mem::size_of::<ConvergenceBlock>() + groups_for(n as u32) as usize * 4,
+            )?,
         })
     }
 
@@ -148,6 +154,7 @@ impl Buffers {
             (Binding::Population, self.population.rid()),
             (Binding::Appended, self.appended.rid()),
             (Binding::Removals, self.removals.rid()),
+            (Binding::Convergence, self.convergence.rid()),
         ])
     }
 }

@@ -210,11 +210,12 @@ gpu_struct! {
         /// where the cells are hashed (a 16k tank's grid is a fifth of its table), and one key
         /// after them that removed particles get, so that they sort past the live ones.
         pub scanned_keys: u32,
+        /// Position-based solver: the mean compression at which a step's iterations stop (0:
+        /// every iteration runs).
+        pub max_density_error: f32,
         /// 1: the tank's walls are an open edge (`FluidParams::open_bounds`): no wall, and a
         /// particle outside the bounds at a step's start is removed.
         pub open_bounds: u32,
-        /// Unused.
-        pub padding_2: u32,
     }
 }
 
@@ -260,6 +261,26 @@ gpu_struct! {
         pub max_acceleration_bits: u32,
         /// The frame's particle-substeps whose neighbours did not all fit their list.
         pub list_overflows: u32,
+        /// Position-based solver with a `max_density_error`: the most corrections a substep of
+        /// the frame ran.
+        pub max_iterations: u32,
+    }
+}
+
+gpu_struct! {
+    /// The position-based step's stop under a `max_density_error`, decided on the device after
+    /// each constraint pass (no readback). Its buffer holds after it one float per workgroup of
+    /// the constraint pass: the sum of that workgroup's compressions.
+    pub struct ConvergenceBlock {
+        /// 1 once this step's mean compression was within the error: its later passes of the
+        /// iteration skip their work (predict clears it).
+        pub converged: u32,
+        /// The corrections this step has run (predict clears it).
+        pub iterations: u32,
+        /// Unused.
+        pub padding_1: u32,
+        /// Unused.
+        pub padding_2: u32,
     }
 }
 
@@ -403,6 +424,8 @@ pub enum Binding {
     /// `wall_fraction_table` (the tank's walls read it too). A buffer, not a constant array: a
     /// constant array indexed per particle makes the passes that read it markedly slower.
     BallFraction,
+    /// `ConvergenceBlock`, then the constraint pass's per-workgroup compression sums.
+    Convergence,
     /// Each particle's id, by slot: it stays with the particle while slots change.
     Ids,
     /// The positions at the step's start in neighbour-search order (the step writes the new
@@ -418,7 +441,7 @@ pub enum Binding {
 
 impl Binding {
     /// Every binding, in order.
-    pub const ALL: [Binding; 32] = [
+    pub const ALL: [Binding; 33] = [
         Binding::Params,
         Binding::Positions,
         Binding::Velocities,
@@ -446,6 +469,7 @@ impl Binding {
         Binding::ColliderTable,
         Binding::BodyPushes,
         Binding::BallFraction,
+        Binding::Convergence,
         Binding::Ids,
         Binding::ViewPositions,
         Binding::Population,
@@ -577,6 +601,7 @@ pub fn generated_header() -> String {
     s.push_str(&SimParams::glsl_declaration());
     s.push('\n');
     s.push_str(&FrameStatsBlock::glsl_declaration());
+    s.push_str(&ConvergenceBlock::glsl_declaration());
     s.push('\n');
     s.push_str(&PopulationBlock::glsl_declaration());
     s.push('\n');
@@ -621,6 +646,7 @@ mod tests {
     fn rust_layout_equals_std430() {
         assert_std430::<SimParams>();
         assert_std430::<FrameStatsBlock>();
+        assert_std430::<ConvergenceBlock>();
         assert_std430::<ColliderBlock>();
         assert_std430::<PopulationBlock>();
         assert_std430::<BatchBlock>();
