@@ -113,7 +113,6 @@ pub fn sim_params<S: Space>(p: &FluidParams<S>, render: RenderSettings, particle
         wall_fill: p.wall_fill as f32,
         max_density_error: p.max_density_error as f32,
         open_bounds: u32::from(p.open_bounds),
-        ..SimParams::default()
     }
 }
 
