@@ -81,7 +81,7 @@ void main() {
     }
 #endif
     uint s = gl_GlobalInvocationID.x;
-    bool running = s < params.particle_count;
+    bool running = s < live_count();
 #if COLLIDERS
     // Every thread: the walk over the colliders near the workgroup has barriers.
     VEC at = running ? LOAD(view_predicted[s]) : VEC(0.0);

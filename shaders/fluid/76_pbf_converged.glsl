@@ -25,7 +25,7 @@ void main() {
     }
     float total = workgroup_sum(sum);
     if (gl_LocalInvocationID.x == 0u) {
-        bool done = total <= params.max_density_error * float(params.particle_count);
+        bool done = total <= params.max_density_error * float(live_count());
 #if FIRST_ITERATION
         uint ran = 0u;
 #else

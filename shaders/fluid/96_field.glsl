@@ -12,10 +12,14 @@ layout(push_constant, std430) uniform FieldPushBlock { FieldPush field_cells; };
 
 void main() {
     uint i = gl_GlobalInvocationID.x;
-    if (i >= params.particle_count) {
+    if (i >= stored_count()) {
         return;
     }
     VEC x = LOAD(positions[i]);
+    // A free slot (removed since the last step) holds no water.
+    if (isnan(x.x)) {
+        return;
+    }
     VEC v = LOAD(velocities[i]);
     // Clamped into the grid as the CPU bins (a NaN coordinate to the first cell).
     uint cell = 0u;

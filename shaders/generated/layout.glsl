@@ -7,6 +7,7 @@
 #define GRADIENT_SAMPLES 64
 #define SCAN_ITEMS_PER_THREAD 16
 #define SCAN_BLOCK 1024
+#define MAX_REMOVAL_SHAPES 64u
 #define MIN_DENSITY 1e-12
 #define COINCIDENT_FRACTION 1e-6
 #define MAX_CORRECTION_FRACTION 5e-1
@@ -79,6 +80,11 @@
 #define BINDING_BALL_FRACTION 26
 #define BINDING_CONVERGENCE 27
 #define BINDING_FIELD 28
+#define BINDING_IDS 29
+#define BINDING_VIEW_POSITIONS 30
+#define BINDING_POPULATION 31
+#define BINDING_APPENDED 32
+#define BINDING_REMOVALS 33
 #define SURFACE_BINDING_PARAMS 0
 #define SURFACE_BINDING_DEPTH_BITS 1
 #define SURFACE_BINDING_THICKNESS 2
@@ -118,7 +124,7 @@ struct SimParams {
     float wall_fill;
     uint scanned_keys;
     float max_density_error;
-    uint padding_2;
+    uint open_bounds;
 };
 
 struct FrameStatsBlock {
@@ -131,6 +137,20 @@ struct FrameStatsBlock {
 struct ConvergenceBlock {
     uint converged;
     uint iterations;
+    uint padding_1;
+    uint padding_2;
+};
+
+struct PopulationBlock {
+    uint count;
+    uint added;
+    uint dropped;
+    uint removed;
+};
+
+struct BatchBlock {
+    uint count;
+    uint first_id;
     uint padding_1;
     uint padding_2;
 };

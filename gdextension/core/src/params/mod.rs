@@ -109,6 +109,9 @@ pub struct FluidParams<S: Space> {
     /// near them is squeezed until it counts as dense enough (a settled 3D column six particles
     /// deep then fills half its height). Colliders always count in full.
     pub wall_fill: f64,
+    /// The tank's walls are an open edge (a node's `remove_outside_bounds`): nothing holds the
+    /// particles in, and a particle outside the bounds at a step's start is removed.
+    pub open_bounds: bool,
 }
 
 /// Particle spacing (px) the 2D presets assume for their rest density.
@@ -162,6 +165,7 @@ impl FluidParams<Space2> {
             relaxation: 1.0,
             max_density_error: 0.0,
             wall_fill: 1.0,
+            open_bounds: false,
         }
     }
 
@@ -280,6 +284,7 @@ impl FluidParams<Space3> {
             relaxation: 1.0,
             max_density_error: 0.0,
             wall_fill: 1.0,
+            open_bounds: false,
         }
     }
 

@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use super::tank_boundary::bounce_off_walls;
+use super::tank_boundary::{bounce_off_walls, move_bounds};
 use super::{
     clamp_speed, interaction_acceleration, pair_direction, push_body, CpuSolver, COINCIDENT_FRACTION, MIN_DENSITY,
 };
@@ -49,6 +49,7 @@ impl<S: Space> CpuSolver<S> {
         let pressure = |k: usize| params.pressure_multiplier * (self.densities[k] - params.target_density);
         let near_pressure = |k: usize| params.near_pressure_multiplier * self.near_densities[k];
         let (p_i, pn_i, v_i) = (pressure(i), near_pressure(i), self.velocities[i]);
+        let ids = self.population.ids();
         let mut force = S::splat(0.0);
         let mut viscosity = S::splat(0.0);
         self.lists.for_each::<S>(&self.predicted, i, h, |j, offset, d2| {
@@ -56,7 +57,7 @@ impl<S: Space> CpuSolver<S> {
                 return;
             }
             let d = d2.sqrt();
-            let dir = pair_direction::<S>(i, j, offset, d, d2, coincident2);
+            let dir = pair_direction::<S>(ids[i], ids[j], offset, d, d2, coincident2);
             let shared = kernels.spiky2_derivative(d) * (p_i + pressure(j)) * 0.5
                 + kernels.spiky3_derivative(d) * (pn_i + near_pressure(j)) * 0.5;
             force += dir * shared;
@@ -95,7 +96,7 @@ impl<S: Space> CpuSolver<S> {
         let damping = params.collision_damping;
         let colliders = &self.colliders;
         let scale = ColliderScale::new(params.smoothing_radius);
-        let bounds = (params.bounds_min, params.bounds_max);
+        let bounds = move_bounds(params);
         let (rejected, pushes): (Vec<u64>, Vec<Vec<BodyPush<S>>>) = self
             .positions
             .par_iter_mut()

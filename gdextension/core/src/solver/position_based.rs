@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 
-use super::tank_boundary::{keep_inside, tank_walls, turn_back};
+use super::tank_boundary::{keep_inside, move_bounds, tank_walls, turn_back};
 use super::{clamp_speed, pair_direction, push_body, CpuSolver, COINCIDENT_FRACTION, MIN_DENSITY};
 use crate::collider::{constrain_move, respond, BodyPush, Collider, ColliderScale};
 use crate::kernels::{Kernels, WALL_SAMPLES};
@@ -81,6 +81,7 @@ impl<S: Space> CpuSolver<S> {
     fn compute_lambdas(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, first: bool) -> f64 {
         let (neighbours, lists, positions) = (&self.neighbours, &self.lists, &self.predicted);
         let (colliders, wall, ball) = (&self.colliders, &self.wall_table, &self.ball_table);
+        let ids = self.population.ids();
         let h = params.smoothing_radius;
         let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
         let m = params.particle_mass;
@@ -98,7 +99,7 @@ impl<S: Space> CpuSolver<S> {
                     let d = d2.sqrt();
                     rho += kernels.spiky2(d);
                     if j != i {
-                        let dir = pair_direction::<S>(i, j, offset, d, d2, coincident2);
+                        let dir = pair_direction::<S>(ids[i], ids[j], offset, d, d2, coincident2);
                         let g = scale * kernels.spiky2_derivative(d);
                         grad_i -= dir * g;
                         sum_sq += g * g;
@@ -135,6 +136,7 @@ impl<S: Space> CpuSolver<S> {
     fn correct_positions(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, dt: f64, project: bool) {
         let (lists, positions, lambdas) = (&self.lists, &self.predicted, &self.lambdas);
         let (starts, colliders, wall) = (&self.positions, &self.colliders, &self.wall_table);
+        let ids = self.population.ids();
         let ball = &self.ball_table;
         let scale = ColliderScale::new(params.smoothing_radius);
         let h = params.smoothing_radius;
@@ -153,7 +155,7 @@ impl<S: Space> CpuSolver<S> {
                             return;
                         }
                         let d = d2.sqrt();
-                        let dir = pair_direction::<S>(i, j, offset, d, d2, coincident2);
+                        let dir = pair_direction::<S>(ids[i], ids[j], offset, d, d2, coincident2);
                         dp -= dir * ((lambdas[i] + lambdas[j]) * rest_volume * kernels.spiky2_derivative(d));
                     });
                     // The colliders' part of the constraint: lambda times its gradient, away from
@@ -179,7 +181,7 @@ impl<S: Space> CpuSolver<S> {
                 }
                 if !colliders.is_empty() {
                     // Swept from the step's start, which every earlier step left outside.
-                    let bounds = (params.bounds_min, params.bounds_max);
+                    let bounds = move_bounds(params);
                     p = constrain_move(colliders, scale, bounds, dt, starts[i], p, |c, at, taken| {
                         push_body(&mut pushes, c, at, taken * momentum, None);
                     });

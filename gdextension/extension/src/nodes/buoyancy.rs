@@ -19,18 +19,37 @@ const ENTER_FRACTION: f64 = 0.05;
 /// bobbing at the surface of a noisy field does not enter and leave every tick).
 const EXIT_FRACTION: f64 = 0.01;
 
-/// Whether a body is in the water, with the hysteresis of [`ENTER_FRACTION`] and
-/// [`EXIT_FRACTION`]: `Some(true)` when it just entered, `Some(false)` when it just left.
-fn crossing(in_fluid: &mut bool, fraction: f64) -> Option<bool> {
-    let now = if *in_fluid {
-        fraction > EXIT_FRACTION
-    } else {
-        fraction > ENTER_FRACTION
-    };
-    (now != *in_fluid).then(|| {
-        *in_fluid = now;
-        now
-    })
+/// How long a body must stay under [`EXIT_FRACTION`] to count as having left (s): a body that
+/// falls into the water throws it aside for a moment, and the field is a few frames late.
+const EXIT_SECONDS: f64 = 0.25;
+
+/// Whether a body is in the water, and how long it has been under [`EXIT_FRACTION`].
+#[derive(Clone, Copy, Debug, Default)]
+struct Wetness {
+    in_fluid: bool,
+    dry_for: f64,
+}
+
+impl Wetness {
+    /// Takes a tick of `delta` seconds at `fraction` submerged, with the hysteresis of
+    /// [`ENTER_FRACTION`], [`EXIT_FRACTION`] and [`EXIT_SECONDS`]: `Some(true)` when the body
+    /// just entered, `Some(false)` when it just left.
+    fn crossing(&mut self, fraction: f64, delta: f64) -> Option<bool> {
+        if !self.in_fluid {
+            self.in_fluid = fraction > ENTER_FRACTION;
+            self.dry_for = 0.0;
+            return self.in_fluid.then_some(true);
+        }
+        self.dry_for = if fraction > EXIT_FRACTION {
+            0.0
+        } else {
+            self.dry_for + delta
+        };
+        (self.dry_for >= EXIT_SECONDS).then(|| {
+            self.in_fluid = false;
+            false
+        })
+    }
 }
 
 /// The acceleration of a body under `submersion` (see `Submersion::acceleration`): a body of
@@ -80,7 +99,7 @@ macro_rules! buoyancy_node {
             #[export]
             #[init(val = true)]
             apply_automatically: bool,
-            in_fluid: bool,
+            wetness: Wetness,
             fraction: f64,
             velocity_change: $vector,
             base: Base<Node>,
@@ -98,7 +117,7 @@ macro_rules! buoyancy_node {
             /// Emitted when the body's submerged fraction rises past 0.05.
             #[signal]
             fn entered_fluid();
-            /// Emitted when it falls under 0.01 again.
+            /// Emitted when it has stayed under 0.01 for a quarter of a second.
             #[signal]
             fn exited_fluid();
 
@@ -117,7 +136,7 @@ macro_rules! buoyancy_node {
             /// Whether the body is in the water (between `entered_fluid` and `exited_fluid`).
             #[func]
             fn is_in_fluid(&self) -> bool {
-                self.in_fluid
+                self.wetness.in_fluid
             }
         }
 
@@ -149,7 +168,7 @@ macro_rules! buoyancy_node {
                     (f.body_submersion(&body), water, pushed)
                 };
                 self.fraction = submersion.map_or(0.0, |s| s.fraction());
-                match crossing(&mut self.in_fluid, self.fraction) {
+                match self.wetness.crossing(self.fraction, delta) {
                     Some(true) => self.signals().entered_fluid().emit(),
                     Some(false) => self.signals().exited_fluid().emit(),
                     None => {}
@@ -208,14 +227,28 @@ buoyancy_node!(
 mod tests {
     use super::*;
 
-    /// A body enters past 0.05, stays in down to 0.01, and leaves under it, once each.
+    /// A body enters past 0.05, stays in down to 0.01 and through a moment under it, and leaves
+    /// after a quarter of a second under it, once each (ticks of 0.1 s).
     #[test]
     fn entering_and_leaving_have_hysteresis() {
-        let mut in_fluid = false;
-        let events: Vec<_> = [0.0, 0.03, 0.2, 0.04, 0.02, 0.005, 0.03]
+        let mut wetness = Wetness::default();
+        let events: Vec<_> = [0.0, 0.03, 0.2, 0.04, 0.02, 0.005, 0.03, 0.005, 0.0, 0.0, 0.03]
             .iter()
-            .map(|&f| crossing(&mut in_fluid, f))
+            .map(|&f| wetness.crossing(f, 0.1))
             .collect();
-        assert_eq!(events, [None, None, Some(true), None, None, Some(false), None]);
+        let expected = [
+            None,
+            None,
+            Some(true),
+            None,
+            None,
+            None,
+            None,
+            None,
+            None,
+            Some(false),
+            None,
+        ];
+        assert_eq!(events, expected);
     }
 }

@@ -27,6 +27,22 @@ fn gvec(v: DVec3) -> Vector3 {
     Vector3::new(v.x as f32, v.y as f32, v.z as f32)
 }
 
+/// A shape placed by `at` (its frame to the fluid's): its scale (z negative where `at` mirrors),
+/// where its origin is and how it is turned.
+fn placement(at: Transform3D) -> (DVec3, DVec3, [f64; 4]) {
+    let [x, y, z] = at.basis.to_cols().map(dvec);
+    let mirror = (at.basis.determinant() as f64).signum();
+    let scale = DVec3::new(x.length(), y.length(), z.length() * mirror);
+    let q = DQuat::from_mat3(&glam::DMat3::from_cols(x / scale.x, y / scale.y, z / scale.z)).normalize();
+    (scale, dvec(at.origin), [q.x, q.y, q.z, q.w])
+}
+
+/// `shape` placed by `at` (its frame to the fluid's) as a still collider.
+pub fn placed_shape(shape: Gd<Shape3D>, at: Transform3D) -> Result<Collider<Space3>, String> {
+    let (scale, centre, rotation) = placement(at);
+    Ok(Collider::fixed(shape_geometry(shape, scale)?, centre, rotation))
+}
+
 /// `shape` at `scale` (the node's scale on its axes, negative where mirrored) as the fluid's
 /// geometry, or why it cannot be.
 fn shape_geometry(shape: Gd<Shape3D>, scale: DVec3) -> Result<Shape<Space3>, String> {
@@ -130,7 +146,7 @@ impl SceneColliders3D {
                 };
                 let at = to_fluid * node.get_global_transform();
                 let mirror = (at.basis.determinant() as f64).signum();
-                let mut collider = match place(at, shape) {
+                let mut collider = match placed_shape(shape, at) {
                     Ok(c) => c,
                     Err(why) => {
                         let message = format!(
@@ -216,19 +232,9 @@ pub fn body_colliders(fluid: &Gd<Node3D>, body: &Gd<PhysicsBody3D>) -> Vec<Colli
         .into_iter()
         .filter_map(|node| {
             let shape = node.get_shape()?;
-            place(to_fluid * node.get_global_transform(), shape).ok()
+            placed_shape(shape, to_fluid * node.get_global_transform()).ok()
         })
         .collect()
-}
-
-/// `shape` placed by `at` (its node's transform in the fluid's frame), still.
-fn place(at: Transform3D, shape: Gd<Shape3D>) -> Result<Collider<Space3>, String> {
-    let [x, y, z] = at.basis.to_cols().map(dvec);
-    let mirror = (at.basis.determinant() as f64).signum();
-    let scale = DVec3::new(x.length(), y.length(), z.length() * mirror);
-    let geometry = shape_geometry(shape, scale)?;
-    let q = DQuat::from_mat3(&glam::DMat3::from_cols(x / scale.x, y / scale.y, z / scale.z)).normalize();
-    Ok(Collider::fixed(geometry, dvec(at.origin), [q.x, q.y, q.z, q.w]))
 }
 
 /// The enabled `CollisionShape3D` children of `body`.

@@ -30,6 +30,23 @@ fn gvec(v: DVec2) -> Vector2 {
     Vector2::new(v.x as f32, v.y as f32)
 }
 
+/// A shape placed by `at` (its frame to the fluid's): its scale (y negative where `at` mirrors),
+/// where its origin is and how it is turned.
+fn placement(at: Transform2D) -> (DVec2, DVec2, [f64; 4]) {
+    let scale = DVec2::new(
+        at.a.length() as f64,
+        at.b.length() as f64 * (at.determinant() as f64).signum(),
+    );
+    let angle = (at.a.y as f64).atan2(at.a.x as f64);
+    (scale, dvec(at.origin), [angle.cos(), angle.sin(), 0.0, 0.0])
+}
+
+/// `shape` placed by `at` (its frame to the fluid's) as a still collider.
+pub fn placed_shape(shape: Gd<Shape2D>, at: Transform2D) -> Result<Collider<Space2>, String> {
+    let (scale, centre, rotation) = placement(at);
+    Ok(Collider::fixed(shape_geometry(shape, scale)?, centre, rotation))
+}
+
 /// `shape` at `scale` (the node's scale on its x and y axes, negative where mirrored) as the
 /// fluid's geometry, or why it cannot be.
 fn shape_geometry(shape: Gd<Shape2D>, scale: DVec2) -> Result<Shape<Space2>, String> {
@@ -226,10 +243,7 @@ pub fn body_colliders(fluid: &Gd<Node2D>, body: &Gd<PhysicsBody2D>) -> Vec<Colli
 
 /// A shape placed by `at` (the shape node's transform in the fluid's frame), still.
 fn place(at: Transform2D, shape: BodyShape) -> Result<Collider<Space2>, String> {
-    let scale = DVec2::new(
-        at.a.length() as f64,
-        at.b.length() as f64 * (at.determinant() as f64).signum(),
-    );
+    let (scale, centre, rotation) = placement(at);
     let geometry = match shape {
         BodyShape::Shape(s) => shape_geometry(s, scale)?,
         BodyShape::Polygon(outline, build) => {
@@ -246,12 +260,7 @@ fn place(at: Transform2D, shape: BodyShape) -> Result<Collider<Space2>, String> 
             }
         }
     };
-    let angle = (at.a.y as f64).atan2(at.a.x as f64);
-    Ok(Collider::fixed(
-        geometry,
-        dvec(at.origin),
-        [angle.cos(), angle.sin(), 0.0, 0.0],
-    ))
+    Ok(Collider::fixed(geometry, centre, rotation))
 }
 
 /// One shape of a body: a shape resource, or a polygon outline with its build mode.

@@ -6,7 +6,7 @@
 use godot::classes::RenderingDevice;
 use godot::prelude::*;
 use sph_core::field::{FIELD_CELL_WORDS, FIELD_VELOCITY_QUANTUM_FRACTION, MAX_FIELD_CELLS};
-use sph_core::{FieldGrid, FieldSums, FluidField, NeighbourSearch};
+use sph_core::{FieldGrid, FieldSums, FluidField};
 
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -38,7 +38,7 @@ impl<S: Dimension> FieldPass<S> {
     pub(super) fn new(rd: &Gd<RenderingDevice>, buffers: &Buffers) -> Result<Self, GpuError> {
         let pipeline = compile_pass(rd, "96_field", dimension_define(S::DIM)).map_err(GpuError::Shader)?;
         let sums = StorageBuffer::zeroed(rd, MAX_FIELD_CELLS * CELL_BYTES).map_err(GpuError::Device)?;
-        let mut bindings = buffers.bindings(NeighbourSearch::Hash, false);
+        let mut bindings = buffers.bindings(false);
         bindings.push((Binding::Field as u32, sums.rid()));
         let set = pipeline.uniform_set(&bindings).map_err(GpuError::Device)?;
         Ok(FieldPass {
