@@ -83,6 +83,7 @@
 #define SURFACE_BINDING_DEPTH_B 5
 #define SURFACE_BINDING_INSTANCES 6
 #define SURFACE_BINDING_IMAGE 7
+#define SURFACE_BINDING_NORMALS 8
 
 struct SimParams {
     vec4 gravity;
@@ -144,14 +145,14 @@ struct SurfaceParams {
     vec2 size;
     float radius;
     uint count;
-    float filter_pixels;
-    float filter_depth;
+    float filter_sigma;
+    float filter_range;
     uint padding_1;
     uint padding_2;
 };
 struct SmoothRound {
-    uint mode;
-    uint padding_0;
+    uint source;
+    uint axis;
     uint padding_1;
     uint padding_2;
 };

@@ -18,9 +18,9 @@ layout(set = 0, binding = SURFACE_BINDING_PARAMS, std430) readonly buffer Surfac
 layout(set = 0, binding = SURFACE_BINDING_DEPTH_BITS, std430) buffer DepthBits { uint depth_bits[]; };
 layout(set = 0, binding = SURFACE_BINDING_THICKNESS, std430) buffer Thickness { uint thickness[]; };
 layout(set = 0, binding = SURFACE_BINDING_COLOUR_SUMS, std430) buffer ColourSums { uint colour_sums[]; };
-// The filter's two float buffers (view depth, 0 where there is no fluid).
-layout(set = 0, binding = SURFACE_BINDING_DEPTH_A, std430) buffer DepthA { float depth_a[]; };
-layout(set = 0, binding = SURFACE_BINDING_DEPTH_B, std430) buffer DepthB { float depth_b[]; };
+// The filter's two buffers: view depth (0 where there is no fluid) and thickness (view units).
+layout(set = 0, binding = SURFACE_BINDING_DEPTH_A, std430) buffer DepthA { vec2 depth_a[]; };
+layout(set = 0, binding = SURFACE_BINDING_DEPTH_B, std430) buffer DepthB { vec2 depth_b[]; };
 
 const float CHORD_UNITS = 128.0;
 

@@ -186,7 +186,6 @@ impl FluidSimulation3D {
             instances: RenderingServer::singleton().multimesh_get_buffer_rd_rid(multimesh.get_rid()),
             count: multimesh.get_instance_count().max(0) as u32,
             radius: radius as f32,
-            centre: self.bounds.abs().center(),
         })
     }
 }

@@ -2,17 +2,19 @@
 //! Godot's Forward+ frame. Each frame, compute passes on Godot's own RenderingDevice, reading the
 //! MultiMesh buffer the simulation writes, ray-trace the particles as spheres into per-pixel
 //! buffers (nearest front, thickness, speed colour; `shaders/surface/10_splat.glsl`), smooth the
-//! depth with a bilateral filter (twice) that keeps silhouettes (`20_smooth.glsl`) and resolve
-//! it into a texture (`30_resolve.glsl`). A full-screen quad in the scene's transparent pass
-//! shades that texture: normals from the smoothed depth, the scene behind (Godot's screen
-//! texture) refracted and absorbed by the thickness (Beer-Lambert), a Fresnel sky reflection and
-//! a highlight, hidden behind nearer scene geometry (Godot's depth texture). No readback.
+//! depth with a separable narrow-range filter that keeps silhouettes and planes
+//! (`20_smooth.glsl`) and resolve it into a texture, with the normals at the same resolution
+//! (`30_resolve.glsl`). A full-screen quad, first in the scene's transparent pass, shades it: the
+//! textures interpolated over the fluid's texels, the scene behind (Godot's screen texture)
+//! refracted and absorbed by the thickness (Beer-Lambert), a Fresnel sky reflection and a
+//! highlight; it writes the water's depth, so nearer scene geometry hides it and it hides the
+//! transparent things behind it. No readback.
 
 use godot::classes::geometry_instance_3d::ShadowCastingSetting;
 use godot::classes::node::InternalMode;
 use godot::classes::rendering_device::{DataFormat, TextureUsageBits, UniformType};
 use godot::classes::{
-    MeshInstance3D, Node3D, QuadMesh, RdTextureFormat, RdTextureView, RenderingDevice, RenderingServer, ShaderMaterial,
+    Material, MeshInstance3D, Node3D, QuadMesh, RdTextureFormat, RdTextureView, RenderingDevice, RenderingServer, ShaderMaterial,
     Texture2Drd,
 };
 use godot::prelude::*;
@@ -22,18 +24,19 @@ use crate::gpu::source::ExpandedSource;
 use crate::sim::gpu::layout::{groups_for, SmoothRound, SurfaceBinding, SurfaceParams};
 
 /// The per-pixel buffers and their bytes per pixel: depth bits, thickness, three colour sums,
-/// two depths. The splat accumulates into the first three.
+/// two (depth, thickness) pairs. The splat accumulates into the first three.
 const PIXEL_BUFFERS: [(SurfaceBinding, u32); 5] = [
     (SurfaceBinding::DepthBits, 4),
     (SurfaceBinding::Thickness, 4),
     (SurfaceBinding::ColourSums, 12),
-    (SurfaceBinding::DepthA, 4),
-    (SurfaceBinding::DepthB, 4),
+    (SurfaceBinding::DepthA, 8),
+    (SurfaceBinding::DepthB, 8),
 ];
 
-/// The smooth pass's rounds (`Pass.mode` in `shaders/surface/20_smooth.glsl`): from the splat,
-/// then from the first round.
-const SMOOTH_ROUNDS: [u32; 2] = [0, 1];
+/// The smooth pass's rounds (`SmoothRound` in `shaders/surface/20_smooth.glsl`), as (source,
+/// axis): the rows of the splat's depth, then the columns, twice; the last writes the second
+/// depth buffer, which the resolve reads.
+const SMOOTH_ROUNDS: [(u32, u32); 4] = [(0, 0), (1, 1), (2, 0), (1, 1)];
 
 /// What one frame of the surface needs from the node and its camera.
 pub struct SurfaceFrame {
@@ -49,8 +52,6 @@ pub struct SurfaceFrame {
     pub instances: Rid,
     pub count: u32,
     pub radius: f32,
-    /// A point of the fluid (local), where the filter's reach in pixels is measured.
-    pub centre: Vector3,
 }
 
 /// The per-pixel buffers and the texture, for one size.
@@ -59,17 +60,21 @@ struct Pixels {
     /// The smooth and resolve passes' bindings (the splat's follow the MultiMesh).
     smooth_set: UniformSet,
     resolve_set: UniformSet,
-    /// The resolved texture (RGBA32F), freed by hand after the sets that use it.
+    /// The resolved textures (RGBA32F, and the normals' RGBA16F), freed by hand after the sets
+    /// that use them.
     image: Rid,
+    normals: Rid,
     buffers: Vec<StorageBuffer>,
     rd: Gd<RenderingDevice>,
 }
 
 impl Drop for Pixels {
     fn drop(&mut self) {
-        // The sets go with the image they use; only free it while Godot still knows it.
-        if self.rd.texture_is_valid(self.image) {
-            self.rd.free_rid(self.image);
+        // The sets go with the images they use; only free one while Godot still knows it.
+        for image in [self.image, self.normals] {
+            if self.rd.texture_is_valid(image) {
+                self.rd.free_rid(image);
+            }
         }
     }
 }
@@ -85,6 +90,7 @@ pub struct ScreenSurface {
     smooth: ComputePipeline,
     resolve: ComputePipeline,
     texture: Gd<Texture2Drd>,
+    normals: Gd<Texture2Drd>,
     material: Gd<ShaderMaterial>,
     quad: Gd<MeshInstance3D>,
 }
@@ -106,7 +112,10 @@ impl ScreenSurface {
         let resolve = pipeline("surface/30_resolve.glsl")?;
         let params = StorageBuffer::zeroed(&rd, std::mem::size_of::<SurfaceParams>())?;
         let texture = Texture2Drd::new_gd();
-        let material = super::shader_material(COMPOSITE_SHADER);
+        let normals = Texture2Drd::new_gd();
+        let mut material = super::shader_material(COMPOSITE_SHADER);
+        // First of the transparent pass: what is drawn after it is hidden by the depth it writes.
+        material.set_render_priority(Material::RENDER_PRIORITY_MIN);
         let mut mesh = QuadMesh::new_gd();
         mesh.set_size(Vector2::new(2.0, 2.0));
         let mut quad = MeshInstance3D::new_alloc();
@@ -126,6 +135,7 @@ impl ScreenSurface {
             smooth,
             resolve,
             texture,
+            normals,
             material,
             quad,
         })
@@ -141,15 +151,18 @@ impl ScreenSurface {
     pub fn draw(&mut self, frame: &SurfaceFrame) -> Result<(), String> {
         let size = Vector2i::new(frame.size.x.max(1), frame.size.y.max(1));
         if self.pixels.as_ref().is_none_or(|p| p.size != size) {
-            // The texture stops pointing at the old image before it goes.
+            // The textures stop pointing at the old images before they go.
             self.texture.set_texture_rd_rid(Rid::Invalid);
+            self.normals.set_texture_rd_rid(Rid::Invalid);
             self.splat_set = None;
             self.pixels = None;
-            self.pixels = Some(self.make_pixels(size)?);
-            let image = self.pixels.as_ref().map_or(Rid::Invalid, |p| p.image);
-            self.texture.set_texture_rd_rid(image);
-            // The material holds the texture's RID as of when it was given: give it again.
+            let pixels = self.make_pixels(size)?;
+            self.texture.set_texture_rd_rid(pixels.image);
+            self.normals.set_texture_rd_rid(pixels.normals);
+            self.pixels = Some(pixels);
+            // The material holds the textures' RIDs as of when they were given: give them again.
             self.material.set_shader_parameter("fluid", &self.texture.to_variant());
+            self.material.set_shader_parameter("normals", &self.normals.to_variant());
         }
         let pixels = self.pixels.as_ref().expect("made above");
         if self
@@ -175,9 +188,10 @@ impl ScreenSurface {
         let mut list = ComputeList::begin(&self.rd);
         list.dispatch(&self.splat, splat_set, groups_for(frame.count), None);
         // Two rounds of the filter: one leaves the spheres' bumps visible.
-        for pass in SMOOTH_ROUNDS {
+        for (source, axis) in SMOOTH_ROUNDS {
             let round = SmoothRound {
-                mode: pass,
+                source,
+                axis,
                 ..SmoothRound::default()
             };
             list.dispatch(
@@ -199,28 +213,36 @@ impl ScreenSurface {
             .iter()
             .map(|&(_, bytes)| StorageBuffer::zeroed(&self.rd, count * bytes as usize))
             .collect::<Result<Vec<_>, _>>()?;
-        let mut format = RdTextureFormat::new_gd();
-        format.set_format(DataFormat::R32G32B32A32_SFLOAT);
-        format.set_width(size.x as u32);
-        format.set_height(size.y as u32);
-        // Copied from too: `get_surface_texture().get_image()` reads it back.
-        format.set_usage_bits(
-            TextureUsageBits::STORAGE_BIT | TextureUsageBits::SAMPLING_BIT | TextureUsageBits::CAN_COPY_FROM_BIT,
-        );
         let mut rd = self.rd.clone();
-        let image = rd.texture_create(&format, &RdTextureView::new_gd());
-        if !image.is_valid() {
-            return Err(format!("could not make the surface's {}x{} texture", size.x, size.y));
+        let mut images = Vec::new();
+        for data_format in [DataFormat::R32G32B32A32_SFLOAT, DataFormat::R16G16B16A16_SFLOAT] {
+            let mut format = RdTextureFormat::new_gd();
+            format.set_format(data_format);
+            format.set_width(size.x as u32);
+            format.set_height(size.y as u32);
+            // Copied from too: `get_surface_texture().get_image()` reads it back.
+            format.set_usage_bits(
+                TextureUsageBits::STORAGE_BIT | TextureUsageBits::SAMPLING_BIT | TextureUsageBits::CAN_COPY_FROM_BIT,
+            );
+            let image = rd.texture_create(&format, &RdTextureView::new_gd());
+            if !image.is_valid() {
+                images.into_iter().for_each(|i| rd.free_rid(i));
+                return Err(format!("could not make the surface's {}x{} textures", size.x, size.y));
+            }
+            images.push(image);
         }
+        let (image, normals) = (images[0], images[1]);
         let uniforms = buffer_uniforms(self.params.rid(), &buffers);
         let smooth_set = self.smooth.uniform_set_of(&uniforms);
-        let mut with_image = uniforms;
-        with_image.push((SurfaceBinding::Image as u32, UniformType::IMAGE, image));
-        let resolve_set = self.resolve.uniform_set_of(&with_image);
+        let mut with_images = uniforms;
+        with_images.push((SurfaceBinding::Image as u32, UniformType::IMAGE, image));
+        with_images.push((SurfaceBinding::Normals as u32, UniformType::IMAGE, normals));
+        let resolve_set = self.resolve.uniform_set_of(&with_images);
         let (smooth_set, resolve_set) = match (smooth_set, resolve_set) {
             (Ok(s), Ok(r)) => (s, r),
             (Err(e), _) | (_, Err(e)) => {
                 rd.free_rid(image);
+                rd.free_rid(normals);
                 return Err(e);
             }
         };
@@ -229,6 +251,7 @@ impl ScreenSurface {
             smooth_set,
             resolve_set,
             image,
+            normals,
             buffers,
             rd,
         })
@@ -238,7 +261,9 @@ impl ScreenSurface {
 impl Drop for ScreenSurface {
     fn drop(&mut self) {
         self.material.set_shader_parameter("fluid", &Variant::nil());
+        self.material.set_shader_parameter("normals", &Variant::nil());
         self.texture.set_texture_rd_rid(Rid::Invalid);
+        self.normals.set_texture_rd_rid(Rid::Invalid);
         self.quad.queue_free();
     }
 }
@@ -255,21 +280,18 @@ fn buffer_uniforms(params: Rid, buffers: &[StorageBuffer]) -> Vec<(u32, UniformT
         .collect()
 }
 
+/// The depth filter's Gaussian width, in particle radii: wide enough that a settled top, whose
+/// spheres leave bumps a particle spacing apart, reads as one plane.
+const FILTER_SIGMA_RADII: f32 = 2.0;
+/// The filter's narrow range, in particle radii: past the bumps and the gaps between spheres
+/// (up to a spacing deep), short of another body behind.
+const FILTER_RANGE_RADII: f32 = 3.0;
+
 /// The parameter block of a frame.
 fn surface_params(frame: &SurfaceFrame, size: Vector2i) -> SurfaceParams {
     let local_to_view = frame.camera.affine_inverse() * frame.local_to_world;
     // Lengths in view units: the node's scale applies to the radius too.
     let radius = frame.radius * local_to_view.basis.col_a().length();
-    let centre = local_to_view * frame.centre;
-    // The filter reaches about four particle radii on screen at the fluid's distance, and
-    // neighbours a few radii nearer or further count less: the spheres' bumps even out, edges
-    // between bodies at different depths stay.
-    let scale = frame.projection.cols[1].y * 0.5 * size.y as f32;
-    let distance = if frame.projection.cols[3].w == 0.0 {
-        (-centre.z).max(radius)
-    } else {
-        1.0
-    };
     let mat4 = |m: Projection| m.cols.map(|c| [c.x, c.y, c.z, c.w]);
     SurfaceParams {
         local_to_view: mat4(Projection::from(local_to_view)),
@@ -278,21 +300,24 @@ fn surface_params(frame: &SurfaceFrame, size: Vector2i) -> SurfaceParams {
         size: [size.x as f32, size.y as f32],
         radius,
         count: frame.count,
-        filter_pixels: (4.0 * radius * scale / distance).clamp(1.0, 16.0),
-        filter_depth: 4.0 * radius,
+        filter_sigma: FILTER_SIGMA_RADII * radius,
+        filter_range: FILTER_RANGE_RADII * radius,
         ..SurfaceParams::default()
     }
 }
 
-/// Shades the resolved fluid texture over the scene, in the transparent pass (it reads the
-/// screen and depth textures). Depth and normals in view space through Godot's inverse
-/// projection; the thickness absorbs the colours the speed colour lacks.
+/// Shades the resolved fluid textures over the scene, in the transparent pass (it reads the
+/// screen and depth textures). The textures are interpolated over the fluid's texels only (a
+/// texel without fluid has weight 0, and the water covers a pixel where half the weights are
+/// fluid), so a surface at a lower resolution than the screen is smooth, not blocky. Depth in
+/// view space through Godot's inverse projection; the thickness absorbs the colours the speed
+/// colour lacks. It is drawn first in that pass and writes the water's depth.
 const COMPOSITE_SHADER: &str = "shader_type spatial;
-render_mode unshaded, cull_disabled, depth_draw_never, depth_test_disabled, shadows_disabled, fog_disabled;
+render_mode unshaded, cull_disabled, depth_draw_always, shadows_disabled, fog_disabled;
 
 uniform sampler2D fluid : filter_nearest;
+uniform sampler2D normals : filter_nearest;
 uniform sampler2D screen : hint_screen_texture, filter_linear;
-uniform sampler2D scene_depth : hint_depth_texture, filter_nearest;
 // Absorption per view unit of thickness (the gradient's missing colours), refraction offset (of
 // the screen) per view unit of thickness.
 const float absorption = 18.0;
@@ -302,50 +327,50 @@ void vertex() {
     POSITION = vec4(VERTEX.xy, 1.0, 1.0);
 }
 
-vec3 view_point(vec2 uv, float depth, mat4 inv_projection, bool perspective) {
-    vec4 p = inv_projection * vec4(uv * 2.0 - 1.0, 0.5, 1.0);
-    p.xyz /= p.w;
-    return perspective ? p.xyz * (depth / -p.z) : vec3(p.xy, -depth);
-}
-
 void fragment() {
+    // The four texels around this pixel, weighted bilinearly, those with fluid only.
     ivec2 size = textureSize(fluid, 0);
-    ivec2 q = clamp(ivec2(SCREEN_UV * vec2(size)), ivec2(0), size - 1);
-    vec4 here = texelFetch(fluid, q, 0);
-    if (here.x <= 0.0) {
-        discard;
-    }
-    bool perspective = PROJECTION_MATRIX[3][3] == 0.0;
-    vec4 scene = INV_PROJECTION_MATRIX * vec4(SCREEN_UV * 2.0 - 1.0, texture(scene_depth, SCREEN_UV).r, 1.0);
-    if (-scene.z / scene.w < here.x) {
-        discard;
-    }
-    vec2 texel = 1.0 / vec2(size);
-    vec2 uv = (vec2(q) + 0.5) * texel;
-    vec3 centre = view_point(uv, here.x, INV_PROJECTION_MATRIX, perspective);
-    // Each axis's step to the neighbour whose depth is nearer (the other may be across an edge).
-    vec3 axes[2];
-    for (int a = 0; a < 2; a++) {
-        ivec2 step = a == 0 ? ivec2(1, 0) : ivec2(0, 1);
-        float after = texelFetch(fluid, clamp(q + step, ivec2(0), size - 1), 0).x;
-        float before = texelFetch(fluid, clamp(q - step, ivec2(0), size - 1), 0).x;
-        bool use_after = after > 0.0 && (before <= 0.0 || abs(after - here.x) <= abs(before - here.x));
-        vec2 offset = vec2(step) * texel;
-        if (use_after) {
-            axes[a] = view_point(uv + offset, after, INV_PROJECTION_MATRIX, perspective) - centre;
-        } else if (before > 0.0) {
-            axes[a] = centre - view_point(uv - offset, before, INV_PROJECTION_MATRIX, perspective);
-        } else {
-            axes[a] = vec3(0.0);
+    vec2 f = SCREEN_UV * vec2(size) - 0.5;
+    ivec2 base = ivec2(floor(f));
+    vec2 t = f - floor(f);
+    float cover = 0.0;
+    float depth = 0.0;
+    float thickness = 0.0;
+    vec3 n = vec3(0.0);
+    float packed = 0.0;
+    float best = -1.0;
+    for (int c = 0; c < 4; c++) {
+        ivec2 o = ivec2(c & 1, c >> 1);
+        ivec2 q = clamp(base + o, ivec2(0), size - 1);
+        vec4 here = texelFetch(fluid, q, 0);
+        if (here.x <= 0.0) {
+            continue;
+        }
+        float w = (o.x == 1 ? t.x : 1.0 - t.x) * (o.y == 1 ? t.y : 1.0 - t.y);
+        cover += w;
+        depth += w * here.x;
+        thickness += w * here.y;
+        n += w * texelFetch(normals, q, 0).xyz;
+        // The speed colour is packed: the nearest texel's.
+        if (w > best) {
+            best = w;
+            packed = here.z;
         }
     }
-    vec3 n = cross(axes[0], axes[1]);
-    n = length(n) > 0.0 ? normalize(n) : VIEW;
-    if (dot(n, VIEW) < 0.0) {
-        n = -n;
+    if (cover < 0.5) {
+        discard;
     }
-    vec3 colour = unpackUnorm4x8(floatBitsToUint(here.z)).rgb;
-    float thickness = here.y;
+    depth /= cover;
+    thickness /= cover;
+    n = length(n) > 0.0 ? normalize(n) : VIEW;
+    // The water's front as the fragment's depth: nearer scene geometry hides it, and it hides
+    // the transparent things drawn after it.
+    vec4 ray = INV_PROJECTION_MATRIX * vec4(SCREEN_UV * 2.0 - 1.0, 0.5, 1.0);
+    ray.xyz /= ray.w;
+    vec3 front = PROJECTION_MATRIX[3][3] == 0.0 ? ray.xyz * (depth / -ray.z) : vec3(ray.xy, -depth);
+    vec4 clip = PROJECTION_MATRIX * vec4(front, 1.0);
+    DEPTH = clip.z / clip.w;
+    vec3 colour = unpackUnorm4x8(floatBitsToUint(packed)).rgb;
     vec2 bent = SCREEN_UV + n.xy * vec2(1.0, -1.0) * refraction * thickness;
     vec3 behind = texture(screen, clamp(bent, vec2(0.0), vec2(1.0))).rgb;
     vec3 transmitted = behind * exp(-(1.0 - colour) * absorption * thickness);

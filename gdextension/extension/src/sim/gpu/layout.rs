@@ -272,10 +272,12 @@ gpu_struct! {
         pub radius: f32,
         /// Particles in the instance buffer.
         pub count: u32,
-        /// The bilateral filter's reach (px).
-        pub filter_pixels: f32,
-        /// The depth difference that halves a neighbour's weight in the filter.
-        pub filter_depth: f32,
+        /// The depth filter's Gaussian width on the surface (view units; its reach in pixels
+        /// follows each pixel's depth).
+        pub filter_sigma: f32,
+        /// The filter's narrow range: neighbours further than this in depth from a pixel are
+        /// another surface and do not count (view units).
+        pub filter_range: f32,
         /// Unused.
         pub padding_1: u32,
         /// Unused.
@@ -286,11 +288,11 @@ gpu_struct! {
 gpu_struct! {
     /// The 3D surface's smooth pass's push constant: which round of the filter it runs.
     pub struct SmoothRound {
-        /// 0: from the splat's depth bits into the first depth buffer; 1: from the first into
-        /// the second.
-        pub mode: u32,
-        /// Unused.
-        pub padding_0: u32,
+        /// What it reads: 0 the splat's depth bits, 1 the first depth buffer, 2 the second; it
+        /// writes the first, or the second when it reads the first.
+        pub source: u32,
+        /// The axis it filters along: 0 the rows, 1 the columns.
+        pub axis: u32,
         /// Unused.
         pub padding_1: u32,
         /// Unused.
@@ -414,7 +416,7 @@ pub enum SurfaceBinding {
     Thickness,
     /// Per pixel, the speed colours' RGB sums weighted by chord.
     ColourSums,
-    /// Per pixel, the first smoothing round's view depth (0: no fluid).
+    /// Per pixel, the first smoothing round's view depth (0: no fluid) and thickness.
     DepthA,
     /// Per pixel, the second round's.
     DepthB,
@@ -422,11 +424,13 @@ pub enum SurfaceBinding {
     Instances,
     /// The resolved RGBA32F image the composite material shows.
     Image,
+    /// The resolved RGBA16F image of view-space normals (and 1 where there is fluid).
+    Normals,
 }
 
 impl SurfaceBinding {
     /// Every binding, in order.
-    pub const ALL: [SurfaceBinding; 8] = [
+    pub const ALL: [SurfaceBinding; 9] = [
         SurfaceBinding::Params,
         SurfaceBinding::DepthBits,
         SurfaceBinding::Thickness,
@@ -435,6 +439,7 @@ impl SurfaceBinding {
         SurfaceBinding::DepthB,
         SurfaceBinding::Instances,
         SurfaceBinding::Image,
+        SurfaceBinding::Normals,
     ];
 
     fn glsl_name(self) -> String {
@@ -572,7 +577,7 @@ mod tests {
         assert_std430::<SurfaceParams>();
         assert_std430::<SmoothRound>();
         let offset = |name| SurfaceParams::fields().iter().find(|f| f.name == name).unwrap().offset;
-        assert_eq!((offset("size"), offset("filter_depth")), (192, 212));
+        assert_eq!((offset("size"), offset("filter_range")), (192, 212));
     }
 
     #[test]

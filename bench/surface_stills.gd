@@ -1,0 +1,36 @@
+# Stills of the 3D demo scene (res://demo/dam_break_3d.tscn, 16368 particles, 1280 x 720) in each
+# render_mode, for docs/: the collapse at 1 s, and the pool once it has settled. Not a test.
+#   tools/run_in_env.sh godot --path . -s res://bench/surface_stills.gd -- --out=res://build/stills
+#   --modes=0,1  --settle=360 (ticks before the still pool)  --splash=60 (ticks before the splash)
+extends SceneTree
+
+
+func _initialize() -> void:
+	var args := {"out": "res://build/stills", "modes": "0,1", "settle": "360", "splash": "60"}
+	for arg in OS.get_cmdline_user_args():
+		var kv := arg.trim_prefix("--").split("=", true, 1)
+		if kv.size() == 2:
+			args[kv[0]] = kv[1]
+	DirAccess.make_dir_recursive_absolute(ProjectSettings.globalize_path(args["out"]))
+	_run.call_deferred(args)
+
+
+func _run(args: Dictionary) -> void:
+	var scene: Node = load("res://demo/dam_break_3d.tscn").instantiate()
+	root.add_child(scene)
+	var sim: FluidSimulation3D = scene.get_node("Fluid")
+	sim.paused = true
+	for n in [int(args["splash"]), int(args["settle"])]:
+		sim.reset()
+		sim.step(n)
+		for mode: String in args["modes"].split(","):
+			sim.render_mode = int(mode)
+			for i in 3:
+				await process_frame
+			await RenderingServer.frame_post_draw
+			var name := "%s/still_3d_%s_%s.png" % [
+				args["out"], "surface" if int(mode) == 1 else "particles", "splash" if n == int(args["splash"]) else "pool"
+			]
+			root.get_texture().get_image().save_png(name)
+			print("still saved: ", ProjectSettings.globalize_path(name))
+	quit()
