@@ -2,11 +2,13 @@
 # render_mode, for docs/: the collapse at 1 s, and the pool once it has settled. Not a test.
 #   tools/run_in_env.sh godot --path . -s res://bench/surface_stills.gd -- --out=res://build/stills
 #   --modes=0,1  --settle=360 (ticks before the still pool)  --splash=60 (ticks before the splash)
+#   --width=640 (the saved width, px: the frame is scaled down for the docs)
 extends SceneTree
 
 
 func _initialize() -> void:
 	var args := {"out": "res://build/stills", "modes": "0,1", "settle": "360", "splash": "60"}
+	args["width"] = "640"
 	for arg in OS.get_cmdline_user_args():
 		var kv := arg.trim_prefix("--").split("=", true, 1)
 		if kv.size() == 2:
@@ -28,9 +30,14 @@ func _run(args: Dictionary) -> void:
 			for i in 3:
 				await process_frame
 			await RenderingServer.frame_post_draw
-			var name := "%s/still_3d_%s_%s.png" % [
-				args["out"], "surface" if int(mode) == 1 else "particles", "splash" if n == int(args["splash"]) else "pool"
-			]
-			root.get_texture().get_image().save_png(name)
+			var mode_name := "surface" if int(mode) == 1 else "particles"
+			var moment := "splash" if n == int(args["splash"]) else "pool"
+			var name := "%s/still_3d_%s_%s.png" % [args["out"], mode_name, moment]
+			var image := root.get_texture().get_image()
+			var width := int(args["width"])
+			image.resize(
+				width, image.get_height() * width / image.get_width(), Image.INTERPOLATE_LANCZOS
+			)
+			image.save_png(name)
 			print("still saved: ", ProjectSettings.globalize_path(name))
 	quit()

@@ -76,28 +76,29 @@ static func _sphere_radius(sim: FluidSimulation3D) -> float:
 	return maxf(sim.particle_size, 0.75 * sim.parameters.particle_spacing)
 
 
-## The particles' spheres (radius _sphere_radius) projected by the camera: centre and radius in
-## pixels, for every particle in front of it.
-func _discs() -> Array[Vector3]:
-	var to_view := _camera.global_transform.affine_inverse()
-	var focal := 0.5 * get_viewport().get_visible_rect().size.y / tan(deg_to_rad(_camera.fov) * 0.5)
-	var radius := _sphere_radius(_sim)
+## The particles' spheres (radius _sphere_radius) projected by `camera`: centre and radius in
+## pixels, for every particle of `sim` in front of it.
+func _discs(sim: FluidSimulation3D, camera: Camera3D) -> Array[Vector3]:
+	var to_view := camera.global_transform.affine_inverse()
+	var focal := 0.5 * get_viewport().get_visible_rect().size.y / tan(deg_to_rad(camera.fov) * 0.5)
+	var radius := _sphere_radius(sim)
 	var discs: Array[Vector3] = []
-	for p in _sim.get_positions():
-		var world := _sim.global_transform * p
+	for p in sim.get_positions():
+		var world := sim.global_transform * p
 		var depth := -(to_view * world).z
 		if depth > radius:
-			var centre := _camera.unproject_position(world)
+			var centre := camera.unproject_position(world)
 			discs.append(Vector3(centre.x, centre.y, radius * focal / depth))
 	return discs
 
 
-## The frame judged against the projected spheres: the shares of pixels well inside a sphere's
+## The frame judged against the projected spheres of `sim` seen by `camera` (the node's block
+## and the test's camera unless given): the shares of pixels well inside a sphere's
 ## disc (2 px in) that are water, of pixels just outside every disc (2 to 4 px out: the
 ## silhouette's neighbourhood) and of pixels far from every disc (FAR px) that are background,
 ## and of the interior (screen cells of CELL px whose 3 x 3 neighbourhood all holds a projected
 ## centre) that is water.
-func _measure(image: Image) -> Dictionary:
+func _measure(image: Image, sim := _sim, camera := _camera) -> Dictionary:
 	var size := image.get_size()
 	# Per pixel: 1 more than 2 px inside a disc, 4 on a disc's edge (2 px in to 2 px out: the
 	# rasterisation's tolerance), 2 from 2 to 4 px outside, 3 within FAR; each ring drawn over
@@ -107,7 +108,7 @@ func _measure(image: Image) -> Dictionary:
 	var cells := Vector2i((Vector2(size) / CELL).ceil())
 	var occupied := PackedByteArray()
 	occupied.resize(cells.x * cells.y)
-	var discs := _discs()
+	var discs := _discs(sim, camera)
 	for d in discs:
 		occupied[int(d.y / CELL) * cells.x + int(d.x / CELL)] = 1
 	for ring in [[FAR, 3], [4.0, 2], [2.0, 4], [-2.0, 1]]:
@@ -263,3 +264,115 @@ func test_the_filter_keeps_a_depth_edge_sharp() -> void:
 	print("  %d rows: %.1f pixels a row between the two depths" % [rows, float(ramps) / rows])
 	assert_gt(rows, 10, "rows across both blocks")
 	assert_lt(float(ramps) / rows, 4.0, "each edge within 2 px")
+
+
+## A still pool filling the tank's floor, seen from above its front, in SURFACE at `scale` of the
+## viewport's resolution: its frame, the screen polygon of its flat top (inset 0.08 m from the
+## walls) and the frame's shares against its projected spheres (_measure).
+func _still_pool(scale: float) -> Dictionary:
+	_sim.hide()
+	var sim := FluidSimulation3D.new()
+	sim.parameters = FluidParameters3D.preset("realtime")
+	sim.paused = true
+	sim.show_bounds = false
+	sim.bounds = AABB(Vector3.ZERO, TANK)
+	var spawner := ParticleSpawner3D.new()
+	var regions: Array[AABB] = [AABB(Vector3(0.0125, 0.0125, 0.0125), Vector3(0.775, 0.15, 0.275))]
+	spawner.regions = regions
+	spawner.spacing = SPACING
+	spawner.jitter = 0.1 * SPACING
+	spawner.random_seed = 3
+	sim.spawner = spawner
+	add_child(sim)
+	sim.step(150)
+	sim.surface_resolution_scale = scale
+	sim.render_mode = FluidSimulation3D.SURFACE
+	var camera := Camera3D.new()
+	add_child(camera)
+	camera.fov = 40.0
+	camera.look_at_from_position(Vector3(0.4, 0.75, 1.5), Vector3(0.4, 0.1, 0.15))
+	camera.make_current()
+	var image := await _frame()
+	var shares := _measure(image, sim, camera)
+	var top := _pool_top(sim.get_positions(), _sphere_radius(sim))
+	var inset := 0.08
+	var corners: Array[Vector2] = []
+	for c in [Vector2(0, 0), Vector2(1, 0), Vector2(1, 1), Vector2(0, 1)]:
+		var x := lerpf(inset, TANK.x - inset, c.x)
+		var z := lerpf(inset, TANK.z - inset, c.y)
+		corners.append(camera.unproject_position(sim.global_transform * Vector3(x, top, z)))
+	sim.free()
+	camera.free()
+	_camera.make_current()
+	_sim.show()
+	return {
+		"image": image,
+		"top": PackedVector2Array(corners),
+		"shares": shares,
+	}
+
+
+## The height (m) of a pool's top: the 99th percentile of its particles' heights (a stray
+## particle is not the pool), plus a sphere's radius.
+static func _pool_top(positions: PackedVector3Array, radius: float) -> float:
+	var heights: Array[float] = []
+	for p in positions:
+		heights.append(p.y)
+	heights.sort()
+	return heights[int(0.99 * heights.size())] + radius
+
+
+## The signed distance (px) from `point` to the convex polygon `polygon` (closed, either
+## winding): negative inside.
+static func _polygon_distance(polygon: PackedVector2Array, point: Vector2) -> float:
+	var inside := Geometry2D.is_point_in_polygon(point, polygon)
+	var nearest := INF
+	for i in polygon.size() - 1:
+		var on := Geometry2D.get_closest_point_to_segment(point, polygon[i], polygon[i + 1])
+		nearest = minf(nearest, on.distance_to(point))
+	return -nearest if inside else nearest
+
+
+## The largest difference, over the pixels at least 3 px inside `polygon`, between a pixel's
+## luminance and the mean of its 5 x 5 neighbourhood, relative to that mean; and their count.
+static func _roughness(image: Image, polygon: PackedVector2Array) -> Vector2:
+	var worst := 0.0
+	var count := 0
+	var luminance := func(x: int, y: int) -> float: return image.get_pixel(x, y).get_luminance()
+	for y in range(2, image.get_height() - 2):
+		for x in range(2, image.get_width() - 2):
+			if _polygon_distance(polygon, Vector2(x + 0.5, y + 0.5)) > -3.0:
+				continue
+			var blur := 0.0
+			for dy in range(-2, 3):
+				for dx in range(-2, 3):
+					blur += luminance.call(x + dx, y + dy)
+			blur /= 25.0
+			worst = maxf(worst, absf(luminance.call(x, y) - blur) / maxf(blur, 1e-3))
+			count += 1
+	return Vector2(worst, count)
+
+
+## The top of a still pool reads as one flat surface: over it, no pixel's luminance is 3% from
+## the mean of its 5 x 5 neighbourhood (the spheres' bumps, unfiltered, light up one by one), at
+## the viewport's resolution and at half of it (interpolated over the fluid's texels, not
+## blocky). And its silhouette stays on the spheres' outline at both: 99% of the pixels 2 px
+## inside a sphere are water, and 99% of those 2 to 4 px outside every sphere background.
+func test_a_still_pool_has_a_flat_top_and_a_silhouette_on_its_edges() -> void:
+	for scale in [1.0, 0.5]:
+		var pool := await _still_pool(scale)
+		var rough := _roughness(pool.image, pool.top)
+		var shares: Dictionary = pool.shares
+		print(
+			(
+				(
+					"  scale %.1f: over the top (%d px) at most %.2f%% from the 5x5 mean; %.2f%% inside"
+					+ " the spheres water, %.2f%% just outside background"
+				)
+				% [scale, rough.y, 100 * rough.x, 100 * shares.inside, 100 * shares.silhouette]
+			)
+		)
+		assert_gt(rough.y, 5000.0, "scale %.1f: pixels over the top" % scale)
+		assert_lt(rough.x, 0.03, "scale %.1f: no speckles on the flat top" % scale)
+		assert_gt(shares.inside, 0.99, "scale %.1f: the spheres are water" % scale)
+		assert_gt(shares.silhouette, 0.99, "scale %.1f: nothing past the spheres" % scale)

@@ -296,7 +296,7 @@ pub const NODE_PROPERTIES: &[Property] = &[
              gradient (its alpha is not used).",
             " SURFACE draws for the viewport's current camera, by screen-space fluid rendering: the particles \
              as spheres of particle_size into per-pixel depth and thickness, the depth smoothed by a \
-             bilateral filter that keeps silhouettes, normals from it, the scene behind refracted and \
+             narrow-range filter that keeps silhouettes, normals from it, the scene behind refracted and \
              absorbed (Beer-Lambert) in the speed colours of gradient, and a Fresnel reflection with a \
              highlight. PARTICLES uses mesh, material_override and cast_shadows.",
         ],

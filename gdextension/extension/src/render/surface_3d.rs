@@ -14,8 +14,8 @@ use godot::classes::geometry_instance_3d::ShadowCastingSetting;
 use godot::classes::node::InternalMode;
 use godot::classes::rendering_device::{DataFormat, TextureUsageBits, UniformType};
 use godot::classes::{
-    Material, MeshInstance3D, Node3D, QuadMesh, RdTextureFormat, RdTextureView, RenderingDevice, RenderingServer, ShaderMaterial,
-    Texture2Drd,
+    Material, MeshInstance3D, Node3D, QuadMesh, RdTextureFormat, RdTextureView, RenderingDevice, RenderingServer,
+    ShaderMaterial, Texture2Drd,
 };
 use godot::prelude::*;
 
@@ -162,7 +162,8 @@ impl ScreenSurface {
             self.pixels = Some(pixels);
             // The material holds the textures' RIDs as of when they were given: give them again.
             self.material.set_shader_parameter("fluid", &self.texture.to_variant());
-            self.material.set_shader_parameter("normals", &self.normals.to_variant());
+            self.material
+                .set_shader_parameter("normals", &self.normals.to_variant());
         }
         let pixels = self.pixels.as_ref().expect("made above");
         if self
