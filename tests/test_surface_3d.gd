@@ -268,8 +268,9 @@ func test_the_filter_keeps_a_depth_edge_sharp() -> void:
 
 ## A still pool filling the tank's floor, seen from above its front, in SURFACE at `scale` of the
 ## viewport's resolution: its frame, the screen polygon of its flat top (inset 0.08 m from the
-## walls) and the frame's shares against its projected spheres (_measure).
-func _still_pool(scale: float) -> Dictionary:
+## walls), the frame's shares against its projected spheres (_measure), and a frame after each
+## of `changes` (called in turn).
+func _still_pool(scale: float, changes: Array[Callable] = []) -> Dictionary:
 	_sim.hide()
 	var sim := FluidSimulation3D.new()
 	sim.parameters = FluidParameters3D.preset("realtime")
@@ -294,6 +295,10 @@ func _still_pool(scale: float) -> Dictionary:
 	camera.make_current()
 	var image := await _frame()
 	var shares := _measure(image, sim, camera)
+	var later: Array[Image] = []
+	for change in changes:
+		change.call()
+		later.append(await _frame())
 	var top := _pool_top(sim.get_positions(), _sphere_radius(sim))
 	var inset := 0.08
 	var corners: Array[Vector2] = []
@@ -307,6 +312,7 @@ func _still_pool(scale: float) -> Dictionary:
 	_sim.show()
 	return {
 		"image": image,
+		"later": later,
 		"top": PackedVector2Array(corners),
 		"shares": shares,
 	}
@@ -353,12 +359,23 @@ static func _roughness(image: Image, polygon: PackedVector2Array) -> Vector2:
 	return Vector2(worst, count)
 
 
-## The top of a still pool reads as one flat surface: over it, no pixel's luminance is 3% from
-## the mean of its 5 x 5 neighbourhood (the spheres' bumps, unfiltered, light up one by one), at
+## Under a sun and ambient light, the top of a still pool reads as one flat surface: over it, no
+## pixel's luminance is 3% from the mean of its 5 x 5 neighbourhood (the spheres' bumps,
+## unfiltered, light up one by one), at
 ## the viewport's resolution and at half of it (interpolated over the fluid's texels, not
 ## blocky). And its silhouette stays on the spheres' outline at both: 99% of the pixels 2 px
 ## inside a sphere are water, and 99% of those 2 to 4 px outside every sphere background.
 func test_a_still_pool_has_a_flat_top_and_a_silhouette_on_its_edges() -> void:
+	var light := _add_light()
+	# The default clear colour as the background (the shares judge it), and ambient light.
+	var environment := Environment.new()
+	environment.background_mode = Environment.BG_COLOR
+	environment.background_color = _background()
+	environment.ambient_light_source = Environment.AMBIENT_SOURCE_COLOR
+	environment.ambient_light_color = Color(0.6, 0.65, 0.7)
+	var world := WorldEnvironment.new()
+	world.environment = environment
+	add_child(world)
 	for scale in [1.0, 0.5]:
 		var pool := await _still_pool(scale)
 		var rough := _roughness(pool.image, pool.top)
@@ -376,3 +393,64 @@ func test_a_still_pool_has_a_flat_top_and_a_silhouette_on_its_edges() -> void:
 		assert_lt(rough.x, 0.03, "scale %.1f: no speckles on the flat top" % scale)
 		assert_gt(shares.inside, 0.99, "scale %.1f: the spheres are water" % scale)
 		assert_gt(shares.silhouette, 0.99, "scale %.1f: nothing past the spheres" % scale)
+	light.free()
+	world.free()
+
+
+## A white sun, from above the camera's left.
+func _add_light() -> DirectionalLight3D:
+	var light := DirectionalLight3D.new()
+	light.rotation_degrees = Vector3(-60.0, 20.0, 0.0)
+	add_child(light)
+	return light
+
+
+## The mean colour of the pixels inside `polygon`.
+static func _mean_colour(image: Image, polygon: PackedVector2Array) -> Color:
+	var sum := Color(0, 0, 0, 0)
+	var count := 0
+	for y in image.get_height():
+		for x in image.get_width():
+			if Geometry2D.is_point_in_polygon(Vector2(x + 0.5, y + 0.5), polygon):
+				sum += image.get_pixel(x, y)
+				count += 1
+	return sum / maxf(count, 1.0)
+
+
+## The water is lit by the scene: a still pool under a DirectionalLight3D and a WorldEnvironment
+## with a procedural sky. A red light makes its top redder (its red share of the mean colour
+## grows by a tenth), and the same environment with the sky taken away (a black background)
+## changes the top's mean luminance by more than 5% (what it reflects is gone). The unshaded
+## constants it had before gave the same pixels in all three.
+func test_the_water_is_lit_by_the_scene_light_and_reflects_its_sky() -> void:
+	var light := _add_light()
+	var environment := Environment.new()
+	environment.background_mode = Environment.BG_SKY
+	environment.sky = Sky.new()
+	environment.sky.sky_material = ProceduralSkyMaterial.new()
+	var world := WorldEnvironment.new()
+	world.environment = environment
+	add_child(world)
+	var red := func() -> void: light.light_color = Color(1.0, 0.3, 0.2)
+	var no_sky := func() -> void:
+		light.light_color = Color.WHITE
+		environment.background_mode = Environment.BG_COLOR
+		environment.background_color = Color.BLACK
+		environment.sky = null
+	var changes: Array[Callable] = [red, no_sky]
+	var pool := await _still_pool(1.0, changes)
+	light.free()
+	world.free()
+	var white := _mean_colour(pool.image, pool.top)
+	var reddened := _mean_colour(pool.later[0], pool.top)
+	var skyless := _mean_colour(pool.later[1], pool.top)
+	var red_share := func(c: Color) -> float: return c.r / maxf(c.r + c.g + c.b, 1e-6)
+	print(
+		(
+			"  the top: %s under white light, %s under red, %s without the sky"
+			% [white.to_html(false), reddened.to_html(false), skyless.to_html(false)]
+		)
+	)
+	assert_gt(red_share.call(reddened), 1.1 * red_share.call(white), "a red light reddens it")
+	var change := absf(skyless.get_luminance() - white.get_luminance()) / white.get_luminance()
+	assert_gt(change, 0.05, "the sky's reflection is gone with the sky")

@@ -297,8 +297,8 @@ pub const NODE_PROPERTIES: &[Property] = &[
             " SURFACE draws for the viewport's current camera, by screen-space fluid rendering: the particles \
              as spheres of particle_size into per-pixel depth and thickness, the depth smoothed by a \
              narrow-range filter that keeps silhouettes, normals from it, the scene behind refracted and \
-             absorbed (Beer-Lambert) in the speed colours of gradient, and a Fresnel reflection with a \
-             highlight. PARTICLES uses mesh, material_override and cast_shadows.",
+             absorbed (Beer-Lambert) in the speed colours of gradient, and the surface lit by the scene's \
+             lights, shadows and environment (its sky in the reflections). PARTICLES uses mesh, material_override and cast_shadows.",
         ],
         ..shared(
             plain(

@@ -6,8 +6,8 @@
 //! (`20_smooth.glsl`) and resolve it into a texture, with the normals at the same resolution
 //! (`30_resolve.glsl`). A full-screen quad, first in the scene's transparent pass, shades it: the
 //! textures interpolated over the fluid's texels, the scene behind (Godot's screen texture)
-//! refracted and absorbed by the thickness (Beer-Lambert), a Fresnel sky reflection and a
-//! highlight; it writes the water's depth, so nearer scene geometry hides it and it hides the
+//! refracted and absorbed by the thickness (Beer-Lambert), and the front lit by Godot's lighting
+//! (the scene's lights and shadows, the environment's reflections); it writes the water's depth, so nearer scene geometry hides it and it hides the
 //! transparent things behind it. No readback.
 
 use godot::classes::geometry_instance_3d::ShadowCastingSetting;
@@ -312,9 +312,10 @@ fn surface_params(frame: &SurfaceFrame, size: Vector2i) -> SurfaceParams {
 /// texel without fluid has weight 0, and the water covers a pixel where half the weights are
 /// fluid), so a surface at a lower resolution than the screen is smooth, not blocky. Depth in
 /// view space through Godot's inverse projection; the thickness absorbs the colours the speed
-/// colour lacks. It is drawn first in that pass and writes the water's depth.
+/// colour lacks. Godot lights it at the water's front (`LIGHT_VERTEX`): the scene's lights,
+/// shadows, reflections, ambient light and fog. It is drawn first in that pass and writes the water's depth.
 const COMPOSITE_SHADER: &str = "shader_type spatial;
-render_mode unshaded, cull_disabled, depth_draw_always, shadows_disabled, fog_disabled;
+render_mode cull_disabled, depth_draw_always;
 
 uniform sampler2D fluid : filter_nearest;
 uniform sampler2D normals : filter_nearest;
@@ -371,18 +372,24 @@ void fragment() {
     vec3 front = PROJECTION_MATRIX[3][3] == 0.0 ? ray.xyz * (depth / -ray.z) : vec3(ray.xy, -depth);
     vec4 clip = PROJECTION_MATRIX * vec4(front, 1.0);
     DEPTH = clip.z / clip.w;
+    // Godot lights the water at its front (lights, shadows, the sky's reflection, ambient), not
+    // at the quad.
+    LIGHT_VERTEX = front;
+    NORMAL = n;
     vec3 colour = unpackUnorm4x8(floatBitsToUint(packed)).rgb;
     vec2 bent = SCREEN_UV + n.xy * vec2(1.0, -1.0) * refraction * thickness;
     vec3 behind = texture(screen, clamp(bent, vec2(0.0), vec2(1.0))).rgb;
-    vec3 transmitted = behind * exp(-(1.0 - colour) * absorption * thickness);
-    // Light the water scatters back: its own colour, more where it is thick.
-    vec3 body = colour * (1.0 - exp(-absorption * thickness)) * 0.35;
-    float fresnel = 0.02 + 0.98 * pow(1.0 - max(dot(n, VIEW), 0.0), 5.0);
-    vec3 mirrored = reflect(-VIEW, n);
-    vec3 sky = mix(vec3(0.35, 0.42, 0.5), vec3(0.85, 0.92, 1.0), clamp(mirrored.y * 0.5 + 0.5, 0.0, 1.0));
-    vec3 light = normalize(vec3(0.3, 0.8, 0.5));
-    float highlight = pow(max(dot(n, normalize(light + VIEW)), 0.0), 80.0);
-    ALBEDO = mix(transmitted + body, sky, fresnel) + vec3(highlight) * 0.8;
+    // What comes through the surface (Schlick's Fresnel, water's 2% at normal incidence) and
+    // through the water: the scene behind, absorbed in the colours the speed colour lacks.
+    float fresnel = 0.02 + 0.98 * pow(1.0 - clamp(dot(n, VIEW), 0.0, 1.0), 5.0);
+    EMISSION = (1.0 - fresnel) * behind * exp(-(1.0 - colour) * absorption * thickness);
+    // Light the water scatters back, in its own colour, more where it is thick: lit by the
+    // scene's lights and ambient light. A smooth dielectric (specular 0.25: the same 2%) for
+    // the reflections of the lights and the sky.
+    ALBEDO = colour * (1.0 - exp(-absorption * thickness)) * 0.35;
+    METALLIC = 0.0;
+    ROUGHNESS = 0.04;
+    SPECULAR = 0.25;
     ALPHA = 1.0;
 }
 ";
