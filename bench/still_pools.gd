@@ -67,7 +67,8 @@ func _run() -> void:
 			+ " (the highest 1/depth of them) plus half a spacing, over the spawned height (the 2D"
 			+ " presets' rest density is 1.2%% above the spawn lattice's, so water at exactly rest"
 			+ " density stands at 0.994). Iterations: get_last_iterations() per frame (the most of"
-			+ " its two steps), averaged. ms per step: get_step_ms().\n\n"
+			+ " its two steps), averaged: each costs about two neighbour passes. ms per step:"
+			+ " get_step_ms(), which on a software device swings with the machine's load.\n\n"
 		)
 		% [Time.get_date_string_from_system(), backend, WIDTH, seconds]
 	)
