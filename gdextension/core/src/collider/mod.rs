@@ -7,7 +7,8 @@
 //!
 //! One file a concern: `shapes` (the shapes, their distances and normals), `swept` (moves
 //! against the shapes), `boundary_volume` (a collider's part in the density constraint) and
-//! `coupling` (the velocity response and what the fluid gives the bodies).
+//! `coupling` (the velocity response and what the fluid gives the bodies), `distance_grid`
+//! (level geometry baked into a sampled distance).
 
 use glam::DVec3;
 
@@ -15,12 +16,14 @@ use crate::space::Space;
 
 mod boundary_volume;
 mod coupling;
+mod distance_grid;
 mod shapes;
 mod swept;
 
 pub use coupling::{
     angular_impulse, push_share, respond, rigid_motion, BodyPush, BodySum, MAX_PUSH_GRAVITIES, NO_BODY,
 };
+pub use distance_grid::{DistanceGrid, LevelGeometry, MAX_GRID_POINTS};
 pub use shapes::{Rotation, Shape};
 pub use swept::{constrain_move, MAX_SWEEP_STEPS};
 

@@ -3,6 +3,9 @@
 
 use glam::DVec3;
 
+use std::sync::Arc;
+
+use super::distance_grid::DistanceGrid;
 use super::Collider;
 use crate::space::Space;
 
@@ -57,6 +60,12 @@ pub enum Shape<S: Space> {
         /// `(outward unit normal, offset)`: solid where `dot(normal, x) <= offset` for all.
         planes: Vec<(S::Vector, f64)>,
     },
+    /// Level geometry baked into a signed distance grid (shared: it is large and rarely
+    /// changes).
+    Grid {
+        /// The grid, in the shape's frame.
+        grid: Arc<DistanceGrid<S>>,
+    },
 }
 
 impl<S: Space> Shape<S> {
@@ -71,11 +80,12 @@ impl<S: Space> Shape<S> {
             Shape::Polygon { .. } => 5,
             Shape::Segments { .. } => 6,
             Shape::ConvexHull { .. } => 7,
+            Shape::Grid { .. } => 8,
         }
     }
 
     /// The GPU kind names, in [`Shape::kind`] order.
-    pub const KIND_NAMES: [&'static str; 8] = [
+    pub const KIND_NAMES: [&'static str; 9] = [
         "BALL",
         "BOX",
         "CAPSULE",
@@ -84,6 +94,7 @@ impl<S: Space> Shape<S> {
         "POLYGON",
         "SEGMENTS",
         "CONVEX_HULL",
+        "GRID",
     ];
 
     /// Polygon vertices, segment end points or hull planes: what the shape keeps in the
@@ -107,6 +118,7 @@ impl<S: Space> Shape<S> {
                 [*radius, *half_height, 0.0, 0.0]
             }
             Shape::HalfSpace { normal, offset } => lanes::<S>(*normal, *offset),
+            Shape::Grid { grid } => lanes::<S>(grid.origin, grid.cell),
             _ => [0.0; 4],
         }
     }
@@ -123,6 +135,7 @@ impl<S: Space> Shape<S> {
             Shape::Polygon { vertices: v } | Shape::Segments { points: v } => {
                 v.iter().map(|&p| length(p)).fold(0.0, f64::max)
             }
+            Shape::Grid { grid } => grid.bounding_radius(),
         }
     }
 
@@ -161,6 +174,7 @@ impl<S: Space> Shape<S> {
                 .iter()
                 .map(|(n, d)| S::dot(*n, q) - d)
                 .fold(f64::NEG_INFINITY, f64::max),
+            Shape::Grid { grid } => grid.distance(q),
         }
     }
 }
@@ -325,6 +339,14 @@ mod tests {
             Shape::Polygon { vertices: vec![] },
             Shape::Segments { points: vec![] },
             Shape::ConvexHull { planes: vec![] },
+            Shape::Grid {
+                grid: Arc::new(DistanceGrid {
+                    origin: DVec3::ZERO,
+                    cell: 1.0,
+                    size: [2, 2, 2],
+                    values: vec![0.0; 8],
+                }),
+            },
         ];
         let kinds: Vec<u32> = shapes.iter().map(Shape::kind).collect();
         assert_eq!(kinds, (0..Shape::<Space3>::KIND_NAMES.len() as u32).collect::<Vec<_>>());

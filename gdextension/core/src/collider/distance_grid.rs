@@ -1,0 +1,596 @@
+//! Level geometry (tile layers, triangle meshes, height maps, grid maps) as a signed distance
+//! sampled on a regular grid: baked once from the geometry, then read by the collision steps
+//! as any other shape's distance, interpolated (bilinear in 2D, trilinear in 3D). Exact within
+//! a band about the surface (the kernel's reach and a little more), clamped to the band beyond
+//! it, which keeps it a lower bound for the sweep's sphere tracing.
+//!
+//! What counts as solid: a closed outline (2D) or mesh (3D), or a height field, is solid
+//! inside, counted by the parity of the crossings of a ray towards +y; touching solids are one
+//! union, the seams between them (an edge or face given twice) dropped. An open mesh, a
+//! hollow outline, and a solid too thin for the grid to resolve become a shell of
+//! `shell` about their surface, so that they still stop water.
+
+use glam::DVec3;
+
+use super::{Collider, Shape};
+use crate::space::Space;
+
+/// Most grid points one distance grid may have (64 MiB of f32).
+pub const MAX_GRID_POINTS: u64 = 1 << 24;
+
+/// A signed distance sampled on the points `origin + cell * (i, j, k)`, x fastest.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DistanceGrid<S: Space> {
+    /// The first grid point, in the shape's frame.
+    pub origin: S::Vector,
+    /// The points' spacing (length).
+    pub cell: f64,
+    /// Points per axis (at least 2 on each of the dimension's axes; 1 on z in 2D).
+    pub size: [u32; 3],
+    /// The distances, f32 as the GPU reads them.
+    pub values: Vec<f32>,
+}
+
+impl<S: Space> DistanceGrid<S> {
+    /// The interpolated distance at `q` (shape frame); outside the grid, that of the nearest
+    /// point of its box plus the way to it.
+    pub fn distance(&self, q: S::Vector) -> f64 {
+        let mut base = [0usize; 3];
+        let mut frac = [0.0f64; 3];
+        let mut outside = 0.0;
+        for axis in 0..S::DIM {
+            let last = (self.size[axis] - 1) as f64;
+            let u = (q[axis] - self.origin[axis]) / self.cell;
+            let clamped = u.clamp(0.0, last);
+            outside += ((u - clamped) * self.cell).powi(2);
+            let i = clamped.floor().min(last - 1.0);
+            base[axis] = i as usize;
+            frac[axis] = clamped - i;
+        }
+        let (nx, ny) = (self.size[0] as usize, self.size[1] as usize);
+        let mut sum = 0.0;
+        for corner in 0..1usize << S::DIM {
+            let mut index = 0;
+            let mut weight = 1.0;
+            for axis in (0..S::DIM).rev() {
+                let bit = (corner >> axis) & 1;
+                let stride = [1, nx, nx * ny][axis];
+                index += (base[axis] + bit) * stride;
+                weight *= if bit == 1 { frac[axis] } else { 1.0 - frac[axis] };
+            }
+            sum += weight * self.values[index] as f64;
+        }
+        sum + outside.sqrt()
+    }
+
+    /// The largest distance from the shape's origin to the grid's box.
+    pub fn bounding_radius(&self) -> f64 {
+        let mut far = 0.0;
+        for axis in 0..S::DIM {
+            let end = self.origin[axis] + self.cell * (self.size[axis] - 1) as f64;
+            far += self.origin[axis].abs().max(end.abs()).powi(2);
+        }
+        far.sqrt()
+    }
+
+    /// Bytes the values take.
+    pub fn bytes(&self) -> usize {
+        self.values.len() * 4
+    }
+}
+
+/// A segment (2D, the third point equal to the second, z 0) or a triangle (3D).
+type Piece = [DVec3; 3];
+
+/// Level geometry in one frame, collected for a bake.
+#[derive(Clone, Debug, Default)]
+pub struct LevelGeometry<S: Space> {
+    /// Groups of pieces, each closed: solid where a ray towards +y crosses it an odd number of
+    /// times.
+    solids: Vec<Vec<Piece>>,
+    /// Pieces with a shell about them.
+    shells: Vec<Piece>,
+    /// Analytic solids (a grid map's box and hull items).
+    shapes: Vec<Collider<S>>,
+}
+
+fn lift<S: Space>(v: S::Vector) -> DVec3 {
+    DVec3::new(v[0], v[1], if S::DIM == 3 { v[2] } else { 0.0 })
+}
+
+/// A piece's measure: length (2D) or area (3D).
+fn measure(p: &Piece, dim: usize) -> f64 {
+    if dim == 2 {
+        (p[1] - p[0]).length()
+    } else {
+        0.5 * (p[1] - p[0]).cross(p[2] - p[0]).length()
+    }
+}
+
+/// The pieces' enclosed area (2D) or volume (3D), for a closed, consistently wound group.
+fn enclosed(pieces: &[Piece], dim: usize) -> f64 {
+    let sum: f64 = pieces
+        .iter()
+        .map(|p| {
+            if dim == 2 {
+                0.5 * (p[0].x * p[1].y - p[1].x * p[0].y)
+            } else {
+                p[0].dot(p[1].cross(p[2])) / 6.0
+            }
+        })
+        .sum();
+    sum.abs()
+}
+
+/// A piece's corners in an order-free key (the seam test).
+fn piece_key(p: &Piece, dim: usize) -> Vec<[u64; 3]> {
+    let mut key: Vec<[u64; 3]> = p[..dim].iter().map(|v| v.to_array().map(f64::to_bits)).collect();
+    key.sort_unstable();
+    key
+}
+
+/// `pieces` without those given twice (the seams of touching solids).
+fn without_seams(pieces: Vec<Piece>, dim: usize) -> Vec<Piece> {
+    let mut count = std::collections::HashMap::new();
+    for p in &pieces {
+        *count.entry(piece_key(p, dim)).or_insert(0u32) += 1;
+    }
+    pieces.into_iter().filter(|p| count[&piece_key(p, dim)] % 2 == 1).collect()
+}
+
+/// Whether every edge of the triangles is shared by an even number of them (a closed mesh).
+fn is_closed(triangles: &[Piece]) -> bool {
+    let mut count = std::collections::HashMap::new();
+    for t in triangles {
+        for (a, b) in [(0, 1), (1, 2), (2, 0)] {
+            let mut edge = [t[a].to_array().map(f64::to_bits), t[b].to_array().map(f64::to_bits)];
+            edge.sort_unstable();
+            *count.entry(edge).or_insert(0u32) += 1;
+        }
+    }
+    count.values().all(|c| c % 2 == 0)
+}
+
+impl<S: Space> LevelGeometry<S> {
+    /// Nothing yet.
+    pub fn new() -> Self {
+        LevelGeometry {
+            solids: Vec::new(),
+            shells: Vec::new(),
+            shapes: Vec::new(),
+        }
+    }
+
+    /// Whether nothing was added.
+    pub fn is_empty(&self) -> bool {
+        self.solids.is_empty() && self.shells.is_empty() && self.shapes.is_empty()
+    }
+
+    /// Touching solid polygons (2D), such as a tile layer's, as one solid: the edges two of
+    /// them share are dropped; a polygon narrower than `thin` (twice its area over its
+    /// perimeter) becomes a shell.
+    pub fn add_polygons(&mut self, polygons: &[Vec<S::Vector>], thin: f64) {
+        let mut group = Vec::new();
+        for outline in polygons.iter().filter(|o| o.len() >= 3) {
+            let pieces: Vec<Piece> = (0..outline.len())
+                .map(|i| {
+                    let (a, b) = (lift::<S>(outline[i]), lift::<S>(outline[(i + 1) % outline.len()]));
+                    [a, b, b]
+                })
+                .collect();
+            let perimeter: f64 = pieces.iter().map(|p| measure(p, 2)).sum();
+            if 2.0 * enclosed(&pieces, 2) < thin * perimeter {
+                self.shells.extend(pieces);
+            } else {
+                group.extend(pieces);
+            }
+        }
+        if !group.is_empty() {
+            self.solids.push(without_seams(group, 2));
+        }
+    }
+
+    /// Hollow segments (2D, pairs of end points), as a shell.
+    pub fn add_segments(&mut self, points: &[S::Vector]) {
+        self.shells.extend(points.chunks_exact(2).map(|ab| {
+            let (a, b) = (lift::<S>(ab[0]), lift::<S>(ab[1]));
+            [a, b, b]
+        }));
+    }
+
+    /// A triangle mesh (3D): solid inside when closed and thicker than `thin` (three times
+    /// its volume over its area), else a shell.
+    pub fn add_mesh(&mut self, triangles: &[[S::Vector; 3]], thin: f64) {
+        let pieces: Vec<Piece> = triangles.iter().map(|t| t.map(lift::<S>)).collect();
+        let area: f64 = pieces.iter().map(|p| measure(p, 3)).sum();
+        if is_closed(&pieces) && 3.0 * enclosed(&pieces, 3) >= thin * area {
+            self.solids.push(without_seams(pieces, 3));
+        } else {
+            self.shells.extend(pieces);
+        }
+    }
+
+    /// A height field's surface (3D): solid below it.
+    pub fn add_height_field(&mut self, triangles: &[[S::Vector; 3]]) {
+        self.solids.push(triangles.iter().map(|t| t.map(lift::<S>)).collect());
+    }
+
+    /// An analytic solid, placed.
+    pub fn add_shape(&mut self, shape: Shape<S>, centre: S::Vector, rotation: super::Rotation) {
+        self.shapes.push(Collider::fixed(shape, centre, rotation));
+    }
+
+    /// The box around everything added (`None` when nothing was), analytic shapes by their
+    /// bounding spheres.
+    pub fn bounds(&self) -> Option<(S::Vector, S::Vector)> {
+        let mut lo = S::splat(f64::INFINITY);
+        let mut hi = S::splat(f64::NEG_INFINITY);
+        let mut grow = |p: DVec3, r: f64| {
+            for axis in 0..S::DIM {
+                lo[axis] = lo[axis].min(p[axis] - r);
+                hi[axis] = hi[axis].max(p[axis] + r);
+            }
+        };
+        for p in self.solids.iter().flatten().chain(&self.shells) {
+            p.iter().for_each(|&v| grow(v, 0.0));
+        }
+        for c in &self.shapes {
+            grow(lift::<S>(c.centre), c.shape.bounding_radius());
+        }
+        (lo[0] <= hi[0]).then_some((lo, hi))
+    }
+
+    /// Pieces and shapes in all.
+    pub fn piece_count(&self) -> usize {
+        self.solids.iter().map(Vec::len).sum::<usize>() + self.shells.len() + self.shapes.len()
+    }
+
+    /// The grid of points `cell` apart over `region` (`(min, max)`, grown to whole cells): the
+    /// signed distance, exact within `band` of the surface and clamped to `band` beyond it;
+    /// shells `shell` thick on each side. An error names the points it would take when they
+    /// pass [`MAX_GRID_POINTS`].
+    pub fn bake(
+        &self,
+        region: (S::Vector, S::Vector),
+        cell: f64,
+        band: f64,
+        shell: f64,
+    ) -> Result<DistanceGrid<S>, String> {
+        let mut size = [1u32; 3];
+        let mut points = 1u64;
+        for (axis, n) in size.iter_mut().enumerate().take(S::DIM) {
+            let extent = (region.1[axis] - region.0[axis]).max(0.0);
+            let count = ((extent / cell).ceil() as u64 + 1).max(2);
+            points = points.saturating_mul(count);
+            *n = count.min(u32::MAX as u64) as u32;
+        }
+        if points > MAX_GRID_POINTS || !cell.is_finite() || cell <= 0.0 {
+            return Err(format!(
+                "a distance grid of {points} points ({} MiB) with cells of {cell}, more than the \
+                 {MAX_GRID_POINTS} points it may have",
+                points * 4 >> 20
+            ));
+        }
+        let origin = region.0;
+        let [nx, ny, nz] = size.map(|n| n as usize);
+        let at = |i: usize, j: usize, k: usize| {
+            let mut p = DVec3::new(i as f64, j as f64, k as f64) * cell;
+            p += lift::<S>(origin);
+            p
+        };
+        // The index range of points within `reach` of the box `lo`-`hi`.
+        let range = |lo: DVec3, hi: DVec3, reach: f64, axis: usize| {
+            if axis >= S::DIM {
+                return 0..1;
+            }
+            let n = size[axis] as f64;
+            let first = ((lo[axis] - reach - origin[axis]) / cell).ceil().clamp(0.0, n);
+            let last = ((hi[axis] + reach - origin[axis]) / cell).floor().clamp(-1.0, n - 1.0);
+            first as usize..(last + 1.0).max(first) as usize
+        };
+        let index = |i: usize, j: usize, k: usize| (k * ny + j) * nx + i;
+        let mut unsigned = vec![band; nx * ny * nz];
+        let mut shelled = vec![band; nx * ny * nz];
+        let visit = |p: &Piece, reach: f64, out: &mut Vec<f64>, offset: f64| {
+            let lo = p[0].min(p[1]).min(p[2]);
+            let hi = p[0].max(p[1]).max(p[2]);
+            for k in range(lo, hi, reach, 2) {
+                for j in range(lo, hi, reach, 1) {
+                    for i in range(lo, hi, reach, 0) {
+                        let d = piece_distance(p, at(i, j, k), S::DIM) - offset;
+                        let slot = &mut out[index(i, j, k)];
+                        *slot = slot.min(d);
+                    }
+                }
+            }
+        };
+        for p in self.solids.iter().flatten() {
+            visit(p, band, &mut unsigned, 0.0);
+        }
+        for p in &self.shells {
+            visit(p, band + shell, &mut shelled, shell);
+        }
+        let mut inside = vec![false; nx * ny * nz];
+        for group in &self.solids {
+            mark_inside::<S>(group, size, &at, &index, &mut inside);
+        }
+        let mut values: Vec<f64> = (0..unsigned.len())
+            .map(|n| {
+                let d = if inside[n] { -unsigned[n] } else { unsigned[n] };
+                d.min(shelled[n])
+            })
+            .collect();
+        for c in &self.shapes {
+            let reach = c.shape.bounding_radius() + band;
+            let centre = lift::<S>(c.centre);
+            for k in range(centre, centre, reach, 2) {
+                for j in range(centre, centre, reach, 1) {
+                    for i in range(centre, centre, reach, 0) {
+                        let p = at(i, j, k);
+                        let mut q = S::splat(0.0);
+                        for axis in 0..S::DIM {
+                            q[axis] = p[axis];
+                        }
+                        let slot = &mut values[index(i, j, k)];
+                        *slot = slot.min(c.distance(q));
+                    }
+                }
+            }
+        }
+        Ok(DistanceGrid {
+            origin,
+            cell,
+            size,
+            values: values.into_iter().map(|d| d.clamp(-band, band) as f32).collect(),
+        })
+    }
+}
+
+/// Marks the points inside the closed group `pieces`: per column of points along y, the
+/// crossings of the pieces with the column's line, and a point is inside where an odd number
+/// of them lie above it. The column's line is moved off the grid by a hair, so that it does not
+/// pass through the edges of geometry laid out on the grid.
+fn mark_inside<S: Space>(
+    pieces: &[Piece],
+    size: [u32; 3],
+    at: &impl Fn(usize, usize, usize) -> DVec3,
+    index: &impl Fn(usize, usize, usize) -> usize,
+    inside: &mut [bool],
+) {
+    let [nx, ny, nz] = size.map(|n| n as usize);
+    let origin = at(0, 0, 0);
+    let cell = if nx > 1 { at(1, 0, 0).x - origin.x } else { 1.0 };
+    let hair = DVec3::new(0.713_573, 0.0, if S::DIM == 3 { 0.294_713 } else { 0.0 }) * (cell * 1e-6);
+    let mut crossings: Vec<Vec<f64>> = vec![Vec::new(); nx * nz];
+    for p in pieces {
+        let lo = p[0].min(p[1]).min(p[2]);
+        let hi = p[0].max(p[1]).max(p[2]);
+        let columns = |axis: usize, n: usize| {
+            let first = ((lo[axis] - origin[axis]) / cell).floor().max(0.0) as usize;
+            let last = (((hi[axis] - origin[axis]) / cell).ceil().max(0.0) as usize).min(n - 1);
+            first..last + 1
+        };
+        let ks = if S::DIM == 3 { columns(2, nz) } else { 0..1 };
+        for k in ks {
+            for i in columns(0, nx) {
+                let line = at(i, 0, k) + hair;
+                if let Some(y) = crossing(p, line, S::DIM) {
+                    crossings[k * nx + i].push(y);
+                }
+            }
+        }
+    }
+    for k in 0..nz {
+        for i in 0..nx {
+            let column = &mut crossings[k * nx + i];
+            if column.is_empty() {
+                continue;
+            }
+            column.sort_unstable_by(f64::total_cmp);
+            let mut above = column.len();
+            let mut next = 0;
+            for j in 0..ny {
+                let y = at(i, j, k).y;
+                while next < column.len() && column[next] <= y {
+                    next += 1;
+                    above -= 1;
+                }
+                if above % 2 == 1 {
+                    inside[index(i, j, k)] = true;
+                }
+            }
+        }
+    }
+}
+
+/// Where the vertical line through `line` (its x, and z in 3D) crosses the piece, as y.
+fn crossing(p: &Piece, line: DVec3, dim: usize) -> Option<f64> {
+    if dim == 2 {
+        let (a, b) = (p[0], p[1]);
+        if (a.x <= line.x) == (b.x <= line.x) {
+            return None;
+        }
+        return Some(a.y + (line.x - a.x) * (b.y - a.y) / (b.x - a.x));
+    }
+    // Barycentric coordinates of the line's (x, z) in the triangle's projection on xz.
+    let (a, b, c) = (p[0], p[1], p[2]);
+    let det = (b.x - a.x) * (c.z - a.z) - (c.x - a.x) * (b.z - a.z);
+    if det == 0.0 {
+        return None;
+    }
+    let u = ((line.x - a.x) * (c.z - a.z) - (c.x - a.x) * (line.z - a.z)) / det;
+    let v = ((b.x - a.x) * (line.z - a.z) - (line.x - a.x) * (b.z - a.z)) / det;
+    (u >= 0.0 && v >= 0.0 && u + v <= 1.0).then(|| a.y + u * (b.y - a.y) + v * (c.y - a.y))
+}
+
+/// Distance from `q` to the piece.
+fn piece_distance(p: &Piece, q: DVec3, dim: usize) -> f64 {
+    if dim == 2 {
+        return segment_distance(p[0], p[1], q);
+    }
+    (closest_on_triangle(p, q) - q).length()
+}
+
+fn segment_distance(a: DVec3, b: DVec3, q: DVec3) -> f64 {
+    let ab = b - a;
+    let t = ((q - a).dot(ab) / ab.dot(ab).max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+    (a + ab * t - q).length()
+}
+
+/// The triangle's point nearest `q`, by its Voronoi regions.
+fn closest_on_triangle(t: &Piece, q: DVec3) -> DVec3 {
+    let (a, b, c) = (t[0], t[1], t[2]);
+    let (ab, ac, aq) = (b - a, c - a, q - a);
+    let (d1, d2) = (ab.dot(aq), ac.dot(aq));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bq = q - b;
+    let (d3, d4) = (ab.dot(bq), ac.dot(bq));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cq = q - c;
+    let (d5, d6) = (ab.dot(cq), ac.dot(cq));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = va + vb + vc;
+    if denom.abs() < f64::MIN_POSITIVE {
+        // A degenerate triangle: its longest edge.
+        return [(a, b), (b, c), (c, a)]
+            .into_iter()
+            .map(|(s, e)| {
+                let se = e - s;
+                s + se * ((q - s).dot(se) / se.dot(se).max(f64::MIN_POSITIVE)).clamp(0.0, 1.0)
+            })
+            .min_by(|x, y| (*x - q).length_squared().total_cmp(&(*y - q).length_squared()))
+            .unwrap_or(a);
+    }
+    a + ab * (vb / denom) + ac * (vc / denom)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::space::{Space2, Space3};
+    use glam::DVec2;
+
+    fn square(x: f64, y: f64, side: f64) -> Vec<DVec2> {
+        vec![
+            DVec2::new(x, y),
+            DVec2::new(x + side, y),
+            DVec2::new(x + side, y + side),
+            DVec2::new(x, y + side),
+        ]
+    }
+
+    /// A row of touching tiles is one solid: the distance above it is the height, inside it
+    /// the depth below the top (the seams are gone), and the grid interpolates between points.
+    #[test]
+    fn a_row_of_tiles_is_one_solid() {
+        let mut level = LevelGeometry::<Space2>::new();
+        let tiles: Vec<Vec<DVec2>> = (0..8).map(|i| square(i as f64 * 16.0, 64.0, 16.0)).collect();
+        level.add_polygons(&tiles, 2.0);
+        let grid = level
+            .bake((DVec2::new(-16.0, 0.0), DVec2::new(144.0, 96.0)), 2.0, 12.0, 4.0)
+            .unwrap();
+        for x in [8.0, 16.0, 33.0, 100.0] {
+            assert!((grid.distance(DVec2::new(x, 60.0)) - 4.0).abs() < 1e-5, "above at {x}");
+            // The seam at x = 16 is gone: 3 below the top is -3, not the seam's -0.
+            assert!((grid.distance(DVec2::new(x, 67.0)) + 3.0).abs() < 1e-5, "inside at {x}");
+        }
+        assert!((grid.distance(DVec2::new(60.0, 20.0)) - 12.0).abs() < 1e-6, "clamped to the band");
+        assert!((grid.distance(DVec2::new(-20.0, 60.0)) - 16.0).abs() < 1e-5, "outside the grid");
+    }
+
+    /// A tile one unit thick is too thin for cells of 2: it becomes a shell that the grid
+    /// points see, so that its distance goes below 0 at its line.
+    #[test]
+    fn a_thin_tile_becomes_a_shell() {
+        let mut level = LevelGeometry::<Space2>::new();
+        level.add_polygons(
+            &[vec![
+                DVec2::new(0.0, 10.0),
+                DVec2::new(40.0, 10.0),
+                DVec2::new(40.0, 11.0),
+                DVec2::new(0.0, 11.0),
+            ]],
+            4.0,
+        );
+        let grid = level
+            .bake((DVec2::new(0.0, 0.0), DVec2::new(40.0, 20.0)), 2.0, 8.0, 3.0)
+            .unwrap();
+        assert!(grid.distance(DVec2::new(20.0, 10.5)) < -2.0);
+        assert!((grid.distance(DVec2::new(20.0, 4.0)) - 3.0).abs() < 0.1);
+    }
+
+    fn cube(lo: DVec3, hi: DVec3) -> Vec<[DVec3; 3]> {
+        let corner = |k: usize| DVec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][k >> 2]);
+        // Each face as two triangles, wound outwards.
+        let faces = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        faces
+            .iter()
+            .flat_map(|f| [[f[0], f[1], f[2]], [f[0], f[2], f[3]]])
+            .map(|t| t.map(corner))
+            .collect()
+    }
+
+    /// A closed box mesh: negative inside by the crossings, the distance to its faces outside;
+    /// an open plane gets a shell; a height field is solid below.
+    #[test]
+    fn meshes_and_height_fields() {
+        let mut level = LevelGeometry::<Space3>::new();
+        level.add_mesh(&cube(DVec3::new(0.0, 0.0, 0.0), DVec3::new(1.0, 0.5, 1.0)), 0.2);
+        let grid = level
+            .bake((DVec3::splat(-0.5), DVec3::splat(1.5)), 0.05, 0.3, 0.05)
+            .unwrap();
+        assert!((grid.distance(DVec3::new(0.5, 0.6, 0.5)) - 0.1).abs() < 1e-5);
+        assert!((grid.distance(DVec3::new(0.5, 0.4, 0.5)) + 0.1).abs() < 1e-5);
+        assert!((grid.distance(DVec3::new(0.5, 0.25, 0.5)) + 0.25).abs() < 1e-5);
+        let mut open = LevelGeometry::<Space3>::new();
+        open.add_mesh(&cube(DVec3::ZERO, DVec3::new(1.0, 0.5, 1.0))[4..6], 0.2);
+        let grid = open
+            .bake((DVec3::splat(-0.5), DVec3::splat(1.5)), 0.05, 0.3, 0.05)
+            .unwrap();
+        assert!((grid.distance(DVec3::new(0.5, 0.0, 0.5)) + 0.05).abs() < 1e-5, "in the shell");
+        assert!((grid.distance(DVec3::new(0.5, 0.2, 0.5)) - 0.15).abs() < 1e-5);
+        let mut valley = LevelGeometry::<Space3>::new();
+        // z = const rows; height y = x^2 / 2 sampled at x = -1, 0, 1.
+        let h = |x: f64, z: f64| DVec3::new(x, 0.5 * x * x, z);
+        let tris = vec![
+            [h(-1.0, -1.0), h(0.0, -1.0), h(0.0, 1.0)],
+            [h(-1.0, -1.0), h(0.0, 1.0), h(-1.0, 1.0)],
+            [h(0.0, -1.0), h(1.0, -1.0), h(1.0, 1.0)],
+            [h(0.0, -1.0), h(1.0, 1.0), h(0.0, 1.0)],
+        ];
+        valley.add_height_field(&tris);
+        let grid = valley
+            .bake((DVec3::splat(-1.0), DVec3::splat(1.0)), 0.05, 0.3, 0.05)
+            .unwrap();
+        assert!(grid.distance(DVec3::new(0.0, -0.2, 0.0)) < -0.19, "below the valley floor");
+        // Above the V's tip: the distance to its sides, y = |x| / 2.
+        let side = 0.2 / 1.25f64.sqrt();
+        assert!((grid.distance(DVec3::new(0.0, 0.2, 0.0)) - side).abs() < 1e-5, "above it");
+    }
+
+    #[test]
+    fn a_grid_too_large_is_refused_with_its_size() {
+        let mut level = LevelGeometry::<Space3>::new();
+        level.add_mesh(&cube(DVec3::ZERO, DVec3::ONE), 0.1);
+        let error = level.bake((DVec3::ZERO, DVec3::splat(100.0)), 0.01, 0.1, 0.01).unwrap_err();
+        assert!(error.contains("1000") && error.contains(&MAX_GRID_POINTS.to_string()), "{error}");
+    }
+}
