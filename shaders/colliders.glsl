@@ -8,6 +8,9 @@
 layout(set = 0, binding = BINDING_COLLIDERS, std430) readonly buffer CollidersBuffer { ColliderBlock colliders[]; };
 layout(set = 0, binding = BINDING_COLLIDER_TABLE, std430) readonly buffer ColliderTableBuffer { vec4 collider_table[]; };
 layout(set = 0, binding = BINDING_BODY_PUSHES, std430) buffer BodyPushesBuffer { uint body_pushes[]; };
+#ifdef DISTANCE_GRIDS
+layout(set = 0, binding = BINDING_DISTANCE_GRIDS, std430) readonly buffer DistanceGridsBuffer { float distance_grids[]; };
+#endif
 
 // The colliders near this workgroup's particles, as a bit per collider (ascending order, as the
 // CPU visits them): the passes run in the neighbour-search order, sorted by cell, so a
@@ -93,8 +96,41 @@ float segment_distance(VEC a, VEC b, VEC q) {
     return length(aq - ab * t);
 }
 
+#ifdef DISTANCE_GRIDS
+// A distance grid's value at q (sph_core's DistanceGrid::distance): interpolated between its
+// points, and outside its box that of the box's nearest point plus the way to it.
+float grid_distance(ColliderBlock c, VEC q) {
+    VEC u = (q - c.extents.AXES) / c.extents.w;
+    VEC last = VEC(c.grid_size.AXES) - 1.0;
+    VEC clamped = clamp(u, VEC(0.0), last);
+    float outside = length(u - clamped) * c.extents.w;
+    VEC base = min(floor(clamped), last - 1.0);
+    VEC f = clamped - base;
+    uint nx = c.grid_size.x;
+    uint at = c.first_entry + uint(base.x) + nx * uint(base.y);
+#if DIM == 3
+    uint layer = nx * c.grid_size.y;
+    at += layer * uint(base.z);
+    float low = mix(mix(distance_grids[at], distance_grids[at + 1u], f.x),
+                    mix(distance_grids[at + nx], distance_grids[at + nx + 1u], f.x), f.y);
+    at += layer;
+    float high = mix(mix(distance_grids[at], distance_grids[at + 1u], f.x),
+                     mix(distance_grids[at + nx], distance_grids[at + nx + 1u], f.x), f.y);
+    return mix(low, high, f.z) + outside;
+#else
+    return mix(mix(distance_grids[at], distance_grids[at + 1u], f.x),
+               mix(distance_grids[at + nx], distance_grids[at + nx + 1u], f.x), f.y) + outside;
+#endif
+}
+#endif
+
 // The signed distance at q (in the shape's frame) of the shape `c`, negative inside.
 float shape_distance(ColliderBlock c, VEC q) {
+#ifdef DISTANCE_GRIDS
+    if (c.kind == SHAPE_GRID) {
+        return grid_distance(c, q);
+    }
+#endif
     vec4 e = c.extents;
     if (c.kind == SHAPE_BALL) {
         return length(q) - e.x;

@@ -32,6 +32,7 @@
 #define SHAPE_POLYGON 5u
 #define SHAPE_SEGMENTS 6u
 #define SHAPE_CONVEX_HULL 7u
+#define SHAPE_GRID 8u
 #define HASH_PRIME_X 15823u
 #define HASH_PRIME_Y 9737333u
 #define HASH_PRIME_Z 440817757u
@@ -85,6 +86,7 @@
 #define BINDING_POPULATION 31
 #define BINDING_APPENDED 32
 #define BINDING_REMOVALS 33
+#define BINDING_DISTANCE_GRIDS 34
 #define SURFACE_BINDING_PARAMS 0
 #define SURFACE_BINDING_DEPTH_BITS 1
 #define SURFACE_BINDING_THICKNESS 2
@@ -126,6 +128,10 @@ struct SimParams {
     uint scanned_keys;
     float max_density_error;
     uint open_bounds;
+    uint grid_count;
+    uint padding_1;
+    uint padding_2;
+    uint padding_3;
 };
 
 struct FrameStatsBlock {
@@ -167,6 +173,7 @@ struct ColliderBlock {
     uint first_entry;
     uint entry_count;
     uint body;
+    uvec4 grid_size;
 };
 
 struct FieldPush {

@@ -423,7 +423,8 @@ impl NodeClass for {class} {{
     fn gather_colliders(&mut self, s: &NodeSettings<{space}>) -> Gathered<{space}> {{
         let fluid = self.to_gd().upcast::<{base}>();
         let (mask, coupling) = (s.scalars.collision_mask, s.scalars.two_way_coupling);
-        self.view.colliders.gather(&fluid, mask, coupling, s.push_scale)
+        let level = LevelScale::new(&s.sim.params, s.scalars.level_cell);
+        self.view.colliders.gather(&fluid, mask, coupling, s.push_scale, &level)
     }}
 
     fn apply_pushes(&mut self, pushes: Vec<BodySum<{space}>>) {{

@@ -251,6 +251,22 @@ pub const NODE_PROPERTIES: &[Property] = &[
         )
     },
     shared(
+        Declaration {
+            name: "level_cell",
+            kind: Kind::Number,
+            group: "",
+            doc: "The cell of the distance grids that level geometry is baked into (TileMapLayer tiles, \
+                  concave polygons; in 3D trimeshes, height maps, CollisionPolygon3D, GridMap and CSG with \
+                  collision), as a fraction of the preset's particle_spacing. Finer follows the geometry \
+                  closer and costs memory and bake time by the square (2D) or cube (3D) of its inverse; \
+                  geometry thinner than two cells is thickened to a wall about a spacing thick.",
+            d2: linear("× particle_spacing", 0.1, 2.0, 0.01),
+            d3: linear("× particle_spacing", 0.1, 2.0, 0.01),
+        },
+        ["f64", "f64"],
+        ["0.5", "0.5"],
+    ),
+    shared(
         plain(
             "two_way_coupling",
             Kind::Flag,

@@ -16,7 +16,7 @@ use sph_core::{BodySum, Collider, FluidParams, Issue, Space};
 use super::class_table::NODE_PROPERTIES;
 use super::generated::NodeScalars;
 use super::queries::FieldDemand;
-use super::scene_colliders::Gathered;
+use super::scene_colliders::{Gathered, LevelStats};
 use super::spawner::SpawnerValues;
 use crate::render::gradient_table;
 use crate::sim::driver::{Canvas, Driver, Settings, Warning};
@@ -75,6 +75,8 @@ pub struct NodeCore<S: Dimension> {
     cached: Option<Rc<NodeSettings<S>>>,
     /// When gameplay last asked the water (the field is built while it does).
     pub field_demand: FieldDemand,
+    /// The level geometry's grids, with the last bake's time.
+    pub level: LevelStats,
 }
 
 impl<S: Dimension> NodeCore<S> {
@@ -101,6 +103,7 @@ impl<S: Dimension> NodeCore<S> {
             watched: Vec::new(),
             cached: None,
             field_demand: FieldDemand::default(),
+            level: LevelStats::default(),
         }
     }
 
@@ -309,6 +312,15 @@ fn colliders<N: NodeClass>(node: &mut N, settings: &NodeSettings<N::Space>) -> V
     let found = node.gather_colliders(settings);
     let core = node.core_mut();
     let class = core.names.node;
+    let bake = if found.level.bake_seconds > 0.0 {
+        found.level.bake_seconds
+    } else {
+        core.level.bake_seconds
+    };
+    core.level = LevelStats {
+        bake_seconds: bake,
+        ..found.level
+    };
     for (kind, message) in found.messages {
         core.driver.warn_once(kind, format!("{class}: {message}"));
     }
@@ -560,6 +572,20 @@ macro_rules! fluid_node_api {
                     counts.set("budget", b.capacity() as i64);
                 }
                 counts
+            }
+
+            /// The distance grids that level geometry (tile layers, trimeshes, height maps,
+            /// grid maps, CSG) is baked into, as a Dictionary: `grids`, `bytes` (their memory,
+            /// on the device and in the CPU copy each) and `last_bake_ms` (the latest bake's
+            /// time; a bake runs when a source or its place changes).
+            #[func]
+            fn get_level_stats(&self) -> VarDictionary {
+                let level = self.core.level;
+                let mut stats = VarDictionary::new();
+                stats.set("grids", level.grids as i64);
+                stats.set("bytes", level.bytes as i64);
+                stats.set("last_bake_ms", level.bake_seconds * 1000.0);
+                stats
             }
 
             /// `"gpu"` or `"cpu"` while running, `""` otherwise.

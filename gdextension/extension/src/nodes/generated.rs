@@ -16,7 +16,7 @@ use super::convert::{count_to_core, GodotVector};
 use super::core::{self, Inputs, NodeClass, NodeCore, NodeSettings};
 use super::fluid_simulation_2d::View2D;
 use super::fluid_simulation_3d::View3D;
-use super::scene_colliders::Gathered;
+use super::scene_colliders::{Gathered, LevelScale};
 use super::spawner::{regions, spawn_data, spawn_dictionary, SpawnerValues};
 use crate::render::RenderMode;
 

@@ -109,12 +109,16 @@ pub fn sim_params<S: Space>(p: &FluidParams<S>, render: RenderSettings, particle
         scanned_keys,
         grid_min,
         grid_size,
-        // The backend counts its own colliders.
+        // The backend counts its own colliders (and their grids).
         collider_count: 0,
         collision_friction: p.collision_friction as f32,
         wall_fill: p.wall_fill as f32,
         max_density_error: p.max_density_error as f32,
         open_bounds: u32::from(p.open_bounds),
+        grid_count: 0,
+        padding_1: 0,
+        padding_2: 0,
+        padding_3: 0,
     }
 }
 

@@ -2,6 +2,7 @@
 //! ([`SceneColliders3D`]): which bodies count, their shapes in the fluid node's frame each
 //! frame, and the fluid's push given back to the rigid ones. What both share is here.
 
+mod level;
 mod three_d;
 mod two_d;
 
@@ -13,6 +14,7 @@ use godot::obj::Inherits;
 use godot::prelude::*;
 use sph_core::{rigid_motion, BodySum, Collider, Shape, Space, MAX_COLLIDERS, MAX_COLLIDER_VERTICES};
 
+pub use level::LevelScale;
 pub use three_d::{body_colliders as body_colliders_3d, placed_shape as placed_shape_3d, SceneColliders3D};
 pub use two_d::{body_colliders as body_colliders_2d, placed_shape as placed_shape_2d, SceneColliders2D};
 
@@ -76,12 +78,27 @@ pub struct Gathered<S: Space> {
     pub colliders: Vec<Collider<S>>,
     /// Complaints (limits passed, unsupported shapes), for the node's warn-once.
     pub messages: Vec<(Warning, String)>,
+    /// The level geometry's distance grids.
+    pub level: LevelStats,
+}
+
+/// What the level geometry's distance grids take.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LevelStats {
+    /// Grids kept.
+    pub grids: usize,
+    /// Bytes their values take.
+    pub bytes: usize,
+    /// Seconds this gathering's bakes took (0 when none was baked).
+    pub bake_seconds: f64,
 }
 
 /// The bookkeeping of a gathering, the same in both dimensions: the bodies found by the last
 /// scan, the push slots, each shape's last pose and the limits.
 struct Tracker<S: Space, B: GodotClass> {
     bodies: Vec<Gd<B>>,
+    /// The level geometry nodes that are not bodies (tile layers, grid maps, CSG).
+    levels: Vec<Gd<Node>>,
     scanned: Option<(i32, u64)>,
     slots: BodySlots,
     poses: HashMap<InstanceId, (S::Vector, [f64; 4], u64)>,
@@ -102,6 +119,7 @@ impl<S: Space, B: GodotClass + Inherits<Node>> Default for Tracker<S, B> {
     fn default() -> Self {
         Tracker {
             bodies: Vec::new(),
+            levels: Vec::new(),
             scanned: None,
             slots: BodySlots::default(),
             poses: HashMap::new(),
@@ -118,9 +136,9 @@ impl<S: Space, B: GodotClass + Inherits<Node>> Default for Tracker<S, B> {
 }
 
 impl<S: Space, B: GodotClass + Inherits<Node>> Tracker<S, B> {
-    /// Starts a gathering: the bodies of `tree` (scanned again when its node count changed, or
-    /// every `RESCAN_FRAMES` physics frames), still valid.
-    fn begin(&mut self, tree: &Gd<SceneTree>) -> Vec<Gd<B>> {
+    /// Starts a gathering: the bodies of `tree` and its nodes that `is_level` (scanned again
+    /// when its node count changed, or every `RESCAN_FRAMES` physics frames), still valid.
+    fn begin(&mut self, tree: &Gd<SceneTree>, is_level: fn(&Gd<Node>) -> bool) -> (Vec<Gd<B>>, Vec<Gd<Node>>) {
         let engine = Engine::singleton();
         self.frame = engine.get_physics_frames();
         self.tick = 1.0 / engine.get_physics_ticks_per_second().max(1) as f64;
@@ -131,16 +149,18 @@ impl<S: Space, B: GodotClass + Inherits<Node>> Tracker<S, B> {
             .is_none_or(|(c, at)| c != count || frame >= at + RESCAN_FRAMES)
         {
             self.bodies.clear();
+            self.levels.clear();
             if let Some(root) = tree.get_root() {
-                collect(root.upcast(), &mut self.bodies);
+                collect(root.upcast(), &mut self.bodies, &mut self.levels, is_level);
             }
             self.scanned = Some((count, frame));
         }
         self.bodies.retain(|b| b.is_instance_valid());
+        self.levels.retain(|n| n.is_instance_valid());
         self.seen.clear();
         self.pushed.clear();
         (self.shapes, self.entries) = (0, 0);
-        self.bodies.clone()
+        (self.bodies.clone(), self.levels.clone())
     }
 
     /// The push slot of a body the fluid pushes.
@@ -229,12 +249,30 @@ impl<S: Space, B: GodotClass + Inherits<Node>> Tracker<S, B> {
     }
 }
 
-/// Every node of class `T` under `node`.
-fn collect<T: GodotClass + Inherits<Node>>(node: Gd<Node>, out: &mut Vec<Gd<T>>) {
+/// Every node of class `T` under `node`, and every one that `is_level`.
+fn collect<T: GodotClass + Inherits<Node>>(
+    node: Gd<Node>,
+    out: &mut Vec<Gd<T>>,
+    levels: &mut Vec<Gd<Node>>,
+    is_level: fn(&Gd<Node>) -> bool,
+) {
     for child in node.get_children().iter_shared() {
         if let Ok(body) = child.clone().try_cast::<T>() {
             out.push(body);
+        } else if is_level(&child) {
+            levels.push(child.clone());
         }
-        collect(child, out);
+        collect(child, out, levels, is_level);
     }
+}
+
+/// Whether a collider's bounding sphere comes within the box `reach` (`(min, max)`).
+fn in_reach<S: Space>(collider: &Collider<S>, reach: (S::Vector, S::Vector)) -> bool {
+    let radius = collider.shape.bounding_radius();
+    let mut outside = 0.0;
+    for axis in 0..S::DIM {
+        let c = collider.centre[axis];
+        outside += (c - c.clamp(reach.0[axis], reach.1[axis])).powi(2);
+    }
+    radius.is_infinite() || outside.sqrt() <= radius
 }

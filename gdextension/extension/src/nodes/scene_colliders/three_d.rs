@@ -2,19 +2,23 @@
 
 use glam::{DQuat, DVec3};
 use godot::classes::{
-    BoxShape3D, CapsuleShape3D, CollisionShape3D, ConvexPolygonShape3D, CylinderShape3D, Node3D, PhysicsBody3D,
-    PhysicsServer3D, RigidBody3D, Shape3D, SphereShape3D, StaticBody3D, WorldBoundaryShape3D,
+    BoxShape3D, CapsuleShape3D, CollisionShape3D, ConcavePolygonShape3D, ConvexPolygonShape3D, CsgShape3D,
+    CylinderShape3D, GridMap, HeightMapShape3D, Node3D, PhysicsBody3D, PhysicsServer3D, RigidBody3D, Shape3D,
+    SphereShape3D, StaticBody3D, WorldBoundaryShape3D,
 };
 use godot::prelude::*;
+use sph_core::collider::LevelGeometry;
 use sph_core::{push_share, BodySum, Collider, Shape, Space3, MAX_PUSH_GRAVITIES, NO_BODY};
 
 use crate::sim::driver::Warning;
 
-use super::{Gathered, Tracker};
+use super::level::{bits, LevelGrids, LevelScale};
+use super::{in_reach, Gathered, Tracker};
 
 /// The colliders of a 3D fluid node's world.
 pub struct SceneColliders3D {
     tracker: Tracker<Space3, PhysicsBody3D>,
+    levels: LevelGrids<Space3>,
     /// Godot mass units per fluid mass unit, as of the last gathering.
     mass_scale: f64,
 }
@@ -101,7 +105,7 @@ fn shape_geometry(shape: Gd<Shape3D>, scale: DVec3) -> Result<Shape<Space3>, Str
                 offset: plane.d as f64 / len,
             })
         }
-        // Concave meshes and height maps would need a baked distance field.
+        // Trimeshes and height maps are baked into distance grids (`level_shape`).
         Err(s) => Err(format!("{} is not supported", s.get_class())),
     }
 }
@@ -110,23 +114,35 @@ impl Default for SceneColliders3D {
     fn default() -> Self {
         Self {
             tracker: Tracker::default(),
+            levels: LevelGrids::default(),
             mass_scale: 1.0,
         }
     }
 }
 
 impl SceneColliders3D {
-    /// The shapes of the bodies in `fluid`'s world on a layer of `mask`, in `fluid`'s frame,
-    /// with their velocities; the rigid ones get push slots when `coupling` is on, and their
-    /// pushes will be scaled by `mass_scale` (Godot mass per fluid mass unit).
-    pub fn gather(&mut self, fluid: &Gd<Node3D>, mask: u32, coupling: bool, mass_scale: f64) -> Gathered<Space3> {
+    /// The shapes of the bodies in `fluid`'s world on a layer of `mask` that come within the
+    /// fluid's reach, in `fluid`'s frame, with their velocities (trimeshes and height maps
+    /// as distance grids of `level`'s lengths), and the grid maps and CSG shapes with
+    /// collision on those layers as distance grids; the rigid bodies get push slots when
+    /// `coupling` is on, and their pushes will be scaled by `mass_scale` (Godot mass per
+    /// fluid mass unit).
+    pub fn gather(
+        &mut self,
+        fluid: &Gd<Node3D>,
+        mask: u32,
+        coupling: bool,
+        mass_scale: f64,
+        level: &LevelScale<Space3>,
+    ) -> Gathered<Space3> {
         self.mass_scale = mass_scale;
         let mut found = Gathered::default();
         if mask == 0 || !fluid.is_inside_tree() {
             return found;
         }
+        self.levels.begin();
         let t = &mut self.tracker;
-        let bodies = t.begin(&fluid.get_tree());
+        let (bodies, others) = t.begin(&fluid.get_tree(), |n| n.is_class("GridMap") || n.is_class("CSGShape3D"));
         let world = fluid.get_world_3d();
         let to_fluid = fluid.get_global_transform().affine_inverse();
         // Directions into the fluid's frame without its scale (angular velocities turn only).
@@ -146,8 +162,13 @@ impl SceneColliders3D {
                 };
                 let at = to_fluid * node.get_global_transform();
                 let mirror = (at.basis.determinant() as f64).signum();
-                let mut collider = match placed_shape(shape, at) {
-                    Ok(c) => c,
+                let placed = match level_shape(&mut self.levels, level, &shape, at) {
+                    Some(grid) => grid,
+                    None => placed_shape(shape, at).map(Some),
+                };
+                let mut collider = match placed {
+                    Ok(Some(c)) => c,
+                    Ok(None) => continue,
                     Err(why) => {
                         let message = format!(
                             "collider '{}' of '{}': {why}; it is ignored",
@@ -160,7 +181,7 @@ impl SceneColliders3D {
                         continue;
                     }
                 };
-                if !t.fits(&collider.shape, found.colliders.len()) {
+                if !in_reach(&collider, level.reach) || !t.fits(&collider.shape, found.colliders.len()) {
                     continue;
                 }
                 collider.body = slot;
@@ -187,6 +208,25 @@ impl SceneColliders3D {
                 found.colliders.push(collider);
             }
         }
+        for node in others {
+            let Ok(node) = node.try_cast::<Node3D>() else {
+                continue;
+            };
+            if !node.is_inside_tree() || node.get_world_3d() != world {
+                continue;
+            }
+            let at = to_fluid * node.get_global_transform();
+            match level_node(&mut self.levels, level, &node, at, mask) {
+                Ok(Some(collider)) if t.fits(&collider.shape, found.colliders.len()) => found.colliders.push(collider),
+                Ok(_) => {}
+                Err(why) => found.messages.push((
+                    Warning::UnsupportedShape(node.instance_id()),
+                    format!("'{}': {why}; it is ignored", node.get_name()),
+                )),
+            }
+        }
+        self.levels.end();
+        found.level = self.levels.stats();
         t.end(&mut found);
         found
     }
@@ -222,6 +262,165 @@ impl SceneColliders3D {
                 self.tracker.hold(slot as u32, &sum, share);
             }
         }
+    }
+}
+
+/// The fluid's reach in the frame of a shape placed by `at` (scale applied): the box around
+/// its corners.
+fn region_in(at: Transform3D, reach: (DVec3, DVec3)) -> (DVec3, DVec3) {
+    let (scale, _, _) = placement(at);
+    let inverse = at.affine_inverse();
+    (0..8).fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), k| {
+        let pick = |axis: usize, bit: usize| if (k >> bit) & 1 == 0 { reach.0[axis] } else { reach.1[axis] };
+        let corner = dvec(inverse * gvec(DVec3::new(pick(0, 0), pick(1, 1), pick(2, 2)))) * scale;
+        (lo.min(corner), hi.max(corner))
+    })
+}
+
+/// Triangles from a flat list of their corners, scaled.
+fn triangles(faces: &PackedVector3Array, scale: DVec3) -> Vec<[DVec3; 3]> {
+    faces
+        .as_slice()
+        .chunks_exact(3)
+        .map(|t| [dvec(t[0]) * scale, dvec(t[1]) * scale, dvec(t[2]) * scale])
+        .collect()
+}
+
+/// A trimesh or a height map placed by `at` as a distance grid of the part in the fluid's
+/// reach (baked again only when the shape or its place changes; `Ok(None)` when no part is in
+/// reach); `None` for the other shapes.
+fn level_shape(
+    levels: &mut LevelGrids<Space3>,
+    scale: &LevelScale<Space3>,
+    shape: &Gd<Shape3D>,
+    at: Transform3D,
+) -> Option<Result<Option<Collider<Space3>>, String>> {
+    let concave = shape.clone().try_cast::<ConcavePolygonShape3D>().ok();
+    let height = shape.clone().try_cast::<HeightMapShape3D>().ok();
+    if concave.is_none() && height.is_none() {
+        return None;
+    }
+    let (size, centre, rotation) = placement(at);
+    let region = region_in(at, scale.reach);
+    let key = (levels.changes(shape.clone().upcast()), transform_bits(at));
+    let grid = levels.grid(shape.instance_id(), scale, key, || {
+        let mut geometry = LevelGeometry::new();
+        if let Some(c) = &concave {
+            geometry.add_mesh(&triangles(&c.get_faces(), size), scale.thin);
+        } else if let Some(h) = &height {
+            geometry.add_height_field(&height_map_triangles(h, size));
+        }
+        scale.bake(&geometry, region)
+    });
+    Some(grid.map(|g| g.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation))))
+}
+
+/// A height map's surface as triangles, two per cell (the map is centred on its origin, one unit
+/// a cell, before `scale`).
+fn height_map_triangles(map: &Gd<HeightMapShape3D>, scale: DVec3) -> Vec<[DVec3; 3]> {
+    let (w, d) = (map.get_map_width().max(0) as usize, map.get_map_depth().max(0) as usize);
+    let data = map.get_map_data();
+    let heights = data.as_slice();
+    if w < 2 || d < 2 || heights.len() < w * d {
+        return Vec::new();
+    }
+    let point = |i: usize, j: usize| {
+        let p = DVec3::new(
+            i as f64 - (w - 1) as f64 * 0.5,
+            heights[j * w + i] as f64,
+            j as f64 - (d - 1) as f64 * 0.5,
+        );
+        p * scale
+    };
+    let mut out = Vec::with_capacity((w - 1) * (d - 1) * 2);
+    for j in 0..d - 1 {
+        for i in 0..w - 1 {
+            let (a, b, c, e) = (point(i, j), point(i + 1, j), point(i + 1, j + 1), point(i, j + 1));
+            out.push([a, b, c]);
+            out.push([a, c, e]);
+        }
+    }
+    out
+}
+
+/// A transform's numbers, for keys.
+fn transform_bits(at: Transform3D) -> Vec<u32> {
+    let [x, y, z] = at.basis.to_cols();
+    bits(&[x.x, x.y, x.z, y.x, y.y, y.z, z.x, z.y, z.z, at.origin.x, at.origin.y, at.origin.z])
+}
+
+/// A grid map's cells, or a root CSG shape with collision, on a layer of `mask`, placed by
+/// `at`, as a distance grid of the part in the fluid's reach; `None` for a node of neither
+/// kind, or with nothing in reach.
+fn level_node(
+    levels: &mut LevelGrids<Space3>,
+    scale: &LevelScale<Space3>,
+    node: &Gd<Node3D>,
+    at: Transform3D,
+    mask: u32,
+) -> Result<Option<Collider<Space3>>, String> {
+    let (size, centre, rotation) = placement(at);
+    let region = region_in(at, scale.reach);
+    let grid = if let Ok(map) = node.clone().try_cast::<GridMap>() {
+        let Some(library) = map.get_mesh_library().filter(|_| map.get_collision_layer() & mask != 0) else {
+            return Ok(None);
+        };
+        let key = (
+            levels.changes(map.clone().upcast()),
+            levels.changes(library.clone().upcast()),
+            transform_bits(at),
+        );
+        levels.grid(map.instance_id(), scale, key, || {
+            let mut geometry = LevelGeometry::new();
+            for cell in map.get_used_cells().iter_shared() {
+                let item = map.get_cell_item(cell);
+                let place = Transform3D::new(map.get_cell_item_basis(cell), map.map_to_local(cell));
+                let shapes = library.get_item_shapes(item);
+                // [shape, transform, shape, transform, ...]
+                for pair in shapes.iter_shared().collect::<Vec<_>>().chunks_exact(2) {
+                    let (Ok(shape), Ok(local)) = (pair[0].try_to::<Gd<Shape3D>>(), pair[1].try_to::<Transform3D>()) else {
+                        continue;
+                    };
+                    let within = Transform3D::new(Basis::from_scale(gvec(size)), Vector3::ZERO) * place * local;
+                    add_shape(&mut geometry, shape, within, scale.thin);
+                }
+            }
+            scale.bake(&geometry, region)
+        })
+    } else if let Ok(csg) = node.clone().try_cast::<CsgShape3D>() {
+        if !csg.is_root_shape() || !csg.is_using_collision() || csg.get_collision_layer() & mask == 0 {
+            return Ok(None);
+        }
+        // A CSG shape's result changes with its children's: its own faces are the key.
+        let Some(baked) = csg.clone().bake_collision_shape() else {
+            return Ok(None);
+        };
+        let faces = baked.get_faces();
+        let key = (bits(&faces.as_slice().iter().flat_map(|v| [v.x, v.y, v.z]).collect::<Vec<_>>()), transform_bits(at));
+        levels.grid(csg.instance_id(), scale, key, || {
+            let mut geometry = LevelGeometry::new();
+            geometry.add_mesh(&triangles(&faces, size), scale.thin);
+            scale.bake(&geometry, region)
+        })
+    } else {
+        return Ok(None);
+    };
+    Ok(grid?.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation)))
+}
+
+/// One of a grid map item's shapes, placed by `within` (the item's frame to the grid's,
+/// scaled), into `geometry`: a trimesh as triangles, an analytic shape as itself.
+fn add_shape(geometry: &mut LevelGeometry<Space3>, shape: Gd<Shape3D>, within: Transform3D, thin: f64) {
+    if let Ok(c) = shape.clone().try_cast::<ConcavePolygonShape3D>() {
+        let faces: Vec<[DVec3; 3]> = c
+            .get_faces()
+            .as_slice()
+            .chunks_exact(3)
+            .map(|t| [dvec(within * t[0]), dvec(within * t[1]), dvec(within * t[2])])
+            .collect();
+        geometry.add_mesh(&faces, thin);
+    } else if let Ok(collider) = placed_shape(shape, within) {
+        geometry.add_shape(collider.shape, collider.centre, collider.rotation);
     }
 }
 

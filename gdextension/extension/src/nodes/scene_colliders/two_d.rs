@@ -5,19 +5,22 @@ use glam::{DVec2, DVec3};
 use godot::classes::collision_polygon_2d::BuildMode;
 use godot::classes::{
     CapsuleShape2D, CircleShape2D, CollisionPolygon2D, CollisionShape2D, ConcavePolygonShape2D, ConvexPolygonShape2D,
-    Node2D, PhysicsBody2D, PhysicsServer2D, RectangleShape2D, RigidBody2D, SegmentShape2D, Shape2D, StaticBody2D,
-    WorldBoundaryShape2D,
+    Node2D, PhysicsBody2D, PhysicsServer2D, RectangleShape2D, RigidBody2D, SegmentShape2D, Shape2D,
+    StaticBody2D, TileMapLayer, TileSetAtlasSource, WorldBoundaryShape2D,
 };
 use godot::prelude::*;
+use sph_core::collider::LevelGeometry;
 use sph_core::{push_share, BodySum, Collider, Shape, Space2, MAX_PUSH_GRAVITIES, NO_BODY};
 
 use crate::sim::driver::Warning;
 
-use super::{Gathered, Tracker};
+use super::level::{LevelGrids, LevelScale};
+use super::{in_reach, Gathered, Tracker};
 
 /// The colliders of a 2D fluid node's world.
 pub struct SceneColliders2D {
     tracker: Tracker<Space2, PhysicsBody2D>,
+    levels: LevelGrids<Space2>,
     /// Godot mass units per fluid mass unit, as of the last gathering.
     mass_scale: f64,
 }
@@ -120,23 +123,33 @@ impl Default for SceneColliders2D {
     fn default() -> Self {
         Self {
             tracker: Tracker::default(),
+            levels: LevelGrids::default(),
             mass_scale: 1.0,
         }
     }
 }
 
 impl SceneColliders2D {
-    /// The shapes of the bodies in `fluid`'s world on a layer of `mask`, in `fluid`'s frame,
-    /// with their velocities; the rigid ones get push slots when `coupling` is on, and their
-    /// pushes will be scaled by `mass_scale` (Godot mass per fluid mass unit).
-    pub fn gather(&mut self, fluid: &Gd<Node2D>, mask: u32, coupling: bool, mass_scale: f64) -> Gathered<Space2> {
+    /// The shapes of the bodies in `fluid`'s world on a layer of `mask` that come within the
+    /// fluid's reach, in `fluid`'s frame, with their velocities, and the tile layers' tiles
+    /// on those layers as distance grids of `level`'s lengths; the rigid bodies get push
+    /// slots when `coupling` is on, and their pushes will be scaled by `mass_scale` (Godot
+    /// mass per fluid mass unit).
+    pub fn gather(
+        &mut self,
+        fluid: &Gd<Node2D>,
+        mask: u32,
+        coupling: bool,
+        mass_scale: f64,
+        level: &LevelScale<Space2>,
+    ) -> Gathered<Space2> {
         self.mass_scale = mass_scale;
         let mut found = Gathered::default();
         if mask == 0 || !fluid.is_inside_tree() {
             return found;
         }
         let t = &mut self.tracker;
-        let bodies = t.begin(&fluid.get_tree());
+        let (bodies, layers) = t.begin(&fluid.get_tree(), |n| n.is_class("TileMapLayer"));
         let world = fluid.get_world_2d();
         let to_fluid = fluid.get_global_transform().affine_inverse();
         for body in bodies {
@@ -163,7 +176,7 @@ impl SceneColliders2D {
                         continue;
                     }
                 };
-                if !t.fits(&collider.shape, found.colliders.len()) {
+                if !in_reach(&collider, level.reach) || !t.fits(&collider.shape, found.colliders.len()) {
                     continue;
                 }
                 collider.body = slot;
@@ -195,6 +208,23 @@ impl SceneColliders2D {
                 found.colliders.push(collider);
             }
         }
+        self.levels.begin();
+        for layer in layers.into_iter().filter_map(|n| n.try_cast::<TileMapLayer>().ok()) {
+            if !layer.is_inside_tree() || layer.get_world_2d() != world {
+                continue;
+            }
+            let at = to_fluid * layer.get_global_transform();
+            match tile_layer_collider(&mut self.levels, level, &layer, at, mask) {
+                Ok(Some(collider)) if t.fits(&collider.shape, found.colliders.len()) => found.colliders.push(collider),
+                Ok(_) => {}
+                Err(why) => found.messages.push((
+                    Warning::UnsupportedShape(layer.instance_id()),
+                    format!("the tiles of '{}': {why}; they are ignored", layer.get_name()),
+                )),
+            }
+        }
+        self.levels.end();
+        found.level = self.levels.stats();
         t.end(&mut found);
         found
     }
@@ -261,6 +291,86 @@ fn place(at: Transform2D, shape: BodyShape) -> Result<Collider<Space2>, String> 
         }
     };
     Ok(Collider::fixed(geometry, centre, rotation))
+}
+
+/// The tiles of `layer` (placed by `at`, its frame to the fluid's) on the physics layers that
+/// meet `mask`, within the fluid's reach, as one distance grid (baked again only when the
+/// layer, its tile set or its place changes); `None` when no tile is in reach.
+fn tile_layer_collider(
+    levels: &mut LevelGrids<Space2>,
+    scale: &LevelScale<Space2>,
+    layer: &Gd<TileMapLayer>,
+    at: Transform2D,
+    mask: u32,
+) -> Result<Option<Collider<Space2>>, String> {
+    let Some(set) = layer.get_tile_set() else {
+        return Ok(None);
+    };
+    let physics: Vec<i32> = (0..set.get_physics_layers_count())
+        .filter(|&i| set.get_physics_layer_collision_layer(i) & mask != 0)
+        .collect();
+    if physics.is_empty() || !layer.is_collision_enabled() {
+        return Ok(None);
+    }
+    let (size, centre, rotation) = placement(at);
+    // The fluid's reach in the layer's frame (scaled): the box around its corners.
+    let (lo, hi) = scale.reach;
+    let (cos, sin) = (rotation[0], rotation[1]);
+    let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)].map(|c| {
+        let d = c - centre;
+        DVec2::new(cos * d.x + sin * d.y, -sin * d.x + cos * d.y)
+    });
+    let region = corners
+        .iter()
+        .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(a, b), &c| (a.min(c), b.max(c)));
+    let changes = (levels.changes(layer.clone().upcast()), levels.changes(set.clone().upcast()));
+    let key = (changes, super::level::bits(&[at.a.x, at.a.y, at.b.x, at.b.y, at.origin.x, at.origin.y]), mask);
+    let grid = levels.grid(layer.instance_id(), scale, key, || {
+        let tile = DVec2::new(set.get_tile_size().x as f64, set.get_tile_size().y as f64) * size.abs();
+        let reach = tile.length() + scale.band + scale.shell;
+        let mut polygons = Vec::new();
+        for cell in layer.get_used_cells().iter_shared() {
+            let middle = dvec(layer.map_to_local(cell)) * size;
+            if (middle - middle.clamp(region.0, region.1)).length() > reach {
+                continue;
+            }
+            let Some(data) = layer.get_cell_tile_data(cell) else {
+                continue;
+            };
+            let flags = layer.get_cell_alternative_tile(cell);
+            let transposed = flags & TileSetAtlasSource::TRANSFORM_TRANSPOSE != 0;
+            let flip_h = flags & TileSetAtlasSource::TRANSFORM_FLIP_H != 0;
+            let flip_v = flags & TileSetAtlasSource::TRANSFORM_FLIP_V != 0;
+            for &l in &physics {
+                for p in 0..data.get_collision_polygons_count(l) {
+                    let outline = data.get_collision_polygon_points(l, p);
+                    polygons.push(
+                        outline
+                            .as_slice()
+                            .iter()
+                            .map(|&v| {
+                                let mut v = dvec(v);
+                                if transposed {
+                                    v = DVec2::new(v.y, v.x);
+                                }
+                                if flip_h {
+                                    v.x = -v.x;
+                                }
+                                if flip_v {
+                                    v.y = -v.y;
+                                }
+                                middle + v * size
+                            })
+                            .collect(),
+                    );
+                }
+            }
+        }
+        let mut geometry = LevelGeometry::new();
+        geometry.add_polygons(&polygons, scale.thin);
+        scale.bake(&geometry, region)
+    });
+    Ok(grid?.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation)))
 }
 
 /// One shape of a body: a shape resource, or a polygon outline with its build mode.

@@ -45,6 +45,8 @@ pub(super) struct Buffers {
     pub(super) body_pushes: StorageBuffer,
     ball_fraction: StorageBuffer,
     convergence: StorageBuffer,
+    /// Replaced, with the passes that bind it, when the grids outgrow it.
+    pub(super) distance_grids: StorageBuffer,
 }
 
 impl Buffers {
@@ -112,6 +114,7 @@ impl Buffers {
                 rd,
                 std::mem::size_of::<ConvergenceBlock>() + groups_for(n as u32) as usize * 4,
             )?,
+            distance_grids: StorageBuffer::zeroed(rd, 16)?,
         })
     }
 
@@ -156,6 +159,14 @@ impl Buffers {
             (Binding::Removals, self.removals.rid()),
             (Binding::Convergence, self.convergence.rid()),
         ])
+    }
+
+    /// The bindings of the solver's passes: every one, and the distance grids, which only
+    /// they read (so that replacing that buffer leaves the other passes' sets valid).
+    pub(super) fn solver_bindings(&self, flipped: bool) -> Vec<(u32, Rid)> {
+        let mut all = self.bindings(flipped);
+        all.push((Binding::DistanceGrids as u32, self.distance_grids.rid()));
+        all
     }
 }
 

@@ -1,15 +1,72 @@
 //! The scene's colliders as the passes read them, and what the fluid gave their bodies as the
 //! passes sum it.
 
+use std::sync::Arc;
+
 use glam::DVec3;
-use sph_core::{BodySum, Collider, MAX_COLLIDERS, MAX_COLLIDER_VERTICES};
+use sph_core::collider::DistanceGrid;
+use sph_core::{BodySum, Collider, Shape, MAX_COLLIDERS, MAX_COLLIDER_VERTICES};
 
 use super::layout::{ColliderBlock, BODY_PUSH_CHANNELS};
 use crate::sim::Dimension;
 
+/// The distance grids in the grid buffer: each grid (by identity) and the index of its first
+/// value.
+pub(super) struct GridTable<S: Dimension> {
+    grids: Vec<(Arc<DistanceGrid<S>>, u32)>,
+}
+
+impl<S: Dimension> Default for GridTable<S> {
+    fn default() -> Self {
+        GridTable { grids: Vec::new() }
+    }
+}
+
+impl<S: Dimension> GridTable<S> {
+    /// The distinct grids of `colliders` (the first `MAX_COLLIDERS`), in order, one after
+    /// another.
+    pub(super) fn of(colliders: &[Collider<S>]) -> Self {
+        let mut table = GridTable::default();
+        let mut next = 0u32;
+        for c in colliders.iter().take(MAX_COLLIDERS) {
+            if let Shape::Grid { grid } = &c.shape {
+                if table.first_value(grid).is_none() {
+                    table.grids.push((grid.clone(), next));
+                    next += grid.values.len() as u32;
+                }
+            }
+        }
+        table
+    }
+
+    /// Whether both hold the same grids at the same places.
+    pub(super) fn same(&self, other: &Self) -> bool {
+        self.grids.len() == other.grids.len()
+            && self.grids.iter().zip(&other.grids).all(|(a, b)| Arc::ptr_eq(&a.0, &b.0) && a.1 == b.1)
+    }
+
+    /// Where `grid`'s values start, when it is here.
+    fn first_value(&self, grid: &Arc<DistanceGrid<S>>) -> Option<u32> {
+        self.grids.iter().find(|(g, _)| Arc::ptr_eq(g, grid)).map(|&(_, at)| at)
+    }
+
+    /// Every grid's values, in order.
+    pub(super) fn values(&self) -> Vec<f32> {
+        self.grids.iter().flat_map(|(g, _)| g.values.iter().copied()).collect()
+    }
+
+    /// How many grids there are.
+    pub(super) fn len(&self) -> usize {
+        self.grids.len()
+    }
+}
+
 /// The colliders as the GPU reads them: the blocks and the shared table of polygon vertices and
-/// hull planes.
-pub(super) fn pack_colliders<S: Dimension>(colliders: &[Collider<S>]) -> (Vec<ColliderBlock>, Vec<[f32; 4]>) {
+/// hull planes; a distance grid must be in `grids`, or its collider is left out.
+pub(super) fn pack_colliders<S: Dimension>(
+    colliders: &[Collider<S>],
+    grids: &GridTable<S>,
+) -> (Vec<ColliderBlock>, Vec<[f32; 4]>) {
     let f32s = |v: [f64; 4]| v.map(|x| x as f32);
     let lanes = |v: S::Vector, w: f64| {
         let mut out = [0.0, 0.0, 0.0, w as f32];
@@ -29,6 +86,11 @@ pub(super) fn pack_colliders<S: Dimension>(colliders: &[Collider<S>]) -> (Vec<Co
             if table.len() + entries.len() > MAX_COLLIDER_VERTICES {
                 return None;
             }
+            let (mut first_entry, mut grid_size) = (table.len() as u32, [0u32; 4]);
+            if let Shape::Grid { grid } = &c.shape {
+                first_entry = grids.first_value(grid)?;
+                grid_size = [grid.size[0], grid.size[1], grid.size[2], 0];
+            }
             let first = table.len();
             table.extend(entries.into_iter().map(f32s));
             let w = c.angular_velocity;
@@ -40,9 +102,10 @@ pub(super) fn pack_colliders<S: Dimension>(colliders: &[Collider<S>]) -> (Vec<Co
                 angular_velocity: [w.x as f32, w.y as f32, w.z as f32, 0.0],
                 centre_of_mass: lanes(c.centre_of_mass, 0.0),
                 kind: c.shape.kind(),
-                first_entry: first as u32,
+                first_entry,
                 entry_count: (table.len() - first) as u32,
                 body: c.body,
+                grid_size,
             })
         })
         .collect();

@@ -217,6 +217,14 @@ gpu_struct! {
         /// 1: the tank's walls are an open edge (`FluidParams::open_bounds`): no wall, and a
         /// particle outside the bounds at a step's start is removed.
         pub open_bounds: u32,
+        /// Colliders that are distance grids (0: the grid code is compiled out).
+        pub grid_count: u32,
+        /// Unused.
+        pub padding_1: u32,
+        /// Unused.
+        pub padding_2: u32,
+        /// Unused.
+        pub padding_3: u32,
     }
 }
 
@@ -240,12 +248,15 @@ gpu_struct! {
         pub centre_of_mass: [f32; 4],
         /// `sph_core::Shape::kind`.
         pub kind: u32,
-        /// The shape's first entry in the collider table.
+        /// The shape's first entry in the collider table, or a distance grid's first value in
+        /// the distance grids.
         pub first_entry: u32,
         /// Its number of entries.
         pub entry_count: u32,
         /// The body's push slot, or `NO_BODY`.
         pub body: u32,
+        /// A distance grid's points per axis (`xyz`; z 1 in 2D); 0 for the other kinds.
+        pub grid_size: [u32; 4],
     }
 }
 
@@ -462,11 +473,13 @@ pub enum Binding {
     Appended,
     /// The remove pass's shapes, `ColliderBlock`s (`MAX_REMOVAL_SHAPES` of them).
     Removals,
+    /// The colliders' distance grids' values, f32, one grid after another.
+    DistanceGrids,
 }
 
 impl Binding {
     /// Every binding, in order.
-    pub const ALL: [Binding; 34] = [
+    pub const ALL: [Binding; 35] = [
         Binding::Params,
         Binding::Positions,
         Binding::Velocities,
@@ -501,6 +514,7 @@ impl Binding {
         Binding::Population,
         Binding::Appended,
         Binding::Removals,
+        Binding::DistanceGrids,
     ];
 
     fn glsl_name(self) -> String {

@@ -33,10 +33,10 @@ use std::rc::Rc;
 
 use super::{sim_params, Backend, Dimension, FrameStats, RenderSettings};
 
-use crate::gpu::device::{ComputeList, ComputePipeline, UniformSet};
+use crate::gpu::device::{ComputeList, ComputePipeline, StorageBuffer, UniformSet};
 use crate::gpu::source::ShaderError;
 use buffers::{Buffers, BODY_PUSH_BYTES};
-use colliders::pack_colliders;
+use colliders::{pack_colliders, GridTable};
 use field::FieldPass;
 use layout::{groups_for, Binding, ColliderBlock, FrameStatsBlock, SimParams, WORKGROUP_SIZE};
 use passes::{compile_pass, dimension_define, CommonPasses, SolverPasses};
@@ -92,6 +92,7 @@ pub struct GpuFluid<S: Dimension> {
     /// The colliders as last uploaded, and the body slots they use.
     collider_blocks: Vec<ColliderBlock>,
     collider_table: Vec<[f32; 4]>,
+    grids: GridTable<S>,
     body_slots: usize,
     /// The body pushes the readbacks brought since the last `take_body_pushes`.
     pushes: Rc<RefCell<Vec<BodySum<S>>>>,
@@ -154,6 +155,7 @@ impl<S: Dimension> GpuFluid<S> {
             stats,
             collider_blocks: Vec::new(),
             collider_table: Vec::new(),
+            grids: GridTable::default(),
             body_slots: 0,
             pushes: Rc::new(RefCell::new(Vec::new())),
             pending: Pending::default(),
@@ -179,15 +181,21 @@ impl<S: Dimension> GpuFluid<S> {
         params.particle_count = self.params.particle_count;
         params.table_mask = self.params.table_mask;
         params.collider_count = self.collider_blocks.len() as u32;
+        params.grid_count = self.collider_blocks.iter().filter(|b| b.grid_size[0] != 0).count() as u32;
         if params != self.params {
             self.params = params;
             self.buffers.params.write(bytemuck::bytes_of(&params));
         }
     }
 
-    /// Uploads what changed of the colliders (their table only when a shape changed).
+    /// Uploads what changed of the colliders (their table only when a shape changed, their
+    /// distance grids only when another grid comes).
     pub fn set_colliders(&mut self, colliders: &[Collider<S>]) {
-        let (blocks, table) = pack_colliders(colliders);
+        let grids = GridTable::of(colliders);
+        if !grids.same(&self.grids) {
+            self.upload_grids(grids);
+        }
+        let (blocks, table) = pack_colliders(colliders, &self.grids);
         if table != self.collider_table {
             self.buffers.collider_table.write(bytemuck::cast_slice(&table));
             self.collider_table = table;
@@ -205,6 +213,34 @@ impl<S: Dimension> GpuFluid<S> {
             let params = self.params;
             self.set_params(params);
         }
+    }
+
+    /// Uploads `grids`' values, in a larger buffer when they outgrow it (the solver's passes,
+    /// which bind it, are then compiled again on their next use). A buffer the device cannot
+    /// give leaves the grids out, with an error naming its size.
+    fn upload_grids(&mut self, grids: GridTable<S>) {
+        let values = grids.values();
+        let bytes = values.len() * 4;
+        if bytes > self.buffers.distance_grids.size() as usize {
+            self.solver_passes.clear();
+            match StorageBuffer::zeroed(&self.rd, bytes) {
+                Ok(buffer) => self.buffers.distance_grids = buffer,
+                Err(why) => {
+                    godot_error!(
+                        "the level's distance grids ({} grids, {} MiB) do not fit on the device ({why}); \
+                         the level geometry is ignored",
+                        grids.len(),
+                        bytes >> 20
+                    );
+                    self.grids = GridTable::default();
+                    return;
+                }
+            }
+        }
+        if !values.is_empty() {
+            self.buffers.distance_grids.write(bytemuck::cast_slice(&values));
+        }
+        self.grids = grids;
     }
 
     /// Uploads the speed-colour table (`GRADIENT_SAMPLES` RGBA entries).

@@ -106,6 +106,8 @@ pub struct Features {
     pub colliders: bool,
     /// Position-based solver with a `max_density_error`: the iterations stop on the device.
     pub error_control: bool,
+    /// Colliders of level geometry, sampled from distance grids.
+    pub distance_grids: bool,
 }
 
 impl Features {
@@ -120,6 +122,7 @@ impl Features {
             dense_grid: search == NeighbourSearch::Hash && params.grid_size[0] != 0,
             colliders: params.collider_count > 0,
             error_control: solver == Solver::PositionBased && params.max_density_error > 0.0,
+            distance_grids: params.grid_count > 0,
         }
     }
 
@@ -134,6 +137,10 @@ impl Features {
             ("COLLIDERS", flag(self.colliders)),
             ("ERROR_CONTROL", flag(self.error_control)),
         ]);
+        // Defined only where on: the passes outside the variants (removal) never see a grid.
+        if self.distance_grids {
+            defines.push(("DISTANCE_GRIDS", "1".to_owned()));
+        }
         defines
     }
 }
@@ -194,8 +201,8 @@ pub(super) enum SolverPasses {
 
 impl SolverPasses {
     pub(super) fn new(rd: &Gd<RenderingDevice>, features: Features, buffers: &Buffers) -> Result<Self, GpuError> {
-        let plain = [buffers.bindings(false)];
-        let sides = [buffers.bindings(false), buffers.bindings(true)];
+        let plain = [buffers.solver_bindings(false)];
+        let sides = [buffers.solver_bindings(false), buffers.solver_bindings(true)];
         let pass = |file: &str, bindings: &[Vec<(u32, Rid)>]| VariantPass::new(rd, file, features.defines(), bindings);
         let with = |name: &'static str| {
             let mut defines = features.defines();

@@ -98,7 +98,7 @@ impl<S: Dimension> GpuFluid<S> {
                 Shape::<S>::KIND_NAMES[c.shape.kind() as usize].to_lowercase()
             ));
         }
-        let (blocks, _) = pack_colliders(shapes);
+        let (blocks, _) = pack_colliders(shapes, &Default::default());
         self.pending.removals.extend(blocks);
         Ok(())
     }
