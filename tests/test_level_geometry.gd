@@ -88,7 +88,12 @@ func test_water_rests_on_a_tile_shelf() -> void:
 			lowest = maxf(lowest, p.y)
 		var label := "cpu" if cpu else "gpu"
 		assert_eq(worst, Vector2i.ZERO, label + ": none through the shelf or deep in it")
-		assert_almost_eq(lowest, SHELF_TOP - 0.5 * WATER_SPACING, 0.5 * WATER_SPACING, label + ": rests on the top")
+		assert_almost_eq(
+			lowest,
+			SHELF_TOP - 0.5 * WATER_SPACING,
+			0.5 * WATER_SPACING,
+			label + ": rests on the top"
+		)
 		assert_eq(await settled_rejected_count(sim), 0, label + ": nothing rejected")
 		var stats: Dictionary = sim.get_level_stats()
 		assert_eq(stats.grids, 1, label + ": one grid for the layer")
@@ -171,7 +176,9 @@ func _sim_3d(cpu := false) -> FluidSimulation3D:
 ## CSG box or a grid map).
 func _slab_3d(kind: String) -> Node3D:
 	var size := Vector3(TANK_3D.size.x + 0.1, SHELF_3D.y - SHELF_3D.x, TANK_3D.size.z + 0.1)
-	var middle := Vector3(TANK_3D.size.x * 0.5, (SHELF_3D.x + SHELF_3D.y) * 0.5, TANK_3D.size.z * 0.5)
+	var middle := Vector3(
+		TANK_3D.size.x * 0.5, (SHELF_3D.x + SHELF_3D.y) * 0.5, TANK_3D.size.z * 0.5
+	)
 	var node: Node3D
 	if kind == "trimesh":
 		var mesh := BoxMesh.new()
@@ -227,7 +234,164 @@ func test_3d_level_geometry_holds_water() -> void:
 		for p in sim.get_positions():
 			lowest = minf(lowest, p.y)
 		assert_eq(Vector2i(through, deep), Vector2i.ZERO, kind + ": none through or deep in it")
-		assert_almost_eq(lowest, SHELF_3D.y + 0.5 * SPACING_3D, 0.5 * SPACING_3D, kind + ": rests on top")
-		print("  %s (%s): lowest %.4f m, top %.3f m" % [kind, sim.get_backend(), lowest, SHELF_3D.y])
+		assert_almost_eq(
+			lowest, SHELF_3D.y + 0.5 * SPACING_3D, 0.5 * SPACING_3D, kind + ": rests on top"
+		)
+		print(
+			"  %s (%s): lowest %.4f m, top %.3f m" % [kind, sim.get_backend(), lowest, SHELF_3D.y]
+		)
 		sim.free()
 		slab.free()
+
+
+## A GPU simulation of `region`'s water in `tank`.
+func _pool_3d(region: AABB, tank := TANK_3D) -> FluidSimulation3D:
+	var sim := _sim_3d()
+	sim.bounds = tank
+	var spawner: ParticleSpawner3D = sim.spawner
+	spawner.regions = [region] as Array[AABB]
+	return sim
+
+
+## The surface of a pool: the top particle of the columns within `reach` of x = `middle`, half a
+## spacing up, averaged.
+func _surface_3d(sim: FluidSimulation3D, middle: float, reach: float) -> float:
+	var tops := {}
+	for p in sim.get_positions():
+		if absf(p.x - middle) < reach:
+			var column := Vector2i(roundi(p.x / SPACING_3D), roundi(p.z / SPACING_3D))
+			tops[column] = maxf(tops.get(column, -INF), p.y)
+	var sum := 0.0
+	for top in tops.values():
+		sum += top
+	return sum / tops.size() + 0.5 * SPACING_3D
+
+
+## How deep (m) `water` pools over the V valley of `ground` (its bottom at y 0.05, x 0.4) in
+## `tank`, the top particles of its middle columns against sqrt(V / depth_z) (what its volume
+## gives over sides of slope 1), and how many particles are deeper than half a spacing in it.
+func _valley_pool(ground: Node3D, tank: AABB, water: AABB) -> Vector3:
+	add_child(ground)
+	var sim := _pool_3d(water, tank)
+	sim.step(240)
+	var deep := 0
+	for p in sim.get_positions():
+		if p.y < 0.05 + absf(p.x - 0.4) - 0.5 * SPACING_3D:
+			deep += 1
+	var volume := sim.get_particle_count() * pow(SPACING_3D, 3)
+	var depth := _surface_3d(sim, 0.4, 0.06) - 0.05
+	sim.free()
+	ground.free()
+	return Vector3(depth, sqrt(volume / tank.size.z), deep)
+
+
+## Water pools in a HeightMapShape3D valley (a V across x, 45-degree sides) as deep as in the
+## same V built of two turned boxes (analytic colliders), within 3%, and at most 0.2% of it is
+## deeper than half a spacing in the ground; both against what the volume gives are printed.
+func test_water_pools_in_a_height_map_valley() -> void:
+	var tank := AABB(Vector3.ZERO, Vector3(0.8, 0.7, 0.2))
+	var water := AABB(Vector3(0.1, 0.3, 0.0125), Vector3(0.6, 0.35, 0.175))
+	var map := HeightMapShape3D.new()
+	map.map_width = 17
+	map.map_depth = 5
+	var heights := PackedFloat32Array()
+	for j in 5:
+		for i in 17:
+			heights.append(absf(i - 8.0))
+	map.map_data = heights
+	var shape := CollisionShape3D.new()
+	shape.shape = map
+	# 0.05 m a map cell across and a unit up.
+	shape.scale = Vector3(0.05, 0.05, 0.05)
+	var terrain := StaticBody3D.new()
+	terrain.position = Vector3(0.4, 0.05, 0.1)
+	terrain.add_child(shape)
+	var grid := _valley_pool(terrain, tank, water)
+	var boxes := StaticBody3D.new()
+	for side in [-1.0, 1.0]:
+		var box := BoxShape3D.new()
+		box.size = Vector3(1.4, 0.6, 0.4)
+		var half := CollisionShape3D.new()
+		half.shape = box
+		half.rotation.z = side * PI / 4.0
+		var normal := Vector3(-side, 1.0, 0.0).normalized()
+		half.position = Vector3(0.4, 0.05, 0.1) - 0.3 * normal
+		boxes.add_child(half)
+	var analytic := _valley_pool(boxes, tank, water)
+	print(
+		(
+			"  depth %.4f m (height map) and %.4f (boxes) against %.4f by volume; %d and %d deep"
+			% [grid.x, analytic.x, grid.y, grid.z, analytic.z]
+		)
+	)
+	assert_almost_eq(grid.x, analytic.x, 0.03 * analytic.x, "as deep as over the analytic V")
+	# 0.2% of the 1872 particles.
+	assert_lt(grid.z, 4.0, "at most 0.2% deep in the ground")
+
+
+## An open mesh (one quad, both faces open) across the tank holds water falling 0.25 m onto it:
+## it is a wall a spacing thick.
+func test_an_open_plane_mesh_holds_falling_water() -> void:
+	var plane := ConcavePolygonShape3D.new()
+	var a := Vector3(-0.1, 0.2, -0.1)
+	var b := Vector3(0.5, 0.2, -0.1)
+	var c := Vector3(0.5, 0.2, 0.3)
+	var d := Vector3(-0.1, 0.2, 0.3)
+	plane.set_faces(PackedVector3Array([a, b, c, a, c, d]))
+	var shape := CollisionShape3D.new()
+	shape.shape = plane
+	var floor_body := StaticBody3D.new()
+	floor_body.add_child(shape)
+	add_child(floor_body)
+	var sim := _pool_3d(AABB(Vector3(0.1, 0.4, 0.05), Vector3(0.2, 0.09, 0.1)))
+	var through := 0
+	var top_speed := 0.0
+	for check in 10:
+		sim.step(6)
+		top_speed = maxf(top_speed, _max_length(sim.get_velocities()))
+		for p in sim.get_positions():
+			if p.y < 0.2:
+				through += 1
+	assert_eq(through, 0, "none through the open plane")
+	assert_gt(top_speed, 1.5, "it fell fast (m/s)")
+	print("  top speed %.2f m/s, none through" % top_speed)
+	sim.free()
+	floor_body.free()
+
+
+## A trimesh of 10,000 triangles far outside the tank and 300 bodies beside it cost nothing:
+## no grid is kept, and the bodies do not count against the 256 colliders.
+func test_geometry_outside_the_tank_is_culled() -> void:
+	var faces := PackedVector3Array()
+	for k in 10000:
+		var o := Vector3(5.0 + 0.01 * (k % 100), 0.0, 0.01 * (k / 100))
+		faces.append_array([o, o + Vector3(0.01, 0, 0), o + Vector3(0, 0, 0.01)])
+	var mesh := ConcavePolygonShape3D.new()
+	mesh.set_faces(faces)
+	var far := StaticBody3D.new()
+	var shape := CollisionShape3D.new()
+	shape.shape = mesh
+	far.add_child(shape)
+	add_child(far)
+	var bodies: Array[StaticBody3D] = []
+	for k in 300:
+		var body := StaticBody3D.new()
+		var ball := CollisionShape3D.new()
+		ball.shape = SphereShape3D.new()
+		body.add_child(ball)
+		body.position = Vector3(-2.0 - 0.1 * k, 0.2, 0.1)
+		add_child(body)
+		bodies.append(body)
+	var log := WarningLog.new()
+	OS.add_logger(log)
+	var sim := _sim_3d()
+	sim.step(5)
+	OS.remove_logger(log)
+	var stats: Dictionary = sim.get_level_stats()
+	assert_eq(stats.grids, 0, "no grid for geometry out of reach")
+	assert_eq(log.joined().find("collider shapes are in range"), -1, "no limit reached")
+	print("  grids %d, bake %.1f ms for the far trimesh" % [stats.grids, stats.last_bake_ms])
+	sim.free()
+	far.free()
+	for body in bodies:
+		body.free()

@@ -135,7 +135,10 @@ fn without_seams(pieces: Vec<Piece>, dim: usize) -> Vec<Piece> {
     for p in &pieces {
         *count.entry(piece_key(p, dim)).or_insert(0u32) += 1;
     }
-    pieces.into_iter().filter(|p| count[&piece_key(p, dim)] % 2 == 1).collect()
+    pieces
+        .into_iter()
+        .filter(|p| count[&piece_key(p, dim)] % 2 == 1)
+        .collect()
 }
 
 /// Whether every edge of the triangles is shared by an even number of them (a closed mesh).
@@ -268,7 +271,7 @@ impl<S: Space> LevelGeometry<S> {
             return Err(format!(
                 "a distance grid of {points} points ({} MiB) with cells of {cell}, more than the \
                  {MAX_GRID_POINTS} points it may have",
-                points * 4 >> 20
+                (points * 4) >> 20
             ));
         }
         let origin = region.0;
@@ -420,7 +423,7 @@ fn crossing(p: &Piece, line: DVec3, dim: usize) -> Option<f64> {
     }
     let u = ((line.x - a.x) * (c.z - a.z) - (c.x - a.x) * (line.z - a.z)) / det;
     let v = ((b.x - a.x) * (line.z - a.z) - (line.x - a.x) * (b.z - a.z)) / det;
-    (u >= 0.0 && v >= 0.0 && u + v <= 1.0).then(|| a.y + u * (b.y - a.y) + v * (c.y - a.y))
+    (u >= 0.0 && v >= 0.0 && u + v <= 1.0).then_some(a.y + u * (b.y - a.y) + v * (c.y - a.y))
 }
 
 /// Distance from `q` to the piece.
@@ -512,8 +515,14 @@ mod tests {
             // The seam at x = 16 is gone: 3 below the top is -3, not the seam's -0.
             assert!((grid.distance(DVec2::new(x, 67.0)) + 3.0).abs() < 1e-5, "inside at {x}");
         }
-        assert!((grid.distance(DVec2::new(60.0, 20.0)) - 12.0).abs() < 1e-6, "clamped to the band");
-        assert!((grid.distance(DVec2::new(-20.0, 60.0)) - 16.0).abs() < 1e-5, "outside the grid");
+        assert!(
+            (grid.distance(DVec2::new(60.0, 20.0)) - 12.0).abs() < 1e-6,
+            "clamped to the band"
+        );
+        assert!(
+            (grid.distance(DVec2::new(-20.0, 60.0)) - 16.0).abs() < 1e-5,
+            "outside the grid"
+        );
     }
 
     /// A tile one unit thick is too thin for cells of 2: it becomes a shell that the grid
@@ -540,7 +549,14 @@ mod tests {
     fn cube(lo: DVec3, hi: DVec3) -> Vec<[DVec3; 3]> {
         let corner = |k: usize| DVec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][k >> 2]);
         // Each face as two triangles, wound outwards.
-        let faces = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let faces = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
         faces
             .iter()
             .flat_map(|f| [[f[0], f[1], f[2]], [f[0], f[2], f[3]]])
@@ -565,7 +581,10 @@ mod tests {
         let grid = open
             .bake((DVec3::splat(-0.5), DVec3::splat(1.5)), 0.05, 0.3, 0.05)
             .unwrap();
-        assert!((grid.distance(DVec3::new(0.5, 0.0, 0.5)) + 0.05).abs() < 1e-5, "in the shell");
+        assert!(
+            (grid.distance(DVec3::new(0.5, 0.0, 0.5)) + 0.05).abs() < 1e-5,
+            "in the shell"
+        );
         assert!((grid.distance(DVec3::new(0.5, 0.2, 0.5)) - 0.15).abs() < 1e-5);
         let mut valley = LevelGeometry::<Space3>::new();
         // z = const rows; height y = x^2 / 2 sampled at x = -1, 0, 1.
@@ -580,17 +599,28 @@ mod tests {
         let grid = valley
             .bake((DVec3::splat(-1.0), DVec3::splat(1.0)), 0.05, 0.3, 0.05)
             .unwrap();
-        assert!(grid.distance(DVec3::new(0.0, -0.2, 0.0)) < -0.19, "below the valley floor");
+        assert!(
+            grid.distance(DVec3::new(0.0, -0.2, 0.0)) < -0.19,
+            "below the valley floor"
+        );
         // Above the V's tip: the distance to its sides, y = |x| / 2.
         let side = 0.2 / 1.25f64.sqrt();
-        assert!((grid.distance(DVec3::new(0.0, 0.2, 0.0)) - side).abs() < 1e-5, "above it");
+        assert!(
+            (grid.distance(DVec3::new(0.0, 0.2, 0.0)) - side).abs() < 1e-5,
+            "above it"
+        );
     }
 
     #[test]
     fn a_grid_too_large_is_refused_with_its_size() {
         let mut level = LevelGeometry::<Space3>::new();
         level.add_mesh(&cube(DVec3::ZERO, DVec3::ONE), 0.1);
-        let error = level.bake((DVec3::ZERO, DVec3::splat(100.0)), 0.01, 0.1, 0.01).unwrap_err();
-        assert!(error.contains("1000") && error.contains(&MAX_GRID_POINTS.to_string()), "{error}");
+        let error = level
+            .bake((DVec3::ZERO, DVec3::splat(100.0)), 0.01, 0.1, 0.01)
+            .unwrap_err();
+        assert!(
+            error.contains("1000") && error.contains(&MAX_GRID_POINTS.to_string()),
+            "{error}"
+        );
     }
 }

@@ -54,7 +54,9 @@ impl<S: Space> LevelScale<S> {
             self.reach.0[axis].to_bits().hash(state);
             self.reach.1[axis].to_bits().hash(state);
         }
-        [self.cell, self.band, self.shell, self.thin].map(f64::to_bits).hash(state);
+        [self.cell, self.band, self.shell, self.thin]
+            .map(f64::to_bits)
+            .hash(state);
     }
 
     /// The grid of `geometry` over the part of `region` it takes (grown by the band and the
@@ -122,7 +124,11 @@ impl<S: Space> LevelGrids<S> {
             });
             let mut object = object.clone();
             object.connect("changed", &callable);
-            Watch { object, callable, count }
+            Watch {
+                object,
+                callable,
+                count,
+            }
         });
         watch.count.get()
     }
@@ -172,7 +178,10 @@ impl<S: Space> LevelGrids<S> {
 
     /// The grids kept, the bytes they take, and the last gathering's bake time.
     pub fn stats(&self) -> LevelStats {
-        let grids = self.baked.values().filter_map(|b| b.grid.as_ref().ok().and_then(Option::as_ref));
+        let grids = self
+            .baked
+            .values()
+            .filter_map(|b| b.grid.as_ref().ok().and_then(Option::as_ref));
         let (grids, bytes) = grids.fold((0, 0), |(n, bytes), g| (n + 1, bytes + g.bytes()));
         LevelStats {
             grids,

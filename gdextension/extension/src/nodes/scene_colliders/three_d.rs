@@ -162,7 +162,8 @@ impl SceneColliders3D {
                 };
                 let at = to_fluid * node.get_global_transform();
                 let mirror = (at.basis.determinant() as f64).signum();
-                let placed = match level_shape(&mut self.levels, level, &shape, at) {
+                let moving = !body.is_class("StaticBody3D");
+                let placed = match level_shape(&mut self.levels, level, (node.instance_id(), &shape), at, moving) {
                     Some(grid) => grid,
                     None => placed_shape(shape, at).map(Some),
                 };
@@ -271,7 +272,13 @@ fn region_in(at: Transform3D, reach: (DVec3, DVec3)) -> (DVec3, DVec3) {
     let (scale, _, _) = placement(at);
     let inverse = at.affine_inverse();
     (0..8).fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), k| {
-        let pick = |axis: usize, bit: usize| if (k >> bit) & 1 == 0 { reach.0[axis] } else { reach.1[axis] };
+        let pick = |axis: usize, bit: usize| {
+            if (k >> bit) & 1 == 0 {
+                reach.0[axis]
+            } else {
+                reach.1[axis]
+            }
+        };
         let corner = dvec(inverse * gvec(DVec3::new(pick(0, 0), pick(1, 1), pick(2, 2)))) * scale;
         (lo.min(corner), hi.max(corner))
     })
@@ -286,14 +293,16 @@ fn triangles(faces: &PackedVector3Array, scale: DVec3) -> Vec<[DVec3; 3]> {
         .collect()
 }
 
-/// A trimesh or a height map placed by `at` as a distance grid of the part in the fluid's
-/// reach (baked again only when the shape or its place changes; `Ok(None)` when no part is in
-/// reach); `None` for the other shapes.
+/// A trimesh or a height map (of the shape node `source`) placed by `at` as a distance grid: of the part in the fluid's
+/// reach, baked again when the shape or its place changes; on a `moving` body, of the whole
+/// shape, baked again only when the shape changes (`Ok(None)` when no part is in reach);
+/// `None` for the other shapes.
 fn level_shape(
     levels: &mut LevelGrids<Space3>,
     scale: &LevelScale<Space3>,
-    shape: &Gd<Shape3D>,
+    (source, shape): (InstanceId, &Gd<Shape3D>),
     at: Transform3D,
+    moving: bool,
 ) -> Option<Result<Option<Collider<Space3>>, String>> {
     let concave = shape.clone().try_cast::<ConcavePolygonShape3D>().ok();
     let height = shape.clone().try_cast::<HeightMapShape3D>().ok();
@@ -301,14 +310,19 @@ fn level_shape(
         return None;
     }
     let (size, centre, rotation) = placement(at);
-    let region = region_in(at, scale.reach);
-    let key = (levels.changes(shape.clone().upcast()), transform_bits(at));
-    let grid = levels.grid(shape.instance_id(), scale, key, || {
+    let (region, place) = if moving {
+        let scaled = transform_bits(Transform3D::new(Basis::from_scale(gvec(size)), Vector3::ZERO));
+        ((DVec3::NEG_INFINITY, DVec3::INFINITY), scaled)
+    } else {
+        (region_in(at, scale.reach), transform_bits(at))
+    };
+    let key = (levels.changes(shape.clone().upcast()), place);
+    let grid = levels.grid(source, scale, key, || {
         let mut geometry = LevelGeometry::new();
         if let Some(c) = &concave {
             geometry.add_mesh(&triangles(&c.get_faces(), size), scale.thin);
         } else if let Some(h) = &height {
-            geometry.add_height_field(&height_map_triangles(h, size));
+            geometry.add_height_field(&height_map_triangles(h, size, scale.band + scale.shell));
         }
         scale.bake(&geometry, region)
     });
@@ -316,25 +330,34 @@ fn level_shape(
 }
 
 /// A height map's surface as triangles, two per cell (the map is centred on its origin, one unit
-/// a cell, before `scale`).
-fn height_map_triangles(map: &Gd<HeightMapShape3D>, scale: DVec3) -> Vec<[DVec3; 3]> {
+/// a cell, before `scale`), with a skirt of `skirt` around it at its edges' heights: a tank wall
+/// standing on the map's edge leaves no gap under it.
+fn height_map_triangles(map: &Gd<HeightMapShape3D>, scale: DVec3, skirt: f64) -> Vec<[DVec3; 3]> {
     let (w, d) = (map.get_map_width().max(0) as usize, map.get_map_depth().max(0) as usize);
     let data = map.get_map_data();
     let heights = data.as_slice();
     if w < 2 || d < 2 || heights.len() < w * d {
         return Vec::new();
     }
-    let point = |i: usize, j: usize| {
-        let p = DVec3::new(
-            i as f64 - (w - 1) as f64 * 0.5,
-            heights[j * w + i] as f64,
-            j as f64 - (d - 1) as f64 * 0.5,
-        );
-        p * scale
+    // Index 0 and w + 1 (d + 1) are the skirt, at the edge's height.
+    let coordinate = |k: usize, n: usize, scale: f64| {
+        let inner = k.clamp(1, n) as f64 - 1.0 - (n - 1) as f64 * 0.5;
+        let out = if k == 0 {
+            -skirt
+        } else if k == n + 1 {
+            skirt
+        } else {
+            0.0
+        };
+        inner * scale + out
     };
-    let mut out = Vec::with_capacity((w - 1) * (d - 1) * 2);
-    for j in 0..d - 1 {
-        for i in 0..w - 1 {
+    let point = |i: usize, j: usize| {
+        let y = heights[(j.clamp(1, d) - 1) * w + i.clamp(1, w) - 1] as f64 * scale.y;
+        DVec3::new(coordinate(i, w, scale.x), y, coordinate(j, d, scale.z))
+    };
+    let mut out = Vec::with_capacity((w + 1) * (d + 1) * 2);
+    for j in 0..d + 1 {
+        for i in 0..w + 1 {
             let (a, b, c, e) = (point(i, j), point(i + 1, j), point(i + 1, j + 1), point(i, j + 1));
             out.push([a, b, c]);
             out.push([a, c, e]);
@@ -346,7 +369,20 @@ fn height_map_triangles(map: &Gd<HeightMapShape3D>, scale: DVec3) -> Vec<[DVec3;
 /// A transform's numbers, for keys.
 fn transform_bits(at: Transform3D) -> Vec<u32> {
     let [x, y, z] = at.basis.to_cols();
-    bits(&[x.x, x.y, x.z, y.x, y.y, y.z, z.x, z.y, z.z, at.origin.x, at.origin.y, at.origin.z])
+    bits(&[
+        x.x,
+        x.y,
+        x.z,
+        y.x,
+        y.y,
+        y.z,
+        z.x,
+        z.y,
+        z.z,
+        at.origin.x,
+        at.origin.y,
+        at.origin.z,
+    ])
 }
 
 /// A grid map's cells, or a root CSG shape with collision, on a layer of `mask`, placed by
@@ -378,7 +414,8 @@ fn level_node(
                 let shapes = library.get_item_shapes(item);
                 // [shape, transform, shape, transform, ...]
                 for pair in shapes.iter_shared().collect::<Vec<_>>().chunks_exact(2) {
-                    let (Ok(shape), Ok(local)) = (pair[0].try_to::<Gd<Shape3D>>(), pair[1].try_to::<Transform3D>()) else {
+                    let (Ok(shape), Ok(local)) = (pair[0].try_to::<Gd<Shape3D>>(), pair[1].try_to::<Transform3D>())
+                    else {
                         continue;
                     };
                     let within = Transform3D::new(Basis::from_scale(gvec(size)), Vector3::ZERO) * place * local;
@@ -396,7 +433,16 @@ fn level_node(
             return Ok(None);
         };
         let faces = baked.get_faces();
-        let key = (bits(&faces.as_slice().iter().flat_map(|v| [v.x, v.y, v.z]).collect::<Vec<_>>()), transform_bits(at));
+        let key = (
+            bits(
+                &faces
+                    .as_slice()
+                    .iter()
+                    .flat_map(|v| [v.x, v.y, v.z])
+                    .collect::<Vec<_>>(),
+            ),
+            transform_bits(at),
+        );
         levels.grid(csg.instance_id(), scale, key, || {
             let mut geometry = LevelGeometry::new();
             geometry.add_mesh(&triangles(&faces, size), scale.thin);

@@ -5,8 +5,8 @@ use glam::{DVec2, DVec3};
 use godot::classes::collision_polygon_2d::BuildMode;
 use godot::classes::{
     CapsuleShape2D, CircleShape2D, CollisionPolygon2D, CollisionShape2D, ConcavePolygonShape2D, ConvexPolygonShape2D,
-    Node2D, PhysicsBody2D, PhysicsServer2D, RectangleShape2D, RigidBody2D, SegmentShape2D, Shape2D,
-    StaticBody2D, TileMapLayer, TileSetAtlasSource, WorldBoundaryShape2D,
+    Node2D, PhysicsBody2D, PhysicsServer2D, RectangleShape2D, RigidBody2D, SegmentShape2D, Shape2D, StaticBody2D,
+    TileMapLayer, TileSetAtlasSource, WorldBoundaryShape2D,
 };
 use godot::prelude::*;
 use sph_core::collider::LevelGeometry;
@@ -148,6 +148,7 @@ impl SceneColliders2D {
         if mask == 0 || !fluid.is_inside_tree() {
             return found;
         }
+        self.levels.begin();
         let t = &mut self.tracker;
         let (bodies, layers) = t.begin(&fluid.get_tree(), |n| n.is_class("TileMapLayer"));
         let world = fluid.get_world_2d();
@@ -161,9 +162,13 @@ impl SceneColliders2D {
                 Some(r) if coupling && !r.is_freeze_enabled() => t.push_slot(body.instance_id()),
                 _ => NO_BODY,
             };
+            let moving = !body.is_class("StaticBody2D");
             for (node, shape) in body_shapes(&body) {
-                let mut collider = match place(to_fluid * node.get_global_transform(), shape) {
-                    Ok(c) => c,
+                let placed = place(to_fluid * node.get_global_transform(), shape)
+                    .and_then(|c| large_as_level(&mut self.levels, level, node.instance_id(), c, moving));
+                let mut collider = match placed {
+                    Ok(Some(c)) => c,
+                    Ok(None) => continue,
                     Err(why) => {
                         let message = format!(
                             "collider '{}' of '{}': {why}; it is ignored",
@@ -208,7 +213,6 @@ impl SceneColliders2D {
                 found.colliders.push(collider);
             }
         }
-        self.levels.begin();
         for layer in layers.into_iter().filter_map(|n| n.try_cast::<TileMapLayer>().ok()) {
             if !layer.is_inside_tree() || layer.get_world_2d() != world {
                 continue;
@@ -322,9 +326,18 @@ fn tile_layer_collider(
     });
     let region = corners
         .iter()
-        .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(a, b), &c| (a.min(c), b.max(c)));
-    let changes = (levels.changes(layer.clone().upcast()), levels.changes(set.clone().upcast()));
-    let key = (changes, super::level::bits(&[at.a.x, at.a.y, at.b.x, at.b.y, at.origin.x, at.origin.y]), mask);
+        .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(a, b), &c| {
+            (a.min(c), b.max(c))
+        });
+    let changes = (
+        levels.changes(layer.clone().upcast()),
+        levels.changes(set.clone().upcast()),
+    );
+    let key = (
+        changes,
+        super::level::bits(&[at.a.x, at.a.y, at.b.x, at.b.y, at.origin.x, at.origin.y]),
+        mask,
+    );
     let grid = levels.grid(layer.instance_id(), scale, key, || {
         let tile = DVec2::new(set.get_tile_size().x as f64, set.get_tile_size().y as f64) * size.abs();
         let reach = tile.length() + scale.band + scale.shell;
@@ -371,6 +384,62 @@ fn tile_layer_collider(
         scale.bake(&geometry, region)
     });
     Ok(grid?.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation)))
+}
+
+/// The fluid's reach in the frame of a shape at `centre` turned by `rotation` (scale applied):
+/// the box around its corners.
+fn region_in(centre: DVec2, rotation: [f64; 4], (lo, hi): (DVec2, DVec2)) -> (DVec2, DVec2) {
+    let (cos, sin) = (rotation[0], rotation[1]);
+    let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)].map(|c| {
+        let d = c - centre;
+        DVec2::new(cos * d.x + sin * d.y, -sin * d.x + cos * d.y)
+    });
+    corners
+        .iter()
+        .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(a, b), &c| {
+            (a.min(c), b.max(c))
+        })
+}
+
+/// Polygons and segment sets with more entries than this are baked into distance grids: a
+/// grid's few reads cost less than walking their edges, and they take no room in the table.
+const LEVEL_ENTRIES: usize = 64;
+
+/// `collider` (of the shape node `source`) as a distance grid when it is a polygon or a set of
+/// segments with more than `LEVEL_ENTRIES` entries: the part in the fluid's reach, or on a
+/// `moving` body the whole shape (`None` when nothing of it is in reach); else itself.
+fn large_as_level(
+    levels: &mut LevelGrids<Space2>,
+    scale: &LevelScale<Space2>,
+    source: InstanceId,
+    collider: Collider<Space2>,
+    moving: bool,
+) -> Result<Option<Collider<Space2>>, String> {
+    let mut geometry = LevelGeometry::new();
+    match &collider.shape {
+        Shape::Polygon { vertices } if vertices.len() > LEVEL_ENTRIES => {
+            geometry.add_polygons(std::slice::from_ref(vertices), scale.thin)
+        }
+        Shape::Segments { points } if points.len() > LEVEL_ENTRIES => geometry.add_segments(points),
+        _ => return Ok(Some(collider)),
+    }
+    let (centre, rotation) = (collider.centre, collider.rotation);
+    let region = if moving {
+        (DVec2::NEG_INFINITY, DVec2::INFINITY)
+    } else {
+        region_in(centre, rotation, scale.reach)
+    };
+    let entries = collider.shape.table_entries();
+    let key = (
+        entries.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        (!moving).then(|| [centre.x, centre.y, rotation[0], rotation[1]].map(f64::to_bits)),
+    );
+    let grid = levels.grid(source, scale, key, || scale.bake(&geometry, region))?;
+    Ok(grid.map(|grid| {
+        let mut c = collider;
+        c.shape = Shape::Grid { grid };
+        c
+    }))
 }
 
 /// One shape of a body: a shape resource, or a polygon outline with its build mode.

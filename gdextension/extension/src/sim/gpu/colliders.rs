@@ -42,7 +42,11 @@ impl<S: Dimension> GridTable<S> {
     /// Whether both hold the same grids at the same places.
     pub(super) fn same(&self, other: &Self) -> bool {
         self.grids.len() == other.grids.len()
-            && self.grids.iter().zip(&other.grids).all(|(a, b)| Arc::ptr_eq(&a.0, &b.0) && a.1 == b.1)
+            && self
+                .grids
+                .iter()
+                .zip(&other.grids)
+                .all(|(a, b)| Arc::ptr_eq(&a.0, &b.0) && a.1 == b.1)
     }
 
     /// Where `grid`'s values start, when it is here.
