@@ -36,7 +36,7 @@ pub use kernels::{
 };
 pub use params::{FluidParams, Issue, IssueKind, Solver};
 pub use population::{Population, PopulationCounts};
-pub use solver::CpuSolver;
+pub use solver::{CpuSolver, ParticleState};
 pub use space::{Space, Space2, Space3};
 pub use spawn::{Amount, Region, SpawnData, SpawnSpec, SpawnerParams, MAX_SPAWN_COUNT};
 pub use timestep::{plan_substeps, SubstepPlan};

@@ -61,6 +61,56 @@ impl Population {
         }
     }
 
+    /// A population restored from a saved state: `ids` live (ascending, each below `next_id`)
+    /// with the counts since the start that give their number, in a budget of `capacity`.
+    /// Refused, naming what is wrong, when the parts do not fit together.
+    pub fn restore(ids: Vec<u32>, next_id: u32, capacity: usize, counts: PopulationCounts) -> Result<Self, String> {
+        if ids.len() > capacity {
+            return Err(format!(
+                "{} particles do not fit the budget of {capacity} (max_particles)",
+                ids.len()
+            ));
+        }
+        if let Some(i) = ids.windows(2).position(|w| w[0] >= w[1]) {
+            return Err(format!(
+                "ids[{}] = {} does not follow ids[{i}] = {}: ids ascend, each once",
+                i + 1,
+                ids[i + 1],
+                ids[i]
+            ));
+        }
+        if let Some(&last) = ids.last() {
+            if last >= next_id {
+                return Err(format!("ids end at {last}, not below next_id = {next_id}"));
+            }
+        }
+        let given = counts.spawned + counts.added;
+        if counts.dropped > counts.added || counts.dropped + counts.removed > given {
+            return Err(format!(
+                "the counts contradict each other (spawned {}, added {}, dropped {}, removed {})",
+                counts.spawned, counts.added, counts.dropped, counts.removed
+            ));
+        }
+        if counts.live() != ids.len() as u64 {
+            return Err(format!(
+                "the counts give {} live particles (spawned + added - dropped - removed), the state holds {}",
+                counts.live(),
+                ids.len()
+            ));
+        }
+        Ok(Population {
+            ids,
+            next_id,
+            capacity,
+            counts,
+        })
+    }
+
+    /// The id the next particle gets.
+    pub fn next_id(&self) -> u32 {
+        self.next_id
+    }
+
     /// Live particles.
     pub fn len(&self) -> usize {
         self.ids.len()
@@ -176,6 +226,36 @@ mod tests {
         let counts = population.counts();
         assert_eq!((counts.spawned, counts.removed, counts.live()), (6, 3, 3));
         assert_eq!(population.room(), 5);
+    }
+
+    #[test]
+    fn a_restored_population_goes_on_and_bad_parts_are_refused() {
+        let mut population = Population::new(5, 8);
+        let mut scratch = vec![0u8; 5];
+        population.remove(&[false, true, false, false, false], &mut [&mut scratch]);
+        population.append(2);
+        let mut restored = Population::restore(
+            population.ids().to_vec(),
+            population.next_id(),
+            population.capacity(),
+            population.counts(),
+        )
+        .unwrap();
+        assert_eq!(restored, population);
+        assert_eq!(restored.append(1), 1);
+        assert_eq!(restored.ids().last(), Some(&7), "ids go on from next_id");
+        let counts = population.counts();
+        let refused = |ids: Vec<u32>, next: u32, capacity: usize, counts: PopulationCounts| {
+            Population::restore(ids, next, capacity, counts).unwrap_err()
+        };
+        let ids = population.ids().to_vec();
+        assert!(refused(ids.clone(), 7, 5, counts).contains("do not fit the budget of 5"));
+        assert!(refused(vec![0, 2, 2, 3, 4, 5], 7, 8, counts).contains("ids[2] = 2 does not follow"));
+        assert!(refused(ids.clone(), 6, 8, counts).contains("not below next_id = 6"));
+        let more_removed = PopulationCounts { removed: 2, ..counts };
+        assert!(refused(ids.clone(), 7, 8, more_removed).contains("give 5 live particles"));
+        let contradiction = PopulationCounts { dropped: 3, ..counts };
+        assert!(refused(ids, 7, 8, contradiction).contains("contradict"));
     }
 
     #[test]

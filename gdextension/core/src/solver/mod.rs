@@ -3,7 +3,8 @@
 //! count (every per-particle sum is done by one task, in the neighbour order).
 //!
 //! One file a concern: `forces` (the force-based step), `position_based` (the position-based
-//! step), `tank_boundary` (the tank's walls) and `diagnostics` (measures of the state); the
+//! step), `tank_boundary` (the tank's walls), `diagnostics` (measures of the state) and
+//! `state` (what a saved state holds, and restoring from it); the
 //! long runs are the crate's integration tests (`core/tests/`).
 
 use rayon::prelude::*;
@@ -19,9 +20,11 @@ use crate::spawn::SpawnData;
 mod diagnostics;
 mod forces;
 mod position_based;
+mod state;
 mod tank_boundary;
 
 pub use position_based::{MAX_CORRECTION_FRACTION, MAX_PROJECTION_FRACTION};
+pub use state::ParticleState;
 
 /// Floor for the density a pressure force is divided by.
 pub const MIN_DENSITY: f64 = 1e-12;
