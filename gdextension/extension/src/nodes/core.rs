@@ -305,7 +305,7 @@ where
 }
 
 /// This frame's colliders, their complaints reported once.
-fn colliders<N: NodeClass>(node: &mut N, settings: &NodeSettings<N::Space>) -> Vec<Collider<N::Space>> {
+pub(super) fn colliders<N: NodeClass>(node: &mut N, settings: &NodeSettings<N::Space>) -> Vec<Collider<N::Space>> {
     let found = node.gather_colliders(settings);
     let core = node.core_mut();
     let class = core.names.node;

@@ -9,6 +9,7 @@ use super::convert::GodotVector;
 use super::core::{self, fluid_node_api, FluidNode, NodeCore, NodeSettings};
 use super::generated::{FluidParameters2D, FluidSimulation2D, ParticleSpawner2D};
 use super::scene_colliders::SceneColliders2D;
+use super::state::{state_api, FluidState2D};
 use crate::render::canvas_2d::{Canvas2D, Style2D};
 use crate::render::surface_2d::MAX_FIELD_TEXELS;
 use crate::render::{default_gradient, RenderMode};
@@ -82,6 +83,7 @@ impl INode2D for FluidSimulation2D {
 }
 
 fluid_node_api!(FluidSimulation2D);
+state_api!(FluidSimulation2D, FluidState2D);
 
 impl FluidNode for FluidSimulation2D {
     fn with_canvas(&mut self, s: &NodeSettings<Space2>, f: impl FnOnce(&mut NodeCore<Space2>, &mut dyn Canvas)) {

@@ -10,6 +10,7 @@ use sph_core::Space3;
 use super::core::{self, fluid_node_api, FluidNode, NodeCore, NodeSettings};
 use super::generated::{FluidParameters3D, FluidSimulation3D, ParticleSpawner3D};
 use super::scene_colliders::SceneColliders3D;
+use super::state::{state_api, FluidState3D};
 use crate::render::outline_3d::{Outline3D, OutlineSpec};
 use crate::render::particles_3d::Particles3D;
 use crate::render::surface_3d::{ScreenSurface, SurfaceFrame};
@@ -87,6 +88,7 @@ impl INode3D for FluidSimulation3D {
 }
 
 fluid_node_api!(FluidSimulation3D);
+state_api!(FluidSimulation3D, FluidState3D);
 
 #[godot_api(secondary)]
 impl FluidSimulation3D {

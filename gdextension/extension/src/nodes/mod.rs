@@ -1,6 +1,7 @@
 //! The classes a Godot user sees; thin wiring over `sph_core`, `sim` and `render`. The classes'
 //! properties are declared once, in `sph_core`'s parameter table and in [`class_table`], and
-//! generated ([`generated`]); [`core`] is what both fluid nodes share.
+//! generated ([`generated`]); [`core`] is what both fluid nodes share, [`state`] their saved
+//! state.
 
 mod buoyancy;
 mod choices;
@@ -15,6 +16,7 @@ pub mod parameters;
 mod queries;
 mod scene_colliders;
 pub mod spawner;
+pub mod state;
 
 #[allow(unused_imports)] // The class table names them as `super::*`, like the build script.
 use sph_core::params::table::{exponential, linear, Declaration, Kind, NONE};
@@ -22,3 +24,4 @@ use sph_core::params::table::{exponential, linear, Declaration, Kind, NONE};
 pub use generated::{
     FluidParameters2D, FluidParameters3D, FluidSimulation2D, FluidSimulation3D, ParticleSpawner2D, ParticleSpawner3D,
 };
+pub use state::{FluidState2D, FluidState3D};

@@ -9,8 +9,8 @@ use godot::prelude::*;
 use std::rc::Rc;
 
 use sph_core::{
-    BodySum, Collider, CpuSolver, FieldGrid, FieldSums, FluidField, FluidParams, NeighbourSearch, PopulationCounts,
-    SpawnData,
+    BodySum, Collider, CpuSolver, FieldGrid, FieldSums, FluidField, FluidParams, NeighbourSearch, ParticleState,
+    PopulationCounts, SpawnData,
 };
 
 use super::{Backend, Dimension, FrameStats, RenderSettings};
@@ -106,6 +106,16 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
     }
     fn ids(&self) -> Vec<u32> {
         self.solver.population().ids().to_vec()
+    }
+    fn state(&self) -> ParticleState<S> {
+        self.solver.state()
+    }
+    fn restore(&mut self, state: &ParticleState<S>, stats: FrameStats) -> Result<(), String> {
+        self.solver.restore(state)?;
+        self.stats = stats;
+        self.removals.clear();
+        self.appended = (Vec::new(), Vec::new());
+        Ok(())
     }
     fn set_params(&mut self, params: &FluidParams<S>, render: RenderSettings) {
         self.params = *params;

@@ -1,6 +1,7 @@
 //! The life of a simulation frame by frame, the same for the 2D and the 3D node: start (the
 //! spawn-count check, the backend from the factory, the CPU fallback's warning), advance (the
-//! substep plan, live parameters, the frame budget), stop, and warnings that are given once.
+//! substep plan, live parameters, the frame budget), stop, save and restore, and warnings that
+//! are given once.
 //! A node only validates its inspector values into [`Settings`] and says how to draw.
 
 use std::collections::HashMap;
@@ -9,6 +10,7 @@ use godot::classes::Engine;
 use godot::prelude::*;
 use sph_core::{plan_substeps, BodySum, Collider, FieldGrid, FluidParams, NeighbourSearch, SpawnSpec};
 
+use super::state::SimState;
 use super::{create_backend, max_particles, Backend, Dimension, RenderSettings};
 
 /// Everything a frame needs from the node, validated.
@@ -85,6 +87,8 @@ pub struct Driver<S: Dimension> {
     last_substeps: u32,
     /// Fluid seconds simulated since the start.
     simulated_time: f64,
+    /// Substeps run since the start.
+    steps: u64,
     /// The rendered frame whose physics ticks are being counted, and how many ran in it.
     budget_frame: u64,
     ticks_in_frame: u32,
@@ -105,6 +109,7 @@ impl<S: Dimension> Driver<S> {
             running: None,
             last_substeps: 0,
             simulated_time: 0.0,
+            steps: 0,
             budget_frame: u64::MAX,
             ticks_in_frame: 0,
             skipped_ticks: 0,
@@ -140,6 +145,11 @@ impl<S: Dimension> Driver<S> {
     /// Fluid seconds simulated since the start.
     pub fn simulated_time(&self) -> f64 {
         self.simulated_time
+    }
+
+    /// Substeps run since the start.
+    pub fn steps(&self) -> u64 {
+        self.steps
     }
 
     /// What the fluid gave each body slot since the last call (see
@@ -234,16 +244,7 @@ impl<S: Dimension> Driver<S> {
         if self.failed.is_some() {
             return;
         }
-        if self
-            .running
-            .as_ref()
-            .is_some_and(|r| r.spawn != settings.spawn || r.max_particles != settings.max_particles)
-        {
-            self.stop(canvas);
-        }
-        if self.running.is_none() {
-            self.start(settings, colliders, canvas);
-        }
+        self.run_setup(settings, colliders, canvas);
         let Some(running) = &mut self.running else {
             return;
         };
@@ -272,6 +273,7 @@ impl<S: Dimension> Driver<S> {
             }
             self.last_substeps = plan.count;
             self.simulated_time += plan.count as f64 * plan.dt;
+            self.steps += plan.count as u64;
         }
         let overflows = running.backend.frame_stats().list_overflows;
         if let Some(e) = error {
@@ -303,6 +305,66 @@ impl<S: Dimension> Driver<S> {
         }
     }
 
+    /// Whether the running simulation is the one `settings` ask for (a new spawner or budget
+    /// restarts it).
+    fn runs_setup(&self, settings: &Settings<S>) -> bool {
+        self.running
+            .as_ref()
+            .is_some_and(|r| r.spawn == settings.spawn && r.max_particles == settings.max_particles)
+    }
+
+    /// Restarts a simulation whose setup changed and starts a stopped one.
+    fn run_setup(&mut self, settings: &Settings<S>, colliders: &[Collider<S>], canvas: &mut dyn Canvas) {
+        if !self.runs_setup(settings) {
+            self.stop(canvas);
+            self.start(settings, colliders, canvas);
+        }
+    }
+
+    /// The simulation now, or `None` while it is not running.
+    pub fn state(&self) -> Option<SimState<S>> {
+        let running = self.running.as_ref()?;
+        let stats = running.backend.frame_stats();
+        Some(SimState {
+            particles: running.backend.state(),
+            stats: super::FrameStats {
+                max_speed: stats.max_speed,
+                max_acceleration: stats.max_acceleration,
+                ..Default::default()
+            },
+            simulated_time: self.simulated_time,
+            steps: self.steps,
+        })
+    }
+
+    /// Continues from `state` in the simulation `settings` ask for (started, or restarted, as the
+    /// next frame would, a failure forgotten), and draws it; or refuses it, naming what is wrong,
+    /// before anything changes.
+    pub fn restore(
+        &mut self,
+        state: &SimState<S>,
+        settings: &Settings<S>,
+        colliders: &[Collider<S>],
+        canvas: &mut dyn Canvas,
+    ) -> Result<(), String> {
+        let capacity = match &self.running {
+            Some(r) if self.runs_setup(settings) => r.backend.capacity(),
+            _ => settings.max_particles.max(settings.spawn.count() as usize),
+        };
+        state.check(capacity)?;
+        if self.failed.take().is_some() {
+            self.stop(canvas);
+        }
+        self.run_setup(settings, colliders, canvas);
+        let Some(running) = &mut self.running else {
+            return Err(self.failed.clone().unwrap_or_default());
+        };
+        running.backend.restore(&state.particles, state.stats)?;
+        self.simulated_time = state.simulated_time;
+        self.steps = state.steps;
+        running.backend.run_frame(0, settings.search)
+    }
+
     fn start(&mut self, settings: &Settings<S>, colliders: &[Collider<S>], canvas: &mut dyn Canvas) {
         // Refuse before allocating: a tiny spacing in a big region asks for billions.
         let requested = settings.spawn.count();
@@ -319,6 +381,7 @@ impl<S: Dimension> Driver<S> {
             ));
         }
         self.simulated_time = 0.0;
+        self.steps = 0;
         let data = settings.spawn.spawn();
         let spawned = data.positions.len();
         if settings.max_particles != 0 && settings.max_particles < spawned {

@@ -1,10 +1,11 @@
 //! The simulation backends the nodes drive, in 2D and 3D: the GPU pipeline, the CPU reference
-//! solver as the fallback, the factory that picks one, and the driver that runs it frame by
-//! frame. Nothing here knows about nodes.
+//! solver as the fallback, the factory that picks one, the driver that runs it frame by frame,
+//! and the state a simulation is saved as and continues from. Nothing here knows about nodes.
 
 pub mod cpu_fluid;
 pub mod driver;
 pub mod gpu;
+pub mod state;
 
 use glam::{DVec2, DVec3};
 use godot::classes::RenderingServer;
@@ -12,7 +13,9 @@ use godot::prelude::*;
 use std::rc::Rc;
 
 use sph_core::{BodySum, Collider, FieldGrid, FluidField};
-use sph_core::{FluidParams, NeighbourSearch, PopulationCounts, Space, Space2, Space3, SpawnData, MAX_SPAWN_COUNT};
+use sph_core::{
+    FluidParams, NeighbourSearch, ParticleState, PopulationCounts, Space, Space2, Space3, SpawnData, MAX_SPAWN_COUNT,
+};
 
 use crate::sim::gpu::layout::{SimParams, SCAN_BLOCK};
 use cpu_fluid::CpuFluid;
@@ -179,6 +182,13 @@ pub trait Backend<S: Dimension> {
     fn remove_inside(&mut self, shapes: &[Collider<S>]) -> Result<(), String>;
     /// The live particles' ids, ascending: the order of [`Backend::positions`].
     fn ids(&self) -> Vec<u32>;
+    /// The live particles now, in id order, with their population (a readback on the GPU);
+    /// what was queued for the next frame is not in it.
+    fn state(&self) -> ParticleState<S>;
+    /// Continues from `state` in this backend's budget, with `stats` as the latest frame's
+    /// statistics, dropping what was queued for the next frame; or refuses it, naming what is
+    /// wrong, and changes nothing.
+    fn restore(&mut self, state: &ParticleState<S>, stats: FrameStats) -> Result<(), String>;
     /// Takes the parameters for the next frames.
     fn set_params(&mut self, params: &FluidParams<S>, render: RenderSettings);
     /// Takes the speed-colour table (`GRADIENT_SAMPLES` RGBA entries).

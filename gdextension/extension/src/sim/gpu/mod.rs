@@ -8,7 +8,7 @@
 //! holds the state they bind, `colliders` packs the scene's colliders and decodes what the fluid
 //! gave them, `readback` brings statistics, pushes and timestamps back, `population` adds and
 //! removes particles and brings the live count and the state back, `field` bins the gameplay
-//! field when something asks the water.
+//! field when something asks the water, `state` saves and restores the particles.
 
 mod buffers;
 mod colliders;
@@ -17,13 +17,14 @@ pub mod layout;
 mod passes;
 mod population;
 mod readback;
+mod state;
 
 use godot::classes::rendering_device::Limit;
 use godot::classes::{Engine, RenderingDevice, RenderingServer};
 use godot::prelude::*;
 use sph_core::{
-    BodySum, Collider, FieldGrid, FluidField, FluidParams, NeighbourSearch, PopulationCounts, Solver, MAX_COLLIDERS,
-    NO_BODY,
+    BodySum, Collider, FieldGrid, FluidField, FluidParams, NeighbourSearch, ParticleState, PopulationCounts, Solver,
+    MAX_COLLIDERS, NO_BODY,
 };
 
 use std::cell::{Cell, RefCell};
@@ -381,6 +382,12 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
     }
     fn ids(&self) -> Vec<u32> {
         self.read_ids()
+    }
+    fn state(&self) -> ParticleState<S> {
+        self.read_state()
+    }
+    fn restore(&mut self, state: &ParticleState<S>, stats: FrameStats) -> Result<(), String> {
+        self.restore_state(state, stats)
     }
     fn set_params(&mut self, params: &FluidParams<S>, render: RenderSettings) {
         GpuFluid::set_params(self, sim_params(params, render, self.params.particle_count));

@@ -59,8 +59,26 @@ impl PopulationState {
         }
     }
 
+    /// The state of a restored population of `live` particles with `counts`, and the block
+    /// that goes with it on the device.
+    pub(super) fn restored(counts: PopulationCounts, live: usize) -> (Self, PopulationBlock) {
+        // The device's words are the counts mod 2^32; the readbacks widen their differences.
+        let words = PopulationBlock {
+            count: live as u32,
+            added: counts.added as u32,
+            dropped: counts.dropped as u32,
+            removed: counts.removed as u32,
+        };
+        let state = PopulationState {
+            words,
+            counts,
+            live: live as u64,
+        };
+        (state, words)
+    }
+
     /// Takes a readback of the block (of a budget of `capacity`).
-    fn record(&mut self, block: PopulationBlock, capacity: u32) {
+    pub(super) fn record(&mut self, block: PopulationBlock, capacity: u32) {
         let widen = |now: u32, before: u32| now.wrapping_sub(before) as u64;
         self.counts.added += widen(block.added, self.words.added);
         self.counts.dropped += widen(block.dropped, self.words.dropped);
@@ -171,7 +189,11 @@ impl<S: Dimension> GpuFluid<S> {
 
     /// What came and went, as of the latest readback.
     pub(super) fn population_counts(&self) -> PopulationCounts {
-        let gpu = self.population.get().counts;
+        self.population_counts_with(self.population.get().counts)
+    }
+
+    /// The device's counts `gpu` with the particles refused here.
+    pub(super) fn population_counts_with(&self, gpu: PopulationCounts) -> PopulationCounts {
         PopulationCounts {
             spawned: gpu.spawned,
             added: gpu.added + self.refused.added,
@@ -226,7 +248,7 @@ impl<S: Dimension> GpuFluid<S> {
 }
 
 /// The first `count` values of type `T` in `buffer` (a readback: stalls, on request only).
-fn read_pods<T: bytemuck::Pod>(buffer: &StorageBuffer, count: usize) -> Vec<T> {
+pub(super) fn read_pods<T: bytemuck::Pod>(buffer: &StorageBuffer, count: usize) -> Vec<T> {
     let bytes = buffer.read();
     bytemuck::pod_collect_to_vec::<u8, T>(&bytes.as_slice()[..count * std::mem::size_of::<T>()])
 }

@@ -27,8 +27,20 @@ pub(super) struct StatsState {
 }
 
 impl StatsState {
+    /// The state of a restored simulation: `frame` as the latest statistics, `rejected` so far,
+    /// and the device's word of it.
+    pub(super) fn restored(frame: FrameStats, rejected: u64) -> (Self, u32) {
+        let word = rejected as u32;
+        let state = StatsState {
+            frame,
+            rejected_word: word,
+            rejected,
+        };
+        (state, word)
+    }
+
     /// Takes a readback of the statistics block.
-    fn record(&mut self, block: FrameStatsBlock) {
+    pub(super) fn record(&mut self, block: FrameStatsBlock) {
         self.rejected += block.rejected.wrapping_sub(self.rejected_word) as u64;
         self.rejected_word = block.rejected;
         self.frame = FrameStats {
