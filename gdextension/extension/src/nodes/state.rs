@@ -314,6 +314,7 @@ where
         .and_then(saved_of)
         .and_then(|saved| {
             let state = parse::<N::Space>(&saved)?;
+            state.particles.check()?;
             check_setup(&state, saved.particle_spacing, &s.sim.params)?;
             Ok(state)
         });
