@@ -151,7 +151,8 @@ func test_a_saved_run_continues_as_one_never_saved() -> void:
 		var cpu: bool = c[1]
 		var binary: bool = c[4] == "res"
 		var label := (
-			"%dD %s %s%s .%s" % [dim, "cpu" if cpu else "gpu", c[2], " adaptive" if c[3] else "", c[4]]
+			"%dD %s %s%s .%s"
+			% [dim, "cpu" if cpu else "gpu", c[2], " adaptive" if c[3] else "", c[4]]
 		)
 		var original := _make(dim, cpu, c[2], c[3])
 		var spacing: float = original.parameters.particle_spacing
@@ -272,7 +273,9 @@ func test_states_that_cannot_continue_are_refused_and_change_nothing() -> void:
 		for r in refusals:
 			assert_true(errors.joined().contains(r[1]), "%s: an error says '%s'" % [label, r[1]])
 		assert_eq(errors.messages.size(), refusals.size(), label + ": one error each")
-		assert_eq(_difference(sim.get_state(), good), "", label + ": the running state is unchanged")
+		assert_eq(
+			_difference(sim.get_state(), good), "", label + ": the running state is unchanged"
+		)
 		assert_eq(sim.get_particle_count(), good.ids.size(), label + ": nothing lost")
 
 		var unstarted := _make(2, cpu, "realtime", false)

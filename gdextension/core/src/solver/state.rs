@@ -104,7 +104,12 @@ mod tests {
     /// Runs `before` steps (removing and adding particles on the way), takes the state, and
     /// checks that a solver restored from it in another budget, over other particles, steps bit
     /// for bit as the original for `after` more steps, and adds particles with the same ids.
-    fn check_continues<S: Space + PartialEq>(params: &FluidParams<S>, spawn: SpawnSpec<S>, before: usize, after: usize) {
+    fn check_continues<S: Space + PartialEq>(
+        params: &FluidParams<S>,
+        spawn: SpawnSpec<S>,
+        before: usize,
+        after: usize,
+    ) {
         let mut original = CpuSolver::with_capacity(spawn.spawn(), 2000);
         for k in 0..before {
             original.step(params, params.time_step);
@@ -115,7 +120,11 @@ mod tests {
                 original.add_particles(&[centre], &[S::splat(0.0)]);
             }
         }
-        assert!(original.population().counts().removed > 0, "{}D: particles left", S::DIM);
+        assert!(
+            original.population().counts().removed > 0,
+            "{}D: particles left",
+            S::DIM
+        );
         let state = original.state();
         let mut restored = CpuSolver::with_capacity(SpawnSpec { seed: 99, ..spawn }.spawn(), 2000);
         restored.restore(&state).unwrap();
@@ -124,7 +133,11 @@ mod tests {
             original.step(params, params.time_step);
             restored.step(params, params.time_step);
         }
-        assert!(bits(&original) == bits(&restored), "{}D: the restored run parts", S::DIM);
+        assert!(
+            bits(&original) == bits(&restored),
+            "{}D: the restored run parts",
+            S::DIM
+        );
         let one = [(params.bounds_min + params.bounds_max) * 0.5];
         original.add_particles(&one, &[S::splat(0.0)]);
         restored.add_particles(&one, &[S::splat(0.0)]);
@@ -146,7 +159,10 @@ mod tests {
             seed: 3,
         };
         for preset in [FluidParams::<Space2>::water(), FluidParams::<Space2>::realtime()] {
-            let params = FluidParams { bounds_max: tank, ..preset };
+            let params = FluidParams {
+                bounds_max: tank,
+                ..preset
+            };
             check_continues(&params, spawn.clone(), 8, 12);
         }
         let params3 = FluidParams::<Space3> {

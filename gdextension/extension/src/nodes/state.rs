@@ -162,10 +162,7 @@ fn saved_of(state: Gd<Resource>) -> Result<Saved, String> {
     };
     match state.try_cast::<FluidState3D>() {
         Ok(s) => Ok(s.bind().saved()),
-        Err(other) => Err(format!(
-            "a {} is not a FluidState2D or FluidState3D",
-            other.get_class()
-        )),
+        Err(other) => Err(format!("a {} is not a FluidState2D or FluidState3D", other.get_class())),
     }
 }
 
@@ -179,7 +176,7 @@ fn parse<S: Space>(saved: &Saved) -> Result<SimState<S>, String> {
         ));
     }
     let vectors = |name: &str, numbers: &[f64]| {
-        if numbers.len() % S::DIM != 0 {
+        if !numbers.len().is_multiple_of(S::DIM) {
             return Err(format!(
                 "{name} holds {} numbers, not {} per particle",
                 numbers.len(),
@@ -197,9 +194,7 @@ fn parse<S: Space>(saved: &Saved) -> Result<SimState<S>, String> {
             })
             .collect::<Vec<_>>())
     };
-    let count = |name: &str, value: i64| {
-        u64::try_from(value).map_err(|_| format!("{name} = {value} is negative"))
-    };
+    let count = |name: &str, value: i64| u64::try_from(value).map_err(|_| format!("{name} = {value} is negative"));
     let id = |name: String, value: i64| {
         u32::try_from(value).map_err(|_| format!("{name} = {value} is not an id (0 to {})", u32::MAX))
     };
@@ -235,9 +230,8 @@ fn parse<S: Space>(saved: &Saved) -> Result<SimState<S>, String> {
 
 /// `state` as a resource's properties, made with `particle_spacing`.
 fn save<S: Space>(state: &SimState<S>, particle_spacing: f64) -> Saved {
-    let numbers = |vectors: &[S::Vector]| -> Vec<f64> {
-        vectors.iter().flat_map(|v| (0..S::DIM).map(|a| v[a])).collect()
-    };
+    let numbers =
+        |vectors: &[S::Vector]| -> Vec<f64> { vectors.iter().flat_map(|v| (0..S::DIM).map(|a| v[a])).collect() };
     let p = &state.particles;
     let signed = |n: u64| i64::try_from(n).unwrap_or(i64::MAX);
     Saved {
@@ -263,7 +257,9 @@ fn save<S: Space>(state: &SimState<S>, particle_spacing: f64) -> Saved {
 /// `params`, if it cannot: another particle spacing, or particles outside the tank (by more
 /// than a smoothing radius, more than a step moves one past an open side).
 fn check_setup<S: Space>(state: &SimState<S>, spacing: f64, params: &FluidParams<S>) -> Result<(), String> {
-    if !((spacing - params.particle_spacing).abs() <= 1e-9 * params.particle_spacing) {
+    // Written so that a NaN spacing differs too.
+    let same = (spacing - params.particle_spacing).abs() <= 1e-9 * params.particle_spacing;
+    if !same {
         return Err(format!(
             "the state was made with particle_spacing = {spacing}, this node's parameters have {}",
             params.particle_spacing
@@ -435,6 +431,9 @@ mod tests {
         let mut far = state;
         far.particles.positions[1].x = 200.0;
         let why = check_setup(&far, spacing, &params).unwrap_err();
-        assert!(why.contains("positions[1]") && why.contains("outside the bounds"), "{why}");
+        assert!(
+            why.contains("positions[1]") && why.contains("outside the bounds"),
+            "{why}"
+        );
     }
 }

@@ -83,6 +83,9 @@ mod tests {
         assert!(fast.check(2).unwrap_err().contains("max_speed = -1"));
         let mut odd = two();
         odd.particles.ids.pop();
-        assert!(odd.check(2).unwrap_err().contains("2 positions, 2 velocities and 1 ids"));
+        assert!(odd
+            .check(2)
+            .unwrap_err()
+            .contains("2 positions, 2 velocities and 1 ids"));
     }
 }

@@ -55,8 +55,12 @@ impl<S: Dimension> GpuFluid<S> {
             stored.resize(capacity, S::Stored::default());
             stored
         };
-        self.buffers.positions.write(bytemuck::cast_slice(&slots(&state.positions)));
-        self.buffers.velocities.write(bytemuck::cast_slice(&slots(&state.velocities)));
+        self.buffers
+            .positions
+            .write(bytemuck::cast_slice(&slots(&state.positions)));
+        self.buffers
+            .velocities
+            .write(bytemuck::cast_slice(&slots(&state.velocities)));
         let mut ids = state.ids.clone();
         ids.resize(capacity, 0);
         self.buffers.ids.write(bytemuck::cast_slice(&ids));
