@@ -42,6 +42,10 @@ func _make(
 		spawner.random_seed = 7
 		sim.spawner = spawner
 	sim.parameters.adaptive_substeps = adaptive
+	if adaptive:
+		# The substeps planned from the last frame's top speed (time_step no longer binds).
+		sim.parameters.time_step = 1.0 / 60.0
+		sim.parameters.cfl_number = 0.1
 	sim.paused = true
 	sim.force_cpu = cpu
 	add_child(sim)
@@ -132,15 +136,15 @@ func _max_difference(a: PackedFloat64Array, b: PackedFloat64Array) -> float:
 ## A run saved after BEFORE frames to a file, loaded and continued in a fresh node for AFTER
 ## frames, against the same run never saved. From a .res (binary) file the state comes back
 ## bit for bit, and the CPU's continued run is the same bits (positions, velocities, ids, counts,
-## time); adaptive substeps are planned from the saved frame's top speed and acceleration, so its
-## adaptive cases check those too. Godot's .tres text rounds some f64 numbers in their last
+## time); adaptive substeps are planned from the saved frame's top speed (its adaptive cases
+## have a time_step that no longer binds, so a state without it plans other substeps). Godot's .tres text rounds some f64 numbers in their last
 ## digit (and writes an f64 that is an f32 in f32's shortest digits): the state comes back
 ## within 1e-12 of a spacing, and the GPU takes its f32 values back exactly. The GPU,
 ## and the CPU from a .tres, continue within f32's rounding (1e-4 of a spacing), by id.
 func test_a_saved_run_continues_as_one_never_saved() -> void:
 	var cases := [
-		[2, true, "water", true, "res"],
-		[2, true, "realtime", false, "tres"],
+		[2, true, "realtime", true, "res"],
+		[2, true, "water", false, "tres"],
 		[3, true, "realtime", true, "res"],
 		[2, false, "water", false, "tres"],
 		[2, false, "realtime", false, "res"],
