@@ -15,6 +15,7 @@
 #![warn(missing_docs)]
 
 pub mod collider;
+pub mod emitter;
 pub mod field;
 pub mod hash;
 pub mod kernels;
@@ -29,6 +30,7 @@ pub use collider::{
     push_share, rigid_motion, BodySum, Collider, ColliderScale, Shape, MAX_COLLIDERS, MAX_COLLIDER_VERTICES,
     MAX_PUSH_GRAVITIES, NO_BODY,
 };
+pub use emitter::{Emitted, Flow, Hold, Jet, Nozzle};
 pub use field::{FieldGrid, FieldSums, FluidField, Submersion};
 pub use hash::{table_size, NeighbourLists, NeighbourSearch, Neighbours, SpatialHash, EMPTY, HASH_PRIMES};
 pub use kernels::{

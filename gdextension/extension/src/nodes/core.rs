@@ -14,6 +14,7 @@ use sph_core::params::SolverPreset;
 use sph_core::{BodySum, Collider, FluidParams, Issue, Space};
 
 use super::class_table::NODE_PROPERTIES;
+use super::emitter::{self, Emitter};
 use super::generated::NodeScalars;
 use super::queries::FieldDemand;
 use super::scene_colliders::Gathered;
@@ -273,8 +274,11 @@ pub trait NodeClass {
     fn apply_pushes(&mut self, pushes: Vec<BodySum<Self::Space>>);
 }
 
-/// What a fluid node class says itself: how it draws.
+/// What a fluid node class says itself: how it draws, and what is below it.
 pub trait FluidNode: NodeClass {
+    /// The emitters below the node, in its frame.
+    fn emitters(&self) -> Vec<Box<dyn Emitter<Self::Space>>>;
+
     /// Runs `f` on the shared state with the canvas that draws in `settings`' style.
     fn with_canvas(
         &mut self,
@@ -328,10 +332,20 @@ where
 /// [`advance`] with the settings already at hand.
 fn advance_with<N: FluidNode>(node: &mut N, s: &NodeSettings<N::Space>, frame_time: f64, frames: u32) {
     let colliders = colliders(node, s);
-    node.with_canvas(s, |core, canvas| {
-        core.driver.set_field(core.field_demand.wanted());
-        core.driver.advance(&s.sim, &colliders, canvas, frame_time, frames);
-    });
+    let run = |node: &mut N, frames| {
+        node.with_canvas(s, |core, canvas| {
+            core.driver.set_field(core.field_demand.wanted());
+            core.driver.advance(&s.sim, &colliders, canvas, frame_time, frames);
+        });
+    };
+    if frames == 0 {
+        run(node, 0);
+    }
+    // Frame by frame: the emitters place each frame's layers where its start has the jet.
+    for _ in 0..frames {
+        emitter::emit(node, s, frame_time);
+        run(node, 1);
+    }
     let pushes = node.core_mut().driver.take_body_pushes();
     if !pushes.is_empty() {
         node.apply_pushes(pushes);

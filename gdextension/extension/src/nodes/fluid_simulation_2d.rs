@@ -6,6 +6,7 @@ use godot::prelude::*;
 use sph_core::Space2;
 
 use super::convert::GodotVector;
+use super::emitter::{emitters_2d, Emitter};
 use super::core::{self, fluid_node_api, FluidNode, NodeCore, NodeSettings};
 use super::generated::{FluidParameters2D, FluidSimulation2D, ParticleSpawner2D};
 use super::scene_colliders::SceneColliders2D;
@@ -84,6 +85,10 @@ impl INode2D for FluidSimulation2D {
 fluid_node_api!(FluidSimulation2D);
 
 impl FluidNode for FluidSimulation2D {
+    fn emitters(&self) -> Vec<Box<dyn Emitter<Space2>>> {
+        emitters_2d(&self.to_gd().upcast())
+    }
+
     fn with_canvas(&mut self, s: &NodeSettings<Space2>, f: impl FnOnce(&mut NodeCore<Space2>, &mut dyn Canvas)) {
         let style = self.style(s);
         let (mut canvas, capped) = self.view.canvas.styled(&style);

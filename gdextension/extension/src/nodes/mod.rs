@@ -7,6 +7,7 @@ mod choices;
 mod class_table;
 mod convert;
 mod core;
+mod emitter;
 pub mod device_check;
 pub mod fluid_simulation_2d;
 pub mod fluid_simulation_3d;

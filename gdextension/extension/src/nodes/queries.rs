@@ -33,7 +33,7 @@ pub struct FieldDemand {
 
 impl FieldDemand {
     /// Notes a query now.
-    fn ask(&self) {
+    pub fn ask(&self) {
         self.asked_ms.set(Some(Time::singleton().get_ticks_msec()));
     }
 

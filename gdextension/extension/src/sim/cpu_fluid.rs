@@ -96,6 +96,9 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
     fn population(&self) -> PopulationCounts {
         self.solver.population().counts()
     }
+    fn room(&self) -> usize {
+        self.solver.population().room().saturating_sub(self.appended.0.len())
+    }
     fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) {
         self.appended.0.extend_from_slice(positions);
         self.appended.1.extend_from_slice(velocities);

@@ -56,6 +56,10 @@ pub enum Warning {
     Drawing,
     /// The particle budget is below the spawner's count.
     Budget,
+    /// The particle budget is full: the emitters wait.
+    BudgetFull,
+    /// An emitter's property (by the node and the property's name) cannot be used as it is.
+    Emitter(InstanceId, &'static str),
 }
 
 /// What draws the particles: the node's MultiMesh and its place in the scene.

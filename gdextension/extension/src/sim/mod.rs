@@ -171,6 +171,9 @@ pub trait Backend<S: Dimension> {
     fn capacity(&self) -> usize;
     /// What came and went since the start (on the GPU as of its latest readback).
     fn population(&self) -> PopulationCounts;
+    /// Free slots for particles asked for from now on: the budget less the live particles and
+    /// those asked for that are not counted yet (on the GPU, until a readback counts them).
+    fn room(&self) -> usize;
     /// Appends particles before the next frame's steps; those beyond the budget are dropped
     /// and counted.
     fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]);

@@ -103,6 +103,8 @@ pub struct GpuFluid<S: Dimension> {
     refused: PopulationCounts,
     /// The id the next appended particle gets.
     next_id: u32,
+    /// Particles uploaded to the append pass since the start.
+    appended_total: u64,
     dimension: PhantomData<S>,
 }
 
@@ -160,6 +162,7 @@ impl<S: Dimension> GpuFluid<S> {
             population: Rc::new(Cell::new(PopulationState::new(positions.len()))),
             refused: PopulationCounts::default(),
             next_id: positions.len() as u32,
+            appended_total: 0,
             dimension: PhantomData,
         };
         // The variant of the starting parameters now, so that a broken shader shows at once.
@@ -372,6 +375,9 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
     }
     fn population(&self) -> PopulationCounts {
         self.population_counts()
+    }
+    fn room(&self) -> usize {
+        GpuFluid::room(self)
     }
     fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) {
         self.queue_particles(positions, velocities);

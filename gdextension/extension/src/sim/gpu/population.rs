@@ -139,6 +139,7 @@ impl<S: Dimension> GpuFluid<S> {
                 ..BatchBlock::default()
             };
             self.next_id = self.next_id.wrapping_add(appended);
+            self.appended_total += appended as u64;
             self.common
                 .append
                 .dispatch_with(list, groups_for(appended), bytemuck::bytes_of(&batch));
@@ -178,6 +179,14 @@ impl<S: Dimension> GpuFluid<S> {
             dropped: gpu.dropped + self.refused.dropped,
             removed: gpu.removed,
         }
+    }
+
+    /// Free slots for particles queued from now on: the budget less the live particles at the
+    /// latest readback, those appended since it and those pending.
+    pub(super) fn room(&self) -> usize {
+        let counted = self.population.get().counts.added;
+        let in_flight = self.appended_total.saturating_sub(counted) as usize + self.pending.appended.len() / 2;
+        self.capacity().saturating_sub(self.live() + in_flight)
     }
 
     /// Live particles, as of the latest readback.
