@@ -30,7 +30,7 @@ fn check<S: Space>(params: &FluidParams<S>, spawn: SpawnData<S>, ball: Collider<
     let inside = solver.positions().iter().filter(|&&x| ball.distance(x) < 0.0).count();
     assert!(inside > 5, "{}D: the ball holds particles", S::DIM);
     let removed = solver.remove_inside(std::slice::from_ref(&ball));
-    assert_eq!(removed, inside);
+    assert_eq!(removed, vec![inside]);
     let survivors = SpawnData {
         positions: solver.positions().to_vec(),
         velocities: solver.velocities().to_vec(),

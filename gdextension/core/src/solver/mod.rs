@@ -178,9 +178,18 @@ impl<S: Space> CpuSolver<S> {
     }
 
     /// Removes every particle whose position is inside one of `shapes` (a signed distance
-    /// below 0), keeping the others in order. Returns how many left.
-    pub fn remove_inside(&mut self, shapes: &[Collider<S>]) -> usize {
-        self.remove_where(|x| shapes.iter().any(|c| c.distance(x) < 0.0))
+    /// below 0), keeping the others in order. Returns how many left through each shape: a
+    /// particle inside several counts for the first (as on the GPU).
+    pub fn remove_inside(&mut self, shapes: &[Collider<S>]) -> Vec<usize> {
+        let mut counts = vec![0; shapes.len()];
+        let first = |x: S::Vector| shapes.iter().position(|c| c.distance(x) < 0.0);
+        for &x in &self.positions {
+            if let Some(k) = first(x) {
+                counts[k] += 1;
+            }
+        }
+        self.remove_where(|x| first(x).is_some());
+        counts
     }
 
     /// Removes every particle whose position `dead` is true of, keeping the others in order.

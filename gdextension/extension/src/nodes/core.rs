@@ -14,6 +14,7 @@ use sph_core::params::SolverPreset;
 use sph_core::{BodySum, Collider, FluidParams, Issue, Space};
 
 use super::class_table::NODE_PROPERTIES;
+use super::drain::{self, Drain};
 use super::emitter::{self, Emitter};
 use super::generated::NodeScalars;
 use super::queries::FieldDemand;
@@ -279,6 +280,9 @@ pub trait FluidNode: NodeClass {
     /// The emitters below the node, in its frame.
     fn emitters(&self) -> Vec<Box<dyn Emitter<Self::Space>>>;
 
+    /// The drains below the node, in its frame.
+    fn drains(&self) -> Vec<Box<dyn Drain<Self::Space>>>;
+
     /// Runs `f` on the shared state with the canvas that draws in `settings`' style.
     fn with_canvas(
         &mut self,
@@ -343,8 +347,10 @@ fn advance_with<N: FluidNode>(node: &mut N, s: &NodeSettings<N::Space>, frame_ti
     }
     // Frame by frame: the emitters place each frame's layers where its start has the jet.
     for _ in 0..frames {
+        drain::drain(node);
         emitter::emit(node, s, frame_time);
         run(node, 1);
+        drain::count(node);
     }
     let pushes = node.core_mut().driver.take_body_pushes();
     if !pushes.is_empty() {
@@ -440,7 +446,7 @@ pub fn add_particles<N: FluidNode>(
 pub fn remove_particles_in<N: FluidNode>(node: &mut N, shape: Result<Collider<N::Space>, String>) {
     let class = node.core().names.node;
     let result = shape.and_then(|c| match node.core_mut().driver.backend_mut() {
-        Some(backend) => backend.remove_inside(&[c]),
+        Some(backend) => backend.remove_inside(&[c], None),
         None => Err("the simulation is not running".to_owned()),
     });
     if let Err(why) = result {

@@ -6,14 +6,14 @@
 //! between the emitters, which wait, with one warning, while it is full.
 
 use glam::{DVec2, DVec3};
-use godot::classes::{INode2D, INode3D, Node, Node2D, Node3D};
-use godot::obj::Inherits;
+use godot::classes::{INode2D, INode3D, Node2D, Node3D};
 use godot::prelude::*;
 use sph_core::field::SUBMERGED_FILL;
 use sph_core::{Flow, FluidField, Hold, Jet, Nozzle, Space, Space2, Space3};
 
 use super::convert::GodotVector;
 use super::core::{FluidNode, NodeSettings};
+use super::members::below;
 use crate::sim::driver::Warning;
 
 /// The group every emitter joins, so that a fluid node finds its own without a walk of the tree.
@@ -193,30 +193,6 @@ pub fn emit<N: FluidNode>(node: &mut N, s: &NodeSettings<N::Space>, dt: f64) {
             backend.add_particles(&positions, &velocities);
         }
     }
-}
-
-/// The nodes of class `T` in `group` that belong to `fluid`: below it, and not below a nested
-/// node of `fluid_class`.
-pub fn below<T: GodotClass + Inherits<Node>>(fluid: &Gd<Node>, group: &str, fluid_class: &str) -> Vec<Gd<T>> {
-    if !fluid.is_inside_tree() {
-        return Vec::new();
-    }
-    let tree = fluid.get_tree();
-    let owner = |n: &Gd<Node>| {
-        let mut up = n.get_parent();
-        while let Some(parent) = up {
-            if parent == *fluid || parent.is_class(fluid_class) {
-                return parent == *fluid;
-            }
-            up = parent.get_parent();
-        }
-        false
-    };
-    tree.get_nodes_in_group(group)
-        .iter_shared()
-        .filter(owner)
-        .filter_map(|n| n.try_cast::<T>().ok())
-        .collect()
 }
 
 /// An emitter's place in the fluid's frame: where its nozzle is.

@@ -6,6 +6,7 @@ use godot::prelude::*;
 use sph_core::Space2;
 
 use super::convert::GodotVector;
+use super::drain::{drains_2d, Drain};
 use super::emitter::{emitters_2d, Emitter};
 use super::core::{self, fluid_node_api, FluidNode, NodeCore, NodeSettings};
 use super::generated::{FluidParameters2D, FluidSimulation2D, ParticleSpawner2D};
@@ -87,6 +88,10 @@ fluid_node_api!(FluidSimulation2D);
 impl FluidNode for FluidSimulation2D {
     fn emitters(&self) -> Vec<Box<dyn Emitter<Space2>>> {
         emitters_2d(&self.to_gd().upcast())
+    }
+
+    fn drains(&self) -> Vec<Box<dyn Drain<Space2>>> {
+        drains_2d(&self.to_gd().upcast())
     }
 
     fn with_canvas(&mut self, s: &NodeSettings<Space2>, f: impl FnOnce(&mut NodeCore<Space2>, &mut dyn Canvas)) {

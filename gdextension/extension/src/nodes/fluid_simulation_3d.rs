@@ -7,6 +7,7 @@ use godot::classes::{Engine, INode3D, MultiMesh, RenderingServer, Texture2Drd};
 use godot::prelude::*;
 use sph_core::Space3;
 
+use super::drain::{drains_3d, Drain};
 use super::emitter::{emitters_3d, Emitter};
 use super::core::{self, fluid_node_api, FluidNode, NodeCore, NodeSettings};
 use super::generated::{FluidParameters3D, FluidSimulation3D, ParticleSpawner3D};
@@ -104,6 +105,10 @@ impl FluidSimulation3D {
 impl FluidNode for FluidSimulation3D {
     fn emitters(&self) -> Vec<Box<dyn Emitter<Space3>>> {
         emitters_3d(&self.to_gd().upcast())
+    }
+
+    fn drains(&self) -> Vec<Box<dyn Drain<Space3>>> {
+        drains_3d(&self.to_gd().upcast())
     }
 
     fn with_canvas(&mut self, _: &NodeSettings<Space3>, f: impl FnOnce(&mut NodeCore<Space3>, &mut dyn Canvas)) {

@@ -2,6 +2,7 @@
 //! through the same MultiMesh (one upload per frame, since the state lives in main memory).
 //! Particles and removal shapes given between frames wait for the next one, as on the GPU.
 
+use std::collections::HashMap;
 use std::time::Instant;
 
 use godot::classes::RenderingServer;
@@ -28,8 +29,11 @@ pub struct CpuFluid<S: Dimension> {
     /// The gameplay field's cells while it is wanted, and the last frame's field.
     field_grid: Option<FieldGrid<S>>,
     field: Option<Rc<FluidField<S>>>,
-    /// Shapes to remove particles in, then particles to append, before the next frame.
-    removals: Vec<Collider<S>>,
+    /// Shapes to remove particles in (with the tally that counts them), then particles to
+    /// append, before the next frame.
+    removals: Vec<(Collider<S>, Option<u64>)>,
+    /// Particles removed through each tally's shapes.
+    drained: HashMap<u64, u64>,
     appended: (Vec<S::Vector>, Vec<S::Vector>),
 }
 
@@ -47,6 +51,7 @@ impl<S: Dimension> CpuFluid<S> {
             field_grid: None,
             field: None,
             removals: Vec::new(),
+            drained: HashMap::new(),
             appended: (Vec::new(), Vec::new()),
         }
     }
@@ -103,9 +108,12 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
         self.appended.0.extend_from_slice(positions);
         self.appended.1.extend_from_slice(velocities);
     }
-    fn remove_inside(&mut self, shapes: &[Collider<S>]) -> Result<(), String> {
-        self.removals.extend_from_slice(shapes);
+    fn remove_inside(&mut self, shapes: &[Collider<S>], tally: Option<u64>) -> Result<(), String> {
+        self.removals.extend(shapes.iter().map(|c| (c.clone(), tally)));
         Ok(())
+    }
+    fn drained(&self, tally: u64) -> u64 {
+        self.drained.get(&tally).copied().unwrap_or(0)
     }
     fn ids(&self) -> Vec<u32> {
         self.solver.population().ids().to_vec()
@@ -130,7 +138,12 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
         Ok(())
     }
     fn run_frame(&mut self, substeps: u32, search: NeighbourSearch) -> Result<(), String> {
-        self.solver.remove_inside(&std::mem::take(&mut self.removals));
+        let (shapes, tallies): (Vec<_>, Vec<_>) = std::mem::take(&mut self.removals).into_iter().unzip();
+        for (count, tally) in self.solver.remove_inside(&shapes).into_iter().zip(tallies) {
+            if let Some(t) = tally {
+                *self.drained.entry(t).or_default() += count as u64;
+            }
+        }
         let (positions, velocities) = std::mem::take(&mut self.appended);
         self.solver.add_particles(&positions, &velocities);
         if substeps > 0 {

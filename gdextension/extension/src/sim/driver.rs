@@ -60,6 +60,8 @@ pub enum Warning {
     BudgetFull,
     /// An emitter's property (by the node and the property's name) cannot be used as it is.
     Emitter(InstanceId, &'static str),
+    /// A drain (by its node) cannot be used.
+    Drain(InstanceId),
 }
 
 /// What draws the particles: the node's MultiMesh and its place in the scene.

@@ -178,8 +178,12 @@ pub trait Backend<S: Dimension> {
     /// and counted.
     fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]);
     /// Removes the particles inside `shapes` before the next frame's steps (an error where the
-    /// backend cannot test a shape).
-    fn remove_inside(&mut self, shapes: &[Collider<S>]) -> Result<(), String>;
+    /// backend cannot test a shape), counting them in `tally`'s total ([`Backend::drained`])
+    /// when there is one.
+    fn remove_inside(&mut self, shapes: &[Collider<S>], tally: Option<u64>) -> Result<(), String>;
+    /// Particles removed through the shapes of `tally` since the start (on the GPU as of its
+    /// latest readback).
+    fn drained(&self, tally: u64) -> u64;
     /// The live particles' ids, ascending: the order of [`Backend::positions`].
     fn ids(&self) -> Vec<u32>;
     /// Takes the parameters for the next frames.

@@ -6,7 +6,7 @@ use sph_core::{MAX_COLLIDERS, MAX_COLLIDER_VERTICES};
 
 use super::layout::{
     groups_for, Binding, ColliderBlock, ConvergenceBlock, FrameStatsBlock, PopulationBlock, SimParams,
-    BODY_PUSH_CHANNELS, GRADIENT_SAMPLES, MAX_REMOVAL_SHAPES, SCAN_BLOCK,
+    BODY_PUSH_CHANNELS, GRADIENT_SAMPLES, MAX_REMOVAL_SHAPES, REMOVAL_COUNTS_BYTES, SCAN_BLOCK,
 };
 use crate::gpu::device::StorageBuffer;
 use crate::sim::Dimension;
@@ -95,7 +95,10 @@ impl Buffers {
             population: StorageBuffer::with_data(rd, bytemuck::bytes_of(&population))?,
             // A position and a velocity per slot: a frame appends at most the budget.
             appended: StorageBuffer::zeroed(rd, 2 * vector_bytes)?,
-            removals: StorageBuffer::zeroed(rd, MAX_REMOVAL_SHAPES as usize * std::mem::size_of::<ColliderBlock>())?,
+            removals: StorageBuffer::zeroed(
+                rd,
+                REMOVAL_COUNTS_BYTES + MAX_REMOVAL_SHAPES as usize * std::mem::size_of::<ColliderBlock>(),
+            )?,
             densities: StorageBuffer::zeroed(rd, density_bytes)?,
             lambdas: StorageBuffer::zeroed(rd, n * 4)?,
             corrected: StorageBuffer::zeroed(rd, vector_bytes)?,

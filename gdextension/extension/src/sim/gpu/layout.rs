@@ -43,6 +43,8 @@ pub const PUSH_QUANTUM_FRACTION: f64 = 1.0 / 1048576.0;
 /// Shapes one frame's removal pass tests (`FluidSimulation.remove_particles_in` calls beyond
 /// it wait for the next frame).
 pub const MAX_REMOVAL_SHAPES: u32 = 64;
+/// The removal buffer's head: per shape of the frame's batch, the particles it took (u32).
+pub const REMOVAL_COUNTS_BYTES: usize = MAX_REMOVAL_SHAPES as usize * 4;
 
 /// A GLSL type with its std430 alignment and size.
 pub trait GlslType {
@@ -460,7 +462,8 @@ pub enum Binding {
     Population,
     /// The append pass's new particles: position then velocity, each a stored vector.
     Appended,
-    /// The remove pass's shapes, `ColliderBlock`s (`MAX_REMOVAL_SHAPES` of them).
+    /// The remove pass's counts, one u32 per shape (`MAX_REMOVAL_SHAPES`), then its shapes,
+    /// `ColliderBlock`s (as many).
     Removals,
 }
 

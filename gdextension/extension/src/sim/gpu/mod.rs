@@ -105,6 +105,8 @@ pub struct GpuFluid<S: Dimension> {
     next_id: u32,
     /// Particles uploaded to the append pass since the start.
     appended_total: u64,
+    /// Per tally, the particles its removal shapes took, as the readbacks brought them.
+    drained: Rc<RefCell<HashMap<u64, u64>>>,
     dimension: PhantomData<S>,
 }
 
@@ -163,6 +165,7 @@ impl<S: Dimension> GpuFluid<S> {
             refused: PopulationCounts::default(),
             next_id: positions.len() as u32,
             appended_total: 0,
+            drained: Rc::default(),
             dimension: PhantomData,
         };
         // The variant of the starting parameters now, so that a broken shader shows at once.
@@ -259,7 +262,7 @@ impl<S: Dimension> GpuFluid<S> {
             .stats
             .write_at(4, &[0u8; std::mem::size_of::<FrameStatsBlock>() - 4]);
         let pushing = substeps > 0 && self.body_slots > 0;
-        let (removals, appended) = self.upload_pending();
+        let (removals, appended, tallies) = self.upload_pending();
         if pushing {
             self.buffers
                 .body_pushes
@@ -310,6 +313,9 @@ impl<S: Dimension> GpuFluid<S> {
         }
         if substeps > 0 || removals + appended > 0 {
             self.read_population_async();
+        }
+        if tallies.iter().any(Option::is_some) {
+            self.read_drained_async(tallies);
         }
         Ok(())
     }
@@ -382,8 +388,11 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
     fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) {
         self.queue_particles(positions, velocities);
     }
-    fn remove_inside(&mut self, shapes: &[Collider<S>]) -> Result<(), String> {
-        self.queue_removals(shapes)
+    fn remove_inside(&mut self, shapes: &[Collider<S>], tally: Option<u64>) -> Result<(), String> {
+        self.queue_removals(shapes, tally)
+    }
+    fn drained(&self, tally: u64) -> u64 {
+        self.drained.borrow().get(&tally).copied().unwrap_or(0)
     }
     fn ids(&self) -> Vec<u32> {
         self.read_ids()

@@ -9,7 +9,7 @@ use sph_core::{Collider, PopulationCounts, Shape};
 use std::rc::Rc;
 
 use super::colliders::pack_colliders;
-use super::layout::{groups_for, BatchBlock, ColliderBlock, PopulationBlock, MAX_REMOVAL_SHAPES};
+use super::layout::{groups_for, BatchBlock, ColliderBlock, PopulationBlock, MAX_REMOVAL_SHAPES, REMOVAL_COUNTS_BYTES};
 use super::GpuFluid;
 use crate::gpu::device::{ComputeList, StorageBuffer};
 use crate::sim::Dimension;
@@ -18,8 +18,8 @@ use crate::sim::Dimension;
 pub(super) struct Pending<S: Dimension> {
     /// Position, velocity, position, velocity... of the particles to append.
     appended: Vec<S::Stored>,
-    /// The shapes to remove particles in.
-    removals: Vec<ColliderBlock>,
+    /// The shapes to remove particles in, each with the tally that counts what it takes.
+    removals: Vec<(ColliderBlock, Option<u64>)>,
 }
 
 impl<S: Dimension> Default for Pending<S> {
@@ -90,8 +90,8 @@ impl<S: Dimension> GpuFluid<S> {
         self.refused.dropped += refused;
     }
 
-    /// Removes the particles inside `shapes` before the next frame's steps.
-    pub(super) fn queue_removals(&mut self, shapes: &[Collider<S>]) -> Result<(), String> {
+    /// Removes the particles inside `shapes` before the next frame's steps, counted in `tally`.
+    pub(super) fn queue_removals(&mut self, shapes: &[Collider<S>], tally: Option<u64>) -> Result<(), String> {
         if let Some(c) = shapes.iter().find(|c| !without_table(&c.shape)) {
             return Err(format!(
                 "a {} cannot remove particles on the GPU: use a circle, rectangle, capsule, sphere, box or cylinder",
@@ -99,16 +99,22 @@ impl<S: Dimension> GpuFluid<S> {
             ));
         }
         let (blocks, _) = pack_colliders(shapes);
-        self.pending.removals.extend(blocks);
+        self.pending.removals.extend(blocks.into_iter().map(|b| (b, tally)));
         Ok(())
     }
 
-    /// Uploads what is pending (before the frame's compute list begins).
-    pub(super) fn upload_pending(&mut self) -> (u32, u32) {
+    /// Uploads what is pending (before the frame's compute list begins): the removal shapes
+    /// after their counts, cleared; returns how many shapes and particles, and each shape's
+    /// tally.
+    pub(super) fn upload_pending(&mut self) -> (u32, u32, Vec<Option<u64>>) {
         let removals = self.pending.removals.len().min(MAX_REMOVAL_SHAPES as usize);
+        let mut tallies = Vec::new();
         if removals > 0 {
-            let batch: Vec<ColliderBlock> = self.pending.removals.drain(..removals).collect();
-            self.buffers.removals.write(bytemuck::cast_slice(&batch));
+            let (batch, t): (Vec<ColliderBlock>, Vec<_>) = self.pending.removals.drain(..removals).unzip();
+            let mut bytes = vec![0u8; REMOVAL_COUNTS_BYTES];
+            bytes.extend_from_slice(bytemuck::cast_slice(&batch));
+            self.buffers.removals.write(&bytes);
+            tallies = t;
         }
         let appended = self.pending.appended.len() / 2;
         if appended > 0 {
@@ -116,7 +122,29 @@ impl<S: Dimension> GpuFluid<S> {
                 .appended
                 .write(bytemuck::cast_slice(&std::mem::take(&mut self.pending.appended)));
         }
-        (removals as u32, appended as u32)
+        (removals as u32, appended as u32, tallies)
+    }
+
+    /// Asks for the counts of this frame's removal shapes (they arrive a few frames later,
+    /// without a stall) and adds each to its shape's tally.
+    pub(super) fn read_drained_async(&mut self, tallies: Vec<Option<u64>>) {
+        let drained = Rc::clone(&self.drained);
+        let callback = Callable::from_fn("sph_fluid_drained", move |args: &[&Variant]| {
+            let Some(bytes) = args.first().and_then(|v| v.try_to::<PackedByteArray>().ok()) else {
+                return;
+            };
+            let counts: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes.as_slice()[..REMOVAL_COUNTS_BYTES.min(bytes.len())]);
+            let mut drained = drained.borrow_mut();
+            for (count, tally) in counts.into_iter().zip(&tallies) {
+                if let Some(t) = tally {
+                    *drained.entry(*t).or_default() += count as u64;
+                }
+            }
+        });
+        self.rd
+            .buffer_get_data_async_ex(self.buffers.removals.rid(), &callback)
+            .size_bytes(REMOVAL_COUNTS_BYTES as u32)
+            .done();
     }
 
     /// Records the remove and append passes of what [`Self::upload_pending`] uploaded: removal
