@@ -1,7 +1,8 @@
 # The dam-break demo: a column of water collapses in a tank, around a rock and a plank, and
 # carries a floating crate. Left mouse button pulls the fluid towards the cursor (or drags the
 # crate when it starts on it), right button pushes it away, R starts again, S switches between
-# particles and a water surface (render_mode).
+# particles and a water surface (render_mode). A hose in the tank's corner aims at the mouse (H
+# turns it on and off) and a drain in the opposite bottom corner takes water away.
 extends Node2D
 
 const DemoHud := preload("res://demo/demo_hud.gd")
@@ -14,6 +15,7 @@ var _dragged: RigidBody2D = null
 @onready var _sim: FluidSimulation2D = $Fluid
 @onready var _stats: Label = $Hud/Stats
 @onready var _crate: RigidBody2D = $Crate
+@onready var _hose: FluidEmitter2D = $Fluid/Hose
 @onready var _crate_start := _crate.position
 
 
@@ -34,6 +36,8 @@ func _unhandled_input(event: InputEvent) -> void:
 		_crate.position = _crate_start
 		_crate.linear_velocity = Vector2.ZERO
 		_hud.restart_clock()
+	elif key.keycode == KEY_H:
+		_hose.enabled = not _hose.enabled
 	elif key.keycode == KEY_S:
 		var surface := _sim.render_mode == FluidSimulation2D.SURFACE
 		_sim.render_mode = FluidSimulation2D.PARTICLES if surface else FluidSimulation2D.SURFACE
@@ -47,6 +51,7 @@ func _physics_process(_delta: float) -> void:
 	else:
 		_sim.interaction_strength = DemoHud.pointer_strength(PULL)
 	_sim.interaction_point = _sim.get_local_mouse_position()
+	_hose.look_at(get_global_mouse_position())
 
 
 func _rigid_body_at(point: Vector2) -> RigidBody2D:

@@ -1,7 +1,8 @@
 # The 3D dam-break demo: a column of water collapses in a glass tank. Left mouse button pulls the
 # fluid towards the point under the cursor (on the tank's middle plane), right button pushes it
 # away; drag with the middle button or use the arrow keys to orbit, the wheel to zoom; R starts
-# again, S switches between particles and a water surface (render_mode).
+# again, S switches between particles and a water surface (render_mode). A tap over the tank's
+# far end pours water in (T turns it on and off) and a drain in its bottom corner takes it away.
 extends Node3D
 
 const DemoHud := preload("res://demo/demo_hud.gd")
@@ -16,6 +17,7 @@ var _pitch := -0.45
 var _distance := 2.6
 
 @onready var _sim: FluidSimulation3D = $Fluid
+@onready var _tap: FluidEmitter3D = $Fluid/Tap
 @onready var _camera: Camera3D = $Camera
 @onready var _stats: Label = $Hud/Stats
 
@@ -24,12 +26,16 @@ func _ready() -> void:
 	_sim.interaction_radius = RADIUS
 	_hud.follow_movie_time(_sim)
 	_place_camera()
+	# The tap's jet (local -z) turned straight down.
+	_tap.rotation = Vector3(-PI / 2.0, 0.0, 0.0)
 
 
 func _unhandled_input(event: InputEvent) -> void:
 	if event is InputEventKey and event.pressed and not event.echo and event.keycode == KEY_R:
 		_sim.reset()
 		_hud.restart_clock()
+	elif event is InputEventKey and event.pressed and not event.echo and event.keycode == KEY_T:
+		_tap.enabled = not _tap.enabled
 	elif event is InputEventKey and event.pressed and not event.echo and event.keycode == KEY_S:
 		var surface := _sim.render_mode == FluidSimulation3D.SURFACE
 		_sim.render_mode = FluidSimulation3D.PARTICLES if surface else FluidSimulation3D.SURFACE

@@ -38,7 +38,7 @@ func _tank(dim: int, cpu: bool, budget: int) -> Node:
 	return sim
 
 
-## A hose in `sim`, `height` below the tank's top (2D) or above its floor (3D), pointing down.
+## A hose in `sim` near the top of its tank, in the middle, pointing down.
 func _hose(sim: Node, dim: int, rate: float, speed: float) -> Node:
 	var hose: Node
 	if dim == 2:
@@ -126,10 +126,16 @@ func test_a_hose_fills_a_closed_tank_at_its_rate() -> void:
 				await wait_process_frames(1)
 			var emitted: int = hose.get_emitted_count()
 			var expected := rate * seconds
-			assert_almost_eq(float(emitted), expected, expected * 0.03, label + ": the rate's count")
-			assert_eq(sim.get_particle_count(), emitted, label + ": every emitted particle is alive")
+			assert_almost_eq(
+				float(emitted), expected, expected * 0.03, label + ": the rate's count"
+			)
+			assert_eq(
+				sim.get_particle_count(), emitted, label + ": every emitted particle is alive"
+			)
 			assert_eq(sim.get_rejected_count(), 0, label + ": no step rejected")
-			assert_gt(closest, spacing / 3.0, label + ": no particle lands on another at the nozzle")
+			assert_gt(
+				closest, spacing / 3.0, label + ": no particle lands on another at the nozzle"
+			)
 			# The height the count gives, against the water's top: the mean of the highest
 			# particles (one per spacing across the tank) plus half a spacing.
 			var area: float = TANK_2D.size.x if dim == 2 else TANK_3D.x * TANK_3D.z
@@ -159,7 +165,12 @@ func test_a_hose_fills_a_closed_tank_at_its_rate() -> void:
 				pool.simulate(FRAME)
 			var settled := _median_height(pool, dim) * emitted / count
 			pool.free()
-			print("%s: emitted %d, lattice height %.4f, settled %.4f, measured %.4f, closest %.3f spacings" % [label, emitted, height, settled, measured, closest / spacing])
+			print(
+				(
+					"%s: emitted %d, lattice height %.4f, settled %.4f, measured %.4f, closest %.3f spacings"
+					% [label, emitted, height, settled, measured, closest / spacing]
+				)
+			)
 			assert_almost_eq(measured, settled, settled * 0.03, label + ": the water's height")
 			assert_almost_eq(measured, height, height * 0.06, label + ": near the lattice's")
 
@@ -183,17 +194,32 @@ func test_counts_add_up_every_frame() -> void:
 				var c: Dictionary = sim.get_particle_counts()
 				var gap: int = hose.get_emitted_count() - drain.get_drained_count() - c.live
 				if cpu:
-					assert_eq(gap, 0, "%s frame %d: spawned + emitted - drained = live" % [label, i])
+					assert_eq(
+						gap, 0, "%s frame %d: spawned + emitted - drained = live" % [label, i]
+					)
 				worst = maxi(worst, absi(gap))
 				assert_eq(c.dropped, 0, label + ": nothing dropped")
 			hose.enabled = false
 			await _settle_counts(sim, 60)
 			var c: Dictionary = sim.get_particle_counts()
-			print("%s: emitted %d drained %d live %d, worst gap %d" % [label, hose.get_emitted_count(), drain.get_drained_count(), c.live, worst])
+			print(
+				(
+					"%s: emitted %d drained %d live %d, worst gap %d"
+					% [label, hose.get_emitted_count(), drain.get_drained_count(), c.live, worst]
+				)
+			)
 			assert_gt(drain.get_drained_count(), 0, label + ": the drain took particles")
-			assert_eq(c.spawned + hose.get_emitted_count() - drain.get_drained_count(), c.live, label + ": the counts add up")
-			assert_eq(drain.get_drained_count(), c.removed, label + ": the drain counts every removal")
-			assert_lt(worst, 4 * per_frame, label + ": the GPU's late counts stay within a few frames")
+			assert_eq(
+				c.spawned + hose.get_emitted_count() - drain.get_drained_count(),
+				c.live,
+				label + ": the counts add up"
+			)
+			assert_eq(
+				drain.get_drained_count(), c.removed, label + ": the drain counts every removal"
+			)
+			assert_lt(
+				worst, 4 * per_frame, label + ": the GPU's late counts stay within a few frames"
+			)
 			sim.free()
 
 
@@ -236,10 +262,17 @@ func test_a_drain_empties_a_tank() -> void:
 				sim.simulate(FRAME)
 				await wait_process_frames(1)
 			await _settle_counts(sim)
-			print("%s: spawned %d, drained %d, live %d" % [label, spawned, drain.get_drained_count(), sim.get_particle_count()])
+			print(
+				(
+					"%s: spawned %d, drained %d, live %d"
+					% [label, spawned, drain.get_drained_count(), sim.get_particle_count()]
+				)
+			)
 			assert_gt(spawned, 100, label + ": water to drain")
 			assert_eq(sim.get_particle_count(), 0, label + ": the tank is empty")
-			assert_eq(drain.get_drained_count(), spawned, label + ": the drain counted every particle")
+			assert_eq(
+				drain.get_drained_count(), spawned, label + ": the drain counted every particle"
+			)
 			sim.free()
 
 
@@ -271,11 +304,20 @@ func test_a_full_budget_pauses_the_hose_until_a_drain_frees_room() -> void:
 			if m.contains("is full"):
 				full_warnings += 1
 		var c: Dictionary = sim.get_particle_counts()
-		print("%s: at full %d, then %d, drained %d, counts %s" % [label, at_full, hose.get_emitted_count(), drain.get_drained_count(), c])
+		print(
+			(
+				"%s: at full %d, then %d, drained %d, counts %s"
+				% [label, at_full, hose.get_emitted_count(), drain.get_drained_count(), c]
+			)
+		)
 		assert_between(at_full, 290, 300, label + ": the hose filled the budget")
 		assert_eq(full_warnings, 1, label + ": one warning says the budget is full")
 		assert_eq(c.dropped, 0, label + ": nothing dropped")
-		assert_gt(hose.get_emitted_count(), at_full + 100, label + ": the hose goes on once the drain frees room")
+		assert_gt(
+			hose.get_emitted_count(),
+			at_full + 100,
+			label + ": the hose goes on once the drain frees room"
+		)
 		sim.free()
 
 
@@ -298,7 +340,9 @@ func test_a_blocked_nozzle_waits_and_bad_input_warns() -> void:
 		for i in 60:
 			sim.simulate(FRAME)
 			await wait_process_frames(1)
-		assert_eq(under.get_waiting_reason(), "blocked", label + ": a nozzle under still water waits")
+		assert_eq(
+			under.get_waiting_reason(), "blocked", label + ": a nozzle under still water waits"
+		)
 		assert_eq(under.get_emitted_count(), 0, label + ": and places nothing")
 		under.free()
 

@@ -27,7 +27,11 @@ impl<S: Space> Nozzle<S> {
     /// narrower than a spacing has one point, on its axis; one over 4096 spacings (3D: 256)
     /// across is cut to that.
     pub fn new(centre: S::Vector, direction: S::Vector, across: &[S::Vector], half_width: f64, spacing: f64) -> Self {
-        assert_eq!(across.len(), S::DIM - 1, "one axis across the jet per dimension but its own");
+        assert_eq!(
+            across.len(),
+            S::DIM - 1,
+            "one axis across the jet per dimension but its own"
+        );
         // Capped, so that a nozzle far wider than the tank cannot ask for millions of points.
         let cap = if S::DIM == 2 { 4096 } else { 256 };
         let per_axis = ((2.0 * half_width / spacing + 1e-9).floor() as usize).min(cap - 1) + 1;
@@ -41,7 +45,7 @@ impl<S: Space> Nozzle<S> {
             for &axis in across {
                 let c = coordinate(rest % per_axis);
                 rest /= per_axis;
-                offset = offset + axis * c;
+                offset += axis * c;
                 squared += c * c;
             }
             if squared <= half_width * half_width * (1.0 + 1e-9) {
@@ -254,7 +258,10 @@ mod tests {
             count += jet.advance(&nozzle, flow(rate, 5.0), dt, |_| true).positions.len();
         }
         let expected = rate * frames as f64 * dt;
-        assert!((count as f64 - expected).abs() <= nozzle.layer_len() as f64, "{count} vs {expected}");
+        assert!(
+            (count as f64 - expected).abs() <= nozzle.layer_len() as f64,
+            "{count} vs {expected}"
+        );
     }
 
     #[test]
@@ -269,7 +276,10 @@ mod tests {
             assert!(jet.advance(&nozzle, blocked, 1.0 / 60.0, |_| true).positions.is_empty());
         }
         assert_eq!(jet.advance(&nozzle, blocked, 1.0 / 60.0, |_| true).hold, Hold::Blocked);
-        let full = Flow { room: 2, ..flow(30.0, 2.0) };
+        let full = Flow {
+            room: 2,
+            ..flow(30.0, 2.0)
+        };
         assert_eq!(jet.advance(&nozzle, full, 1.0 / 60.0, |_| true).hold, Hold::Full);
         let e = jet.advance(&nozzle, flow(30.0, 2.0), 1.0 / 60.0, |_| true);
         assert_eq!(e.positions.len(), 3, "one layer, not a second's worth");

@@ -54,7 +54,7 @@ fn check<S: Space>(params: &FluidParams<S>, spawn: SpawnData<S>, ball: Collider<
         params.solver
     );
     let counts = solver.population().counts();
-    assert_eq!(counts.removed as usize, removed);
+    assert_eq!(counts.removed as usize, removed[0]);
     assert_eq!(counts.live() as usize, solver.len());
 }
 

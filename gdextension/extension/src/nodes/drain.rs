@@ -35,7 +35,9 @@ pub fn drain<N: FluidNode>(node: &mut N) {
         let Some(backend) = core.driver.backend_mut() else {
             return;
         };
-        let result = d.shape().and_then(|c| backend.remove_inside(&[c], Some(tally(d.as_ref()))));
+        let result = d
+            .shape()
+            .and_then(|c| backend.remove_inside(&[c], Some(tally(d.as_ref()))));
         if let Err(why) = result {
             let message = format!("{}: {why}: it drains nothing", d.label());
             core.driver.warn_once(Warning::Drain(d.id()), message);

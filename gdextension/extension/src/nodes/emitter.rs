@@ -118,11 +118,7 @@ pub fn emit<N: FluidNode>(node: &mut N, s: &NodeSettings<N::Space>, dt: f64) {
                 fallback
             })
         };
-        let rate = check(
-            "rate",
-            non_negative(label, "rate", input.rate, "it emits nothing"),
-            0.0,
-        );
+        let rate = check("rate", non_negative(label, "rate", input.rate, "it emits nothing"), 0.0);
         let speed = check(
             "speed",
             non_negative(label, "speed", input.speed, "it emits nothing"),
@@ -140,6 +136,12 @@ pub fn emit<N: FluidNode>(node: &mut N, s: &NodeSettings<N::Space>, dt: f64) {
             },
             0.0,
         );
+        let unit = <N::Space as Space>::dot(input.direction, input.direction);
+        if (unit - 1.0).abs() >= 1e-6 || unit.is_nan() {
+            let message = format!("{label} has no direction (its scale along the jet is 0): it emits nothing");
+            warnings.push((Warning::Emitter(input.id, "scale"), message));
+            continue;
+        }
         if !inside(input.centre) {
             let message = format!(
                 "{label} is outside {class}'s bounds (at {:?} in its frame): it emits nothing",

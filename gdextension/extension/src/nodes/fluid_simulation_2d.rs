@@ -6,9 +6,9 @@ use godot::prelude::*;
 use sph_core::Space2;
 
 use super::convert::GodotVector;
+use super::core::{self, fluid_node_api, FluidNode, NodeCore, NodeSettings};
 use super::drain::{drains_2d, Drain};
 use super::emitter::{emitters_2d, Emitter};
-use super::core::{self, fluid_node_api, FluidNode, NodeCore, NodeSettings};
 use super::generated::{FluidParameters2D, FluidSimulation2D, ParticleSpawner2D};
 use super::scene_colliders::SceneColliders2D;
 use crate::render::canvas_2d::{Canvas2D, Style2D};

@@ -7,9 +7,9 @@ use godot::classes::{Engine, INode3D, MultiMesh, RenderingServer, Texture2Drd};
 use godot::prelude::*;
 use sph_core::Space3;
 
+use super::core::{self, fluid_node_api, FluidNode, NodeCore, NodeSettings};
 use super::drain::{drains_3d, Drain};
 use super::emitter::{emitters_3d, Emitter};
-use super::core::{self, fluid_node_api, FluidNode, NodeCore, NodeSettings};
 use super::generated::{FluidParameters3D, FluidSimulation3D, ParticleSpawner3D};
 use super::scene_colliders::SceneColliders3D;
 use crate::render::outline_3d::{Outline3D, OutlineSpec};

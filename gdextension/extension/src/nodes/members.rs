@@ -29,4 +29,3 @@ pub fn below<T: GodotClass + Inherits<Node>>(fluid: &Gd<Node>, group: &str, flui
         .filter_map(|n| n.try_cast::<T>().ok())
         .collect()
 }
-

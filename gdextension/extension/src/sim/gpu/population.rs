@@ -133,7 +133,8 @@ impl<S: Dimension> GpuFluid<S> {
             let Some(bytes) = args.first().and_then(|v| v.try_to::<PackedByteArray>().ok()) else {
                 return;
             };
-            let counts: Vec<u32> = bytemuck::pod_collect_to_vec(&bytes.as_slice()[..REMOVAL_COUNTS_BYTES.min(bytes.len())]);
+            let counts: Vec<u32> =
+                bytemuck::pod_collect_to_vec(&bytes.as_slice()[..REMOVAL_COUNTS_BYTES.min(bytes.len())]);
             let mut drained = drained.borrow_mut();
             for (count, tally) in counts.into_iter().zip(&tallies) {
                 if let Some(t) = tally {
