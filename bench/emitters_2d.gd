@@ -11,7 +11,7 @@ const SPAWNED := 12288
 
 
 ## Adds a hose high in the right half of `sim`'s tank, aimed down and left, and a drain in its
-## bottom right corner; returns them.
+## bottom left corner, under the column; returns them.
 func _hose_and_drain(sim: FluidSimulation2D) -> Array:
 	var size: Vector2 = sim.bounds.size
 	var hose := FluidEmitter2D.new()
@@ -25,7 +25,7 @@ func _hose_and_drain(sim: FluidSimulation2D) -> Array:
 	var circle := CircleShape2D.new()
 	circle.radius = 80.0
 	drain.shape = circle
-	drain.position = size
+	drain.position = Vector2(0.0, size.y)
 	sim.add_child(drain)
 	return [hose, drain]
 

@@ -9,7 +9,8 @@
 #      report.py as the "3D" section of docs/benchmarks.md (docs/speed_3d.png, column_3d.png)
 #   3. bench/colliders_2d.gd: the 16k realtime scene with 0, 16 and 256 colliders
 #      (docs/colliders_2d.json); bench/queries_2d.gd: the same scene without queries and with
-#      the field on and 1000 queries per frame (docs/queries_2d.json).
+#      the field on and 1000 queries per frame (docs/queries_2d.json); bench/emitters_2d.gd: a
+#      16k-budget tank with a hose and a drain against the fixed 16k scene (docs/emitters_2d.json).
 #   4. bench/validate_2d.gd and validate_3d.gd --only=surface: drawing-only FPS at 16k particles
 #      of each render_mode, SURFACE at each resolution scale -> docs/surface_2d.json and
 #      docs/surface_3d.json
@@ -48,6 +49,8 @@ if [[ "$smoke" == 1 ]]; then
         --out=res://build/bench-smoke
     timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/queries_2d.gd -- --smoke \
         --out=res://build/bench-smoke
+    timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/emitters_2d.gd -- --smoke \
+        --out=res://build/bench-smoke
     "$VENV/bin/python" bench/report.py build/bench-smoke
     exit 0
 fi
@@ -56,6 +59,7 @@ log "2D suite: $((SECONDS - started)) s"
 timeout -k 10 3600 tools/run_in_env.sh godot --path . -s res://bench/validate_3d.gd -- --out=res://docs
 timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/colliders_2d.gd -- --out=res://docs
 timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/queries_2d.gd -- --out=res://docs
+timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/emitters_2d.gd -- --out=res://docs
 "$VENV/bin/python" bench/report.py docs
 log "suites: $((SECONDS - started)) s"
 timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/validate_2d.gd -- --only=surface --out=res://docs
