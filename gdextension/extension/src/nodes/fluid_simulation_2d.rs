@@ -7,6 +7,8 @@ use sph_core::Space2;
 
 use super::convert::GodotVector;
 use super::core::{self, fluid_node_api, FluidNode, NodeCore, NodeSettings};
+use super::drain::{drains_2d, Drain};
+use super::emitter::{emitters_2d, Emitter};
 use super::generated::{FluidParameters2D, FluidSimulation2D, ParticleSpawner2D};
 use super::scene_colliders::SceneColliders2D;
 use super::state::{state_api, FluidState2D};
@@ -86,6 +88,14 @@ fluid_node_api!(FluidSimulation2D);
 state_api!(FluidSimulation2D, FluidState2D);
 
 impl FluidNode for FluidSimulation2D {
+    fn emitters(&self) -> Vec<Box<dyn Emitter<Space2>>> {
+        emitters_2d(&self.to_gd().upcast())
+    }
+
+    fn drains(&self) -> Vec<Box<dyn Drain<Space2>>> {
+        drains_2d(&self.to_gd().upcast())
+    }
+
     fn with_canvas(&mut self, s: &NodeSettings<Space2>, f: impl FnOnce(&mut NodeCore<Space2>, &mut dyn Canvas)) {
         let style = self.style(s);
         let (mut canvas, capped) = self.view.canvas.styled(&style);

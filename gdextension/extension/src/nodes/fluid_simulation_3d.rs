@@ -8,6 +8,8 @@ use godot::prelude::*;
 use sph_core::Space3;
 
 use super::core::{self, fluid_node_api, FluidNode, NodeCore, NodeSettings};
+use super::drain::{drains_3d, Drain};
+use super::emitter::{emitters_3d, Emitter};
 use super::generated::{FluidParameters3D, FluidSimulation3D, ParticleSpawner3D};
 use super::scene_colliders::SceneColliders3D;
 use super::state::{state_api, FluidState3D};
@@ -103,6 +105,14 @@ impl FluidSimulation3D {
 }
 
 impl FluidNode for FluidSimulation3D {
+    fn emitters(&self) -> Vec<Box<dyn Emitter<Space3>>> {
+        emitters_3d(&self.to_gd().upcast())
+    }
+
+    fn drains(&self) -> Vec<Box<dyn Drain<Space3>>> {
+        drains_3d(&self.to_gd().upcast())
+    }
+
     fn with_canvas(&mut self, _: &NodeSettings<Space3>, f: impl FnOnce(&mut NodeCore<Space3>, &mut dyn Canvas)) {
         self.ensure_children();
         let mut canvas = self.view.particles.canvas(self.mesh.clone(), self.bounds.abs());
