@@ -1,6 +1,6 @@
 # The two commands of this project (each sets up what it needs, once, in a cache outside the clone):
-#   make demo   runs the dam-break demos (in a window, or rendered to files where there is no
-#               display); `make demo SCENE=2d` or `SCENE=3d` picks one
+#   make demo   runs the demos (in a window, or rendered to files where there is no display);
+#               `make demo SCENE=2d`, `3d`, `cave` or `terrain` picks one
 #   make test   runs every test: lint, cargo test, Godot integration tests, meta-tests
 .PHONY: demo test build bootstrap
 demo:

@@ -172,8 +172,8 @@ func _sim_3d(cpu := false) -> FluidSimulation3D:
 	return sim
 
 
-## A slab across the 3D tank from SHELF_3D's bottom to its top, as `node` (a body's trimesh, a
-## CSG box or a grid map).
+## A slab across the 3D tank from SHELF_3D's bottom to its top, as `node` (a body's trimesh or
+## CollisionPolygon3D, a CSG box or a grid map).
 func _slab_3d(kind: String) -> Node3D:
 	var size := Vector3(TANK_3D.size.x + 0.1, SHELF_3D.y - SHELF_3D.x, TANK_3D.size.z + 0.1)
 	var middle := Vector3(
@@ -189,6 +189,16 @@ func _slab_3d(kind: String) -> Node3D:
 		collision.shape = shape
 		node = StaticBody3D.new()
 		node.add_child(collision)
+	elif kind == "polygon":
+		var prism := CollisionPolygon3D.new()
+		var w := size.x * 0.5
+		var t := size.y * 0.5
+		prism.polygon = PackedVector2Array(
+			[Vector2(-w, -t), Vector2(w, -t), Vector2(w, t), Vector2(-w, t)]
+		)
+		prism.depth = size.z
+		node = StaticBody3D.new()
+		node.add_child(prism)
 	elif kind == "csg":
 		var csg := CSGBox3D.new()
 		csg.size = size
@@ -214,10 +224,11 @@ func _slab_3d(kind: String) -> Node3D:
 	return node
 
 
-## Water dropped on a trimesh slab, a CSG box with collision and a GridMap of box cells, in 3D:
+## Water dropped on a trimesh slab, an extruded CollisionPolygon3D, a CSG box with collision and
+## a GridMap of box cells, in 3D:
 ## at every check none is through the slab or deep in it, and it rests on the top.
 func test_3d_level_geometry_holds_water() -> void:
-	for kind in ["trimesh", "csg", "gridmap"]:
+	for kind in ["trimesh", "polygon", "csg", "gridmap"]:
 		var slab := _slab_3d(kind)
 		await get_tree().process_frame
 		var sim := _sim_3d(kind == "csg")

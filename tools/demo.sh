@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# The dam-break demos (`make demo`, or `make demo SCENE=2d|3d`): sets up and builds what it needs,
-# then, when there is a display, runs the chosen scene (res://demo/dam_break_2d.tscn or
-# dam_break_3d.tscn) in a window, or a tiny menu of both; without a display it renders each chosen
-# scene (both by default) under Xvfb with Godot's movie writer to build/demo/<scene>.avi (MJPEG,
-# ~5 s) plus one PNG still of the collapse, build/demo/<scene>.png.
-#   tools/demo.sh [2d|3d]    the scene (default: the menu, or both movies)
+# The demos (`make demo`, or `make demo SCENE=2d|3d|cave|terrain`): sets up and builds what it
+# needs, then, when there is a display, runs the chosen scene (res://demo/dam_break_2d.tscn,
+# dam_break_3d.tscn, cave_2d.tscn or terrain_3d.tscn) in a window, or a tiny menu of them; without
+# a display it renders each chosen scene (all by default) under Xvfb with Godot's movie writer to
+# build/demo/<scene>.avi (MJPEG, ~5 s) plus one PNG still, build/demo/<scene>.png.
+#   tools/demo.sh [2d|3d|cave|terrain]    the scene (default: the menu, or every movie)
 #   SPH_FLUID_FORCE_XVFB=1   render to files even when a display is available
 #   SPH_FLUID_DEMO_SECONDS   length of each movie (default 5)
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
@@ -12,9 +12,11 @@ cd "$ROOT_DIR"
 
 choice="${1:-}"
 case "$choice" in
-    "") scenes=(dam_break_2d dam_break_3d) ;;
+    "") scenes=(dam_break_2d dam_break_3d cave_2d terrain_3d) ;;
     2d | 3d) scenes=("dam_break_$choice") ;;
-    *) die "tools/demo.sh takes 2d, 3d or nothing, got '$choice'" ;;
+    cave) scenes=(cave_2d) ;;
+    terrain) scenes=(terrain_3d) ;;
+    *) die "tools/demo.sh takes 2d, 3d, cave, terrain or nothing, got '$choice'" ;;
 esac
 
 "$ROOT_DIR/tools/bootstrap.sh"
@@ -50,6 +52,9 @@ for scene in "${scenes[@]}"; do
     still="$out/$scene.png"
     still_frame=36
     [[ "$scene" == dam_break_3d ]] && still_frame=30
+    # The cave's water has run onto its floor by 2.5 s, the terrain's into its valley by 2 s.
+    [[ "$scene" == cave_2d ]] && still_frame=75
+    [[ "$scene" == terrain_3d ]] && still_frame=60
     rm -f "$movie" "$still"
     log "no display: rendering ${seconds} s of $scene under Xvfb (slow on a CPU Vulkan; log: $out/$scene.log)"
     start=$SECONDS

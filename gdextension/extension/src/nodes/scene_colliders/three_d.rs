@@ -2,9 +2,9 @@
 
 use glam::{DQuat, DVec3};
 use godot::classes::{
-    BoxShape3D, CapsuleShape3D, CollisionShape3D, ConcavePolygonShape3D, ConvexPolygonShape3D, CsgShape3D,
-    CylinderShape3D, GridMap, HeightMapShape3D, Node3D, PhysicsBody3D, PhysicsServer3D, RigidBody3D, Shape3D,
-    SphereShape3D, StaticBody3D, WorldBoundaryShape3D,
+    BoxShape3D, CapsuleShape3D, CollisionPolygon3D, CollisionShape3D, ConcavePolygonShape3D, ConvexPolygonShape3D,
+    CsgShape3D, CylinderShape3D, Geometry2D, GridMap, HeightMapShape3D, Node3D, PhysicsBody3D, PhysicsServer3D,
+    RigidBody3D, Shape3D, SphereShape3D, StaticBody3D, WorldBoundaryShape3D,
 };
 use godot::prelude::*;
 use sph_core::collider::LevelGeometry;
@@ -156,16 +156,34 @@ impl SceneColliders3D {
                 Some(r) if coupling && !r.is_freeze_enabled() => t.push_slot(body.instance_id()),
                 _ => NO_BODY,
             };
-            for node in body_shapes(&body) {
-                let Some(shape) = node.get_shape() else {
-                    continue;
-                };
+            let moving = !body.is_class("StaticBody3D");
+            let polygons: Vec<Gd<Node3D>> = body
+                .get_children()
+                .iter_shared()
+                .filter_map(|c| {
+                    let p = c.try_cast::<CollisionPolygon3D>().ok()?;
+                    (!p.is_disabled() && p.get_polygon().len() >= 3).then(|| p.upcast::<Node3D>())
+                })
+                .collect();
+            let shapes = body_shapes(&body).into_iter().map(|n| n.upcast::<Node3D>());
+            for node in shapes.chain(polygons) {
                 let at = to_fluid * node.get_global_transform();
                 let mirror = (at.basis.determinant() as f64).signum();
-                let moving = !body.is_class("StaticBody3D");
-                let placed = match level_shape(&mut self.levels, level, (node.instance_id(), &shape), at, moving) {
-                    Some(grid) => grid,
-                    None => placed_shape(shape, at).map(Some),
+                let source = node.instance_id();
+                let placed = match node.clone().try_cast::<CollisionShape3D>() {
+                    Ok(s) => {
+                        let Some(shape) = s.get_shape() else {
+                            continue;
+                        };
+                        match level_shape(&mut self.levels, level, (source, &shape), at, moving) {
+                            Some(grid) => grid,
+                            None => placed_shape(shape, at).map(Some),
+                        }
+                    }
+                    Err(n) => match n.try_cast::<CollisionPolygon3D>() {
+                        Ok(p) => prism(&mut self.levels, level, &p, at, moving),
+                        Err(_) => continue,
+                    },
                 };
                 let mut collider = match placed {
                     Ok(Some(c)) => c,
@@ -364,6 +382,57 @@ fn height_map_triangles(map: &Gd<HeightMapShape3D>, scale: DVec3, skirt: f64) ->
         }
     }
     out
+}
+
+/// A `CollisionPolygon3D` (its outline in the xy plane, extruded `depth` along z about it)
+/// placed by `at` as a distance grid of its closed prism, as [`level_shape`] bakes a trimesh.
+fn prism(
+    levels: &mut LevelGrids<Space3>,
+    scale: &LevelScale<Space3>,
+    polygon: &Gd<CollisionPolygon3D>,
+    at: Transform3D,
+    moving: bool,
+) -> Result<Option<Collider<Space3>>, String> {
+    let (size, centre, rotation) = placement(at);
+    let outline = polygon.get_polygon();
+    let half = polygon.get_depth() as f64 * 0.5;
+    let (region, place) = if moving {
+        let scaled = transform_bits(Transform3D::new(Basis::from_scale(gvec(size)), Vector3::ZERO));
+        ((DVec3::NEG_INFINITY, DVec3::INFINITY), scaled)
+    } else {
+        (region_in(at, scale.reach), transform_bits(at))
+    };
+    let points: Vec<f32> = outline.as_slice().iter().flat_map(|v| [v.x, v.y]).collect();
+    let key = (bits(&points), bits(&[half as f32]), place);
+    let grid = levels.grid(polygon.instance_id(), scale, key, || {
+        let corners = Geometry2D::singleton().triangulate_polygon(&outline);
+        if corners.is_empty() {
+            return Err("its polygon cannot be triangulated (it crosses itself)".to_owned());
+        }
+        let at_depth = |v: Vector2, z: f64| DVec3::new(v.x as f64, v.y as f64, z) * size;
+        let o = outline.as_slice();
+        let mut triangles: Vec<[DVec3; 3]> = Vec::new();
+        for t in corners.as_slice().chunks_exact(3) {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|k| o[k as usize]);
+            triangles.push([at_depth(a, half), at_depth(b, half), at_depth(c, half)]);
+            triangles.push([at_depth(a, -half), at_depth(c, -half), at_depth(b, -half)]);
+        }
+        for k in 0..o.len() {
+            let (a, b) = (o[k], o[(k + 1) % o.len()]);
+            let (a0, b0, a1, b1) = (
+                at_depth(a, -half),
+                at_depth(b, -half),
+                at_depth(a, half),
+                at_depth(b, half),
+            );
+            triangles.push([a0, b0, b1]);
+            triangles.push([a0, b1, a1]);
+        }
+        let mut geometry = LevelGeometry::new();
+        geometry.add_mesh(&triangles, scale.thin);
+        scale.bake(&geometry, region)
+    })?;
+    Ok(grid.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation)))
 }
 
 /// A transform's numbers, for keys.
