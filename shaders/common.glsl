@@ -257,7 +257,9 @@ VEC pair_direction(uint i, uint j, VEC offset, float d, float d2, float coincide
 // share a key (the integer cells stored at hashing time, so rounding cannot drop a neighbour);
 // brute force visits every particle. A pass with NEIGHBOURS_FROM_LIST walks slot s's list
 // instead: a flat loop over the slots that were within h, where the cells give about three
-// times as many candidates in runs of varying length.
+// times as many candidates in runs of varying length. A walk over the cells visits at most
+// MAX_VISITED slots (the CPU's `Space::MAX_VISITED`): many particles in few cells would make one
+// pass quadratic in N; NEIGHBOUR_WALK_CAPPED says after the loop whether it stopped there.
 #if DIM == 3
 // The loop over the layers of cells (z) around the centre; one layer in 2D.
 #define FOR_EACH_LAYER_ for (int oz_ = -1; oz_ <= 1; ++oz_)
@@ -274,12 +276,14 @@ VEC pair_direction(uint i, uint j, VEC offset, float d, float d2, float coincide
     for (uint k_ = 0u; k_ < listed_; ++k_) {                                                    \
         uint j = neighbour_lists[k_ * params.particle_count + s];
 #define END_FOR_EACH_NEIGHBOUR }
+#define NEIGHBOUR_WALK_CAPPED false
 #elif NEIGHBOUR_SEARCH_HASH && DENSE_GRID
 // The dense grid's rows along x are contiguous: each of the 3 (9) rows is one run of slots,
 // cells x-1, x and x+1 in that order (the CPU's order), with no other cells' particles to skip.
 #define FOR_EACH_NEIGHBOUR(s, j)                                                                \
     IVEC centre_cell_ = LOAD(view_cells[s]);                                                    \
     IVEC last_cell_ = grid_max();                                                               \
+    uint visited_ = 0u;                                                                         \
     FOR_EACH_LAYER_                                                                             \
     for (int oy_ = -1; oy_ <= 1; ++oy_) {                                                       \
         int y_ = centre_cell_.y + oy_;                                                          \
@@ -287,11 +291,13 @@ VEC pair_direction(uint i, uint j, VEC offset, float d, float d2, float coincide
         uint first_ = cell_key(LAYER_CELL_(max(centre_cell_.x - 1, grid_min().x), y_));         \
         uint last_ = cell_key(LAYER_CELL_(min(centre_cell_.x + 1, last_cell_.x), y_));          \
         uint end_ = run_start(last_) + cell_count[last_];                                       \
-        for (uint j = run_start(first_); j < end_; ++j) {
+        for (uint j = run_start(first_); j < end_ && visited_ < MAX_VISITED; ++j, ++visited_) {
 #define END_FOR_EACH_NEIGHBOUR }}
+#define NEIGHBOUR_WALK_CAPPED (visited_ >= MAX_VISITED)
 #elif NEIGHBOUR_SEARCH_HASH
 #define FOR_EACH_NEIGHBOUR(s, j)                                                                \
     IVEC centre_cell_ = LOAD(view_cells[s]);                                                    \
+    uint visited_ = 0u;                                                                         \
     FOR_EACH_LAYER_                                                                             \
     for (int oy_ = -1; oy_ <= 1; ++oy_)                                                         \
         for (int ox_ = -1; ox_ <= 1; ++ox_) {                                                   \
@@ -299,12 +305,16 @@ VEC pair_direction(uint i, uint j, VEC offset, float d, float d2, float coincide
             uint key_ = cell_key(cell_);                                                        \
             uint start_ = run_start(key_);                                                      \
             uint end_ = start_ + cell_count[key_];                                              \
-            for (uint j = start_; j < end_; ++j) {                                              \
+            for (uint j = start_; j < end_ && visited_ < MAX_VISITED; ++j, ++visited_) {        \
                 if (LOAD(view_cells[j]) != cell_) continue;
 #define END_FOR_EACH_NEIGHBOUR }}
+#define NEIGHBOUR_WALK_CAPPED (visited_ >= MAX_VISITED)
 #else
+// Brute force is run only up to MAX_BRUTE_FORCE_PARTICLES (the driver searches with the hash
+// above it).
 #define FOR_EACH_NEIGHBOUR(s, j) for (uint j = 0u; j < live_count(); ++j) {
 #define END_FOR_EACH_NEIGHBOUR }
+#define NEIGHBOUR_WALK_CAPPED false
 #endif
 
 // The end of a step clears the hash's per-key counts for the next step's predict pass, which
@@ -427,7 +437,8 @@ void store_state(uint s, VEC x, VEC v, VEC start) {
 }
 
 // The pass that walks the cells writes each slot's list: every slot within h (s itself
-// included), in visiting order, the first MAX_NEIGHBOURS of them; a slot with more is counted.
+// included), in visiting order, the first MAX_NEIGHBOURS of them; a slot with more, or whose
+// walk was capped (`capped`: NEIGHBOUR_WALK_CAPPED), is counted.
 void list_neighbour(uint s, uint j, inout uint listed) {
     if (listed < MAX_NEIGHBOURS) {
         neighbour_lists[listed * params.particle_count + s] = j;
@@ -435,9 +446,9 @@ void list_neighbour(uint s, uint j, inout uint listed) {
     listed += 1u;
 }
 
-void close_neighbour_list(uint s, uint listed) {
+void close_neighbour_list(uint s, uint listed, bool capped) {
     neighbour_counts[s] = min(listed, MAX_NEIGHBOURS);
-    if (listed > MAX_NEIGHBOURS) {
+    if (listed > MAX_NEIGHBOURS || capped) {
         atomicAdd(stats.list_overflows, 1u);
     }
 }

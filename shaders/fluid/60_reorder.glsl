@@ -18,10 +18,16 @@ void main() {
     }
     uint id = ids[from];
     uint start = run_start(entry.x);
-    uint end = start + cell_count[entry.x];
-    uint slot = start;
-    for (uint t = start; t < end; ++t) {
-        slot += ids[arrival_ids[t]] < id ? 1u : 0u;
+    uint count = cell_count[entry.x];
+    // A run longer than a walk may visit (MAX_VISITED) keeps its arrival order: ranking it would
+    // make this pass quadratic in its length (many particles in one cell). Its sums then run in
+    // another order than the CPU's, and its walks are capped anyway.
+    uint slot = arrival;
+    if (count <= MAX_VISITED) {
+        slot = start;
+        for (uint t = start; t < start + count; ++t) {
+            slot += ids[arrival_ids[t]] < id ? 1u : 0u;
+        }
     }
     view_positions[slot] = positions[from];
     view_predicted[slot] = predicted[from];

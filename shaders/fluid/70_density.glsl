@@ -26,6 +26,6 @@ void main() {
 #endif
         }
     END_FOR_EACH_NEIGHBOUR
-    close_neighbour_list(s, listed);
+    close_neighbour_list(s, listed, NEIGHBOUR_WALK_CAPPED);
     view_densities[s] = vec2(density, near_density) * params.particle_mass;
 }

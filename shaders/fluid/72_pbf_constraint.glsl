@@ -48,7 +48,7 @@ float constrain(uint s) {
         }
     END_FOR_EACH_NEIGHBOUR
 #if !NEIGHBOURS_FROM_LIST
-    close_neighbour_list(s, listed);
+    close_neighbour_list(s, listed, NEIGHBOUR_WALK_CAPPED);
 #endif
     density *= params.particle_mass;
     VEC walls_gradient;

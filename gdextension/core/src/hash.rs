@@ -11,6 +11,8 @@
 //!   skips entries whose own cell is not the visited cell (so hash collisions
 //!   never count a particle twice) and reports `j` (including `i` itself) when
 //!   `|p_j - p_i|² < h²`. Sums are accumulated in exactly this order.
+//! * a query walks at most [`Space::MAX_VISITED`] entries (skipped ones included) and
+//!   leaves the rest out: one cell holding thousands of particles stays a bounded walk.
 //!
 //! The GPU files cells by this hash, or, where the tank's grid of cells fits
 //! the table, by their row-major index in that grid: no collisions, and each
@@ -31,6 +33,12 @@ pub const EMPTY: u32 = u32::MAX;
 pub fn table_size(n: usize) -> u32 {
     (2 * n).max(1).next_power_of_two() as u32
 }
+
+/// Most particles brute force searches: each of its passes visits every particle for every
+/// particle, N² = 4.3e9 visits at this N, about what the hash's capped walks
+/// ([`Space::MAX_VISITED`]) visit at the largest N in 3D, so that no dispatch of the baseline
+/// runs longer than the hash's worst one. A simulation with more searches with the hash.
+pub const MAX_BRUTE_FORCE_PARTICLES: usize = 65536;
 
 /// How neighbours are found.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -113,12 +121,19 @@ impl<S: Space> SpatialHash<S> {
     }
 
     /// Calls `f(j, p_j - p_i, |p_j - p_i|²)` for every `j` (including `i`)
-    /// within the cell size of particle `i`, in the contract order.
+    /// within the cell size of particle `i`, in the contract order, among the first
+    /// [`Space::MAX_VISITED`] entries walked; true when the walk stopped there.
     /// `positions` must be the ones the hash was built on.
-    pub fn for_each_neighbour(&self, positions: &[S::Vector], i: usize, mut f: impl FnMut(usize, S::Vector, f64)) {
+    pub fn for_each_neighbour(
+        &self,
+        positions: &[S::Vector],
+        i: usize,
+        mut f: impl FnMut(usize, S::Vector, f64),
+    ) -> bool {
         let pi = positions[i];
         let h2 = self.cell_size * self.cell_size;
         let home = self.cells[i];
+        let mut visited = 0usize;
         for &offset in S::NEIGHBOUR_OFFSETS {
             let cell = home + offset;
             let key = self.key(cell);
@@ -130,6 +145,10 @@ impl<S: Space> SpatialHash<S> {
                 if entry_key != key {
                     break;
                 }
+                if visited == S::MAX_VISITED {
+                    return true;
+                }
+                visited += 1;
                 let j = id as usize;
                 if self.cells[j] != cell {
                     continue;
@@ -141,6 +160,7 @@ impl<S: Space> SpatialHash<S> {
                 }
             }
         }
+        false
     }
 }
 
@@ -186,9 +206,10 @@ impl<S: Space> Neighbours<S> {
     }
 
     /// Calls `f(j, p_j - p_i, |p_j - p_i|²)` for every `j` (including `i`)
-    /// with `|p_j - p_i|² < radius²`: in the hash contract order, or in id
+    /// with `|p_j - p_i|² < radius²`: in the hash contract order (at most
+    /// [`Space::MAX_VISITED`] entries walked; true when the walk stopped there), or in id
     /// order for brute force. `positions` must be the ones last built on.
-    pub fn for_each(&self, positions: &[S::Vector], i: usize, mut f: impl FnMut(usize, S::Vector, f64)) {
+    pub fn for_each(&self, positions: &[S::Vector], i: usize, mut f: impl FnMut(usize, S::Vector, f64)) -> bool {
         match self.search {
             NeighbourSearch::Hash => self.hash.for_each_neighbour(positions, i, f),
             NeighbourSearch::BruteForce => {
@@ -201,6 +222,7 @@ impl<S: Space> Neighbours<S> {
                         f(j, offset, d2);
                     }
                 }
+                false
             }
         }
     }
@@ -303,6 +325,97 @@ mod tests {
         check_hash_matches_brute_force::<Space3>();
     }
 
+    /// A square (cubic) lattice of `side` points per axis at `spacing`.
+    fn lattice<S: Space>(side: usize, spacing: f64) -> Vec<S::Vector> {
+        (0..side.pow(S::DIM as u32))
+            .map(|k| {
+                let mut p = S::splat(0.0);
+                for axis in 0..S::DIM {
+                    p[axis] = ((k / side.pow(axis as u32)) % side) as f64 * spacing;
+                }
+                p
+            })
+            .collect()
+    }
+
+    /// The most entries a walk over the cells visits: the particles of the 3^DIM cells around
+    /// the busiest.
+    fn longest_walk<S: Space>(points: &[S::Vector], h: f64) -> usize {
+        let cells: Vec<S::Cell> = points.iter().map(|&p| S::cell_of(p, h)).collect();
+        cells
+            .iter()
+            .map(|&home| {
+                let around: Vec<S::Cell> = S::NEIGHBOUR_OFFSETS.iter().map(|&o| home + o).collect();
+                cells.iter().filter(|c| around.contains(c)).count()
+            })
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// A lattice compressed until the first neighbour list overflows (MAX_NEIGHBOURS within h)
+    /// still walks fewer than MAX_VISITED entries: the cap changes nothing a list keeps, so it
+    /// costs no accuracy before the lists overflow (printed: the walk's share of the cap there).
+    fn check_the_cap_binds_only_past_list_overflow<S: Space>(side: usize) {
+        let h = 1.0;
+        let mut spacing = h / 2.0;
+        let mut lists = NeighbourLists::default();
+        loop {
+            let points = lattice::<S>(side, spacing);
+            let mut hashed = Neighbours::<S>::new(NeighbourSearch::Hash);
+            hashed.build(&points, h);
+            let mut capped = false;
+            for i in 0..points.len() {
+                capped |= hashed.for_each(&points, i, |_, _, _| {});
+            }
+            assert!(
+                !capped,
+                "{}D spacing {spacing}: no walk capped before the lists overflow",
+                S::DIM
+            );
+            if lists.build(&hashed, &points) > 0 {
+                let walk = longest_walk::<S>(&points, h);
+                assert!(walk < S::MAX_VISITED);
+                println!(
+                    "{}D: lists overflow at h / spacing {:.2}, the longest walk {walk} of {} ({:.0}%)",
+                    S::DIM,
+                    h / spacing,
+                    S::MAX_VISITED,
+                    100.0 * walk as f64 / S::MAX_VISITED as f64
+                );
+                return;
+            }
+            spacing *= 0.97;
+        }
+    }
+
+    #[test]
+    fn the_visit_cap_binds_only_past_list_overflow() {
+        check_the_cap_binds_only_past_list_overflow::<Space2>(24);
+        check_the_cap_binds_only_past_list_overflow::<Space3>(12);
+    }
+
+    /// Thousands of particles at one point (a zero-size spawn region): each walk stops at
+    /// MAX_VISITED entries, so a step's work is N MAX_VISITED, not N², and every particle is
+    /// counted as an overflow.
+    fn check_a_pile_is_walked_in_bounded_work<S: Space>() {
+        let points = vec![S::splat(3.5); 10_000];
+        let mut hashed = Neighbours::<S>::new(NeighbourSearch::Hash);
+        hashed.build(&points, 1.0);
+        for i in [0, 4999, 9999] {
+            let mut seen = 0;
+            assert!(hashed.for_each(&points, i, |_, _, _| seen += 1), "the walk is capped");
+            assert_eq!(seen, S::MAX_VISITED, "{}D particle {i}: neighbours seen", S::DIM);
+        }
+        let mut lists = NeighbourLists::default();
+        assert_eq!(lists.build(&hashed, &points), 10_000, "every capped walk counts");
+    }
+
+    #[test]
+    fn a_pile_is_walked_in_bounded_work() {
+        check_a_pile_is_walked_in_bounded_work::<Space2>();
+        check_a_pile_is_walked_in_bounded_work::<Space3>();
+    }
+
     #[test]
     fn table_size_is_the_next_power_of_two_of_twice_n() {
         assert_eq!(table_size(0), 1);
@@ -358,8 +471,8 @@ pub struct NeighbourLists {
 
 impl NeighbourLists {
     /// Lists the neighbours of every particle of `positions` (the positions `neighbours` was
-    /// built on). Returns how many particles had more than fit (their extra neighbours are
-    /// left out).
+    /// built on). Returns how many particles had more than fit, or whose walk over the cells
+    /// reached [`Space::MAX_VISITED`] (their extra neighbours are left out).
     pub fn build<S: Space>(&mut self, neighbours: &Neighbours<S>, positions: &[S::Vector]) -> u32 {
         let max = S::MAX_NEIGHBOURS;
         self.max = max;
@@ -371,14 +484,14 @@ impl NeighbourLists {
             .enumerate()
             .map(|(i, (slots, count))| {
                 let mut found = 0usize;
-                neighbours.for_each(positions, i, |j, _, _| {
+                let capped = neighbours.for_each(positions, i, |j, _, _| {
                     if found < max {
                         slots[found] = j as u32;
                     }
                     found += 1;
                 });
                 *count = found.min(max) as u32;
-                u32::from(found > max)
+                u32::from(found > max || capped)
             })
             .sum()
     }

@@ -30,7 +30,9 @@ pub use collider::{
     MAX_PUSH_GRAVITIES, NO_BODY,
 };
 pub use field::{FieldGrid, FieldSums, FluidField, Submersion};
-pub use hash::{table_size, NeighbourLists, NeighbourSearch, Neighbours, SpatialHash, EMPTY, HASH_PRIMES};
+pub use hash::{
+    table_size, NeighbourLists, NeighbourSearch, Neighbours, SpatialHash, EMPTY, HASH_PRIMES, MAX_BRUTE_FORCE_PARTICLES,
+};
 pub use kernels::{
     ball_fraction, ball_fraction_table, wall_fraction, wall_fraction_table, Kernels, BALL_CURVATURES, WALL_SAMPLES,
 };

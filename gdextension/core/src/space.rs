@@ -56,6 +56,15 @@ pub trait Space: Copy + Debug + Send + Sync + 'static {
     /// compressed far beyond rest fills it (see [`crate::NeighbourLists`]).
     const MAX_NEIGHBOURS: usize;
 
+    /// Most slots a walk over a particle's cells visits (the cells' particles, within `h` or
+    /// not): many particles in few cells (a tank smaller than a cell, a smoothing radius
+    /// far above the spacing, a pile spawned at one point) would otherwise make one pass
+    /// quadratic in N and could hang the device. At the presets' rest spacing a walk visits
+    /// about an eighth of it, and where a lattice is compressed until its lists overflow a
+    /// third (2D) or two thirds (3D), so it binds only in a fluid whose lists already left
+    /// neighbours out; a capped walk counts as a list overflow.
+    const MAX_VISITED: usize;
+
     /// The cell containing `p` for cells of edge `cell_size`:
     /// `floor(p / cell_size)` per axis, as i32.
     fn cell_of(p: Self::Vector, cell_size: f64) -> Self::Cell;
@@ -162,6 +171,7 @@ impl Space for Space2 {
     const POLY6_NORM: f64 = 4.0 / std::f64::consts::PI;
     const NEIGHBOUR_OFFSETS: &'static [IVec2] = &OFFSETS2;
     const MAX_NEIGHBOURS: usize = 48;
+    const MAX_VISITED: usize = 512;
 
     fn cell_of(p: DVec2, cell_size: f64) -> IVec2 {
         (p / cell_size).floor().as_ivec2()
@@ -196,6 +206,7 @@ impl Space for Space3 {
     const POLY6_NORM: f64 = 315.0 / (64.0 * std::f64::consts::PI);
     const NEIGHBOUR_OFFSETS: &'static [IVec3] = &OFFSETS3;
     const MAX_NEIGHBOURS: usize = 160;
+    const MAX_VISITED: usize = 2048;
 
     fn cell_of(p: DVec3, cell_size: f64) -> IVec3 {
         (p / cell_size).floor().as_ivec3()

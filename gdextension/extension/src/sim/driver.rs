@@ -7,7 +7,9 @@ use std::collections::HashMap;
 
 use godot::classes::Engine;
 use godot::prelude::*;
-use sph_core::{plan_substeps, BodySum, Collider, FieldGrid, FluidParams, NeighbourSearch, SpawnSpec};
+use sph_core::{
+    plan_substeps, BodySum, Collider, FieldGrid, FluidParams, NeighbourSearch, SpawnSpec, MAX_BRUTE_FORCE_PARTICLES,
+};
 
 use super::{create_backend, max_particles, Backend, Dimension, RenderSettings};
 
@@ -56,6 +58,8 @@ pub enum Warning {
     Drawing,
     /// The particle budget is below the spawner's count.
     Budget,
+    /// Brute force was asked for more particles than it searches.
+    BruteForceLimit,
 }
 
 /// What draws the particles: the node's MultiMesh and its place in the scene.
@@ -244,6 +248,7 @@ impl<S: Dimension> Driver<S> {
         if self.running.is_none() {
             self.start(settings, colliders, canvas);
         }
+        let search = self.neighbour_search(settings.search);
         let Some(running) = &mut self.running else {
             return;
         };
@@ -266,7 +271,7 @@ impl<S: Dimension> Driver<S> {
             };
             running.backend.set_params(&step, settings.render);
             running.backend.set_pass_profiling(settings.profile_passes);
-            if let Err(e) = running.backend.run_frame(plan.count, settings.search) {
+            if let Err(e) = running.backend.run_frame(plan.count, search) {
                 error = Some(e);
                 break;
             }
@@ -282,12 +287,14 @@ impl<S: Dimension> Driver<S> {
             self.warn_once(
                 Warning::NeighbourOverflow,
                 format!(
-                    "{} '{}': particles with more than {} neighbours within smoothing_radius (the fluid is \
-                 compressed far beyond its rest density, or spawned too densely for target_density): the \
-                 extra neighbours are left out of those steps",
+                    "{} '{}': particles with more than {} neighbours within smoothing_radius, or more \
+                 than {} particles in the cells around them (the fluid is compressed far beyond its rest \
+                 density, spawned too densely for target_density, or in a tank or a spawn region of a few \
+                 cells): the extra neighbours are left out of those steps",
                     self.class,
                     self.name,
-                    S::MAX_NEIGHBOURS
+                    S::MAX_NEIGHBOURS,
+                    S::MAX_VISITED
                 ),
             );
         }
@@ -301,6 +308,26 @@ impl<S: Dimension> Driver<S> {
                 ),
             );
         }
+    }
+
+    /// `asked`, or the hash (with a warning naming neighbour_search) where brute force would
+    /// search more than [`MAX_BRUTE_FORCE_PARTICLES`]: each of its passes is quadratic in the
+    /// budget.
+    fn neighbour_search(&mut self, asked: NeighbourSearch) -> NeighbourSearch {
+        let budget = self.backend().map_or(0, |b| b.capacity());
+        if asked != NeighbourSearch::BruteForce || budget <= MAX_BRUTE_FORCE_PARTICLES {
+            return asked;
+        }
+        self.warn_once(
+            Warning::BruteForceLimit,
+            format!(
+                "{} '{}': neighbour_search = BruteForce with {budget} particles, more than the \
+                 {MAX_BRUTE_FORCE_PARTICLES} it searches (each of its passes visits every pair): searching with \
+                 the hash instead",
+                self.class, self.name
+            ),
+        );
+        NeighbourSearch::Hash
     }
 
     fn start(&mut self, settings: &Settings<S>, colliders: &[Collider<S>], canvas: &mut dyn Canvas) {

@@ -568,6 +568,7 @@ fn dimension_constants<S: Space>() -> String {
     let mut s = format!("#if DIM == {}\n", S::DIM);
     s.push_str(&format!("#define INSTANCE_FLOATS {}u\n", instance_floats(S::DIM)));
     s.push_str(&format!("#define MAX_NEIGHBOURS {}u\n", S::MAX_NEIGHBOURS));
+    s.push_str(&format!("#define MAX_VISITED {}u\n", S::MAX_VISITED));
     // The kernels' normalisations, the CPU reference's own constants.
     s.push_str(&format!("#define SPIKY2_NORM {:?}\n", S::SPIKY2_NORM as f32));
     s.push_str(&format!("#define SPIKY3_NORM {:?}\n", S::SPIKY3_NORM as f32));

@@ -1,0 +1,106 @@
+extends "res://tests/support/fluid_checks.gd"
+## Configurations that could hang the device or the game, and values that would make a step
+## unstable: many particles in one cell, brute force at a large count, non-finite values in a
+## preset resource, viscosities past the explicit term's stability limit, and what a failed GPU
+## allocation does. Each check measures what the fluid did, not only that a clamp held.
+
+## sph_core's Space2::MAX_VISITED: the most slots a walk over a particle's cells visits.
+const MAX_VISITED_2D := 512
+## sph_core's MAX_BRUTE_FORCE_PARTICLES.
+const MAX_BRUTE_FORCE := 65536
+
+
+func _count_containing(messages: PackedStringArray, text: String) -> int:
+	var count := 0
+	for m in messages:
+		if m.contains(text):
+			count += 1
+	return count
+
+
+## `count` particles on one point (a zero-size spawn region) with the water preset's force
+## solver, one substep: `cpu` picks the backend.
+func _pile(count: int, cpu: bool) -> FluidSimulation2D:
+	var sim := _make_sim(Rect2(0, 0, 200, 200), [Rect2(100, 100, 0, 0)], 0.0, 0.0)
+	sim.spawner.particle_count = count
+	sim.parameters.substeps = 1
+	sim.force_cpu = cpu
+	return sim
+
+
+## 20000 particles on one point: every walk over the cells stops after MAX_VISITED slots, so a
+## pass does 20000 x 512 visits, not 20000^2. Measured in the density itself: the first substep
+## sums the kernel's peak over exactly the slots visited, so every particle's density is
+## MAX_VISITED m W(0) (it would be 20000 m W(0) uncapped), on the GPU and on the CPU alike; a
+## warning names the cause, and the state stays finite.
+func test_a_pile_in_one_cell_is_walked_in_bounded_work() -> void:
+	var n := 20000
+	var h := H
+	var peak := 6.0 / PI / (h * h)  # spiky2(0) in 2D: SPIKY2_NORM h^2 / h^4, mass 1
+	for cpu in [false, true]:
+		var log := WarningLog.new()
+		OS.add_logger(log)
+		var sim := _pile(n, cpu)
+		sim.step(1)
+		var densities := sim.get_densities()
+		assert_eq(densities.size(), n)
+		var lowest := INF
+		var highest := 0.0
+		for d in densities:
+			lowest = minf(lowest, d.x)
+			highest = maxf(highest, d.x)
+		var label := "cpu" if cpu else "gpu"
+		var expected := MAX_VISITED_2D * peak
+		assert_almost_eq(lowest, expected, 1e-4 * expected, label + ": the lowest density")
+		assert_almost_eq(highest, expected, 1e-4 * expected, label + ": the highest density")
+		# The GPU's overflow count comes back with the statistics, a few frames late.
+		await wait_frames(5)
+		sim.step(2)
+		OS.remove_logger(log)
+		assert_eq(
+			_count_containing(log.messages, "particles in the cells around them"),
+			1,
+			label + ": one warning names the crowded cells"
+		)
+		check_sound_state(sim, label + " pile, 3 frames")
+		print(
+			(
+				"  %s: %d particles on one point: density %.4f to %.4f (MAX_VISITED m W(0) = %.4f, uncapped %.1f)"
+				% [label, n, lowest, highest, expected, n * peak]
+			)
+		)
+		sim.free()
+
+
+## Brute force over more than MAX_BRUTE_FORCE particles searches with the hash instead, with a
+## warning naming neighbour_search and the count: its densities are the hash twin's, bit for
+## bit. A small simulation searches by brute force with no such warning.
+func test_brute_force_past_its_limit_searches_with_the_hash() -> void:
+	var region := Rect2(0, 0, 2000, 2000)
+	var over := MAX_BRUTE_FORCE + 1
+	var sims: Array[FluidSimulation2D] = []
+	var log := WarningLog.new()
+	OS.add_logger(log)
+	for search in [1, 0]:
+		var sim := _make_sim(region, [region], 0.0, 0.0)
+		sim.spawner.particle_count = over
+		sim.parameters.substeps = 1
+		sim.neighbour_search = search
+		sim.step(1)
+		sims.append(sim)
+	OS.remove_logger(log)
+	var warned := _count_containing(log.messages, "neighbour_search = BruteForce with %d" % over)
+	assert_eq(warned, 1, "one warning names neighbour_search and the count")
+	assert_eq(sims[0].get_densities(), sims[1].get_densities(), "the hash's densities")
+	for sim in sims:
+		sim.free()
+
+	var small := WarningLog.new()
+	OS.add_logger(small)
+	var at_limit := _make_sim(Rect2(0, 0, 200, 200), [Rect2(0, 0, 200, 200)])
+	at_limit.neighbour_search = 1
+	at_limit.step(1)
+	OS.remove_logger(small)
+	assert_eq(_count_containing(small.messages, "neighbour_search"), 0, "under the limit: no warning")
+	at_limit.free()
+	print("  brute force with %d particles: %s" % [over, log.joined().split("\n")[0]])
