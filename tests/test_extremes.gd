@@ -151,7 +151,9 @@ func test_fixed_mode_ignores_the_delta() -> void:
 # --- forces at the ends of their ranges ----------------------------------------------------------
 
 
-## Pressure, near pressure and viscosity at 0 and at the top of their range (1e11, 1e11, 1e5),
+## Pressure, near pressure and viscosity at 0 and at the top of their range (1e11, 1e11, and for
+## viscosity 9000, under the explicit term's stability limit at the realtime preset's step, about
+## 9,600 px^2/s; above it a value is clamped, tested in test_robustness.gd),
 ## gravity 0 and 100 g downwards, with both solvers: a dam break of 5 frames (of 20 substeps for
 ## the force solver, 2 steps for the position-based one) stays finite, inside and under max_speed,
 ## and no step is rejected.
@@ -162,7 +164,7 @@ func test_force_parameters_at_their_extremes() -> void:
 		["near_pressure_multiplier", 0.0],
 		["near_pressure_multiplier", 1e11],
 		["viscosity_strength", 0.0],
-		["viscosity_strength", 1e5],
+		["viscosity_strength", 9000.0],
 		["gravity", Vector2.ZERO],
 		["gravity", Vector2(0, 98000)],
 	]

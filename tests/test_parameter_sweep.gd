@@ -144,6 +144,11 @@ func test_random_parameter_sets_stay_finite_and_warn() -> void:
 			else:
 				needs = _needs_warning(name, values[name])
 				key = _value_key(name, values[name])
+			# Past the explicit term's stability limit at the set's step, radius and spacing, a
+			# viscosity is clamped to it, with a warning.
+			if name == "viscosity_strength":
+				var mu := _effective(name, values[name], params.solver)
+				needs = needs or mu > params.get_viscosity_limit()
 			var named := 0
 			for m in messages:
 				if m.contains("FluidParameters2D.%s " % name):

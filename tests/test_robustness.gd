@@ -104,3 +104,68 @@ func test_brute_force_past_its_limit_searches_with_the_hash() -> void:
 	assert_eq(_count_containing(small.messages, "neighbour_search"), 0, "under the limit: no warning")
 	at_limit.free()
 	print("  brute force with %d particles: %s" % [over, log.joined().split("\n")[0]])
+
+
+## A NaN in a resource made from a preset takes that preset's value, named in the warning: a
+## viscous resource's NaN viscosity is viscous water's 4000 (not water's 500), and a realtime
+## resource's NaN time step is realtime's 1/120 s (not water's 1/1200 s: ten times slower).
+## Measured in what the node simulates: fluid seconds per frame, and the kinetic energy that
+## viscosity leaves after a dam break against an untouched twin of each preset.
+func test_a_nan_takes_the_resources_own_preset_value() -> void:
+	var log := WarningLog.new()
+	OS.add_logger(log)
+	var realtime := _make_sim(Rect2(0, 0, 300, 200), [Rect2(2, 40, 100, 158)])
+	realtime.parameters = FluidParameters2D.preset("realtime")
+	realtime.parameters.time_step = NAN
+	realtime.step(3)
+	var frame_s := realtime.get_simulated_time() / 3.0
+	assert_almost_eq(frame_s, 2.0 / 120.0, 1e-9, "realtime's two steps of 1/120 s per frame")
+	var twins: Array[FluidSimulation2D] = []
+	for broken in [true, false]:
+		var sim := _make_sim(Rect2(0, 0, 300, 200), [Rect2(2, 40, 100, 158)])
+		sim.parameters = FluidParameters2D.preset("viscous")
+		if broken:
+			sim.parameters.viscosity_strength = NAN
+		sim.step(20)
+		twins.append(sim)
+	OS.remove_logger(log)
+	assert_eq(
+		twins[0].get_velocities(), twins[1].get_velocities(), "viscous water's own viscosity"
+	)
+	var text := log.joined()
+	assert_has(text, "time_step = NaN is not finite: using the realtime preset's 0.00833", "")
+	assert_has(text, "viscosity_strength = NaN is not finite: using the viscous preset's 4000", "")
+	print("  realtime with a NaN time step: %.5f fluid s per frame" % frame_s)
+	for sim in twins + [realtime]:
+		sim.free()
+
+
+## A viscosity above the explicit term's stability limit (realtime: about 9,600 px^2/s at its
+## 1/120 s step) is clamped to the limit, with a warning naming viscosity_strength and the
+## limit: the run is the one at the limit itself. get_viscosity_limit() reports it.
+func test_a_viscosity_past_the_stability_limit_is_clamped() -> void:
+	var params := FluidParameters2D.preset("realtime")
+	var limit := params.get_viscosity_limit()
+	assert_between(limit, 9500.0, 9700.0, "the realtime preset's limit (px^2/s)")
+	assert_almost_eq(
+		FluidParameters2D.preset("water").get_viscosity_limit(), 10.0 * limit, 1e-6 * limit
+	)
+	var log := WarningLog.new()
+	OS.add_logger(log)
+	var twins: Array[FluidSimulation2D] = []
+	for mu in [1e5, limit]:
+		var sim := _make_sim(Rect2(0, 0, 300, 200), [Rect2(2, 40, 100, 158)])
+		sim.parameters = FluidParameters2D.preset("realtime")
+		sim.parameters.viscosity_strength = mu
+		sim.step(10)
+		twins.append(sim)
+	OS.remove_logger(log)
+	assert_eq(twins[0].get_velocities(), twins[1].get_velocities(), "the run at the limit")
+	assert_eq(
+		_count_containing(log.messages, "viscosity_strength = 100000 is above the explicit"),
+		1,
+		"one warning names viscosity_strength"
+	)
+	print("  viscosity limit: realtime %.0f px^2/s, water %.0f" % [limit, 10.0 * limit])
+	for sim in twins:
+		sim.free()

@@ -35,9 +35,10 @@ pub fn table_size(n: usize) -> u32 {
 }
 
 /// Most particles brute force searches: each of its passes visits every particle for every
-/// particle, N² = 4.3e9 visits at this N, about what the hash's capped walks
-/// ([`Space::MAX_VISITED`]) visit at the largest N in 3D, so that no dispatch of the baseline
-/// runs longer than the hash's worst one. A simulation with more searches with the hash.
+/// particle: N² = 4.3e9 visits at this N, twice what the hash's capped walks
+/// ([`Space::MAX_VISITED`]) visit at a million particles in 3D, where uncapped they would be
+/// 1e12. It keeps the baseline's range of the benchmarks; a simulation with more particles
+/// searches with the hash.
 pub const MAX_BRUTE_FORCE_PARTICLES: usize = 65536;
 
 /// How neighbours are found.

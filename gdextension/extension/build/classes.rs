@@ -14,7 +14,7 @@ mod table;
 #[allow(dead_code)]
 mod class_table;
 
-use class_table::{Property, CLASS_DOCS, NODE_PROPERTIES, SPAWNER_REGIONS, WATCHED};
+use class_table::{Property, CLASS_DOCS, NODE_PROPERTIES, PARAMETERS_PRESET, SPAWNER_REGIONS, WATCHED};
 #[allow(unused_imports)]
 use table::{exponential, linear, Declaration, Kind, FLUID_PARAMETERS, NONE, SPAWNER_PARAMETERS};
 
@@ -171,21 +171,27 @@ fn resource(out: &mut String, prefix: &str, core: &str, table: &[Declaration], d
         class_doc(prefix, dim)
     )
     .unwrap();
-    if let Some(r) = regions {
-        field(out, &r.decl, dim, r.types[i], "", r.notes[i]);
+    let preset = (prefix == "FluidParameters").then_some(&PARAMETERS_PRESET);
+    for extra in regions.iter().chain(&preset) {
+        field(out, &extra.decl, dim, extra.types[i], "", extra.notes[i]);
     }
     for d in table {
         field(out, d, dim, &parameter_type(d, dim), "", "");
     }
     writeln!(out, "    base: Base<Resource>,\n}}\n").unwrap();
 
-    let (extra_param, extra_arg, extra_field) = match regions {
-        Some(r) => (
+    let (extra_param, extra_arg, extra_field) = match (regions, preset) {
+        (Some(r), _) => (
             format!(", regions: {}", r.types[i]),
             format!(", {}", r.defaults[i]),
-            "regions, ",
+            "regions, ".to_owned(),
         ),
-        None => (String::new(), String::new(), ""),
+        (None, Some(p)) => (
+            String::new(),
+            String::new(),
+            format!("{}: {}, ", p.decl.name, p.defaults[i]),
+        ),
+        (None, None) => (String::new(), String::new(), String::new()),
     };
     let core = format!("{core}::<{}>", dim.space);
     writeln!(
@@ -195,8 +201,8 @@ fn resource(out: &mut String, prefix: &str, core: &str, table: &[Declaration], d
     )
     .unwrap();
     let notify = "self.base_mut().emit_changed();";
-    if let Some(r) = regions {
-        setter(out, r.decl.name, r.types[i], notify);
+    for extra in regions.iter().chain(&preset) {
+        setter(out, extra.decl.name, extra.types[i], notify);
     }
     for d in table {
         setter(out, d.name, &parameter_type(d, dim), notify);
@@ -411,7 +417,11 @@ impl NodeClass for {class} {{
         let spawner = self.spawner.clone().unwrap_or_else(ParticleSpawner{tag}::new_gd);
         let spawner = spawner.bind().spawn_settings();
         Inputs {{
-            params: self.parameters.as_ref().map(|p| p.bind().to_core()),
+            params: self.parameters.as_ref().map(|p| {{
+                let p = p.bind();
+                let (values, issues) = p.to_core();
+                (values, issues, p.preset_name.to_string())
+            }}),
             spawner,
             bounds: (self.bounds.position.to_core(), self.bounds.size.to_core()),
             interaction_point: self.interaction_point.to_core(),

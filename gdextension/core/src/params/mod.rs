@@ -9,10 +9,11 @@ use glam::{DVec2, DVec3};
 use crate::kernels::Kernels;
 use crate::space::{Space, Space2, Space3};
 
+pub mod stability;
 pub mod table;
 pub mod validate;
 
-pub use validate::{Issue, IssueKind, SolverPreset};
+pub use validate::{Issue, IssueKind, Preset, SolverPreset};
 
 /// Which step advances the fluid.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]

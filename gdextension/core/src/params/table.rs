@@ -227,7 +227,11 @@ pub const FLUID_PARAMETERS: &[Declaration] = &[
         kind: Kind::Number,
         group: "Viscosity",
         doc: "Viscosity strength: how fast neighbours' velocities even out (relative velocities relax at \
-              about strength * rho0 / mass per second).",
+              about strength * rho0 / mass per second). The term is explicit: past 2 / (time_step x the rest \
+              lattice's fastest viscous mode) a step amplifies velocity differences instead of evening them \
+              out, so a larger value is clamped to that limit with a warning (2D: about 9,600 px²/s at the \
+              realtime preset's 1/120 s step, h 16 px and spacing 6.4 px, ten times that at water's 1/1200 s; \
+              3D: about 0.0036 m³/s at realtime's).",
         d2: linear("px²/s", 0.0, 100000.0, 0.001),
         d3: linear("m³/s", 0.0, 100.0, 0.0000001),
     },

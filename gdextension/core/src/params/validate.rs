@@ -5,6 +5,7 @@
 
 use std::fmt;
 
+use super::stability::viscosity_limit;
 use super::table::{Declaration, FLUID_PARAMETERS, SPAWNER_PARAMETERS};
 use super::{FluidParams, Solver};
 use crate::space::{Space, Space2, Space3};
@@ -38,6 +39,13 @@ pub enum IssueKind {
         /// The value used instead.
         clamped: f64,
     },
+    /// In its range but past what the step is stable at: clamped to the limit.
+    Unstable {
+        /// The value used instead: the limit.
+        limit: f64,
+        /// What the limit is and what it depends on.
+        reason: String,
+    },
 }
 
 impl fmt::Display for Issue {
@@ -52,6 +60,9 @@ impl fmt::Display for Issue {
                     f,
                     "{name} = {value} is outside its range [{min}, {max}]: clamped to {clamped}"
                 )
+            }
+            IssueKind::Unstable { limit, reason } => {
+                write!(f, "{name} = {value} is above {reason}: clamped to {limit}")
             }
         }
     }
@@ -111,27 +122,50 @@ pub fn check_vector<S: Space>(value: &mut S::Vector, fallback: S::Vector, d: &De
 
 include!(concat!(env!("OUT_DIR"), "/validation.rs"));
 
-/// The preset each solver is tuned in: what a non-finite parameter falls back to.
-pub trait SolverPreset: Sized {
+/// A preset: its name and its parameters.
+pub type Preset<P> = (&'static str, fn() -> P);
+
+/// The named presets of a dimension, and the one each solver is tuned in: what a non-finite
+/// parameter falls back to.
+pub trait SolverPreset: Sized + 'static {
+    /// Every preset by name, the default (`realtime`) first.
+    fn presets() -> &'static [Preset<Self>];
+
+    /// The preset called `name`, if there is one.
+    fn named(name: &str) -> Option<Self> {
+        Self::presets().iter().find(|(n, _)| *n == name).map(|(_, make)| make())
+    }
+
     /// `water` for the force solver, `realtime` for the position-based one.
-    fn solver_preset(solver: Solver) -> Self;
+    fn solver_preset(solver: Solver) -> Self {
+        let name = match solver {
+            Solver::Forces => "water",
+            Solver::PositionBased => "realtime",
+        };
+        Self::named(name).expect("both dimensions have water and realtime")
+    }
 }
 
 impl SolverPreset for FluidParams<Space2> {
-    fn solver_preset(solver: Solver) -> Self {
-        match solver {
-            Solver::Forces => Self::water(),
-            Solver::PositionBased => Self::realtime(),
-        }
+    fn presets() -> &'static [Preset<Self>] {
+        &[
+            ("realtime", Self::realtime),
+            ("water", Self::water),
+            ("accurate", Self::accurate),
+            ("seed", Self::seed),
+            ("viscous", Self::viscous),
+        ]
     }
 }
 
 impl SolverPreset for FluidParams<Space3> {
-    fn solver_preset(solver: Solver) -> Self {
-        match solver {
-            Solver::Forces => Self::water(),
-            Solver::PositionBased => Self::realtime(),
-        }
+    fn presets() -> &'static [Preset<Self>] {
+        &[
+            ("realtime", Self::realtime),
+            ("water", Self::water),
+            ("seed", Self::seed),
+            ("viscous", Self::viscous),
+        ]
     }
 }
 
@@ -144,7 +178,59 @@ where
     /// `Forces`, `realtime` for `PositionBased`), so that a NaN time step stays one the solver
     /// is stable at. The tank and the pointer are not checked here.
     pub fn validated(&self) -> (Self, Vec<Issue>) {
-        self.validated_against(&Self::solver_preset(self.solver))
+        self.validated_from("")
+    }
+
+    /// As [`Self::validated`], but a non-finite value takes the value of the preset called
+    /// `preset` (the one these parameters were made from), while its solver is this one's: a
+    /// NaN in viscous water is viscous water's value, not water's. With no such preset, or one
+    /// of the other solver, the solver's preset. Each issue names the preset used.
+    pub fn validated_from(&self, preset: &str) -> (Self, Vec<Issue>) {
+        let (name, fallback) = match Self::named(preset) {
+            Some(p) if p.solver == self.solver => (preset, p),
+            _ => {
+                let name = match self.solver {
+                    Solver::Forces => "water",
+                    Solver::PositionBased => "realtime",
+                };
+                (name, Self::solver_preset(self.solver))
+            }
+        };
+        let (mut v, mut issues) = self.validated_against(&fallback);
+        for issue in &mut issues {
+            if let IssueKind::NotFinite { replaced_by } = &mut issue.kind {
+                *replaced_by = format!("the {name} preset's {replaced_by}");
+            }
+        }
+        v.clamp_viscosity(&mut issues);
+        (v, issues)
+    }
+
+    /// Clamps the viscosity to the explicit term's stability limit at this step, radius and
+    /// spacing ([`viscosity_limit`]), with an issue naming it.
+    fn clamp_viscosity(&mut self, issues: &mut Vec<Issue>) {
+        let limit = viscosity_limit::<S>(self.smoothing_radius, self.particle_spacing, self.time_step);
+        if self.viscosity_strength <= limit {
+            return;
+        }
+        let unit = FLUID_PARAMETERS
+            .iter()
+            .find(|d| d.name == "viscosity_strength")
+            .map_or("", |d| d.range(S::DIM).unit);
+        issues.push(Issue {
+            parameter: "viscosity_strength",
+            value: self.viscosity_strength.to_string(),
+            kind: IssueKind::Unstable {
+                limit,
+                reason: format!(
+                    "the explicit viscosity's stability limit, {limit:.6} {unit} at time_step {} s, \
+                     smoothing_radius {} and particle_spacing {} (2 / (time_step x the rest lattice's \
+                     fastest viscous mode))",
+                    self.time_step, self.smoothing_radius, self.particle_spacing
+                ),
+            },
+        });
+        self.viscosity_strength = limit;
     }
 }
 
@@ -167,6 +253,10 @@ mod tests {
         let names: Vec<_> = issues.iter().map(|i| i.parameter).collect();
         assert_eq!(names, ["iterations", "smoothing_radius", "gravity", "time_step"]);
         assert_eq!(
+            issues[3].to_string(),
+            "time_step = NaN is not finite: using the realtime preset's 0.008333333333333333"
+        );
+        assert_eq!(
             issues[1].to_string(),
             "smoothing_radius = 500 is outside its range [1, 200]: clamped to 200"
         );
@@ -186,24 +276,58 @@ mod tests {
     }
 
     #[test]
+    fn a_non_finite_value_takes_the_preset_it_was_made_from() {
+        let mut viscous = FluidParams::<Space2>::viscous();
+        viscous.viscosity_strength = f64::NAN;
+        viscous.collision_damping = f64::INFINITY;
+        let (v, issues) = viscous.validated_from("viscous");
+        assert_eq!(v.viscosity_strength, 4000.0, "viscous water's, not water's 500");
+        assert_eq!(v.collision_damping, 0.2);
+        assert_eq!(
+            issues[0].to_string(),
+            "viscosity_strength = NaN is not finite: using the viscous preset's 4000"
+        );
+        // Made from viscous (position-based in 3D) and switched to the force solver: the time
+        // step of the preset that solver is tuned in.
+        let mut switched = FluidParams::<Space3>::viscous();
+        switched.solver = Solver::Forces;
+        switched.time_step = f64::NAN;
+        let (v, issues) = switched.validated_from("viscous");
+        assert_eq!(v.time_step, FluidParams::<Space3>::water().time_step);
+        assert!(issues[0].to_string().contains("the water preset's"), "{}", issues[0]);
+        // An unknown or empty name: the solver's preset.
+        let mut unnamed = FluidParams::<Space2>::realtime();
+        unnamed.time_step = f64::NAN;
+        assert_eq!(unnamed.validated_from("").0.time_step, 1.0 / 120.0);
+        assert_eq!(unnamed.validated_from("no such").0.time_step, 1.0 / 120.0);
+    }
+
+    #[test]
     fn every_preset_is_valid_in_its_dimension() {
-        for p in [
-            FluidParams::<Space2>::water(),
-            FluidParams::<Space2>::realtime(),
-            FluidParams::<Space2>::accurate(),
-            FluidParams::<Space2>::seed(),
-            FluidParams::<Space2>::viscous(),
-        ] {
-            assert_eq!(p.validated().1, []);
+        for (name, make) in FluidParams::<Space2>::presets() {
+            assert_eq!(make().validated().1, [], "2D {name}");
         }
-        for p in [
-            FluidParams::<Space3>::water(),
-            FluidParams::<Space3>::realtime(),
-            FluidParams::<Space3>::seed(),
-            FluidParams::<Space3>::viscous(),
-        ] {
-            assert_eq!(p.validated().1, []);
+        for (name, make) in FluidParams::<Space3>::presets() {
+            assert_eq!(make().validated().1, [], "3D {name}");
         }
+    }
+
+    #[test]
+    fn a_viscosity_past_the_stability_limit_is_clamped_to_it() {
+        let mut p = FluidParams::<Space2>::realtime();
+        p.viscosity_strength = 1e5;
+        let (v, issues) = p.validated();
+        assert!((v.viscosity_strength - 9582.0).abs() < 5.0, "{}", v.viscosity_strength);
+        assert_eq!(issues.len(), 1);
+        let text = issues[0].to_string();
+        assert!(text.starts_with("viscosity_strength = 100000 is above the explicit viscosity's stability limit"));
+        assert!(text.contains("px²/s at time_step 0.008333333333333333 s"), "{text}");
+        // Water's step is ten times shorter: 1e5 is above its limit too, 9000 is under both.
+        p.viscosity_strength = 9000.0;
+        assert_eq!(p.validated().1, []);
+        let mut water = FluidParams::<Space2>::water();
+        water.viscosity_strength = 9.0e4;
+        assert_eq!(water.validated().1, []);
     }
 
     #[test]

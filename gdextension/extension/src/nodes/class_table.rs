@@ -441,6 +441,22 @@ pub const NODE_PROPERTIES: &[Property] = &[
     ),
 ];
 
+/// The preset a FluidParameters resource was made from, beside its parameters.
+#[allow(dead_code)] // Read by the build script only.
+pub const PARAMETERS_PRESET: Property = shared(
+    plain(
+        "preset_name",
+        Kind::Other,
+        "",
+        "The name of the preset these parameters were made from (FluidParameters{D}.preset() and the \
+         shipped .tres set it; empty for a new resource, made from realtime). A value that is not finite \
+         takes this preset's value, while the solver is the preset's; otherwise, or when empty, the value of \
+         the preset the solver is tuned in (water for Forces, realtime for PositionBased).",
+    ),
+    ["GString", "GString"],
+    ["GString::new()", "GString::new()"],
+);
+
 /// A spawner's regions, declared beside the settings of `sph_core`'s spawner table.
 #[allow(dead_code)] // Read by the build script only.
 pub const SPAWNER_REGIONS: Property = Property {

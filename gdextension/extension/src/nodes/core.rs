@@ -35,8 +35,9 @@ pub struct ClassNames {
 
 /// A node's properties in the core's types, before validation.
 pub struct Inputs<S: Space> {
-    /// The parameter resource's values, if there is one, with what their conversion found.
-    pub params: Option<(FluidParams<S>, Vec<Issue>)>,
+    /// The parameter resource's values, if there is one, with what their conversion found and
+    /// the preset it was made from.
+    pub params: Option<(FluidParams<S>, Vec<Issue>, String)>,
     /// The spawner's values (a default spawner's when there is none).
     pub spawner: SpawnerValues<S>,
     /// The tank's corner and size.
@@ -159,8 +160,8 @@ impl<S: Dimension> NodeCore<S> {
         };
         let defaults = FluidParams::<S>::default();
         let mut params = match inputs.params {
-            Some((p, mut issues)) => {
-                let (p, more) = p.validated();
+            Some((p, mut issues, preset)) => {
+                let (p, more) = p.validated_from(&preset);
                 issues.extend(more);
                 report(names.parameters, issues, &mut self.driver);
                 p

@@ -3,39 +3,30 @@
 //! ([`super::generated`]).
 
 use godot::prelude::*;
-use sph_core::{FluidParams, Space2, Space3};
+use sph_core::params::stability::viscosity_limit;
+use sph_core::params::SolverPreset;
+use sph_core::{FluidParams, Space, Space2, Space3};
 
 use super::generated::{FluidParameters2D, FluidParameters3D};
 
-/// A preset's name and its parameters.
-type Preset<P> = (&'static str, fn() -> P);
-
-/// The 2D presets by name.
-const PRESETS_2D: &[Preset<FluidParams<Space2>>] = &[
-    ("realtime", FluidParams::<Space2>::realtime),
-    ("water", FluidParams::<Space2>::water),
-    ("accurate", FluidParams::<Space2>::accurate),
-    ("seed", FluidParams::<Space2>::seed),
-    ("viscous", FluidParams::<Space2>::viscous),
-];
-
-/// The 3D presets by name.
-const PRESETS_3D: &[Preset<FluidParams<Space3>>] = &[
-    ("realtime", FluidParams::<Space3>::realtime),
-    ("water", FluidParams::<Space3>::water),
-    ("seed", FluidParams::<Space3>::seed),
-    ("viscous", FluidParams::<Space3>::viscous),
-];
-
-/// The preset called `name` in `presets`, or an error naming `class` and the known names.
-fn preset<P>(presets: &[Preset<P>], name: &GString, class: &str) -> Option<P> {
+/// The preset called `name` of the dimension, or an error naming `class` and the known names.
+fn preset<P: SolverPreset>(name: &GString, class: &str) -> Option<P> {
     let name = name.to_string();
-    if let Some((_, make)) = presets.iter().find(|(n, _)| *n == name) {
-        return Some(make());
+    if let Some(p) = P::named(&name) {
+        return Some(p);
     }
-    let known: Vec<&str> = presets.iter().map(|(n, _)| *n).collect();
+    let known: Vec<&str> = P::presets().iter().map(|(n, _)| *n).collect();
     godot_error!("{class}.preset: unknown preset '{name}' (known: {})", known.join(", "));
     None
+}
+
+/// The viscosity limit of `p` once validated as a node validates it (from `preset`).
+fn stable_viscosity<S: Space>(p: FluidParams<S>, preset: &GString) -> f64
+where
+    FluidParams<S>: SolverPreset,
+{
+    let (v, _) = p.validated_from(&preset.to_string());
+    viscosity_limit::<S>(v.smoothing_radius, v.particle_spacing, v.time_step)
 }
 
 #[godot_api(secondary)]
@@ -44,10 +35,23 @@ impl FluidParameters2D {
     /// at two steps per frame, what a new resource holds), `"water"` (the force-based reference,
     /// 20 substeps per frame), `"accurate"` (the closest to the dam-break experiment: water with
     /// a tenth of its near pressure, at water's cost), `"seed"` (gravity and pressure scaled by
-    /// 0.0005, slow motion) or `"viscous"`; null (with an error) for an unknown name.
+    /// 0.0005, slow motion) or `"viscous"`; null (with an error) for an unknown name. Its
+    /// `preset_name` names it: a value set to NaN later takes this preset's.
     #[func]
     fn preset(name: GString) -> Option<Gd<Self>> {
-        preset(PRESETS_2D, &name, "FluidParameters2D").map(|p| Self::from_params(&p))
+        preset::<FluidParams<Space2>>(&name, "FluidParameters2D").map(|p| {
+            let mut made = Self::from_params(&p);
+            made.bind_mut().preset_name = name;
+            made
+        })
+    }
+
+    /// The largest viscosity_strength (px²/s) that the explicit viscosity damps at these
+    /// parameters' time_step, smoothing_radius and particle_spacing: 2 / (time_step x the rest
+    /// lattice's fastest viscous mode). A node clamps a larger value to it, with a warning.
+    #[func]
+    fn get_viscosity_limit(&self) -> f64 {
+        stable_viscosity(self.to_core().0, &self.preset_name)
     }
 }
 
@@ -56,9 +60,21 @@ impl FluidParameters3D {
     /// A new resource holding a named preset: `"realtime"` (the position-based solver at two
     /// steps per frame, what a new resource holds), `"water"` (the force-based reference, 50
     /// substeps per frame), `"seed"` (slow motion) or `"viscous"`; null (with an error) for an
-    /// unknown name.
+    /// unknown name. Its `preset` names it: a value set to NaN later takes this preset's.
     #[func]
     fn preset(name: GString) -> Option<Gd<Self>> {
-        preset(PRESETS_3D, &name, "FluidParameters3D").map(|p| Self::from_params(&p))
+        preset::<FluidParams<Space3>>(&name, "FluidParameters3D").map(|p| {
+            let mut made = Self::from_params(&p);
+            made.bind_mut().preset_name = name;
+            made
+        })
+    }
+
+    /// The largest viscosity_strength (m³/s) that the explicit viscosity damps at these
+    /// parameters' time_step, smoothing_radius and particle_spacing: 2 / (time_step x the rest
+    /// lattice's fastest viscous mode). A node clamps a larger value to it, with a warning.
+    #[func]
+    fn get_viscosity_limit(&self) -> f64 {
+        stable_viscosity(self.to_core().0, &self.preset_name)
     }
 }
