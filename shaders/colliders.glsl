@@ -164,7 +164,9 @@ float collider_distance(uint k, VEC x) {
     return shape_distance(c, rotate_by(c.rotation, x - c.centre.AXES, true));
 }
 
-// The outward unit normal at x: the distance's central differences (up where they vanish).
+// The outward unit normal at x: the distance's central differences; where they vanish (the
+// centre of a symmetric shape), away from the shape's centre, and at the centre itself up (-y
+// in 2D, where y grows down; +y in 3D), as the CPU's `Collider::normal`.
 VEC collider_normal(uint k, VEC x) {
     float step = NORMAL_STEP_FRACTION * params.smoothing_radius;
     VEC g = VEC(0.0);
@@ -177,8 +179,16 @@ VEC collider_normal(uint k, VEC x) {
     if (len > 0.0) {
         return g / len;
     }
+    VEC out_of_centre = x - colliders[k].centre.AXES;
+    if (dot(out_of_centre, out_of_centre) > 0.0) {
+        return normalize(out_of_centre);
+    }
     VEC up = VEC(0.0);
+#if DIM == 3
+    up.y = 1.0;
+#else
     up.y = -1.0;
+#endif
     return up;
 }
 

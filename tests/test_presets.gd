@@ -9,11 +9,12 @@ const PRESETS: PackedStringArray = ["water", "realtime", "accurate", "seed", "vi
 const LATTICE_DENSITY := 1.052
 
 
-## Names of the stored physical properties of `type_name` (not Resource's own).
+## Names of the stored physical properties of `type_name` (not Resource's own, nor preset_name,
+## which names the preset a resource was made from, not a physical value).
 func _parameter_names(type_name := "FluidParameters2D") -> PackedStringArray:
 	var names: PackedStringArray = []
 	for property in ClassDB.class_get_property_list(type_name, true):
-		if property["usage"] & PROPERTY_USAGE_STORAGE:
+		if property["usage"] & PROPERTY_USAGE_STORAGE and property["name"] != "preset_name":
 			names.append(property["name"])
 	return names
 
@@ -84,6 +85,9 @@ func test_every_tres_equals_its_preset() -> void:
 			continue
 		var differences := _differences(from_file, from_code)
 		assert_eq(differences.size(), 0, "%s.tres vs preset: %s" % [preset_name, differences])
+		# What a NaN in it falls back to.
+		assert_eq(from_file.preset_name, preset_name, path + " names its preset")
+		assert_eq(from_code.preset_name, preset_name)
 
 
 ## A new resource holds the realtime preset, in both dimensions: what a new node gets.

@@ -8,6 +8,8 @@ extends "res://tests/support/fluid_checks.gd"
 const MAX_VISITED_2D := 512
 ## sph_core's MAX_BRUTE_FORCE_PARTICLES.
 const MAX_BRUTE_FORCE := 65536
+## Dimension::CPU_FALLBACK_MAX in 2D: the most particles a failing GPU hands to the CPU.
+const CPU_FALLBACK_MAX_2D := 16384
 
 
 func _count_containing(messages: PackedStringArray, text: String) -> int:
@@ -169,3 +171,40 @@ func test_a_viscosity_past_the_stability_limit_is_clamped() -> void:
 	print("  viscosity limit: realtime %.0f px^2/s, water %.0f" % [limit, 10.0 * limit])
 	for sim in twins:
 		sim.free()
+
+
+## A GPU that cannot run the scene (here a shader that fails to compile, through the fault the
+## fallback tests inject; a failed allocation takes the same path) hands it to the CPU only up
+## to what the CPU runs in a frame (16384 particles in 2D): with one more the node fails with an
+## error naming the count and the limit, and runs nothing; at the limit the CPU takes over, with
+## a warning, and simulates.
+func test_a_gpu_failure_falls_back_to_the_cpu_only_below_its_budget() -> void:
+	OS.set_environment("SPH_FLUID_INJECT_SHADER_FAULT", "70_density")
+	var region := Rect2(0, 0, 1000, 1000)
+	var warnings := WarningLog.new()
+	var errors := WarningLog.new(Logger.ERROR_TYPE_ERROR)
+	OS.add_logger(warnings)
+	OS.add_logger(errors)
+	var over := _make_sim(region, [region], 0.0, 0.0)
+	over.parameters = FluidParameters2D.preset("realtime")
+	over.spawner.particle_count = CPU_FALLBACK_MAX_2D + 1
+	over.step(1)
+	var at := _make_sim(region, [region], 0.0, 0.0)
+	at.parameters = FluidParameters2D.preset("realtime")
+	at.spawner.particle_count = CPU_FALLBACK_MAX_2D
+	at.step(2)
+	OS.unset_environment("SPH_FLUID_INJECT_SHADER_FAULT")
+	OS.remove_logger(warnings)
+	OS.remove_logger(errors)
+	var failure := over.get_failure()
+	assert_has(failure, "%d particles" % (CPU_FALLBACK_MAX_2D + 1), "the failure names the count")
+	assert_has(failure, "up to %d in 2D" % CPU_FALLBACK_MAX_2D, "and the CPU's limit")
+	assert_eq(over.get_particle_count(), 0, "nothing runs")
+	assert_eq(at.get_failure(), "")
+	assert_eq(at.get_backend(), "cpu", "at the limit the CPU takes over")
+	assert_eq(at.get_particle_count(), CPU_FALLBACK_MAX_2D)
+	assert_gt(_mean_kinetic_energy(at.get_velocities()), 0.0, "and simulates")
+	assert_eq(warnings.joined().count("CPU reference solver instead"), 1, "with one warning")
+	print("  %d particles, the GPU failing: %s" % [CPU_FALLBACK_MAX_2D + 1, failure])
+	over.free()
+	at.free()

@@ -29,7 +29,8 @@ void main() {
     }
 #if COLLIDERS
     x = constrain_move(start, x, 0.0);
-    v = respond(x, v);
+    // Clamped again after the response, which can pass on a fast body's speed.
+    v = clamp_speed(respond(x, v));
 #endif
     for (int axis = 0; axis < DIM && params.open_bounds == 0u; ++axis) {
         if (x[axis] < params.bounds_min[axis]) {

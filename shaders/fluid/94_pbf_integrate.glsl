@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Position-based step 5: viscosity (the seed's eq. 7 term, Jacobi), the speed clamp, the
-// colliders' and the walls' bounce, then the new state by slot of the neighbour-search order,
+// Position-based step 5: viscosity (the seed's eq. 7 term, Jacobi), the colliders' bounce, the
+// speed clamp, the walls' bounce, then the new state by slot of the neighbour-search order,
 // which packs out the removed. A particle whose new state is not finite keeps its position at
 // the step's start and stops, and is counted.
 #define NEIGHBOURS_FROM_LIST 1
@@ -39,10 +39,11 @@ void main() {
     END_FOR_EACH_NEIGHBOUR
     v += viscosity * (params.viscosity_strength * params.time_step);
 #endif
-    v = clamp_speed(v);
 #if COLLIDERS
     v = respond(p, v);
 #endif
+    // After the colliders' response, which can pass on a fast body's speed; the walls only slow.
+    v = clamp_speed(v);
     for (int axis = 0; axis < DIM && params.open_bounds == 0u; ++axis) {
         bool outwards = (p[axis] <= params.bounds_min[axis] && v[axis] < 0.0)
             || (p[axis] >= params.bounds_max[axis] && v[axis] > 0.0);

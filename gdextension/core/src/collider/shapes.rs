@@ -270,7 +270,7 @@ impl<S: Space> Collider<S> {
     }
 
     /// The outward unit normal at `x`: the distance's central-difference gradient with step
-    /// `step` (any unit vector where it vanishes).
+    /// `step`; where it vanishes, away from the centre, and at the centre up.
     pub fn normal(&self, x: S::Vector, step: f64) -> S::Vector {
         let mut g = S::splat(0.0);
         for axis in 0..S::DIM {
@@ -280,12 +280,18 @@ impl<S: Space> Collider<S> {
         }
         let len = S::dot(g, g).sqrt();
         if len > 0.0 {
-            g / len
-        } else {
-            let mut up = S::splat(0.0);
-            up[1] = -1.0;
-            up
+            return g / len;
         }
+        // The centre of a symmetric shape: away from the centre, and at the centre itself up
+        // (2D's y grows down, 3D's up).
+        let out_of_centre = x - self.centre;
+        let d = S::dot(out_of_centre, out_of_centre).sqrt();
+        if d > 0.0 {
+            return out_of_centre / d;
+        }
+        let mut up = S::splat(0.0);
+        up[1] = if S::DIM == 2 { -1.0 } else { 1.0 };
+        up
     }
 
     /// Whether the segment `a`-`b` passes within `reach` of the shape's bounding sphere.

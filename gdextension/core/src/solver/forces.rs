@@ -107,6 +107,7 @@ impl<S: Space> CpuSolver<S> {
                 let mut nx = *x + nv * dt;
                 if !colliders.is_empty() {
                     nx = constrain_move(colliders, scale, bounds, dt, *x, nx, |_, _, _| {});
+                    // Clamped again after the response, which can pass on a fast body's speed.
                     nv = respond(
                         colliders,
                         scale,
@@ -118,6 +119,7 @@ impl<S: Space> CpuSolver<S> {
                             push_body(&mut pushes, c, nx, dv * -params.particle_mass, Some(after));
                         },
                     );
+                    nv = clamp_speed::<S>(nv, params.max_speed);
                 }
                 (nx, nv) = bounce_off_walls(params, nx, nv);
                 if !(S::dot(nx, nx).is_finite() && S::dot(nv, nv).is_finite()) {

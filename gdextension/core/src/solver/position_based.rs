@@ -221,7 +221,6 @@ impl<S: Space> CpuSolver<S> {
                     });
                     v += viscosity * (params.viscosity_strength * dt);
                 }
-                let mut v = clamp_speed::<S>(v, params.max_speed);
                 let p = positions[i];
                 let mut pushes = Vec::new();
                 if !colliders.is_empty() {
@@ -230,6 +229,9 @@ impl<S: Space> CpuSolver<S> {
                         push_body(&mut pushes, c, p, dv * -params.particle_mass, Some(after));
                     });
                 }
+                // After the colliders' response, which can pass on a fast body's speed; the walls
+                // only slow.
+                v = clamp_speed::<S>(v, params.max_speed);
                 v = turn_back(params, p, v);
                 let finite = S::dot(p, p).is_finite() && S::dot(v, v).is_finite();
                 (finite.then_some((p, v)), pushes)

@@ -527,10 +527,11 @@ macro_rules! fluid_node_api {
             }
 
             /// The most particles this node can simulate here: on the GPU, what the device's
-            /// dispatch limit allows; on the CPU, what a spawner allows (4194304).
+            /// dispatch limit and the storage-buffer range of the largest buffer (the neighbour
+            /// lists) allow; on the CPU, what a spawner allows (4194304).
             #[func]
             fn get_device_max_particles(&self) -> i64 {
-                crate::sim::max_particles(self.force_cpu) as i64
+                crate::sim::max_particles::<<Self as crate::nodes::core::NodeClass>::Space>(self.force_cpu) as i64
             }
 
             /// Live particles (0 before the first frame or after a failure). On the GPU as of

@@ -333,7 +333,7 @@ impl<S: Dimension> Driver<S> {
     fn start(&mut self, settings: &Settings<S>, colliders: &[Collider<S>], canvas: &mut dyn Canvas) {
         // Refuse before allocating: a tiny spacing in a big region asks for billions.
         let requested = settings.spawn.count();
-        let max = max_particles(settings.force_cpu);
+        let max = max_particles::<S>(settings.force_cpu);
         if requested > max {
             return self.fail(format!(
                 "the spawner asks for {requested} particles, more than the {max} this device allows"
@@ -359,7 +359,10 @@ impl<S: Dimension> Driver<S> {
         }
         let count = settings.max_particles.max(spawned);
         let (mut backend, fallback) =
-            create_backend(&settings.params, settings.render, data, count, settings.force_cpu);
+            match create_backend(&settings.params, settings.render, data, count, settings.force_cpu) {
+                Ok(made) => made,
+                Err(e) => return self.fail(e),
+            };
         if let Some(reason) = fallback {
             self.warn_once(
                 Warning::CpuFallback,

@@ -29,6 +29,12 @@ pub trait Dimension: Space + PartialEq {
 
     /// A stored vector back in f64.
     fn load(v: Self::Stored) -> Self::Vector;
+
+    /// Most particles the GPU may hand to the CPU solver when it cannot run them: about what
+    /// the CPU runs in a 60 Hz frame of the realtime preset on four cores (two shared cores ran
+    /// 4096 in 13 ms per frame in 2D, 4096 in 82 ms in 3D). A larger scene fails with an error
+    /// instead of freezing the game.
+    const CPU_FALLBACK_MAX: usize;
 }
 
 impl Dimension for Space2 {
@@ -41,6 +47,8 @@ impl Dimension for Space2 {
     fn load(v: [f32; 2]) -> DVec2 {
         DVec2::new(v[0] as f64, v[1] as f64)
     }
+
+    const CPU_FALLBACK_MAX: usize = 16384;
 }
 
 impl Dimension for Space3 {
@@ -53,6 +61,8 @@ impl Dimension for Space3 {
     fn load(v: [f32; 4]) -> DVec3 {
         DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64)
     }
+
+    const CPU_FALLBACK_MAX: usize = 4096;
 }
 
 /// A vector of the dimension as a `vec4` field of the parameter block (unused lanes 0).
@@ -227,31 +237,33 @@ pub trait Backend<S: Dimension> {
     fn field(&self) -> Option<Rc<FluidField<S>>>;
 }
 
-/// The most particles a simulation can have here: on the GPU what the device's dispatch limit
-/// allows, on the CPU (or without a device) what a spawner allows.
-pub fn max_particles(force_cpu: bool) -> u64 {
+/// The most particles a simulation of `S` can have here: on the GPU what the device's dispatch
+/// limit and the storage-buffer range allow ([`GpuFluid::max_particles`]), on the CPU (or without a
+/// device) what a spawner allows.
+pub fn max_particles<S: Dimension>(force_cpu: bool) -> u64 {
     if force_cpu {
         return MAX_SPAWN_COUNT;
     }
     RenderingServer::singleton()
         .get_rendering_device()
         .map_or(MAX_SPAWN_COUNT, |rd| {
-            GpuFluid::<Space2>::max_particles(&rd).min(MAX_SPAWN_COUNT)
+            GpuFluid::<S>::max_particles(&rd).min(MAX_SPAWN_COUNT)
         })
 }
 
 /// A backend for `data` in a budget of `capacity` particles (at least the spawned): the GPU
 /// pipeline on the main RenderingDevice where it can run, else the f64 CPU solver, with the
-/// reason the GPU could not be used.
+/// reason the GPU could not be used; an error where the GPU cannot run it and the budget is
+/// more than the CPU runs in a frame ([`Dimension::CPU_FALLBACK_MAX`]).
 pub fn create_backend<S: Dimension>(
     params: &FluidParams<S>,
     render: RenderSettings,
     data: SpawnData<S>,
     capacity: usize,
     force_cpu: bool,
-) -> (Box<dyn Backend<S>>, Option<String>) {
+) -> Result<(Box<dyn Backend<S>>, Option<String>), String> {
     if force_cpu {
-        return (Box::new(CpuFluid::new(data, capacity, *params, render)), None);
+        return Ok((Box::new(CpuFluid::new(data, capacity, *params, render)), None));
     }
     let reason = match RenderingServer::singleton().get_rendering_device() {
         Some(rd) => {
@@ -259,11 +271,20 @@ pub fn create_backend<S: Dimension>(
             let velocities: Vec<S::Stored> = data.velocities.iter().map(|&v| S::store(v)).collect();
             let block = sim_params(params, render, capacity as u32);
             match GpuFluid::<S>::new(rd, block, &positions, &velocities) {
-                Ok(gpu) => return (Box::new(gpu), None),
+                Ok(gpu) => return Ok((Box::new(gpu), None)),
                 Err(e) => e.to_string(),
             }
         }
         None => "there is no RenderingDevice (headless, or the Compatibility renderer)".to_owned(),
     };
-    (Box::new(CpuFluid::new(data, capacity, *params, render)), Some(reason))
+    if capacity > S::CPU_FALLBACK_MAX {
+        return Err(format!(
+            "the GPU cannot run it ({reason}), and {capacity} particles are more than the CPU reference \
+             solver runs in a frame (it takes over up to {} in {}D): lower the particle count, or set \
+             force_cpu to run them on the CPU anyway",
+            S::CPU_FALLBACK_MAX,
+            S::DIM
+        ));
+    }
+    Ok((Box::new(CpuFluid::new(data, capacity, *params, render)), Some(reason)))
 }

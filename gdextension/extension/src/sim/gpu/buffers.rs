@@ -48,6 +48,12 @@ pub(super) struct Buffers {
 }
 
 impl Buffers {
+    /// Bytes per particle of the largest buffer, the neighbour lists: what the storage-buffer
+    /// range bounds the budget by.
+    pub(super) fn largest_bytes_per_particle<S: Dimension>() -> u64 {
+        (S::MAX_NEIGHBOURS * std::mem::size_of::<u32>()) as u64
+    }
+
     /// The buffers of a budget of `params.particle_count` particles of `S` (`max_neighbours`
     /// list entries each), the first holding `positions` and `velocities` (ids from 0).
     pub(super) fn new<S: Dimension>(
@@ -99,7 +105,7 @@ impl Buffers {
             densities: StorageBuffer::zeroed(rd, density_bytes)?,
             lambdas: StorageBuffer::zeroed(rd, n * 4)?,
             corrected: StorageBuffer::zeroed(rd, vector_bytes)?,
-            neighbour_lists: StorageBuffer::zeroed(rd, n * S::MAX_NEIGHBOURS * 4)?,
+            neighbour_lists: StorageBuffer::zeroed(rd, n * Self::largest_bytes_per_particle::<S>() as usize)?,
             neighbour_counts: StorageBuffer::zeroed(rd, n * 4)?,
             gradient: StorageBuffer::zeroed(rd, GRADIENT_SAMPLES as usize * 16)?,
             stats: StorageBuffer::zeroed(rd, std::mem::size_of::<FrameStatsBlock>())?,

@@ -106,6 +106,24 @@ pub struct GpuFluid<S: Dimension> {
     dimension: PhantomData<S>,
 }
 
+/// The bytes a storage buffer may span. Godot's RenderingDevice does not report the device's
+/// own range (Vulkan's maxStorageBufferRange), so this is what desktop GPUs give at least:
+/// Intel's 1 GiB (NVIDIA and AMD report 4 GiB). Vulkan's guaranteed 128 MiB, which some mobile
+/// GPUs report, would cap 3D at 209,715 particles where desktop GPUs run millions.
+pub const STORAGE_BUFFER_RANGE: u64 = 1 << 30;
+
+/// The most particles for a device of `workgroups` workgroups per dispatch whose storage
+/// buffers span `range` bytes, with `bytes_per_particle` in the largest buffer.
+fn particle_limit(workgroups: u64, range: u64, bytes_per_particle: u64) -> u64 {
+    let threads = workgroups * WORKGROUP_SIZE as u64;
+    let table = if threads == 0 {
+        0
+    } else {
+        1u64 << (63 - threads.leading_zeros())
+    };
+    (table / 2).min(range / bytes_per_particle)
+}
+
 /// Tells simulations apart in the device's timestamp list.
 static NEXT_ID: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
 
@@ -122,7 +140,8 @@ impl<S: Dimension> GpuFluid<S> {
         let max = Self::max_particles(&rd);
         if count > max {
             return Err(GpuError::Device(format!(
-                "{count} particles exceed this device's maximum of {max} (its compute dispatch limit)"
+                "{count} particles exceed this device's maximum of {max} (its compute dispatch limit and \
+                 storage-buffer range)"
             )));
         }
         let buffers = Buffers::new::<S>(&rd, &params, positions, velocities).map_err(GpuError::Device)?;
@@ -222,15 +241,14 @@ impl<S: Dimension> GpuFluid<S> {
     }
 
     /// The most particles a simulation on `rd` may have: the largest dispatch (the hash table,
-    /// a power of two of at least 2N cells) must fit the device's workgroup count limit.
+    /// a power of two of at least 2N cells) must fit the device's workgroup count limit, and the
+    /// largest buffer (the neighbour lists) [`STORAGE_BUFFER_RANGE`].
     pub fn max_particles(rd: &Gd<RenderingDevice>) -> u64 {
-        let threads = rd.limit_get(Limit::MAX_COMPUTE_WORKGROUP_COUNT_X) * WORKGROUP_SIZE as u64;
-        let table = if threads == 0 {
-            0
-        } else {
-            1u64 << (63 - threads.leading_zeros())
-        };
-        table / 2
+        particle_limit(
+            rd.limit_get(Limit::MAX_COMPUTE_WORKGROUP_COUNT_X),
+            STORAGE_BUFFER_RANGE,
+            Buffers::largest_bytes_per_particle::<S>(),
+        )
     }
 
     /// Compiles the solver passes of `features` unless done before.
@@ -451,5 +469,29 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
     }
     fn field(&self) -> Option<Rc<FluidField<S>>> {
         self.field.as_ref()?.as_ref().ok()?.latest()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sph_core::{Space, Space2, Space3, MAX_SPAWN_COUNT};
+
+    /// The limit is the lower of the dispatch's and the largest buffer's: a device of 65535
+    /// workgroups (lavapipe, many GPUs) runs 1048576 in both dimensions; one of 2^31 - 1
+    /// (NVIDIA) is held by the spawner's cap in 2D and by the neighbour lists' 640 bytes per
+    /// particle in 3D; a 128 MiB range holds 3D at 209715.
+    #[test]
+    fn the_particle_limit_is_the_lower_of_the_dispatch_and_the_largest_buffer() {
+        let bytes2 = Buffers::largest_bytes_per_particle::<Space2>();
+        let bytes3 = Buffers::largest_bytes_per_particle::<Space3>();
+        assert_eq!(bytes2, 4 * Space2::MAX_NEIGHBOURS as u64);
+        assert_eq!(bytes3, 640);
+        assert_eq!(particle_limit(65535, STORAGE_BUFFER_RANGE, bytes2), 1 << 20);
+        assert_eq!(particle_limit(65535, STORAGE_BUFFER_RANGE, bytes3), 1 << 20);
+        let nvidia = (1u64 << 31) - 1;
+        assert!(particle_limit(nvidia, STORAGE_BUFFER_RANGE, bytes2) > MAX_SPAWN_COUNT);
+        assert_eq!(particle_limit(nvidia, STORAGE_BUFFER_RANGE, bytes3), 1_677_721);
+        assert_eq!(particle_limit(nvidia, 1 << 27, bytes3), 209_715);
     }
 }
