@@ -67,7 +67,7 @@ func test_a_pile_in_one_cell_is_walked_in_bounded_work() -> void:
 		check_sound_state(sim, label + " pile, 3 frames")
 		print(
 			(
-				"  %s: %d particles on one point: density %.4f to %.4f (MAX_VISITED m W(0) = %.4f, uncapped %.1f)"
+				"  %s: %d particles on one point: density %.4f to %.4f (capped %.4f, uncapped %.1f)"
 				% [label, n, lowest, highest, expected, n * peak]
 			)
 		)
@@ -103,7 +103,9 @@ func test_brute_force_past_its_limit_searches_with_the_hash() -> void:
 	at_limit.neighbour_search = 1
 	at_limit.step(1)
 	OS.remove_logger(small)
-	assert_eq(_count_containing(small.messages, "neighbour_search"), 0, "under the limit: no warning")
+	assert_eq(
+		_count_containing(small.messages, "neighbour_search"), 0, "under the limit: no warning"
+	)
 	at_limit.free()
 	print("  brute force with %d particles: %s" % [over, log.joined().split("\n")[0]])
 
@@ -131,9 +133,7 @@ func test_a_nan_takes_the_resources_own_preset_value() -> void:
 		sim.step(20)
 		twins.append(sim)
 	OS.remove_logger(log)
-	assert_eq(
-		twins[0].get_velocities(), twins[1].get_velocities(), "viscous water's own viscosity"
-	)
+	assert_eq(twins[0].get_velocities(), twins[1].get_velocities(), "viscous water's own viscosity")
 	var text := log.joined()
 	assert_has(text, "time_step = NaN is not finite: using the realtime preset's 0.00833", "")
 	assert_has(text, "viscosity_strength = NaN is not finite: using the viscous preset's 4000", "")
