@@ -20,7 +20,7 @@ const MODES: usize = 16;
 /// mode of a square (cubic) lattice of `spacing` with kernels of radius `h` in steps of `dt`.
 pub fn viscosity_limit<S: Space>(h: f64, spacing: f64, dt: f64) -> f64 {
     let reach = (h / spacing).ceil();
-    if !(reach <= MAX_REACH) {
+    if reach.is_nan() || reach > MAX_REACH {
         // Many neighbours: the lattice sum is the kernel's integral, 1 / spacing^DIM, and no
         // mode decays faster than twice it (Gershgorin's bound).
         return spacing.powi(S::DIM as i32) / dt;

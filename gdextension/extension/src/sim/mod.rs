@@ -251,6 +251,9 @@ pub fn max_particles<S: Dimension>(force_cpu: bool) -> u64 {
         })
 }
 
+/// A backend, and why the GPU could not run it when it is the CPU's.
+pub type Made<S> = (Box<dyn Backend<S>>, Option<String>);
+
 /// A backend for `data` in a budget of `capacity` particles (at least the spawned): the GPU
 /// pipeline on the main RenderingDevice where it can run, else the f64 CPU solver, with the
 /// reason the GPU could not be used; an error where the GPU cannot run it and the budget is
@@ -261,7 +264,7 @@ pub fn create_backend<S: Dimension>(
     data: SpawnData<S>,
     capacity: usize,
     force_cpu: bool,
-) -> Result<(Box<dyn Backend<S>>, Option<String>), String> {
+) -> Result<Made<S>, String> {
     if force_cpu {
         return Ok((Box::new(CpuFluid::new(data, capacity, *params, render)), None));
     }
