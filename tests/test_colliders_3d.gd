@@ -247,3 +247,26 @@ func test_a_light_box_floats_in_3d() -> void:
 	sim.free()
 	box.free()
 	floor_body.free()
+
+
+## A particle at the very centre of a ball, where the distance has no gradient, leaves it
+## upwards (+y), on the GPU and on the CPU: the normal falls back to the way out of the centre,
+## and at the centre itself to up (it was -y, down in 3D).
+func test_a_particle_at_a_balls_centre_leaves_it_upwards() -> void:
+	var centre := Vector3(0.4, 0.25, 0.1)
+	var radius := 0.05
+	var ball := _body_3d("StaticBody3D", _sphere(radius), Transform3D(Basis(), centre))
+	for cpu in [false, true]:
+		var sim := _sim_3d([AABB(centre, Vector3.ZERO)], cpu)
+		sim.spawner.spacing = 0.0
+		sim.spawner.jitter = 0.0
+		sim.spawner.particle_count = 1
+		sim.parameters.gravity = Vector3.ZERO
+		sim.step(1)
+		var moved := sim.get_positions()[0] - centre
+		var label := "cpu" if cpu else "gpu"
+		assert_gt(moved.y, 0.9 * radius, label + ": out of the ball, upwards (m)")
+		assert_lt(Vector2(moved.x, moved.z).length(), 1e-3 * radius, label + ": straight up")
+		print("  %s: a particle at the ball's centre moved %s m" % [label, moved])
+		sim.free()
+	ball.free()
