@@ -251,9 +251,11 @@ func test_a_light_box_floats_in_3d() -> void:
 
 ## A particle at the very centre of a ball, where the distance has no gradient, leaves it
 ## upwards (+y), on the GPU and on the CPU: the normal falls back to the way out of the centre,
-## and at the centre itself to up (it was -y, down in 3D).
+## and at the centre itself to up (it was -y, down in 3D). The centre's coordinates are exact in
+## f32 and lie in binades that the normal's finite differences do not leave, so that their
+## rounding is symmetric and the gradient vanishes on the GPU too.
 func test_a_particle_at_a_balls_centre_leaves_it_upwards() -> void:
-	var centre := Vector3(0.4, 0.25, 0.1)
+	var centre := Vector3(0.375, 0.375, 0.15625)
 	var radius := 0.05
 	var ball := _body_3d("StaticBody3D", _sphere(radius), Transform3D(Basis(), centre))
 	for cpu in [false, true]:
