@@ -352,3 +352,29 @@ func _water_line(sim: FluidSimulation2D, x: float) -> float:
 	for strip in tops:
 		sum += tops[strip]
 	return sum / tops.size() - 0.5 * WATER_SPACING
+
+
+## A paddle swept faster than max_speed (240 px/s against 100) cannot fling water past the speed
+## limit, with either solver: the clamp comes after the colliders' response, which passes the
+## paddle's speed on to the water it hits.
+func test_a_body_faster_than_max_speed_cannot_fling_water_past_it() -> void:
+	for preset in ["water", "realtime"]:
+		var sim := _make_sim(Rect2(0, 0, 400, 200), [Rect2(2, 120, 396, 78)])
+		sim.parameters = FluidParameters2D.preset(preset)
+		sim.parameters.max_speed = 100.0
+		sim.max_ticks_per_frame = 8
+		sim.frame_budget_ms = 1000.0
+		var paddle := _body("AnimatableBody2D", _rectangle(Vector2(12, 120)), Vector2(60, 140))
+		paddle.sync_to_physics = false
+		sim.step(10)
+		sim.paused = false
+		var top := 0.0
+		for frame in 20:
+			paddle.position.x += 4.0
+			await wait_physics_frames(1)
+			top = maxf(top, _max_length(sim.get_velocities()))
+		sim.paused = true
+		assert_between(top, 50.0, 100.0 * (1.0 + 1e-5), preset + ": pushed, at most max_speed")
+		print("  %s: top speed %.1f px/s behind a 240 px/s paddle, max_speed 100" % [preset, top])
+		sim.free()
+		paddle.free()
