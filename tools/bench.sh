@@ -10,7 +10,9 @@
 #   3. bench/colliders_2d.gd: the 16k realtime scene with 0, 16 and 256 colliders
 #      (docs/colliders_2d.json); bench/queries_2d.gd: the same scene without queries and with
 #      the field on and 1000 queries per frame (docs/queries_2d.json); bench/emitters_2d.gd: a
-#      16k-budget tank with a hose and a drain against the fixed 16k scene (docs/emitters_2d.json).
+#      16k-budget tank with a hose and a drain against the fixed 16k scene (docs/emitters_2d.json);
+#      bench/level_geometry_2d.gd: the 16k scene on a tile floor against the tank's own, and the
+#      level bakes (docs/level_geometry_2d.json).
 #   4. bench/validate_2d.gd and validate_3d.gd --only=surface: drawing-only FPS at 16k particles
 #      of each render_mode, SURFACE at each resolution scale -> docs/surface_2d.json and
 #      docs/surface_3d.json
@@ -51,6 +53,8 @@ if [[ "$smoke" == 1 ]]; then
         --out=res://build/bench-smoke
     timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/emitters_2d.gd -- --smoke \
         --out=res://build/bench-smoke
+    timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/level_geometry_2d.gd -- --smoke \
+        --out=res://build/bench-smoke
     "$VENV/bin/python" bench/report.py build/bench-smoke
     exit 0
 fi
@@ -60,6 +64,7 @@ timeout -k 10 3600 tools/run_in_env.sh godot --path . -s res://bench/validate_3d
 timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/colliders_2d.gd -- --out=res://docs
 timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/queries_2d.gd -- --out=res://docs
 timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/emitters_2d.gd -- --out=res://docs
+timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/level_geometry_2d.gd -- --out=res://docs
 "$VENV/bin/python" bench/report.py docs
 log "suites: $((SECONDS - started)) s"
 timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/validate_2d.gd -- --only=surface --out=res://docs

@@ -37,8 +37,9 @@ pub struct ClassNames {
 
 /// A node's properties in the core's types, before validation.
 pub struct Inputs<S: Space> {
-    /// The parameter resource's values, if there is one, with what their conversion found.
-    pub params: Option<(FluidParams<S>, Vec<Issue>)>,
+    /// The parameter resource's values, if there is one, with what their conversion found and
+    /// the preset it was made from.
+    pub params: Option<(FluidParams<S>, Vec<Issue>, String)>,
     /// The spawner's values (a default spawner's when there is none).
     pub spawner: SpawnerValues<S>,
     /// The tank's corner and size.
@@ -164,8 +165,8 @@ impl<S: Dimension> NodeCore<S> {
         };
         let defaults = FluidParams::<S>::default();
         let mut params = match inputs.params {
-            Some((p, mut issues)) => {
-                let (p, more) = p.validated();
+            Some((p, mut issues, preset)) => {
+                let (p, more) = p.validated_from(&preset);
                 issues.extend(more);
                 report(names.parameters, issues, &mut self.driver);
                 p
@@ -558,10 +559,11 @@ macro_rules! fluid_node_api {
             }
 
             /// The most particles this node can simulate here: on the GPU, what the device's
-            /// dispatch limit allows; on the CPU, what a spawner allows (4194304).
+            /// dispatch limit and the storage-buffer range of the largest buffer (the neighbour
+            /// lists) allow; on the CPU, what a spawner allows (4194304).
             #[func]
             fn get_device_max_particles(&self) -> i64 {
-                crate::sim::max_particles(self.force_cpu) as i64
+                crate::sim::max_particles::<<Self as crate::nodes::core::NodeClass>::Space>(self.force_cpu) as i64
             }
 
             /// Live particles (0 before the first frame or after a failure). On the GPU as of
