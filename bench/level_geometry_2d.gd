@@ -102,7 +102,7 @@ func _bakes() -> Array:
 func _run() -> void:
 	_uncap_frame_rate()
 	var rows := []
-	_cases = 3
+	_cases = 4
 	for floor_kind in ["tank", "tiles"]:
 		var t0 := Time.get_ticks_msec()
 		var n := 1024 if _smoke else FRAME_N
