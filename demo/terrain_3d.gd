@@ -81,6 +81,8 @@ func _terrain_mesh() -> MeshInstance3D:
 	tool.generate_normals()
 	var material := StandardMaterial3D.new()
 	material.albedo_color = Color(0.36, 0.46, 0.25)
+	# Seen from above and below alike.
+	material.cull_mode = BaseMaterial3D.CULL_DISABLED
 	var mesh := MeshInstance3D.new()
 	mesh.mesh = tool.commit()
 	mesh.material_override = material
