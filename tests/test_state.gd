@@ -137,8 +137,9 @@ func _max_difference(a: PackedFloat64Array, b: PackedFloat64Array) -> float:
 ## frames, against the same run never saved. From a .res (binary) file the state comes back
 ## bit for bit, and the CPU's continued run is the same bits (positions, velocities, ids, counts,
 ## time); adaptive substeps are planned from the saved frame's top speed (its adaptive cases
-## have a time_step that no longer binds, so a state without it plans other substeps). Godot's .tres text rounds some f64 numbers in their last
-## digit (and writes an f64 that is an f32 in f32's shortest digits): the state comes back
+## have a time_step that no longer binds, so a state without it plans other substeps). Godot's
+## .tres text rounds some f64 numbers in their last digit (and writes an f64 that is an f32 in
+## f32's shortest digits): the state comes back
 ## within 1e-12 of a spacing, and the GPU takes its f32 values back exactly. The GPU,
 ## and the CPU from a .tres, continue within f32's rounding (1e-4 of a spacing), by id.
 func test_a_saved_run_continues_as_one_never_saved() -> void:
