@@ -9,6 +9,9 @@ const TILE := 16
 const SHELF_ROW := 12  # the shelf's tiles span y 192..208
 const SHELF_TOP := 192.0
 const SHELF_BOTTOM := 208.0
+# The lowest particle's centre rests within twice this of a floor's top (the colliders' skin is
+# 0.8 px at the realtime preset's smoothing radius).
+const GAP := 0.15 * WATER_SPACING
 const SPACING_3D := 0.025
 const TANK_3D := AABB(Vector3.ZERO, Vector3(0.4, 0.5, 0.2))
 const SHELF_3D := Vector2(0.2, 0.25)  # its bottom and top (m)
@@ -22,7 +25,7 @@ func _tile_set(layer := 1) -> TileSet:
 	tiles.add_physics_layer()
 	tiles.set_physics_layer_collision_layer(0, layer)
 	var source := TileSetAtlasSource.new()
-	var image := Image.create(2 * TILE, TILE, false, Image.FORMAT_RGBA8)
+	var image := Image.create(4 * TILE, TILE, false, Image.FORMAT_RGBA8)
 	source.texture = ImageTexture.create_from_image(image)
 	source.texture_region_size = Vector2i(TILE, TILE)
 	tiles.add_source(source)
@@ -88,12 +91,7 @@ func test_water_rests_on_a_tile_shelf() -> void:
 			lowest = maxf(lowest, p.y)
 		var label := "cpu" if cpu else "gpu"
 		assert_eq(worst, Vector2i.ZERO, label + ": none through the shelf or deep in it")
-		assert_almost_eq(
-			lowest,
-			SHELF_TOP - 0.5 * WATER_SPACING,
-			0.5 * WATER_SPACING,
-			label + ": rests on the top"
-		)
+		assert_almost_eq(lowest, SHELF_TOP - GAP, GAP, label + ": rests on the top, with no gap")
 		assert_eq(await settled_rejected_count(sim), 0, label + ": nothing rejected")
 		var stats: Dictionary = sim.get_level_stats()
 		assert_eq(stats.grids, 1, label + ": one grid for the layer")
@@ -406,3 +404,45 @@ func test_geometry_outside_the_tank_is_culled() -> void:
 	far.free()
 	for body in bodies:
 		body.free()
+
+
+## Flipped and transposed tiles stand where Godot's physics puts them: a row of half tiles (the
+## lower half of the cell, flipped vertically; the left half, transposed) is solid in the cell's
+## upper half for a ray cast from above, and water rests on that top, not half a tile lower.
+func test_flipped_and_transposed_tiles_stand_where_physics_has_them() -> void:
+	var tiles := _tile_set()
+	var source: TileSetAtlasSource = tiles.get_source(0)
+	var h := TILE * 0.5
+	var halves := [
+		PackedVector2Array([Vector2(-h, 0), Vector2(h, 0), Vector2(h, h), Vector2(-h, h)]),
+		PackedVector2Array([Vector2(-h, -h), Vector2(0, -h), Vector2(0, h), Vector2(-h, h)]),
+	]
+	var flags := [TileSetAtlasSource.TRANSFORM_FLIP_V, TileSetAtlasSource.TRANSFORM_TRANSPOSE]
+	for k in 2:
+		source.create_tile(Vector2i(2 + k, 0))
+		var data := source.get_tile_data(Vector2i(2 + k, 0), 0)
+		data.add_collision_polygon(0)
+		data.set_collision_polygon_points(0, 0, halves[k])
+	for k in 2:
+		var shelf := TileMapLayer.new()
+		shelf.tile_set = tiles
+		for i in int(TANK.size.x / TILE) + 1:
+			shelf.set_cell(Vector2i(i, SHELF_ROW), 0, Vector2i(2 + k, 0), flags[k])
+		add_child(shelf)
+		await get_tree().physics_frame
+		await get_tree().physics_frame
+		var query := PhysicsRayQueryParameters2D.create(Vector2(300, 0), Vector2(300, 300))
+		var hit := get_viewport().world_2d.direct_space_state.intersect_ray(query)
+		assert_false(hit.is_empty(), "the ray hits the tiles")
+		var top: float = hit.position.y if not hit.is_empty() else INF
+		assert_almost_eq(top, SHELF_TOP, 0.01, "physics has the half tile in the cell's top half")
+		var sim := _sim([Rect2(100, 40, 300, 140)])
+		sim.step(120)
+		var lowest := 0.0
+		for p in sim.get_positions():
+			lowest = maxf(lowest, p.y)
+		var label := "flipped" if k == 0 else "transposed"
+		assert_almost_eq(lowest, top - GAP, GAP, label + ": rests on it, with no gap")
+		print("  %s: physics top %.1f px, lowest particle %.2f px" % [label, top, lowest])
+		sim.free()
+		shelf.free()

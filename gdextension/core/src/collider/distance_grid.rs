@@ -170,26 +170,63 @@ impl<S: Space> LevelGeometry<S> {
     }
 
     /// Touching solid polygons (2D), such as a tile layer's, as one solid: the edges two of
-    /// them share are dropped; a polygon narrower than `thin` (twice its area over its
-    /// perimeter) becomes a shell.
+    /// them share are dropped. Polygons that touch along edges make one piece of solid; a piece
+    /// narrower than `thin` (twice its area over its outer perimeter) becomes a shell.
     pub fn add_polygons(&mut self, polygons: &[Vec<S::Vector>], thin: f64) {
+        let outlines: Vec<Vec<Piece>> = polygons
+            .iter()
+            .filter(|o| o.len() >= 3)
+            .map(|outline| {
+                (0..outline.len())
+                    .map(|i| {
+                        let (a, b) = (lift::<S>(outline[i]), lift::<S>(outline[(i + 1) % outline.len()]));
+                        [a, b, b]
+                    })
+                    .collect()
+            })
+            .collect();
+        // The polygons each edge belongs to; polygons sharing an edge join one piece.
+        let mut owners: std::collections::HashMap<Vec<[u64; 3]>, Vec<usize>> = std::collections::HashMap::new();
+        for (k, pieces) in outlines.iter().enumerate() {
+            for p in pieces {
+                owners.entry(piece_key(p, 2)).or_default().push(k);
+            }
+        }
+        let mut root: Vec<usize> = (0..outlines.len()).collect();
+        fn find(root: &mut [usize], k: usize) -> usize {
+            let mut k = k;
+            while root[k] != k {
+                root[k] = root[root[k]];
+                k = root[k];
+            }
+            k
+        }
+        for shared in owners.values().filter(|o| o.len() > 1) {
+            for &k in &shared[1..] {
+                let (a, b) = (find(&mut root, shared[0]), find(&mut root, k));
+                root[a] = b;
+            }
+        }
+        // Per piece of solid: its area, its outer perimeter, and its outer edges.
+        let mut solids: std::collections::HashMap<usize, (f64, f64, Vec<Piece>)> = std::collections::HashMap::new();
+        for (k, pieces) in outlines.iter().enumerate() {
+            let piece = solids.entry(find(&mut root, k)).or_default();
+            piece.0 += enclosed(pieces, 2);
+            for p in pieces.iter().filter(|p| owners[&piece_key(p, 2)].len() % 2 == 1) {
+                piece.1 += measure(p, 2);
+                piece.2.push(*p);
+            }
+        }
         let mut group = Vec::new();
-        for outline in polygons.iter().filter(|o| o.len() >= 3) {
-            let pieces: Vec<Piece> = (0..outline.len())
-                .map(|i| {
-                    let (a, b) = (lift::<S>(outline[i]), lift::<S>(outline[(i + 1) % outline.len()]));
-                    [a, b, b]
-                })
-                .collect();
-            let perimeter: f64 = pieces.iter().map(|p| measure(p, 2)).sum();
-            if 2.0 * enclosed(&pieces, 2) < thin * perimeter {
-                self.shells.extend(pieces);
+        for (area, perimeter, edges) in solids.into_values() {
+            if 2.0 * area < thin * perimeter {
+                self.shells.extend(edges);
             } else {
-                group.extend(pieces);
+                group.extend(edges);
             }
         }
         if !group.is_empty() {
-            self.solids.push(without_seams(group, 2));
+            self.solids.push(group);
         }
     }
 
@@ -522,6 +559,41 @@ mod tests {
         assert!(
             (grid.distance(DVec2::new(-20.0, 60.0)) - 16.0).abs() < 1e-5,
             "outside the grid"
+        );
+    }
+
+    /// A row of tiles 3 units high is solid for a `thin` of 2.5 (the row is one piece, 2.86 by
+    /// twice its area over its perimeter), though each tile alone (6 by 3: 2) would be a shell.
+    #[test]
+    fn a_row_of_low_tiles_is_one_piece() {
+        let mut level = LevelGeometry::<Space2>::new();
+        let tiles: Vec<Vec<DVec2>> = (0..10)
+            .map(|i| {
+                let x = i as f64 * 6.0;
+                vec![
+                    DVec2::new(x, 20.0),
+                    DVec2::new(x + 6.0, 20.0),
+                    DVec2::new(x + 6.0, 23.0),
+                    DVec2::new(x, 23.0),
+                ]
+            })
+            .collect();
+        level.add_polygons(&tiles, 2.5);
+        let grid = level
+            .bake((DVec2::new(0.0, 0.0), DVec2::new(60.0, 40.0)), 1.0, 8.0, 2.0)
+            .unwrap();
+        assert!(
+            (grid.distance(DVec2::new(30.5, 18.0)) - 2.0).abs() < 1e-5,
+            "the top is the row's own"
+        );
+        let mut alone = LevelGeometry::<Space2>::new();
+        alone.add_polygons(&tiles[..1], 2.5);
+        let grid = alone
+            .bake((DVec2::new(0.0, 0.0), DVec2::new(60.0, 40.0)), 1.0, 8.0, 2.0)
+            .unwrap();
+        assert!(
+            (grid.distance(DVec2::new(3.0, 18.0)) - 0.0).abs() < 1e-5,
+            "alone, a shell 2 thick"
         );
     }
 
