@@ -62,6 +62,11 @@ func test_surface_mode_without_a_device() -> void:
 	var sim := FluidSimulation3D.new()
 	sim.paused = true
 	sim.render_mode = FluidSimulation3D.SURFACE
+	# 512 particles: within what the CPU takes over (a scene past it fails with a message).
+	var spawner := ParticleSpawner3D.new()
+	spawner.regions = [AABB(Vector3(0.05, 0.05, 0.05), Vector3(0.2, 0.2, 0.2))] as Array[AABB]
+	spawner.spacing = 0.025
+	sim.spawner = spawner
 	add_child(sim)
 	var flat := _make_sim(Rect2(0, 0, 200, 200), [Rect2(10, 10, 60, 60)])
 	flat.render_mode = FluidSimulation2D.SURFACE
