@@ -328,12 +328,7 @@ fn level_shape(
         return None;
     }
     let (size, centre, rotation) = placement(at);
-    let (region, place) = if moving {
-        let scaled = transform_bits(Transform3D::new(Basis::from_scale(gvec(size)), Vector3::ZERO));
-        ((DVec3::NEG_INFINITY, DVec3::INFINITY), scaled)
-    } else {
-        (region_in(at, scale.reach), transform_bits(at))
-    };
+    let (region, place) = bake_region(at, size, scale, moving);
     let key = (levels.changes(shape.clone().upcast()), place);
     let grid = levels.grid(source, scale, key, || {
         let mut geometry = LevelGeometry::new();
@@ -396,12 +391,7 @@ fn prism(
     let (size, centre, rotation) = placement(at);
     let outline = polygon.get_polygon();
     let half = polygon.get_depth() as f64 * 0.5;
-    let (region, place) = if moving {
-        let scaled = transform_bits(Transform3D::new(Basis::from_scale(gvec(size)), Vector3::ZERO));
-        ((DVec3::NEG_INFINITY, DVec3::INFINITY), scaled)
-    } else {
-        (region_in(at, scale.reach), transform_bits(at))
-    };
+    let (region, place) = bake_region(at, size, scale, moving);
     let points: Vec<f32> = outline.as_slice().iter().flat_map(|v| [v.x, v.y]).collect();
     let key = (bits(&points), bits(&[half as f32]), place);
     let grid = levels.grid(polygon.instance_id(), scale, key, || {
@@ -433,6 +423,18 @@ fn prism(
         scale.bake(&geometry, region)
     })?;
     Ok(grid.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation)))
+}
+
+/// What a source placed by `at` (scale `size`) is baked over, and the numbers of its place that
+/// key the bake: a still one over the fluid's reach, keyed by `at`; a `moving` one whole, keyed by
+/// its scale only.
+fn bake_region(at: Transform3D, size: DVec3, scale: &LevelScale<Space3>, moving: bool) -> ((DVec3, DVec3), Vec<u32>) {
+    if moving {
+        let scaled = transform_bits(Transform3D::new(Basis::from_scale(gvec(size)), Vector3::ZERO));
+        ((DVec3::NEG_INFINITY, DVec3::INFINITY), scaled)
+    } else {
+        (region_in(at, scale.reach), transform_bits(at))
+    }
 }
 
 /// A transform's numbers, for keys.
