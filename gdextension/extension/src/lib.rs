@@ -2,10 +2,12 @@
 //!
 //! Layers: `sph_core` (physics, no Godot types) <- `gpu` (RenderingDevice plumbing, no physics
 //! decisions) <- `sim` (the backends and the driver) <- `render` (drawing over the simulation's
-//! MultiMesh) <- `nodes` (the classes a user sees).
+//! MultiMesh) <- `nodes` (the classes a user sees) <- `editor` (handles and previews in the
+//! editor).
 
 use godot::prelude::*;
 
+pub mod editor;
 pub mod gpu;
 pub mod nodes;
 pub mod render;

@@ -6,7 +6,7 @@
 mod buoyancy;
 mod choices;
 mod class_table;
-mod convert;
+pub(crate) mod convert;
 mod core;
 pub mod device_check;
 mod drain;

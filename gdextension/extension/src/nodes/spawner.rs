@@ -11,6 +11,8 @@ use super::convert::GodotVector;
 pub(crate) trait GodotRegion<S: Space> {
     /// The region in the core's types, its size made positive.
     fn to_region(self) -> Region<S>;
+    /// `region` as Godot stores it.
+    fn from_region(region: Region<S>) -> Self;
 }
 
 impl GodotRegion<Space2> for Rect2 {
@@ -21,6 +23,11 @@ impl GodotRegion<Space2> for Rect2 {
             max: r.end().to_core(),
         }
     }
+
+    fn from_region(region: Region<Space2>) -> Self {
+        let min = Vector2::from_core(region.min);
+        Rect2::new(min, Vector2::from_core(region.max) - min)
+    }
 }
 
 impl GodotRegion<Space3> for Aabb {
@@ -30,6 +37,11 @@ impl GodotRegion<Space3> for Aabb {
             min: b.position.to_core(),
             max: b.end().to_core(),
         }
+    }
+
+    fn from_region(region: Region<Space3>) -> Self {
+        let min = Vector3::from_core(region.min);
+        Aabb::new(min, Vector3::from_core(region.max) - min)
     }
 }
 

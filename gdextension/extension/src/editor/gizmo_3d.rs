@@ -1,0 +1,183 @@
+//! The 3D editor's gizmos: handles on the faces of a `FluidSimulation3D`'s bounds and of each
+//! spawn region (dragged along their axis, as a ReflectionProbe's), each `FluidEmitter3D`'s jet
+//! as an arrow (its length the distance the jet travels in `JET_ARROW_SECONDS`, a ring of its
+//! radius at the nozzle), and each `FluidDrain3D`'s shape as lines.
+//!
+//! Emitters and drains are not tool classes: in the editor they are Godot-side placeholders, so
+//! their values are read through their properties, never through a Rust binding.
+
+use glam::DVec3;
+use godot::classes::mesh::ArrayType;
+use godot::classes::{
+    Camera3D, EditorInterface, Material, EditorNode3DGizmo, EditorNode3DGizmoPlugin, IEditorNode3DGizmoPlugin, Node3D, Shape3D,
+};
+use godot::prelude::*;
+use sph_core::Space3;
+
+use super::boxes;
+use super::handles::{
+    along_axis, drag, faces, handle_name, handle_position, handles_per_box, jet_arrow, HandleId, JET_ARROW_SECONDS,
+};
+use crate::nodes::convert::GodotVector;
+use crate::nodes::spawner::GodotRegion;
+
+/// The materials the gizmos draw with, made by [`FluidGizmo3D::make_materials`].
+const HANDLES: &str = "sph_fluid_handles";
+const JET: &str = "sph_fluid_jet";
+const DRAIN: &str = "sph_fluid_drain";
+
+/// The gizmos of the fluid's 3D nodes.
+#[derive(GodotClass)]
+#[class(tool, init, base = EditorNode3DGizmoPlugin)]
+pub struct FluidGizmo3D {
+    base: Base<EditorNode3DGizmoPlugin>,
+}
+
+impl FluidGizmo3D {
+    /// A new plugin with its materials (they need the plugin to exist first).
+    pub fn make() -> Gd<Self> {
+        let plugin = Self::new_gd();
+        let mut base = plugin.clone().upcast::<EditorNode3DGizmoPlugin>();
+        base.create_handle_material(HANDLES);
+        base.create_material(JET, Color::from_rgba(0.3, 0.75, 1.0, 1.0));
+        base.create_material(DRAIN, Color::from_rgba(1.0, 0.45, 0.2, 1.0));
+        plugin
+    }
+
+    /// The material `name` made in [`Self::make`].
+    fn material(&self, name: &str) -> Option<Gd<Material>> {
+        self.base().get_material(name).map(|m| m.upcast())
+    }
+}
+
+/// The node a gizmo draws, as an object for the property access.
+fn node_of(gizmo: &Option<Gd<EditorNode3DGizmo>>) -> Option<Gd<Node3D>> {
+    gizmo.as_ref()?.get_node_3d()
+}
+
+#[godot_api]
+impl IEditorNode3DGizmoPlugin for FluidGizmo3D {
+    fn get_gizmo_name(&self) -> GString {
+        "FluidSimulation3D".into()
+    }
+
+    fn has_gizmo(&self, node: Option<Gd<Node3D>>) -> bool {
+        node.is_some_and(|n| ["FluidSimulation3D", "FluidEmitter3D", "FluidDrain3D"].iter().any(|c| n.is_class(*c)))
+    }
+
+    fn redraw(&mut self, gizmo: Option<Gd<EditorNode3DGizmo>>) {
+        let (Some(mut gizmo), Some(node)) = (gizmo.clone(), node_of(&gizmo)) else {
+            return;
+        };
+        gizmo.clear();
+        let object = node.clone().upcast::<Object>();
+        if node.is_class("FluidSimulation3D") {
+            let mut points = PackedVector3Array::new();
+            let mut ids = PackedInt32Array::new();
+            for (owner, b) in boxes::all::<Space3, Aabb>(&object).into_iter().enumerate() {
+                let region = b.to_region();
+                for handle in 0..handles_per_box(3) {
+                    points.push(Vector3::from_core(handle_position(&region, handle)));
+                    ids.push(HandleId { region: owner.checked_sub(1), handle }.encode(3));
+                }
+            }
+            let material = self.material(HANDLES);
+            gizmo.add_handles_ex(&points, material.as_ref(), &ids).done();
+        } else if node.is_class("FluidEmitter3D") {
+            let number = |name: &str| node.get(name).try_to::<f64>().unwrap_or(0.0);
+            let length = number("speed").max(0.0) * JET_ARROW_SECONDS;
+            let lines = jet_arrow::<Space3>(DVec3::ZERO, -DVec3::Z, &[DVec3::X, DVec3::Y], number("radius"), length);
+            let lines = pairs(lines.into_iter().map(|(a, b)| (Vector3::from_core(a), Vector3::from_core(b))));
+            let material = self.material(JET);
+            gizmo.add_lines(&lines, material.as_ref());
+            gizmo.add_collision_segments(&lines);
+        } else if let Ok(shape) = node.get("shape").try_to::<Gd<Shape3D>>() {
+            let Some(mesh) = shape.get_debug_mesh() else {
+                return;
+            };
+            let lines: PackedVector3Array = (0..mesh.get_surface_count())
+                .filter_map(|s| mesh.surface_get_arrays(s).get(ArrayType::VERTEX.ord() as usize))
+                .filter_map(|v| v.try_to::<PackedVector3Array>().ok())
+                .flat_map(|v| v.to_vec())
+                .collect();
+            let material = self.material(DRAIN);
+            gizmo.add_lines(&lines, material.as_ref());
+            gizmo.add_collision_segments(&lines);
+        }
+    }
+
+    fn get_handle_name(&self, _gizmo: Option<Gd<EditorNode3DGizmo>>, handle_id: i32, _secondary: bool) -> GString {
+        let Some(id) = HandleId::decode(handle_id, 3) else {
+            return GString::new();
+        };
+        let owner = id.region.map_or("Bounds".to_owned(), |r| format!("Spawn region {r}"));
+        GString::from(&format!("{owner} {}", handle_name(3, id.handle)))
+    }
+
+    fn get_handle_value(&self, gizmo: Option<Gd<EditorNode3DGizmo>>, handle_id: i32, _secondary: bool) -> Variant {
+        let (Some(node), Some(id)) = (node_of(&gizmo), HandleId::decode(handle_id, 3)) else {
+            return Variant::nil();
+        };
+        boxes::read::<Space3, Aabb>(&node.upcast(), id).map_or(Variant::nil(), |r| Aabb::from_region(r).to_variant())
+    }
+
+    fn set_handle(
+        &mut self,
+        gizmo: Option<Gd<EditorNode3DGizmo>>,
+        handle_id: i32,
+        _secondary: bool,
+        camera: Option<Gd<Camera3D>>,
+        screen_pos: Vector2,
+    ) {
+        let (Some(node), Some(id), Some(camera)) = (node_of(&gizmo), HandleId::decode(handle_id, 3), camera) else {
+            return;
+        };
+        let object = node.clone().upcast::<Object>();
+        let Some(region) = boxes::read::<Space3, Aabb>(&object, id) else {
+            return;
+        };
+        // The pointer's ray in the node's frame, where the box's faces are axis-aligned.
+        let to_local = node.get_global_transform().affine_inverse();
+        let origin = (to_local * camera.project_ray_origin(screen_pos)).to_core();
+        let ray = (to_local.basis * camera.project_ray_normal(screen_pos)).to_core();
+        let at = handle_position(&region, id.handle);
+        let mut point = at;
+        for (axis, _) in faces(3, id.handle) {
+            let mut unit = DVec3::ZERO;
+            unit[axis] = 1.0;
+            if let Some(s) = along_axis(at, unit, origin, ray) {
+                point[axis] = at[axis] + s;
+            }
+        }
+        boxes::write::<Space3, Aabb>(&object, id, drag(&region, id.handle, point));
+    }
+
+    fn commit_handle(
+        &mut self,
+        gizmo: Option<Gd<EditorNode3DGizmo>>,
+        handle_id: i32,
+        _secondary: bool,
+        restore: Variant,
+        cancel: bool,
+    ) {
+        let (Some(node), Some(id), Ok(before)) =
+            (node_of(&gizmo), HandleId::decode(handle_id, 3), restore.try_to::<Aabb>())
+        else {
+            return;
+        };
+        let object = node.upcast::<Object>();
+        let before = before.to_region();
+        if cancel {
+            boxes::write::<Space3, Aabb>(&object, id, before);
+            return;
+        }
+        if let Some(mut undo) = EditorInterface::singleton().get_editor_undo_redo() {
+            boxes::commit::<Space3, Aabb>(&mut undo, &object, id, before);
+        }
+    }
+}
+
+/// Line segments as the gizmo takes them: each pair of points one segment.
+fn pairs(lines: impl Iterator<Item = (Vector3, Vector3)>) -> PackedVector3Array {
+    lines.flat_map(|(a, b)| [a, b]).collect()
+}
