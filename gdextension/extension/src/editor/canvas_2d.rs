@@ -8,8 +8,10 @@
 //! their values are read through their properties.
 
 use glam::DVec2;
-use godot::classes::{Control, EditorUndoRedoManager, InputEvent, InputEventKey, InputEventMouseButton,
-    InputEventMouseMotion, Node2D, Shape2D};
+use godot::classes::{
+    Control, EditorUndoRedoManager, InputEvent, InputEventKey, InputEventMouseButton, InputEventMouseMotion, Node2D,
+    Shape2D,
+};
 use godot::global::{Key, MouseButton};
 use godot::prelude::*;
 use sph_core::{Region, Space2};
@@ -44,10 +46,16 @@ fn to_screen(node: &Gd<Node2D>) -> Transform2D {
 fn handles(node: &Gd<Node2D>) -> Vec<(HandleId, Vector2)> {
     let xform = to_screen(node);
     let mut out = Vec::new();
-    for (owner, b) in boxes::all::<Space2, Rect2>(&node.clone().upcast()).into_iter().enumerate() {
+    for (owner, b) in boxes::all::<Space2, Rect2>(&node.clone().upcast())
+        .into_iter()
+        .enumerate()
+    {
         let region = b.to_region();
         for handle in 0..handles_per_box(2) {
-            let id = HandleId { region: owner.checked_sub(1), handle };
+            let id = HandleId {
+                region: owner.checked_sub(1),
+                handle,
+            };
             out.push((id, xform * Vector2::from_core(handle_position(&region, handle))));
         }
     }
@@ -58,10 +66,18 @@ fn handles(node: &Gd<Node2D>) -> Vec<(HandleId, Vector2)> {
 pub fn draw(overlay: &mut Gd<Control>, node: &Gd<Node2D>) {
     if node.is_class("FluidSimulation2D") {
         for (id, at) in handles(node) {
-            let colour = if id.region.is_some() { REGION_COLOUR } else { BOUNDS_COLOUR };
+            let colour = if id.region.is_some() {
+                REGION_COLOUR
+            } else {
+                BOUNDS_COLOUR
+            };
             let square = Rect2::new(at - Vector2::splat(HANDLE_HALF), Vector2::splat(2.0 * HANDLE_HALF));
             overlay.draw_rect(square, colour);
-            overlay.draw_rect_ex(square, Color::BLACK).filled(false).width(1.0).done();
+            overlay
+                .draw_rect_ex(square, Color::BLACK)
+                .filled(false)
+                .width(1.0)
+                .done();
         }
         for child in members(node) {
             draw_member(overlay, &child);
@@ -75,7 +91,14 @@ pub fn draw(overlay: &mut Gd<Control>, node: &Gd<Node2D>) {
 fn members(node: &Gd<Node2D>) -> Vec<Gd<Node2D>> {
     ["FluidEmitter2D", "FluidDrain2D"]
         .iter()
-        .flat_map(|class| node.find_children_ex("*").type_(*class).owned(false).done().iter_shared().collect::<Vec<_>>())
+        .flat_map(|class| {
+            node.find_children_ex("*")
+                .type_(*class)
+                .owned(false)
+                .done()
+                .iter_shared()
+                .collect::<Vec<_>>()
+        })
         .filter_map(|n| n.try_cast::<Node2D>().ok())
         .collect()
 }
@@ -94,7 +117,11 @@ fn draw_member(overlay: &mut Gd<Control>, node: &Gd<Node2D>) {
                 .done();
         }
         let enabled = node.get("enabled").try_to::<bool>().unwrap_or(true);
-        let label = if enabled { format!("{} /s", number("rate")) } else { "off".to_owned() };
+        let label = if enabled {
+            format!("{} /s", number("rate"))
+        } else {
+            "off".to_owned()
+        };
         if let Some(font) = overlay.get_theme_default_font() {
             let tip = xform * Vector2::new(length as f32, 0.0);
             overlay.draw_string(&font, tip + Vector2::new(6.0, -6.0), &label);

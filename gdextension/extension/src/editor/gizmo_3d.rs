@@ -9,7 +9,8 @@
 use glam::DVec3;
 use godot::classes::mesh::ArrayType;
 use godot::classes::{
-    Camera3D, EditorInterface, Material, EditorNode3DGizmo, EditorNode3DGizmoPlugin, IEditorNode3DGizmoPlugin, Node3D, Shape3D,
+    Camera3D, EditorInterface, EditorNode3DGizmo, EditorNode3DGizmoPlugin, IEditorNode3DGizmoPlugin, Material, Node3D,
+    Shape3D,
 };
 use godot::prelude::*;
 use sph_core::Space3;
@@ -62,7 +63,11 @@ impl IEditorNode3DGizmoPlugin for FluidGizmo3D {
     }
 
     fn has_gizmo(&self, node: Option<Gd<Node3D>>) -> bool {
-        node.is_some_and(|n| ["FluidSimulation3D", "FluidEmitter3D", "FluidDrain3D"].iter().any(|c| n.is_class(*c)))
+        node.is_some_and(|n| {
+            ["FluidSimulation3D", "FluidEmitter3D", "FluidDrain3D"]
+                .iter()
+                .any(|c| n.is_class(*c))
+        })
     }
 
     fn redraw(&mut self, gizmo: Option<Gd<EditorNode3DGizmo>>) {
@@ -78,7 +83,13 @@ impl IEditorNode3DGizmoPlugin for FluidGizmo3D {
                 let region = b.to_region();
                 for handle in 0..handles_per_box(3) {
                     points.push(Vector3::from_core(handle_position(&region, handle)));
-                    ids.push(HandleId { region: owner.checked_sub(1), handle }.encode(3));
+                    ids.push(
+                        HandleId {
+                            region: owner.checked_sub(1),
+                            handle,
+                        }
+                        .encode(3),
+                    );
                 }
             }
             let material = self.material(HANDLES);
@@ -87,7 +98,11 @@ impl IEditorNode3DGizmoPlugin for FluidGizmo3D {
             let number = |name: &str| node.get(name).try_to::<f64>().unwrap_or(0.0);
             let length = number("speed").max(0.0) * JET_ARROW_SECONDS;
             let lines = jet_arrow::<Space3>(DVec3::ZERO, -DVec3::Z, &[DVec3::X, DVec3::Y], number("radius"), length);
-            let lines = pairs(lines.into_iter().map(|(a, b)| (Vector3::from_core(a), Vector3::from_core(b))));
+            let lines = pairs(
+                lines
+                    .into_iter()
+                    .map(|(a, b)| (Vector3::from_core(a), Vector3::from_core(b))),
+            );
             let material = self.material(JET);
             gizmo.add_lines(&lines, material.as_ref());
             gizmo.add_collision_segments(&lines);
@@ -160,9 +175,11 @@ impl IEditorNode3DGizmoPlugin for FluidGizmo3D {
         restore: Variant,
         cancel: bool,
     ) {
-        let (Some(node), Some(id), Ok(before)) =
-            (node_of(&gizmo), HandleId::decode(handle_id, 3), restore.try_to::<Aabb>())
-        else {
+        let (Some(node), Some(id), Ok(before)) = (
+            node_of(&gizmo),
+            HandleId::decode(handle_id, 3),
+            restore.try_to::<Aabb>(),
+        ) else {
             return;
         };
         let object = node.upcast::<Object>();

@@ -179,15 +179,9 @@ mod tests {
     fn dragging_a_face_moves_only_that_face() {
         let r = rect((0.0, 0.0), (100.0, 50.0));
         // The right face to x = 140; the pointer's y does not matter for it.
-        assert_eq!(
-            drag(&r, 1, DVec2::new(140.0, 999.0)),
-            rect((0.0, 0.0), (140.0, 50.0))
-        );
+        assert_eq!(drag(&r, 1, DVec2::new(140.0, 999.0)), rect((0.0, 0.0), (140.0, 50.0)));
         // The top-left corner moves both of its faces.
-        assert_eq!(
-            drag(&r, 4, DVec2::new(-10.0, 5.0)),
-            rect((-10.0, 5.0), (100.0, 50.0))
-        );
+        assert_eq!(drag(&r, 4, DVec2::new(-10.0, 5.0)), rect((-10.0, 5.0), (100.0, 50.0)));
         // Past the opposite face, the box stops at a size of 0 rather than turning inside out.
         assert_eq!(drag(&r, 0, DVec2::new(300.0, 0.0)), rect((100.0, 0.0), (100.0, 50.0)));
         // A pointer off at infinity leaves the box as it was.
@@ -205,7 +199,14 @@ mod tests {
             }
         }
         assert_eq!(HandleId::decode(-1, 3), None);
-        assert_eq!(HandleId { region: Some(0), handle: 2 }.encode(3), 8);
+        assert_eq!(
+            HandleId {
+                region: Some(0),
+                handle: 2
+            }
+            .encode(3),
+            8
+        );
     }
 
     #[test]
@@ -233,6 +234,9 @@ mod tests {
         let s = along_axis(DVec3::new(1.0, 0.0, 0.0), DVec3::X, DVec3::new(0.0, 2.0, 2.0), ray).unwrap();
         assert!((s - 1.0).abs() < 1e-9, "{s}");
         // Looking straight along the axis gives no point.
-        assert_eq!(along_axis(DVec3::ZERO, DVec3::X, DVec3::new(-5.0, 0.0, 0.0), DVec3::X), None);
+        assert_eq!(
+            along_axis(DVec3::ZERO, DVec3::X, DVec3::new(-5.0, 0.0, 0.0), DVec3::X),
+            None
+        );
     }
 }
