@@ -135,6 +135,31 @@ func _check_2d() -> void:
 			)
 	)
 
+	# The right button during a drag puts the box back and leaves no action.
+	var before := fluid.bounds
+	var history := _history(fluid)
+	var version := history.get_version()
+	await _mouse(_in_window(vp, edge), null)
+	await _mouse(_in_window(vp, edge), true)
+	await _mouse(_in_window(vp, edge + shift), null)
+	var right := InputEventMouseButton.new()
+	right.button_index = MOUSE_BUTTON_RIGHT
+	right.pressed = true
+	right.position = _in_window(vp, edge + shift)
+	right.global_position = right.position
+	get_tree().root.push_input(right)
+	await _frames(FRAMES_BETWEEN_EVENTS)
+	await _mouse(_in_window(vp, edge + shift), false)
+	var kept := fluid.bounds == before and history.get_version() == version
+	_report(
+		"2d_cancel",
+		kept,
+		(
+			"bounds %s (before %s), %d actions"
+			% [fluid.bounds, before, history.get_version() - version]
+		)
+	)
+
 
 func _check_3d() -> void:
 	var fluid := $Fluid3D as FluidSimulation3D

@@ -51,6 +51,28 @@ impl FluidGizmo3D {
     }
 }
 
+/// The 3D classes the gizmos draw.
+const CLASSES_3D: [&str; 3] = ["FluidSimulation3D", "FluidEmitter3D", "FluidDrain3D"];
+
+/// Redraws the gizmos of the fluid's 3D nodes in `root` and below it.
+pub fn update_all(root: &Gd<Node>) {
+    let below = CLASSES_3D.iter().flat_map(|class| {
+        root.find_children_ex("*")
+            .type_(*class)
+            .owned(false)
+            .done()
+            .iter_shared()
+            .collect::<Vec<_>>()
+    });
+    for node in std::iter::once(root.clone()).chain(below) {
+        if let Ok(mut node) = node.try_cast::<Node3D>() {
+            if CLASSES_3D.iter().any(|c| node.is_class(*c)) {
+                node.update_gizmos();
+            }
+        }
+    }
+}
+
 /// The node a gizmo draws, as an object for the property access.
 fn node_of(gizmo: &Option<Gd<EditorNode3DGizmo>>) -> Option<Gd<Node3D>> {
     gizmo.as_ref()?.get_node_3d()
@@ -165,6 +187,7 @@ impl IEditorNode3DGizmoPlugin for FluidGizmo3D {
             }
         }
         boxes::write::<Space3, Aabb>(&object, id, drag(&region, id.handle, point));
+        node.clone().update_gizmos();
     }
 
     fn commit_handle(
@@ -182,10 +205,11 @@ impl IEditorNode3DGizmoPlugin for FluidGizmo3D {
         ) else {
             return;
         };
-        let object = node.upcast::<Object>();
+        let object = node.clone().upcast::<Object>();
         let before = before.to_region();
         if cancel {
             boxes::write::<Space3, Aabb>(&object, id, before);
+            node.clone().update_gizmos();
             return;
         }
         if let Some(mut undo) = EditorInterface::singleton().get_editor_undo_redo() {

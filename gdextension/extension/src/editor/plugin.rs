@@ -2,11 +2,11 @@
 //! enable). It adds the 3D gizmos ([`super::gizmo_3d`]) and forwards the 2D canvas's drawing and
 //! input for the selected fluid node, emitter or drain to [`super::canvas_2d`].
 
-use godot::classes::{Control, EditorPlugin, IEditorPlugin, InputEvent, Node2D};
+use godot::classes::{Control, EditorInterface, EditorPlugin, IEditorPlugin, InputEvent, Node2D};
 use godot::prelude::*;
 
 use super::canvas_2d::{self, Drag};
-use super::gizmo_3d::FluidGizmo3D;
+use super::gizmo_3d::{self, FluidGizmo3D};
 
 /// The 2D classes whose selection the plugin draws over.
 const CLASSES_2D: [&str; 3] = ["FluidSimulation2D", "FluidEmitter2D", "FluidDrain2D"];
@@ -20,7 +20,18 @@ pub struct FluidEditorPlugin {
     base: Base<EditorPlugin>,
 }
 
+#[godot_api]
 impl FluidEditorPlugin {
+    /// Redraws the handles after a value changed: the 2D overlay and the 3D gizmos of the
+    /// edited scene's fluid nodes (their setters do not ask for it).
+    #[func]
+    fn refresh(&mut self) {
+        self.base_mut().update_overlays();
+        if let Some(root) = EditorInterface::singleton().get_edited_scene_root() {
+            gizmo_3d::update_all(&root);
+        }
+    }
+
     /// The selected 2D node, while it still exists.
     fn edited(&self) -> Option<Gd<Node2D>> {
         self.edited.clone().filter(|n| n.is_instance_valid())
@@ -33,9 +44,18 @@ impl IEditorPlugin for FluidEditorPlugin {
         let gizmo = FluidGizmo3D::make();
         self.base_mut().add_node_3d_gizmo_plugin(&gizmo);
         self.gizmo = Some(gizmo);
+        // An undo, a redo or an inspector edit changes what the handles show.
+        let refresh = self.to_gd().callable("refresh");
+        if let Some(mut undo) = self.base().get_undo_redo() {
+            undo.connect("version_changed", &refresh);
+        }
     }
 
     fn exit_tree(&mut self) {
+        let refresh = self.to_gd().callable("refresh");
+        if let Some(mut undo) = self.base().get_undo_redo() {
+            undo.disconnect("version_changed", &refresh);
+        }
         if let Some(gizmo) = self.gizmo.take() {
             self.base_mut().remove_node_3d_gizmo_plugin(&gizmo);
         }
