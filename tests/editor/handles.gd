@@ -16,6 +16,9 @@ func _ready() -> void:
 	await _frames(30)
 	await _check_2d()
 	await _check_3d()
+	# The editor quits with nothing selected, as it opened.
+	EditorInterface.get_selection().clear()
+	await _frames(5)
 	print("handles: DONE")
 
 
@@ -88,16 +91,18 @@ func _check_drag(
 	if added > 0:
 		history.undo()
 	var undone: Variant = read.call()
-	_report(
-		name + "_undo", undone == before, "after undo %s (before the drag %s)" % [undone, before]
-	)
+	# Only a drag that changed the value tells whether undo gives it back.
+	var detail := "after undo %s (before the drag %s, after it %s)" % [undone, before, after]
+	_report(name + "_undo", undone == before and after != before, detail)
 
 
 func _check_2d() -> void:
 	var fluid := $Fluid2D as FluidSimulation2D
 	await _select(fluid, "2D")
 	var vp := EditorInterface.get_editor_viewport_2d()
-	var xform := fluid.get_global_transform_with_canvas()
+	# The editor shows the canvas through the viewport's global canvas transform (its pan and
+	# zoom); the handles are drawn and grabbed where the node draws its bounds.
+	var xform := vp.global_canvas_transform * fluid.get_global_transform_with_canvas()
 	var shift := Vector2(40, 30)
 	# The bounds' right edge, by 40 screen px (the local distance depends on the editor's zoom).
 	var b := fluid.bounds
@@ -142,6 +147,7 @@ func _check_2d() -> void:
 	await _mouse(_in_window(vp, edge), null)
 	await _mouse(_in_window(vp, edge), true)
 	await _mouse(_in_window(vp, edge + shift), null)
+	var dragged := fluid.bounds
 	var right := InputEventMouseButton.new()
 	right.button_index = MOUSE_BUTTON_RIGHT
 	right.pressed = true
@@ -150,15 +156,11 @@ func _check_2d() -> void:
 	get_tree().root.push_input(right)
 	await _frames(FRAMES_BETWEEN_EVENTS)
 	await _mouse(_in_window(vp, edge + shift), false)
-	var kept := fluid.bounds == before and history.get_version() == version
-	_report(
-		"2d_cancel",
-		kept,
-		(
-			"bounds %s (before %s), %d actions"
-			% [fluid.bounds, before, history.get_version() - version]
-		)
-	)
+	# Only a drag that moved the box tells whether the cancel put it back.
+	var kept := fluid.bounds == before and dragged != before and history.get_version() == version
+	var actions := history.get_version() - version
+	var said := "bounds %s (before %s, while dragged %s)" % [fluid.bounds, before, dragged]
+	_report("2d_cancel", kept, "%s, %d actions" % [said, actions])
 
 
 func _check_3d() -> void:

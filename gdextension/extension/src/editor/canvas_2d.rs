@@ -37,9 +37,10 @@ pub struct Drag {
     before: Region<Space2>,
 }
 
-/// The node's frame to the overlay's (the editor's view of the canvas).
+/// The node's frame to the overlay's: the editor's view of the canvas is the viewport's global
+/// canvas transform, which `get_global_transform_with_canvas()` leaves out.
 fn to_screen(node: &Gd<Node2D>) -> Transform2D {
-    node.get_global_transform_with_canvas()
+    node.get_viewport_transform() * node.get_global_transform()
 }
 
 /// Every handle of the fluid node `node`, where it stands on the overlay.
