@@ -223,6 +223,80 @@ func test_counts_add_up_every_frame() -> void:
 			sim.free()
 
 
+## A hose whose particles live 0.5 s: on the CPU every frame, the live particles are those
+## emitted in the last 29 to 31 frames (the lifetime's 30, with the clock's rounding) and the
+## counts add up (spawned + emitted - expired = live); on both backends, once the hose stops,
+## every particle leaves and `expired` counts each. A state taken while particles are alive
+## gives their leave times back: a node restored from it empties on the same frame as the
+## original.
+func test_particles_leave_when_their_lifetime_ends() -> void:
+	for dim in [2, 3]:
+		for cpu in [true, false]:
+			var label := _label(dim, cpu)
+			var sim := _tank(dim, cpu, 4096)
+			var rate := 120.0 if dim == 2 else 400.0
+			var hose := _hose(sim, dim, rate, 150.0 if dim == 2 else 1.0)
+			hose.lifetime = 0.5
+			var emitted: Array[int] = []
+			for i in 90:
+				emitted.append(hose.get_emitted_count())
+				sim.simulate(FRAME)
+				await wait_process_frames(1)
+				if cpu and i >= 40:
+					var c: Dictionary = sim.get_particle_counts()
+					var live: int = c.live
+					assert_eq(hose.get_emitted_count() - c.expired, live, label + ": counts add up")
+					var newest: int = hose.get_emitted_count() - emitted[i - 28]
+					var oldest: int = hose.get_emitted_count() - emitted[i - 30]
+					if live < newest or live > oldest:
+						assert_true(
+							false,
+							(
+								"%s frame %d: %d live, not the %d to %d emitted in the last 29 to 31 frames"
+								% [label, i, live, newest, oldest]
+							)
+						)
+						break
+			hose.enabled = false
+			var state: Resource = sim.get_state() if cpu else null
+			var restored: Node = null
+			if cpu:
+				assert_eq(state.leave_times.size(), state.ids.size(), label + ": a time each")
+				assert_gt(state.leave_times[0], 0.0, label + ": hose water has a leave time")
+				restored = _tank(dim, cpu, 4096)
+				restored.set_state(state)
+			var emptied := -1
+			for i in 45:
+				sim.simulate(FRAME)
+				if restored != null:
+					restored.simulate(FRAME)
+					assert_eq(
+						restored.get_particle_count(),
+						sim.get_particle_count(),
+						label + ": restored"
+					)
+				await wait_process_frames(1)
+				if emptied < 0 and sim.get_particle_count() == 0:
+					emptied = i
+			var c: Dictionary = sim.get_particle_counts()
+			print(
+				(
+					"%s: emitted %d, expired %d, empty %d frames after the hose stopped"
+					% [label, hose.get_emitted_count(), c.expired, emptied]
+				)
+			)
+			assert_gt(hose.get_emitted_count(), int(rate), label + ": the hose ran")
+			assert_eq(c.live, 0, label + ": every particle left")
+			assert_eq(c.expired, hose.get_emitted_count(), label + ": each counted as expired")
+			assert_eq(c.removed, c.expired, label + ": nothing else removed them")
+			assert_between(
+				emptied, 28, 36, label + ": empty about a lifetime after the hose stopped"
+			)
+			sim.free()
+			if restored != null:
+				restored.free()
+
+
 ## A drain a few spacings deep across the floor.
 func _floor_drain(sim: Node, dim: int) -> Node:
 	var drain: Node
@@ -349,7 +423,7 @@ func test_a_blocked_nozzle_waits_and_bad_input_warns() -> void:
 		var warnings := WarningLog.new()
 		OS.add_logger(warnings)
 		var bad := {}
-		for property in ["rate NaN", "rate -5", "speed", "width", "outside"]:
+		for property in ["rate NaN", "rate -5", "speed", "width", "outside", "lifetime"]:
 			var e := FluidEmitter2D.new()
 			e.name = property.replace(" ", "_")
 			e.position = Vector2(100, 20)
@@ -365,6 +439,8 @@ func test_a_blocked_nozzle_waits_and_bad_input_warns() -> void:
 					e.width = 0.0
 				"outside":
 					e.position = Vector2(-50, 20)
+				"lifetime":
+					e.lifetime = NAN
 			bad[property] = e
 			sim.add_child(e)
 		bad["outside"].emit(-3)
@@ -382,6 +458,7 @@ func test_a_blocked_nozzle_waits_and_bad_input_warns() -> void:
 			"'speed'.speed = inf is not a finite number >= 0",
 			"'width'.width = 0 is not a finite number > 0",
 			"'outside' is outside FluidSimulation2D's bounds",
+			"'lifetime'.lifetime = NaN is not a finite number >= 0: its particles stay",
 			"count = -3 is negative",
 			"'Shapeless': shape is empty",
 		]:

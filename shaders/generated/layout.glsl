@@ -160,7 +160,7 @@ struct PopulationBlock {
 struct BatchBlock {
     uint count;
     uint first_id;
-    uint padding_1;
+    uint ranges;
     uint padding_2;
 };
 

@@ -147,7 +147,8 @@ impl Jet {
     }
 
     /// Advances the jet by `dt` seconds: the rate's particles join the credit (at most a
-    /// layer's worth is kept across frames, so a jet that waited does not gush), the last layer
+    /// layer's worth is kept across frames, so a jet that waited does not gush; none at a rate
+    /// of 0), the last layer
     /// moves on at the jet's speed, and each layer that is due is placed where it would be now,
     /// inside `inside`. A layer takes the burst's particles first, then the rate's.
     pub fn advance<S: Space>(
@@ -163,6 +164,10 @@ impl Jet {
             hold: Hold::None,
         };
         let full = nozzle.layer_len();
+        // A jet turned off keeps none of its rate's particles for later.
+        if flow.rate <= 0.0 {
+            self.credit = 0.0;
+        }
         self.credit += flow.rate * dt;
         let moving = flow.speed > 0.0 && flow.spacing > 0.0;
         if moving {
@@ -283,6 +288,14 @@ mod tests {
         assert_eq!(jet.advance(&nozzle, full, 1.0 / 60.0, |_| true).hold, Hold::Full);
         let e = jet.advance(&nozzle, flow(30.0, 2.0), 1.0 / 60.0, |_| true);
         assert_eq!(e.positions.len(), 3, "one layer, not a second's worth");
+        // Blocked again until a layer's credit is kept, then turned off: nothing more enters.
+        for _ in 0..10 {
+            jet.advance(&nozzle, blocked, 1.0 / 60.0, |_| true);
+        }
+        for _ in 0..60 {
+            let off = jet.advance(&nozzle, flow(0.0, 2.0), 1.0 / 60.0, |_| true);
+            assert!(off.positions.is_empty(), "a jet turned off keeps no credit");
+        }
     }
 
     #[test]

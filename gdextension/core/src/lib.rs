@@ -19,6 +19,7 @@ pub mod emitter;
 pub mod field;
 pub mod hash;
 pub mod kernels;
+pub mod lifetime;
 pub mod params;
 pub mod population;
 pub mod solver;
@@ -38,6 +39,7 @@ pub use hash::{
 pub use kernels::{
     ball_fraction, ball_fraction_table, wall_fraction, wall_fraction_table, Kernels, BALL_CURVATURES, WALL_SAMPLES,
 };
+pub use lifetime::Lifetimes;
 pub use params::{FluidParams, Issue, IssueKind, Solver};
 pub use population::{Population, PopulationCounts};
 pub use solver::{CpuSolver, ParticleState};

@@ -195,10 +195,25 @@ impl<S: Space> CpuSolver<S> {
         counts
     }
 
+    /// Removes the particles whose ids are in `ranges`, keeping the others in order. Returns how
+    /// many left.
+    pub fn remove_ids(&mut self, ranges: &[std::ops::Range<u32>]) -> usize {
+        let dead: Vec<bool> = (self.population.ids().iter())
+            .map(|id| ranges.iter().any(|r| r.contains(id)))
+            .collect();
+        self.remove_marked(dead)
+    }
+
     /// Removes every particle whose position `dead` is true of, keeping the others in order.
     /// Returns how many left.
     fn remove_where(&mut self, dead: impl Fn(S::Vector) -> bool) -> usize {
         let dead: Vec<bool> = self.positions.iter().map(|&x| dead(x)).collect();
+        self.remove_marked(dead)
+    }
+
+    /// Removes the particles whose slot `dead` marks, keeping the others in order. Returns how
+    /// many left.
+    fn remove_marked(&mut self, dead: Vec<bool>) -> usize {
         if !dead.contains(&true) {
             return 0;
         }

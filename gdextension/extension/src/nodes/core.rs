@@ -448,9 +448,8 @@ pub fn add_particles<N: FluidNode>(
     if let Err(problem) = check() {
         return godot_error!("{class}.add_particles: {problem}; nothing is added");
     }
-    match node.core_mut().driver.backend_mut() {
-        Some(backend) => backend.add_particles(&positions, &velocities),
-        None => godot_error!("{class}.add_particles: the simulation is not running; nothing is added"),
+    if !node.core_mut().driver.add_particles(&positions, &velocities, 0.0) {
+        godot_error!("{class}.add_particles: the simulation is not running; nothing is added");
     }
 }
 
@@ -577,9 +576,11 @@ macro_rules! fluid_node_api {
             }
 
             /// What came and went since the start, as a Dictionary of ints: `spawned`, `added`
-            /// (asked for by add_particles()), `dropped` (of those, the ones the budget had no
-            /// room for), `removed` and `live` (spawned + added - dropped - removed), and
-            /// `budget` (the slots allocated). On the GPU as of its latest readback, like
+            /// (asked for by add_particles() or emitted), `dropped` (of those, the ones the
+            /// budget had no room for), `removed` (drained, expired, out of open bounds or removed
+            /// by remove_particles_in()), `expired` (of those, the ones whose emitter's lifetime
+            /// ended) and `live` (spawned + added - dropped - removed), and `budget` (the slots
+            /// allocated). On the GPU as of its latest readback, like
             /// get_particle_count(). Empty while stopped.
             #[func]
             fn get_particle_counts(&self) -> VarDictionary {
@@ -590,6 +591,7 @@ macro_rules! fluid_node_api {
                     counts.set("added", c.added as i64);
                     counts.set("dropped", c.dropped as i64);
                     counts.set("removed", c.removed as i64);
+                    counts.set("expired", self.core.driver.expired() as i64);
                     counts.set("live", b.particle_count() as i64);
                     counts.set("budget", b.capacity() as i64);
                 }

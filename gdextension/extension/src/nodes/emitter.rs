@@ -45,6 +45,8 @@ pub struct NozzleInput<S: Space> {
     pub speed: f64,
     /// Whether the rate runs (bursts run regardless).
     pub enabled: bool,
+    /// Seconds of simulated time a particle lives (0: until something removes it).
+    pub lifetime: f64,
 }
 
 /// What an emitter keeps between frames.
@@ -106,7 +108,7 @@ pub fn emit<N: FluidNode>(node: &mut N, s: &NodeSettings<N::Space>, dt: f64) {
     let spacing = p.particle_spacing;
     let (lo, hi) = (p.bounds_min, p.bounds_max);
     let inside = |x: <N::Space as Space>::Vector| (0..N::Space::DIM).all(|a| x[a] >= lo[a] && x[a] <= hi[a]);
-    let (mut positions, mut velocities) = (Vec::new(), Vec::new());
+    let mut batches = Vec::new();
     let mut full = false;
     let mut warnings = Vec::new();
     for emitter in &mut emitters {
@@ -134,6 +136,11 @@ pub fn emit<N: FluidNode>(node: &mut N, s: &NodeSettings<N::Space>, dt: f64) {
                     2.0 * w
                 )),
             },
+            0.0,
+        );
+        let lifetime = check(
+            "lifetime",
+            non_negative(label, "lifetime", input.lifetime, "its particles stay"),
             0.0,
         );
         let unit = <N::Space as Space>::dot(input.direction, input.direction);
@@ -173,8 +180,9 @@ pub fn emit<N: FluidNode>(node: &mut N, s: &NodeSettings<N::Space>, dt: f64) {
             state.hold = out.hold;
             full |= out.hold == Hold::Full;
             room -= out.positions.len();
-            positions.extend(out.positions.iter().copied());
-            velocities.extend(out.velocities.iter().copied());
+            if !out.positions.is_empty() {
+                batches.push((out.positions.clone(), out.velocities.clone(), lifetime));
+            }
         });
     }
     if full {
@@ -190,10 +198,8 @@ pub fn emit<N: FluidNode>(node: &mut N, s: &NodeSettings<N::Space>, dt: f64) {
     for (kind, message) in warnings {
         core.driver.warn_once(kind, message);
     }
-    if !positions.is_empty() {
-        if let Some(backend) = core.driver.backend_mut() {
-            backend.add_particles(&positions, &velocities);
-        }
+    for (positions, velocities, lifetime) in batches {
+        core.driver.add_particles(&positions, &velocities, lifetime);
     }
 }
 
@@ -260,6 +266,13 @@ macro_rules! emitter_node {
             #[export]
             #[init(val = true)]
             enabled: bool,
+            /// Seconds of simulated time each particle lives, for spray or rain that vanishes
+            /// (0 or more; 0: it stays until a drain, a removal or an open edge takes it). They
+            /// leave at the start of the first frame after their time, counted in the fluid's
+            /// get_particle_counts()["expired"].
+            #[export(range = (0.0, 3600.0, 0.01, or_greater, suffix = "s"))]
+            #[init(val = 0.0)]
+            lifetime: f64,
             state: EmitterState,
             base: Base<$base>,
         }
@@ -322,6 +335,7 @@ macro_rules! emitter_node {
                     rate: e.rate,
                     speed: e.speed,
                     enabled: e.enabled,
+                    lifetime: e.lifetime,
                 }
             }
 

@@ -9,7 +9,7 @@
 use godot::classes::Resource;
 use godot::prelude::*;
 use sph_core::params::SolverPreset;
-use sph_core::{FluidParams, ParticleState, PopulationCounts, Space};
+use sph_core::{FluidParams, Lifetimes, ParticleState, PopulationCounts, Space};
 
 use super::core::{self, FluidNode};
 use crate::sim::state::SimState;
@@ -30,6 +30,9 @@ macro_rules! with_state_fields {
             velocities: PackedFloat64Array,
             /// Their ids, ascending (0 to 4294967295).
             ids: PackedInt64Array,
+            /// The simulated time at which each one's lifetime ends (s; an emitter's lifetime),
+            /// in the same order; 0 for one that stays.
+            leave_times: PackedFloat64Array,
             /// The id the next particle gets (above every id in `ids`).
             next_id: i64,
             /// Particles the spawner made since the start.
@@ -204,6 +207,7 @@ fn parse<S: Space>(saved: &Saved) -> Result<SimState<S>, String> {
         .enumerate()
         .map(|(i, &v)| id(format!("ids[{i}]"), v))
         .collect::<Result<Vec<_>, _>>()?;
+    let lifetimes = Lifetimes::from_leave_times(&ids, &saved.leave_times)?;
     Ok(SimState {
         particles: ParticleState {
             positions: vectors("positions", &saved.positions)?,
@@ -225,6 +229,7 @@ fn parse<S: Space>(saved: &Saved) -> Result<SimState<S>, String> {
         },
         simulated_time: saved.simulated_time,
         steps: count("steps", saved.steps)?,
+        lifetimes,
     })
 }
 
@@ -240,6 +245,7 @@ fn save<S: Space>(state: &SimState<S>, particle_spacing: f64) -> Saved {
         positions: numbers(&p.positions),
         velocities: numbers(&p.velocities),
         ids: p.ids.iter().map(|&id| id as i64).collect(),
+        leave_times: state.lifetimes.leave_times(&p.ids),
         next_id: p.next_id as i64,
         spawned: signed(p.counts.spawned),
         added: signed(p.counts.added),
@@ -384,6 +390,7 @@ mod tests {
             },
             simulated_time: 1.25,
             steps: 75,
+            lifetimes: Lifetimes::from_leave_times(&[4, u32::MAX - 1], &[0.0, 2.5]).unwrap(),
         }
     }
 

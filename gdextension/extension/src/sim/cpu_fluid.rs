@@ -3,6 +3,7 @@
 //! Particles and removal shapes given between frames wait for the next one, as on the GPU.
 
 use std::collections::HashMap;
+use std::ops::Range;
 use std::time::Instant;
 
 use godot::classes::RenderingServer;
@@ -32,6 +33,8 @@ pub struct CpuFluid<S: Dimension> {
     /// Shapes to remove particles in (with the tally that counts them), then particles to
     /// append, before the next frame.
     removals: Vec<(Collider<S>, Option<u64>)>,
+    /// Ids to remove (with the tally that counts them), after the shapes.
+    id_removals: Vec<(Vec<Range<u32>>, u64)>,
     /// Particles removed through each tally's shapes.
     drained: HashMap<u64, u64>,
     appended: (Vec<S::Vector>, Vec<S::Vector>),
@@ -51,6 +54,7 @@ impl<S: Dimension> CpuFluid<S> {
             field_grid: None,
             field: None,
             removals: Vec::new(),
+            id_removals: Vec::new(),
             drained: HashMap::new(),
             appended: (Vec::new(), Vec::new()),
         }
@@ -104,9 +108,14 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
     fn room(&self) -> usize {
         self.solver.population().room().saturating_sub(self.appended.0.len())
     }
-    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) {
+    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) -> Range<u32> {
+        let first = self.solver.population().next_id() + self.appended.0.len() as u32;
         self.appended.0.extend_from_slice(positions);
         self.appended.1.extend_from_slice(velocities);
+        first..first + positions.len() as u32
+    }
+    fn remove_ids(&mut self, ranges: &[Range<u32>], tally: u64) {
+        self.id_removals.push((ranges.to_vec(), tally));
     }
     fn remove_inside(&mut self, shapes: &[Collider<S>], tally: Option<u64>) -> Result<(), String> {
         self.removals.extend(shapes.iter().map(|c| (c.clone(), tally)));
@@ -125,6 +134,7 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
         self.solver.restore(state)?;
         self.stats = stats;
         self.removals.clear();
+        self.id_removals.clear();
         self.appended = (Vec::new(), Vec::new());
         Ok(())
     }
@@ -153,6 +163,9 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
             if let Some(t) = tally {
                 *self.drained.entry(t).or_default() += count as u64;
             }
+        }
+        for (ranges, tally) in std::mem::take(&mut self.id_removals) {
+            *self.drained.entry(tally).or_default() += self.solver.remove_ids(&ranges) as u64;
         }
         let (positions, velocities) = std::mem::take(&mut self.appended);
         self.solver.add_particles(&positions, &velocities);

@@ -9,7 +9,8 @@ use std::collections::HashMap;
 use godot::classes::Engine;
 use godot::prelude::*;
 use sph_core::{
-    plan_substeps, BodySum, Collider, FieldGrid, FluidParams, NeighbourSearch, SpawnSpec, MAX_BRUTE_FORCE_PARTICLES,
+    plan_substeps, BodySum, Collider, FieldGrid, FluidParams, Lifetimes, NeighbourSearch, SpawnSpec,
+    MAX_BRUTE_FORCE_PARTICLES,
 };
 
 use super::state::SimState;
@@ -85,7 +86,13 @@ struct Running<S: Dimension> {
     spawn: SpawnSpec<S>,
     max_particles: usize,
     gradient: Vec<[f32; 4]>,
+    /// The particles that leave at a set time.
+    lifetimes: Lifetimes,
 }
+
+/// The tally that counts the particles whose lifetime ended (no node's instance id: those of
+/// nodes never have the top bit set).
+const EXPIRED_TALLY: u64 = u64::MAX;
 
 /// Runs one node's simulation.
 pub struct Driver<S: Dimension> {
@@ -145,6 +152,25 @@ impl<S: Dimension> Driver<S> {
             Some(r) => Some(r.backend.as_mut()),
             None => None,
         }
+    }
+
+    /// Appends particles before the next frame's steps (those beyond the budget are dropped and
+    /// counted); with a `lifetime` above 0 (s), they leave that much simulated time later.
+    /// Returns false, adding nothing, while the simulation is not running.
+    pub fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector], lifetime: f64) -> bool {
+        let Some(running) = &mut self.running else {
+            return false;
+        };
+        let ids = running.backend.add_particles(positions, velocities);
+        if lifetime > 0.0 {
+            running.lifetimes.add(ids, self.simulated_time + lifetime);
+        }
+        true
+    }
+
+    /// Particles whose lifetime ended since the start (on the GPU as of its latest readback).
+    pub fn expired(&self) -> u64 {
+        self.backend().map_or(0, |b| b.drained(EXPIRED_TALLY))
     }
 
     /// Why the simulation stopped, if it did.
@@ -278,6 +304,10 @@ impl<S: Dimension> Driver<S> {
             };
             running.backend.set_params(&step, settings.render);
             running.backend.set_pass_profiling(settings.profile_passes);
+            let due = running.lifetimes.take_due(self.simulated_time);
+            if !due.is_empty() {
+                running.backend.remove_ids(&due, EXPIRED_TALLY);
+            }
             if let Err(e) = running.backend.run_frame(plan.count, search) {
                 error = Some(e);
                 break;
@@ -347,6 +377,7 @@ impl<S: Dimension> Driver<S> {
             },
             simulated_time: self.simulated_time,
             steps: self.steps,
+            lifetimes: running.lifetimes.clone(),
         })
     }
 
@@ -373,6 +404,7 @@ impl<S: Dimension> Driver<S> {
             return Err(self.failed.clone().unwrap_or_default());
         };
         running.backend.restore(&state.particles, state.stats)?;
+        running.lifetimes = state.lifetimes.clone();
         self.simulated_time = state.simulated_time;
         self.steps = state.steps;
         running.backend.run_frame(0, settings.search)
@@ -461,6 +493,7 @@ impl<S: Dimension> Driver<S> {
             spawn: settings.spawn.clone(),
             max_particles: settings.max_particles,
             gradient: settings.gradient.clone(),
+            lifetimes: Lifetimes::default(),
         });
     }
 

@@ -10,6 +10,7 @@ pub mod state;
 use glam::{DVec2, DVec3};
 use godot::classes::RenderingServer;
 use godot::prelude::*;
+use std::ops::Range;
 use std::rc::Rc;
 
 use sph_core::{BodySum, Collider, FieldGrid, FluidField};
@@ -192,13 +193,17 @@ pub trait Backend<S: Dimension> {
     /// those asked for that are not counted yet (on the GPU, until a readback counts them).
     fn room(&self) -> usize;
     /// Appends particles before the next frame's steps; those beyond the budget are dropped
-    /// and counted.
-    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]);
+    /// and counted. Returns the ids they get (consecutive; a dropped particle's id is never
+    /// given to another).
+    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) -> Range<u32>;
     /// Removes the particles inside `shapes` before the next frame's steps (an error where the
     /// backend cannot test a shape), counting them in `tally`'s total ([`Backend::drained`])
     /// when there is one.
     fn remove_inside(&mut self, shapes: &[Collider<S>], tally: Option<u64>) -> Result<(), String>;
-    /// Particles removed through the shapes of `tally` since the start (on the GPU as of its
+    /// Removes the particles whose ids are in `ranges` before the next frame's steps (after
+    /// the shapes of [`Backend::remove_inside`]), counting them in `tally`'s total.
+    fn remove_ids(&mut self, ranges: &[Range<u32>], tally: u64);
+    /// Particles removed through the shapes (or ids) of `tally` since the start (on the GPU as of its
     /// latest readback).
     fn drained(&self, tally: u64) -> u64;
     /// The live particles' ids, ascending: the order of [`Backend::positions`].

@@ -4,7 +4,7 @@
 //! simulates its whole frame time (adaptive) or its fixed substeps, so nothing else carries
 //! over from one frame to the next.
 
-use sph_core::{ParticleState, Population, Space};
+use sph_core::{Lifetimes, ParticleState, Population, Space};
 
 use super::FrameStats;
 
@@ -20,6 +20,8 @@ pub struct SimState<S: Space> {
     pub simulated_time: f64,
     /// Substeps run since the start.
     pub steps: u64,
+    /// The particles that leave at a set time.
+    pub lifetimes: Lifetimes,
 }
 
 impl<S: Space> SimState<S> {
@@ -68,6 +70,7 @@ mod tests {
             stats: FrameStats::default(),
             simulated_time: 1.5,
             steps: 90,
+            lifetimes: Lifetimes::default(),
         }
     }
 

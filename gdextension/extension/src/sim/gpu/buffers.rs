@@ -6,7 +6,7 @@ use sph_core::{MAX_COLLIDERS, MAX_COLLIDER_VERTICES};
 
 use super::layout::{
     groups_for, Binding, ColliderBlock, ConvergenceBlock, FrameStatsBlock, PopulationBlock, SimParams,
-    BODY_PUSH_CHANNELS, GRADIENT_SAMPLES, MAX_REMOVAL_SHAPES, REMOVAL_COUNTS_BYTES, SCAN_BLOCK,
+    BODY_PUSH_CHANNELS, GRADIENT_SAMPLES, MAX_REMOVAL_SHAPES, REMOVAL_COUNTS_BYTES, REMOVAL_RANGES_BYTES, SCAN_BLOCK,
 };
 use crate::gpu::device::StorageBuffer;
 use crate::sim::Dimension;
@@ -105,7 +105,9 @@ impl Buffers {
             appended: StorageBuffer::zeroed(rd, 2 * vector_bytes)?,
             removals: StorageBuffer::zeroed(
                 rd,
-                REMOVAL_COUNTS_BYTES + MAX_REMOVAL_SHAPES as usize * std::mem::size_of::<ColliderBlock>(),
+                REMOVAL_COUNTS_BYTES
+                    + REMOVAL_RANGES_BYTES
+                    + MAX_REMOVAL_SHAPES as usize * std::mem::size_of::<ColliderBlock>(),
             )?,
             densities: StorageBuffer::zeroed(rd, density_bytes)?,
             lambdas: StorageBuffer::zeroed(rd, n * 4)?,

@@ -43,8 +43,12 @@ pub const PUSH_QUANTUM_FRACTION: f64 = 1.0 / 1048576.0;
 /// Shapes one frame's removal pass tests (`FluidSimulation.remove_particles_in` calls beyond
 /// it wait for the next frame).
 pub const MAX_REMOVAL_SHAPES: u32 = 64;
-/// The removal buffer's head: per shape of the frame's batch, the particles it took (u32).
+/// The removal buffer's head: per entry of the frame's batch (its shapes, then its id ranges),
+/// the particles it took (u32).
 pub const REMOVAL_COUNTS_BYTES: usize = MAX_REMOVAL_SHAPES as usize * 4;
+/// The removal buffer's id ranges after the counts: `[first, end)` as two u32 each, at most
+/// `MAX_REMOVAL_SHAPES` less the batch's shapes.
+pub const REMOVAL_RANGES_BYTES: usize = MAX_REMOVAL_SHAPES as usize * 8;
 
 /// A GLSL type with its std430 alignment and size.
 pub trait GlslType {
@@ -342,8 +346,8 @@ gpu_struct! {
         pub count: u32,
         /// Append pass: the first new particle's id (the others follow in order).
         pub first_id: u32,
-        /// Unused.
-        pub padding_1: u32,
+        /// Remove pass: the id ranges after the shapes.
+        pub ranges: u32,
         /// Unused.
         pub padding_2: u32,
     }
@@ -473,8 +477,9 @@ pub enum Binding {
     Population,
     /// The append pass's new particles: position then velocity, each a stored vector.
     Appended,
-    /// The remove pass's counts, one u32 per shape (`MAX_REMOVAL_SHAPES`), then its shapes,
-    /// `ColliderBlock`s (as many).
+    /// The remove pass's counts, one u32 per entry (`MAX_REMOVAL_SHAPES`: its shapes, then its
+    /// id ranges), then the id ranges (`uvec2` each, as many), then its shapes, `ColliderBlock`s
+    /// (as many).
     Removals,
     /// The colliders' distance grids' values, f32, one grid after another.
     DistanceGrids,

@@ -30,6 +30,7 @@ use sph_core::{
 use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
 use std::marker::PhantomData;
+use std::ops::Range;
 use std::rc::Rc;
 
 use super::{sim_params, Backend, Dimension, FrameStats, RenderSettings};
@@ -366,7 +367,7 @@ impl<S: Dimension> GpuFluid<S> {
         if let Some(Ok(field)) = &mut self.field {
             field.read_async(self.params.max_speed);
         }
-        if substeps > 0 || removals + appended > 0 {
+        if substeps > 0 || removals.any() || appended > 0 {
             self.read_population_async();
         }
         if tallies.iter().any(Option::is_some) {
@@ -440,8 +441,11 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
     fn room(&self) -> usize {
         GpuFluid::room(self)
     }
-    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) {
-        self.queue_particles(positions, velocities);
+    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) -> Range<u32> {
+        self.queue_particles(positions, velocities)
+    }
+    fn remove_ids(&mut self, ranges: &[Range<u32>], tally: u64) {
+        self.queue_id_removals(ranges, tally);
     }
     fn remove_inside(&mut self, shapes: &[Collider<S>], tally: Option<u64>) -> Result<(), String> {
         self.queue_removals(shapes, tally)

@@ -6,10 +6,14 @@
 use godot::prelude::*;
 use sph_core::{Collider, PopulationCounts, Shape};
 
+use std::ops::Range;
 use std::rc::Rc;
 
 use super::colliders::pack_colliders;
-use super::layout::{groups_for, BatchBlock, ColliderBlock, PopulationBlock, MAX_REMOVAL_SHAPES, REMOVAL_COUNTS_BYTES};
+use super::layout::{
+    groups_for, BatchBlock, ColliderBlock, PopulationBlock, MAX_REMOVAL_SHAPES, REMOVAL_COUNTS_BYTES,
+    REMOVAL_RANGES_BYTES,
+};
 use super::GpuFluid;
 use crate::gpu::device::{ComputeList, StorageBuffer};
 use crate::sim::Dimension;
@@ -20,6 +24,8 @@ pub(super) struct Pending<S: Dimension> {
     appended: Vec<S::Stored>,
     /// The shapes to remove particles in, each with the tally that counts what it takes.
     removals: Vec<(ColliderBlock, Option<u64>)>,
+    /// The id ranges to remove, likewise.
+    id_ranges: Vec<(Range<u32>, u64)>,
 }
 
 impl<S: Dimension> Default for Pending<S> {
@@ -27,7 +33,22 @@ impl<S: Dimension> Default for Pending<S> {
         Pending {
             appended: Vec::new(),
             removals: Vec::new(),
+            id_ranges: Vec::new(),
         }
+    }
+}
+
+/// A frame's removal batch: its shapes, then its id ranges.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Removals {
+    shapes: u32,
+    ranges: u32,
+}
+
+impl Removals {
+    /// Whether the batch removes anything.
+    pub(super) fn any(&self) -> bool {
+        self.shapes + self.ranges > 0
     }
 }
 
@@ -96,16 +117,24 @@ fn without_table<S: Dimension>(shape: &Shape<S>) -> bool {
 
 impl<S: Dimension> GpuFluid<S> {
     /// Appends particles before the next frame's steps, as many as its batch holds (the
-    /// budget); the rest are dropped and counted here.
-    pub(super) fn queue_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) {
-        let room = self.capacity() - self.pending.appended.len() / 2;
-        let taken = positions.len().min(room);
+    /// budget); the rest are dropped and counted here. Returns the ids the batch gives them.
+    pub(super) fn queue_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) -> Range<u32> {
+        let queued = self.pending.appended.len() / 2;
+        let taken = positions.len().min(self.capacity() - queued);
         for (&x, &v) in positions[..taken].iter().zip(velocities) {
             self.pending.appended.extend([S::store(x), S::store(v)]);
         }
         let refused = (positions.len() - taken) as u64;
         self.refused.added += refused;
         self.refused.dropped += refused;
+        let first = self.next_id.wrapping_add(queued as u32);
+        first..first.wrapping_add(taken as u32)
+    }
+
+    /// Removes the particles whose ids are in `ranges` before the next frame's steps, after the
+    /// shapes, counted in `tally`.
+    pub(super) fn queue_id_removals(&mut self, ranges: &[Range<u32>], tally: u64) {
+        self.pending.id_ranges.extend(ranges.iter().map(|r| (r.clone(), tally)));
     }
 
     /// Removes the particles inside `shapes` before the next frame's steps, counted in `tally`.
@@ -122,17 +151,25 @@ impl<S: Dimension> GpuFluid<S> {
     }
 
     /// Uploads what is pending (before the frame's compute list begins): the removal shapes
-    /// after their counts, cleared; returns how many shapes and particles, and each shape's
-    /// tally.
-    pub(super) fn upload_pending(&mut self) -> (u32, u32, Vec<Option<u64>>) {
-        let removals = self.pending.removals.len().min(MAX_REMOVAL_SHAPES as usize);
+    /// and id ranges after their counts, cleared (as many as a batch holds: the rest wait);
+    /// returns how many shapes, ranges and particles, and each entry's tally.
+    pub(super) fn upload_pending(&mut self) -> (Removals, u32, Vec<Option<u64>>) {
+        let max = MAX_REMOVAL_SHAPES as usize;
+        let shapes = self.pending.removals.len().min(max);
+        let ranges = self.pending.id_ranges.len().min(max - shapes);
         let mut tallies = Vec::new();
-        if removals > 0 {
-            let (batch, t): (Vec<ColliderBlock>, Vec<_>) = self.pending.removals.drain(..removals).unzip();
-            let mut bytes = vec![0u8; REMOVAL_COUNTS_BYTES];
+        if shapes + ranges > 0 {
+            let (batch, t): (Vec<ColliderBlock>, Vec<_>) = self.pending.removals.drain(..shapes).unzip();
+            tallies = t;
+            let mut words = vec![0u32; REMOVAL_COUNTS_BYTES / 4 + REMOVAL_RANGES_BYTES / 4];
+            for (k, (ids, tally)) in self.pending.id_ranges.drain(..ranges).enumerate() {
+                let at = REMOVAL_COUNTS_BYTES / 4 + 2 * k;
+                (words[at], words[at + 1]) = (ids.start, ids.end);
+                tallies.push(Some(tally));
+            }
+            let mut bytes: Vec<u8> = bytemuck::cast_slice(&words).to_vec();
             bytes.extend_from_slice(bytemuck::cast_slice(&batch));
             self.buffers.removals.write(&bytes);
-            tallies = t;
         }
         let appended = self.pending.appended.len() / 2;
         if appended > 0 {
@@ -140,7 +177,11 @@ impl<S: Dimension> GpuFluid<S> {
                 .appended
                 .write(bytemuck::cast_slice(&std::mem::take(&mut self.pending.appended)));
         }
-        (removals as u32, appended as u32, tallies)
+        let removals = Removals {
+            shapes: shapes as u32,
+            ranges: ranges as u32,
+        };
+        (removals, appended as u32, tallies)
     }
 
     /// Asks for the counts of this frame's removal shapes (they arrive a few frames later,
@@ -168,10 +209,11 @@ impl<S: Dimension> GpuFluid<S> {
 
     /// Records the remove and append passes of what [`Self::upload_pending`] uploaded: removal
     /// first, so that a new particle is never taken by an older shape.
-    pub(super) fn record_pending(&mut self, list: &mut ComputeList, removals: u32, appended: u32) {
-        if removals > 0 {
+    pub(super) fn record_pending(&mut self, list: &mut ComputeList, removals: Removals, appended: u32) {
+        if removals.any() {
             let batch = BatchBlock {
-                count: removals,
+                count: removals.shapes,
+                ranges: removals.ranges,
                 ..BatchBlock::default()
             };
             let groups = groups_for(self.params.particle_count);
