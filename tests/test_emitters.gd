@@ -13,8 +13,8 @@ const TANK_3D := Vector3(0.3, 0.4, 0.3)
 
 
 ## An empty closed tank (the realtime preset) of `dim` dimensions, on the CPU twin or the GPU,
-## with a budget of `budget`, started.
-func _tank(dim: int, cpu: bool, budget: int) -> Node:
+## with a budget of `budget`, started (unless `start` is false).
+func _tank(dim: int, cpu: bool, budget: int, start := true) -> Node:
 	var sim: Node
 	if dim == 2:
 		sim = FluidSimulation2D.new()
@@ -34,7 +34,8 @@ func _tank(dim: int, cpu: bool, budget: int) -> Node:
 	sim.force_cpu = cpu
 	sim.max_particles = budget
 	add_child(sim)
-	sim.simulate(0.0)
+	if start:
+		sim.simulate(0.0)
 	return sim
 
 
@@ -221,6 +222,27 @@ func test_counts_add_up_every_frame() -> void:
 				worst, 4 * per_frame, label + ": the GPU's late counts stay within a few frames"
 			)
 			sim.free()
+
+
+## A budget of 0 gives a node that starts with an emitter 16,384 slots, and one without
+## emitters its spawner's count; an emitter added later does not restart the simulation.
+func test_a_node_with_emitters_gets_room_by_default() -> void:
+	for dim in [2, 3]:
+		for cpu in [true, false]:
+			var label := _label(dim, cpu)
+			var sim := _tank(dim, cpu, 0, false)
+			_hose(sim, dim, 100.0, 1.0)
+			sim.simulate(0.0)
+			assert_eq(sim.get_particle_counts().budget, 16384, label + ": room for the emitter")
+			sim.free()
+			var plain := _tank(dim, cpu, 0)
+			assert_eq(plain.get_particle_counts().budget, 0, label + ": no emitter, no room")
+			_hose(plain, dim, 100.0, 1.0)
+			plain.simulate(FRAME)
+			assert_eq(
+				plain.get_particle_counts().budget, 0, label + ": a later emitter restarts nothing"
+			)
+			plain.free()
 
 
 ## A hose whose particles live 0.5 s: on the CPU every frame, the live particles are those

@@ -81,3 +81,22 @@ func test_surface_mode_without_a_device() -> void:
 	sim.free()
 	flat.free()
 	camera.free()
+
+
+## Without a device, a 3D node that starts with an emitter and a budget of 0 gets the 4,096
+## particles the CPU takes over (not the GPU's 16,384, which it would refuse), and runs.
+func test_an_emitter_budget_fits_the_cpu_fallback() -> void:
+	var sim := FluidSimulation3D.new()
+	sim.paused = true
+	var spawner := ParticleSpawner3D.new()
+	spawner.regions = [AABB(Vector3(0.02, 0.02, 0.02), Vector3(0.1, 0.1, 0.1))] as Array[AABB]
+	sim.spawner = spawner
+	var hose := FluidEmitter3D.new()
+	hose.position = Vector3(0.3, 0.5, 0.3)
+	sim.add_child(hose)
+	add_child(sim)
+	sim.step(2)
+	assert_eq(sim.get_failure(), "", "it runs")
+	assert_eq(sim.get_backend(), "cpu")
+	assert_eq(sim.get_particle_counts().budget, 4096, "the CPU's limit")
+	sim.free()

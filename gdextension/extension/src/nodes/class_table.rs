@@ -166,8 +166,9 @@ pub const NODE_PROPERTIES: &[Property] = &[
             kind: Kind::Count,
             group: "",
             doc: "The particle budget: slots allocated for live particles, which add_particles() fills and \
-                  remove_particles_in() frees. 0 allocates the spawner's count. A budget below the spawner's \
-                  count is raised to it, with a warning. get_particle_count() is the live count. A change \
+                  remove_particles_in() frees. 0 allocates the spawner's count, or 16384 (at most what the device, or \
+                  without a GPU the CPU, allows) when the node has emitters as it starts. A budget below the spawner's count is raised to \
+                  it, with a warning. get_particle_count() is the live count. A change \
                   restarts the simulation.",
             d2: linear("particles", 0.0, 4194304.0, 1.0),
             d3: linear("particles", 0.0, 4194304.0, 1.0),

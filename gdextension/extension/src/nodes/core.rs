@@ -346,9 +346,16 @@ where
     advance_with(node, &s, frame_time, frames);
 }
 
+/// Tells the driver whether `node` has emitters: a simulation it starts then makes room for them.
+pub fn note_emitters<N: FluidNode>(node: &mut N) {
+    let present = !node.emitters().is_empty();
+    node.core_mut().driver.set_emitters(present);
+}
+
 /// [`advance`] with the settings already at hand.
 fn advance_with<N: FluidNode>(node: &mut N, s: &NodeSettings<N::Space>, frame_time: f64, frames: u32) {
     let colliders = colliders(node, s);
+    note_emitters(node);
     let run = |node: &mut N, frames| {
         node.with_canvas(s, |core, canvas| {
             core.driver.set_field(core.field_demand.wanted());

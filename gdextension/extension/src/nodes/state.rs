@@ -310,6 +310,7 @@ where
 {
     let s = core::settings(node);
     let colliders = core::colliders(node, &s);
+    core::note_emitters(node);
     let class = node.core().names().node;
     let parsed = state
         .ok_or_else(|| "the state is null".to_owned())

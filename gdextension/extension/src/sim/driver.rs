@@ -14,7 +14,7 @@ use sph_core::{
 };
 
 use super::state::SimState;
-use super::{create_backend, max_particles, Backend, Dimension, RenderSettings};
+use super::{create_backend, default_max_particles, max_particles, Backend, Dimension, RenderSettings};
 
 /// Everything a frame needs from the node, validated.
 #[derive(Clone, Debug, PartialEq)]
@@ -115,7 +115,13 @@ pub struct Driver<S: Dimension> {
     warned: HashMap<Warning, String>,
     /// Whether the gameplay field is built after each frame.
     field: bool,
+    /// Whether the node has emitters (a budget of 0 then means [`EMITTER_BUDGET`]).
+    emitters: bool,
 }
+
+/// The budget a `max_particles` of 0 gives a node with emitters (at most what the device
+/// allows, at least the spawner's count).
+pub const EMITTER_BUDGET: usize = 16384;
 
 impl<S: Dimension> Driver<S> {
     /// A stopped simulation for a node of class `class`.
@@ -133,12 +139,29 @@ impl<S: Dimension> Driver<S> {
             failed: None,
             warned: HashMap::new(),
             field: false,
+            emitters: false,
         }
     }
 
     /// Names the node in the messages from now on.
     pub fn set_name(&mut self, name: String) {
         self.name = name;
+    }
+
+    /// Whether the node has emitters, which a simulation started from now on makes room for.
+    pub fn set_emitters(&mut self, present: bool) {
+        self.emitters = present;
+    }
+
+    /// The budget a start with `settings` allocates for `spawned` particles: `max_particles`,
+    /// or where it is 0, the spawner's count ([`EMITTER_BUDGET`] with emitters, within what
+    /// the backend it will run on allows); never below the spawner's count.
+    fn budget(&self, settings: &Settings<S>, spawned: usize) -> usize {
+        let asked = match settings.max_particles {
+            0 if self.emitters => EMITTER_BUDGET.min(default_max_particles::<S>(settings.force_cpu)),
+            n => n,
+        };
+        asked.max(spawned)
     }
 
     /// The running backend, if any.
@@ -393,7 +416,7 @@ impl<S: Dimension> Driver<S> {
     ) -> Result<(), String> {
         let capacity = match &self.running {
             Some(r) if self.runs_setup(settings) => r.backend.capacity(),
-            _ => settings.max_particles.max(settings.spawn.count() as usize),
+            _ => self.budget(settings, settings.spawn.count() as usize),
         };
         state.check(capacity)?;
         if self.failed.take().is_some() {
@@ -458,7 +481,7 @@ impl<S: Dimension> Driver<S> {
                 ),
             );
         }
-        let count = settings.max_particles.max(spawned);
+        let count = self.budget(settings, spawned);
         let (mut backend, fallback) =
             match create_backend(&settings.params, settings.render, data, count, settings.force_cpu) {
                 Ok(made) => made,

@@ -277,6 +277,16 @@ pub fn max_particles<S: Dimension>(force_cpu: bool) -> u64 {
         })
 }
 
+/// The most particles a budget chosen for the user may hold: [`max_particles`], or where no
+/// GPU runs the node, what the CPU takes over ([`Dimension::CPU_FALLBACK_MAX`]).
+pub fn default_max_particles<S: Dimension>(force_cpu: bool) -> usize {
+    let device = RenderingServer::singleton().get_rendering_device().is_some();
+    match force_cpu || device {
+        true => max_particles::<S>(force_cpu) as usize,
+        false => S::CPU_FALLBACK_MAX,
+    }
+}
+
 /// A backend, and why the GPU could not run it when it is the CPU's.
 pub type Made<S> = (Box<dyn Backend<S>>, Option<String>);
 
