@@ -133,10 +133,7 @@ func test_gpu_follows_its_cpu_twin_in_3d() -> void:
 	assert_eq(twins[1].get_backend(), "cpu")
 	var g := _flow_stats(twins[0])
 	var c := _flow_stats(twins[1])
-	assert_almost_eq(g.mean_density, c.mean_density, 0.005 * c.mean_density, "density")
-	assert_lt(g.centre.distance_to(c.centre), 0.005, "centre of mass (m)")
-	assert_almost_eq(g.energy, c.energy, 0.05 * c.energy, "kinetic energy")
-	assert_almost_eq(g.front, c.front, 0.01, "front (m)")
+	_assert_flows_agree(g, c, "", 0.005, 0.01)
 	print("  front %.4f vs %.4f m, energy %.4f vs %.4f" % [g.front, c.front, g.energy, c.energy])
 	for sim in twins:
 		sim.free()

@@ -100,13 +100,16 @@ func _flow_stats(sim: Node) -> Dictionary:
 	}
 
 
-## Two flows' statistics (from _flow_stats) agree: mean density within 0.5%, centre of mass
-## within 1 px, kinetic energy within 5%, front within 2 px (a third of the spacing).
-func _assert_flows_agree(g: Dictionary, c: Dictionary, label: String) -> void:
+## Two flows' statistics (from _flow_stats) agree: mean density within 0.5%, kinetic energy
+## within 5%, centre of mass within `centre` and front within `front` (in 2D by default 1 px and
+## 2 px, a third of the spacing; the 3D collider checks pass 0.005 m and 0.01 m).
+func _assert_flows_agree(
+	g: Dictionary, c: Dictionary, label: String, centre := 1.0, front := 2.0
+) -> void:
 	assert_almost_eq(g.mean_density, c.mean_density, 0.005 * c.mean_density, label + "density")
-	assert_lt(g.centre.distance_to(c.centre), 1.0, label + "centre of mass (px)")
+	assert_lt(g.centre.distance_to(c.centre), centre, label + "centre of mass")
 	assert_almost_eq(g.energy, c.energy, 0.05 * c.energy, label + "kinetic energy")
-	assert_almost_eq(g.front, c.front, 2.0, label + "front (px)")
+	assert_almost_eq(g.front, c.front, front, label + "front")
 
 
 ## The number of particles whose position or velocity is NaN or infinite (2D or 3D).
