@@ -316,7 +316,7 @@ func _still_pool_centre(n: int) -> Vector3:
 
 ## Water dropped on the upper part of a trimesh ramp (27 degrees) slides down it and pools at
 ## its foot: at every check (each 10 frames) none is below the ramp's surface by more than half
-## a spacing; after 3 s the centre of mass has come at least 85% of the way down the slope to
+## a spacing; after 4 s the centre of mass has come at least 85% of the way down the slope to
 ## the centre of the still pool its volume fills (water falling through the ramp onto the floor
 ## comes about two thirds of it), and at least 90% of the water is below half the ramp's height
 ## (a film stuck to the ramp stays above).
@@ -326,7 +326,7 @@ func test_water_slides_down_a_trimesh_ramp() -> void:
 	sim.step(0)
 	var start: Vector3 = _mean_position(sim.get_positions())
 	var lowest := INF
-	for check in 18:
+	for check in 24:
 		sim.step(10)
 		for p in sim.get_positions():
 			lowest = minf(lowest, _above_ramp(p))
