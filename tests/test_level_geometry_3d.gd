@@ -355,8 +355,9 @@ func test_water_slides_down_a_trimesh_ramp() -> void:
 
 
 ## Down the trimesh ramp the GPU follows its CPU twin: after 12 frames (the water has landed on
-## the ramp and runs down it, its front short of the foot) the flows agree by the tolerances of
-## the analytic colliders' 3D check (tests/test_colliders_3d.gd).
+## the ramp and runs down it, its front short of the foot; on the CPU none is below the ramp's
+## surface and at least an eighth is within a spacing above it) the flows agree by the
+## tolerances of the analytic colliders' 3D check (tests/test_colliders_3d.gd).
 func test_gpu_follows_its_cpu_twin_down_a_trimesh_ramp() -> void:
 	var ramp := _ramp()
 	var twins: Array[FluidSimulation3D] = [
@@ -365,10 +366,16 @@ func test_gpu_follows_its_cpu_twin_down_a_trimesh_ramp() -> void:
 	for sim in twins:
 		sim.step(12)
 	assert_eq(twins[1].get_backend(), "cpu")
+	# Both flows on the ramp, not through it (were it lost on both, they would agree too).
 	var touching := 0
+	var below := 0
 	for p in twins[1].get_positions():
-		if _above_ramp(p) < SPACING_3D:
+		var above := _above_ramp(p)
+		if above < -0.5 * SPACING_3D:
+			below += 1
+		elif above < SPACING_3D:
 			touching += 1
+	assert_eq(below, 0, "none below the ramp's surface by half a spacing")
 	assert_gt(touching, twins[1].get_particle_count() / 8, "the water runs on the ramp")
 	var g := _flow_stats(twins[0])
 	var c := _flow_stats(twins[1])
