@@ -12,7 +12,8 @@
 #      the field on and 1000 queries per frame (docs/queries_2d.json); bench/emitters_2d.gd: a
 #      16k-budget tank with a hose and a drain against the fixed 16k scene (docs/emitters_2d.json);
 #      bench/level_geometry_2d.gd: the 16k scene on a tile floor against the tank's own, and the
-#      level bakes (docs/level_geometry_2d.json).
+#      level bakes (docs/level_geometry_2d.json); bench/level_geometry_3d.gd: the 16k 3D scene on
+#      a trimesh floor against the tank's own (docs/level_geometry_3d.json).
 #   4. bench/validate_2d.gd and validate_3d.gd --only=surface: drawing-only FPS at 16k particles
 #      of each render_mode, SURFACE at each resolution scale -> docs/surface_2d.json and
 #      docs/surface_3d.json
@@ -55,6 +56,8 @@ if [[ "$smoke" == 1 ]]; then
         --out=res://build/bench-smoke
     timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/level_geometry_2d.gd -- --smoke \
         --out=res://build/bench-smoke
+    timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/level_geometry_3d.gd -- --smoke \
+        --out=res://build/bench-smoke
     "$VENV/bin/python" bench/report.py build/bench-smoke
     exit 0
 fi
@@ -65,6 +68,7 @@ timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/colliders_2d
 timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/queries_2d.gd -- --out=res://docs
 timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/emitters_2d.gd -- --out=res://docs
 timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/level_geometry_2d.gd -- --out=res://docs
+timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/level_geometry_3d.gd -- --out=res://docs
 "$VENV/bin/python" bench/report.py docs
 log "suites: $((SECONDS - started)) s"
 timeout -k 10 600 tools/run_in_env.sh godot --path . -s res://bench/validate_2d.gd -- --only=surface --out=res://docs
