@@ -149,8 +149,11 @@ func test_a_settled_pool_3d() -> void:
 		spawner.jitter = 0.3
 		sim.spawner = spawner
 		add_child(sim)
-		sim.sample_fill(Vector3.ZERO)
 		sim.step(90)
+		# A query keeps the field on for a second of wall time, which 90 CPU frames can outlast:
+		# ask again before the frames that build the field read here.
+		sim.sample_fill(Vector3.ZERO)
+		sim.step(2)
 		for attempt in 10:
 			await wait_process_frames(1)
 		var top := -INF
