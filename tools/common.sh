@@ -55,8 +55,17 @@ ensure_imported() {
     fi
     log "importing the project (log: $1)"
     mkdir -p "$(dirname "$1")"
-    timeout -k 10 600 "$ROOT_DIR/tools/run_in_env.sh" godot --path "$ROOT_DIR" --import >"$1" 2>&1 \
-        || die "the import failed (exit $?), see $1"
+    local rc=0
+    timeout -k 10 600 "$ROOT_DIR/tools/run_in_env.sh" godot --path "$ROOT_DIR" --import >"$1" 2>&1 || rc=$?
+    # Godot 4.6.3's importer has aborted at start-up ("terminate called after throwing an
+    # instance of 'std::system_error'", exit 134) in about one fresh import in ten here; once more.
+    if ((rc == 134)); then
+        log "the import aborted (exit 134: $(grep -m1 -a 'what()' "$1" || echo 'no message')); importing once more"
+        cp "$1" "$1.aborted"
+        rc=0
+        timeout -k 10 600 "$ROOT_DIR/tools/run_in_env.sh" godot --path "$ROOT_DIR" --import >"$1" 2>&1 || rc=$?
+    fi
+    ((rc == 0)) || die "the import failed (exit $rc), see $1"
     if [[ -f "$ext_cfg" ]]; then touch "$ext_cfg"; else log "warning: the import wrote no $ext_cfg"; fi
 }
 
