@@ -43,20 +43,20 @@ func _make(dim: int, cpu: bool, preset: String, extra: int) -> Node:
 
 ## Row `n` of ROW particles above the water, falling: rows apart from each other (particles
 ## thrown into each other make the force solver's trajectories part far faster than f32's
-## rounding does, and the GPU could no longer be held against its twin).
+## rounding does, and the GPU could no longer be held against its twin), three to a height.
 func _add_row(sim: Node, dim: int, n := 0) -> void:
 	if dim == 2:
 		var positions := PackedVector2Array()
 		var velocities := PackedVector2Array()
 		for k in ROW:
-			positions.append(Vector2(5.0 + 95.0 * (n % 3) + 9.0 * k, 20.0))
+			positions.append(Vector2(5.0 + 95.0 * (n % 3) + 9.0 * k, 20.0 + 12.0 * (n / 3)))
 			velocities.append(Vector2(0.0, 50.0))
 		sim.add_particles(positions, velocities)
 	else:
 		var positions := PackedVector3Array()
 		var velocities := PackedVector3Array()
 		for k in ROW:
-			positions.append(Vector3(0.4 + 0.035 * k, 0.5, 0.05 + 0.1 * (n % 3)))
+			positions.append(Vector3(0.4 + 0.035 * k, 0.5 - 0.04 * (n / 3), 0.05 + 0.1 * (n % 3)))
 			velocities.append(Vector3(0.0, -0.5, 0.0))
 		sim.add_particles(positions, velocities)
 
@@ -179,7 +179,8 @@ func test_a_full_budget_drops_and_takes_again_once_room_frees() -> void:
 			assert_eq(counts.dropped, 30, label + ": dropped")
 			var removed := _remove_ball(sim, dim).size()
 			sim.step(1)
-			_add_row(sim, dim)
+			# Below the first rows, which the new one would overlap.
+			_add_row(sim, dim, 6)
 			sim.step(1)
 			await wait_frames(4)
 			counts = sim.get_particle_counts()
@@ -263,6 +264,52 @@ func test_bad_input_is_refused_with_nothing_lost() -> void:
 	)
 	assert_eq(small.get_particle_counts().budget, spawned, "the budget is the spawner's count")
 	small.free()
+
+
+## add_particles keeps new particles off the water and off each other unless asked: copies of 40
+## of the water's particles, a fifth of a spacing off, and a second copy of a row in the same call
+## are dropped and counted; the row itself, above the water, is added whole; with allow_overlap
+## the copies go in too. On both backends and in both dimensions.
+func test_added_particles_keep_off_the_water() -> void:
+	for dim in [2, 3]:
+		for cpu in [false, true]:
+			var label := "%dD %s" % [dim, "cpu" if cpu else "gpu"]
+			var sim := _make(dim, cpu, "realtime", 200)
+			var spawned: int = sim.get_particle_count()
+			var shift: float = 0.2 * sim.parameters.particle_spacing
+			var water: Variant = sim.get_positions()
+			var copies: Variant = water.slice(0, 40)
+			var still: Variant = water.slice(0, 40)
+			for i in copies.size():
+				copies[i] += (Vector2(shift, 0.0) if dim == 2 else Vector3(shift, 0.0, 0.0))
+				still[i] *= 0.0
+			sim.add_particles(copies, still)
+			_add_row(sim, dim)
+			# The row twice in one call: the second copy lies on the first.
+			var row: Variant = PackedVector2Array() if dim == 2 else PackedVector3Array()
+			var row_velocities: Variant = row.duplicate()
+			for k in ROW:
+				var p: Variant = (
+					Vector2(5.0 + 9.0 * k, 40.0)
+					if dim == 2
+					else Vector3(0.4 + 0.035 * k, 0.4, 0.25)
+				)
+				row.append(p)
+				row_velocities.append(p * 0.0)
+			sim.add_particles(row + row, row_velocities + row_velocities)
+			sim.step(1)
+			await wait_frames(4)
+			var counts: Dictionary = sim.get_particle_counts()
+			assert_eq(counts.added, 40 + 3 * ROW, label + ": asked for")
+			assert_eq(counts.dropped, 40 + ROW, label + ": the copies and the second row dropped")
+			assert_eq(counts.live, spawned + 2 * ROW, label + ": the rows added")
+			assert_eq(sim.get_particle_ids().size(), counts.live, label + ": read back")
+			sim.add_particles(copies, still, true)
+			sim.step(1)
+			await wait_frames(4)
+			counts = sim.get_particle_counts()
+			assert_eq(counts.live, spawned + 2 * ROW + 40, label + ": allow_overlap adds them all")
+			sim.free()
 
 
 ## remove_outside_bounds: a dam break on a floor (a StaticBody2D) that reaches past the tank's

@@ -53,13 +53,14 @@ func _make(
 	return sim
 
 
-## A row of particles above the water, falling.
+## A row of particles above the water, falling (in 2D each at the top: the row before has fallen
+## below it by then).
 func _add_row(sim: Node, dim: int, n: int) -> void:
 	if dim == 2:
 		var positions := PackedVector2Array()
 		var velocities := PackedVector2Array()
 		for k in 8:
-			positions.append(Vector2(170.0 + 13.0 * k, 20.0 + 30.0 * n))
+			positions.append(Vector2(170.0 + 13.0 * k, 20.0))
 			velocities.append(Vector2(0.0, 40.0))
 		sim.add_particles(positions, velocities)
 	else:

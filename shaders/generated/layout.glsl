@@ -161,6 +161,10 @@ struct BatchBlock {
     uint count;
     uint first_id;
     uint ranges;
+    uint first;
+    float apart;
+    uint padding_0;
+    uint padding_1;
     uint padding_2;
 };
 

@@ -16,6 +16,7 @@ func _ready() -> void:
 	await _frames(30)
 	await _check_2d()
 	await _check_3d()
+	await _check_3d_rate_label()
 	# The editor quits with nothing selected, as it opened.
 	EditorInterface.get_selection().clear()
 	await _frames(5)
@@ -203,3 +204,47 @@ func _check_3d() -> void:
 		func(): return fluid.spawner.regions[0],
 		func(old, new): return new.end.y < old.end.y - 0.01 and new.position == old.position
 	)
+
+
+## The pixels of the editor's 3D view in `box` that differ between two of its images.
+func _changed(a: Image, b: Image, box: Rect2i) -> int:
+	var changed := 0
+	for y in range(box.position.y, box.end.y):
+		for x in range(box.position.x, box.end.x):
+			if not a.get_pixel(x, y).is_equal_approx(b.get_pixel(x, y)):
+				changed += 1
+	return changed
+
+
+## The tap's rate label beside its arrow's tip: the pixels there stay as they are from one frame
+## to the next, change when the rate does (the arrow does not), and again when the tap is off.
+func _check_3d_rate_label() -> void:
+	var tap := $Fluid3D/Tap as Node3D
+	await _select(tap, "3D")
+	var vp := EditorInterface.get_editor_viewport_3d(0)
+	var camera := vp.get_camera_3d()
+	var tip := tap.global_transform * Vector3(0.0, 0.0, -0.25 * tap.get("speed"))
+	var at := Vector2i(camera.unproject_position(tip))
+	var box := Rect2i(at - Vector2i(80, 40), Vector2i(160, 80)).intersection(
+		Rect2i(Vector2i.ZERO, vp.size)
+	)
+	var rate: Variant = tap.get("rate")
+	var shots: Array[Image] = []
+	for change in [{}, {}, {"rate": 88888.0}, {"enabled": false}]:
+		for key in change:
+			tap.set(key, change[key])
+		tap.update_gizmos()
+		await _frames(5)
+		shots.append(vp.get_texture().get_image())
+	tap.set("rate", rate)
+	tap.set("enabled", true)
+	tap.update_gizmos()
+	var still := _changed(shots[0], shots[1], box)
+	var by_rate := _changed(shots[1], shots[2], box)
+	var by_off := _changed(shots[2], shots[3], box)
+	var detail := (
+		"%d, %d and %d of %d pixels changed (none, rate, enabled)"
+		% [still, by_rate, by_off, box.get_area()]
+	)
+	_report("3d_rate_label_follows_rate", still == 0 and by_rate > 20, detail)
+	_report("3d_rate_label_says_off", still == 0 and by_off > 20, detail)

@@ -21,6 +21,7 @@ pub mod hash;
 pub mod kernels;
 pub mod lifetime;
 pub mod params;
+pub mod placement;
 pub mod population;
 pub mod solver;
 pub mod space;

@@ -145,12 +145,38 @@ impl Population {
     /// not given again, as on the GPU, where ids are handed out before room is known) and the
     /// first that fit the budget get slots after the live ones. Returns how many fit.
     pub fn append(&mut self, requested: usize) -> usize {
-        let fit = requested.min(self.room());
-        self.ids.extend(self.next_id..self.next_id + fit as u32);
-        self.next_id += requested as u32;
-        self.counts.added += requested as u64;
-        self.counts.dropped += (requested - fit) as u64;
-        fit
+        self.append_kept(&vec![true; requested]).iter().filter(|&&t| t).count()
+    }
+
+    /// Appends the candidates `keep` marks, as many as there is room for, in order; each
+    /// candidate takes the next id whether it is kept or not (as on the GPU, whose append pass
+    /// gives the k-th of a batch its first id + k). Returns which were taken; the others are
+    /// counted as dropped.
+    pub fn append_kept(&mut self, keep: &[bool]) -> Vec<bool> {
+        let mut room = self.room();
+        let taken: Vec<bool> = keep
+            .iter()
+            .map(|&k| {
+                let take = k && room > 0;
+                room -= take as usize;
+                take
+            })
+            .collect();
+        let first = self.next_id;
+        self.ids
+            .extend((0..keep.len() as u32).filter(|&k| taken[k as usize]).map(|k| first + k));
+        let requested = keep.len() as u64;
+        self.next_id += keep.len() as u32;
+        self.counts.added += requested;
+        self.counts.dropped += requested - taken.iter().filter(|&&t| t).count() as u64;
+        taken
+    }
+
+    /// Counts `refused` particles as asked for and dropped, without giving them ids (those a
+    /// call asked for too close to each other).
+    pub fn refuse(&mut self, refused: usize) {
+        self.counts.added += refused as u64;
+        self.counts.dropped += refused as u64;
     }
 
     /// Removes the particles whose slot `dead` marks, keeping the others in order; `state`

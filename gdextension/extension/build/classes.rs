@@ -478,12 +478,19 @@ impl {class} {{",
         out,
         "    /// Adds particles at `positions` ({length}, local) with `velocities` ({length}/s, as many), before the
     /// next frame's steps; those the budget (`max_particles`) has no room for are dropped and counted
-    /// (get_particle_counts()). Bad input (lengths that differ, a value not finite, a position outside
-    /// the bounds) is refused with an error, and nothing is added.
+    /// (get_particle_counts()), and so, unless `allow_overlap`, is each one closer than 0.9
+    /// `particle_spacing` to the water (as of the last step) or to an earlier one of the call. Bad input
+    /// (lengths that differ, a value not finite, a position outside the bounds) is refused with an error,
+    /// and nothing is added.
     #[func]
-    fn add_particles(&mut self, positions: Packed{vector}Array, velocities: Packed{vector}Array) {{
+    fn add_particles(
+        &mut self,
+        positions: Packed{vector}Array,
+        velocities: Packed{vector}Array,
+        #[opt(default = false)] allow_overlap: bool,
+    ) {{
         let convert = |a: &Packed{vector}Array| a.as_slice().iter().map(|&v| v.to_core()).collect::<Vec<_>>();
-        core::add_particles(self, convert(&positions), convert(&velocities));
+        core::add_particles(self, convert(&positions), convert(&velocities), allow_overlap);
     }}
     /// Removes every particle inside `shape` placed by `transform` (the node's local frame) before the
     /// next frame's steps. On the GPU: circles, rectangles, capsules (and spheres, boxes, cylinders).

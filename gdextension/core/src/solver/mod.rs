@@ -168,16 +168,41 @@ impl<S: Space> CpuSolver<S> {
     /// Appends particles at `positions` with `velocities` after the live ones, as many as the
     /// budget has room for (the rest are dropped and counted). Returns how many were added.
     pub fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) -> usize {
+        self.append(positions, velocities, &vec![true; positions.len()])
+    }
+
+    /// As [`Self::add_particles`], but a particle closer than its `distances[k]` (0: not
+    /// checked) to a live one is dropped and counted instead (see [`crate::placement`]).
+    pub fn add_particles_clear_of_water(
+        &mut self,
+        positions: &[S::Vector],
+        velocities: &[S::Vector],
+        distances: &[f64],
+    ) -> usize {
+        let clear = crate::placement::clear_of::<S>(&self.positions, positions, distances);
+        self.append(positions, velocities, &clear)
+    }
+
+    /// Appends the particles `keep` marks, as many as fit.
+    fn append(&mut self, positions: &[S::Vector], velocities: &[S::Vector], keep: &[bool]) -> usize {
         assert_eq!(positions.len(), velocities.len(), "one velocity per position");
-        let fit = self.population.append(positions.len());
-        self.positions.extend_from_slice(&positions[..fit]);
-        self.predicted.extend_from_slice(&positions[..fit]);
-        self.velocities.extend_from_slice(&velocities[..fit]);
+        let taken = self.population.append_kept(keep);
+        let before = self.positions.len();
+        for k in (0..taken.len()).filter(|&k| taken[k]) {
+            self.positions.push(positions[k]);
+            self.predicted.push(positions[k]);
+            self.velocities.push(velocities[k]);
+        }
         let n = self.positions.len();
         for array in [&mut self.densities, &mut self.near_densities, &mut self.lambdas] {
             array.resize(n, 0.0);
         }
-        fit
+        n - before
+    }
+
+    /// Counts `refused` particles as asked for and dropped (see [`Population::refuse`]).
+    pub fn refuse_particles(&mut self, refused: usize) {
+        self.population.refuse(refused);
     }
 
     /// Removes every particle whose position is inside one of `shapes` (a signed distance

@@ -17,7 +17,7 @@ use godot::prelude::*;
 use sph_core::{Region, Space2};
 
 use super::boxes;
-use super::handles::{drag, handle_position, handles_per_box, jet_arrow, HandleId, JET_ARROW_SECONDS};
+use super::handles::{drag, handle_position, handles_per_box, jet_arrow, jet_label, HandleId, JET_ARROW_SECONDS};
 use crate::nodes::convert::GodotVector;
 use crate::nodes::spawner::GodotRegion;
 
@@ -117,12 +117,7 @@ fn draw_member(overlay: &mut Gd<Control>, node: &Gd<Node2D>) {
                 .width(2.0)
                 .done();
         }
-        let enabled = node.get("enabled").try_to::<bool>().unwrap_or(true);
-        let label = if enabled {
-            format!("{} /s", number("rate"))
-        } else {
-            "off".to_owned()
-        };
+        let label = jet_label(number("rate"), node.get("enabled").try_to::<bool>().unwrap_or(true));
         if let Some(font) = overlay.get_theme_default_font() {
             let tip = xform * Vector2::new(length as f32, 0.0);
             overlay.draw_string(&font, tip + Vector2::new(6.0, -6.0), &label);

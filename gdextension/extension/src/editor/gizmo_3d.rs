@@ -1,7 +1,7 @@
 //! The 3D editor's gizmos: handles on the faces of a `FluidSimulation3D`'s bounds and of each
 //! spawn region (dragged along their axis, as a ReflectionProbe's), each `FluidEmitter3D`'s jet
 //! as an arrow (its length the distance the jet travels in `JET_ARROW_SECONDS`, a ring of its
-//! radius at the nozzle), and each `FluidDrain3D`'s shape as lines.
+//! radius at the nozzle) with its rate beside the tip, and each `FluidDrain3D`'s shape as lines.
 //!
 //! Emitters and drains are not tool classes: in the editor they are Godot-side placeholders, so
 //! their values are read through their properties, never through a Rust binding.
@@ -10,14 +10,15 @@ use glam::DVec3;
 use godot::classes::mesh::ArrayType;
 use godot::classes::{
     Camera3D, EditorInterface, EditorNode3DGizmo, EditorNode3DGizmoPlugin, IEditorNode3DGizmoPlugin, Material, Node3D,
-    Shape3D,
+    Shape3D, TextMesh,
 };
 use godot::prelude::*;
 use sph_core::Space3;
 
 use super::boxes;
 use super::handles::{
-    along_axis, drag, faces, handle_name, handle_position, handles_per_box, jet_arrow, HandleId, JET_ARROW_SECONDS,
+    along_axis, drag, faces, handle_name, handle_position, handles_per_box, jet_arrow, jet_label, HandleId,
+    JET_ARROW_SECONDS,
 };
 use crate::nodes::convert::GodotVector;
 use crate::nodes::spawner::GodotRegion;
@@ -26,6 +27,13 @@ use crate::nodes::spawner::GodotRegion;
 const HANDLES: &str = "sph_fluid_handles";
 const JET: &str = "sph_fluid_jet";
 const DRAIN: &str = "sph_fluid_drain";
+const RATE: &str = "sph_fluid_rate";
+
+/// The rate label's height (m): a `Label3D`'s at its default font and pixel sizes.
+const RATE_LABEL_HEIGHT: f32 = 0.16;
+
+/// The jet's colour: its arrow and rate label.
+const JET_COLOUR: Color = Color::from_rgba(0.3, 0.75, 1.0, 1.0);
 
 /// The gizmos of the fluid's 3D nodes.
 #[derive(GodotClass)]
@@ -40,8 +48,13 @@ impl FluidGizmo3D {
         let plugin = Self::new_gd();
         let mut base = plugin.clone().upcast::<EditorNode3DGizmoPlugin>();
         base.create_handle_material(HANDLES);
-        base.create_material(JET, Color::from_rgba(0.3, 0.75, 1.0, 1.0));
+        base.create_material(JET, JET_COLOUR);
         base.create_material(DRAIN, Color::from_rgba(1.0, 0.45, 0.2, 1.0));
+        // Text turned to the camera and drawn over the scene, as the jet's own lines are.
+        base.create_material_ex(RATE, JET_COLOUR)
+            .billboard(true)
+            .on_top(true)
+            .done();
         plugin
     }
 
@@ -128,6 +141,19 @@ impl IEditorNode3DGizmoPlugin for FluidGizmo3D {
             let material = self.material(JET);
             gizmo.add_lines(&lines, material.as_ref());
             gizmo.add_collision_segments(&lines);
+            let mut label = TextMesh::new_gd();
+            label.set_text(&jet_label(
+                number("rate"),
+                node.get("enabled").try_to::<bool>().unwrap_or(true),
+            ));
+            label.set_font_size(32);
+            label.set_pixel_size(RATE_LABEL_HEIGHT / 32.0);
+            let beside_tip = Vector3::new(0.0, RATE_LABEL_HEIGHT, -length as f32);
+            gizmo
+                .add_mesh_ex(&label)
+                .material(self.material(RATE).as_ref())
+                .transform(Transform3D::new(Basis::IDENTITY, beside_tip))
+                .done();
         } else if let Ok(shape) = node.get("shape").try_to::<Gd<Shape3D>>() {
             let Some(mesh) = shape.get_debug_mesh() else {
                 return;

@@ -88,6 +88,15 @@ impl HandleId {
     }
 }
 
+/// The label at an emitter's arrow: its rate, or `off` while it is disabled.
+pub fn jet_label(rate: f64, enabled: bool) -> String {
+    if enabled {
+        format!("{rate} /s")
+    } else {
+        "off".to_owned()
+    }
+}
+
 /// The emitter's arrow in its own frame, as line segments: the jet from `centre` along
 /// `direction` (unit) for `length`, its head, and the nozzle across it (`across`: one axis in 2D,
 /// a bar of `half_width` either side; two in 3D, a ring of that radius).

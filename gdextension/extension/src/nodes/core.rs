@@ -11,7 +11,7 @@ use godot::prelude::*;
 use sph_core::params::table::Declaration;
 use sph_core::params::validate::check_vector;
 use sph_core::params::SolverPreset;
-use sph_core::{BodySum, Collider, FluidParams, Issue, Space};
+use sph_core::{placement, BodySum, Collider, FluidParams, Issue, Space};
 
 use super::class_table::NODE_PROPERTIES;
 use super::drain::{self, Drain};
@@ -420,11 +420,13 @@ where
 
 /// Adds particles before the next frame's steps (see the generated `add_particles`): refused
 /// whole, with an error naming the problem, when the arrays differ in length, a value is not
-/// finite or a position is outside the tank.
+/// finite or a position is outside the tank. Unless `allow_overlap`, a particle closer than
+/// `placement::MIN_SEPARATION` spacings to another is dropped.
 pub fn add_particles<N: FluidNode>(
     node: &mut N,
     positions: Vec<<N::Space as Space>::Vector>,
     velocities: Vec<<N::Space as Space>::Vector>,
+    allow_overlap: bool,
 ) where
     FluidParams<N::Space>: Default + SolverPreset,
 {
@@ -455,7 +457,18 @@ pub fn add_particles<N: FluidNode>(
     if let Err(problem) = check() {
         return godot_error!("{class}.add_particles: {problem}; nothing is added");
     }
-    if !node.core_mut().driver.add_particles(&positions, &velocities, 0.0) {
+    // At most a cell of the neighbour search, which the GPU's check walks.
+    let p = &s.sim.params;
+    let apart = if allow_overlap {
+        0.0
+    } else {
+        (placement::MIN_SEPARATION * p.particle_spacing).min(p.smoothing_radius)
+    };
+    if !node
+        .core_mut()
+        .driver
+        .add_particles(&positions, &velocities, 0.0, apart)
+    {
         godot_error!("{class}.add_particles: the simulation is not running; nothing is added");
     }
 }
@@ -584,7 +597,7 @@ macro_rules! fluid_node_api {
 
             /// What came and went since the start, as a Dictionary of ints: `spawned`, `added`
             /// (asked for by add_particles() or emitted), `dropped` (of those, the ones the
-            /// budget had no room for), `removed` (drained, expired, out of open bounds or removed
+            /// budget had no room for or add_particles() found on other particles), `removed` (drained, expired, out of open bounds or removed
             /// by remove_particles_in()), `expired` (of those, the ones whose emitter's lifetime
             /// ended) and `live` (spawned + added - dropped - removed), and `budget` (the slots
             /// allocated). On the GPU as of its latest readback, like

@@ -199,7 +199,8 @@ pub fn emit<N: FluidNode>(node: &mut N, s: &NodeSettings<N::Space>, dt: f64) {
         core.driver.warn_once(kind, message);
     }
     for (positions, velocities, lifetime) in batches {
-        core.driver.add_particles(&positions, &velocities, lifetime);
+        // The nozzle keeps its particles off the water itself (the field's rule above).
+        core.driver.add_particles(&positions, &velocities, lifetime, 0.0);
     }
 }
 

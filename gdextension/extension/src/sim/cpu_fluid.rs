@@ -11,8 +11,8 @@ use godot::prelude::*;
 use std::rc::Rc;
 
 use sph_core::{
-    BodySum, Collider, CpuSolver, FieldGrid, FieldSums, FluidField, FluidParams, NeighbourSearch, ParticleState,
-    PopulationCounts, SpawnData,
+    placement, BodySum, Collider, CpuSolver, FieldGrid, FieldSums, FluidField, FluidParams, NeighbourSearch,
+    ParticleState, PopulationCounts, SpawnData,
 };
 
 use super::{Backend, Dimension, FrameStats, RenderSettings};
@@ -37,7 +37,26 @@ pub struct CpuFluid<S: Dimension> {
     id_removals: Vec<(Vec<Range<u32>>, u64)>,
     /// Particles removed through each tally's shapes.
     drained: HashMap<u64, u64>,
-    appended: (Vec<S::Vector>, Vec<S::Vector>),
+    appended: Appended<S>,
+}
+
+/// Particles asked for since the last frame, each with the least distance to the water it
+/// needs (0: none).
+struct Appended<S: Dimension> {
+    positions: Vec<S::Vector>,
+    velocities: Vec<S::Vector>,
+    distances: Vec<f64>,
+}
+
+// Manual so that `S` itself need not be `Default`.
+impl<S: Dimension> Default for Appended<S> {
+    fn default() -> Self {
+        Appended {
+            positions: Vec::new(),
+            velocities: Vec::new(),
+            distances: Vec::new(),
+        }
+    }
 }
 
 impl<S: Dimension> CpuFluid<S> {
@@ -56,7 +75,7 @@ impl<S: Dimension> CpuFluid<S> {
             removals: Vec::new(),
             id_removals: Vec::new(),
             drained: HashMap::new(),
-            appended: (Vec::new(), Vec::new()),
+            appended: Appended::default(),
         }
     }
 
@@ -106,13 +125,23 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
         self.solver.population().counts()
     }
     fn room(&self) -> usize {
-        self.solver.population().room().saturating_sub(self.appended.0.len())
+        self.solver
+            .population()
+            .room()
+            .saturating_sub(self.appended.positions.len())
     }
-    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) -> Range<u32> {
-        let first = self.solver.population().next_id() + self.appended.0.len() as u32;
-        self.appended.0.extend_from_slice(positions);
-        self.appended.1.extend_from_slice(velocities);
-        first..first + positions.len() as u32
+    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector], apart: f64) -> Range<u32> {
+        let first = self.solver.population().next_id() + self.appended.positions.len() as u32;
+        let kept = placement::spread_out::<S>(positions, apart);
+        let pending = &mut self.appended;
+        for k in (0..kept.len()).filter(|&k| kept[k]) {
+            pending.positions.push(positions[k]);
+            pending.velocities.push(velocities[k]);
+            pending.distances.push(apart);
+        }
+        let queued = kept.iter().filter(|&&k| k).count();
+        self.solver.refuse_particles(positions.len() - queued);
+        first..first + queued as u32
     }
     fn remove_ids(&mut self, ranges: &[Range<u32>], tally: u64) {
         self.id_removals.push((ranges.to_vec(), tally));
@@ -135,7 +164,7 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
         self.stats = stats;
         self.removals.clear();
         self.id_removals.clear();
-        self.appended = (Vec::new(), Vec::new());
+        self.appended = Appended::default();
         Ok(())
     }
     fn set_params(&mut self, params: &FluidParams<S>, render: RenderSettings) {
@@ -167,8 +196,9 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
         for (ranges, tally) in std::mem::take(&mut self.id_removals) {
             *self.drained.entry(tally).or_default() += self.solver.remove_ids(&ranges) as u64;
         }
-        let (positions, velocities) = std::mem::take(&mut self.appended);
-        self.solver.add_particles(&positions, &velocities);
+        let new = std::mem::take(&mut self.appended);
+        self.solver
+            .add_particles_clear_of_water(&new.positions, &new.velocities, &new.distances);
         if substeps > 0 {
             let start = Instant::now();
             self.solver.set_neighbour_search(search);

@@ -177,14 +177,21 @@ impl<S: Dimension> Driver<S> {
         }
     }
 
-    /// Appends particles before the next frame's steps (those beyond the budget are dropped and
+    /// Appends particles before the next frame's steps (those beyond the budget, and with
+    /// `apart` above 0 those closer than it to another or to the water, are dropped and
     /// counted); with a `lifetime` above 0 (s), they leave that much simulated time later.
     /// Returns false, adding nothing, while the simulation is not running.
-    pub fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector], lifetime: f64) -> bool {
+    pub fn add_particles(
+        &mut self,
+        positions: &[S::Vector],
+        velocities: &[S::Vector],
+        lifetime: f64,
+        apart: f64,
+    ) -> bool {
         let Some(running) = &mut self.running else {
             return false;
         };
-        let ids = running.backend.add_particles(positions, velocities);
+        let ids = running.backend.add_particles(positions, velocities, apart);
         if lifetime > 0.0 {
             running.lifetimes.add(ids, self.simulated_time + lifetime);
         }

@@ -348,6 +348,14 @@ gpu_struct! {
         pub first_id: u32,
         /// Remove pass: the id ranges after the shapes.
         pub ranges: u32,
+        /// Append pass: the first new particle's index in the appended buffer.
+        pub first: u32,
+        /// Append pass: a new particle closer than this to a live one is dropped (0: none is).
+        pub apart: f32,
+        /// Unused.
+        pub padding_0: u32,
+        /// Unused.
+        pub padding_1: u32,
         /// Unused.
         pub padding_2: u32,
     }

@@ -318,7 +318,7 @@ impl<S: Dimension> GpuFluid<S> {
             .stats
             .write_at(4, &[0u8; std::mem::size_of::<FrameStatsBlock>() - 4]);
         let pushing = substeps > 0 && self.body_slots > 0;
-        let (removals, appended, tallies) = self.upload_pending();
+        let (removals, runs, tallies) = self.upload_pending();
         if pushing {
             self.buffers
                 .body_pushes
@@ -335,7 +335,7 @@ impl<S: Dimension> GpuFluid<S> {
             field.clear();
         }
         let mut list = ComputeList::begin(&self.rd);
-        self.record_pending(&mut list, removals, appended);
+        self.record_pending(&mut list, removals, &runs);
         let profiled = timed && self.profile_passes;
         for step in 0..substeps {
             // Each pass of the first step between two timestamps.
@@ -367,7 +367,7 @@ impl<S: Dimension> GpuFluid<S> {
         if let Some(Ok(field)) = &mut self.field {
             field.read_async(self.params.max_speed);
         }
-        if substeps > 0 || removals.any() || appended > 0 {
+        if substeps > 0 || removals.any() || !runs.is_empty() {
             self.read_population_async();
         }
         if tallies.iter().any(Option::is_some) {
@@ -441,8 +441,8 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
     fn room(&self) -> usize {
         GpuFluid::room(self)
     }
-    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) -> Range<u32> {
-        self.queue_particles(positions, velocities)
+    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector], apart: f64) -> Range<u32> {
+        self.queue_particles(positions, velocities, apart)
     }
     fn remove_ids(&mut self, ranges: &[Range<u32>], tally: u64) {
         self.queue_id_removals(ranges, tally);

@@ -4,7 +4,7 @@
 //! state read on request, in id order, as the CPU keeps it.
 
 use godot::prelude::*;
-use sph_core::{Collider, PopulationCounts, Shape};
+use sph_core::{placement, Collider, PopulationCounts, Shape};
 
 use std::ops::Range;
 use std::rc::Rc;
@@ -22,6 +22,8 @@ use crate::sim::Dimension;
 pub(super) struct Pending<S: Dimension> {
     /// Position, velocity, position, velocity... of the particles to append.
     appended: Vec<S::Stored>,
+    /// Their runs, in order, each appended by a dispatch of its own.
+    runs: Vec<AppendRun>,
     /// The shapes to remove particles in, each with the tally that counts what it takes.
     removals: Vec<(ColliderBlock, Option<u64>)>,
     /// The id ranges to remove, likewise.
@@ -32,6 +34,7 @@ impl<S: Dimension> Default for Pending<S> {
     fn default() -> Self {
         Pending {
             appended: Vec::new(),
+            runs: Vec::new(),
             removals: Vec::new(),
             id_ranges: Vec::new(),
         }
@@ -50,6 +53,14 @@ impl Removals {
     pub(super) fn any(&self) -> bool {
         self.shapes + self.ranges > 0
     }
+}
+
+/// Consecutive particles of the appended buffer that need the same distance to the water.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct AppendRun {
+    count: u32,
+    /// A particle closer than this to a live one is dropped (0: none is).
+    apart: f32,
 }
 
 /// What the asynchronous readbacks of the population block have brought, and what was decided
@@ -117,18 +128,38 @@ fn without_table<S: Dimension>(shape: &Shape<S>) -> bool {
 
 impl<S: Dimension> GpuFluid<S> {
     /// Appends particles before the next frame's steps, as many as its batch holds (the
-    /// budget); the rest are dropped and counted here. Returns the ids the batch gives them.
-    pub(super) fn queue_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector]) -> Range<u32> {
+    /// budget), those `apart` or more from each other; the rest are dropped and counted here.
+    /// The append pass drops those closer than `apart` to the water. Returns the ids the batch
+    /// gives them.
+    pub(super) fn queue_particles(
+        &mut self,
+        positions: &[S::Vector],
+        velocities: &[S::Vector],
+        apart: f64,
+    ) -> Range<u32> {
+        let kept = placement::spread_out::<S>(positions, apart);
         let queued = self.pending.appended.len() / 2;
-        let taken = positions.len().min(self.capacity() - queued);
-        for (&x, &v) in positions[..taken].iter().zip(velocities) {
-            self.pending.appended.extend([S::store(x), S::store(v)]);
+        let room = self.capacity() - queued;
+        let taken: Vec<usize> = (0..positions.len()).filter(|&k| kept[k]).take(room).collect();
+        for &k in &taken {
+            self.pending
+                .appended
+                .extend([S::store(positions[k]), S::store(velocities[k])]);
         }
-        let refused = (positions.len() - taken) as u64;
+        let run = AppendRun {
+            count: taken.len() as u32,
+            apart: apart as f32,
+        };
+        match self.pending.runs.last_mut() {
+            Some(last) if last.apart == run.apart => last.count += run.count,
+            _ if run.count > 0 => self.pending.runs.push(run),
+            _ => {}
+        }
+        let refused = (positions.len() - taken.len()) as u64;
         self.refused.added += refused;
         self.refused.dropped += refused;
         let first = self.next_id.wrapping_add(queued as u32);
-        first..first.wrapping_add(taken as u32)
+        first..first.wrapping_add(taken.len() as u32)
     }
 
     /// Removes the particles whose ids are in `ranges` before the next frame's steps, after the
@@ -151,9 +182,10 @@ impl<S: Dimension> GpuFluid<S> {
     }
 
     /// Uploads what is pending (before the frame's compute list begins): the removal shapes
-    /// and id ranges after their counts, cleared (as many as a batch holds: the rest wait);
-    /// returns how many shapes, ranges and particles, and each entry's tally.
-    pub(super) fn upload_pending(&mut self) -> (Removals, u32, Vec<Option<u64>>) {
+    /// and id ranges after their counts, cleared (as many as a batch holds: the rest wait), and
+    /// the particles; returns how many shapes and ranges, the particles' runs, and each
+    /// entry's tally.
+    pub(super) fn upload_pending(&mut self) -> (Removals, Vec<AppendRun>, Vec<Option<u64>>) {
         let max = MAX_REMOVAL_SHAPES as usize;
         let shapes = self.pending.removals.len().min(max);
         let ranges = self.pending.id_ranges.len().min(max - shapes);
@@ -171,8 +203,7 @@ impl<S: Dimension> GpuFluid<S> {
             bytes.extend_from_slice(bytemuck::cast_slice(&batch));
             self.buffers.removals.write(&bytes);
         }
-        let appended = self.pending.appended.len() / 2;
-        if appended > 0 {
+        if !self.pending.appended.is_empty() {
             self.buffers
                 .appended
                 .write(bytemuck::cast_slice(&std::mem::take(&mut self.pending.appended)));
@@ -181,7 +212,7 @@ impl<S: Dimension> GpuFluid<S> {
             shapes: shapes as u32,
             ranges: ranges as u32,
         };
-        (removals, appended as u32, tallies)
+        (removals, std::mem::take(&mut self.pending.runs), tallies)
     }
 
     /// Asks for the counts of this frame's removal shapes (they arrive a few frames later,
@@ -209,7 +240,7 @@ impl<S: Dimension> GpuFluid<S> {
 
     /// Records the remove and append passes of what [`Self::upload_pending`] uploaded: removal
     /// first, so that a new particle is never taken by an older shape.
-    pub(super) fn record_pending(&mut self, list: &mut ComputeList, removals: Removals, appended: u32) {
+    pub(super) fn record_pending(&mut self, list: &mut ComputeList, removals: Removals, runs: &[AppendRun]) {
         if removals.any() {
             let batch = BatchBlock {
                 count: removals.shapes,
@@ -221,17 +252,21 @@ impl<S: Dimension> GpuFluid<S> {
                 .remove
                 .dispatch_with(list, groups, bytemuck::bytes_of(&batch));
         }
-        if appended > 0 {
+        let mut first = 0;
+        for run in runs {
             let batch = BatchBlock {
-                count: appended,
+                count: run.count,
                 first_id: self.next_id,
+                first,
+                apart: run.apart,
                 ..BatchBlock::default()
             };
-            self.next_id = self.next_id.wrapping_add(appended);
-            self.appended_total += appended as u64;
+            first += run.count;
+            self.next_id = self.next_id.wrapping_add(run.count);
+            self.appended_total += run.count as u64;
             self.common
                 .append
-                .dispatch_with(list, groups_for(appended), bytemuck::bytes_of(&batch));
+                .dispatch_with(list, groups_for(run.count), bytemuck::bytes_of(&batch));
         }
     }
 
