@@ -1,13 +1,11 @@
 # Water that comes and goes against water that stays (docs/usage.md, "Emitters and drains"): the
-# fixed 16k realtime dam break of bench/validate_2d.gd's frame series, then the same tank with a
-# 16k budget, 12k particles spawned, a hose pouring in and a drain taking water out, in one run, as
-# frames per second and fluid seconds per wall second, with the particles emitted and drained
-# since the start (the warm-up and the measured window). Writes <out>/emitters_2d.json.
+# fixed 16k realtime dam break of bench/validate_2d.gd's frame series, then the same dam break in a
+# budget of its own 16k with a hose pouring in (as fast as the drain frees room: the budget is
+# full) and a drain taking water out, in one run, as frames per second and fluid seconds per wall
+# second, with the particles emitted and drained since the start (the warm-up and the measured
+# window) and the live count at the end. Writes <out>/emitters_2d.json.
 #   tools/run_in_env.sh godot --path . -s res://bench/emitters_2d.gd -- --out=res://docs
 extends "res://bench/validate_2d.gd"
-
-const BUDGET := FRAME_N
-const SPAWNED := 12288
 
 
 ## Adds a hose high in the right half of `sim`'s tank, aimed down and left, and a drain in its
@@ -23,7 +21,7 @@ func _hose_and_drain(sim: FluidSimulation2D) -> Array:
 	sim.add_child(hose)
 	var drain := FluidDrain2D.new()
 	var circle := CircleShape2D.new()
-	circle.radius = 80.0
+	circle.radius = 56.0
 	drain.shape = circle
 	drain.position = Vector2(0.0, size.y)
 	sim.add_child(drain)
@@ -40,11 +38,6 @@ func _run() -> void:
 		var sim := _frame_sim(n, "realtime")
 		var nodes := []
 		if flowing:
-			# The same tank, a narrower column: room in the budget for the hose.
-			var column: Rect2 = sim.spawner.regions[0]
-			var spawned := n * SPAWNED / BUDGET
-			column.size.x *= float(spawned) / n
-			sim.spawner = _count_spawn(ParticleSpawner2D.new(), column, spawned)
 			sim.max_particles = n
 			nodes = _hose_and_drain(sim)
 		var run := await Frame.window(self, sim, true, _smoke)

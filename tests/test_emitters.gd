@@ -95,6 +95,13 @@ func _median_height(sim: Node, dim: int) -> float:
 	return 2.0 * depths[depths.size() / 2]
 
 
+## Makes `sim`'s solver iterate until its density error is under `error` (0: as the preset).
+func _hold_density(sim: Node, error: float) -> void:
+	if error > 0.0:
+		sim.parameters.max_density_error = error
+		sim.parameters.iterations = 60
+
+
 ## A few frames with nothing emitted, so that the GPU's counts (read back two or three frames
 ## late) catch up.
 func _settle_counts(sim: Node, frames := 8) -> void:
@@ -106,74 +113,75 @@ func _settle_counts(sim: Node, frames := 8) -> void:
 ## A hose of known rate fills a closed tank for 3 s, then the water settles: the emitted count
 ## is the rate's, every particle is alive, the water's height is what the count and the spacing
 ## give (a particle per spacing^DIM), no step was rejected, and no two particles near the
-## nozzle came closer than a third of a spacing (read every frame).
+## nozzle came closer than a third of a spacing (read every frame). The realtime preset's few
+## iterations leave the water a few per cent denser than the lattice; with max_density_error
+## (the last case) it holds the lattice's height within 3%.
 func test_a_hose_fills_a_closed_tank_at_its_rate() -> void:
-	for dim in [2, 3]:
-		for cpu in [true, false]:
-			var label := _label(dim, cpu)
-			var sim := _tank(dim, cpu, 4096)
-			var spacing: float = sim.parameters.particle_spacing
-			var rate := 120.0 if dim == 2 else 400.0
-			var hose := _hose(sim, dim, rate, 150.0 if dim == 2 else 1.0)
-			var seconds := 3.0
-			var closest := INF
-			for i in int(seconds / FRAME):
-				sim.simulate(FRAME)
-				await wait_process_frames(1)
-				closest = minf(closest, _closest_at(sim, hose.position, spacing))
-			hose.enabled = false
-			for i in 120:
-				sim.simulate(FRAME)
-				await wait_process_frames(1)
-			var emitted: int = hose.get_emitted_count()
-			var expected := rate * seconds
-			assert_almost_eq(
-				float(emitted), expected, expected * 0.03, label + ": the rate's count"
+	for c in [[2, true, 0.0], [2, false, 0.0], [3, true, 0.0], [3, false, 0.0], [3, false, 0.005]]:
+		var dim: int = c[0]
+		var cpu: bool = c[1]
+		var density_error: float = c[2]
+		var label := _label(dim, cpu) + (" max_density_error" if density_error > 0.0 else "")
+		var sim := _tank(dim, cpu, 4096)
+		_hold_density(sim, density_error)
+		var spacing: float = sim.parameters.particle_spacing
+		var rate := 120.0 if dim == 2 else 400.0
+		var hose := _hose(sim, dim, rate, 150.0 if dim == 2 else 1.0)
+		var seconds := 3.0
+		var closest := INF
+		for i in int(seconds / FRAME):
+			sim.simulate(FRAME)
+			await wait_process_frames(1)
+			closest = minf(closest, _closest_at(sim, hose.position, spacing))
+		hose.enabled = false
+		for i in 120:
+			sim.simulate(FRAME)
+			await wait_process_frames(1)
+		var emitted: int = hose.get_emitted_count()
+		var expected := rate * seconds
+		assert_almost_eq(float(emitted), expected, expected * 0.03, label + ": the rate's count")
+		assert_eq(sim.get_particle_count(), emitted, label + ": every emitted particle is alive")
+		assert_eq(sim.get_rejected_count(), 0, label + ": no step rejected")
+		assert_gt(closest, spacing / 3.0, label + ": no particle lands on another at the nozzle")
+		# The height the count gives, against the water's top: the mean of the highest
+		# particles (one per spacing across the tank) plus half a spacing.
+		var area: float = TANK_2D.size.x if dim == 2 else TANK_3D.x * TANK_3D.z
+		var height := emitted * pow(spacing, dim) / area
+		var depths: Array[float] = []
+		for p in sim.get_positions():
+			depths.append((p.y - _bottom(dim)) * _up(dim))
+		depths.sort()
+		var measured := _median_height(sim, dim)
+		sim.free()
+		# The preset's water at rest is a few per cent denser than the spawn lattice (its
+		# particles a little closer than particle_spacing): the same count spawned on the
+		# lattice and settled gives the height that the spacing and the preset give.
+		var pool := _tank(dim, cpu, 0)
+		_hold_density(pool, density_error)
+		if dim == 2:
+			var rects: Array[Rect2] = [
+				Rect2(Vector2(0, TANK_2D.size.y - height), Vector2(TANK_2D.size.x, height))
+			]
+			pool.spawner.regions = rects
+		else:
+			var boxes: Array[AABB] = [AABB(Vector3.ZERO, Vector3(TANK_3D.x, height, TANK_3D.z))]
+			pool.spawner.regions = boxes
+		pool.spawner.jitter = 0.1
+		pool.simulate(0.0)
+		var count: int = pool.get_particle_count()
+		for i in 120:
+			pool.simulate(FRAME)
+		var settled := _median_height(pool, dim) * emitted / count
+		pool.free()
+		print(
+			(
+				"%s: emitted %d, lattice height %.4f, settled %.4f, measured %.4f, closest %.3f spacings"
+				% [label, emitted, height, settled, measured, closest / spacing]
 			)
-			assert_eq(
-				sim.get_particle_count(), emitted, label + ": every emitted particle is alive"
-			)
-			assert_eq(sim.get_rejected_count(), 0, label + ": no step rejected")
-			assert_gt(
-				closest, spacing / 3.0, label + ": no particle lands on another at the nozzle"
-			)
-			# The height the count gives, against the water's top: the mean of the highest
-			# particles (one per spacing across the tank) plus half a spacing.
-			var area: float = TANK_2D.size.x if dim == 2 else TANK_3D.x * TANK_3D.z
-			var height := emitted * pow(spacing, dim) / area
-			var depths: Array[float] = []
-			for p in sim.get_positions():
-				depths.append((p.y - _bottom(dim)) * _up(dim))
-			depths.sort()
-			var measured := _median_height(sim, dim)
-			sim.free()
-			# The preset's water at rest is a few per cent denser than the spawn lattice (its
-			# particles a little closer than particle_spacing): the same count spawned on the
-			# lattice and settled gives the height that the spacing and the preset give.
-			var pool := _tank(dim, cpu, 0)
-			if dim == 2:
-				var rects: Array[Rect2] = [
-					Rect2(Vector2(0, TANK_2D.size.y - height), Vector2(TANK_2D.size.x, height))
-				]
-				pool.spawner.regions = rects
-			else:
-				var boxes: Array[AABB] = [AABB(Vector3.ZERO, Vector3(TANK_3D.x, height, TANK_3D.z))]
-				pool.spawner.regions = boxes
-			pool.spawner.jitter = 0.1
-			pool.simulate(0.0)
-			var count: int = pool.get_particle_count()
-			for i in 120:
-				pool.simulate(FRAME)
-			var settled := _median_height(pool, dim) * emitted / count
-			pool.free()
-			print(
-				(
-					"%s: emitted %d, lattice height %.4f, settled %.4f, measured %.4f, closest %.3f spacings"
-					% [label, emitted, height, settled, measured, closest / spacing]
-				)
-			)
-			assert_almost_eq(measured, settled, settled * 0.03, label + ": the water's height")
-			assert_almost_eq(measured, height, height * 0.06, label + ": near the lattice's")
+		)
+		assert_almost_eq(measured, settled, settled * 0.03, label + ": the water's height")
+		var off := 0.03 if density_error > 0.0 else 0.06
+		assert_almost_eq(measured, height, height * off, label + ": near the lattice's")
 
 
 ## A hose and a drain together: spawned + emitted - drained = live, every frame on the CPU, and
