@@ -269,7 +269,7 @@ func test_the_filter_keeps_a_depth_edge_sharp() -> void:
 ## A still pool filling the tank's floor, seen from above its front, in SURFACE at `scale` of the
 ## viewport's resolution: its frame, the screen polygon of its flat top (inset 0.08 m from the
 ## walls), the frame's shares against its projected spheres (_measure), and a frame after each
-## of `changes` (called in turn).
+## of `changes` (called in turn with the pool's node).
 func _still_pool(scale: float, changes: Array[Callable] = []) -> Dictionary:
 	_sim.hide()
 	var sim := FluidSimulation3D.new()
@@ -297,7 +297,7 @@ func _still_pool(scale: float, changes: Array[Callable] = []) -> Dictionary:
 	var shares := _measure(image, sim, camera)
 	var later: Array[Image] = []
 	for change in changes:
-		change.call()
+		change.call(sim)
 		later.append(await _frame())
 	var top := _pool_top(sim.get_positions(), _sphere_radius(sim))
 	var inset := 0.08
@@ -431,8 +431,8 @@ func test_the_water_is_lit_by_the_scene_light_and_reflects_its_sky() -> void:
 	var world := WorldEnvironment.new()
 	world.environment = environment
 	add_child(world)
-	var red := func() -> void: light.light_color = Color(1.0, 0.3, 0.2)
-	var no_sky := func() -> void:
+	var red := func(_pool: FluidSimulation3D) -> void: light.light_color = Color(1.0, 0.3, 0.2)
+	var no_sky := func(_pool: FluidSimulation3D) -> void:
 		light.light_color = Color.WHITE
 		environment.background_mode = Environment.BG_COLOR
 		environment.background_color = Color.BLACK
@@ -454,3 +454,193 @@ func test_the_water_is_lit_by_the_scene_light_and_reflects_its_sky() -> void:
 	assert_gt(red_share.call(reddened), 1.1 * red_share.call(white), "a red light reddens it")
 	var change := absf(skyless.get_luminance() - white.get_luminance()) / white.get_luminance()
 	assert_gt(change, 0.05, "the sky's reflection is gone with the sky")
+
+
+## The screen rectangle of the projected particle centres of `sim` seen by `camera`, `inset` px
+## inside: pixels that show the water.
+func _water_box(sim: FluidSimulation3D, camera: Camera3D, inset: float) -> Rect2i:
+	var discs := _discs(sim, camera)
+	var lo := Vector2(INF, INF)
+	var hi := -lo
+	for d in discs:
+		lo = lo.min(Vector2(d.x, d.y))
+		hi = hi.max(Vector2(d.x, d.y))
+	return Rect2i(Vector2i(lo + Vector2.ONE * inset), Vector2i(hi - lo - 2.0 * Vector2.ONE * inset))
+
+
+## The mean colour of the pixels in `box`.
+static func _box_mean(image: Image, box: Rect2i) -> Color:
+	var sum := Color(0, 0, 0, 0)
+	for y in range(box.position.y, box.end.y):
+		for x in range(box.position.x, box.end.x):
+			sum += image.get_pixel(x, y)
+	return sum / maxf(box.get_area(), 1.0)
+
+
+## The mean over the pixels in `box` of the largest channel difference between `a` and `b`.
+static func _box_difference(a: Image, b: Image, box: Rect2i) -> float:
+	var sum := 0.0
+	for y in range(box.position.y, box.end.y):
+		for x in range(box.position.x, box.end.x):
+			var p := a.get_pixel(x, y)
+			var q := b.get_pixel(x, y)
+			sum += maxf(absf(p.r - q.r), maxf(absf(p.g - q.g), absf(p.b - q.b)))
+	return sum / maxf(box.get_area(), 1.0)
+
+
+static func _blue_share(c: Color) -> float:
+	return c.b / maxf(c.r + c.g + c.b, 1e-6)
+
+
+## surface_absorption is the water's Beer-Lambert rate: the top of a still pool (about 0.15 m
+## deep, seen through 0.2 m and more of water) under a white sun is the grey background and the
+## sun's highlight at 0 per m (nothing absorbed, nothing scattered), and turns bluer (the still
+## speed colour), its red (what that colour lacks) absorbed, as the rate grows from 0 to 3 and to
+## the default 18 per m.
+func test_absorption_colours_thick_water() -> void:
+	var light := _add_light()
+	var clear := func(pool: FluidSimulation3D) -> void: pool.surface_absorption = 0.0
+	var faint := func(pool: FluidSimulation3D) -> void: pool.surface_absorption = 3.0
+	var changes: Array[Callable] = [clear, faint]
+	var pool := await _still_pool(1.0, changes)
+	light.free()
+	var none := _mean_colour(pool.later[0], pool.top)
+	var weak := _mean_colour(pool.later[1], pool.top)
+	var default := _mean_colour(pool.image, pool.top)
+	print(
+		(
+			"  the top: %s at 0 per m, %s at 3, %s at 18 (blue shares %.2f, %.2f, %.2f)"
+			% [
+				none.to_html(false),
+				weak.to_html(false),
+				default.to_html(false),
+				_blue_share(none),
+				_blue_share(weak),
+				_blue_share(default)
+			]
+		)
+	)
+	assert_gt(_blue_share(weak), _blue_share(none) + 0.05, "3 per m: bluer than clear water")
+	assert_gt(_blue_share(default), _blue_share(weak) + 0.05, "18 per m: bluer still")
+	assert_lt(weak.r, 0.9 * none.r, "3 per m: some red absorbed")
+	assert_lt(default.r, 0.85 * weak.r, "18 per m: more red absorbed")
+
+
+## surface_refraction bends the scene behind the water: the block seen from the front, nearly
+## clear (1 per m of absorption), before a checkerboard of 5 cm squares. Over the block's
+## pixels, the frame at refraction 4 differs from the one at 0 by more than 0.05 on average (the
+## squares seen through the water move), while two frames at 0 are the same.
+func test_refraction_bends_the_scene_behind_the_water() -> void:
+	var checker := Image.create(256, 192, false, Image.FORMAT_RGB8)
+	for y in checker.get_height():
+		for x in checker.get_width():
+			checker.set_pixel(x, y, Color.WHITE if (x / 8 + y / 8) % 2 == 0 else Color.BLACK)
+	var material := StandardMaterial3D.new()
+	material.shading_mode = BaseMaterial3D.SHADING_MODE_UNSHADED
+	material.albedo_texture = ImageTexture.create_from_image(checker)
+	material.texture_filter = BaseMaterial3D.TEXTURE_FILTER_NEAREST
+	var wall := MeshInstance3D.new()
+	var quad := QuadMesh.new()
+	quad.size = Vector2(1.6, 1.2)
+	wall.mesh = quad
+	wall.material_override = material
+	wall.position = Vector3(0.3, 0.25, -0.1)
+	add_child(wall)
+	_sim.surface_absorption = 1.0
+	_sim.render_mode = FluidSimulation3D.SURFACE
+	_sim.surface_refraction = 0.0
+	var straight := await _frame()
+	var again := await _frame()
+	_sim.surface_refraction = 4.0
+	var bent := await _frame()
+	wall.free()
+	_sim.surface_absorption = 18.0
+	_sim.surface_refraction = 0.6
+	var box := _water_box(_sim, _camera, 6.0)
+	var moved := _box_difference(straight, bent, box)
+	var same := _box_difference(straight, again, box)
+	print(
+		(
+			"  over the block (%d px): %.3f mean change from refraction 0 to 4, %.4f between two at 0"
+			% [box.get_area(), moved, same]
+		)
+	)
+	assert_gt(box.get_area(), 5000, "pixels over the block")
+	assert_gt(moved, 0.05, "refraction moves the scene behind")
+	assert_lt(same, 0.002, "the same settings, the same pixels")
+
+
+## A jet of water (a block thrown at 2.5 m/s, under a white sun) turns white where it is faster
+## than twice surface_foam_threshold: at 1 m/s its pixels' weakest channel (what makes a colour
+## white) rises by more than 0.2 over foam off (0), and at 3 m/s (above its speed) it stays the
+## water of foam off.
+func test_foam_whitens_a_fast_jet() -> void:
+	_sim.hide()
+	var light := _add_light()
+	var sim := FluidSimulation3D.new()
+	sim.parameters = FluidParameters3D.preset("realtime")
+	sim.paused = true
+	sim.show_bounds = false
+	sim.bounds = AABB(Vector3.ZERO, TANK)
+	var spawner := ParticleSpawner3D.new()
+	var regions: Array[AABB] = [BLOCK]
+	spawner.regions = regions
+	spawner.spacing = SPACING
+	spawner.jitter = 0.1 * SPACING
+	spawner.random_seed = 7
+	spawner.initial_velocity = Vector3(2.5, 0.0, 0.0)
+	sim.spawner = spawner
+	add_child(sim)
+	sim.step(0)
+	sim.render_mode = FluidSimulation3D.SURFACE
+	var frames: Array[Image] = []
+	for threshold in [0.0, 1.0, 3.0]:
+		sim.surface_foam_threshold = threshold
+		frames.append(await _frame())
+	var box := _water_box(sim, _camera, 6.0)
+	var speed := _max_length(sim.get_velocities())
+	sim.free()
+	light.free()
+	_sim.show()
+	var off := _box_mean(frames[0], box)
+	var foam := _box_mean(frames[1], box)
+	var above := _box_mean(frames[2], box)
+	var weakest := func(c: Color) -> float: return minf(c.r, minf(c.g, c.b))
+	print(
+		(
+			"  the jet (%.2f m/s, %d px): %s with foam off, %s at 1 m/s, %s at 3 m/s"
+			% [speed, box.get_area(), off.to_html(false), foam.to_html(false), above.to_html(false)]
+		)
+	)
+	assert_almost_eq(speed, 2.5, 0.01, "the jet's speed")
+	assert_gt(box.get_area(), 5000, "pixels over the jet")
+	assert_gt(weakest.call(foam), weakest.call(off) + 0.2, "foam whitens the jet")
+	assert_lt(_box_difference(frames[0], frames[2], box), 0.002, "slower than the threshold: no foam")
+
+
+## Bad values warn, naming the property, and draw as a sane value would: NaN absorption draws
+## as the default 18 per m, a negative refraction as 0 and a NaN foam threshold as 0 (no foam).
+func test_bad_surface_values_warn_and_fall_back() -> void:
+	_sim.render_mode = FluidSimulation3D.SURFACE
+	_sim.surface_refraction = 0.0
+	var sane := await _frame()
+	var log := WarningLog.new()
+	OS.add_logger(log)
+	_sim.surface_absorption = NAN
+	_sim.surface_refraction = -1.0
+	_sim.surface_foam_threshold = NAN
+	var bad := await _frame()
+	OS.remove_logger(log)
+	_sim.surface_absorption = 18.0
+	_sim.surface_refraction = 0.6
+	_sim.surface_foam_threshold = 0.0
+	var text := log.joined()
+	print("  " + text.replace("\n", "\n  "))
+	assert_has(text, "FluidSimulation3D.surface_absorption = NaN is not finite: using 18", "")
+	assert_has(
+		text, "FluidSimulation3D.surface_refraction = -1 is outside its range [0, 10]: clamped to 0", ""
+	)
+	assert_has(text, "FluidSimulation3D.surface_foam_threshold = NaN is not finite: using 0", "")
+	var box := _water_box(_sim, _camera, 6.0)
+	assert_lt(_box_difference(sane, bad, box), 0.002, "drawn as the sane values")
+	assert_eq(_sim.get_failure(), "")

@@ -2,7 +2,8 @@
 #extension GL_GOOGLE_include_directive : require
 // Render: write each particle's MultiMesh instance straight into the MultiMesh buffer on the GPU,
 // coloured by speed. No CPU copy. Godot's layout with colours: a 2x4 (2D) or 3x4 (3D) row-major
-// transform, then RGBA; a particle is its position with a uniform scale. The budget's free slots
+// transform, then RGBA, then (3D) the custom data: the speed and three zeros; a particle is its
+// position with a uniform scale. The budget's free slots
 // (and a removed particle not yet packed out) are drawn at scale 0, transparent.
 #include "../common.glsl"
 
@@ -22,7 +23,8 @@ void main() {
         }
         return;
     }
-    float t = clamp(length(LOAD(velocities[i])) / max(params.speed_range, 1e-6), 0.0, 1.0);
+    float speed = length(LOAD(velocities[i]));
+    float t = clamp(speed / max(params.speed_range, 1e-6), 0.0, 1.0);
     float at = t * float(GRADIENT_SAMPLES - 1);
     uint lo = uint(floor(at));
     uint hi = min(lo + 1u, uint(GRADIENT_SAMPLES - 1));
@@ -41,4 +43,7 @@ void main() {
     instances[base + 1u] = colour.g;
     instances[base + 2u] = colour.b;
     instances[base + 3u] = colour.a;
+    for (uint k = 0u; k < INSTANCE_CUSTOM_FLOATS; ++k) {
+        instances[base + 4u + k] = k == 0u ? speed : 0.0;
+    }
 }

@@ -39,6 +39,7 @@
 
 #if DIM == 2
 #define INSTANCE_FLOATS 12u
+#define INSTANCE_CUSTOM_FLOATS 0u
 #define MAX_NEIGHBOURS 48u
 #define MAX_VISITED 512u
 #define SPIKY2_NORM 1.9098593
@@ -46,7 +47,8 @@
 #define POLY6_NORM 1.2732395
 #endif
 #if DIM == 3
-#define INSTANCE_FLOATS 16u
+#define INSTANCE_FLOATS 20u
+#define INSTANCE_CUSTOM_FLOATS 4u
 #define MAX_NEIGHBOURS 160u
 #define MAX_VISITED 2048u
 #define SPIKY2_NORM 2.387324
@@ -197,7 +199,7 @@ struct SurfaceParams {
     uint count;
     float filter_sigma;
     float filter_range;
-    uint padding_1;
+    float foam_speed;
     uint padding_2;
 };
 struct SmoothRound {

@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Surface pass 1, one thread per particle: the particle as a sphere, ray-traced over the pixels
-// its disc covers, into the nearest-front depth, the thickness and the colour sums.
+// its disc covers, into the nearest-front depth, the thickness and the colour and foam sums.
 #include "common_3d.glsl"
 
 layout(set = 0, binding = SURFACE_BINDING_INSTANCES, std430) readonly buffer Instances { float instances[]; };
@@ -22,6 +22,8 @@ void main() {
     }
     vec3 local = vec3(instances[b + 3u], instances[b + 7u], instances[b + 11u]);
     vec3 colour = vec3(instances[b + 12u], instances[b + 13u], instances[b + 14u]);
+    // The speed (the custom data's first float): none at foam_speed, full foam at twice it.
+    float foam = params.foam_speed > 0.0 ? clamp(instances[b + INSTANCE_FLOATS - INSTANCE_CUSTOM_FLOATS] / params.foam_speed - 1.0, 0.0, 1.0) : 0.0;
     vec3 centre = (params.local_to_view * vec4(local, 1.0)).xyz;
     float r = params.radius;
     if (-centre.z <= r) {
@@ -52,7 +54,10 @@ void main() {
             uint chord = uint(2.0 * half_chord / r * CHORD_UNITS);
             atomicAdd(thickness[p], chord);
             for (uint c = 0u; c < 3u; ++c) {
-                atomicAdd(colour_sums[p * 3u + c], uint(colour[c] * float(chord)));
+                atomicAdd(colour_sums[p * COLOUR_SUMS + c], uint(colour[c] * float(chord)));
+            }
+            if (foam > 0.0) {
+                atomicAdd(colour_sums[p * COLOUR_SUMS + 3u], uint(foam * float(chord)));
             }
         }
     }

@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Surface pass 6, one thread per pixel: the filtered depth and thickness (view units) and the
-// mean speed colour (packed RGBA8 in a float's bits) into the texture the node's composite
+// mean speed colour and foam (packed RGBA8 in a float's bits) into the texture the node's composite
 // material reads, and the view-space normal of the filtered depth, at this resolution, into the
 // normals texture; zeros where there is no fluid.
 #include "common_3d.glsl"
@@ -61,10 +61,13 @@ void main() {
         n = -n;
     }
     float chord = float(thickness[p]);
-    vec3 colour = vec3(colour_sums[p * 3u], colour_sums[p * 3u + 1u], colour_sums[p * 3u + 2u]) / max(chord, 1.0);
-    // The top byte (the "alpha", 0x40) keeps the float's exponent normal: never a NaN or a
-    // denormal that a device could flush or canonicalise.
-    float packed = uintBitsToFloat(packUnorm4x8(vec4(colour, 0.25)));
+    uint at = p * COLOUR_SUMS;
+    vec4 sums = vec4(colour_sums[at], colour_sums[at + 1u], colour_sums[at + 2u], colour_sums[at + 3u]);
+    vec4 mean = sums / max(chord, 1.0);
+    // The top byte (the "alpha") holds the foam as 0x40 + 60 x foam: from 0x40 to 0x7C it keeps
+    // the float's exponent normal, never a NaN or a denormal that a device could flush or
+    // canonicalise.
+    float packed = uintBitsToFloat(packUnorm4x8(vec4(mean.rgb, (64.0 + 60.0 * mean.a) / 255.0)));
     imageStore(fluid, q, vec4(depth, depth_b[p].y, packed, 1.0));
     imageStore(normals, q, vec4(n, 1.0));
 }

@@ -9,12 +9,12 @@
 
 layout(local_size_x = WORKGROUP_SIZE) in;
 
-// SurfaceParams: the frame's matrices, size and filter.
+// SurfaceParams: the frame's matrices, size, filter and foam speed.
 layout(set = 0, binding = SURFACE_BINDING_PARAMS, std430) readonly buffer SurfaceParamsBuffer { SurfaceParams params; };
 
 // Per pixel: the nearest sphere's front as ~floatBitsToUint(view depth) (0: no fluid; atomicMax
-// keeps the nearest), the summed chord lengths in 1/128 radius and the speed colours weighted by
-// chord.
+// keeps the nearest), the summed chord lengths in 1/128 radius, and the speed colours (RGB) and
+// the foam (0 to 1), weighted by chord.
 layout(set = 0, binding = SURFACE_BINDING_DEPTH_BITS, std430) buffer DepthBits { uint depth_bits[]; };
 layout(set = 0, binding = SURFACE_BINDING_THICKNESS, std430) buffer Thickness { uint thickness[]; };
 layout(set = 0, binding = SURFACE_BINDING_COLOUR_SUMS, std430) buffer ColourSums { uint colour_sums[]; };
@@ -23,6 +23,7 @@ layout(set = 0, binding = SURFACE_BINDING_DEPTH_A, std430) buffer DepthA { vec2 
 layout(set = 0, binding = SURFACE_BINDING_DEPTH_B, std430) buffer DepthB { vec2 depth_b[]; };
 
 const float CHORD_UNITS = 128.0;
+const uint COLOUR_SUMS = 4u;
 
 // The view-space ray through a pixel centre (origin, direction), for a perspective or an
 // orthographic projection; rows counted from the image's top.

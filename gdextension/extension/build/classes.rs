@@ -291,14 +291,28 @@ impl {class} {{
     )
 }
 
-/// The node properties whose type is the same in both dimensions and plain data: the ones in
+/// The node properties of plain data, of one type in every dimension that has them: the ones in
 /// `NodeScalars`, with their index in the table.
 fn scalars() -> impl Iterator<Item = (usize, &'static Property)> {
     const PLAIN: &[&str] = &["f64", "i32", "u32", "bool", "NeighbourSearchMode", "RenderMode"];
-    NODE_PROPERTIES
-        .iter()
-        .enumerate()
-        .filter(|(_, p)| p.types[0] == p.types[1] && PLAIN.contains(&p.types[0]))
+    NODE_PROPERTIES.iter().enumerate().filter(|(_, p)| {
+        let ty = scalar_type(p);
+        PLAIN.contains(&ty) && p.types.iter().all(|t| t.is_empty() || *t == ty)
+    })
+}
+
+/// The type of a property in the dimensions that have it.
+fn scalar_type(p: &Property) -> &'static str {
+    p.types.into_iter().find(|t| !t.is_empty()).unwrap_or_default()
+}
+
+/// A property's default in `dim`; a dimension without the property holds its type's default,
+/// which nothing reads.
+fn scalar_default(p: &Property, dim: &Dim) -> &'static str {
+    match p.defaults[dim.index()] {
+        "" => "Default::default()",
+        value => value,
+    }
 }
 
 /// `NodeScalars`: the plain values of a node's properties, their defaults per dimension and
@@ -306,22 +320,24 @@ fn scalars() -> impl Iterator<Item = (usize, &'static Property)> {
 fn node_scalars(out: &mut String) {
     writeln!(
         out,
-        "/// The plain values of a fluid node's properties (those of the same type in 2D and 3D).\n\
-         #[derive(Clone, Copy, Debug, PartialEq)]\npub struct NodeScalars {{"
+        "/// The plain values of a fluid node's properties (a property one dimension lacks holds its\n\
+         /// type's default there).\n#[derive(Clone, Copy, Debug, PartialEq)]\npub struct NodeScalars {{"
     )
     .unwrap();
     for (_, p) in scalars() {
         writeln!(
             out,
             "    /// See the node's `{}`.\n    pub {}: {},",
-            p.decl.name, p.decl.name, p.types[0]
+            p.decl.name,
+            p.decl.name,
+            scalar_type(p)
         )
         .unwrap();
     }
     writeln!(out, "}}\n\nimpl NodeScalars {{\n    /// A new node's values in `dim` dimensions.\n    pub fn defaults(dim: usize) -> Self {{").unwrap();
     for dim in &DIMS {
         let values: Vec<String> = scalars()
-            .map(|(_, p)| format!("{}: {}", p.decl.name, p.defaults[dim.index()]))
+            .map(|(_, p)| format!("{}: {}", p.decl.name, scalar_default(p, dim)))
             .collect();
         writeln!(
             out,
@@ -342,21 +358,27 @@ fn node_scalars(out: &mut String) {
     for (i, p) in scalars() {
         let f = p.decl.name;
         let decl = format!("&NODE_PROPERTIES[{i}].decl");
-        match p.decl.kind {
-            Kind::Number => writeln!(
-                out,
-                "        check_number(&mut self.{f}, fallback.{f}, {decl}, dim, &mut issues);"
-            ),
-            Kind::Count => writeln!(
-                out,
-                "        let mut {f} = self.{f} as f64;\n        \
+        let check = match p.decl.kind {
+            Kind::Number => format!("check_number(&mut self.{f}, fallback.{f}, {decl}, dim, &mut issues);"),
+            Kind::Count => format!(
+                "let mut {f} = self.{f} as f64;\n        \
                  check_number(&mut {f}, fallback.{f} as f64, {decl}, dim, &mut issues);\n        \
                  self.{f} = {f} as {};",
-                p.types[0]
+                scalar_type(p)
             ),
-            _ => Ok(()),
+            _ => continue,
+        };
+        // Only where the node has the property: elsewhere its range is empty.
+        let lacking: Vec<String> = DIMS
+            .iter()
+            .filter(|dim| p.types[dim.index()].is_empty())
+            .map(|dim| format!("dim != {}", dim.n))
+            .collect();
+        if lacking.is_empty() {
+            writeln!(out, "        {check}").unwrap();
+        } else {
+            writeln!(out, "        if {} {{\n            {check}\n        }}", lacking.join(" && ")).unwrap();
         }
-        .unwrap();
     }
     writeln!(out, "        (self, issues)\n    }}\n}}\n").unwrap();
 }
@@ -384,7 +406,13 @@ fn node(out: &mut String, dim: &Dim) {
         dim.space, dim.tag, dim.base
     )
     .unwrap();
-    let scalar_fields: Vec<String> = scalars().map(|(_, p)| format!("{0}: self.{0}", p.decl.name)).collect();
+    let mut scalar_fields: Vec<String> = scalars()
+        .filter(|(_, p)| !p.types[i].is_empty())
+        .map(|(_, p)| format!("{0}: self.{0}", p.decl.name))
+        .collect();
+    if scalars().any(|(_, p)| p.types[i].is_empty()) {
+        scalar_fields.push(format!("..NodeScalars::defaults({})", dim.n));
+    }
     writeln!(
         out,
         "impl {class} {{

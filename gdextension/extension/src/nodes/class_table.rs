@@ -375,6 +375,48 @@ pub const NODE_PROPERTIES: &[Property] = &[
             ["0.5", "1.0"],
         )
     },
+    shared(
+        Declaration {
+            name: "surface_absorption",
+            kind: Kind::Number,
+            group: "",
+            doc: "SURFACE: how fast the water absorbs what its speed colour lacks, per metre of water the \
+                  light crosses (Beer-Lambert: the scene behind keeps exp(-absorption x (1 - colour) x \
+                  thickness) of each channel); the same rate makes thick water scatter its own colour. 0 is \
+                  clear water.",
+            d2: NONE,
+            d3: linear("per m", 0.0, 1000.0, 0.1),
+        },
+        ["", "f64"],
+        ["", "18.0"],
+    ),
+    shared(
+        Declaration {
+            name: "surface_refraction",
+            kind: Kind::Number,
+            group: "",
+            doc: "SURFACE: how far the scene behind the water is bent, as a share of the screen per metre of \
+                  water the view crosses, along the surface's normal. 0 shows the scene straight through.",
+            d2: NONE,
+            d3: linear("screen/m", 0.0, 10.0, 0.01),
+        },
+        ["", "f64"],
+        ["", "0.6"],
+    ),
+    shared(
+        Declaration {
+            name: "surface_foam_threshold",
+            kind: Kind::Number,
+            group: "",
+            doc: "SURFACE: the particle speed where white water starts: faster particles turn the water they are \
+                  in white (opaque, rough, lit by the scene), fully at twice this speed, so a fast jet, a \
+                  breaking wave or spray reads as foam. 0 is no foam, and costs nothing.",
+            d2: NONE,
+            d3: linear("m/s", 0.0, 10000.0, 0.01),
+        },
+        ["", "f64"],
+        ["", "0.0"],
+    ),
     Property {
         notes: [
             " PARTICLES mode.",

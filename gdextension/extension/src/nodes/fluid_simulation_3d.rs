@@ -15,7 +15,7 @@ use super::scene_colliders::SceneColliders3D;
 use super::state::{state_api, FluidState3D};
 use crate::render::outline_3d::{Outline3D, OutlineSpec};
 use crate::render::particles_3d::Particles3D;
-use crate::render::surface_3d::{ScreenSurface, SurfaceFrame};
+use crate::render::surface_3d::{ScreenSurface, SurfaceFrame, SurfaceLook};
 use crate::render::{default_gradient, RenderMode};
 use crate::sim::driver::{Canvas, Warning};
 
@@ -96,7 +96,8 @@ state_api!(FluidSimulation3D, FluidState3D);
 impl FluidSimulation3D {
     /// SURFACE's texture for the viewport's camera, or null in PARTICLES mode: per pixel (rows
     /// from the top) the smoothed view depth (m; 0 where there is no fluid), the thickness (m),
-    /// the speed colour as RGBA8 bits in a float, and 1. For your own compositing; its image
+    /// the speed colour and the foam as RGBA8 bits in a float (the foam in the alpha byte, 0x40 +
+    /// 60 x foam, 0 to 1), and 1. For your own compositing; its image
     /// reads the GPU back.
     #[func]
     fn get_surface_texture(&self) -> Option<Gd<Texture2Drd>> {
@@ -198,6 +199,11 @@ impl FluidSimulation3D {
             instances: RenderingServer::singleton().multimesh_get_buffer_rd_rid(multimesh.get_rid()),
             count: multimesh.get_instance_count().max(0) as u32,
             radius: radius as f32,
+            look: SurfaceLook {
+                absorption: s.scalars.surface_absorption as f32,
+                refraction: s.scalars.surface_refraction as f32,
+            },
+            foam_speed: s.scalars.surface_foam_threshold as f32,
         })
     }
 }

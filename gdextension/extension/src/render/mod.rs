@@ -13,7 +13,7 @@ use godot::classes::{Gradient, Mesh, MultiMesh, Shader, ShaderMaterial};
 use godot::obj::{Inherits, NewAlloc};
 use godot::prelude::*;
 
-use crate::sim::gpu::layout::GRADIENT_SAMPLES;
+use crate::sim::gpu::layout::{instance_custom_floats, GRADIENT_SAMPLES};
 
 /// How a fluid node draws its particles.
 #[derive(GodotConvert, Var, Export, Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,12 +51,14 @@ pub fn gradient_table(gradient: Option<&Gd<Gradient>>) -> Vec<[f32; 4]> {
         .collect()
 }
 
-/// A MultiMesh of `count` instances of `mesh` with colours in `format`, its bounds given (the GPU
-/// writes the instances, so Godot cannot compute them).
+/// A MultiMesh of `count` instances of `mesh` with colours (and in 3D custom data: the speed) in
+/// `format`, its bounds given (the GPU writes the instances, so Godot cannot compute them).
 pub fn particle_multimesh(format: TransformFormat, mesh: &Gd<Mesh>, count: usize, bounds: Aabb) -> Gd<MultiMesh> {
+    let dim = if format == TransformFormat::TRANSFORM_3D { 3 } else { 2 };
     let mut multimesh = MultiMesh::new_gd();
     multimesh.set_transform_format(format);
     multimesh.set_use_colors(true);
+    multimesh.set_use_custom_data(instance_custom_floats(dim) > 0);
     multimesh.set_mesh(mesh);
     multimesh.set_instance_count(count as i32);
     multimesh.set_custom_aabb(bounds);

@@ -1,13 +1,14 @@
 //! The 3D node's SURFACE drawing: screen-space fluid rendering for the viewport's camera, in
 //! Godot's Forward+ frame. Each frame, compute passes on Godot's own RenderingDevice, reading the
 //! MultiMesh buffer the simulation writes, ray-trace the particles as spheres into per-pixel
-//! buffers (nearest front, thickness, speed colour; `shaders/surface/10_splat.glsl`), smooth the
+//! buffers (nearest front, thickness, speed colour, foam; `shaders/surface/10_splat.glsl`), smooth the
 //! depth with a separable narrow-range filter that keeps silhouettes and planes
 //! (`20_smooth.glsl`) and resolve it into a texture, with the normals at the same resolution
 //! (`30_resolve.glsl`). A full-screen quad, first in the scene's transparent pass, shades it: the
 //! textures interpolated over the fluid's texels, the scene behind (Godot's screen texture)
 //! refracted and absorbed by the thickness (Beer-Lambert), and the front lit by Godot's lighting
-//! (the scene's lights and shadows, the environment's reflections); it writes the water's depth, so nearer scene geometry hides it and it hides the
+//! (the scene's lights and shadows, the environment's reflections), whitened where fast particles
+//! make foam; it writes the water's depth, so nearer scene geometry hides it and it hides the
 //! transparent things behind it. No readback.
 
 use godot::classes::geometry_instance_3d::ShadowCastingSetting;
@@ -23,12 +24,12 @@ use crate::gpu::device::{ComputeList, ComputePipeline, StorageBuffer, UniformSet
 use crate::gpu::source::ExpandedSource;
 use crate::sim::gpu::layout::{groups_for, SmoothRound, SurfaceBinding, SurfaceParams};
 
-/// The per-pixel buffers and their bytes per pixel: depth bits, thickness, three colour sums,
-/// two (depth, thickness) pairs. The splat accumulates into the first three.
+/// The per-pixel buffers and their bytes per pixel: depth bits, thickness, three colour sums and
+/// the foam's, two (depth, thickness) pairs. The splat accumulates into the first three.
 const PIXEL_BUFFERS: [(SurfaceBinding, u32); 5] = [
     (SurfaceBinding::DepthBits, 4),
     (SurfaceBinding::Thickness, 4),
-    (SurfaceBinding::ColourSums, 12),
+    (SurfaceBinding::ColourSums, 16),
     (SurfaceBinding::DepthA, 8),
     (SurfaceBinding::DepthB, 8),
 ];
@@ -52,6 +53,19 @@ pub struct SurfaceFrame {
     pub instances: Rid,
     pub count: u32,
     pub radius: f32,
+    /// How the composite shades the water.
+    pub look: SurfaceLook,
+    /// The particle speed (local units/s) where foam starts; 0: none.
+    pub foam_speed: f32,
+}
+
+/// The composite's shading, as the node's properties give it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceLook {
+    /// Absorption per view unit of thickness, of the colours the speed colour lacks.
+    pub absorption: f32,
+    /// The screen's refraction offset (UV) per view unit of thickness.
+    pub refraction: f32,
 }
 
 /// The per-pixel buffers and the texture, for one size.
@@ -92,6 +106,8 @@ pub struct ScreenSurface {
     texture: Gd<Texture2Drd>,
     normals: Gd<Texture2Drd>,
     material: Gd<ShaderMaterial>,
+    /// The shading the material's uniforms hold.
+    look: Option<SurfaceLook>,
     quad: Gd<MeshInstance3D>,
 }
 
@@ -137,12 +153,14 @@ impl ScreenSurface {
             texture,
             normals,
             material,
+            look: None,
             quad,
         })
     }
 
     /// The resolved texture: per pixel the smoothed view depth, the thickness (view units), the
-    /// speed colour packed as RGBA8 in a float's bits, and 1; zero where there is no fluid.
+    /// speed colour and the foam packed as RGBA8 in a float's bits (the foam in the alpha byte,
+    /// 0x40 + 60 x foam), and 1; zero where there is no fluid.
     pub fn texture(&self) -> Gd<Texture2Drd> {
         self.texture.clone()
     }
@@ -164,6 +182,14 @@ impl ScreenSurface {
             self.material.set_shader_parameter("fluid", &self.texture.to_variant());
             self.material
                 .set_shader_parameter("normals", &self.normals.to_variant());
+        }
+        if self.look != Some(frame.look) {
+            let look = frame.look;
+            self.material
+                .set_shader_parameter("absorption", &look.absorption.to_variant());
+            self.material
+                .set_shader_parameter("refraction", &look.refraction.to_variant());
+            self.look = Some(look);
         }
         let pixels = self.pixels.as_ref().expect("made above");
         if self
@@ -303,6 +329,7 @@ fn surface_params(frame: &SurfaceFrame, size: Vector2i) -> SurfaceParams {
         count: frame.count,
         filter_sigma: FILTER_SIGMA_RADII * radius,
         filter_range: FILTER_RANGE_RADII * radius,
+        foam_speed: frame.foam_speed,
         ..SurfaceParams::default()
     }
 }
@@ -312,8 +339,9 @@ fn surface_params(frame: &SurfaceFrame, size: Vector2i) -> SurfaceParams {
 /// texel without fluid has weight 0, and the water covers a pixel where half the weights are
 /// fluid), so a surface at a lower resolution than the screen is smooth, not blocky. Depth in
 /// view space through Godot's inverse projection; the thickness absorbs the colours the speed
-/// colour lacks. Godot lights it at the water's front (`LIGHT_VERTEX`): the scene's lights,
-/// shadows, reflections, ambient light and fog. It is drawn first in that pass and writes the water's depth.
+/// colour lacks, and foam whitens it (opaque and rough). Godot lights it at the water's front
+/// (`LIGHT_VERTEX`): the scene's lights, shadows, reflections, ambient light and fog. It is drawn
+/// first in that pass and writes the water's depth.
 const COMPOSITE_SHADER: &str = "shader_type spatial;
 render_mode cull_disabled, depth_draw_always;
 
@@ -321,9 +349,9 @@ uniform sampler2D fluid : filter_nearest;
 uniform sampler2D normals : filter_nearest;
 uniform sampler2D screen : hint_screen_texture, filter_linear;
 // Absorption per view unit of thickness (the gradient's missing colours), refraction offset (of
-// the screen) per view unit of thickness.
-const float absorption = 18.0;
-const float refraction = 0.6;
+// the screen) per view unit of thickness: the node's surface_absorption and surface_refraction.
+uniform float absorption;
+uniform float refraction;
 
 void vertex() {
     POSITION = vec4(VERTEX.xy, 1.0, 1.0);
@@ -353,7 +381,7 @@ void fragment() {
         depth += w * here.x;
         thickness += w * here.y;
         n += w * texelFetch(normals, q, 0).xyz;
-        // The speed colour is packed: the nearest texel's.
+        // The speed colour and the foam are packed: the nearest texel's.
         if (w > best) {
             best = w;
             packed = here.z;
@@ -376,19 +404,23 @@ void fragment() {
     // at the quad.
     LIGHT_VERTEX = front;
     NORMAL = n;
-    vec3 colour = unpackUnorm4x8(floatBitsToUint(packed)).rgb;
+    vec4 unpacked = unpackUnorm4x8(floatBitsToUint(packed));
+    vec3 colour = unpacked.rgb;
+    float foam = clamp((unpacked.a * 255.0 - 64.0) / 60.0, 0.0, 1.0);
     vec2 bent = SCREEN_UV + n.xy * vec2(1.0, -1.0) * refraction * thickness;
     vec3 behind = texture(screen, clamp(bent, vec2(0.0), vec2(1.0))).rgb;
     // What comes through the surface (Schlick's Fresnel, water's 2% at normal incidence) and
     // through the water: the scene behind, absorbed in the colours the speed colour lacks.
     float fresnel = 0.02 + 0.98 * pow(1.0 - clamp(dot(n, VIEW), 0.0, 1.0), 5.0);
-    EMISSION = (1.0 - fresnel) * behind * exp(-(1.0 - colour) * absorption * thickness);
+    // Foam hides it.
+    EMISSION = (1.0 - foam) * (1.0 - fresnel) * behind * exp(-(1.0 - colour) * absorption * thickness);
     // Light the water scatters back, in its own colour, more where it is thick: lit by the
     // scene's lights and ambient light. A smooth dielectric (specular 0.25: the same 2%) for
     // the reflections of the lights and the sky.
-    ALBEDO = colour * (1.0 - exp(-absorption * thickness)) * 0.35;
+    // Foam scatters white, rough.
+    ALBEDO = mix(colour * (1.0 - exp(-absorption * thickness)) * 0.35, vec3(0.85), foam);
     METALLIC = 0.0;
-    ROUGHNESS = 0.04;
+    ROUGHNESS = mix(0.04, 0.6, foam);
     SPECULAR = 0.25;
     ALPHA = 1.0;
 }

@@ -16,7 +16,7 @@ use sph_core::{
 };
 
 use super::{Backend, Dimension, FrameStats, RenderSettings};
-use crate::sim::gpu::layout::{instance_floats, GRADIENT_SAMPLES};
+use crate::sim::gpu::layout::{instance_custom_floats, instance_floats, GRADIENT_SAMPLES};
 
 /// The fluid of dimension `S` on the CPU.
 pub struct CpuFluid<S: Dimension> {
@@ -72,8 +72,8 @@ impl<S: Dimension> CpuFluid<S> {
     }
 
     /// The instances in the layout the GPU's instance pass writes: per particle a DIM x 4
-    /// row-major transform (a uniform scale and the position), then RGBA; the budget's free
-    /// slots at scale 0.
+    /// row-major transform (a uniform scale and the position), then RGBA, then (3D) the speed
+    /// and three zeros; the budget's free slots at scale 0.
     fn write_instances(&self, multimesh: Rid) {
         let size = self.render.particle_size;
         let floats = instance_floats(S::DIM) as usize;
@@ -85,7 +85,11 @@ impl<S: Dimension> CpuFluid<S> {
                 }
                 data.push(x[row] as f32);
             }
-            data.extend_from_slice(&self.colour(S::dot(*v, *v).sqrt()));
+            let speed = S::dot(*v, *v).sqrt();
+            data.extend_from_slice(&self.colour(speed));
+            for k in 0..instance_custom_floats(S::DIM) {
+                data.push(if k == 0 { speed as f32 } else { 0.0 });
+            }
         }
         data.resize(self.solver.population().capacity() * floats, 0.0);
         RenderingServer::singleton().multimesh_set_buffer(multimesh, &PackedFloat32Array::from(data.as_slice()));

@@ -21,9 +21,18 @@ pub fn groups_for(count: u32) -> u32 {
 /// Entries of the speed-colour lookup table sampled from the user's `Gradient`.
 pub const GRADIENT_SAMPLES: u32 = 64;
 /// Floats per MultiMesh instance in Godot's layout with colours for `dim` dimensions: a 2x4 (2D)
-/// or 3x4 (3D) transform, then RGBA.
+/// or 3x4 (3D) transform, then RGBA, then the custom data ([`instance_custom_floats`]).
 pub const fn instance_floats(dim: usize) -> u32 {
-    dim as u32 * 4 + 4
+    dim as u32 * 4 + 4 + instance_custom_floats(dim)
+}
+/// Floats of a MultiMesh instance's custom data in `dim` dimensions: in 3D the particle's speed
+/// (local units/s; the surface's foam reads it), then three zeros; none in 2D.
+pub const fn instance_custom_floats(dim: usize) -> u32 {
+    if dim == 3 {
+        4
+    } else {
+        0
+    }
 }
 /// Hash-table entries one workgroup of the prefix sum covers (`WORKGROUP_SIZE` threads with
 /// `SCAN_ITEMS_PER_THREAD` entries each).
@@ -375,8 +384,8 @@ gpu_struct! {
         /// The filter's narrow range: neighbours further than this in depth from a pixel are
         /// another surface and do not count (view units).
         pub filter_range: f32,
-        /// Unused.
-        pub padding_1: u32,
+        /// The speed (local units/s) where foam starts; it is full at twice that. 0: no foam.
+        pub foam_speed: f32,
         /// Unused.
         pub padding_2: u32,
     }
@@ -540,7 +549,7 @@ pub enum SurfaceBinding {
     DepthBits,
     /// Per pixel, the summed chord lengths through the spheres (fixed point).
     Thickness,
-    /// Per pixel, the speed colours' RGB sums weighted by chord.
+    /// Per pixel, the speed colours' RGB sums and the foam's, weighted by chord.
     ColourSums,
     /// Per pixel, the first smoothing round's view depth (0: no fluid) and thickness.
     DepthA,
@@ -589,6 +598,10 @@ fn constant_name(prefix: &str, name: &str) -> String {
 fn dimension_constants<S: Space>() -> String {
     let mut s = format!("#if DIM == {}\n", S::DIM);
     s.push_str(&format!("#define INSTANCE_FLOATS {}u\n", instance_floats(S::DIM)));
+    s.push_str(&format!(
+        "#define INSTANCE_CUSTOM_FLOATS {}u\n",
+        instance_custom_floats(S::DIM)
+    ));
     s.push_str(&format!("#define MAX_NEIGHBOURS {}u\n", S::MAX_NEIGHBOURS));
     s.push_str(&format!("#define MAX_VISITED {}u\n", S::MAX_VISITED));
     // The kernels' normalisations, the CPU reference's own constants.
