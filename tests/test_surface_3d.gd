@@ -615,7 +615,9 @@ func test_foam_whitens_a_fast_jet() -> void:
 	assert_almost_eq(speed, 2.5, 0.01, "the jet's speed")
 	assert_gt(box.get_area(), 5000, "pixels over the jet")
 	assert_gt(weakest.call(foam), weakest.call(off) + 0.2, "foam whitens the jet")
-	assert_lt(_box_difference(frames[0], frames[2], box), 0.002, "slower than the threshold: no foam")
+	assert_lt(
+		_box_difference(frames[0], frames[2], box), 0.002, "slower than the threshold: no foam"
+	)
 
 
 ## Bad values warn, naming the property, and draw as a sane value would: NaN absorption draws
@@ -638,7 +640,9 @@ func test_bad_surface_values_warn_and_fall_back() -> void:
 	print("  " + text.replace("\n", "\n  "))
 	assert_has(text, "FluidSimulation3D.surface_absorption = NaN is not finite: using 18", "")
 	assert_has(
-		text, "FluidSimulation3D.surface_refraction = -1 is outside its range [0, 10]: clamped to 0", ""
+		text,
+		"FluidSimulation3D.surface_refraction = -1 is outside its range [0, 10]: clamped to 0",
+		""
 	)
 	assert_has(text, "FluidSimulation3D.surface_foam_threshold = NaN is not finite: using 0", "")
 	var box := _water_box(_sim, _camera, 6.0)

@@ -377,7 +377,12 @@ fn node_scalars(out: &mut String) {
         if lacking.is_empty() {
             writeln!(out, "        {check}").unwrap();
         } else {
-            writeln!(out, "        if {} {{\n            {check}\n        }}", lacking.join(" && ")).unwrap();
+            writeln!(
+                out,
+                "        if {} {{\n            {check}\n        }}",
+                lacking.join(" && ")
+            )
+            .unwrap();
         }
     }
     writeln!(out, "        (self, issues)\n    }}\n}}\n").unwrap();
