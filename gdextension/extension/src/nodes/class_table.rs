@@ -483,7 +483,8 @@ pub const NODE_PROPERTIES: &[Property] = &[
             Kind::Other,
             "",
             "Material for every particle instead of the mesh's own (the speed colour arrives as the vertex \
-             colour: enable vertex_color_use_as_albedo to see it).",
+             colour: enable vertex_color_use_as_albedo to see it; a shader reads the speed, in m/s, as \
+             INSTANCE_CUSTOM.x).",
         ),
         ["", "Option<Gd<Material>>"],
         ["", "None"],

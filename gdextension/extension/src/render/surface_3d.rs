@@ -1,8 +1,8 @@
 //! The 3D node's SURFACE drawing: screen-space fluid rendering for the viewport's camera, in
 //! Godot's Forward+ frame. Each frame, compute passes on Godot's own RenderingDevice, reading the
 //! MultiMesh buffer the simulation writes, ray-trace the particles as spheres into per-pixel
-//! buffers (nearest front, thickness, speed colour, foam; `shaders/surface/10_splat.glsl`), smooth the
-//! depth with a separable narrow-range filter that keeps silhouettes and planes
+//! buffers (nearest front, thickness, speed colour, foam; `shaders/surface/10_splat.glsl`),
+//! smooth the depth with a separable narrow-range filter that keeps silhouettes and planes
 //! (`20_smooth.glsl`) and resolve it into a texture, with the normals at the same resolution
 //! (`30_resolve.glsl`). A full-screen quad, first in the scene's transparent pass, shades it: the
 //! textures interpolated over the fluid's texels, the scene behind (Godot's screen texture)
