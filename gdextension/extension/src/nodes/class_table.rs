@@ -410,7 +410,7 @@ pub const NODE_PROPERTIES: &[Property] = &[
             group: "",
             doc: "SURFACE: the particle speed where white water starts: faster particles turn the water they are \
                   in white (opaque, rough, lit by the scene), fully at twice this speed, so a fast jet, a \
-                  breaking wave or spray reads as foam. 0 is no foam, and costs nothing.",
+                  breaking wave or spray reads as foam. 0 (the default) is no foam.",
             d2: NONE,
             d3: linear("m/s", 0.0, 10000.0, 0.01),
         },
