@@ -648,3 +648,47 @@ func test_bad_surface_values_warn_and_fall_back() -> void:
 	var box := _water_box(_sim, _camera, 6.0)
 	assert_lt(_box_difference(sane, bad, box), 0.002, "drawn as the sane values")
 	assert_eq(_sim.get_failure(), "")
+
+
+## A second viewport on the same world (split screen) shows no surface, as documented: the
+## textures hold the view of the node's own viewport's camera. In PARTICLES mode that viewport
+## shows the particles (its image changes when the node is hidden); in SURFACE mode its image
+## with the water is its image with the node hidden, while the main view shows the water.
+func test_a_second_view_of_the_world_shows_no_surface() -> void:
+	var second := SubViewport.new()
+	second.size = Vector2i(320, 240)
+	second.world_3d = get_viewport().find_world_3d()
+	second.render_target_update_mode = SubViewport.UPDATE_ALWAYS
+	var camera := Camera3D.new()
+	second.add_child(camera)
+	add_child(second)
+	camera.position = Vector3(1.0, 0.6, 1.0)
+	camera.look_at(Vector3(0.2, 0.15, 0.15))
+	camera.current = true
+	var changed := {}
+	var main: Image
+	for mode in [FluidSimulation3D.PARTICLES, FluidSimulation3D.SURFACE]:
+		_sim.render_mode = mode
+		main = await _frame()
+		var with_water := second.get_texture().get_image()
+		_sim.visible = false
+		await _frame()
+		var without := second.get_texture().get_image()
+		_sim.visible = true
+		var count := 0
+		for y in without.get_height():
+			for x in without.get_width():
+				var a := with_water.get_pixel(x, y)
+				var b := without.get_pixel(x, y)
+				count += int(maxf(maxf(absf(a.r - b.r), absf(a.g - b.g)), absf(a.b - b.b)) > 0.02)
+		changed[mode] = count
+	print(
+		(
+			"  second view: %d (PARTICLES) and %d (SURFACE) of %d pixels differ with the water"
+			% [changed[0], changed[1], second.size.x * second.size.y]
+		)
+	)
+	assert_gt(changed[FluidSimulation3D.PARTICLES], 1000, "the second view shows the particles")
+	assert_eq(changed[FluidSimulation3D.SURFACE], 0, "the second view shows no surface")
+	assert_gt(_measure(main).interior, 0.95, "the main view shows the water")
+	second.free()

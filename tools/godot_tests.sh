@@ -3,11 +3,14 @@
 # tests need a RenderingDevice) and judges the whole run, not only the runner's counts, since
 # Godot prints script errors and leaks but goes on and exits 0.
 #   tools/godot_tests.sh [--dir=res://tests] [--timeout=SECONDS] [--filter=SUBSTRING] [--headless]
-# --headless runs Godot without a RenderingDevice (the CPU-fallback suite, tests/headless/).
+#                        [--rendering-method=forward_plus|mobile]
+# --headless runs Godot without a RenderingDevice (the CPU-fallback suite, tests/headless/);
+# --rendering-method runs it with that renderer instead of the project's (Forward+).
 # Fails (non-zero, one "godot: FAILED: ..." line) on failed tests, a missing closing line (crash,
 # early quit), a non-zero exit or signal, the time-out, a GDScript error, the extension not
 # loading or a leak in the output.
-# Prints "godot: N passed, N failed" and appends "godot N N" to $SPH_RESULTS_FILE when set; a
+# Prints "godot: N passed, N failed" and appends "godot N N" ("godot-mobile N N" with that
+# renderer) to $SPH_RESULTS_FILE when set; a
 # failure that is not a test's (crash, time-out, error, leak) counts as one extra failed.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 cd "$ROOT_DIR"
@@ -16,13 +19,15 @@ dir=res://tests
 timeout_s=900
 filter_args=()
 headless_args=()
+method_args=()
 for arg in "$@"; do
     case "$arg" in
         --dir=*) dir="${arg#--dir=}" ;;
         --timeout=*) timeout_s="${arg#--timeout=}" ;;
         --filter=*) filter_args=("$arg") ;;
         --headless) headless_args=(--headless) ;;
-        *) die "unknown argument '$arg' (usage: $0 [--dir=res://tests] [--timeout=SECONDS] [--filter=S] [--headless])" ;;
+        --rendering-method=*) method_args=(--rendering-method "${arg#--rendering-method=}") ;;
+        *) die "unknown argument '$arg' (usage: $0 [--dir=res://tests] [--timeout=SECONDS] [--filter=S] [--headless] [--rendering-method=M])" ;;
     esac
 done
 [[ "$timeout_s" =~ ^[0-9]+$ ]] || die "--timeout wants whole seconds, got '$timeout_s'"
@@ -30,7 +35,7 @@ done
 logs=build/test-logs
 mkdir -p "$logs"
 slug="$(printf '%s' "${dir#res://}" | tr -c 'A-Za-z0-9' _)"
-log_file="$logs/godot-${slug:-root}${headless_args:+-headless}.log"
+log_file="$logs/godot-${slug:-root}${headless_args:+-headless}${method_args:+-${method_args[1]}}.log"
 
 ensure_imported "$logs/import.log"
 
@@ -39,7 +44,7 @@ ensure_imported "$logs/import.log"
 log "running the GDScript tests in $dir (time-out ${timeout_s} s, log: $log_file)"
 start=$SECONDS
 set +e
-timeout -k 10 "$timeout_s" tools/run_in_env.sh godot "${headless_args[@]}" --path "$ROOT_DIR" \
+timeout -k 10 "$timeout_s" tools/run_in_env.sh godot "${headless_args[@]}" "${method_args[@]}" --path "$ROOT_DIR" \
     -s res://tests/framework/runner.gd -- --dir="$dir" "${filter_args[@]}" 2>&1 | tee "$log_file"
 rc=${PIPESTATUS[0]}
 set -e
@@ -87,7 +92,7 @@ test_failed=$failed
 ((test_failed == 0)) || reasons+=("$test_failed test(s) failed (the FAIL lines above)")
 
 echo "godot: $passed passed, $failed failed"
-[[ -z "${SPH_RESULTS_FILE:-}" ]] || echo "godot $passed $failed" >>"$SPH_RESULTS_FILE"
+[[ -z "${SPH_RESULTS_FILE:-}" ]] || echo "godot${method_args:+-${method_args[1]}} $passed $failed" >>"$SPH_RESULTS_FILE"
 if ((${#reasons[@]} > 0)); then
     reason_line="$(printf '%s; ' "${reasons[@]}")"
     echo "godot: FAILED: ${reason_line%; } (log: $log_file)"

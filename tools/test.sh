@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole test run: set-up, build, lint, `cargo test`, the Godot integration tests under Xvfb +
-# Vulkan (and the CPU-fallback suite under --headless), the meta-tests that prove the Godot runner
+# Vulkan (the 3D surface's again under the Mobile renderer, and the CPU-fallback suite under
+# --headless), the meta-tests that prove the Godot runner
 # catches every kind of failure, the benchmark suite's smoke run, the Windows DLL's format and
 # exports, the install path (the release zip unzipped into a new project and run) and a game
 # exported with Debian's template and run, and the demo scene opened in the editor.
@@ -31,6 +32,8 @@ read -r cargo_passed cargo_failed < <(awk '/^test result:/ { p += $4; f += $6 } 
 echo "cargo $cargo_passed $cargo_failed" >>"$SPH_RESULTS_FILE"
 
 tools/godot_tests.sh || status=1
+# The 3D surface is drawn by a spatial shader of its own: it runs under the Mobile renderer too.
+tools/godot_tests.sh --rendering-method=mobile --filter=test_surface_3d || status=1
 tools/godot_tests.sh --headless --dir=res://tests/headless || status=1
 tools/meta_tests.sh || status=1
 tools/bench_smoke.sh || status=1

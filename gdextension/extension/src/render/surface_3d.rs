@@ -191,6 +191,12 @@ impl ScreenSurface {
                 .set_shader_parameter("refraction", &look.refraction.to_variant());
             self.look = Some(look);
         }
+        // The textures hold this camera's view: another viewport of the same world draws none.
+        self.material
+            .set_shader_parameter("camera_origin", &frame.camera.origin.to_variant());
+        let forward = -frame.camera.basis.col_c();
+        self.material
+            .set_shader_parameter("camera_forward", &forward.to_variant());
         let pixels = self.pixels.as_ref().expect("made above");
         if self
             .splat_set
@@ -353,11 +359,22 @@ uniform sampler2D screen : hint_screen_texture, filter_linear;
 uniform float absorption;
 uniform float refraction;
 
+// The camera the textures were made for (world space): another camera viewing the same world
+// (a second viewport) would see this camera's water in the wrong place, so it sees none.
+uniform vec3 camera_origin;
+uniform vec3 camera_forward;
+
 void vertex() {
     POSITION = vec4(VERTEX.xy, 1.0, 1.0);
 }
 
 void fragment() {
+    // Within f32's rounding of the camera's place, far from the origin too.
+    float tolerance = 1e-4 + 1e-5 * length(camera_origin);
+    if (distance(INV_VIEW_MATRIX[3].xyz, camera_origin) > tolerance
+            || dot(-INV_VIEW_MATRIX[2].xyz, camera_forward) < 0.99999) {
+        discard;
+    }
     // The four texels around this pixel, weighted bilinearly, those with fluid only.
     ivec2 size = textureSize(fluid, 0);
     vec2 f = SCREEN_UV * vec2(size) - 0.5;
