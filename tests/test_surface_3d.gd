@@ -80,7 +80,9 @@ static func _sphere_radius(sim: FluidSimulation3D) -> float:
 ## pixels, for every particle of `sim` in front of it.
 func _discs(sim: FluidSimulation3D, camera: Camera3D) -> Array[Vector3]:
 	var to_view := camera.global_transform.affine_inverse()
-	var focal := 0.5 * get_viewport().get_visible_rect().size.y / tan(deg_to_rad(camera.fov) * 0.5)
+	var focal := (
+		0.5 * camera.get_viewport().get_visible_rect().size.y / tan(deg_to_rad(camera.fov) * 0.5)
+	)
 	var radius := _sphere_radius(sim)
 	var discs: Array[Vector3] = []
 	for p in sim.get_positions():
@@ -650,45 +652,42 @@ func test_bad_surface_values_warn_and_fall_back() -> void:
 	assert_eq(_sim.get_failure(), "")
 
 
-## A second viewport on the same world (split screen) shows no surface, as documented: the
-## textures hold the view of the node's own viewport's camera. In PARTICLES mode that viewport
-## shows the particles (its image changes when the node is hidden); in SURFACE mode its image
-## with the water is its image with the node hidden, while the main view shows the water.
-func test_a_second_view_of_the_world_shows_no_surface() -> void:
+## A second viewport on the same world (split screen) gets a surface of its own, for its own
+## camera: there its water is where that camera sees the particles (as the main view's test
+## judges it), and the main view's water stays where the main camera sees them.
+func test_a_second_view_of_the_world_draws_its_own_surface() -> void:
 	var second := SubViewport.new()
-	second.size = Vector2i(320, 240)
+	second.size = Vector2i(640, 360)
 	second.world_3d = get_viewport().find_world_3d()
 	second.render_target_update_mode = SubViewport.UPDATE_ALWAYS
 	var camera := Camera3D.new()
 	second.add_child(camera)
 	add_child(second)
-	camera.position = Vector3(1.0, 0.6, 1.0)
-	camera.look_at(Vector3(0.2, 0.15, 0.15))
+	camera.position = Vector3(0.8, 0.55, 0.9)
+	camera.look_at(Vector3(0.22, 0.17, 0.15))
 	camera.current = true
-	var changed := {}
-	var main: Image
-	for mode in [FluidSimulation3D.PARTICLES, FluidSimulation3D.SURFACE]:
-		_sim.render_mode = mode
-		main = await _frame()
-		var with_water := second.get_texture().get_image()
-		_sim.visible = false
-		await _frame()
-		var without := second.get_texture().get_image()
-		_sim.visible = true
-		var count := 0
-		for y in without.get_height():
-			for x in without.get_width():
-				var a := with_water.get_pixel(x, y)
-				var b := without.get_pixel(x, y)
-				count += int(maxf(maxf(absf(a.r - b.r), absf(a.g - b.g)), absf(a.b - b.b)) > 0.02)
-		changed[mode] = count
-	print(
-		(
-			"  second view: %d (PARTICLES) and %d (SURFACE) of %d pixels differ with the water"
-			% [changed[0], changed[1], second.size.x * second.size.y]
+	_sim.render_mode = FluidSimulation3D.SURFACE
+	var main := _measure(await _frame())
+	var other := _measure(second.get_texture().get_image(), _sim, camera)
+	for view in [["main", main], ["second", other]]:
+		var shares: Dictionary = view[1]
+		print(
+			(
+				(
+					"  %s view: %.1f%% of the interior and %.1f%% inside the spheres water; %.1f%%"
+					+ " just outside and %.1f%% far away background"
+				)
+				% [
+					view[0],
+					100 * shares.interior,
+					100 * shares.inside,
+					100 * shares.silhouette,
+					100 * shares.far
+				]
+			)
 		)
-	)
-	assert_gt(changed[FluidSimulation3D.PARTICLES], 1000, "the second view shows the particles")
-	assert_eq(changed[FluidSimulation3D.SURFACE], 0, "the second view shows no surface")
-	assert_gt(_measure(main).interior, 0.95, "the main view shows the water")
+		assert_gt(shares.interior, 0.95, view[0] + ": the water's interior is drawn")
+		assert_gt(shares.inside, 0.99, view[0] + ": inside the spheres is water")
+		assert_gt(shares.silhouette, 0.99, view[0] + ": nothing past the spheres")
+		assert_gt(shares.far, 0.97, view[0] + ": far from the particles the background stays")
 	second.free()

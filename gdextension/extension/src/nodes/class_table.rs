@@ -338,7 +338,7 @@ pub const NODE_PROPERTIES: &[Property] = &[
             " SURFACE: every particle adds a soft blob (two particle spacings wide) into a field over the \
              tank, and the field is thresholded with a smooth edge and a lighter rim, in the speed colours of \
              gradient (its alpha is not used).",
-            " SURFACE draws for the viewport's current camera, by screen-space fluid rendering: the particles \
+            " SURFACE draws for each viewport's current camera (split screen too), by screen-space fluid rendering: the particles \
              as spheres of particle_size into per-pixel depth and thickness, the depth smoothed by a \
              narrow-range filter that keeps silhouettes, normals from it, the scene behind refracted and \
              absorbed (Beer-Lambert) in the speed colours of gradient, and the surface lit by the scene's \

@@ -3,7 +3,7 @@
 //! colliders.
 
 use godot::classes::node::InternalMode;
-use godot::classes::{Engine, INode3D, MultiMesh, RenderingServer, Texture2Drd};
+use godot::classes::{Engine, INode3D, MultiMesh, RenderingServer, Texture2Drd, Viewport};
 use godot::prelude::*;
 use sph_core::Space3;
 
@@ -15,7 +15,8 @@ use super::scene_colliders::SceneColliders3D;
 use super::state::{state_api, FluidState3D};
 use crate::render::outline_3d::{Outline3D, OutlineSpec};
 use crate::render::particles_3d::Particles3D;
-use crate::render::surface_3d::{ScreenSurface, SurfaceFrame, SurfaceLook};
+use crate::render::surface_3d::{SurfaceFrame, SurfaceLook};
+use crate::render::surface_views::SurfaceViews;
 use crate::render::{default_gradient, RenderMode};
 use crate::sim::driver::{Canvas, Warning};
 
@@ -28,7 +29,7 @@ const SURFACE_SPHERE_SPACINGS: f64 = 0.75;
 pub struct View3D {
     particles: Particles3D,
     outline: Outline3D,
-    surface: Option<ScreenSurface>,
+    surfaces: SurfaceViews,
     /// Connected to RenderingServer's `frame_pre_draw` while in the tree (not in the editor).
     pre_draw: Option<Callable>,
     pub(crate) colliders: SceneColliders3D,
@@ -84,7 +85,7 @@ impl INode3D for FluidSimulation3D {
         if let Some(pre_draw) = self.view.pre_draw.take() {
             RenderingServer::singleton().disconnect("frame_pre_draw", &pre_draw);
         }
-        self.view.surface = None;
+        self.view.surfaces.clear();
         core::stop(self);
     }
 }
@@ -94,14 +95,14 @@ state_api!(FluidSimulation3D, FluidState3D);
 
 #[godot_api(secondary)]
 impl FluidSimulation3D {
-    /// SURFACE's texture for the viewport's camera, or null in PARTICLES mode: per pixel (rows
+    /// SURFACE's texture for the node's own viewport's camera, or null in PARTICLES mode: per pixel (rows
     /// from the top) the smoothed view depth (m; 0 where there is no fluid), the thickness (m),
     /// the speed colour and the foam as RGBA8 bits in a float (the foam in the alpha byte, 0x40 +
     /// 60 x foam, 0 to 1), and 1. For your own compositing; its image
     /// reads the GPU back.
     #[func]
     fn get_surface_texture(&self) -> Option<Gd<Texture2Drd>> {
-        self.view.surface.as_ref().map(ScreenSurface::texture)
+        self.view.surfaces.texture()
     }
 }
 
@@ -141,22 +142,25 @@ impl FluidSimulation3D {
     /// (said once). Hidden, it keeps its buffers and records nothing.
     fn update_surface(&mut self) {
         let s = core::settings(self);
-        let frame = match s.scalars.render_mode {
-            RenderMode::Surface => self.surface_frame(&s),
-            RenderMode::Particles => None,
+        let frames = match s.scalars.render_mode {
+            RenderMode::Surface => self.surface_frames(&s),
+            RenderMode::Particles => Vec::new(),
         };
-        let drawn = match frame {
-            None => Ok(false),
-            Some(_) if !self.base().is_visible_in_tree() => Ok(self.view.surface.is_some()),
-            Some(frame) => self.draw_surface(&frame).map(|()| true),
+        let drawn = if frames.is_empty() {
+            Ok(false)
+        } else if !self.base().is_visible_in_tree() {
+            Ok(!self.view.surfaces.is_empty())
+        } else {
+            let mut parent = self.to_gd().upcast::<Node3D>();
+            self.view.surfaces.draw(&mut parent, &frames).map(|()| true)
         };
         match drawn {
             Ok(true) => {}
-            Ok(false) => self.view.surface = None,
+            Ok(false) => self.view.surfaces.clear(),
             Err(e) => {
                 let message = format!("FluidSimulation3D.render_mode = SURFACE cannot run ({e}): drawing particles");
                 self.core.driver.warn_once(Warning::Drawing, message);
-                self.view.surface = None;
+                self.view.surfaces.clear();
             }
         }
         self.restyle_particles();
@@ -165,26 +169,30 @@ impl FluidSimulation3D {
     /// The particles in the node's material and shadow setting, shown unless the surface draws
     /// them.
     fn restyle_particles(&mut self) {
-        let shown = self.view.surface.is_none();
+        let shown = self.view.surfaces.is_empty();
         let material = self.material_override.clone();
         self.view.particles.restyle(material, self.cast_shadows, shown);
     }
 
-    fn draw_surface(&mut self, frame: &SurfaceFrame) -> Result<(), String> {
-        if self.view.surface.is_none() {
-            let made = ScreenSurface::new(&mut self.base_mut())?;
-            self.view.surface = Some(made);
+    /// The SURFACE frame for each viewport that shows the node's world through a camera (its
+    /// id and the frame), while the simulation runs.
+    fn surface_frames(&mut self, s: &NodeSettings<Space3>) -> Vec<(InstanceId, SurfaceFrame)> {
+        if self.core.driver.backend().is_none() {
+            return Vec::new();
         }
-        self.view.surface.as_mut().expect("made above").draw(frame)
+        self.ensure_children();
+        let node = self.to_gd().upcast::<Node3D>();
+        let viewports = self.view.surfaces.viewports(&node);
+        viewports
+            .iter()
+            .filter_map(|viewport| Some((viewport.instance_id(), self.surface_frame(s, viewport)?)))
+            .collect()
     }
 
-    /// The SURFACE frame for the viewport's camera, while the simulation runs.
-    fn surface_frame(&mut self, s: &NodeSettings<Space3>) -> Option<SurfaceFrame> {
-        self.core.driver.backend()?;
-        self.ensure_children();
+    /// The SURFACE frame for `viewport`'s camera.
+    fn surface_frame(&self, s: &NodeSettings<Space3>, viewport: &Gd<Viewport>) -> Option<SurfaceFrame> {
         let instance = self.view.particles.instance();
         let multimesh = instance.get_multimesh()?;
-        let viewport = self.base().get_viewport()?;
         let camera = viewport.get_camera_3d()?;
         let size = viewport.get_visible_rect().size * s.scalars.surface_resolution_scale as f32;
         let radius = s

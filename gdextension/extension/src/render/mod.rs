@@ -7,6 +7,7 @@ pub mod outline_3d;
 pub mod particles_3d;
 pub mod surface_2d;
 pub mod surface_3d;
+pub mod surface_views;
 
 use godot::classes::multi_mesh::TransformFormat;
 use godot::classes::{Gradient, Mesh, MultiMesh, Shader, ShaderMaterial};

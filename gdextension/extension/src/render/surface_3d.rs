@@ -1,4 +1,4 @@
-//! The 3D node's SURFACE drawing: screen-space fluid rendering for the viewport's camera, in
+//! The 3D node's SURFACE drawing: screen-space fluid rendering for one viewport's camera, in
 //! Godot's Forward+ frame. Each frame, compute passes on Godot's own RenderingDevice, reading the
 //! MultiMesh buffer the simulation writes, ray-trace the particles as spheres into per-pixel
 //! buffers (nearest front, thickness, speed colour, foam; `shaders/surface/10_splat.glsl`),

@@ -1,0 +1,88 @@
+//! The 3D node's SURFACE in every viewport that shows its world: a [`ScreenSurface`] per
+//! viewport with a camera (the node's own first, then the SubViewports that share its world, as
+//! split screen has them), each computed for that viewport's camera and drawn only for it.
+
+use godot::classes::{SubViewport, Texture2Drd, Viewport};
+use godot::prelude::*;
+
+use super::surface_3d::{ScreenSurface, SurfaceFrame};
+
+/// Most viewports one node draws its surface in: each runs the surface's passes again.
+pub const MAX_SURFACE_VIEWS: usize = 4;
+
+/// The surfaces of one node, by viewport.
+#[derive(Default)]
+pub struct SurfaceViews {
+    surfaces: Vec<(InstanceId, ScreenSurface)>,
+    /// The tree's SubViewports, as found at a node count (found again when the count changes).
+    found: Option<(u32, Vec<Gd<SubViewport>>)>,
+}
+
+impl SurfaceViews {
+    /// The viewports that show `node`'s world through a camera, its own first, at most
+    /// [`MAX_SURFACE_VIEWS`].
+    pub fn viewports(&mut self, node: &Gd<Node3D>) -> Vec<Gd<Viewport>> {
+        let Some(own) = node.get_viewport() else {
+            return Vec::new();
+        };
+        let world = own.find_world_3d();
+        let mut viewports = vec![own.clone()];
+        if !node.is_inside_tree() {
+            return viewports;
+        }
+        let tree = node.get_tree();
+        let count = tree.get_node_count() as u32;
+        if self.found.as_ref().is_none_or(|(at, _)| *at != count) {
+            let found = tree.get_root().map_or_else(Vec::new, |root| {
+                let children = root.find_children_ex("*").type_("SubViewport").owned(false).done();
+                children
+                    .iter_shared()
+                    .filter_map(|n| n.try_cast::<SubViewport>().ok())
+                    .collect()
+            });
+            self.found = Some((count, found));
+        }
+        let (_, found) = self.found.as_ref().expect("found above");
+        for sub in found.iter().filter(|s| s.is_instance_valid()) {
+            let sub = sub.clone().upcast::<Viewport>();
+            if sub != own && sub.find_world_3d() == world && sub.get_camera_3d().is_some() {
+                viewports.push(sub);
+            }
+        }
+        viewports.truncate(MAX_SURFACE_VIEWS);
+        viewports
+    }
+
+    /// Draws each viewport's frame (`frames`: the viewport's id and its frame), making the
+    /// surfaces of new viewports (internal children of `parent`) and freeing those of viewports
+    /// that have none.
+    pub fn draw(&mut self, parent: &mut Gd<Node3D>, frames: &[(InstanceId, SurfaceFrame)]) -> Result<(), String> {
+        self.surfaces.retain(|(id, _)| frames.iter().any(|(f, _)| f == id));
+        for (id, frame) in frames {
+            let at = match self.surfaces.iter().position(|(s, _)| s == id) {
+                Some(at) => at,
+                None => {
+                    self.surfaces.push((*id, ScreenSurface::new(parent)?));
+                    self.surfaces.len() - 1
+                }
+            };
+            self.surfaces[at].1.draw(frame)?;
+        }
+        Ok(())
+    }
+
+    /// Frees every surface.
+    pub fn clear(&mut self) {
+        self.surfaces.clear();
+    }
+
+    /// Whether no surface is drawn.
+    pub fn is_empty(&self) -> bool {
+        self.surfaces.is_empty()
+    }
+
+    /// The texture of the surface in the node's own viewport, if it is drawn.
+    pub fn texture(&self) -> Option<Gd<Texture2Drd>> {
+        self.surfaces.first().map(|(_, s)| s.texture())
+    }
+}
