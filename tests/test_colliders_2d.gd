@@ -378,3 +378,36 @@ func test_a_body_faster_than_max_speed_cannot_fling_water_past_it() -> void:
 		print("  %s: top speed %.1f px/s behind a 240 px/s paddle, max_speed 100" % [preset, top])
 		sim.free()
 		paddle.free()
+
+
+## Bodies that enter the tree while the fluid runs count from then on, and those that leave stop
+## counting: a floor added under falling water holds it, and once it is freed the water falls on
+## past where it stood.
+func test_bodies_that_come_and_go_while_it_runs() -> void:
+	var sim := _make_sim(Rect2(0, 0, 200, 300), [Rect2(40, 10, 120, 50)])
+	sim.parameters = FluidParameters2D.preset("realtime")
+	sim.step(2)
+	var top := 150.0
+	var floor_body := _body("StaticBody2D", _rectangle(Vector2(200, 20)), Vector2(100, top + 10))
+	sim.step(90)
+	var held := _lowest(sim)
+	floor_body.free()
+	sim.step(60)
+	var fallen := _lowest(sim)
+	print(
+		(
+			"  lowest particle: %.1f px on the floor (its top at %.0f), %.1f px once it is freed"
+			% [held, top, fallen]
+		)
+	)
+	assert_lt(held, top, "the floor added while the fluid runs holds the water")
+	assert_gt(fallen, top + 40.0, "the freed floor no longer holds it")
+	sim.free()
+
+
+## The largest y of the particles (2D's y points down: the lowest one).
+func _lowest(sim: FluidSimulation2D) -> float:
+	var lowest := -INF
+	for p in sim.get_positions():
+		lowest = maxf(lowest, p.y)
+	return lowest

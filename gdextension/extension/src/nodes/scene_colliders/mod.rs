@@ -2,11 +2,14 @@
 //! ([`SceneColliders3D`]): which bodies count, their shapes in the fluid node's frame each
 //! frame, and the fluid's push given back to the rigid ones. What both share is here.
 
+mod discovery;
 mod level;
 mod three_d;
 mod two_d;
 
 use std::collections::{HashMap, VecDeque};
+
+use discovery::Discovery;
 
 use crate::sim::driver::Warning;
 use godot::classes::{Engine, Node, SceneTree};
@@ -17,10 +20,6 @@ use sph_core::{rigid_motion, BodySum, Collider, Shape, Space, MAX_COLLIDERS, MAX
 pub use level::LevelScale;
 pub use three_d::{body_colliders as body_colliders_3d, placed_shape as placed_shape_3d, SceneColliders3D};
 pub use two_d::{body_colliders as body_colliders_2d, placed_shape as placed_shape_2d, SceneColliders2D};
-
-/// Physics frames between two scans of the tree for bodies when its node count stays the same
-/// (a body added and another removed in one frame).
-const RESCAN_FRAMES: u64 = 30;
 
 /// The share of the push held back by the cap ([`sph_core::push_share`]) that is kept for the
 /// next frames, which give it as the cap allows: the pushes are noisy from frame to frame, and
@@ -93,13 +92,11 @@ pub struct LevelStats {
     pub bake_seconds: f64,
 }
 
-/// The bookkeeping of a gathering, the same in both dimensions: the bodies found by the last
-/// scan, the push slots, each shape's last pose and the limits.
+/// The bookkeeping of a gathering, the same in both dimensions: the bodies and level geometry
+/// nodes (tile layers, grid maps, CSG) in the tree, the push slots, each shape's last pose and
+/// the limits.
 struct Tracker<S: Space, B: GodotClass> {
-    bodies: Vec<Gd<B>>,
-    /// The level geometry nodes that are not bodies (tile layers, grid maps, CSG).
-    levels: Vec<Gd<Node>>,
-    scanned: Option<(i32, u64)>,
+    discovery: Option<Discovery<B>>,
     slots: BodySlots,
     poses: HashMap<InstanceId, (S::Vector, [f64; 4], u64)>,
     seen: Vec<InstanceId>,
@@ -118,9 +115,7 @@ struct Tracker<S: Space, B: GodotClass> {
 impl<S: Space, B: GodotClass + Inherits<Node>> Default for Tracker<S, B> {
     fn default() -> Self {
         Tracker {
-            bodies: Vec::new(),
-            levels: Vec::new(),
-            scanned: None,
+            discovery: None,
             slots: BodySlots::default(),
             poses: HashMap::new(),
             seen: Vec::new(),
@@ -136,31 +131,22 @@ impl<S: Space, B: GodotClass + Inherits<Node>> Default for Tracker<S, B> {
 }
 
 impl<S: Space, B: GodotClass + Inherits<Node>> Tracker<S, B> {
-    /// Starts a gathering: the bodies of `tree` and its nodes that `is_level` (scanned again
-    /// when its node count changed, or every `RESCAN_FRAMES` physics frames), still valid.
+    /// Starts a gathering: the bodies of `tree` and its nodes that `is_level`, as they are now
+    /// (a walk of the tree the first time, its signals since).
     fn begin(&mut self, tree: &Gd<SceneTree>, is_level: fn(&Gd<Node>) -> bool) -> (Vec<Gd<B>>, Vec<Gd<Node>>) {
         let engine = Engine::singleton();
         self.frame = engine.get_physics_frames();
         self.tick = 1.0 / engine.get_physics_ticks_per_second().max(1) as f64;
-        let count = tree.get_node_count();
-        let frame = self.frame;
-        if self
-            .scanned
-            .is_none_or(|(c, at)| c != count || frame >= at + RESCAN_FRAMES)
-        {
-            self.bodies.clear();
-            self.levels.clear();
-            if let Some(root) = tree.get_root() {
-                collect(root.upcast(), &mut self.bodies, &mut self.levels, is_level);
-            }
-            self.scanned = Some((count, frame));
+        if !self.discovery.as_ref().is_some_and(|d| d.follows(tree)) {
+            self.discovery = Some(Discovery::new(tree.clone(), is_level));
         }
-        self.bodies.retain(|b| b.is_instance_valid());
-        self.levels.retain(|n| n.is_instance_valid());
         self.seen.clear();
         self.pushed.clear();
         (self.shapes, self.entries) = (0, 0);
-        (self.bodies.clone(), self.levels.clone())
+        let (mut bodies, mut levels) = self.discovery.as_ref().expect("made above").found();
+        bodies.retain(|b| b.is_instance_valid());
+        levels.retain(|n| n.is_instance_valid());
+        (bodies, levels)
     }
 
     /// The push slot of a body the fluid pushes.
@@ -246,23 +232,6 @@ impl<S: Space, B: GodotClass + Inherits<Node>> Tracker<S, B> {
                 ),
             ));
         }
-    }
-}
-
-/// Every node of class `T` under `node`, and every one that `is_level`.
-fn collect<T: GodotClass + Inherits<Node>>(
-    node: Gd<Node>,
-    out: &mut Vec<Gd<T>>,
-    levels: &mut Vec<Gd<Node>>,
-    is_level: fn(&Gd<Node>) -> bool,
-) {
-    for child in node.get_children().iter_shared() {
-        if let Ok(body) = child.clone().try_cast::<T>() {
-            out.push(body);
-        } else if is_level(&child) {
-            levels.push(child.clone());
-        }
-        collect(child, out, levels, is_level);
     }
 }
 
