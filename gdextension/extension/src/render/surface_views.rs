@@ -6,6 +6,7 @@ use godot::classes::{SubViewport, Texture2Drd, Viewport};
 use godot::prelude::*;
 
 use super::surface_3d::{ScreenSurface, SurfaceFrame};
+use crate::scene_tree::Discovery;
 
 /// Most viewports one node draws its surface in: each runs the surface's passes again.
 pub const MAX_SURFACE_VIEWS: usize = 4;
@@ -14,8 +15,8 @@ pub const MAX_SURFACE_VIEWS: usize = 4;
 #[derive(Default)]
 pub struct SurfaceViews {
     surfaces: Vec<(InstanceId, ScreenSurface)>,
-    /// The tree's SubViewports, as found at a node count (found again when the count changes).
-    found: Option<(u32, Vec<Gd<SubViewport>>)>,
+    /// The tree's SubViewports.
+    found: Option<Discovery<SubViewport>>,
 }
 
 impl SurfaceViews {
@@ -31,20 +32,12 @@ impl SurfaceViews {
             return viewports;
         }
         let tree = node.get_tree();
-        let count = tree.get_node_count() as u32;
-        if self.found.as_ref().is_none_or(|(at, _)| *at != count) {
-            let found = tree.get_root().map_or_else(Vec::new, |root| {
-                let children = root.find_children_ex("*").type_("SubViewport").owned(false).done();
-                children
-                    .iter_shared()
-                    .filter_map(|n| n.try_cast::<SubViewport>().ok())
-                    .collect()
-            });
-            self.found = Some((count, found));
+        if !self.found.as_ref().is_some_and(|d| d.follows(&tree)) {
+            self.found = Some(Discovery::new(tree, |_| false));
         }
-        let (_, found) = self.found.as_ref().expect("found above");
-        for sub in found.iter().filter(|s| s.is_instance_valid()) {
-            let sub = sub.clone().upcast::<Viewport>();
+        let (found, _) = self.found.as_ref().expect("made above").found();
+        for sub in found.into_iter().filter(|s| s.is_instance_valid()) {
+            let sub = sub.upcast::<Viewport>();
             if sub != own && sub.find_world_3d() == world && sub.get_camera_3d().is_some() {
                 viewports.push(sub);
             }

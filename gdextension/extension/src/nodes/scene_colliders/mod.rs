@@ -2,14 +2,13 @@
 //! ([`SceneColliders3D`]): which bodies count, their shapes in the fluid node's frame each
 //! frame, and the fluid's push given back to the rigid ones. What both share is here.
 
-mod discovery;
 mod level;
 mod three_d;
 mod two_d;
 
 use std::collections::{HashMap, VecDeque};
 
-use discovery::Discovery;
+use crate::scene_tree::Discovery;
 
 use crate::sim::driver::Warning;
 use godot::classes::{Engine, Node, SceneTree};

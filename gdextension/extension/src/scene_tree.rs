@@ -1,6 +1,7 @@
-//! The physics bodies and level nodes of a scene tree, found by one walk of the tree and kept up
-//! to date from its `node_added` and `node_removed` signals: a game that spawns and frees
-//! things every frame costs a class check per node that comes or goes, not a walk of the tree.
+//! The nodes of some classes in a scene tree (the fluid's physics bodies and level geometry, the
+//! viewports its surface is drawn in), found by one walk of the tree and kept up to date from
+//! its `node_added` and `node_removed` signals: a game that spawns and frees things every frame
+//! costs a check per node that comes or goes, not a walk of the tree.
 
 use std::cell::{RefCell, RefMut};
 use std::rc::Rc;
@@ -15,8 +16,8 @@ struct Found<B: GodotClass> {
     levels: Vec<Gd<Node>>,
 }
 
-/// The bodies of class `B` and the nodes that `is_level` in one tree.
-pub(super) struct Discovery<B: GodotClass> {
+/// The nodes of class `B` (bodies) and the nodes that `is_level` in one tree.
+pub struct Discovery<B: GodotClass> {
     tree: Gd<SceneTree>,
     found: Rc<RefCell<Found<B>>>,
     added: Callable,
@@ -25,7 +26,7 @@ pub(super) struct Discovery<B: GodotClass> {
 
 impl<B: GodotClass + Inherits<Node>> Discovery<B> {
     /// Walks `tree` once and follows it from then on.
-    pub(super) fn new(mut tree: Gd<SceneTree>, is_level: fn(&Gd<Node>) -> bool) -> Self {
+    pub fn new(mut tree: Gd<SceneTree>, is_level: fn(&Gd<Node>) -> bool) -> Self {
         let mut found = Found {
             bodies: Vec::new(),
             levels: Vec::new(),
@@ -60,12 +61,12 @@ impl<B: GodotClass + Inherits<Node>> Discovery<B> {
     }
 
     /// Whether this follows `tree`.
-    pub(super) fn follows(&self, tree: &Gd<SceneTree>) -> bool {
+    pub fn follows(&self, tree: &Gd<SceneTree>) -> bool {
         self.tree == *tree
     }
 
     /// The bodies and level nodes in the tree now.
-    pub(super) fn found(&self) -> (Vec<Gd<B>>, Vec<Gd<Node>>) {
+    pub fn found(&self) -> (Vec<Gd<B>>, Vec<Gd<Node>>) {
         let found = self.found.borrow();
         (found.bodies.clone(), found.levels.clone())
     }
