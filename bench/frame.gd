@@ -61,7 +61,8 @@ static func window(
 
 ## Drawing only, for a paused `sim`: the FPS of PARTICLES, then of SURFACE at each of `scales`
 ## (its `surface_resolution_scale`, at least `min_scale`), each with its ratio to PARTICLES and
-## the milliseconds SURFACE adds to a frame. `progress(label, started_ms)` is told each row.
+## the milliseconds SURFACE adds to a frame, and on a node with get_surface_pass_times() (3D) its
+## stages' GPU ms (surface_stage_times). `progress(label, started_ms)` is told each row.
 static func render_mode_rows(
 	tree: SceneTree,
 	sim: Node,
@@ -83,11 +84,42 @@ static func render_mode_rows(
 		if scale > 0.0:
 			row["ratio"] = fps / rows[0]["fps"]
 			row["extra_ms"] = 1000.0 / fps - 1000.0 / rows[0]["fps"]
+			if sim.has_method("get_surface_pass_times"):
+				row["stage_ms"] = await surface_stage_times(tree, sim, smoke)
 		rows.append(row)
 		progress.call(
 			"%s %.1f fps" % ["SURFACE %.2f" % scale if scale > 0.0 else "PARTICLES", fps], t0
 		)
 	return rows
+
+
+## GPU ms of each stage of a SURFACE frame (`profile_passes`: a timestamp after each of its
+## passes, so taken after the FPS window, which they would slow): the median over `frames` frames
+## (fewer in the smoke run) of the splat (with the clearing of its buffers), the smoothing rounds
+## together and the resolve; -1 where no times came back.
+static func surface_stage_times(
+	tree: SceneTree, sim: Node, smoke: bool, frames := 12
+) -> Dictionary:
+	sim.set("profile_passes", true)
+	var samples := {}
+	for stage in ["splat", "smooth", "resolve"]:
+		samples[stage] = [] as Array[float]
+	for frame in 6 if smoke else frames:
+		await tree.process_frame
+		var times: Dictionary = sim.call("get_surface_pass_times")
+		if times.is_empty():
+			continue
+		for stage: String in samples:
+			var ms := 0.0
+			for pass_name: String in times:
+				if pass_name.contains(stage):
+					ms += times[pass_name]
+			samples[stage].append(ms)
+	sim.set("profile_passes", false)
+	var medians := {}
+	for stage: String in samples:
+		medians[stage] = BenchMath.median(samples[stage])
+	return medians
 
 
 ## GPU ms of each pass of a step (`profile_passes`: a timestamp after every pass, so taken after

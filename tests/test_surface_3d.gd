@@ -269,10 +269,11 @@ func test_the_filter_keeps_a_depth_edge_sharp() -> void:
 ## A still pool filling the tank's floor, seen from above its front, in SURFACE at `scale` of the
 ## viewport's resolution: its frame, the screen polygon of its flat top (inset 0.08 m from the
 ## walls), the frame's shares against its projected spheres (_measure), and a frame after each
-## of `changes` (called in turn with the pool's node).
-func _still_pool(scale: float, changes: Array[Callable] = []) -> Dictionary:
+## of `changes` (called in turn with the pool's node); `budget` is its max_particles (room to add).
+func _still_pool(scale: float, changes: Array[Callable] = [], budget := 0) -> Dictionary:
 	_sim.hide()
 	var sim := FluidSimulation3D.new()
+	sim.max_particles = budget
 	sim.parameters = FluidParameters3D.preset("realtime")
 	sim.paused = true
 	sim.show_bounds = false
@@ -620,8 +621,123 @@ func test_foam_whitens_a_fast_jet() -> void:
 	)
 
 
+## Droplets that have left a still pool (five particles 0.15 m apart, 0.3 m above its top, one
+## step after they were added, under a white sun) read as spray: their instances carry the last
+## step's density, a lone particle's own share of the rest density (under 0.3, under half of
+## surface_spray_density's 0.6: full spray) where the pool's top layer keeps more than 0.6, and at
+## 0.6 the droplets' pixels' weakest channel (what makes a colour white) rises by more than 0.2
+## over spray off (0), while the pool's top keeps the pixels of spray off.
+func test_spray_whitens_droplets_above_a_still_pool() -> void:
+	var light := _add_light()
+	var droplets := PackedVector3Array()
+	for k in 5:
+		droplets.append(Vector3(0.1 + 0.15 * k, 0.45, 0.15))
+	var discs: Array[Vector3] = []
+	var densities := {}
+	var add := func(pool: FluidSimulation3D) -> void:
+		var velocities := PackedVector3Array()
+		velocities.resize(droplets.size())
+		pool.add_particles(droplets, velocities)
+		pool.step(1)
+		# A lambda captures by value: fill the shared dictionary.
+		densities.merge(_instance_densities(pool))
+		var camera := get_viewport().get_camera_3d()
+		for p in droplets:
+			var centre := camera.unproject_position(pool.global_transform * p)
+			var depth := -(camera.global_transform.affine_inverse() * (pool.global_transform * p)).z
+			var focal := (
+				0.5 * get_viewport().get_visible_rect().size.y / tan(deg_to_rad(camera.fov) * 0.5)
+			)
+			discs.append(Vector3(centre.x, centre.y, _sphere_radius(pool) * focal / depth))
+	var spray := func(pool: FluidSimulation3D) -> void: pool.surface_spray_density = 0.6
+	var changes: Array[Callable] = [add, spray]
+	var pool := await _still_pool(1.0, changes, 8192)
+	light.free()
+	var off: Image = pool.later[0]
+	var on: Image = pool.later[1]
+	var weakest := func(c: Color) -> float: return minf(c.r, minf(c.g, c.b))
+	var sums := Vector3.ZERO  # weakest channel with spray off, on; pixels
+	for d in discs:
+		var reach := 0.6 * d.z
+		for y in range(int(d.y - reach), int(d.y + reach) + 1):
+			for x in range(int(d.x - reach), int(d.x + reach) + 1):
+				if Vector2(x + 0.5 - d.x, y + 0.5 - d.y).length() <= reach:
+					sums += Vector3(
+						weakest.call(off.get_pixel(x, y)), weakest.call(on.get_pixel(x, y)), 1.0
+					)
+	var top_change := _polygon_difference(off, on, pool.top)
+	print(
+		(
+			(
+				"  densities / rest: droplets at most %.3f, the top layer at least %.3f (median %.3f);"
+				+ " the droplets (%d px): weakest channel %.3f with spray off, %.3f at 0.6;"
+				+ " the top: %.4f mean change"
+			)
+			% [
+				densities.droplets,
+				densities.top_min,
+				densities.top_median,
+				sums.z,
+				sums.x / maxf(sums.z, 1.0),
+				sums.y / maxf(sums.z, 1.0),
+				top_change
+			]
+		)
+	)
+	assert_lt(densities.droplets, 0.3, "the droplets' instances carry a low density")
+	assert_gt(densities.droplets, 0.0, "the droplets' density was measured")
+	assert_gt(densities.top_min, 0.6, "the pool's top layer is not spray")
+	assert_gt(sums.z, 200.0, "pixels over the droplets")
+	assert_gt(sums.y / sums.z, sums.x / sums.z + 0.2, "spray whitens the droplets")
+	assert_lt(top_change, 0.002, "the pool's top is not spray")
+
+
+## The density over the rest density that `sim`'s instances carry (the custom data's second
+## float, read back from the GPU): the largest of the particles above 0.3 m (the droplets), and
+## the smallest and the median of the pool's top layer (within a spacing of its highest
+## particle below 0.3 m).
+func _instance_densities(sim: FluidSimulation3D) -> Dictionary:
+	var multimesh := sim.get_multimesh()
+	var data := RenderingServer.multimesh_get_buffer(multimesh.get_rid())
+	var stride := data.size() / multimesh.instance_count
+	var pool_top := 0.0
+	for i in multimesh.instance_count:
+		var y := data[i * stride + 7]
+		if data[i * stride] != 0.0 and y < 0.3:
+			pool_top = maxf(pool_top, y)
+	var droplets := 0.0
+	var top: Array[float] = []
+	for i in multimesh.instance_count:
+		if data[i * stride] == 0.0:
+			continue
+		var y := data[i * stride + 7]
+		var density := data[i * stride + 17]
+		if y >= 0.3:
+			droplets = maxf(droplets, density)
+		elif y > pool_top - SPACING:
+			top.append(density)
+	top.sort()
+	return {"droplets": droplets, "top_min": top[0], "top_median": top[top.size() / 2]}
+
+
+## The mean over the pixels inside `polygon` of the largest channel difference between `a` and
+## `b`.
+static func _polygon_difference(a: Image, b: Image, polygon: PackedVector2Array) -> float:
+	var sum := 0.0
+	var count := 0
+	for y in a.get_height():
+		for x in a.get_width():
+			if Geometry2D.is_point_in_polygon(Vector2(x + 0.5, y + 0.5), polygon):
+				var p := a.get_pixel(x, y)
+				var q := b.get_pixel(x, y)
+				sum += maxf(absf(p.r - q.r), maxf(absf(p.g - q.g), absf(p.b - q.b)))
+				count += 1
+	return sum / maxf(count, 1.0)
+
+
 ## Bad values warn, naming the property, and draw as a sane value would: NaN absorption draws
-## as the default 18 per m, a negative refraction as 0 and a NaN foam threshold as 0 (no foam).
+## as the default 18 per m, a negative refraction as 0 and a NaN foam threshold or spray density as
+## 0 (none).
 func test_bad_surface_values_warn_and_fall_back() -> void:
 	_sim.render_mode = FluidSimulation3D.SURFACE
 	_sim.surface_refraction = 0.0
@@ -631,11 +747,13 @@ func test_bad_surface_values_warn_and_fall_back() -> void:
 	_sim.surface_absorption = NAN
 	_sim.surface_refraction = -1.0
 	_sim.surface_foam_threshold = NAN
+	_sim.surface_spray_density = NAN
 	var bad := await _frame()
 	OS.remove_logger(log)
 	_sim.surface_absorption = 18.0
 	_sim.surface_refraction = 0.6
 	_sim.surface_foam_threshold = 0.0
+	_sim.surface_spray_density = 0.0
 	var text := log.joined()
 	print("  " + text.replace("\n", "\n  "))
 	assert_has(text, "FluidSimulation3D.surface_absorption = NaN is not finite: using 18", "")
@@ -645,6 +763,7 @@ func test_bad_surface_values_warn_and_fall_back() -> void:
 		""
 	)
 	assert_has(text, "FluidSimulation3D.surface_foam_threshold = NaN is not finite: using 0", "")
+	assert_has(text, "FluidSimulation3D.surface_spray_density = NaN is not finite: using 0", "")
 	var box := _water_box(_sim, _camera, 6.0)
 	assert_lt(_box_difference(sane, bad, box), 0.002, "drawn as the sane values")
 	assert_eq(_sim.get_failure(), "")

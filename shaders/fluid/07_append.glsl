@@ -67,4 +67,6 @@ void main() {
     predicted[slot] = x;
     velocities[slot] = appended[2u * (batch.first + k) + 1u];
     ids[slot] = batch.first_id + k;
+    // Not measured yet: the slot's density is a removed particle's, or none.
+    view_densities[slot] = vec2(0.0);
 }

@@ -2,9 +2,12 @@
 #extension GL_GOOGLE_include_directive : require
 // Render: write each particle's MultiMesh instance straight into the MultiMesh buffer on the GPU,
 // coloured by speed. No CPU copy. Godot's layout with colours: a 2x4 (2D) or 3x4 (3D) row-major
-// transform, then RGBA, then (3D) the custom data: the speed and three zeros; a particle is its
-// position with a uniform scale. The budget's free slots
+// transform, then RGBA, then (3D) the custom data: the speed, the density over the rest density
+// and two zeros; a particle is its position with a uniform scale. The budget's free slots
 // (and a removed particle not yet packed out) are drawn at scale 0, transparent.
+// The integrate passes leave slot i of the state as slot i of the last step's densities (both in
+// that step's sorted order); a particle appended since has density 0 (07_append), and a frame
+// without steps keeps both.
 #include "../common.glsl"
 
 layout(set = 0, binding = BINDING_INSTANCES, std430) writeonly buffer InstancesBuffer { float instances[]; };
@@ -43,7 +46,8 @@ void main() {
     instances[base + 1u] = colour.g;
     instances[base + 2u] = colour.b;
     instances[base + 3u] = colour.a;
+    float density = view_densities[i].x / max(params.target_density, MIN_DENSITY);
     for (uint k = 0u; k < INSTANCE_CUSTOM_FLOATS; ++k) {
-        instances[base + 4u + k] = k == 0u ? speed : 0.0;
+        instances[base + 4u + k] = k == 0u ? speed : (k == 1u ? density : 0.0);
     }
 }

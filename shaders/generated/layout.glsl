@@ -204,7 +204,7 @@ struct SurfaceParams {
     float filter_sigma;
     float filter_range;
     float foam_speed;
-    uint padding_2;
+    float spray_density;
 };
 struct SmoothRound {
     uint source;

@@ -1,7 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Surface pass 1, one thread per particle: the particle as a sphere, ray-traced over the pixels
-// its disc covers, into the nearest-front depth, the thickness and the colour and foam sums.
+// its disc covers, into the nearest-front depth, the thickness and the colour and foam sums (a
+// spray particle's foam is its whiteness).
 #include "common_3d.glsl"
 
 layout(set = 0, binding = SURFACE_BINDING_INSTANCES, std430) readonly buffer Instances { float instances[]; };
@@ -23,7 +24,15 @@ void main() {
     vec3 local = vec3(instances[b + 3u], instances[b + 7u], instances[b + 11u]);
     vec3 colour = vec3(instances[b + 12u], instances[b + 13u], instances[b + 14u]);
     // The speed (the custom data's first float): none at foam_speed, full foam at twice it.
-    float foam = params.foam_speed > 0.0 ? clamp(instances[b + INSTANCE_FLOATS - INSTANCE_CUSTOM_FLOATS] / params.foam_speed - 1.0, 0.0, 1.0) : 0.0;
+    uint custom = b + INSTANCE_FLOATS - INSTANCE_CUSTOM_FLOATS;
+    float foam = params.foam_speed > 0.0 ? clamp(instances[custom] / params.foam_speed - 1.0, 0.0, 1.0) : 0.0;
+    // Spray, a particle that has left the water: white like foam, from its density's share of the
+    // rest density (the second float; 0 is not measured yet) under spray_density, fully under
+    // half of it.
+    float density = instances[custom + 1u];
+    if (params.spray_density > 0.0 && density > 0.0) {
+        foam = max(foam, clamp(2.0 - 2.0 * density / params.spray_density, 0.0, 1.0));
+    }
     vec3 centre = (params.local_to_view * vec4(local, 1.0)).xyz;
     float r = params.radius;
     if (-centre.z <= r) {

@@ -417,6 +417,22 @@ pub const NODE_PROPERTIES: &[Property] = &[
         ["", "f64"],
         ["", "0.0"],
     ),
+    shared(
+        Declaration {
+            name: "surface_spray_density",
+            kind: Kind::Number,
+            group: "",
+            doc: "SURFACE: the share of the rest density (target_density) under which a particle is spray: a \
+                  particle that has left the water (few neighbours, so a low density) whitens what it is \
+                  drawn in like foam, more the lower it is, fully under half this share. A lone particle keeps \
+                  its own share (about 0.27 with the realtime preset), the still water's top layer about 1, so 0.6 \
+                  whitens what flies apart and leaves the water clear. 0 is no spray, and costs nothing.",
+            d2: NONE,
+            d3: linear("× target_density", 0.0, 1.0, 0.01),
+        },
+        ["", "f64"],
+        ["", "0.0"],
+    ),
     Property {
         notes: [
             " PARTICLES mode.",

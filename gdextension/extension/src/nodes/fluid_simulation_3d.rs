@@ -103,6 +103,19 @@ impl FluidSimulation3D {
     fn get_surface_texture(&self) -> Option<Gd<Texture2Drd>> {
         self.view.surface.as_ref().map(ScreenSurface::texture)
     }
+
+    /// With `profile_passes` on, in SURFACE mode: the GPU milliseconds of each surface pass of
+    /// a recent frame (timestamps, a few frames late), keyed as get_pass_times() keys the fluid's,
+    /// `"01 surface/10_splat.glsl"` (with the clearing of its buffers) to
+    /// `"06 surface/30_resolve.glsl"`, in the order they ran. Empty otherwise.
+    #[func]
+    fn get_surface_pass_times(&self) -> VarDictionary {
+        let mut times = VarDictionary::new();
+        for (name, ms) in self.view.surface.iter().flat_map(ScreenSurface::pass_times) {
+            times.set(name.as_str(), *ms);
+        }
+        times
+    }
 }
 
 impl FluidNode for FluidSimulation3D {
@@ -204,6 +217,8 @@ impl FluidSimulation3D {
                 refraction: s.scalars.surface_refraction as f32,
             },
             foam_speed: s.scalars.surface_foam_threshold as f32,
+            spray_density: s.scalars.surface_spray_density as f32,
+            profile: s.scalars.profile_passes,
         })
     }
 }

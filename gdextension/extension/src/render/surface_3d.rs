@@ -24,6 +24,9 @@ use crate::gpu::device::{ComputeList, ComputePipeline, StorageBuffer, UniformSet
 use crate::gpu::source::ExpandedSource;
 use crate::sim::gpu::layout::{groups_for, SmoothRound, SurfaceBinding, SurfaceParams};
 
+/// Numbers each surface's timestamp names apart.
+static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
 /// The per-pixel buffers and their bytes per pixel: depth bits, thickness, three colour sums and
 /// the foam's, two (depth, thickness) pairs. The splat accumulates into the first three.
 const PIXEL_BUFFERS: [(SurfaceBinding, u32); 5] = [
@@ -57,6 +60,10 @@ pub struct SurfaceFrame {
     pub look: SurfaceLook,
     /// The particle speed (local units/s) where foam starts; 0: none.
     pub foam_speed: f32,
+    /// The density over the rest density under which a particle is spray; 0: none.
+    pub spray_density: f32,
+    /// Timestamps around each pass (the node's `profile_passes`).
+    pub profile: bool,
 }
 
 /// The composite's shading, as the node's properties give it.
@@ -109,6 +116,10 @@ pub struct ScreenSurface {
     /// The shading the material's uniforms hold.
     look: Option<SurfaceLook>,
     quad: Gd<MeshInstance3D>,
+    /// This surface's timestamps' names start with it (each node's surface has its own).
+    timestamp_prefix: String,
+    /// The GPU milliseconds of each pass of the last profiled frame that was read back.
+    pass_times: Vec<(String, f64)>,
 }
 
 impl ScreenSurface {
@@ -155,7 +166,39 @@ impl ScreenSurface {
             material,
             look: None,
             quad,
+            timestamp_prefix: format!(
+                "sph_fluid_surface_{}_",
+                NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+            ),
+            pass_times: Vec::new(),
         })
+    }
+
+    /// With `SurfaceFrame::profile`: each pass's GPU milliseconds, by dispatch and shader.
+    pub fn pass_times(&self) -> &[(String, f64)] {
+        &self.pass_times
+    }
+
+    /// Reads back the timestamps of a profiled frame a few frames ago (Godot keeps the captures of
+    /// the frame it last finished): each pass's time since the timestamp before it.
+    fn read_timestamps(&mut self) {
+        let mut previous = None;
+        let mut passes = Vec::new();
+        for i in 0..self.rd.get_captured_timestamps_count() {
+            let name = self.rd.get_captured_timestamp_name(i).to_string();
+            let Some(what) = name.strip_prefix(&self.timestamp_prefix) else {
+                continue;
+            };
+            let time = self.rd.get_captured_timestamp_gpu_time(i);
+            if let (Some(pass), Some(previous)) = (what.strip_prefix("pass "), previous) {
+                // Godot reports GPU timestamps in nanoseconds.
+                passes.push((pass.to_owned(), time.saturating_sub(previous) as f64 / 1.0e6));
+            }
+            previous = Some(time);
+        }
+        if !passes.is_empty() {
+            self.pass_times = passes;
+        }
     }
 
     /// The resolved texture: per pixel the smoothed view depth, the thickness (view units), the
@@ -205,6 +248,13 @@ impl ScreenSurface {
             ));
             self.splat_set = Some((frame.instances, size, self.splat.uniform_set_of(&uniforms)?));
         }
+        if frame.profile {
+            self.read_timestamps();
+            self.rd.capture_timestamp(&format!("{}begin", self.timestamp_prefix));
+        } else {
+            self.pass_times.clear();
+        }
+        let pixels = self.pixels.as_ref().expect("made above");
         let (_, _, splat_set) = self.splat_set.as_ref().expect("made above");
 
         self.params.write(bytemuck::bytes_of(&surface_params(frame, size)));
@@ -213,6 +263,7 @@ impl ScreenSurface {
         }
         let pixel_groups = groups_for((size.x * size.y) as u32);
         let mut list = ComputeList::begin(&self.rd);
+        list.set_profile(frame.profile.then(|| format!("{}pass ", self.timestamp_prefix)));
         list.dispatch(&self.splat, splat_set, groups_for(frame.count), None);
         // Two rounds of the filter: one leaves the spheres' bumps visible.
         for (source, axis) in SMOOTH_ROUNDS {
@@ -330,7 +381,7 @@ fn surface_params(frame: &SurfaceFrame, size: Vector2i) -> SurfaceParams {
         filter_sigma: FILTER_SIGMA_RADII * radius,
         filter_range: FILTER_RANGE_RADII * radius,
         foam_speed: frame.foam_speed,
-        ..SurfaceParams::default()
+        spray_density: frame.spray_density,
     }
 }
 

@@ -10,6 +10,7 @@ use godot::classes::RenderingServer;
 use godot::prelude::*;
 use std::rc::Rc;
 
+use sph_core::solver::MIN_DENSITY;
 use sph_core::{
     placement, BodySum, Collider, CpuSolver, FieldGrid, FieldSums, FluidField, FluidParams, NeighbourSearch,
     ParticleState, PopulationCounts, SpawnData,
@@ -91,13 +92,17 @@ impl<S: Dimension> CpuFluid<S> {
     }
 
     /// The instances in the layout the GPU's instance pass writes: per particle a DIM x 4
-    /// row-major transform (a uniform scale and the position), then RGBA, then (3D) the speed
-    /// and three zeros; the budget's free slots at scale 0.
+    /// row-major transform (a uniform scale and the position), then RGBA, then (3D) the speed,
+    /// the last step's density over the rest density (0 for a particle added since) and two
+    /// zeros; the budget's free slots at scale 0.
     fn write_instances(&self, multimesh: Rid) {
         let size = self.render.particle_size;
         let floats = instance_floats(S::DIM) as usize;
         let mut data = Vec::with_capacity(self.solver.population().capacity() * floats);
-        for (x, v) in self.solver.positions().iter().zip(self.solver.velocities()) {
+        let rest = self.params.target_density.max(MIN_DENSITY);
+        let densities = self.solver.densities();
+        for (k, (x, v)) in self.solver.positions().iter().zip(self.solver.velocities()).enumerate() {
+            let density = densities.get(k).copied().unwrap_or(0.0);
             for row in 0..S::DIM {
                 for column in 0..3 {
                     data.push(if row == column { size } else { 0.0 });
@@ -106,8 +111,12 @@ impl<S: Dimension> CpuFluid<S> {
             }
             let speed = S::dot(*v, *v).sqrt();
             data.extend_from_slice(&self.colour(speed));
-            for k in 0..instance_custom_floats(S::DIM) {
-                data.push(if k == 0 { speed as f32 } else { 0.0 });
+            for c in 0..instance_custom_floats(S::DIM) {
+                data.push(match c {
+                    0 => speed as f32,
+                    1 => (density / rest) as f32,
+                    _ => 0.0,
+                });
             }
         }
         data.resize(self.solver.population().capacity() * floats, 0.0);

@@ -26,7 +26,9 @@ pub const fn instance_floats(dim: usize) -> u32 {
     dim as u32 * 4 + 4 + instance_custom_floats(dim)
 }
 /// Floats of a MultiMesh instance's custom data in `dim` dimensions: in 3D the particle's speed
-/// (local units/s; the surface's foam reads it), then three zeros; none in 2D.
+/// (local units/s; the surface's foam reads it), its density over the rest density (the last
+/// step's; 0 where none was measured yet: the surface's spray reads it), then two zeros; none in
+/// 2D.
 pub const fn instance_custom_floats(dim: usize) -> u32 {
     if dim == 3 {
         4
@@ -394,8 +396,8 @@ gpu_struct! {
         pub filter_range: f32,
         /// The speed (local units/s) where foam starts; it is full at twice that. 0: no foam.
         pub foam_speed: f32,
-        /// Unused.
-        pub padding_2: u32,
+        /// The density over the rest density under which a particle is spray. 0: no spray.
+        pub spray_density: f32,
     }
 }
 
