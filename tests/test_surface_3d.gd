@@ -735,6 +735,28 @@ static func _polygon_difference(a: Image, b: Image, polygon: PackedVector2Array)
 	return sum / maxf(count, 1.0)
 
 
+## With profile_passes on, get_surface_pass_times() gives the GPU milliseconds of the surface's
+## six passes (the splat, four smoothing rounds, the resolve) in the order they ran, each
+## positive, a few frames late; off, it is empty again.
+func test_profiled_surface_times_each_pass() -> void:
+	_sim.render_mode = FluidSimulation3D.SURFACE
+	_sim.profile_passes = true
+	await wait_frames(6)
+	var times := _sim.get_surface_pass_times()
+	_sim.profile_passes = false
+	await wait_frames(2)
+	var after := _sim.get_surface_pass_times()
+	print("  " + str(times))
+	var names := times.keys()
+	assert_eq(names.size(), 6, "six passes")
+	if names.size() == 6:
+		assert_eq(names[0], "01 surface/10_splat.glsl", "the splat first")
+		assert_eq(names[5], "06 surface/30_resolve.glsl", "the resolve last")
+	for pass_name: String in times:
+		assert_gt(times[pass_name], 0.0, pass_name)
+	assert_eq(after.size(), 0, "profiling off: no times")
+
+
 ## Bad values warn, naming the property, and draw as a sane value would: NaN absorption draws
 ## as the default 18 per m, a negative refraction as 0 and a NaN foam threshold or spray density as
 ## 0 (none).
