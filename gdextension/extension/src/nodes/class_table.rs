@@ -193,7 +193,8 @@ pub const NODE_PROPERTIES: &[Property] = &[
             "profile_passes",
             Kind::Flag,
             "",
-            "GPU timestamps around every pass of one step per frame, read by get_pass_times(): for profiling \
+            "GPU timestamps around every pass of one step per frame, read by get_pass_times(), and in 3D \
+             SURFACE mode around the surface's passes, read by get_surface_pass_times(): for profiling \
              (it adds a timestamp per pass; off by default).",
         ),
         ["bool", "bool"],
@@ -500,7 +501,8 @@ pub const NODE_PROPERTIES: &[Property] = &[
             "",
             "Material for every particle instead of the mesh's own (the speed colour arrives as the vertex \
              colour: enable vertex_color_use_as_albedo to see it; a shader reads the speed, in m/s, as \
-             INSTANCE_CUSTOM.x).",
+             INSTANCE_CUSTOM.x, and the last step's density over the rest density as INSTANCE_CUSTOM.y, \
+             0 before a particle's first step).",
         ),
         ["", "Option<Gd<Material>>"],
         ["", "None"],
