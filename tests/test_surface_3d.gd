@@ -692,32 +692,77 @@ func test_spray_whitens_droplets_above_a_still_pool() -> void:
 	assert_lt(top_change, 0.002, "the pool's top is not spray")
 
 
+## The instances carry each particle's last-step density over the rest density on both backends
+## alike, each at its own particle's position (the GPU's slots in the last step's sorted order):
+## a block of water with one droplet added 0.2 m above it, two steps later, has the droplet at its
+## own share (0.2 to 0.35) and the block's median within 15% of 1, and the GPU and the CPU agree
+## within 0.01 on the droplet and on the median of the block's top layer.
+func test_instances_carry_the_density_on_both_backends() -> void:
+	var found := {}
+	for cpu in [false, true]:
+		var sim := FluidSimulation3D.new()
+		sim.force_cpu = cpu
+		sim.max_particles = 4096
+		sim.parameters = FluidParameters3D.preset("realtime")
+		sim.paused = true
+		sim.bounds = AABB(Vector3.ZERO, TANK)
+		var spawner := ParticleSpawner3D.new()
+		var regions: Array[AABB] = [BLOCK]
+		spawner.regions = regions
+		spawner.spacing = SPACING
+		spawner.random_seed = 7
+		sim.spawner = spawner
+		add_child(sim)
+		sim.step(0)
+		var droplet := PackedVector3Array([Vector3(0.6, 0.52, 0.15)])
+		sim.add_particles(droplet, PackedVector3Array([Vector3.ZERO]))
+		sim.step(2)
+		found[cpu] = _instance_densities(sim, 0.45)
+		sim.free()
+	print("  GPU %s, CPU %s" % [found[false], found[true]])
+	for cpu in [false, true]:
+		var name := "CPU" if cpu else "GPU"
+		assert_between(found[cpu].droplets, 0.2, 0.35, name + ": the droplet's own share")
+		assert_almost_eq(found[cpu].median, 1.0, 0.15, name + ": the water's")
+	assert_almost_eq(found[false].droplets, found[true].droplets, 0.01, "the backends' droplet")
+	assert_almost_eq(found[false].top_median, found[true].top_median, 0.01, "the backends' top")
+
+
 ## The density over the rest density that `sim`'s instances carry (the custom data's second
-## float, read back from the GPU): the largest of the particles above 0.3 m (the droplets), and
-## the smallest and the median of the pool's top layer (within a spacing of its highest
-## particle below 0.3 m).
-func _instance_densities(sim: FluidSimulation3D) -> Dictionary:
+## float, read back from the GPU): the largest of the particles above `split` m (the droplets),
+## the smallest and the median of the top layer below it (within a spacing of its highest
+## particle), and the median of all below it.
+func _instance_densities(sim: FluidSimulation3D, split := 0.3) -> Dictionary:
 	var multimesh := sim.get_multimesh()
 	var data := RenderingServer.multimesh_get_buffer(multimesh.get_rid())
 	var stride := data.size() / multimesh.instance_count
-	var pool_top := 0.0
+	var water_top := 0.0
 	for i in multimesh.instance_count:
 		var y := data[i * stride + 7]
-		if data[i * stride] != 0.0 and y < 0.3:
-			pool_top = maxf(pool_top, y)
+		if data[i * stride] != 0.0 and y < split:
+			water_top = maxf(water_top, y)
 	var droplets := 0.0
 	var top: Array[float] = []
+	var water: Array[float] = []
 	for i in multimesh.instance_count:
 		if data[i * stride] == 0.0:
 			continue
 		var y := data[i * stride + 7]
 		var density := data[i * stride + 17]
-		if y >= 0.3:
+		if y >= split:
 			droplets = maxf(droplets, density)
-		elif y > pool_top - SPACING:
+			continue
+		water.append(density)
+		if y > water_top - SPACING:
 			top.append(density)
 	top.sort()
-	return {"droplets": droplets, "top_min": top[0], "top_median": top[top.size() / 2]}
+	water.sort()
+	return {
+		"droplets": droplets,
+		"top_min": top[0],
+		"top_median": top[top.size() / 2],
+		"median": water[water.size() / 2],
+	}
 
 
 ## The mean over the pixels inside `polygon` of the largest channel difference between `a` and
