@@ -106,9 +106,10 @@ impl FluidSimulation3D {
     }
 
     /// With `profile_passes` on, in SURFACE mode: the GPU milliseconds of each pass of the
-    /// surface in the node's own viewport, of a recent frame (timestamps, a few frames late), keyed as get_pass_times() keys the fluid's,
-    /// `"01 surface/10_splat.glsl"` (with the clearing of its buffers) to
-    /// `"06 surface/30_resolve.glsl"`, in the order they ran. Empty otherwise.
+    /// surface in the node's own viewport, of a recent frame (timestamps, a few frames late),
+    /// keyed as get_pass_times() keys the fluid's, `"01 surface/10_splat.glsl"` (with the
+    /// clearing of its buffers) to `"06 surface/30_resolve.glsl"`, in the order they ran. Empty
+    /// otherwise.
     #[func]
     fn get_surface_pass_times(&self) -> VarDictionary {
         let mut times = VarDictionary::new();
