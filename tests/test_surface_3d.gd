@@ -271,10 +271,11 @@ func test_the_filter_keeps_a_depth_edge_sharp() -> void:
 ## A still pool filling the tank's floor, seen from above its front, in SURFACE at `scale` of the
 ## viewport's resolution: its frame, the screen polygon of its flat top (inset 0.08 m from the
 ## walls), the frame's shares against its projected spheres (_measure), and a frame after each
-## of `changes` (called in turn with the pool's node).
-func _still_pool(scale: float, changes: Array[Callable] = []) -> Dictionary:
+## of `changes` (called in turn with the pool's node); `budget` is its max_particles (room to add).
+func _still_pool(scale: float, changes: Array[Callable] = [], budget := 0) -> Dictionary:
 	_sim.hide()
 	var sim := FluidSimulation3D.new()
+	sim.max_particles = budget
 	sim.parameters = FluidParameters3D.preset("realtime")
 	sim.paused = true
 	sim.show_bounds = false
@@ -622,8 +623,190 @@ func test_foam_whitens_a_fast_jet() -> void:
 	)
 
 
+## Droplets that have left a still pool (five particles 0.15 m apart, 0.3 m above its top, one
+## step after they were added, under a white sun) read as spray: their instances carry the last
+## step's density, a lone particle's own share of the rest density (under 0.3, under half of
+## surface_spray_density's 0.6: full spray) where the pool's top layer keeps more than 0.6, and at
+## 0.6 the droplets' pixels' weakest channel (what makes a colour white) rises by more than 0.2
+## over spray off (0), while the pool's top keeps the pixels of spray off.
+func test_spray_whitens_droplets_above_a_still_pool() -> void:
+	var light := _add_light()
+	var droplets := PackedVector3Array()
+	for k in 5:
+		droplets.append(Vector3(0.1 + 0.15 * k, 0.45, 0.15))
+	var discs: Array[Vector3] = []
+	var densities := {}
+	var add := func(pool: FluidSimulation3D) -> void:
+		var velocities := PackedVector3Array()
+		velocities.resize(droplets.size())
+		pool.add_particles(droplets, velocities)
+		pool.step(1)
+		# A lambda captures by value: fill the shared dictionary.
+		densities.merge(_instance_densities(pool))
+		var camera := get_viewport().get_camera_3d()
+		for p in droplets:
+			var centre := camera.unproject_position(pool.global_transform * p)
+			var depth := -(camera.global_transform.affine_inverse() * (pool.global_transform * p)).z
+			var focal := (
+				0.5 * get_viewport().get_visible_rect().size.y / tan(deg_to_rad(camera.fov) * 0.5)
+			)
+			discs.append(Vector3(centre.x, centre.y, _sphere_radius(pool) * focal / depth))
+	var spray := func(pool: FluidSimulation3D) -> void: pool.surface_spray_density = 0.6
+	var changes: Array[Callable] = [add, spray]
+	var pool := await _still_pool(1.0, changes, 8192)
+	light.free()
+	var off: Image = pool.later[0]
+	var on: Image = pool.later[1]
+	var weakest := func(c: Color) -> float: return minf(c.r, minf(c.g, c.b))
+	var sums := Vector3.ZERO  # weakest channel with spray off, on; pixels
+	for d in discs:
+		var reach := 0.6 * d.z
+		for y in range(int(d.y - reach), int(d.y + reach) + 1):
+			for x in range(int(d.x - reach), int(d.x + reach) + 1):
+				if Vector2(x + 0.5 - d.x, y + 0.5 - d.y).length() <= reach:
+					sums += Vector3(
+						weakest.call(off.get_pixel(x, y)), weakest.call(on.get_pixel(x, y)), 1.0
+					)
+	var top_change := _polygon_difference(off, on, pool.top)
+	print(
+		(
+			(
+				"  densities / rest: droplets at most %.3f, the top layer at least %.3f (median %.3f);"
+				+ " the droplets (%d px): weakest channel %.3f with spray off, %.3f at 0.6;"
+				+ " the top: %.4f mean change"
+			)
+			% [
+				densities.droplets,
+				densities.top_min,
+				densities.top_median,
+				sums.z,
+				sums.x / maxf(sums.z, 1.0),
+				sums.y / maxf(sums.z, 1.0),
+				top_change
+			]
+		)
+	)
+	assert_lt(densities.droplets, 0.3, "the droplets' instances carry a low density")
+	assert_gt(densities.droplets, 0.0, "the droplets' density was measured")
+	assert_gt(densities.top_min, 0.6, "the pool's top layer is not spray")
+	assert_gt(sums.z, 200.0, "pixels over the droplets")
+	assert_gt(sums.y / sums.z, sums.x / sums.z + 0.2, "spray whitens the droplets")
+	assert_lt(top_change, 0.002, "the pool's top is not spray")
+
+
+## The instances carry each particle's last-step density over the rest density on both backends
+## alike, each at its own particle's position (the GPU's slots in the last step's sorted order):
+## a block of water with one droplet added 0.2 m above it, two steps later, has the droplet at its
+## own share (0.2 to 0.35) and the block's median within 15% of 1, and the GPU and the CPU agree
+## within 0.01 on the droplet and on the median of the block's top layer.
+func test_instances_carry_the_density_on_both_backends() -> void:
+	var found := {}
+	for cpu in [false, true]:
+		var sim := FluidSimulation3D.new()
+		sim.force_cpu = cpu
+		sim.max_particles = 4096
+		sim.parameters = FluidParameters3D.preset("realtime")
+		sim.paused = true
+		sim.bounds = AABB(Vector3.ZERO, TANK)
+		var spawner := ParticleSpawner3D.new()
+		var regions: Array[AABB] = [BLOCK]
+		spawner.regions = regions
+		spawner.spacing = SPACING
+		spawner.random_seed = 7
+		sim.spawner = spawner
+		add_child(sim)
+		sim.step(0)
+		var droplet := PackedVector3Array([Vector3(0.6, 0.52, 0.15)])
+		sim.add_particles(droplet, PackedVector3Array([Vector3.ZERO]))
+		sim.step(2)
+		found[cpu] = _instance_densities(sim, 0.45)
+		sim.free()
+	print("  GPU %s, CPU %s" % [found[false], found[true]])
+	for cpu in [false, true]:
+		var name := "CPU" if cpu else "GPU"
+		assert_between(found[cpu].droplets, 0.2, 0.35, name + ": the droplet's own share")
+		assert_almost_eq(found[cpu].median, 1.0, 0.15, name + ": the water's")
+	assert_almost_eq(found[false].droplets, found[true].droplets, 0.01, "the backends' droplet")
+	assert_almost_eq(found[false].top_median, found[true].top_median, 0.01, "the backends' top")
+
+
+## The density over the rest density that `sim`'s instances carry (the custom data's second
+## float, read back from the GPU): the largest of the particles above `split` m (the droplets),
+## the smallest and the median of the top layer below it (within a spacing of its highest
+## particle), and the median of all below it.
+func _instance_densities(sim: FluidSimulation3D, split := 0.3) -> Dictionary:
+	var multimesh := sim.get_multimesh()
+	var data := RenderingServer.multimesh_get_buffer(multimesh.get_rid())
+	var stride := data.size() / multimesh.instance_count
+	var water_top := 0.0
+	for i in multimesh.instance_count:
+		var y := data[i * stride + 7]
+		if data[i * stride] != 0.0 and y < split:
+			water_top = maxf(water_top, y)
+	var droplets := 0.0
+	var top: Array[float] = []
+	var water: Array[float] = []
+	for i in multimesh.instance_count:
+		if data[i * stride] == 0.0:
+			continue
+		var y := data[i * stride + 7]
+		var density := data[i * stride + 17]
+		if y >= split:
+			droplets = maxf(droplets, density)
+			continue
+		water.append(density)
+		if y > water_top - SPACING:
+			top.append(density)
+	top.sort()
+	water.sort()
+	return {
+		"droplets": droplets,
+		"top_min": top[0],
+		"top_median": top[top.size() / 2],
+		"median": water[water.size() / 2],
+	}
+
+
+## The mean over the pixels inside `polygon` of the largest channel difference between `a` and
+## `b`.
+static func _polygon_difference(a: Image, b: Image, polygon: PackedVector2Array) -> float:
+	var sum := 0.0
+	var count := 0
+	for y in a.get_height():
+		for x in a.get_width():
+			if Geometry2D.is_point_in_polygon(Vector2(x + 0.5, y + 0.5), polygon):
+				var p := a.get_pixel(x, y)
+				var q := b.get_pixel(x, y)
+				sum += maxf(absf(p.r - q.r), maxf(absf(p.g - q.g), absf(p.b - q.b)))
+				count += 1
+	return sum / maxf(count, 1.0)
+
+
+## With profile_passes on, get_surface_pass_times() gives the GPU milliseconds of the surface's
+## six passes (the splat, four smoothing rounds, the resolve) in the order they ran, each
+## positive, a few frames late; off, it is empty again.
+func test_profiled_surface_times_each_pass() -> void:
+	_sim.render_mode = FluidSimulation3D.SURFACE
+	_sim.profile_passes = true
+	await wait_frames(6)
+	var times := _sim.get_surface_pass_times()
+	_sim.profile_passes = false
+	await wait_frames(2)
+	var after := _sim.get_surface_pass_times()
+	print("  " + str(times))
+	var names := times.keys()
+	assert_eq(names.size(), 6, "six passes")
+	if names.size() == 6:
+		assert_eq(names[0], "01 surface/10_splat.glsl", "the splat first")
+		assert_eq(names[5], "06 surface/30_resolve.glsl", "the resolve last")
+	for pass_name: String in times:
+		assert_gt(times[pass_name], 0.0, pass_name)
+	assert_eq(after.size(), 0, "profiling off: no times")
+
+
 ## Bad values warn, naming the property, and draw as a sane value would: NaN absorption draws
-## as the default 18 per m, a negative refraction as 0 and a NaN foam threshold as 0 (no foam).
+## as the default 18 per m, a negative refraction as 0 and a NaN foam threshold or spray density as
+## 0 (none).
 func test_bad_surface_values_warn_and_fall_back() -> void:
 	_sim.render_mode = FluidSimulation3D.SURFACE
 	_sim.surface_refraction = 0.0
@@ -633,11 +816,13 @@ func test_bad_surface_values_warn_and_fall_back() -> void:
 	_sim.surface_absorption = NAN
 	_sim.surface_refraction = -1.0
 	_sim.surface_foam_threshold = NAN
+	_sim.surface_spray_density = NAN
 	var bad := await _frame()
 	OS.remove_logger(log)
 	_sim.surface_absorption = 18.0
 	_sim.surface_refraction = 0.6
 	_sim.surface_foam_threshold = 0.0
+	_sim.surface_spray_density = 0.0
 	var text := log.joined()
 	print("  " + text.replace("\n", "\n  "))
 	assert_has(text, "FluidSimulation3D.surface_absorption = NaN is not finite: using 18", "")
@@ -647,6 +832,7 @@ func test_bad_surface_values_warn_and_fall_back() -> void:
 		""
 	)
 	assert_has(text, "FluidSimulation3D.surface_foam_threshold = NaN is not finite: using 0", "")
+	assert_has(text, "FluidSimulation3D.surface_spray_density = NaN is not finite: using 0", "")
 	var box := _water_box(_sim, _camera, 6.0)
 	assert_lt(_box_difference(sane, bad, box), 0.002, "drawn as the sane values")
 	assert_eq(_sim.get_failure(), "")

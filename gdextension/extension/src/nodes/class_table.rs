@@ -193,7 +193,8 @@ pub const NODE_PROPERTIES: &[Property] = &[
             "profile_passes",
             Kind::Flag,
             "",
-            "GPU timestamps around every pass of one step per frame, read by get_pass_times(): for profiling \
+            "GPU timestamps around every pass of one step per frame, read by get_pass_times(), and in 3D \
+             SURFACE mode around the surface's passes, read by get_surface_pass_times(): for profiling \
              (it adds a timestamp per pass; off by default).",
         ),
         ["bool", "bool"],
@@ -417,6 +418,22 @@ pub const NODE_PROPERTIES: &[Property] = &[
         ["", "f64"],
         ["", "0.0"],
     ),
+    shared(
+        Declaration {
+            name: "surface_spray_density",
+            kind: Kind::Number,
+            group: "",
+            doc: "SURFACE: the share of the rest density (target_density) under which a particle is spray: a \
+                  particle that has left the water (few neighbours, so a low density) whitens what it is \
+                  drawn in like foam, more the lower it is, fully under half this share. A lone particle keeps \
+                  its own share (about 0.27 with the realtime preset), the still water's top layer about 1, so 0.6 \
+                  whitens what flies apart and leaves the water clear. 0 is no spray, and costs nothing.",
+            d2: NONE,
+            d3: linear("× target_density", 0.0, 1.0, 0.01),
+        },
+        ["", "f64"],
+        ["", "0.0"],
+    ),
     Property {
         notes: [
             " PARTICLES mode.",
@@ -484,7 +501,8 @@ pub const NODE_PROPERTIES: &[Property] = &[
             "",
             "Material for every particle instead of the mesh's own (the speed colour arrives as the vertex \
              colour: enable vertex_color_use_as_albedo to see it; a shader reads the speed, in m/s, as \
-             INSTANCE_CUSTOM.x).",
+             INSTANCE_CUSTOM.x, and the last step's density over the rest density as INSTANCE_CUSTOM.y, \
+             0 before a particle's first step).",
         ),
         ["", "Option<Gd<Material>>"],
         ["", "None"],

@@ -74,6 +74,12 @@ impl SurfaceViews {
         self.surfaces.is_empty()
     }
 
+    /// The GPU times of the passes of the surface in the node's own viewport (with
+    /// `SurfaceFrame::profile`; empty without one).
+    pub fn pass_times(&self) -> &[(String, f64)] {
+        self.surfaces.first().map_or(&[], |(_, s)| s.pass_times())
+    }
+
     /// The texture of the surface in the node's own viewport, if it is drawn.
     pub fn texture(&self) -> Option<Gd<Texture2Drd>> {
         self.surfaces.first().map(|(_, s)| s.texture())
