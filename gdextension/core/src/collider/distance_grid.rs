@@ -11,6 +11,7 @@
 //! `shell` about their surface, so that they still stop water.
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use super::{Collider, Shape};
 use crate::space::Space;
@@ -329,27 +330,37 @@ impl<S: Space> LevelGeometry<S> {
             first as usize..(last + 1.0).max(first) as usize
         };
         let index = |i: usize, j: usize, k: usize| (k * ny + j) * nx + i;
-        let mut unsigned = vec![band; nx * ny * nz];
-        let mut shelled = vec![band; nx * ny * nz];
-        let visit = |p: &Piece, reach: f64, out: &mut Vec<f64>, offset: f64| {
-            let lo = p[0].min(p[1]).min(p[2]);
-            let hi = p[0].max(p[1]).max(p[2]);
-            for k in range(lo, hi, reach, 2) {
-                for j in range(lo, hi, reach, 1) {
-                    for i in range(lo, hi, reach, 0) {
-                        let d = piece_distance(p, at(i, j, k), S::DIM) - offset;
-                        let slot = &mut out[index(i, j, k)];
-                        *slot = slot.min(d);
+        // Each piece's distance, less `offset`, into the points within `reach` of it: the rows
+        // (2D) or layers (3D) of points in parallel, each taking the pieces that reach it (a
+        // minimum, so the order does not change the result).
+        let visit = |pieces: Vec<&Piece>, reach: f64, offset: f64| {
+            let mut out = vec![band; nx * ny * nz];
+            let (axis, slab) = if S::DIM == 3 { (2, nx * ny) } else { (1, nx) };
+            out.par_chunks_mut(slab).enumerate().for_each(|(c, points)| {
+                for p in &pieces {
+                    let lo = p[0].min(p[1]).min(p[2]);
+                    let hi = p[0].max(p[1]).max(p[2]);
+                    if !range(lo, hi, reach, axis).contains(&c) {
+                        continue;
+                    }
+                    let rows = if S::DIM == 3 { range(lo, hi, reach, 1) } else { c..c + 1 };
+                    for j in rows {
+                        for i in range(lo, hi, reach, 0) {
+                            let (point, at_point) = if S::DIM == 3 {
+                                (j * nx + i, at(i, j, c))
+                            } else {
+                                (i, at(i, c, 0))
+                            };
+                            let d = piece_distance(p, at_point, S::DIM) - offset;
+                            points[point] = points[point].min(d);
+                        }
                     }
                 }
-            }
+            });
+            out
         };
-        for p in self.solids.iter().flatten() {
-            visit(p, band, &mut unsigned, 0.0);
-        }
-        for p in &self.shells {
-            visit(p, band + shell, &mut shelled, shell);
-        }
+        let unsigned = visit(self.solids.iter().flatten().collect(), band, 0.0);
+        let shelled = visit(self.shells.iter().collect(), band + shell, shell);
         let mut inside = vec![false; nx * ny * nz];
         for group in &self.solids {
             mark_inside::<S>(group, size, &at, &index, &mut inside);
@@ -680,6 +691,44 @@ mod tests {
         assert!(
             (grid.distance(DVec3::new(0.0, 0.2, 0.0)) - side).abs() < 1e-5,
             "above it"
+        );
+    }
+
+    /// The bake runs over rows or layers of points in parallel: one thread or four give the
+    /// same bits, for solids, shells and a height field in 3D and tiles in 2D.
+    #[test]
+    fn the_bake_does_not_depend_on_the_threads() {
+        let in_pool = |threads: usize, bake: &(dyn Fn() -> Vec<f32> + Sync)| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(bake)
+        };
+        let mut level = LevelGeometry::<Space3>::new();
+        level.add_mesh(&cube(DVec3::ZERO, DVec3::new(1.0, 0.5, 1.0)), 0.2);
+        level.add_mesh(&cube(DVec3::new(0.2, 0.6, 0.2), DVec3::new(0.4, 0.9, 0.4))[4..6], 0.2);
+        let bake_3d = || {
+            level
+                .bake((DVec3::splat(-0.5), DVec3::splat(1.5)), 0.05, 0.3, 0.05)
+                .unwrap()
+                .values
+        };
+        let one = in_pool(1, &bake_3d);
+        assert!(one.iter().any(|&d| d < 0.0), "the 3D grid has an inside");
+        assert!(one == in_pool(4, &bake_3d), "3D: 1 and 4 threads differ");
+        let mut tiles = LevelGeometry::<Space2>::new();
+        let squares: Vec<Vec<DVec2>> = (0..8).map(|i| square(i as f64 * 16.0, 64.0, 16.0)).collect();
+        tiles.add_polygons(&squares, 2.0);
+        let bake_2d = || {
+            tiles
+                .bake((DVec2::new(-16.0, 0.0), DVec2::new(144.0, 96.0)), 2.0, 12.0, 4.0)
+                .unwrap()
+                .values
+        };
+        assert!(
+            in_pool(1, &bake_2d) == in_pool(4, &bake_2d),
+            "2D: 1 and 4 threads differ"
         );
     }
 
