@@ -840,7 +840,8 @@ func test_bad_surface_values_warn_and_fall_back() -> void:
 
 ## A second viewport on the same world (split screen) gets a surface of its own, for its own
 ## camera: there its water is where that camera sees the particles (as the main view's test
-## judges it), and the main view's water stays where the main camera sees them.
+## judges it), the main view's water stays where the main camera sees them, and
+## get_surface_texture() stays the main view's.
 func test_a_second_view_of_the_world_draws_its_own_surface() -> void:
 	var second := SubViewport.new()
 	second.size = Vector2i(640, 360)
@@ -876,4 +877,10 @@ func test_a_second_view_of_the_world_draws_its_own_surface() -> void:
 		assert_gt(shares.inside, 0.99, view[0] + ": inside the spheres is water")
 		assert_gt(shares.silhouette, 0.99, view[0] + ": nothing past the spheres")
 		assert_gt(shares.far, 0.97, view[0] + ": far from the particles the background stays")
+	var texture: Texture2D = _sim.get_surface_texture()
+	assert_eq(
+		Vector2i(texture.get_width(), texture.get_height()),
+		Vector2i(get_viewport().get_visible_rect().size),
+		"get_surface_texture() is the node's own viewport's"
+	)
 	second.free()

@@ -15,6 +15,8 @@ pub const MAX_SURFACE_VIEWS: usize = 4;
 #[derive(Default)]
 pub struct SurfaceViews {
     surfaces: Vec<(InstanceId, ScreenSurface)>,
+    /// The node's own viewport, as of the last [`Self::viewports`].
+    own: Option<InstanceId>,
     /// The tree's SubViewports.
     found: Option<Discovery<SubViewport>>,
 }
@@ -24,8 +26,10 @@ impl SurfaceViews {
     /// [`MAX_SURFACE_VIEWS`].
     pub fn viewports(&mut self, node: &Gd<Node3D>) -> Vec<Gd<Viewport>> {
         let Some(own) = node.get_viewport() else {
+            self.own = None;
             return Vec::new();
         };
+        self.own = Some(own.instance_id());
         let world = own.find_world_3d();
         let mut viewports = vec![own.clone()];
         if !node.is_inside_tree() {
@@ -74,14 +78,20 @@ impl SurfaceViews {
         self.surfaces.is_empty()
     }
 
+    /// The surface in the node's own viewport, if it is drawn.
+    fn own_surface(&self) -> Option<&ScreenSurface> {
+        let own = self.own?;
+        self.surfaces.iter().find(|(id, _)| *id == own).map(|(_, s)| s)
+    }
+
     /// The GPU times of the passes of the surface in the node's own viewport (with
     /// `SurfaceFrame::profile`; empty without one).
     pub fn pass_times(&self) -> &[(String, f64)] {
-        self.surfaces.first().map_or(&[], |(_, s)| s.pass_times())
+        self.own_surface().map_or(&[], ScreenSurface::pass_times)
     }
 
     /// The texture of the surface in the node's own viewport, if it is drawn.
     pub fn texture(&self) -> Option<Gd<Texture2Drd>> {
-        self.surfaces.first().map(|(_, s)| s.texture())
+        self.own_surface().map(ScreenSurface::texture)
     }
 }
