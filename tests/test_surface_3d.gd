@@ -18,20 +18,28 @@ var _sim: FluidSimulation3D
 var _camera: Camera3D
 
 
-## One block of about 1600 particles, 20 frames after its spawn, seen from the front.
-func before_all() -> void:
-	_sim = FluidSimulation3D.new()
-	_sim.parameters = FluidParameters3D.preset("realtime")
-	_sim.paused = true
-	_sim.show_bounds = false
-	_sim.bounds = AABB(Vector3.ZERO, TANK)
+## A paused node of the realtime preset holding BLOCK's water, spawned moving at `velocity`,
+## with its bounds not drawn; not yet in the tree.
+func _block_sim(velocity := Vector3.ZERO) -> FluidSimulation3D:
+	var sim := FluidSimulation3D.new()
+	sim.parameters = FluidParameters3D.preset("realtime")
+	sim.paused = true
+	sim.show_bounds = false
+	sim.bounds = AABB(Vector3.ZERO, TANK)
 	var spawner := ParticleSpawner3D.new()
 	var regions: Array[AABB] = [BLOCK]
 	spawner.regions = regions
 	spawner.spacing = SPACING
 	spawner.jitter = 0.1 * SPACING
 	spawner.random_seed = 7
-	_sim.spawner = spawner
+	spawner.initial_velocity = velocity
+	sim.spawner = spawner
+	return sim
+
+
+## One block of about 1600 particles, 20 frames after its spawn, seen from the front.
+func before_all() -> void:
+	_sim = _block_sim()
 	add_child(_sim)
 	_sim.step(20)
 	_camera = Camera3D.new()
@@ -580,19 +588,7 @@ func test_refraction_bends_the_scene_behind_the_water() -> void:
 func test_foam_whitens_a_fast_jet() -> void:
 	_sim.hide()
 	var light := _add_light()
-	var sim := FluidSimulation3D.new()
-	sim.parameters = FluidParameters3D.preset("realtime")
-	sim.paused = true
-	sim.show_bounds = false
-	sim.bounds = AABB(Vector3.ZERO, TANK)
-	var spawner := ParticleSpawner3D.new()
-	var regions: Array[AABB] = [BLOCK]
-	spawner.regions = regions
-	spawner.spacing = SPACING
-	spawner.jitter = 0.1 * SPACING
-	spawner.random_seed = 7
-	spawner.initial_velocity = Vector3(2.5, 0.0, 0.0)
-	sim.spawner = spawner
+	var sim := _block_sim(Vector3(2.5, 0.0, 0.0))
 	add_child(sim)
 	sim.step(0)
 	sim.render_mode = FluidSimulation3D.SURFACE
@@ -702,18 +698,9 @@ func test_spray_whitens_droplets_above_a_still_pool() -> void:
 func test_instances_carry_the_density_on_both_backends() -> void:
 	var found := {}
 	for cpu in [false, true]:
-		var sim := FluidSimulation3D.new()
+		var sim := _block_sim()
 		sim.force_cpu = cpu
 		sim.max_particles = 4096
-		sim.parameters = FluidParameters3D.preset("realtime")
-		sim.paused = true
-		sim.bounds = AABB(Vector3.ZERO, TANK)
-		var spawner := ParticleSpawner3D.new()
-		var regions: Array[AABB] = [BLOCK]
-		spawner.regions = regions
-		spawner.spacing = SPACING
-		spawner.random_seed = 7
-		sim.spawner = spawner
 		add_child(sim)
 		sim.step(0)
 		var droplet := PackedVector3Array([Vector3(0.6, 0.52, 0.15)])

@@ -22,6 +22,7 @@ use godot::prelude::*;
 
 use crate::gpu::device::{ComputeList, ComputePipeline, StorageBuffer, UniformSet};
 use crate::gpu::source::ExpandedSource;
+use crate::gpu::timestamps;
 use crate::sim::gpu::layout::{groups_for, SmoothRound, SurfaceBinding, SurfaceParams};
 
 /// Numbers each surface's timestamp names apart.
@@ -182,20 +183,7 @@ impl ScreenSurface {
     /// Reads back the timestamps of a profiled frame a few frames ago (Godot keeps the captures of
     /// the frame it last finished): each pass's time since the timestamp before it.
     fn read_timestamps(&mut self) {
-        let mut previous = None;
-        let mut passes = Vec::new();
-        for i in 0..self.rd.get_captured_timestamps_count() {
-            let name = self.rd.get_captured_timestamp_name(i).to_string();
-            let Some(what) = name.strip_prefix(&self.timestamp_prefix) else {
-                continue;
-            };
-            let time = self.rd.get_captured_timestamp_gpu_time(i);
-            if let (Some(pass), Some(previous)) = (what.strip_prefix("pass "), previous) {
-                // Godot reports GPU timestamps in nanoseconds.
-                passes.push((pass.to_owned(), time.saturating_sub(previous) as f64 / 1.0e6));
-            }
-            previous = Some(time);
-        }
+        let passes = timestamps::pass_times(&timestamps::captured(&self.rd, &self.timestamp_prefix));
         if !passes.is_empty() {
             self.pass_times = passes;
         }

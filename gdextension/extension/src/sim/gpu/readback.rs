@@ -12,6 +12,7 @@ use super::buffers::BODY_PUSH_BYTES;
 use super::colliders::decode_pushes;
 use super::layout::{FrameStatsBlock, PUSH_QUANTUM_FRACTION};
 use super::GpuFluid;
+use crate::gpu::timestamps;
 use crate::sim::{Dimension, FrameStats};
 
 /// What the asynchronous statistics readbacks have brought so far.
@@ -88,29 +89,17 @@ impl<S: Dimension> GpuFluid<S> {
     /// Reads the timed frame's timestamps back: the time per substep and, when profiled, each
     /// pass's.
     pub(super) fn read_timestamps(&mut self) {
+        let stamps = timestamps::captured(&self.rd, &self.timestamp_prefix);
         let mut begin = None;
-        // The time of the timestamp before a pass's.
-        let mut previous = None;
-        let mut passes = Vec::new();
-        for i in 0..self.rd.get_captured_timestamps_count() {
-            let name = self.rd.get_captured_timestamp_name(i).to_string();
-            let Some(what) = name.strip_prefix(&self.timestamp_prefix) else {
-                continue;
-            };
-            let time = self.rd.get_captured_timestamp_gpu_time(i);
-            if let (Some(pass), Some(previous)) = (what.strip_prefix("pass "), previous) {
-                passes.push((pass.to_owned(), time.saturating_sub(previous) as f64 / 1.0e6));
-            }
-            previous = Some(time);
+        for (what, time) in &stamps {
             if what == "begin" {
-                begin = Some(time);
+                begin = Some(*time);
             } else if let (Some(begin), Some(Ok(substeps))) = (begin, what.strip_prefix("end ").map(str::parse::<u32>))
             {
-                // Godot reports GPU timestamps in nanoseconds.
-                self.last_step_ms = Some(time.saturating_sub(begin) as f64 / 1.0e6 / substeps.max(1) as f64);
+                self.last_step_ms = Some(timestamps::ms(time.saturating_sub(begin)) / substeps.max(1) as f64);
             }
         }
-        self.pass_times = passes;
+        self.pass_times = timestamps::pass_times(&stamps);
     }
 }
 
