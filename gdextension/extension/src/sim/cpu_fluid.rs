@@ -12,8 +12,8 @@ use std::rc::Rc;
 
 use sph_core::solver::MIN_DENSITY;
 use sph_core::{
-    placement, BodySum, Collider, CpuSolver, FieldGrid, FieldSums, FluidField, FluidParams, NeighbourSearch,
-    ParticleState, PopulationCounts, SpawnData,
+    BodySum, Collider, CpuSolver, FieldGrid, FieldSums, FluidField, FluidParams, NeighbourSearch, ParticleState,
+    PopulationCounts, SpawnData,
 };
 
 use super::{Backend, Dimension, FrameStats, RenderSettings};
@@ -143,18 +143,20 @@ impl<S: Dimension> Backend<S> for CpuFluid<S> {
             .room()
             .saturating_sub(self.appended.positions.len())
     }
-    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector], apart: f64) -> Range<u32> {
+    fn add_particles(
+        &mut self,
+        positions: &[S::Vector],
+        velocities: &[S::Vector],
+        apart: f64,
+        refused: usize,
+    ) -> Range<u32> {
         let first = self.solver.population().next_id() + self.appended.positions.len() as u32;
-        let kept = placement::spread_out::<S>(positions, apart);
         let pending = &mut self.appended;
-        for k in (0..kept.len()).filter(|&k| kept[k]) {
-            pending.positions.push(positions[k]);
-            pending.velocities.push(velocities[k]);
-            pending.distances.push(apart);
-        }
-        let queued = kept.iter().filter(|&&k| k).count();
-        self.solver.refuse_particles(positions.len() - queued);
-        first..first + queued as u32
+        pending.positions.extend_from_slice(positions);
+        pending.velocities.extend_from_slice(velocities);
+        pending.distances.extend(std::iter::repeat_n(apart, positions.len()));
+        self.solver.refuse_particles(refused);
+        first..first + positions.len() as u32
     }
     fn remove_ids(&mut self, ranges: &[Range<u32>], tally: u64) {
         self.id_removals.push((ranges.to_vec(), tally));

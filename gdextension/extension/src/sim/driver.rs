@@ -9,7 +9,7 @@ use std::collections::HashMap;
 use godot::classes::Engine;
 use godot::prelude::*;
 use sph_core::{
-    plan_substeps, BodySum, Collider, FieldGrid, FluidParams, Lifetimes, NeighbourSearch, SpawnSpec,
+    placement, plan_substeps, BodySum, Collider, FieldGrid, FluidParams, Lifetimes, NeighbourSearch, SpawnSpec,
     MAX_BRUTE_FORCE_PARTICLES,
 };
 
@@ -191,7 +191,19 @@ impl<S: Dimension> Driver<S> {
         let Some(running) = &mut self.running else {
             return false;
         };
-        let ids = running.backend.add_particles(positions, velocities, apart);
+        // The call's own particles kept apart here; the backend keeps them off the water.
+        let kept = placement::spread_out::<S>(positions, apart);
+        let refused = kept.iter().filter(|&&k| !k).count();
+        let ids = if refused == 0 {
+            running.backend.add_particles(positions, velocities, apart, 0)
+        } else {
+            let keep = |values: &[S::Vector]| -> Vec<S::Vector> {
+                values.iter().zip(&kept).filter(|(_, &k)| k).map(|(&v, _)| v).collect()
+            };
+            running
+                .backend
+                .add_particles(&keep(positions), &keep(velocities), apart, refused)
+        };
         if lifetime > 0.0 {
             running.lifetimes.add(ids, self.simulated_time + lifetime);
         }

@@ -193,10 +193,17 @@ pub trait Backend<S: Dimension> {
     /// those asked for that are not counted yet (on the GPU, until a readback counts them).
     fn room(&self) -> usize;
     /// Appends particles before the next frame's steps; those beyond the budget, and with
-    /// `apart` above 0 those closer than it to another of the call or to the water as of the
-    /// last step (`sph_core::placement`), are dropped and counted. Returns the ids of the
-    /// queued ones (consecutive; a dropped particle's id is never given to another).
-    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector], apart: f64) -> Range<u32>;
+    /// `apart` above 0 those closer than it to the water as of the last step
+    /// (`sph_core::placement`), are dropped and counted, as are `refused` more that the call
+    /// asked for and the driver dropped. Returns the ids of the queued ones (consecutive; a
+    /// dropped particle's id is never given to another).
+    fn add_particles(
+        &mut self,
+        positions: &[S::Vector],
+        velocities: &[S::Vector],
+        apart: f64,
+        refused: usize,
+    ) -> Range<u32>;
     /// Removes the particles inside `shapes` before the next frame's steps (an error where the
     /// backend cannot test a shape), counting them in `tally`'s total ([`Backend::drained`])
     /// when there is one.

@@ -441,8 +441,14 @@ impl<S: Dimension> Backend<S> for GpuFluid<S> {
     fn room(&self) -> usize {
         GpuFluid::room(self)
     }
-    fn add_particles(&mut self, positions: &[S::Vector], velocities: &[S::Vector], apart: f64) -> Range<u32> {
-        self.queue_particles(positions, velocities, apart)
+    fn add_particles(
+        &mut self,
+        positions: &[S::Vector],
+        velocities: &[S::Vector],
+        apart: f64,
+        refused: usize,
+    ) -> Range<u32> {
+        self.queue_particles(positions, velocities, apart, refused)
     }
     fn remove_ids(&mut self, ranges: &[Range<u32>], tally: u64) {
         self.queue_id_removals(ranges, tally);

@@ -4,7 +4,7 @@
 //! state read on request, in id order, as the CPU keeps it.
 
 use godot::prelude::*;
-use sph_core::{placement, Collider, PopulationCounts, Shape};
+use sph_core::{Collider, PopulationCounts, Shape};
 
 use std::ops::Range;
 use std::rc::Rc;
@@ -128,26 +128,22 @@ fn without_table<S: Dimension>(shape: &Shape<S>) -> bool {
 
 impl<S: Dimension> GpuFluid<S> {
     /// Appends particles before the next frame's steps, as many as its batch holds (the
-    /// budget), those `apart` or more from each other; the rest are dropped and counted here.
-    /// The append pass drops those closer than `apart` to the water. Returns the ids the batch
-    /// gives them.
+    /// budget); the rest, and `refused` more, are dropped and counted here. The append pass
+    /// drops those closer than `apart` to the water. Returns the ids the batch gives them.
     pub(super) fn queue_particles(
         &mut self,
         positions: &[S::Vector],
         velocities: &[S::Vector],
         apart: f64,
+        refused: usize,
     ) -> Range<u32> {
-        let kept = placement::spread_out::<S>(positions, apart);
         let queued = self.pending.appended.len() / 2;
-        let room = self.capacity() - queued;
-        let taken: Vec<usize> = (0..positions.len()).filter(|&k| kept[k]).take(room).collect();
-        for &k in &taken {
-            self.pending
-                .appended
-                .extend([S::store(positions[k]), S::store(velocities[k])]);
+        let taken = positions.len().min(self.capacity() - queued);
+        for (&x, &v) in positions[..taken].iter().zip(velocities) {
+            self.pending.appended.extend([S::store(x), S::store(v)]);
         }
         let run = AppendRun {
-            count: taken.len() as u32,
+            count: taken as u32,
             apart: apart as f32,
         };
         match self.pending.runs.last_mut() {
@@ -155,11 +151,11 @@ impl<S: Dimension> GpuFluid<S> {
             _ if run.count > 0 => self.pending.runs.push(run),
             _ => {}
         }
-        let refused = (positions.len() - taken.len()) as u64;
+        let refused = (refused + positions.len() - taken) as u64;
         self.refused.added += refused;
         self.refused.dropped += refused;
         let first = self.next_id.wrapping_add(queued as u32);
-        first..first.wrapping_add(taken.len() as u32)
+        first..first.wrapping_add(taken as u32)
     }
 
     /// Removes the particles whose ids are in `ranges` before the next frame's steps, after the
