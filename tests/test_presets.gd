@@ -138,15 +138,16 @@ func test_realtime_is_water_with_large_position_based_steps() -> void:
 	assert_eq(others.size(), 3, "realtime differs from water in three values: %s" % [others])
 
 
-## The accurate preset is water with a tenth of its near pressure (the dam break's closest
-## front in make bench's convergence table), and it ships as accurate.tres.
-func test_accurate_is_water_with_a_tenth_of_the_near_pressure() -> void:
+## The accurate preset is water with half its near pressure (3e6, the dam break's closest front
+## in make bench's convergence table), and it ships as accurate.tres.
+func test_accurate_is_water_with_half_the_near_pressure() -> void:
 	var accurate := FluidParameters2D.preset("accurate")
 	var water := FluidParameters2D.preset("water")
 	assert_true(ResourceLoader.exists(PRESET_DIR + "accurate.tres"), "accurate.tres ships")
 	assert_eq(accurate.solver, 0, "FORCES")
+	assert_almost_eq(accurate.near_pressure_multiplier, 3e6, 1e-6, "kn")
 	assert_almost_eq(
-		accurate.near_pressure_multiplier, water.near_pressure_multiplier / 10.0, 1e-6, "kn / 10"
+		accurate.near_pressure_multiplier, water.near_pressure_multiplier / 2.0, 1e-6, "kn / 2"
 	)
 	var others := _differences(accurate, water)
 	assert_eq(others.size(), 1, "accurate differs from water in one value: %s" % [others])

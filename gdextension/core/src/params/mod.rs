@@ -124,13 +124,19 @@ impl FluidParams<Space2> {
     ///
     /// * `h = 2.5 s = 16 px`: about 20 neighbours per particle.
     /// * `rho0 = 0.026 px⁻²`: the spiky² sum of a square lattice of spacing
-    ///   `s` is `1.052 / s²`; the near pressure acts as a background pressure
-    ///   that settles the fluid about 1.6-1.8% below `rho0`, so this puts the
-    ///   settled fluid at the spawn spacing and the spawn starts at rest.
+    ///   `s` is `1.052 / s²`, 1.2% under `rho0`. The near pressure acts as a
+    ///   background pressure that holds the settled fluid below `rho0`, by
+    ///   about `mean(Pn) / (k rho0)`: 1.7% at `kn = 3e7` (0.1.0, when the spawn
+    ///   started at rest), about a fifth of that at this `kn`, so the spawn
+    ///   starts about 1% loose and settles.
     /// * `k = 1.5e9`: sound speed `c = sqrt(k rho0) ≈ 6200 px/s`, about 7x the
     ///   fastest bulk flow of a 400 px dam break (`sqrt(2 g H) ≈ 890 px/s`),
     ///   so density varies by about 2%.
-    /// * `kn = 3e7` (2% of `k`): enough to stop particles pairing up.
+    /// * `kn = 6e6` (0.4% of `k`): enough to stop particles pairing up. The
+    ///   near pressure acts as a surface tension: at five times this (`3e7`,
+    ///   the value in 0.1.0) the first standing wave of a tank 96
+    ///   spacings long ran 1.5 times as fast as linear theory says, at this
+    ///   value within 2% in a tank 192 long (`tests/standing_waves.rs`).
     /// * `mu = 500 px²/s`: relative velocities relax at about 13/s; a dam
     ///   break in the tank calms down within about 10 s.
     /// * `dt = 1/1200 s`, 20 substeps (one 60 Hz frame): `dt ≈ 0.16 h / c`;
@@ -141,7 +147,7 @@ impl FluidParams<Space2> {
             target_density: 0.026,
             particle_spacing: WATER_SPACING_2D,
             pressure_multiplier: 1.5e9,
-            near_pressure_multiplier: 3e7,
+            near_pressure_multiplier: 6e6,
             viscosity_strength: 500.0,
             acceleration_scale: 1.0,
             particle_mass: 1.0,
@@ -183,12 +189,12 @@ impl FluidParams<Space2> {
         }
     }
 
-    /// The dam break closest to experiment: [`Self::water`] with a tenth of its near pressure
-    /// (`kn = 3e6`). Water's near pressure is a background pressure that makes the surge lag
-    /// behind Martin & Moyce's; a tenth still keeps particles from pairing up, and of the
-    /// fractions of water's near pressure it is the one whose front lies closest to the
-    /// experiment (`docs/benchmarks.md`, the convergence table). The cost is water's: the same
-    /// step and substeps.
+    /// The dam break closest to experiment: [`Self::water`] with half its near pressure
+    /// (`kn = 3e6`, a tenth of the `3e7` water had in 0.1.0). The near pressure is a background
+    /// pressure that makes the surge lag behind Martin & Moyce's; `3e6` still keeps particles
+    /// from pairing up, and of the fractions of `3e7` it is the one whose front lies closest to
+    /// the experiment (`docs/benchmarks.md`, the convergence table). The cost is water's: the
+    /// same step and substeps.
     pub fn accurate() -> Self {
         Self {
             near_pressure_multiplier: 3e6,

@@ -34,7 +34,7 @@ impl FluidParameters2D {
     /// A new resource holding a named preset: `"realtime"` (water with the position-based solver
     /// at two steps per frame, what a new resource holds), `"water"` (the force-based reference,
     /// 20 substeps per frame), `"accurate"` (the closest to the dam-break experiment: water with
-    /// a tenth of its near pressure, at water's cost), `"seed"` (gravity and pressure scaled by
+    /// half its near pressure, at water's cost), `"seed"` (gravity and pressure scaled by
     /// 0.0005, slow motion) or `"viscous"`; null (with an error) for an unknown name. Its
     /// `preset_name` names it: a value set to NaN later takes this preset's.
     #[func]

@@ -1,0 +1,77 @@
+//! A tank's first standing wave against linear theory (`tests/support/standing_wave.rs`), for
+//! tuning: `cargo run --release -p sph_core --example standing_wave DIM PRESET LENGTH DEPTH
+//! SECONDS [key=value ...]`, the tank's length and the water's depth in spacings, keys `amp`
+//! (the spawned surface's amplitude over the depth, 0.1), `width` (3D: the tank along z in
+//! spacings, 6), and factors on the preset's `near` pressure, `pressure` and `viscosity`, and
+//! `iterations`.
+
+#[path = "../tests/support/standing_wave.rs"]
+mod standing_wave;
+
+use sph_core::params::SolverPreset;
+use sph_core::{FluidParams, Space, Space2, Space3};
+use standing_wave::{measure, Tank};
+
+fn run<S: Space>(mut params: FluidParams<S>, tank: Tank, seconds: f64, args: &[(String, f64)]) {
+    let arg = |key: &str| args.iter().find(|(k, _)| k == key).map(|a| a.1);
+    params.near_pressure_multiplier *= arg("near").unwrap_or(1.0);
+    params.pressure_multiplier *= arg("pressure").unwrap_or(1.0);
+    params.viscosity_strength *= arg("viscosity").unwrap_or(1.0);
+    params.iterations = arg("iterations").map_or(params.iterations, |v| v as u32);
+    let start = std::time::Instant::now();
+    let wave = measure(&params, tank, seconds);
+    let s = params.particle_spacing;
+    println!(
+        "{} particles, depth {:.2} spacings (spawned {}): {} crossings, frequency {:.4}/s against \
+         {:.4}/s, ratio {:.4}; swings {:?} spacings; {} rejected; {:.1} s",
+        wave.particles,
+        wave.depth / s,
+        tank.depth,
+        wave.crossings,
+        wave.frequency,
+        wave.theory,
+        wave.ratio(),
+        wave.swings
+            .iter()
+            .map(|e| (e / s * 100.0).round() / 100.0)
+            .collect::<Vec<_>>(),
+        wave.rejected,
+        start.elapsed().as_secs_f64()
+    );
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let usage = "usage: standing_wave DIM PRESET LENGTH DEPTH SECONDS [key=value ...]";
+    let number = |i: usize| -> f64 { args.get(i).and_then(|a| a.parse().ok()).expect(usage) };
+    let (dim, preset, seconds) = (number(0), args.get(1).expect(usage).as_str(), number(4));
+    let rest: Vec<(String, f64)> = args[5..]
+        .iter()
+        .map(|a| {
+            let (key, value) = a.split_once('=').expect("key=value");
+            (key.to_owned(), value.parse().expect("a number"))
+        })
+        .collect();
+    let arg = |key: &str, default: f64| rest.iter().find(|(k, _)| k == key).map_or(default, |a| a.1);
+    let tank = Tank {
+        length: number(2) as usize,
+        depth: number(3) as usize,
+        width: arg("width", 6.0) as usize,
+        amplitude: arg("amp", 0.1),
+    };
+    if dim == 2.0 {
+        run(
+            FluidParams::<Space2>::named(preset).expect("a 2D preset"),
+            tank,
+            seconds,
+            &rest,
+        );
+    } else {
+        run(
+            FluidParams::<Space3>::named(preset).expect("a 3D preset"),
+            tank,
+            seconds,
+            &rest,
+        );
+    }
+}
