@@ -13,13 +13,16 @@ const REGION_3D := AABB(Vector3(0.01, 0.01, 0.01), Vector3(0.2, 0.2, 0.2))
 const ROW := 10
 
 
-## A paused simulation of `dim` dimensions on the GPU or its CPU twin, with `preset`, its
-## budget `extra` particles beyond the spawner's.
-func _make(dim: int, cpu: bool, preset: String, extra: int) -> Node:
+## A paused simulation of `dim` dimensions on the GPU or its CPU twin, with `preset` (2D: its
+## near pressure replaced by `near_pressure` where that is not negative), its budget `extra`
+## particles beyond the spawner's.
+func _make(dim: int, cpu: bool, preset: String, extra: int, near_pressure := -1.0) -> Node:
 	var sim: Node
 	if dim == 2:
 		sim = _make_sim(BOUNDS_2D, [REGION_2D])
 		sim.parameters = FluidParameters2D.preset(preset)
+		if near_pressure >= 0.0:
+			sim.parameters.near_pressure_multiplier = near_pressure
 	else:
 		sim = FluidSimulation3D.new()
 		sim.parameters = FluidParameters3D.preset(preset)
@@ -114,12 +117,15 @@ func _run_script(sim: Node, dim: int) -> Dictionary:
 ## add up, and the GPU's survivors move as its CPU twin's do: a packing that swapped two
 ## particles' states, or lost or doubled one, would be far off.
 func test_added_and_removed_particles_agree_with_the_cpu_twin() -> void:
-	for c in [[2, "water", 1.0], [2, "realtime", 0.05], [3, "realtime", 0.002]]:
+	# The ids are compared exactly, so no particle may lie within the twins' drift of a ball's
+	# surface when it is removed. With the water preset's kn one does (inside on the GPU only);
+	# with 0.1.0's kn (3e7) none does.
+	for c in [[2, "water", 1.0, 3e7], [2, "realtime", 0.05, -1.0], [3, "realtime", 0.002, -1.0]]:
 		var dim: int = c[0]
 		var label := "%dD %s" % [dim, c[1]]
 		var runs := {}
 		for cpu in [false, true]:
-			var sim := _make(dim, cpu, c[1], 100)
+			var sim := _make(dim, cpu, c[1], 100, c[3])
 			var spawned: int = sim.get_particle_count()
 			var script := _run_script(sim, dim)
 			var backend := "cpu" if cpu else "gpu"
