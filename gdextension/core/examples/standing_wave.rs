@@ -2,7 +2,8 @@
 //! tuning: `cargo run --release -p sph_core --example standing_wave DIM PRESET LENGTH DEPTH
 //! SECONDS [key=value ...]`, the tank's length and the water's depth in spacings, keys `amp`
 //! (the spawned surface's amplitude over the depth, 0.1), `width` (3D: the tank along z in
-//! spacings, 6), and factors on the preset's `near` pressure, `pressure` and `viscosity`, and
+//! spacings, 6), factors on the preset's `near` pressure, `pressure` and `viscosity` and on its
+//! smoothing radius `h` (the rest density kept at the same share of the lattice's), and
 //! `iterations`.
 
 #[path = "../tests/support/standing_wave.rs"]
@@ -18,6 +19,13 @@ fn run<S: Space>(mut params: FluidParams<S>, tank: Tank, seconds: f64, args: &[(
     params.pressure_multiplier *= arg("pressure").unwrap_or(1.0);
     params.viscosity_strength *= arg("viscosity").unwrap_or(1.0);
     params.iterations = arg("iterations").map_or(params.iterations, |v| v as u32);
+    if let Some(v) = arg("h") {
+        let rest =
+            |h: f64| sph_core::Kernels::<S>::new(h).lattice_density(params.particle_spacing, params.particle_mass);
+        let fill = params.target_density / rest(params.smoothing_radius);
+        params.smoothing_radius *= v;
+        params.target_density = fill * rest(params.smoothing_radius);
+    }
     let start = std::time::Instant::now();
     let wave = measure(&params, tank, seconds);
     let s = params.particle_spacing;
