@@ -88,7 +88,7 @@ fn energy_rise<S: Space>(params: &FluidParams<S>, width: f64, height: f64, frame
 /// Viscosity, the wall bounce and the position-based solver's constraint projection only take
 /// energy away; what the settled column gives back is its compression (1-3% of its density,
 /// `settled_columns.rs`), released as it spreads. Measured largest rises over the column's
-/// potential energy: 2D 0.0036 (forces), 0.015 (position-based); 3D 0.011, 0.0079. 0.03 holds
+/// potential energy: 2D 0.0029 (forces), 0.016 (position-based); 3D 0.0043, 0.0099. 0.03 holds
 /// them; a step that gained energy (gravity doubled, say) gains a good part of what the
 /// collapse releases, tenths of the column's potential energy.
 const ENERGY_RISE: f64 = 0.03;
@@ -178,7 +178,7 @@ const PBF_MOMENTUM_DRIFT: f64 = 1e-12;
 /// The force solver divides each pair's shared pressure by the particle's own density, not by
 /// a density the pair shares, so a pair of different densities exchanges momentum unequally
 /// (by their density ratio: the jittered lattices and the impact differ by a few per cent from
-/// neighbour to neighbour). Measured drifts 0.013 (2D) and 0.047 (3D) of `sum m |v|`; 0.1 holds
+/// neighbour to neighbour). Measured drifts 0.008 (2D) and 0.034 (3D) of `sum m |v|`; 0.1 holds
 /// them, and a pair force of the wrong sign drifts by far more.
 const FORCES_MOMENTUM_DRIFT: f64 = 0.1;
 
@@ -275,9 +275,10 @@ fn settled_pools_sit_at_their_rest_density() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
-/// How far a settled pool's interior density may be from rho0. The force presets settle below
-/// it (their near pressure is a background pressure: measured 0.983 in 2D, 0.981 in 3D), the
-/// position-based ones above it (a few iterations leave some compression: 1.011, 1.017). A
+/// How far a settled pool's interior density may be from rho0. The force presets settle within
+/// 0.3% of it (their near pressure is a background pressure that held them 1.7% and 1.9% below
+/// it at 0.1.0's, five times theirs), the position-based ones above it (a few iterations leave
+/// some compression: measured 1.010 in 2D, 1.023 in 3D). A
 /// pressure too soft to hold the pool up (a hundredth of the stiffness: 0.43-0.48 over) or a
 /// constraint too weak (a tenth of each correction: 0.04-0.11 over) misses it.
 const DENSITY_BAND: f64 = 0.03;

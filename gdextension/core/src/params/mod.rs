@@ -268,7 +268,9 @@ impl FluidParams<Space3> {
             particle_spacing: spacing,
             // c = 7 sqrt(2 g H) ≈ 24 m/s for the force solver: k = c² / rho0 (m = 1).
             pressure_multiplier: 24.0 * 24.0 / rest,
-            near_pressure_multiplier: 0.02 * 24.0 * 24.0 / rest,
+            // A near pressure of 0.4% of k: at 2% (0.1.0) it acted as a surface tension, and a
+            // tank's first standing wave ran 1.28 times as fast as linear theory says.
+            near_pressure_multiplier: 0.004 * 24.0 * 24.0 / rest,
             viscosity_strength: 13.0 / rest,
             acceleration_scale: 1.0,
             particle_mass: 1.0,
@@ -297,7 +299,9 @@ impl FluidParams<Space3> {
 
     /// The force-based reference in 3D: [`Self::realtime`]'s fluid with the seed's pressure and
     /// near pressure, sound speed about 24 m/s (seven times the fastest flow), and substeps of
-    /// `0.16 h / c ≈ 1/3000 s`, 50 per 60 Hz frame: accurate and costly.
+    /// `0.16 h / c ≈ 1/3000 s`, 50 per 60 Hz frame: accurate and costly. Its first standing wave
+    /// in a tank 128 spacings long and 32 deep runs at 1.038 of linear theory; at the 2% near
+    /// pressure of 0.1.0 it ran at 1.28 in one 64 long (`examples/standing_wave.rs`).
     pub fn water() -> Self {
         Self {
             solver: Solver::Forces,
