@@ -136,7 +136,7 @@ impl FluidParams<Space2> {
     ///   near pressure acts as a surface tension: at five times this (`3e7`,
     ///   the value in 0.1.0) the first standing wave of a tank 96
     ///   spacings long ran 1.5 times as fast as linear theory says, at this
-    ///   value within 2% in a tank 192 long (`tests/standing_waves.rs`).
+    ///   value within 1% in a tank 192 long (`tests/standing_waves.rs`).
     /// * `mu = 500 px²/s`: relative velocities relax at about 13/s; a dam
     ///   break in the tank calms down within about 10 s.
     /// * `dt = 1/1200 s`, 20 substeps (one 60 Hz frame): `dt ≈ 0.16 h / c`;
