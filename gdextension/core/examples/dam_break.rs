@@ -4,19 +4,17 @@
 //! (scene, px) and `h rho0 k kn mu damping dt substeps` (parameter overrides), `pbf=1` for the
 //! position-based solver (the realtime preset) with `iterations relaxation`.
 
+#[path = "support/key_values.rs"]
+mod key_values;
+
 use glam::DVec2;
+use key_values::KeyValues;
 use sph_core::params::WATER_SPACING_2D;
 use sph_core::{Amount, CpuSolver, FluidParams, Region, Space2, SpawnSpec};
 
 fn main() {
-    let args: Vec<(String, f64)> = std::env::args()
-        .skip(1)
-        .map(|a| {
-            let (key, value) = a.split_once('=').expect("key=value");
-            (key.to_owned(), value.parse().expect("a number"))
-        })
-        .collect();
-    let arg = |key: &str, default: f64| args.iter().find(|(k, _)| k == key).map_or(default, |a| a.1);
+    let args = KeyValues::parse(&std::env::args().skip(1).collect::<Vec<_>>());
+    let arg = |key: &str, default: f64| args.or(key, default);
     let (seconds, width, height) = (arg("seconds", 6.0), arg("width", 800.0), arg("height", 500.0));
     let (column_w, column_h) = (arg("column_w", 300.0), arg("column_h", 400.0));
     let water = if arg("pbf", 0.0) != 0.0 {

@@ -6,20 +6,22 @@
 //! smoothing radius `h` (the rest density kept at the same share of the lattice's), and
 //! `iterations`.
 
+#[path = "support/key_values.rs"]
+mod key_values;
 #[path = "../tests/support/standing_wave.rs"]
 mod standing_wave;
 
+use key_values::KeyValues;
 use sph_core::params::SolverPreset;
 use sph_core::{FluidParams, Space, Space2, Space3};
 use standing_wave::{measure, Tank};
 
-fn run<S: Space>(mut params: FluidParams<S>, tank: Tank, seconds: f64, args: &[(String, f64)]) {
-    let arg = |key: &str| args.iter().find(|(k, _)| k == key).map(|a| a.1);
-    params.near_pressure_multiplier *= arg("near").unwrap_or(1.0);
-    params.pressure_multiplier *= arg("pressure").unwrap_or(1.0);
-    params.viscosity_strength *= arg("viscosity").unwrap_or(1.0);
-    params.iterations = arg("iterations").map_or(params.iterations, |v| v as u32);
-    if let Some(v) = arg("h") {
+fn run<S: Space>(mut params: FluidParams<S>, tank: Tank, seconds: f64, args: &KeyValues) {
+    params.near_pressure_multiplier *= args.or("near", 1.0);
+    params.pressure_multiplier *= args.or("pressure", 1.0);
+    params.viscosity_strength *= args.or("viscosity", 1.0);
+    params.iterations = args.get("iterations").map_or(params.iterations, |v| v as u32);
+    if let Some(v) = args.get("h") {
         let rest =
             |h: f64| sph_core::Kernels::<S>::new(h).lattice_density(params.particle_spacing, params.particle_mass);
         let fill = params.target_density / rest(params.smoothing_radius);
@@ -53,19 +55,12 @@ fn main() {
     let usage = "usage: standing_wave DIM PRESET LENGTH DEPTH SECONDS [key=value ...]";
     let number = |i: usize| -> f64 { args.get(i).and_then(|a| a.parse().ok()).expect(usage) };
     let (dim, preset, seconds) = (number(0), args.get(1).expect(usage).as_str(), number(4));
-    let rest: Vec<(String, f64)> = args[5..]
-        .iter()
-        .map(|a| {
-            let (key, value) = a.split_once('=').expect("key=value");
-            (key.to_owned(), value.parse().expect("a number"))
-        })
-        .collect();
-    let arg = |key: &str, default: f64| rest.iter().find(|(k, _)| k == key).map_or(default, |a| a.1);
+    let rest = KeyValues::parse(&args[5..]);
     let tank = Tank {
         length: number(2) as usize,
         depth: number(3) as usize,
-        width: arg("width", 6.0) as usize,
-        amplitude: arg("amp", 0.1),
+        width: rest.or("width", 6.0) as usize,
+        amplitude: rest.or("amp", 0.1),
     };
     if dim == 2.0 {
         run(

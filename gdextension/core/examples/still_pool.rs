@@ -7,27 +7,30 @@
 //! factor on the rest density) and `every` (frames between printed lines). It prints the
 //! iterations the steps ran from 1 s on.
 
+#[path = "support/key_values.rs"]
+mod key_values;
+
+use key_values::KeyValues;
 use sph_core::{Amount, CpuSolver, FluidParams, Kernels, Region, Space, Space2, Space3, SpawnSpec};
 
-fn run<S: Space>(mut params: FluidParams<S>, depth: usize, width: f64, seconds: f64, args: &[(String, f64)]) {
-    let arg = |key: &str| args.iter().find(|(k, _)| k == key).map(|a| a.1);
-    if let Some(v) = arg("relaxation") {
+fn run<S: Space>(mut params: FluidParams<S>, depth: usize, width: f64, seconds: f64, args: &KeyValues) {
+    if let Some(v) = args.get("relaxation") {
         params.relaxation = v;
     }
-    if let Some(v) = arg("rest") {
+    if let Some(v) = args.get("rest") {
         params.target_density *= v;
     }
-    if let Some(v) = arg("error") {
+    if let Some(v) = args.get("error") {
         params.max_density_error = v;
     }
-    if let Some(v) = arg("iterations") {
+    if let Some(v) = args.get("iterations") {
         params.iterations = v as u32;
     }
-    if let Some(v) = arg("substeps") {
+    if let Some(v) = args.get("substeps") {
         params.substeps = v as u32;
         params.time_step = 1.0 / 60.0 / v;
     }
-    let every = arg("every").unwrap_or(15.0).max(1.0) as usize;
+    let every = args.or("every", 15.0).max(1.0) as usize;
     let s = params.particle_spacing;
     let height = depth as f64 * s;
     // The floor is the side gravity points to (2D: y down).
@@ -112,13 +115,7 @@ fn main() {
     let usage = "usage: still_pool DIM DEPTH WIDTH SECONDS [key=value ...]";
     let number = |i: usize| -> f64 { args.get(i).and_then(|a| a.parse().ok()).expect(usage) };
     let (dim, depth, width, seconds) = (number(0), number(1) as usize, number(2), number(3));
-    let rest: Vec<(String, f64)> = args[4..]
-        .iter()
-        .map(|a| {
-            let (key, value) = a.split_once('=').expect("key=value");
-            (key.to_owned(), value.parse().expect("a number"))
-        })
-        .collect();
+    let rest = KeyValues::parse(&args[4..]);
     if dim == 2.0 {
         run(FluidParams::<Space2>::realtime(), depth, width, seconds, &rest);
     } else {
