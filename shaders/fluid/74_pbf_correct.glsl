@@ -1,7 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Position-based step 4 (one per iteration): move each particle by its own and its neighbours'
-// multipliers (capped in pass 72, so each pair's correction stays antisymmetric), at most
+// multipliers (capped in pass 72, so each pair's correction stays antisymmetric) and away from
+// each neighbour closer than min_pair_distance by PAIR_OVERLAP_SHARE of the overlap, at most
 // MAX_CORRECTION_FRACTION h (a safety net), into the other buffer (Jacobi: every particle reads
 // the same iterate), kept inside the tank and out of the colliders (swept from the step's
 // start; what a collider takes from the move is momentum its body gets). The last iteration's
@@ -58,6 +59,9 @@ void main() {
             float d = sqrt(d2);
             VEC dir = pair_direction(id, view_ids[j], offset, d, d2, coincident2);
             dp -= dir * ((own_lambda + view_lambdas[j]) * scale * spiky2_derivative(d, h));
+            if (d < params.min_pair_distance) {
+                dp -= dir * (PAIR_OVERLAP_SHARE * (params.min_pair_distance - d));
+            }
         END_FOR_EACH_NEIGHBOUR
         // The tank's walls' part of the constraint: lambda times its gradient, away from them.
         VEC walls_gradient;

@@ -12,6 +12,7 @@
 #define COINCIDENT_FRACTION 1e-6
 #define MAX_CORRECTION_FRACTION 5e-1
 #define MAX_PROJECTION_FRACTION 1e-1
+#define PAIR_OVERLAP_SHARE 2.5e-1
 #define MAX_COLLIDERS 256u
 #define MAX_COLLIDER_ENTRIES 8192u
 #define COLLIDER_MARGIN_FRACTION 5e-2
@@ -133,7 +134,7 @@ struct SimParams {
     float max_density_error;
     uint open_bounds;
     uint grid_count;
-    uint padding_1;
+    float min_pair_distance;
     uint padding_2;
     uint padding_3;
 };

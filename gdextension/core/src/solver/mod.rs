@@ -23,7 +23,9 @@ mod position_based;
 mod state;
 mod tank_boundary;
 
-pub use position_based::{MAX_CORRECTION_FRACTION, MAX_PROJECTION_FRACTION};
+pub use position_based::{
+    min_pair_distance, MAX_CORRECTION_FRACTION, MAX_PROJECTION_FRACTION, MIN_PAIR_DISTANCE_FRACTION, PAIR_OVERLAP_SHARE,
+};
 pub use state::ParticleState;
 
 /// Floor for the density a pressure force is divided by.

@@ -1,6 +1,6 @@
 //! The position-based step (Macklin & Müller 2013, Jacobi): a few iterations per step project
 //! the predicted positions towards the rest density, the colliders and the tank's walls counted
-//! as fluid at rest.
+//! as fluid at rest, and push apart pairs closer than the minimum distance.
 
 use rayon::prelude::*;
 
@@ -23,6 +23,25 @@ pub const MAX_PROJECTION_FRACTION: f64 = 0.1;
 /// symmetry, so it lies well above what [`MAX_PROJECTION_FRACTION`] lets the neighbours add up
 /// to in a flow (the colliders near a particle are looked for this far beyond it).
 pub const MAX_CORRECTION_FRACTION: f64 = 0.5;
+
+/// Position-based solver: pairs closer than this fraction of `particle_spacing` are pushed apart
+/// ([`PAIR_OVERLAP_SHARE`]). The density constraint cannot keep a free surface's particles
+/// apart: their neighbourhoods lack the air's half, so they sit below the rest density and push
+/// nothing until they crowd. Without this, the top layer of a still pool held 1.8 particles per
+/// spacing of width and a box of half the water's density floated at 0.39 of its height, not
+/// 0.5. Below the lattice spacing, so water at rest never feels it: at 1.0 the lattice became a
+/// jelly whose standing wave ran a third faster than theory.
+pub const MIN_PAIR_DISTANCE_FRACTION: f64 = 0.9;
+
+/// Position-based solver: the share of a pair's overlap under the minimum distance
+/// ([`MIN_PAIR_DISTANCE_FRACTION`]) that each of its particles moves away per iteration; a
+/// quarter, so that a particle in several such pairs (Jacobi) does not overshoot.
+pub const PAIR_OVERLAP_SHARE: f64 = 0.25;
+
+/// The distance below which the position-based solver pushes a pair apart.
+pub fn min_pair_distance<S: Space>(params: &FluidParams<S>) -> f64 {
+    MIN_PAIR_DISTANCE_FRACTION * params.particle_spacing
+}
 
 /// The colliders whose surface is within `h` of `p`, with what each adds to the particle's
 /// density constraint ([`Collider::wall_term`]: its share of a full neighbourhood, and the
@@ -130,8 +149,9 @@ impl<S: Space> CpuSolver<S> {
         errors / self.densities.len().max(1) as f64
     }
 
-    /// Moves each particle by `-(m / rho0) sum_j (lambda_i + lambda_j) W'(d) dir_ij`, at most
-    /// [`MAX_CORRECTION_FRACTION`] `h` (a safety net), reading the old iterate (Jacobi), and
+    /// Moves each particle by `-(m / rho0) sum_j (lambda_i + lambda_j) W'(d) dir_ij`, and away
+    /// from each neighbour closer than [`min_pair_distance`] by [`PAIR_OVERLAP_SHARE`] of the
+    /// overlap, at most [`MAX_CORRECTION_FRACTION`] `h` (a safety net), reading the old iterate (Jacobi), and
     /// keeps it inside the bounds and out of the colliders; without `project`, only the last.
     fn correct_positions(&mut self, params: &FluidParams<S>, kernels: &Kernels<S>, dt: f64, project: bool) {
         let (lists, positions, lambdas) = (&self.lists, &self.predicted, &self.lambdas);
@@ -143,6 +163,7 @@ impl<S: Space> CpuSolver<S> {
         let coincident2 = (COINCIDENT_FRACTION * h) * (COINCIDENT_FRACTION * h);
         let rest_volume = params.particle_mass / params.target_density.max(MIN_DENSITY);
         let max_correction = MAX_CORRECTION_FRACTION * h;
+        let min_distance = min_pair_distance(params);
         let momentum = params.particle_mass / dt;
         let (corrected, pushes): (Vec<S::Vector>, Vec<Vec<BodyPush<S>>>) = (0..positions.len())
             .into_par_iter()
@@ -157,6 +178,9 @@ impl<S: Space> CpuSolver<S> {
                         let d = d2.sqrt();
                         let dir = pair_direction::<S>(ids[i], ids[j], offset, d, d2, coincident2);
                         dp -= dir * ((lambdas[i] + lambdas[j]) * rest_volume * kernels.spiky2_derivative(d));
+                        if d < min_distance {
+                            dp -= dir * (PAIR_OVERLAP_SHARE * (min_distance - d));
+                        }
                     });
                     // The colliders' part of the constraint: lambda times its gradient, away from
                     // each wall; what a wall pushes the particle by, the particle pushes it back.

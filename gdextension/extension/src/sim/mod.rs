@@ -130,7 +130,7 @@ pub fn sim_params<S: Space>(p: &FluidParams<S>, render: RenderSettings, particle
         max_density_error: p.max_density_error as f32,
         open_bounds: u32::from(p.open_bounds),
         grid_count: 0,
-        padding_1: 0,
+        min_pair_distance: sph_core::solver::min_pair_distance(p) as f32,
         padding_2: 0,
         padding_3: 0,
     }

@@ -7,7 +7,9 @@
 use sph_core::collider::{COLLIDER_MARGIN_FRACTION, MAX_SWEEP_STEPS, NORMAL_STEP_FRACTION};
 use sph_core::field::{FIELD_CELL_WORDS, FIELD_SHARE_QUANTUM};
 use sph_core::hash::HASH_PRIMES;
-use sph_core::solver::{COINCIDENT_FRACTION, MAX_CORRECTION_FRACTION, MAX_PROJECTION_FRACTION, MIN_DENSITY};
+use sph_core::solver::{
+    COINCIDENT_FRACTION, MAX_CORRECTION_FRACTION, MAX_PROJECTION_FRACTION, MIN_DENSITY, PAIR_OVERLAP_SHARE,
+};
 use sph_core::{
     Shape, Space, Space2, Space3, BALL_CURVATURES, MAX_COLLIDERS, MAX_COLLIDER_VERTICES, NO_BODY, WALL_SAMPLES,
 };
@@ -236,8 +238,9 @@ gpu_struct! {
         pub open_bounds: u32,
         /// Colliders that are distance grids (0: the grid code is compiled out).
         pub grid_count: u32,
-        /// Unused.
-        pub padding_1: u32,
+        /// Position-based solver: the distance below which a pair is pushed apart (units;
+        /// `sph_core::solver::min_pair_distance`).
+        pub min_pair_distance: f32,
         /// Unused.
         pub padding_2: u32,
         /// Unused.
@@ -643,6 +646,7 @@ pub fn generated_header() -> String {
     s.push_str(&format!(
         "#define MAX_PROJECTION_FRACTION {MAX_PROJECTION_FRACTION:e}\n"
     ));
+    s.push_str(&format!("#define PAIR_OVERLAP_SHARE {PAIR_OVERLAP_SHARE:e}\n"));
     // The colliders' constants, shared with the CPU reference.
     s.push_str(&format!("#define MAX_COLLIDERS {MAX_COLLIDERS}u\n"));
     s.push_str(&format!("#define MAX_COLLIDER_ENTRIES {MAX_COLLIDER_VERTICES}u\n"));
