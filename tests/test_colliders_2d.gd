@@ -219,12 +219,12 @@ func test_bodies_freed_or_moved_by_a_script() -> void:
 
 ## Buoyancy: with its gravity off, a box held under the surface and let go is pushed up by the
 ## water (nothing else moves it); a box of half the water's density set afloat (upright) floats
-## as Archimedes says, within 15%: over the last two seconds, the water its submerged part
-## displaces (the water above its bottom's level away from it, this fluid's own mass per width,
-## times its width) weighs as much as the box; its motion settles; a box of twice the water's
-## density dropped in sinks to the floor, all of it under the surface. Its depth against the
-## water line, between 0.25 and 0.7 of its height, is checked as well: 0.5 would be Archimedes'
-## in water of exactly water_density, but this fluid's top layers are denser than that.
+## as Archimedes says: over the last two seconds, its depth against the water line is 0.5 +-
+## 0.1 of its height (Archimedes in water of exactly water_density; measured 0.43-0.46), and the
+## water its submerged part displaces (the water above its bottom's level away from it, this
+## fluid's own mass per width, times its width) weighs as much as the box within 15%; its motion
+## settles; a box of twice the water's density dropped in sinks to the floor, all of it under
+## the surface.
 func test_water_lifts_a_submerged_box_and_a_heavy_one_sinks() -> void:
 	var tank := Rect2(0, 0, 400, 300)
 	var sim := _make_sim(tank, [Rect2(2, 150, 396, 148)])

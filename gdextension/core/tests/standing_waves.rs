@@ -43,8 +43,8 @@ fn wave_follows_theory(preset: &str, seconds: f64) {
     );
 }
 
-/// Measured 1.036 (it is 1.073 in a tank half the size: the position-based wave's excess
-/// halves as the resolution doubles).
+/// Measured 1.031 (it is 1.089 in a tank half the size: the position-based wave's excess
+/// shrinks as the resolution grows).
 #[test]
 fn realtime_wave_follows_linear_theory() {
     wave_follows_theory("realtime", 16.0);
