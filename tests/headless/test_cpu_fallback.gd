@@ -28,7 +28,16 @@ func test_dam_break_on_the_cpu_fallback() -> void:
 	await check_dam_break("cpu")
 
 
-## The 3D node falls back the same way, with the same one warning, and simulates.
+## The mean height (y) of `positions`.
+func _mean_height(positions: PackedVector3Array) -> float:
+	var sum := 0.0
+	for p in positions:
+		sum += p.y
+	return sum / maxi(positions.size(), 1)
+
+
+## The 3D node falls back the same way, with the same one warning, and simulates: its particles'
+## mean height drops (one particle may splash up a corner as the column lands).
 func test_3d_falls_back_to_the_cpu_solver() -> void:
 	var warnings := WarningLog.new()
 	OS.add_logger(warnings)
@@ -38,7 +47,7 @@ func test_3d_falls_back_to_the_cpu_solver() -> void:
 	var spawner := ParticleSpawner3D.new()
 	spawner.regions = [AABB(Vector3(0.02, 0.02, 0.02), Vector3(0.15, 0.2, 0.1))] as Array[AABB]
 	sim.spawner = spawner
-	var start: float = spawner.get_spawn_data()["positions"][0].y
+	var start := _mean_height(spawner.get_spawn_data()["positions"])
 	sim.step(10)
 	OS.remove_logger(warnings)
 	assert_eq(sim.get_backend(), "cpu")
@@ -47,7 +56,7 @@ func test_3d_falls_back_to_the_cpu_solver() -> void:
 	assert_true(text.contains("no RenderingDevice"), "the warning names the reason: " + text)
 	assert_eq(text.count("CPU reference solver"), 1, "one warning")
 	assert_gt(sim.get_particle_count(), 100)
-	assert_lt(sim.get_positions()[0].y, start, "it falls")
+	assert_lt(_mean_height(sim.get_positions()), start, "it falls")
 	assert_eq(sim.get_multimesh().instance_count, sim.get_particle_count(), "drawn")
 	sim.free()
 
