@@ -10,7 +10,8 @@ use crate::space::Space;
 /// The least distance, in particle spacings, between a new particle and any other: more than
 /// the widest hole of the water's lattice (0.71 spacings in a square one, 0.87 in a cubic one),
 /// so no particle is added inside water at rest, and less than one spacing, so a block added on
-/// the lattice beside the water is kept whole.
+/// the lattice beside the water is kept whole. The position-based solver pushes apart pairs
+/// closer than this ([`crate::solver::MIN_PAIR_DISTANCE_FRACTION`]).
 pub const MIN_SEPARATION: f64 = 0.9;
 
 /// Which of `candidates` to keep so that no two kept ones are closer than `distance`: each is

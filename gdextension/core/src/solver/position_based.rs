@@ -30,8 +30,9 @@ pub const MAX_CORRECTION_FRACTION: f64 = 0.5;
 /// nothing until they crowd. Without this, the top layer of a still pool held 1.8 particles per
 /// spacing of width and a box of half the water's density floated at 0.39 of its height, not
 /// 0.5. Below the lattice spacing, so water at rest never feels it: at 1.0 the lattice became a
-/// jelly whose standing wave ran a third faster than theory.
-pub const MIN_PAIR_DISTANCE_FRACTION: f64 = 0.9;
+/// jelly whose standing wave ran a third faster than theory. It is the distance below which
+/// [`crate::placement`] refuses new particles, so an added particle is never pushed at once.
+pub const MIN_PAIR_DISTANCE_FRACTION: f64 = crate::placement::MIN_SEPARATION;
 
 /// Position-based solver: the share of a pair's overlap under the minimum distance
 /// ([`MIN_PAIR_DISTANCE_FRACTION`]) that each of its particles moves away per iteration; a
