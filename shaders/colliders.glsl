@@ -12,6 +12,7 @@ layout(set = 0, binding = BINDING_BODY_PUSHES, std430) buffer BodyPushesBuffer {
 layout(set = 0, binding = BINDING_DISTANCE_GRIDS, std430) readonly buffer DistanceGridsBuffer { float distance_grids[]; };
 #endif
 
+#if COLLIDER_CULLING
 // The colliders near this workgroup's particles, as a bit per collider (ascending order, as the
 // CPU visits them): the passes run in the neighbour-search order, sorted by cell, so a
 // workgroup's particles are close together and most colliders are far from all of them.
@@ -75,6 +76,14 @@ void find_near_colliders(bool running, VEC a, VEC b, float reach) {
     for (uint w_ = 0u; w_ < (params.collider_count + 31u) / 32u; ++w_)                         \
         for (uint bits_ = near_colliders[w_]; bits_ != 0u; bits_ &= bits_ - 1u) {               \
             uint k = w_ * 32u + uint(findLSB(bits_));
+#else
+// Few colliders (COLLIDER_CULLING off): every thread visits them all. That costs less than the
+// workgroup's cull, whose barriers alone make a software device run a whole pass slower.
+void find_near_colliders(bool running, VEC a, VEC b, float reach) {
+}
+
+#define FOR_EACH_NEAR_COLLIDER(k) for (uint k = 0u; k < params.collider_count; ++k) {
+#endif
 #define END_FOR_EACH_NEAR_COLLIDER }
 
 // r applied to v, or its inverse: an angle's (cos, sin) in 2D, a quaternion in 3D.

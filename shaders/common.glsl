@@ -52,6 +52,11 @@
 #ifndef COLLIDERS
 #define COLLIDERS 1
 #endif
+// More colliders than every thread visits on its own (UNCULLED_COLLIDERS): each workgroup first
+// finds those near its particles.
+#ifndef COLLIDER_CULLING
+#define COLLIDER_CULLING 1
+#endif
 // Position-based solver with a max_density_error: the constraint pass sums the compression per
 // workgroup, 76_pbf_converged decides the stop, and the later passes of a converged step skip
 // their work.

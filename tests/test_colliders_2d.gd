@@ -155,6 +155,43 @@ func test_gpu_follows_its_cpu_twin() -> void:
 		body.free()
 
 
+## More colliders than every GPU thread visits on its own (`UNCULLED_COLLIDERS`, 32): 40 pegs in
+## a row on the floor, which each workgroup first culls to those near it. The dam break stays out
+## of every peg and reaches the last, and the GPU follows its CPU twin as with the few above.
+func test_many_colliders_are_culled_per_workgroup() -> void:
+	var pegs: Array[PhysicsBody2D] = []
+	for i in 40:
+		pegs.append(_body("StaticBody2D", _circle(5), Vector2(175 + 10 * i, 290)))
+	var twins: Array[FluidSimulation2D] = [_dam_break("realtime"), _dam_break("realtime", true)]
+	for sim in twins:
+		sim.step(25)
+	var g := _flow_stats(twins[0])
+	var c := _flow_stats(twins[1])
+	_assert_flows_agree(g, c, "40 pegs: ")
+	print(
+		(
+			"  40 pegs: front %.1f vs %.1f px, energy %.0f vs %.0f"
+			% [g.front, c.front, g.energy, c.energy]
+		)
+	)
+	twins[1].free()
+	var sim := twins[0]
+	var worst := 0
+	var reached_last := false
+	for check in 8:
+		sim.step(10)
+		for p in sim.get_positions():
+			for peg in pegs:
+				worst = maxi(worst, 1 if _distance(peg, p) < -0.5 * WATER_SPACING else 0)
+			reached_last = reached_last or _distance(pegs[-1], p) < WATER_SPACING
+	assert_eq(worst, 0, "no particle half a spacing inside a peg")
+	assert_true(reached_last, "the water reached the last peg")
+	assert_eq(await settled_rejected_count(sim), 0, "nothing rejected")
+	sim.free()
+	for peg in pegs:
+		peg.free()
+
+
 ## An AnimatableBody2D paddle swept through still water by a script pushes it: the water ahead
 ## gains speed along the sweep, and none gets inside the paddle.
 func test_a_moving_paddle_pushes_water() -> void:

@@ -46,6 +46,7 @@ validate_shaders() {
                 if grep -q 'colliders.glsl' "$f"; then
                     glsl_check "$f" "$dim $variant, no colliders" "${defines[@]}" -DCOLLIDERS=0 || status=1
                     glsl_check "$f" "$dim $variant, distance grids" "${defines[@]}" -DDISTANCE_GRIDS=1 || status=1
+                    glsl_check "$f" "$dim $variant, few colliders" "${defines[@]}" -DCOLLIDER_CULLING=0 || status=1
                 fi
                 # The position-based correction's last-iteration variant.
                 if grep -q '^#if LAST_ITERATION' "$f"; then

@@ -85,6 +85,11 @@ pub(super) fn compile_pass(
     ComputePipeline::new(rd, &ExpandedSource::embedded(&format!("fluid/{file}.glsl"), &defines)?)
 }
 
+/// The most colliders every thread visits without its workgroup's cull: with these few, the
+/// per-thread bounding-sphere checks cost less than the cull, whose barriers alone made the 16k
+/// realtime dam break on a tile floor about 1.4 times as slow per step on lavapipe.
+pub const UNCULLED_COLLIDERS: u32 = 32;
+
 /// The step a frame runs and how it is compiled. A feature that is off is compiled out of the
 /// hot loop, so it costs nothing; each variant is compiled on first use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -104,6 +109,8 @@ pub struct Features {
     pub dense_grid: bool,
     /// Colliders in the scene (the passes that move particles sweep against them).
     pub colliders: bool,
+    /// More colliders than [`UNCULLED_COLLIDERS`]: each workgroup first finds those near it.
+    pub collider_culling: bool,
     /// Position-based solver with a `max_density_error`: the iterations stop on the device.
     pub error_control: bool,
     /// Colliders of level geometry, sampled from distance grids.
@@ -121,6 +128,7 @@ impl Features {
             viscosity: params.viscosity_strength != 0.0,
             dense_grid: search == NeighbourSearch::Hash && params.grid_size[0] != 0,
             colliders: params.collider_count > 0,
+            collider_culling: params.collider_count > UNCULLED_COLLIDERS,
             error_control: solver == Solver::PositionBased && params.max_density_error > 0.0,
             distance_grids: params.grid_count > 0,
         }
@@ -135,6 +143,7 @@ impl Features {
             ("VISCOSITY", flag(self.viscosity)),
             ("DENSE_GRID", flag(self.dense_grid)),
             ("COLLIDERS", flag(self.colliders)),
+            ("COLLIDER_CULLING", flag(self.collider_culling)),
             ("ERROR_CONTROL", flag(self.error_control)),
         ]);
         // Defined only where on: the passes outside the variants (removal) never see a grid.
