@@ -121,6 +121,33 @@ func test_water_stays_out_of_3d_colliders() -> void:
 		body.free()
 
 
+## More colliders than every GPU thread visits on its own (`UNCULLED_COLLIDERS`, 32): a bed of
+## 40 balls on the floor, which each workgroup first culls to those near it. The dam break stays
+## out of every ball and reaches the farthest.
+func test_many_3d_colliders_are_culled_per_workgroup() -> void:
+	var balls: Array[PhysicsBody3D] = []
+	for i in 10:
+		for k in 4:
+			var at := Vector3(0.3 + 0.05 * i, 0.02, 0.025 + 0.05 * k)
+			balls.append(_body_3d("StaticBody3D", _sphere(0.02), Transform3D(Basis(), at)))
+	var sim := _sim_3d([COLUMN])
+	var deep := 0
+	var reached_last := false
+	for check in 8:
+		sim.step(10)
+		for p in sim.get_positions():
+			for ball in balls:
+				if _distance_3d(ball, p) < -0.5 * SPACING:
+					deep += 1
+			reached_last = reached_last or _distance_3d(balls[-1], p) < SPACING
+	assert_eq(deep, 0, "no particle half a spacing inside a ball")
+	assert_true(reached_last, "the water reached the farthest ball")
+	assert_eq(await settled_rejected_count(sim), 0, "nothing rejected")
+	sim.free()
+	for ball in balls:
+		ball.free()
+
+
 ## The GPU's 3D collider response follows its f64 twin, by the flow statistics after 15 frames
 ## (the splash against the sphere parts their trajectories soon after).
 func test_gpu_follows_its_cpu_twin_in_3d() -> void:
