@@ -1,8 +1,9 @@
 # Level geometry's cost (docs/usage.md, "Colliders and floating bodies", level geometry): the 16k
 # realtime frame-series scene of bench/validate_2d.gd on the tank's own floor, then the same water
 # on a floor of tiles (a TileMapLayer two tiles thick under it, the tank deeper by as much), in
-# one run, as frames per second and fluid seconds per wall second; and the bake time and memory of
-# a 200x100 tile level over a tank and of a 3D trimesh of 10,000 triangles under a 3D tank.
+# one run, as frames per second and fluid seconds per wall second; and the bake time, memory and
+# points baked of a 200x100 tile level over a tank and of a 3D trimesh of 9,800 triangles under a
+# 3D tank, each again after an edit (a tile dug out, a vertex raised).
 # Writes <out>/level_geometry_2d.json.
 #   tools/run_in_env.sh godot --path . -s res://bench/level_geometry_2d.gd -- --out=res://docs
 extends "res://bench/validate_2d.gd"
@@ -54,17 +55,41 @@ func _on_tiles(n: int) -> FluidSimulation2D:
 	return sim
 
 
-## Bake time and memory of a 200x100 tile level whose corner holds the tank (2D), and of a
-## bumpy 71x71 trimesh (9,800 triangles) under a 3D tank.
+## Bake time, memory and grid points baked of a 200x100 tile level whose corner holds the tank
+## (2D), then of one of its tiles dug out (baked again near it only), and of a bumpy 71x71
+## trimesh (9,800 triangles) under a 3D tank, then of one of its vertices raised.
 func _bakes() -> Array:
 	var rows := []
 	var sim := _frame_sim(256 if _smoke else FRAME_N, "realtime")
 	var bounds: Rect2 = sim.bounds
-	_tiles(sim, Vector2i(-20, ceili(bounds.size.y * 0.5 / TILE)), 200, 100)
+	var first := Vector2i(-20, ceili(bounds.size.y * 0.5 / TILE))
+	var layer := _tiles(sim, first, 200, 100)
 	sim.paused = true
 	sim.step(1)
 	var stats: Dictionary = sim.get_level_stats()
-	rows.append({"level": "tiles 200x100", "bytes": stats.bytes, "bake_ms": stats.last_bake_ms})
+	rows.append(
+		{
+			"level": "tiles 200x100",
+			"bytes": stats.bytes,
+			"bake_ms": stats.last_bake_ms,
+			"points": stats.last_bake_points
+		}
+	)
+	# A tile dug out of its top row under the tank's middle, as a game that digs does: baked
+	# again only near it.
+	layer.erase_cell(first + Vector2i(int(bounds.size.x * 0.5 / TILE) + 20, 0))
+	for frame in 2:
+		await process_frame
+	sim.step(1)
+	stats = sim.get_level_stats()
+	rows.append(
+		{
+			"level": "tiles 200x100, one tile dug out",
+			"bytes": stats.bytes,
+			"bake_ms": stats.last_bake_ms,
+			"points": stats.last_bake_points
+		}
+	)
 	sim.free()
 	var fluid := FluidSimulation3D.new()
 	fluid.bounds = AABB(Vector3.ZERO, Vector3(1.0, 0.6, 0.5))
@@ -92,7 +117,30 @@ func _bakes() -> Array:
 	fluid.step(1)
 	stats = fluid.get_level_stats()
 	rows.append(
-		{"level": "trimesh 9800 triangles", "bytes": stats.bytes, "bake_ms": stats.last_bake_ms}
+		{
+			"level": "trimesh 9800 triangles",
+			"bytes": stats.bytes,
+			"bake_ms": stats.last_bake_ms,
+			"points": stats.last_bake_points
+		}
+	)
+	# One vertex of it raised 2 cm (a dent made or filled): baked again near it only.
+	var raised: Vector3 = height.call(35, 35)
+	for k in faces.size():
+		if faces[k] == raised:
+			faces[k] = raised + Vector3(0, 0.02, 0)
+	mesh.set_faces(faces)
+	for frame in 2:
+		await process_frame
+	fluid.step(1)
+	stats = fluid.get_level_stats()
+	rows.append(
+		{
+			"level": "trimesh 9800 triangles, one vertex raised",
+			"bytes": stats.bytes,
+			"bake_ms": stats.last_bake_ms,
+			"points": stats.last_bake_points
+		}
 	)
 	fluid.free()
 	ground.free()
@@ -121,7 +169,7 @@ func _run() -> void:
 			t0
 		)
 	var t1 := Time.get_ticks_msec()
-	var bakes := _bakes()
+	var bakes := await _bakes()
 	for bake in bakes:
 		_progress(
 			"%s: %.0f KiB, baked in %.1f ms" % [bake.level, bake.bytes / 1024.0, bake.bake_ms], t1

@@ -110,6 +110,38 @@ func test_water_rests_on_a_tile_shelf() -> void:
 	elsewhere.free()
 
 
+## Tiles dug out of a shelf under resting water (as a game that digs does) are baked again only
+## near the hole: the bake computes under a fifth of the grid's points, and the water runs
+## through the hole, on both backends.
+func test_tiles_dug_out_are_baked_again_where_they_changed() -> void:
+	for cpu in [false, true]:
+		var shelf := _shelf(0)
+		var sim := _sim([Rect2(100, 40, 300, 140)], cpu)
+		sim.step(60)
+		var points: int = sim.get_level_stats().bytes / 4
+		assert_eq(sim.get_level_stats().last_bake_points, points, "the first bake is whole")
+		var through := _through_and_deep(sim.get_positions(), SHELF_TOP, SHELF_BOTTOM).x
+		assert_eq(through, 0, "none through the shelf before the hole")
+		for i in range(15, 18):
+			shelf.erase_cell(Vector2i(i, SHELF_ROW))
+		# The layer says it changed once its update has run, in the frame's processing.
+		await wait_frames(2)
+		sim.step(60)
+		var stats: Dictionary = sim.get_level_stats()
+		var label := "cpu" if cpu else "gpu"
+		assert_lt(stats.last_bake_points, points / 5, label + ": only the columns near the hole")
+		through = _through_and_deep(sim.get_positions(), SHELF_TOP, SHELF_BOTTOM).x
+		assert_gt(through, 100, label + ": the water runs through the hole")
+		print(
+			(
+				"  %s: the hole baked %d of %d points in %.2f ms; %d particles through"
+				% [label, stats.last_bake_points, points, stats.last_bake_ms, through]
+			)
+		)
+		sim.free()
+		shelf.free()
+
+
 ## A column falling 150 px onto tiles one pixel thick (at 0.4 s, as fast as the dam break's
 ## front) stays above them.
 func test_a_tile_one_pixel_thick_holds_falling_water() -> void:

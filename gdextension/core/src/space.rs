@@ -16,7 +16,7 @@ use glam::{DVec2, DVec3, IVec2, IVec3};
 pub const HASH_PRIMES: [u32; 3] = [15823, 9737333, 440817757];
 
 /// A simulation dimension (2D or 3D), used as a type parameter.
-pub trait Space: Copy + Debug + Send + Sync + 'static {
+pub trait Space: Copy + Debug + PartialEq + Send + Sync + 'static {
     /// The f64 vector of this dimension (`DVec2` or `DVec3`).
     type Vector: Copy
         + Debug

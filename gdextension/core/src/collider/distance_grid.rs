@@ -312,31 +312,127 @@ impl<S: Space> LevelGeometry<S> {
                 (points * 4) >> 20
             ));
         }
-        let origin = region.0;
-        let [nx, ny, nz] = size.map(|n| n as usize);
+        let window = size.map(|n| 0..n as usize);
+        Ok(DistanceGrid {
+            origin: region.0,
+            cell,
+            size,
+            values: self.values(region.0, cell, size, &window, band, shell),
+        })
+    }
+
+    /// The points of `grid` (this geometry's bake as it was before it became `self` from
+    /// `old`) whose values may differ from a new bake's, as index ranges per axis: the columns
+    /// of points along y that come within `reach` (the band and the shell) of a piece that
+    /// differs between the two. A column no changed piece crosses keeps its parity, and a point
+    /// farther than that from every changed piece keeps its distance. Empty ranges when nothing
+    /// changed; `None` where only a whole bake will do: the two differ in their analytic shapes
+    /// or in their number of solid groups.
+    pub fn changed_points(
+        &self,
+        old: &Self,
+        grid: &DistanceGrid<S>,
+        reach: f64,
+    ) -> Option<[std::ops::Range<usize>; 3]> {
+        if self.shapes != old.shapes || self.solids.len() != old.solids.len() {
+            return None;
+        }
+        let mut changed: Vec<Piece> = changed_pieces(&self.shells, &old.shells);
+        for (new, was) in self.solids.iter().zip(&old.solids) {
+            changed.extend(changed_pieces(new, was));
+        }
+        let mut window = grid.size.map(|n| 0..n as usize);
+        if changed.is_empty() {
+            window[0] = 0..0;
+            return Some(window);
+        }
+        let axes: &[usize] = if S::DIM == 3 { &[0, 2] } else { &[0] };
+        for &axis in axes {
+            let lo = changed.iter().flatten().map(|v| v[axis]).fold(f64::INFINITY, f64::min);
+            let hi = changed
+                .iter()
+                .flatten()
+                .map(|v| v[axis])
+                .fold(f64::NEG_INFINITY, f64::max);
+            let n = grid.size[axis] as f64;
+            let first = ((lo - reach - grid.origin[axis]) / grid.cell).floor().clamp(0.0, n);
+            let last = ((hi + reach - grid.origin[axis]) / grid.cell)
+                .ceil()
+                .clamp(0.0, n - 1.0);
+            window[axis] = first as usize..(last as usize + 1).max(first as usize);
+        }
+        Some(window)
+    }
+
+    /// `grid` with the points of `window` (index ranges per axis) baked again from this
+    /// geometry: bit for bit a whole new bake where `window` holds what
+    /// [`Self::changed_points`] gives.
+    pub fn rebake(
+        &self,
+        grid: &DistanceGrid<S>,
+        window: &[std::ops::Range<usize>; 3],
+        band: f64,
+        shell: f64,
+    ) -> DistanceGrid<S> {
+        let mut values = grid.values.clone();
+        let width = window[0].len();
+        if width > 0 {
+            let part = self.values(grid.origin, grid.cell, grid.size, window, band, shell);
+            let [nx, ny, _] = grid.size.map(|n| n as usize);
+            let mut rows = part.chunks_exact(width);
+            for k in window[2].clone() {
+                for j in window[1].clone() {
+                    let at = (k * ny + j) * nx + window[0].start;
+                    if let Some(row) = rows.next() {
+                        values[at..at + width].copy_from_slice(row);
+                    }
+                }
+            }
+        }
+        DistanceGrid { values, ..grid.clone() }
+    }
+
+    /// The bake's values at the points of `window` (index ranges per axis, x fastest) of the
+    /// grid from `origin`, `cell` apart, `size` points per axis.
+    fn values(
+        &self,
+        origin: S::Vector,
+        cell: f64,
+        size: [u32; 3],
+        window: &[std::ops::Range<usize>; 3],
+        band: f64,
+        shell: f64,
+    ) -> Vec<f32> {
+        let [wx, wy, wz] = window.clone().map(|w| w.len());
         let at = |i: usize, j: usize, k: usize| {
             let mut p = DVec3::new(i as f64, j as f64, k as f64) * cell;
             p += lift::<S>(origin);
             p
         };
-        // The index range of points within `reach` of the box `lo`-`hi`.
+        // The index range of the window's points within `reach` of the box `lo`-`hi`.
         let range = |lo: DVec3, hi: DVec3, reach: f64, axis: usize| {
             if axis >= S::DIM {
                 return 0..1;
             }
-            let n = size[axis] as f64;
-            let first = ((lo[axis] - reach - origin[axis]) / cell).ceil().clamp(0.0, n);
-            let last = ((hi[axis] + reach - origin[axis]) / cell).floor().clamp(-1.0, n - 1.0);
+            let (start, end) = (window[axis].start as f64, window[axis].end as f64);
+            let first = ((lo[axis] - reach - origin[axis]) / cell).ceil().clamp(start, end);
+            let last = ((hi[axis] + reach - origin[axis]) / cell)
+                .floor()
+                .clamp(start - 1.0, end - 1.0);
             first as usize..(last + 1.0).max(first) as usize
         };
-        let index = |i: usize, j: usize, k: usize| (k * ny + j) * nx + i;
+        // A point's slot in the window.
+        let index = |i: usize, j: usize, k: usize| {
+            ((k - window[2].start) * wy + (j - window[1].start)) * wx + (i - window[0].start)
+        };
         // Each piece's distance, less `offset`, into the points within `reach` of it: the rows
         // (2D) or layers (3D) of points in parallel, each taking the pieces that reach it (a
         // minimum, so the order does not change the result).
         let visit = |pieces: Vec<&Piece>, reach: f64, offset: f64| {
-            let mut out = vec![band; nx * ny * nz];
-            let (axis, slab) = if S::DIM == 3 { (2, nx * ny) } else { (1, nx) };
-            out.par_chunks_mut(slab).enumerate().for_each(|(c, points)| {
+            let mut out = vec![band; wx * wy * wz];
+            let (axis, slab) = if S::DIM == 3 { (2, wx * wy) } else { (1, wx) };
+            out.par_chunks_mut(slab.max(1)).enumerate().for_each(|(c, points)| {
+                let c = c + window[axis].start;
                 for p in &pieces {
                     let lo = p[0].min(p[1]).min(p[2]);
                     let hi = p[0].max(p[1]).max(p[2]);
@@ -347,9 +443,9 @@ impl<S: Space> LevelGeometry<S> {
                     for j in rows {
                         for i in range(lo, hi, reach, 0) {
                             let (point, at_point) = if S::DIM == 3 {
-                                (j * nx + i, at(i, j, c))
+                                ((j - window[1].start) * wx + i - window[0].start, at(i, j, c))
                             } else {
-                                (i, at(i, c, 0))
+                                (i - window[0].start, at(i, c, 0))
                             };
                             let d = piece_distance(p, at_point, S::DIM) - offset;
                             points[point] = points[point].min(d);
@@ -361,9 +457,9 @@ impl<S: Space> LevelGeometry<S> {
         };
         let unsigned = visit(self.solids.iter().flatten().collect(), band, 0.0);
         let shelled = visit(self.shells.iter().collect(), band + shell, shell);
-        let mut inside = vec![false; nx * ny * nz];
+        let mut inside = vec![false; wx * wy * wz];
         for group in &self.solids {
-            mark_inside::<S>(group, size, &at, &index, &mut inside);
+            mark_inside::<S>(group, size, window, &at, &index, &mut inside);
         }
         let mut values: Vec<f64> = (0..unsigned.len())
             .map(|n| {
@@ -388,13 +484,29 @@ impl<S: Space> LevelGeometry<S> {
                 }
             }
         }
-        Ok(DistanceGrid {
-            origin,
-            cell,
-            size,
-            values: values.into_iter().map(|d| d.clamp(-band, band) as f32).collect(),
-        })
+        values.into_iter().map(|d| d.clamp(-band, band) as f32).collect()
     }
+}
+
+/// The pieces of `a` not in `b` and of `b` not in `a`.
+fn changed_pieces(a: &[Piece], b: &[Piece]) -> Vec<Piece> {
+    let keys = |pieces: &[Piece]| -> std::collections::HashSet<[[u64; 3]; 3]> {
+        pieces
+            .iter()
+            .map(|p| p.map(|v| v.to_array().map(f64::to_bits)))
+            .collect()
+    };
+    let (ka, kb) = (keys(a), keys(b));
+    let only = |pieces: &[Piece], other: &std::collections::HashSet<[[u64; 3]; 3]>| -> Vec<Piece> {
+        pieces
+            .iter()
+            .filter(|p| !other.contains(&p.map(|v| v.to_array().map(f64::to_bits))))
+            .copied()
+            .collect()
+    };
+    let mut out = only(a, &kb);
+    out.extend(only(b, &ka));
+    out
 }
 
 /// Marks the points inside the closed group `pieces`: per column of points along y, the
@@ -404,43 +516,47 @@ impl<S: Space> LevelGeometry<S> {
 fn mark_inside<S: Space>(
     pieces: &[Piece],
     size: [u32; 3],
+    window: &[std::ops::Range<usize>; 3],
     at: &impl Fn(usize, usize, usize) -> DVec3,
     index: &impl Fn(usize, usize, usize) -> usize,
     inside: &mut [bool],
 ) {
-    let [nx, ny, nz] = size.map(|n| n as usize);
+    let nx = size[0] as usize;
     let origin = at(0, 0, 0);
     let cell = if nx > 1 { at(1, 0, 0).x - origin.x } else { 1.0 };
     let hair = DVec3::new(0.713_573, 0.0, if S::DIM == 3 { 0.294_713 } else { 0.0 }) * (cell * 1e-6);
-    let mut crossings: Vec<Vec<f64>> = vec![Vec::new(); nx * nz];
+    let (wx, wz) = (window[0].len(), window[2].len());
+    let column_of = |i: usize, k: usize| (k - window[2].start) * wx + (i - window[0].start);
+    let mut crossings: Vec<Vec<f64>> = vec![Vec::new(); wx * wz];
     for p in pieces {
         let lo = p[0].min(p[1]).min(p[2]);
         let hi = p[0].max(p[1]).max(p[2]);
-        let columns = |axis: usize, n: usize| {
-            let first = ((lo[axis] - origin[axis]) / cell).floor().max(0.0) as usize;
-            let last = (((hi[axis] - origin[axis]) / cell).ceil().max(0.0) as usize).min(n - 1);
+        let columns = |axis: usize| {
+            let w = &window[axis];
+            let first = ((lo[axis] - origin[axis]) / cell).floor().max(w.start as f64) as usize;
+            let last = (((hi[axis] - origin[axis]) / cell).ceil().max(0.0) as usize).min(w.end - 1);
             first..last + 1
         };
-        let ks = if S::DIM == 3 { columns(2, nz) } else { 0..1 };
+        let ks = if S::DIM == 3 { columns(2) } else { 0..1 };
         for k in ks {
-            for i in columns(0, nx) {
+            for i in columns(0) {
                 let line = at(i, 0, k) + hair;
                 if let Some(y) = crossing(p, line, S::DIM) {
-                    crossings[k * nx + i].push(y);
+                    crossings[column_of(i, k)].push(y);
                 }
             }
         }
     }
-    for k in 0..nz {
-        for i in 0..nx {
-            let column = &mut crossings[k * nx + i];
+    for k in window[2].clone() {
+        for i in window[0].clone() {
+            let column = &mut crossings[column_of(i, k)];
             if column.is_empty() {
                 continue;
             }
             column.sort_unstable_by(f64::total_cmp);
             let mut above = column.len();
             let mut next = 0;
-            for j in 0..ny {
+            for j in window[1].clone() {
                 let y = at(i, j, k).y;
                 while next < column.len() && column[next] <= y {
                     next += 1;
@@ -608,6 +724,62 @@ mod tests {
         );
     }
 
+    /// A tile layer edited (a tile dug out, one added, a row made thin enough to become a shell),
+    /// baked again only where it changed: the same grid, bit for bit, as a whole new bake, in
+    /// fewer columns than the grid has.
+    #[test]
+    fn an_edited_tile_layer_is_baked_again_where_it_changed() {
+        let tiles = |skip: Option<usize>, extra: bool| {
+            let mut out: Vec<Vec<DVec2>> = (0..24)
+                .filter(|&i| Some(i) != skip)
+                .map(|i| square((i % 12) as f64 * 16.0, 64.0 + (i / 12) as f64 * 16.0, 16.0))
+                .collect();
+            if extra {
+                out.push(square(80.0, 48.0, 16.0));
+            }
+            out
+        };
+        let region = (DVec2::new(-16.0, 0.0), DVec2::new(208.0, 112.0));
+        let level = |polygons: Vec<Vec<DVec2>>| {
+            let mut l = LevelGeometry::<Space2>::new();
+            l.add_polygons(&polygons, 2.0);
+            l.add_segments(&[DVec2::new(0.0, 20.0), DVec2::new(30.0, 20.0)]);
+            l
+        };
+        let before = level(tiles(None, false));
+        let grid = before.bake(region, 2.0, 12.0, 4.0).unwrap();
+        for (what, after) in [
+            ("a tile dug out", level(tiles(Some(17), false))),
+            ("a tile added on top", level(tiles(None, true))),
+            ("an edge tile dug out", level(tiles(Some(0), false))),
+        ] {
+            let whole = after.bake(region, 2.0, 12.0, 4.0).unwrap();
+            let window = after.changed_points(&before, &grid, 16.0).expect("comparable");
+            let points: usize = window.iter().map(|w| w.len()).product();
+            assert!(points < whole.values.len() / 2, "{what}: {points} points baked again");
+            assert_ne!(whole, grid, "{what}: the edit changes the grid");
+            assert_eq!(
+                after.rebake(&grid, &window, 12.0, 4.0),
+                whole,
+                "{what}: as a whole bake"
+            );
+        }
+        let window = before.changed_points(&before, &grid, 16.0).expect("comparable");
+        assert_eq!(window[0].len(), 0, "no change, no points");
+        assert_eq!(before.rebake(&grid, &window, 12.0, 4.0), grid);
+        let mut shaped = level(tiles(None, false));
+        shaped.add_shape(
+            Shape::Ball { radius: 4.0 },
+            DVec2::new(100.0, 30.0),
+            [1.0, 0.0, 0.0, 0.0],
+        );
+        assert_eq!(
+            shaped.changed_points(&before, &grid, 16.0),
+            None,
+            "a new analytic shape: a whole bake"
+        );
+    }
+
     /// A tile one unit thick is too thin for cells of 2: it becomes a shell that the grid
     /// points see, so that its distance goes below 0 at its line.
     #[test]
@@ -645,6 +817,43 @@ mod tests {
             .flat_map(|f| [[f[0], f[1], f[2]], [f[0], f[2], f[3]]])
             .map(|t| t.map(corner))
             .collect()
+    }
+
+    /// A height field with one vertex raised, beside a closed box that stays, baked again only
+    /// near the vertex: bit for bit the whole bake, in fewer than half its points.
+    #[test]
+    fn an_edited_height_field_is_baked_again_where_it_changed() {
+        let surface = |raised: f64| {
+            let at = |i: usize, j: usize| {
+                let bump = if (i, j) == (4, 5) { raised } else { 0.0 };
+                DVec3::new(i as f64 * 0.1, 0.2 + 0.02 * (i as f64).sin() + bump, j as f64 * 0.1)
+            };
+            let mut triangles = Vec::new();
+            for i in 0..10 {
+                for j in 0..10 {
+                    triangles.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                    triangles.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+                }
+            }
+            let mut level = LevelGeometry::<Space3>::new();
+            level.add_height_field(&triangles);
+            level.add_mesh(&cube(DVec3::new(0.7, 0.25, 0.7), DVec3::new(0.9, 0.45, 0.9)), 0.05);
+            level
+        };
+        let region = (DVec3::ZERO, DVec3::new(1.0, 0.6, 1.0));
+        let before = surface(0.0);
+        let grid = before.bake(region, 0.02, 0.06, 0.02).unwrap();
+        let after = surface(0.05);
+        let whole = after.bake(region, 0.02, 0.06, 0.02).unwrap();
+        let window = after.changed_points(&before, &grid, 0.08).expect("comparable");
+        let points: usize = window.iter().map(|w| w.len()).product();
+        assert!(
+            points < whole.values.len() / 2,
+            "{points} of {} points",
+            whole.values.len()
+        );
+        assert_ne!(whole, grid, "the edit changes the grid");
+        assert_eq!(after.rebake(&grid, &window, 0.06, 0.02), whole, "as a whole bake");
     }
 
     /// A closed box mesh: negative inside by the crossings, the distance to its faces outside;

@@ -321,13 +321,12 @@ pub(super) fn colliders<N: NodeClass>(node: &mut N, settings: &NodeSettings<N::S
     let found = node.gather_colliders(settings);
     let core = node.core_mut();
     let class = core.names.node;
-    let bake = if found.level.bake_seconds > 0.0 {
-        found.level.bake_seconds
-    } else {
-        core.level.bake_seconds
-    };
+    // The latest bake's figures stay until another bake runs.
+    let baked = found.level.bake_seconds > 0.0 || found.level.bake_points > 0;
+    let latest = if baked { found.level } else { core.level };
     core.level = LevelStats {
-        bake_seconds: bake,
+        bake_seconds: latest.bake_seconds,
+        bake_points: latest.bake_points,
         ..found.level
     };
     for (kind, message) in found.messages {
@@ -620,8 +619,10 @@ macro_rules! fluid_node_api {
 
             /// The distance grids that level geometry (tile layers, trimeshes, height maps,
             /// grid maps, CSG) is baked into, as a Dictionary: `grids`, `bytes` (their memory,
-            /// on the device and in the CPU copy each) and `last_bake_ms` (the latest bake's
-            /// time; a bake runs when a source or its place changes).
+            /// on the device and in the CPU copy each), `last_bake_ms` (the latest bake's
+            /// time; a bake runs when a source or its place changes) and `last_bake_points` (the
+            /// grid points it computed: an edit of a source that stays in place is baked again
+            /// only in the columns of points near what changed).
             #[func]
             fn get_level_stats(&self) -> VarDictionary {
                 let level = self.core.level;
@@ -629,6 +630,7 @@ macro_rules! fluid_node_api {
                 stats.set("grids", level.grids as i64);
                 stats.set("bytes", level.bytes as i64);
                 stats.set("last_bake_ms", level.bake_seconds * 1000.0);
+                stats.set("last_bake_points", level.bake_points as i64);
                 stats
             }
 

@@ -1,7 +1,7 @@
 //! Level geometry as colliders: each source (a tile layer, a body's trimesh or height map, a
 //! grid map, a CSG shape) baked into a distance grid in its own frame, kept while its
-//! geometry stays the same (its `changed` signals are watched), and placed by its transform
-//! each frame like any other shape.
+//! geometry stays the same (its `changed` signals are watched), baked again only near an edit
+//! that keeps its area, and placed by its transform each frame like any other shape.
 
 use std::cell::Cell;
 use std::collections::hash_map::DefaultHasher;
@@ -59,33 +59,41 @@ impl<S: Space> LevelScale<S> {
             .hash(state);
     }
 
-    /// The grid of `geometry` over the part of `region` it takes (grown by the band and the
-    /// shell): none when nothing of it is there, an error when it cannot be baked.
-    pub fn bake(
-        &self,
-        geometry: &LevelGeometry<S>,
-        region: (S::Vector, S::Vector),
-    ) -> Result<Option<DistanceGrid<S>>, String> {
-        let Some((lo, hi)) = geometry.bounds() else {
-            return Ok(None);
-        };
+    /// The part of `region` that `geometry` takes (grown by the band and the shell): what its
+    /// grid covers, or `None` when nothing of it is there.
+    fn area(&self, geometry: &LevelGeometry<S>, region: (S::Vector, S::Vector)) -> Option<(S::Vector, S::Vector)> {
+        let (lo, hi) = geometry.bounds()?;
         let grow = self.band + self.shell;
         let (mut from, mut to) = (region.0, region.1);
         for axis in 0..S::DIM {
             from[axis] = from[axis].max(lo[axis] - grow);
             to[axis] = to[axis].min(hi[axis] + grow);
             if from[axis] > to[axis] {
-                return Ok(None);
+                return None;
             }
         }
-        geometry.bake((from, to), self.cell, self.band, self.shell).map(Some)
+        Some((from, to))
     }
 }
 
-/// A source's last bake.
+/// Whether two boxes are the same to the bit.
+fn same_area<S: Space>(a: (S::Vector, S::Vector), b: (S::Vector, S::Vector)) -> bool {
+    (0..S::DIM).all(|axis| a.0[axis].to_bits() == b.0[axis].to_bits() && a.1[axis].to_bits() == b.1[axis].to_bits())
+}
+
+/// What a grid was baked from: the geometry, the lengths and the area it covers.
+struct BakedFrom<S: Space> {
+    geometry: LevelGeometry<S>,
+    scale: LevelScale<S>,
+    area: (S::Vector, S::Vector),
+}
+
+/// A source's last bake, with what it was baked from (a bake that failed keeps none), so that
+/// an edit is baked again only where it changed.
 struct Baked<S: Space> {
     key: u64,
     grid: Result<Option<Arc<DistanceGrid<S>>>, String>,
+    from: Option<BakedFrom<S>>,
 }
 
 /// The `changed` emissions of one watched object, counted.
@@ -103,6 +111,8 @@ pub struct LevelGrids<S: Space> {
     seen: Vec<InstanceId>,
     /// Seconds the bakes of the last gathering took.
     pub last_bake_seconds: f64,
+    /// Grid points the bakes of the last gathering computed.
+    pub last_bake_points: usize,
 }
 
 impl<S: Space> LevelGrids<S> {
@@ -110,6 +120,7 @@ impl<S: Space> LevelGrids<S> {
     pub fn begin(&mut self) {
         self.seen.clear();
         self.last_bake_seconds = 0.0;
+        self.last_bake_points = 0;
     }
 
     /// How often `object` emitted `changed` since it was first watched.
@@ -133,14 +144,17 @@ impl<S: Space> LevelGrids<S> {
         watch.count.get()
     }
 
-    /// The grid of `source`: the last one while `key` (with `scale`) is the same, else
-    /// `bake()`'s.
+    /// The grid of `source`: the last one while `key` (with `scale`) is the same, else the
+    /// bake of `build()`'s geometry over the part of `region` it takes. A new geometry over the
+    /// same area with the same lengths is baked again only where it differs from the last
+    /// (`LevelGeometry::changed_points`).
     pub fn grid(
         &mut self,
         source: InstanceId,
         scale: &LevelScale<S>,
         key: impl Hash,
-        bake: impl FnOnce() -> Result<Option<DistanceGrid<S>>, String>,
+        region: (S::Vector, S::Vector),
+        build: impl FnOnce() -> Result<LevelGeometry<S>, String>,
     ) -> Result<Option<Arc<DistanceGrid<S>>>, String> {
         self.seen.push(source);
         let mut state = DefaultHasher::new();
@@ -151,13 +165,47 @@ impl<S: Space> LevelGrids<S> {
             return baked.grid.clone();
         }
         let start = std::time::Instant::now();
-        let grid = bake().map(|g| g.map(Arc::new));
+        let last = self.baked.remove(&source);
+        let built = build().map(|geometry| {
+            let area = scale.area(&geometry, region);
+            (geometry, area)
+        });
+        let (grid, from) = match built {
+            Err(e) => (Err(e), None),
+            Ok((_, None)) => (Ok(None), None),
+            Ok((geometry, Some(area))) => {
+                let partial = last.as_ref().and_then(|b| {
+                    let from = b.from.as_ref()?;
+                    let old_grid = b.grid.as_ref().ok()?.as_ref()?;
+                    if from.scale != *scale || !same_area::<S>(from.area, area) {
+                        return None;
+                    }
+                    let window = geometry.changed_points(&from.geometry, old_grid, scale.band + scale.shell)?;
+                    self.last_bake_points += window.iter().map(|w| w.len()).product::<usize>();
+                    Some(Ok(geometry.rebake(old_grid, &window, scale.band, scale.shell)))
+                });
+                let grid = partial.unwrap_or_else(|| {
+                    let grid = geometry.bake(area, scale.cell, scale.band, scale.shell);
+                    if let Ok(g) = &grid {
+                        self.last_bake_points += g.values.len();
+                    }
+                    grid
+                });
+                let from = grid.is_ok().then_some(BakedFrom {
+                    geometry,
+                    scale: *scale,
+                    area,
+                });
+                (grid.map(|g| Some(Arc::new(g))), from)
+            }
+        };
         self.last_bake_seconds += start.elapsed().as_secs_f64();
         self.baked.insert(
             source,
             Baked {
                 key,
                 grid: grid.clone(),
+                from,
             },
         );
         grid
@@ -187,6 +235,7 @@ impl<S: Space> LevelGrids<S> {
             grids,
             bytes,
             bake_seconds: self.last_bake_seconds,
+            bake_points: self.last_bake_points,
         }
     }
 }

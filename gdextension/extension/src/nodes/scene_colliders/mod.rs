@@ -89,6 +89,9 @@ pub struct LevelStats {
     pub bytes: usize,
     /// Seconds this gathering's bakes took (0 when none was baked).
     pub bake_seconds: f64,
+    /// Grid points this gathering's bakes computed (fewer than the grid's for an edit baked
+    /// again where it changed).
+    pub bake_points: usize,
 }
 
 /// The bookkeeping of a gathering, the same in both dimensions: the bodies and level geometry

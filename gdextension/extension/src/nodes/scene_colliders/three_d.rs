@@ -330,14 +330,14 @@ fn level_shape(
     let (size, centre, rotation) = placement(at);
     let (region, place) = bake_region(at, size, scale, moving);
     let key = (levels.changes(shape.clone().upcast()), place);
-    let grid = levels.grid(source, scale, key, || {
+    let grid = levels.grid(source, scale, key, region, || {
         let mut geometry = LevelGeometry::new();
         if let Some(c) = &concave {
             geometry.add_mesh(&triangles(&c.get_faces(), size), scale.thin);
         } else if let Some(h) = &height {
             geometry.add_height_field(&height_map_triangles(h, size, scale.band + scale.shell));
         }
-        scale.bake(&geometry, region)
+        Ok(geometry)
     });
     Some(grid.map(|g| g.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation))))
 }
@@ -394,7 +394,7 @@ fn prism(
     let (region, place) = bake_region(at, size, scale, moving);
     let points: Vec<f32> = outline.as_slice().iter().flat_map(|v| [v.x, v.y]).collect();
     let key = (bits(&points), bits(&[half as f32]), place);
-    let grid = levels.grid(polygon.instance_id(), scale, key, || {
+    let grid = levels.grid(polygon.instance_id(), scale, key, region, || {
         let corners = Geometry2D::singleton().triangulate_polygon(&outline);
         if corners.is_empty() {
             return Err("its polygon cannot be triangulated (it crosses itself)".to_owned());
@@ -420,7 +420,7 @@ fn prism(
         }
         let mut geometry = LevelGeometry::new();
         geometry.add_mesh(&triangles, scale.thin);
-        scale.bake(&geometry, region)
+        Ok(geometry)
     })?;
     Ok(grid.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation)))
 }
@@ -477,7 +477,7 @@ fn level_node(
             levels.changes(library.clone().upcast()),
             transform_bits(at),
         );
-        levels.grid(map.instance_id(), scale, key, || {
+        levels.grid(map.instance_id(), scale, key, region, || {
             let mut geometry = LevelGeometry::new();
             for cell in map.get_used_cells().iter_shared() {
                 let item = map.get_cell_item(cell);
@@ -493,7 +493,7 @@ fn level_node(
                     add_shape(&mut geometry, shape, within, scale.thin);
                 }
             }
-            scale.bake(&geometry, region)
+            Ok(geometry)
         })
     } else if let Ok(csg) = node.clone().try_cast::<CsgShape3D>() {
         if !csg.is_root_shape() || !csg.is_using_collision() || csg.get_collision_layer() & mask == 0 {
@@ -514,10 +514,10 @@ fn level_node(
             ),
             transform_bits(at),
         );
-        levels.grid(csg.instance_id(), scale, key, || {
+        levels.grid(csg.instance_id(), scale, key, region, || {
             let mut geometry = LevelGeometry::new();
             geometry.add_mesh(&triangles(&faces, size), scale.thin);
-            scale.bake(&geometry, region)
+            Ok(geometry)
         })
     } else {
         return Ok(None);

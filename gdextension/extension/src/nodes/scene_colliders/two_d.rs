@@ -338,7 +338,7 @@ fn tile_layer_collider(
         super::level::bits(&[at.a.x, at.a.y, at.b.x, at.b.y, at.origin.x, at.origin.y]),
         mask,
     );
-    let grid = levels.grid(layer.instance_id(), scale, key, || {
+    let grid = levels.grid(layer.instance_id(), scale, key, region, || {
         let tile = DVec2::new(set.get_tile_size().x as f64, set.get_tile_size().y as f64) * size.abs();
         let reach = tile.length() + scale.band + scale.shell;
         let mut polygons = Vec::new();
@@ -381,7 +381,7 @@ fn tile_layer_collider(
         }
         let mut geometry = LevelGeometry::new();
         geometry.add_polygons(&polygons, scale.thin);
-        scale.bake(&geometry, region)
+        Ok(geometry)
     });
     Ok(grid?.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation)))
 }
@@ -434,7 +434,7 @@ fn large_as_level(
         entries.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>(),
         (!moving).then(|| [centre.x, centre.y, rotation[0], rotation[1]].map(f64::to_bits)),
     );
-    let grid = levels.grid(source, scale, key, || scale.bake(&geometry, region))?;
+    let grid = levels.grid(source, scale, key, region, || Ok(geometry))?;
     Ok(grid.map(|grid| {
         let mut c = collider;
         c.shape = Shape::Grid { grid };
