@@ -124,9 +124,12 @@ fn enclosed(pieces: &[Piece], dim: usize) -> f64 {
 }
 
 /// A piece's corners in an order-free key (the seam test).
-fn piece_key(p: &Piece, dim: usize) -> Vec<[u64; 3]> {
-    let mut key: Vec<[u64; 3]> = p[..dim].iter().map(|v| v.to_array().map(f64::to_bits)).collect();
-    key.sort_unstable();
+fn piece_key(p: &Piece, dim: usize) -> [[u64; 3]; 3] {
+    let mut key = [[0; 3]; 3];
+    for (k, v) in key.iter_mut().zip(&p[..dim]) {
+        *k = v.to_array().map(f64::to_bits);
+    }
+    key[..dim].sort_unstable();
     key
 }
 
@@ -186,14 +189,6 @@ impl<S: Space> LevelGeometry<S> {
                     .collect()
             })
             .collect();
-        // The polygons each edge belongs to; polygons sharing an edge join one piece.
-        let mut owners: std::collections::HashMap<Vec<[u64; 3]>, Vec<usize>> = std::collections::HashMap::new();
-        for (k, pieces) in outlines.iter().enumerate() {
-            for p in pieces {
-                owners.entry(piece_key(p, 2)).or_default().push(k);
-            }
-        }
-        let mut root: Vec<usize> = (0..outlines.len()).collect();
         fn find(root: &mut [usize], k: usize) -> usize {
             let mut k = k;
             while root[k] != k {
@@ -202,10 +197,19 @@ impl<S: Space> LevelGeometry<S> {
             }
             k
         }
-        for shared in owners.values().filter(|o| o.len() > 1) {
-            for &k in &shared[1..] {
-                let (a, b) = (find(&mut root, shared[0]), find(&mut root, k));
-                root[a] = b;
+        // Each edge's first polygon and how many polygons give it; polygons sharing an edge
+        // join one piece.
+        let mut owners: std::collections::HashMap<[[u64; 3]; 3], (usize, u32)> =
+            std::collections::HashMap::with_capacity(outlines.iter().map(Vec::len).sum());
+        let mut root: Vec<usize> = (0..outlines.len()).collect();
+        for (k, pieces) in outlines.iter().enumerate() {
+            for p in pieces {
+                let owner = owners.entry(piece_key(p, 2)).or_insert((k, 0));
+                owner.1 += 1;
+                if owner.0 != k {
+                    let (a, b) = (find(&mut root, owner.0), find(&mut root, k));
+                    root[a] = b;
+                }
             }
         }
         // Per piece of solid: its area, its outer perimeter, and its outer edges.
@@ -213,7 +217,7 @@ impl<S: Space> LevelGeometry<S> {
         for (k, pieces) in outlines.iter().enumerate() {
             let piece = solids.entry(find(&mut root, k)).or_default();
             piece.0 += enclosed(pieces, 2);
-            for p in pieces.iter().filter(|p| owners[&piece_key(p, 2)].len() % 2 == 1) {
+            for p in pieces.iter().filter(|p| owners[&piece_key(p, 2)].1 % 2 == 1) {
                 piece.1 += measure(p, 2);
                 piece.2.push(*p);
             }

@@ -3,14 +3,16 @@
 
 use glam::{DVec2, DVec3};
 use godot::classes::collision_polygon_2d::BuildMode;
+use godot::classes::tile_set::TileShape;
 use godot::classes::{
     CapsuleShape2D, CircleShape2D, CollisionPolygon2D, CollisionShape2D, ConcavePolygonShape2D, ConvexPolygonShape2D,
     Node2D, PhysicsBody2D, PhysicsServer2D, RectangleShape2D, RigidBody2D, SegmentShape2D, Shape2D, StaticBody2D,
-    TileMapLayer, TileSetAtlasSource, WorldBoundaryShape2D,
+    TileMapLayer, TileSet, TileSetAtlasSource, WorldBoundaryShape2D,
 };
 use godot::prelude::*;
 use sph_core::collider::LevelGeometry;
 use sph_core::{push_share, BodySum, Collider, Shape, Space2, MAX_PUSH_GRAVITIES, NO_BODY};
+use std::collections::HashMap;
 
 use crate::sim::driver::Warning;
 
@@ -341,49 +343,92 @@ fn tile_layer_collider(
     let grid = levels.grid(layer.instance_id(), scale, key, region, || {
         let tile = DVec2::new(set.get_tile_size().x as f64, set.get_tile_size().y as f64) * size.abs();
         let reach = tile.length() + scale.band + scale.shell;
-        let mut polygons = Vec::new();
-        for cell in layer.get_used_cells().iter_shared() {
-            let middle = dvec(layer.map_to_local(cell)) * size;
-            if (middle - middle.clamp(region.0, region.1)).length() > reach {
-                continue;
-            }
-            let Some(data) = layer.get_cell_tile_data(cell) else {
-                continue;
-            };
-            let flags = layer.get_cell_alternative_tile(cell);
-            let transposed = flags & TileSetAtlasSource::TRANSFORM_TRANSPOSE != 0;
-            let flip_h = flags & TileSetAtlasSource::TRANSFORM_FLIP_H != 0;
-            let flip_v = flags & TileSetAtlasSource::TRANSFORM_FLIP_V != 0;
-            for &l in &physics {
-                for p in 0..data.get_collision_polygons_count(l) {
-                    let outline = data.get_collision_polygon_points(l, p);
-                    polygons.push(
-                        outline
-                            .as_slice()
-                            .iter()
-                            .map(|&v| {
-                                let mut v = dvec(v);
-                                if transposed {
-                                    v = DVec2::new(v.y, v.x);
-                                }
-                                if flip_h {
-                                    v.x = -v.x;
-                                }
-                                if flip_v {
-                                    v.y = -v.y;
-                                }
-                                middle + v * size
-                            })
-                            .collect(),
-                    );
-                }
-            }
-        }
+        let polygons = tile_polygons(layer, &set, &physics, size, region, reach);
         let mut geometry = LevelGeometry::new();
         geometry.add_polygons(&polygons, scale.thin);
         Ok(geometry)
     });
     Ok(grid?.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation)))
+}
+
+/// The collision polygons of `layer`'s tiles on the `physics` layers whose middles lie within
+/// `reach` of `region` (the layer's frame, scaled by `size`). Square tiles are placed without
+/// asking Godot where each cell is, and each kind of tile (its source, atlas coordinates and
+/// alternative, which holds its flips) has its outlines read once: a large layer costs little
+/// more than reading its cells' ids.
+fn tile_polygons(
+    layer: &Gd<TileMapLayer>,
+    set: &Gd<TileSet>,
+    physics: &[i32],
+    size: DVec2,
+    region: (DVec2, DVec2),
+    reach: f64,
+) -> Vec<Vec<DVec2>> {
+    let tile = DVec2::new(set.get_tile_size().x as f64, set.get_tile_size().y as f64);
+    let cells = layer.get_used_cells();
+    let middle_of = |c: Vector2i| (DVec2::new(c.x as f64, c.y as f64) + 0.5) * tile;
+    // Where Godot's map_to_local puts square tiles, checked on one cell.
+    let square = set.get_tile_shape() == TileShape::SQUARE
+        && cells
+            .get(0)
+            .is_none_or(|c| (dvec(layer.map_to_local(c)) - middle_of(c)).length() <= 1e-6 * tile.length());
+    let mut kinds: HashMap<(i32, Vector2i, i32), Vec<Vec<DVec2>>> = HashMap::new();
+    let mut polygons = Vec::new();
+    for cell in cells.iter_shared() {
+        let local = if square {
+            middle_of(cell)
+        } else {
+            dvec(layer.map_to_local(cell))
+        };
+        let middle = local * size;
+        if (middle - middle.clamp(region.0, region.1)).length() > reach {
+            continue;
+        }
+        let flags = layer.get_cell_alternative_tile(cell);
+        let kind = (layer.get_cell_source_id(cell), layer.get_cell_atlas_coords(cell), flags);
+        let outlines = kinds
+            .entry(kind)
+            .or_insert_with(|| tile_outlines(layer, cell, physics, flags));
+        polygons.extend(outlines.iter().map(|o| o.iter().map(|&v| middle + v * size).collect()));
+    }
+    polygons
+}
+
+/// The collision outlines of the tile at `cell` on the `physics` layers, in the tile's frame,
+/// transposed and flipped as its alternative's `flags` say.
+fn tile_outlines(layer: &Gd<TileMapLayer>, cell: Vector2i, physics: &[i32], flags: i32) -> Vec<Vec<DVec2>> {
+    let Some(data) = layer.get_cell_tile_data(cell) else {
+        return Vec::new();
+    };
+    let transposed = flags & TileSetAtlasSource::TRANSFORM_TRANSPOSE != 0;
+    let flip_h = flags & TileSetAtlasSource::TRANSFORM_FLIP_H != 0;
+    let flip_v = flags & TileSetAtlasSource::TRANSFORM_FLIP_V != 0;
+    let mut outlines = Vec::new();
+    for &l in physics {
+        for p in 0..data.get_collision_polygons_count(l) {
+            let outline = data.get_collision_polygon_points(l, p);
+            outlines.push(
+                outline
+                    .as_slice()
+                    .iter()
+                    .map(|&v| {
+                        let mut v = dvec(v);
+                        if transposed {
+                            v = DVec2::new(v.y, v.x);
+                        }
+                        if flip_h {
+                            v.x = -v.x;
+                        }
+                        if flip_v {
+                            v.y = -v.y;
+                        }
+                        v
+                    })
+                    .collect(),
+            );
+        }
+    }
+    outlines
 }
 
 /// The fluid's reach in the frame of a shape at `centre` turned by `rotation` (scale applied):
