@@ -329,40 +329,44 @@ impl<S: Space> LevelGeometry<S> {
     /// `old`) whose values may differ from a new bake's, as index ranges per axis: the columns
     /// of points along y that come within `reach` (the band and the shell) of a piece that
     /// differs between the two. A column no changed piece crosses keeps its parity, and a point
-    /// farther than that from every changed piece keeps its distance. Empty ranges when nothing
-    /// changed; `None` where only a whole bake will do: the two differ in their analytic shapes
-    /// or in their number of solid groups.
+    /// farther than that from every changed piece keeps its distance; an analytic shape that
+    /// differs counts within its bounding sphere and `reach`. Empty ranges when nothing changed;
+    /// `None` where only a whole bake will do: the two differ in their number of solid groups.
     pub fn changed_points(
         &self,
         old: &Self,
         grid: &DistanceGrid<S>,
         reach: f64,
     ) -> Option<[std::ops::Range<usize>; 3]> {
-        if self.shapes != old.shapes || self.solids.len() != old.solids.len() {
+        if self.solids.len() != old.solids.len() {
             return None;
         }
         let mut changed: Vec<Piece> = changed_pieces(&self.shells, &old.shells);
         for (new, was) in self.solids.iter().zip(&old.solids) {
             changed.extend(changed_pieces(new, was));
         }
+        // The boxes the changes reach: a piece's grown by `reach`; an analytic shape, which
+        // the bake stamps within its bounding sphere and the band, by as much and `reach`.
+        let mut boxes: Vec<(DVec3, DVec3)> = changed
+            .iter()
+            .map(|p| (p[0].min(p[1]).min(p[2]) - reach, p[0].max(p[1]).max(p[2]) + reach))
+            .collect();
+        boxes.extend(changed_shapes(&self.shapes, &old.shapes).map(|c| {
+            let r = DVec3::splat(c.shape.bounding_radius() + reach);
+            (lift::<S>(c.centre) - r, lift::<S>(c.centre) + r)
+        }));
         let mut window = grid.size.map(|n| 0..n as usize);
-        if changed.is_empty() {
+        if boxes.is_empty() {
             window[0] = 0..0;
             return Some(window);
         }
         let axes: &[usize] = if S::DIM == 3 { &[0, 2] } else { &[0] };
         for &axis in axes {
-            let lo = changed.iter().flatten().map(|v| v[axis]).fold(f64::INFINITY, f64::min);
-            let hi = changed
-                .iter()
-                .flatten()
-                .map(|v| v[axis])
-                .fold(f64::NEG_INFINITY, f64::max);
+            let lo = boxes.iter().map(|b| b.0[axis]).fold(f64::INFINITY, f64::min);
+            let hi = boxes.iter().map(|b| b.1[axis]).fold(f64::NEG_INFINITY, f64::max);
             let n = grid.size[axis] as f64;
-            let first = ((lo - reach - grid.origin[axis]) / grid.cell).floor().clamp(0.0, n);
-            let last = ((hi + reach - grid.origin[axis]) / grid.cell)
-                .ceil()
-                .clamp(0.0, n - 1.0);
+            let first = ((lo - grid.origin[axis]) / grid.cell).floor().clamp(0.0, n);
+            let last = ((hi - grid.origin[axis]) / grid.cell).ceil().clamp(0.0, n - 1.0);
             window[axis] = first as usize..(last as usize + 1).max(first as usize);
         }
         Some(window)
@@ -490,6 +494,18 @@ impl<S: Space> LevelGeometry<S> {
         }
         values.into_iter().map(|d| d.clamp(-band, band) as f32).collect()
     }
+}
+
+/// The analytic shapes of `a` not in `b` and of `b` not in `a` (compared by their exact
+/// values, as `{:?}` writes each f64 so that it reads back the same).
+fn changed_shapes<'a, S: Space>(a: &'a [Collider<S>], b: &'a [Collider<S>]) -> impl Iterator<Item = &'a Collider<S>> {
+    let keys = |shapes: &[Collider<S>]| -> std::collections::HashSet<String> {
+        shapes.iter().map(|c| format!("{c:?}")).collect()
+    };
+    let (ka, kb) = (keys(a), keys(b));
+    let only_a = a.iter().filter(move |c| !kb.contains(&format!("{c:?}")));
+    let only_b = b.iter().filter(move |c| !ka.contains(&format!("{c:?}")));
+    only_a.chain(only_b)
 }
 
 /// The pieces of `a` not in `b` and of `b` not in `a`.
@@ -728,9 +744,10 @@ mod tests {
         );
     }
 
-    /// A tile layer edited (a tile dug out, one added, a row made thin enough to become a shell),
-    /// baked again only where it changed: the same grid, bit for bit, as a whole new bake, in
-    /// fewer columns than the grid has.
+    /// A tile layer edited (a tile dug out, one added on top, one dug out at the edge) and an
+    /// analytic ball added, each baked again only where it changed: the same grid, bit for bit,
+    /// as a whole new bake, in fewer than half its points. Another solid group needs a whole
+    /// bake.
     #[test]
     fn an_edited_tile_layer_is_baked_again_where_it_changed() {
         let tiles = |skip: Option<usize>, extra: bool| {
@@ -777,10 +794,24 @@ mod tests {
             DVec2::new(100.0, 30.0),
             [1.0, 0.0, 0.0, 0.0],
         );
+        let whole = shaped.bake(region, 2.0, 12.0, 4.0).unwrap();
+        let window = shaped.changed_points(&before, &grid, 16.0).expect("comparable");
+        let points: usize = window.iter().map(|w| w.len()).product();
+        assert!(
+            points < whole.values.len() / 2,
+            "a new ball: {points} points baked again"
+        );
         assert_eq!(
-            shaped.changed_points(&before, &grid, 16.0),
+            shaped.rebake(&grid, &window, 12.0, 4.0),
+            whole,
+            "a new ball: as a whole bake"
+        );
+        let mut grouped = level(tiles(None, false));
+        grouped.add_polygons(&[square(150.0, 20.0, 16.0)], 2.0);
+        assert_eq!(
+            grouped.changed_points(&before, &grid, 16.0),
             None,
-            "a new analytic shape: a whole bake"
+            "another solid group: a whole bake"
         );
     }
 
