@@ -123,6 +123,38 @@ func test_3d_level_geometry_holds_water() -> void:
 		slab.free()
 
 
+## GridMap cells taken out of the slab under resting water (as a game that digs does), the map's
+## `changed` emitted after (Godot emits it only when the MeshLibrary changes), are baked again
+## only near them: under three quarters of the grid's points (the tank is only 2 cells deep, and
+## a cell's box counts within its bounding sphere and the band), and the water runs through.
+func test_grid_map_cells_taken_out_are_baked_again_near_them() -> void:
+	var map: GridMap = _slab_3d("gridmap")
+	await get_tree().process_frame
+	var sim := _sim_3d()
+	sim.step(40)
+	var points: int = sim.get_level_stats().bytes / 4
+	assert_eq(sim.get_level_stats().last_bake_points, points, "the first bake is whole")
+	for k in 2:
+		map.set_cell_item(Vector3i(2, 0, k), GridMap.INVALID_CELL_ITEM)
+	map.changed.emit()
+	sim.step(60)
+	var stats: Dictionary = sim.get_level_stats()
+	var through := 0
+	for p in sim.get_positions():
+		if p.y < SHELF_3D.x:
+			through += 1
+	assert_lt(stats.last_bake_points, points * 3 / 4, "only the columns near the hole")
+	assert_gt(through, 20, "the water runs through the hole")
+	print(
+		(
+			"  the hole baked %d of %d points in %.1f ms; %d particles through"
+			% [stats.last_bake_points, points, stats.last_bake_ms, through]
+		)
+	)
+	sim.free()
+	map.free()
+
+
 ## A simulation of `region`'s water in `tank`, on the GPU unless `cpu`.
 func _pool_3d(region: AABB, tank := TANK_3D, cpu := false) -> FluidSimulation3D:
 	var sim := _sim_3d(cpu)
