@@ -257,7 +257,8 @@ func test_bodies_freed_or_moved_by_a_script() -> void:
 ## Buoyancy: with its gravity off, a box held under the surface and let go is pushed up by the
 ## water (nothing else moves it); a box of half the water's density set afloat (upright) floats
 ## as Archimedes says: over the last two seconds, its depth against the water line is 0.5 +-
-## 0.1 of its height (Archimedes in water of exactly water_density; measured 0.43-0.46), and the
+## 0.15 of its height (Archimedes in water of exactly water_density; measured 0.39-0.46 from run
+## to run, the pushes arriving a few frames late), and the
 ## water its submerged part displaces (the water above its bottom's level away from it, this
 ## fluid's own mass per width, times its width) weighs as much as the box within 15%; its motion
 ## settles; a box of twice the water's density dropped in sinks to the floor, all of it under

@@ -256,8 +256,7 @@ func test_a_light_box_floats_in_3d() -> void:
 			top = maxf(top, p.y)
 	var floated := (top + 0.5 * SPACING - _mean(bottoms)) / BOX_SIZE.y
 	var archimedes := _mean(displaced)
-	# The late pushes leave it anywhere in 0.49 to 0.61 from run to run (fourteen runs on lavapipe).
-	var speed_tops := _assert_floats_and_settles(floated, speeds, 0.15)
+	var speed_tops := _assert_floats_and_settles(floated, speeds)
 	assert_between(archimedes, 0.8, 1.4, "the water it displaces against its mass")
 	print(
 		(
