@@ -215,7 +215,7 @@ func test_water_lifts_a_submerged_box_in_3d() -> void:
 ## A box of half the water's density set on the surface (upright) floats and settles: over the
 ## last two seconds, its depth against the water line (the highest particles away from it, plus
 ## half a spacing) is 0.5 +- 0.15 of its height (Archimedes in water of exactly water_density;
-## measured 0.49-0.61: the box is 2.4 spacings tall, so a tenth of a spacing is 0.04 of its
+## measured 0.45-0.61: the box is 2.4 spacings tall, so a tenth of a spacing is 0.04 of its
 ## height). Also the water above its bottom's level away from it (particle centres, this fluid's
 ## own mass per area) times its footprint, against its mass: 0.8 to 1.4 (measured 0.9-1.17 over
 ## fourteen runs: the count takes a layer of particles, 0.8 of the box's mass, whole or not at

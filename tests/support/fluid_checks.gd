@@ -142,7 +142,7 @@ func _mean(values: Array[float]) -> float:
 ## half within 0.15 for a box of half the water's density (the CPU solver, given each push in
 ## the frame that made it, floats one within 0.05: core/tests/floating.rs; here the pushes
 ## arrive a few frames late, and where the box settles varies from run to run: 0.39 to 0.46 in
-## 2D, 0.49 to 0.61 in 3D), and its top speed over `speeds` (one per physics frame) lower after
+## 2D, 0.45 to 0.61 in 3D), and its top speed over `speeds` (one per physics frame) lower after
 ## frame 240 than in frames 20-80. Returns those two top speeds, [early, late], for the test's
 ## report.
 func _assert_floats_and_settles(floated: float, speeds: Array[float]) -> Array[float]:
