@@ -55,6 +55,18 @@ func _on_tiles(n: int) -> FluidSimulation2D:
 	return sim
 
 
+## One step of `sim` (paused), and the bake it ran as a row labelled `level`.
+func _bake_row(sim: Node, level: String) -> Dictionary:
+	sim.step(1)
+	var stats: Dictionary = sim.get_level_stats()
+	return {
+		"level": level,
+		"bytes": stats.bytes,
+		"bake_ms": stats.last_bake_ms,
+		"points": stats.last_bake_points
+	}
+
+
 ## Bake time, memory and grid points baked of a 200x100 tile level whose corner holds the tank
 ## (2D), then of one of its tiles dug out (baked again near it only), and of a bumpy 71x71
 ## trimesh (9,800 triangles) under a 3D tank, then of one of its vertices raised.
@@ -65,31 +77,14 @@ func _bakes() -> Array:
 	var first := Vector2i(-20, ceili(bounds.size.y * 0.5 / TILE))
 	var layer := _tiles(sim, first, 200, 100)
 	sim.paused = true
-	sim.step(1)
-	var stats: Dictionary = sim.get_level_stats()
-	rows.append(
-		{
-			"level": "tiles 200x100",
-			"bytes": stats.bytes,
-			"bake_ms": stats.last_bake_ms,
-			"points": stats.last_bake_points
-		}
-	)
+	rows.append(_bake_row(sim, "tiles 200x100"))
 	# A tile dug out of its top row under the tank's middle, as a game that digs does: baked
 	# again only near it.
 	layer.erase_cell(first + Vector2i(int(bounds.size.x * 0.5 / TILE) + 20, 0))
+	# The source says it changed once the frame's processing has run.
 	for frame in 2:
 		await process_frame
-	sim.step(1)
-	stats = sim.get_level_stats()
-	rows.append(
-		{
-			"level": "tiles 200x100, one tile dug out",
-			"bytes": stats.bytes,
-			"bake_ms": stats.last_bake_ms,
-			"points": stats.last_bake_points
-		}
-	)
+	rows.append(_bake_row(sim, "tiles 200x100, one tile dug out"))
 	sim.free()
 	var fluid := FluidSimulation3D.new()
 	fluid.bounds = AABB(Vector3.ZERO, Vector3(1.0, 0.6, 0.5))
@@ -114,34 +109,17 @@ func _bakes() -> Array:
 	var ground := StaticBody3D.new()
 	ground.add_child(shape)
 	root.add_child(ground)
-	fluid.step(1)
-	stats = fluid.get_level_stats()
-	rows.append(
-		{
-			"level": "trimesh 9800 triangles",
-			"bytes": stats.bytes,
-			"bake_ms": stats.last_bake_ms,
-			"points": stats.last_bake_points
-		}
-	)
+	rows.append(_bake_row(fluid, "trimesh 9800 triangles"))
 	# One vertex of it raised 2 cm (a dent made or filled): baked again near it only.
 	var raised: Vector3 = height.call(35, 35)
 	for k in faces.size():
 		if faces[k] == raised:
 			faces[k] = raised + Vector3(0, 0.02, 0)
 	mesh.set_faces(faces)
+	# The source says it changed once the frame's processing has run.
 	for frame in 2:
 		await process_frame
-	fluid.step(1)
-	stats = fluid.get_level_stats()
-	rows.append(
-		{
-			"level": "trimesh 9800 triangles, one vertex raised",
-			"bytes": stats.bytes,
-			"bake_ms": stats.last_bake_ms,
-			"points": stats.last_bake_points
-		}
-	)
+	rows.append(_bake_row(fluid, "trimesh 9800 triangles, one vertex raised"))
 	fluid.free()
 	ground.free()
 	return rows

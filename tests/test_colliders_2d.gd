@@ -176,15 +176,16 @@ func test_many_colliders_are_culled_per_workgroup() -> void:
 	)
 	twins[1].free()
 	var sim := twins[0]
-	var worst := 0
+	var deep := 0
 	var reached_last := false
 	for check in 8:
 		sim.step(10)
 		for p in sim.get_positions():
 			for peg in pegs:
-				worst = maxi(worst, 1 if _distance(peg, p) < -0.5 * WATER_SPACING else 0)
+				if _distance(peg, p) < -0.5 * WATER_SPACING:
+					deep += 1
 			reached_last = reached_last or _distance(pegs[-1], p) < WATER_SPACING
-	assert_eq(worst, 0, "no particle half a spacing inside a peg")
+	assert_eq(deep, 0, "no particle half a spacing inside a peg")
 	assert_true(reached_last, "the water reached the last peg")
 	assert_eq(await settled_rejected_count(sim), 0, "nothing rejected")
 	sim.free()
