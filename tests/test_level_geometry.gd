@@ -142,6 +142,51 @@ func test_tiles_dug_out_are_baked_again_where_they_changed() -> void:
 		shelf.free()
 
 
+## Two tile layers are baked into one field: the shelf across the tank (with a column of tiles
+## up its left wall) and a ledge above it, with a lip, that holds water. Taken out, the ledge's
+## columns are baked again (the field keeps its area) and the water falls to the shelf.
+func test_tile_layers_share_one_field() -> void:
+	var shelf := _shelf(0)
+	for j in SHELF_ROW:
+		shelf.set_cell(Vector2i(0, j), 0, Vector2i(0, 0))
+	var ledge := TileMapLayer.new()
+	ledge.tile_set = shelf.tile_set
+	for i in range(1, 19):
+		ledge.set_cell(Vector2i(i, 6), 0, Vector2i(0, 0))
+	for j in range(3, 6):
+		ledge.set_cell(Vector2i(18, j), 0, Vector2i(0, 0))
+	add_child(ledge)
+	var sim := _sim([Rect2(24, 30, 240, 40)])
+	for check in 6:
+		sim.step(15)
+		var held := _through_and_deep(sim.get_positions(), 96.0, 112.0)
+		assert_eq(held, Vector2i.ZERO, "none through the ledge or deep in it")
+	var stats: Dictionary = sim.get_level_stats()
+	assert_eq(stats.grids, 1, "one field for both layers")
+	var points: int = stats.bytes / 4
+	ledge.free()
+	await wait_frames(2)
+	sim.step(60)
+	stats = sim.get_level_stats()
+	var fallen := _through_and_deep(sim.get_positions(), 96.0, 112.0).x
+	assert_eq(stats.grids, 1, "the shelf's field is left")
+	assert_lt(stats.last_bake_points, points * 3 / 4, "only the ledge's columns baked again")
+	assert_gt(fallen, sim.get_particle_count() / 2, "the water falls once the ledge is gone")
+	assert_eq(
+		_through_and_deep(sim.get_positions(), SHELF_TOP, SHELF_BOTTOM),
+		Vector2i.ZERO,
+		"the shelf holds it"
+	)
+	print(
+		(
+			"  the ledge's removal baked %d of %d points; %d of %d particles fell"
+			% [stats.last_bake_points, points, fallen, sim.get_particle_count()]
+		)
+	)
+	sim.free()
+	shelf.free()
+
+
 ## A column falling 150 px onto tiles one pixel thick (at 0.4 s, as fast as the dam break's
 ## front) stays above them.
 func test_a_tile_one_pixel_thick_holds_falling_water() -> void:

@@ -123,6 +123,44 @@ func test_3d_level_geometry_holds_water() -> void:
 		slab.free()
 
 
+## A floor of 300 static bodies, each a trimesh tile, is one field: more level sources than the
+## 256 shapes a fluid takes, none left out (no limit warning) and water resting on every part of
+## it (none through, none deep in it).
+func test_a_floor_of_300_trimesh_bodies_is_one_field() -> void:
+	var tiles: Array[StaticBody3D] = []
+	var size := Vector3(0.5 / 20.0, SHELF_3D.y - SHELF_3D.x, 0.3 / 15.0)
+	for k in 300:
+		var tile := _trimesh_box(size)
+		tile.position = Vector3(
+			-0.05 + size.x * (k % 20 + 0.5),
+			(SHELF_3D.x + SHELF_3D.y) * 0.5,
+			-0.05 + size.z * (k / 20 + 0.5)
+		)
+		add_child(tile)
+		tiles.append(tile)
+	await get_tree().process_frame
+	var log := WarningLog.new()
+	OS.add_logger(log)
+	var sim := _sim_3d()
+	var held := Vector2i.ZERO
+	for check in 6:
+		sim.step(10)
+		for p in sim.get_positions():
+			if p.y < SHELF_3D.x:
+				held.x += 1
+			elif minf(p.y - SHELF_3D.x, SHELF_3D.y - p.y) > 0.5 * SPACING_3D:
+				held.y += 1
+	OS.remove_logger(log)
+	var stats: Dictionary = sim.get_level_stats()
+	assert_eq(stats.grids, 1, "one field for the 300 bodies")
+	assert_eq(log.joined().find("collider shapes are in range"), -1, "no limit reached")
+	assert_eq(held, Vector2i.ZERO, "none through the floor or deep in it")
+	print("  1 grid of %d KiB, baked in %.1f ms" % [stats.bytes / 1024, stats.last_bake_ms])
+	sim.free()
+	for tile in tiles:
+		tile.free()
+
+
 ## GridMap cells taken out of the slab under resting water (as a game that digs does), the map's
 ## `changed` emitted after (Godot emits it only when the MeshLibrary changes), are baked again
 ## only near them: under three quarters of the grid's points (the tank is only 2 cells deep, and

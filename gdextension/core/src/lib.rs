@@ -29,7 +29,7 @@ pub mod spawn;
 pub mod timestep;
 
 pub use collider::{
-    push_share, rigid_motion, BodySum, Collider, ColliderScale, Shape, MAX_COLLIDERS, MAX_COLLIDER_VERTICES,
+    push_share, rigid_motion, BodySum, Collider, ColliderScale, Rotation, Shape, MAX_COLLIDERS, MAX_COLLIDER_VERTICES,
     MAX_PUSH_GRAVITIES, NO_BODY,
 };
 pub use emitter::{Emitted, Flow, Hold, Jet, Nozzle};

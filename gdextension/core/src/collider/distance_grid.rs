@@ -265,6 +265,37 @@ impl<S: Space> LevelGeometry<S> {
         self.shapes.push(Collider::fixed(shape, centre, rotation));
     }
 
+    /// `other`'s geometry, in the same frame.
+    pub fn add(&mut self, other: &Self) {
+        self.solids.extend(other.solids.iter().cloned());
+        self.shells.extend_from_slice(&other.shells);
+        self.shapes.extend(other.shapes.iter().cloned());
+    }
+
+    /// `other`'s geometry turned by `rotation` and moved by `centre` (its frame's place in this
+    /// one): how sources in frames of their own join one level.
+    pub fn add_placed(&mut self, other: &Self, centre: S::Vector, rotation: super::Rotation) {
+        let (centre, lifted) = (centre, lift::<S>(centre));
+        let place = |v: DVec3| {
+            let mut p = S::splat(0.0);
+            for axis in 0..S::DIM {
+                p[axis] = v[axis];
+            }
+            lift::<S>(super::shapes::rotate::<S>(&rotation, p, false)) + lifted
+        };
+        let piece = |p: &Piece| p.map(place);
+        self.solids
+            .extend(other.solids.iter().map(|g| g.iter().map(piece).collect::<Vec<_>>()));
+        self.shells.extend(other.shells.iter().map(piece));
+        self.shapes.extend(other.shapes.iter().map(|c| {
+            Collider::fixed(
+                c.shape.clone(),
+                super::shapes::rotate::<S>(&rotation, c.centre, false) + centre,
+                super::shapes::compose::<S>(&rotation, &c.rotation),
+            )
+        }));
+    }
+
     /// The box around everything added (`None` when nothing was), analytic shapes by their
     /// bounding spheres.
     pub fn bounds(&self) -> Option<(S::Vector, S::Vector)> {
@@ -330,20 +361,19 @@ impl<S: Space> LevelGeometry<S> {
     /// of points along y that come within `reach` (the band and the shell) of a piece that
     /// differs between the two. A column no changed piece crosses keeps its parity, and a point
     /// farther than that from every changed piece keeps its distance; an analytic shape that
-    /// differs counts within its bounding sphere and `reach`. Empty ranges when nothing changed;
-    /// `None` where only a whole bake will do: the two differ in their number of solid groups.
-    pub fn changed_points(
-        &self,
-        old: &Self,
-        grid: &DistanceGrid<S>,
-        reach: f64,
-    ) -> Option<[std::ops::Range<usize>; 3]> {
-        if self.solids.len() != old.solids.len() {
-            return None;
-        }
+    /// differs counts within its bounding sphere and `reach`. Solid groups found unchanged in
+    /// both are set aside, the others compared in order, and a group without a partner changed
+    /// whole (a source added to or taken from a merged level). Empty ranges when nothing
+    /// changed.
+    pub fn changed_points(&self, old: &Self, grid: &DistanceGrid<S>, reach: f64) -> [std::ops::Range<usize>; 3] {
         let mut changed: Vec<Piece> = changed_pieces(&self.shells, &old.shells);
-        for (new, was) in self.solids.iter().zip(&old.solids) {
-            changed.extend(changed_pieces(new, was));
+        let (new, was) = (
+            unmatched(&self.solids, &old.solids),
+            unmatched(&old.solids, &self.solids),
+        );
+        for k in 0..new.len().max(was.len()) {
+            let (a, b) = (new.get(k).map_or(&[][..], |g| g), was.get(k).map_or(&[][..], |g| g));
+            changed.extend(changed_pieces(a, b));
         }
         // The boxes the changes reach: a piece's grown by `reach`; an analytic shape, which
         // the bake stamps within its bounding sphere and the band, by as much and `reach`.
@@ -358,7 +388,7 @@ impl<S: Space> LevelGeometry<S> {
         let mut window = grid.size.map(|n| 0..n as usize);
         if boxes.is_empty() {
             window[0] = 0..0;
-            return Some(window);
+            return window;
         }
         let axes: &[usize] = if S::DIM == 3 { &[0, 2] } else { &[0] };
         for &axis in axes {
@@ -369,7 +399,7 @@ impl<S: Space> LevelGeometry<S> {
             let last = ((hi - grid.origin[axis]) / grid.cell).ceil().clamp(0.0, n - 1.0);
             window[axis] = first as usize..(last as usize + 1).max(first as usize);
         }
-        Some(window)
+        window
     }
 
     /// `grid` with the points of `window` (index ranges per axis) baked again from this
@@ -506,6 +536,26 @@ fn changed_shapes<'a, S: Space>(a: &'a [Collider<S>], b: &'a [Collider<S>]) -> i
     let only_a = a.iter().filter(move |c| !kb.contains(&format!("{c:?}")));
     let only_b = b.iter().filter(move |c| !ka.contains(&format!("{c:?}")));
     only_a.chain(only_b)
+}
+
+/// The solid groups of `a` with no identical group in `b` (each of `b`'s matching one), in
+/// their order.
+fn unmatched<'a>(a: &'a [Vec<Piece>], b: &[Vec<Piece>]) -> Vec<&'a Vec<Piece>> {
+    let key =
+        |g: &[Piece]| -> Vec<[[u64; 3]; 3]> { g.iter().map(|p| p.map(|v| v.to_array().map(f64::to_bits))).collect() };
+    let mut left: std::collections::HashMap<_, u32> = std::collections::HashMap::new();
+    for g in b {
+        *left.entry(key(g)).or_insert(0) += 1;
+    }
+    a.iter()
+        .filter(|g| match left.get_mut(&key(g)) {
+            Some(n) if *n > 0 => {
+                *n -= 1;
+                false
+            }
+            _ => true,
+        })
+        .collect()
 }
 
 /// The pieces of `a` not in `b` and of `b` not in `a`.
@@ -775,7 +825,7 @@ mod tests {
             ("an edge tile dug out", level(tiles(Some(0), false))),
         ] {
             let whole = after.bake(region, 2.0, 12.0, 4.0).unwrap();
-            let window = after.changed_points(&before, &grid, 16.0).expect("comparable");
+            let window = after.changed_points(&before, &grid, 16.0);
             let points: usize = window.iter().map(|w| w.len()).product();
             assert!(points < whole.values.len() / 2, "{what}: {points} points baked again");
             assert_ne!(whole, grid, "{what}: the edit changes the grid");
@@ -785,7 +835,7 @@ mod tests {
                 "{what}: as a whole bake"
             );
         }
-        let window = before.changed_points(&before, &grid, 16.0).expect("comparable");
+        let window = before.changed_points(&before, &grid, 16.0);
         assert_eq!(window[0].len(), 0, "no change, no points");
         assert_eq!(before.rebake(&grid, &window, 12.0, 4.0), grid);
         let mut shaped = level(tiles(None, false));
@@ -795,7 +845,7 @@ mod tests {
             [1.0, 0.0, 0.0, 0.0],
         );
         let whole = shaped.bake(region, 2.0, 12.0, 4.0).unwrap();
-        let window = shaped.changed_points(&before, &grid, 16.0).expect("comparable");
+        let window = shaped.changed_points(&before, &grid, 16.0);
         let points: usize = window.iter().map(|w| w.len()).product();
         assert!(
             points < whole.values.len() / 2,
@@ -806,13 +856,89 @@ mod tests {
             whole,
             "a new ball: as a whole bake"
         );
-        let mut grouped = level(tiles(None, false));
+        // Another solid group ahead of the layer's (a source merged in before it), then taken
+        // out again: only its columns are baked again.
+        let mut grouped = LevelGeometry::<Space2>::new();
         grouped.add_polygons(&[square(150.0, 20.0, 16.0)], 2.0);
-        assert_eq!(
-            grouped.changed_points(&before, &grid, 16.0),
-            None,
-            "another solid group: a whole bake"
+        grouped.add_placed(&before, DVec2::ZERO, [1.0, 0.0, 0.0, 0.0]);
+        let whole = grouped.bake(region, 2.0, 12.0, 4.0).unwrap();
+        for (what, after, from, base, expected) in [
+            ("a group added", &grouped, &before, &grid, &whole),
+            ("a group taken out", &before, &grouped, &whole, &grid),
+        ] {
+            let window = after.changed_points(from, base, 16.0);
+            let points: usize = window.iter().map(|w| w.len()).product();
+            assert!(points < whole.values.len() / 4, "{what}: {points} points baked again");
+            assert_eq!(
+                &after.rebake(base, &window, 12.0, 4.0),
+                expected,
+                "{what}: as a whole bake"
+            );
+        }
+    }
+
+    /// Geometry placed into another frame bakes as the same geometry built there: a turned and
+    /// moved tile row and ball, against the row's corners and the ball's centre turned by hand.
+    #[test]
+    fn placed_geometry_is_the_geometry_moved() {
+        let turn = [0.6f64, 0.8, 0.0, 0.0];
+        let centre = DVec2::new(30.0, -12.0);
+        let moved = |p: DVec2| DVec2::new(turn[0] * p.x - turn[1] * p.y, turn[1] * p.x + turn[0] * p.y) + centre;
+        let tiles: Vec<Vec<DVec2>> = (0..6).map(|i| square(i as f64 * 16.0, 40.0, 16.0)).collect();
+        let mut local = LevelGeometry::<Space2>::new();
+        local.add_polygons(&tiles, 2.0);
+        local.add_shape(
+            Shape::Ball { radius: 5.0 },
+            DVec2::new(20.0, 10.0),
+            [0.0, 1.0, 0.0, 0.0],
         );
+        let mut placed = LevelGeometry::<Space2>::new();
+        placed.add_placed(&local, centre, turn);
+        let mut by_hand = LevelGeometry::<Space2>::new();
+        by_hand.add_polygons(
+            &tiles
+                .iter()
+                .map(|t| t.iter().map(|&p| moved(p)).collect())
+                .collect::<Vec<_>>(),
+            2.0,
+        );
+        by_hand.add_shape(
+            Shape::Ball { radius: 5.0 },
+            moved(DVec2::new(20.0, 10.0)),
+            [-0.8, 0.6, 0.0, 0.0],
+        );
+        let region = (DVec2::new(-80.0, -20.0), DVec2::new(60.0, 120.0));
+        let (a, b) = (
+            placed.bake(region, 2.0, 12.0, 4.0).unwrap(),
+            by_hand.bake(region, 2.0, 12.0, 4.0).unwrap(),
+        );
+        let worst = a
+            .values
+            .iter()
+            .zip(&b.values)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0f32, f32::max);
+        assert!(worst < 1e-4, "{worst}");
+        assert!(
+            a.values.iter().any(|&d| d < -3.0),
+            "the tiles are solid where they went"
+        );
+        // In 3D: a box turned a quarter about y and moved.
+        let quarter = [
+            0.0,
+            std::f64::consts::FRAC_1_SQRT_2,
+            0.0,
+            std::f64::consts::FRAC_1_SQRT_2,
+        ];
+        let mut local = LevelGeometry::<Space3>::new();
+        local.add_mesh(&cube(DVec3::new(0.0, 0.0, 0.0), DVec3::new(0.4, 0.2, 0.1)), 0.05);
+        let mut placed = LevelGeometry::<Space3>::new();
+        placed.add_placed(&local, DVec3::new(0.5, 0.1, 0.5), quarter);
+        let grid = placed.bake((DVec3::ZERO, DVec3::ONE), 0.02, 0.06, 0.02).unwrap();
+        // The box's x now runs along -z: from (0.5, ., 0.1) to (0.6, ., 0.5).
+        let d = grid.distance(DVec3::new(0.55, 0.2, 0.3));
+        assert!(d < -0.035, "{d}");
+        assert!((grid.distance(DVec3::new(0.55, 0.2, 0.05)) - 0.05).abs() < 0.01);
     }
 
     /// A tile one unit thick is too thin for cells of 2: it becomes a shell that the grid
@@ -880,7 +1006,7 @@ mod tests {
         let grid = before.bake(region, 0.02, 0.06, 0.02).unwrap();
         let after = surface(0.05);
         let whole = after.bake(region, 0.02, 0.06, 0.02).unwrap();
-        let window = after.changed_points(&before, &grid, 0.08).expect("comparable");
+        let window = after.changed_points(&before, &grid, 0.08);
         let points: usize = window.iter().map(|w| w.len()).product();
         assert!(
             points < whole.values.len() / 2,

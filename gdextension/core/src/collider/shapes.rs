@@ -243,6 +243,16 @@ pub(super) fn rotate<S: Space>(r: &Rotation, v: S::Vector, inverse: bool) -> S::
     out
 }
 
+/// The rotation `b` then `a`.
+pub(super) fn compose<S: Space>(a: &Rotation, b: &Rotation) -> Rotation {
+    if S::DIM == 2 {
+        [a[0] * b[0] - a[1] * b[1], a[1] * b[0] + a[0] * b[1], 0.0, 0.0]
+    } else {
+        let q = glam::DQuat::from_array(*a) * glam::DQuat::from_array(*b);
+        q.to_array()
+    }
+}
+
 impl Shape<crate::space::Space3> {
     /// The convex hull of `points` (3D) as its face planes: every plane through three of the
     /// points with all the others behind it (within 1e-9 of the points' extent), coplanar

@@ -57,6 +57,8 @@ pub enum Warning {
     ColliderLimit,
     /// A collider shape (by its node) cannot be used.
     UnsupportedShape(InstanceId),
+    /// The still level geometry's one field cannot be baked.
+    StillLevel,
     /// A drawing setting was capped or a render mode cannot run.
     Drawing,
     /// The particle budget is below the spawner's count.

@@ -1,7 +1,9 @@
-//! Level geometry as colliders: each source (a tile layer, a body's trimesh or height map, a
-//! grid map, a CSG shape) baked into a distance grid in its own frame, kept while its
-//! geometry stays the same (its `changed` signals are watched), baked again only near an edit
-//! that keeps its area, and placed by its transform each frame like any other shape.
+//! Level geometry as colliders. The still sources (tile layers, grid maps, CSG shapes, the
+//! trimeshes, height maps and large polygons of static bodies) are placed in the fluid's frame
+//! and baked together into one distance grid, which has no count limit; a source on a moving
+//! body gets a grid of its own in its own frame, placed by its transform each frame like any
+//! other shape. A source's geometry is kept while it stays the same (its `changed` signals are
+//! watched), and a grid is baked again only near what changed.
 
 use std::cell::Cell;
 use std::collections::hash_map::DefaultHasher;
@@ -76,6 +78,20 @@ impl<S: Space> LevelScale<S> {
     }
 }
 
+/// How a level source's grid is kept.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Keeping {
+    /// In the fluid's one still field: a source that does not move and gives the water no
+    /// velocity.
+    Merged,
+    /// A grid of its own over the fluid's reach, baked again when it moves: a still source
+    /// whose grid carries a velocity (a static body's constant velocity, a conveyor).
+    Still,
+    /// A grid of its own of the whole shape, placed by its transform each frame: a source on a
+    /// body that moves.
+    Moving,
+}
+
 /// Whether two boxes are the same to the bit.
 fn same_area<S: Space>(a: (S::Vector, S::Vector), b: (S::Vector, S::Vector)) -> bool {
     (0..S::DIM).all(|axis| a.0[axis].to_bits() == b.0[axis].to_bits() && a.1[axis].to_bits() == b.1[axis].to_bits())
@@ -103,10 +119,23 @@ struct Watch {
     count: Rc<Cell<u64>>,
 }
 
-/// The baked grids by source, and the objects whose `changed` makes them stale.
+/// A still source's geometry in the fluid's frame (`None` when none of it is in reach), by the
+/// key it was built for.
+struct Placed<S: Space> {
+    key: u64,
+    geometry: Result<Option<Arc<LevelGeometry<S>>>, String>,
+}
+
+/// The baked grids by source, the still field, and the objects whose `changed` makes them
+/// stale.
 #[derive(Default)]
 pub struct LevelGrids<S: Space> {
     baked: HashMap<InstanceId, Baked<S>>,
+    placed: HashMap<InstanceId, Placed<S>>,
+    /// This gathering's still sources with geometry in reach, in order, with their keys.
+    still: Vec<(InstanceId, u64)>,
+    /// The still sources' field.
+    field: Option<Baked<S>>,
     watches: HashMap<InstanceId, Watch>,
     seen: Vec<InstanceId>,
     /// Seconds the bakes of the last gathering took.
@@ -119,6 +148,7 @@ impl<S: Space> LevelGrids<S> {
     /// Starts a gathering.
     pub fn begin(&mut self) {
         self.seen.clear();
+        self.still.clear();
         self.last_bake_seconds = 0.0;
         self.last_bake_points = 0;
     }
@@ -157,64 +187,135 @@ impl<S: Space> LevelGrids<S> {
         build: impl FnOnce() -> Result<LevelGeometry<S>, String>,
     ) -> Result<Option<Arc<DistanceGrid<S>>>, String> {
         self.seen.push(source);
-        let mut state = DefaultHasher::new();
-        key.hash(&mut state);
-        scale.hash(&mut state);
-        let key = state.finish();
+        let key = key_of(key, scale);
         if let Some(baked) = self.baked.get(&source).filter(|b| b.key == key) {
             return baked.grid.clone();
         }
         let start = std::time::Instant::now();
         let last = self.baked.remove(&source);
-        let built = build().map(|geometry| {
-            let area = scale.area(&geometry, region);
-            (geometry, area)
-        });
-        let (grid, from) = match built {
-            Err(e) => (Err(e), None),
-            Ok((_, None)) => (Ok(None), None),
-            Ok((geometry, Some(area))) => {
-                let partial = last.as_ref().and_then(|b| {
-                    let from = b.from.as_ref()?;
-                    let old_grid = b.grid.as_ref().ok()?.as_ref()?;
-                    if from.scale != *scale || !same_area::<S>(from.area, area) {
-                        return None;
-                    }
-                    let window = geometry.changed_points(&from.geometry, old_grid, scale.band + scale.shell)?;
-                    self.last_bake_points += window.iter().map(|w| w.len()).product::<usize>();
-                    Some(Ok(geometry.rebake(old_grid, &window, scale.band, scale.shell)))
-                });
-                let grid = partial.unwrap_or_else(|| {
-                    let grid = geometry.bake(area, scale.cell, scale.band, scale.shell);
-                    if let Ok(g) = &grid {
-                        self.last_bake_points += g.values.len();
-                    }
-                    grid
-                });
-                let from = grid.is_ok().then_some(BakedFrom {
-                    geometry,
-                    scale: *scale,
-                    area,
-                });
-                (grid.map(|g| Some(Arc::new(g))), from)
-            }
+        let baked = match build() {
+            Ok(geometry) => self.bake(last, key, geometry, scale, region),
+            Err(e) => Baked {
+                key,
+                grid: Err(e),
+                from: None,
+            },
         };
         self.last_bake_seconds += start.elapsed().as_secs_f64();
-        self.baked.insert(
-            source,
-            Baked {
-                key,
-                grid: grid.clone(),
-                from,
-            },
-        );
+        let grid = baked.grid.clone();
+        self.baked.insert(source, baked);
         grid
+    }
+
+    /// Adds the still source `source` to this gathering's field: `build()`'s geometry (in the
+    /// source's frame) turned by `rotation` and moved by `centre` into the fluid's, built again
+    /// only when `key` (with `scale`) changes. Its error, if it has one.
+    pub fn add_still(
+        &mut self,
+        source: InstanceId,
+        scale: &LevelScale<S>,
+        key: impl Hash,
+        (centre, rotation): (S::Vector, sph_core::Rotation),
+        build: impl FnOnce() -> Result<LevelGeometry<S>, String>,
+    ) -> Result<(), String> {
+        self.seen.push(source);
+        let key = key_of(key, scale);
+        if self.placed.get(&source).is_none_or(|p| p.key != key) {
+            let start = std::time::Instant::now();
+            let geometry = build().map(|local| {
+                let mut placed = LevelGeometry::new();
+                placed.add_placed(&local, centre, rotation);
+                scale.area(&placed, scale.reach).map(|_| Arc::new(placed))
+            });
+            self.last_bake_seconds += start.elapsed().as_secs_f64();
+            self.placed.insert(source, Placed { key, geometry });
+        }
+        match &self.placed[&source].geometry {
+            Ok(Some(_)) => self.still.push((source, key)),
+            Ok(None) => {}
+            Err(e) => return Err(e.clone()),
+        }
+        Ok(())
+    }
+
+    /// The still sources' field, in the fluid's frame: the last one while the same sources
+    /// with the same keys are there, else baked again (where they changed, when it covers the
+    /// same area); `None` when there is no still geometry in reach.
+    pub fn still_field(&mut self, scale: &LevelScale<S>) -> Result<Option<Arc<DistanceGrid<S>>>, String> {
+        if self.still.is_empty() {
+            self.field = None;
+            return Ok(None);
+        }
+        let key = key_of(&self.still, scale);
+        if let Some(field) = self.field.as_ref().filter(|f| f.key == key) {
+            return field.grid.clone();
+        }
+        let start = std::time::Instant::now();
+        let mut geometry = LevelGeometry::new();
+        for (source, _) in &self.still {
+            if let Ok(Some(placed)) = &self.placed[source].geometry {
+                geometry.add(placed);
+            }
+        }
+        let last = self.field.take();
+        let field = self.bake(last, key, geometry, scale, scale.reach);
+        self.last_bake_seconds += start.elapsed().as_secs_f64();
+        let grid = field.grid.clone();
+        self.field = Some(field);
+        grid
+    }
+
+    /// `geometry` baked over the part of `region` it takes: where it differs from `last`'s
+    /// when that covers the same area with the same lengths, else whole.
+    fn bake(
+        &mut self,
+        last: Option<Baked<S>>,
+        key: u64,
+        geometry: LevelGeometry<S>,
+        scale: &LevelScale<S>,
+        region: (S::Vector, S::Vector),
+    ) -> Baked<S> {
+        let Some(area) = scale.area(&geometry, region) else {
+            return Baked {
+                key,
+                grid: Ok(None),
+                from: None,
+            };
+        };
+        let partial = last.as_ref().and_then(|b| {
+            let from = b.from.as_ref()?;
+            let old_grid = b.grid.as_ref().ok()?.as_ref()?;
+            if from.scale != *scale || !same_area::<S>(from.area, area) {
+                return None;
+            }
+            let window = geometry.changed_points(&from.geometry, old_grid, scale.band + scale.shell);
+            self.last_bake_points += window.iter().map(|w| w.len()).product::<usize>();
+            Some(Ok(geometry.rebake(old_grid, &window, scale.band, scale.shell)))
+        });
+        let grid = partial.unwrap_or_else(|| {
+            let grid = geometry.bake(area, scale.cell, scale.band, scale.shell);
+            if let Ok(g) = &grid {
+                self.last_bake_points += g.values.len();
+            }
+            grid
+        });
+        let from = grid.is_ok().then_some(BakedFrom {
+            geometry,
+            scale: *scale,
+            area,
+        });
+        Baked {
+            key,
+            grid: grid.map(|g| Some(Arc::new(g))),
+            from,
+        }
     }
 
     /// Ends a gathering: forgets the sources not seen, and stops watching their objects.
     pub fn end(&mut self) {
         let seen = &self.seen;
         self.baked.retain(|id, _| seen.contains(id));
+        self.placed.retain(|id, _| seen.contains(id));
         self.watches.retain(|id, watch| {
             let keep = seen.contains(id);
             if !keep && watch.object.is_instance_valid() && watch.object.is_connected("changed", &watch.callable) {
@@ -229,6 +330,7 @@ impl<S: Space> LevelGrids<S> {
         let grids = self
             .baked
             .values()
+            .chain(&self.field)
             .filter_map(|b| b.grid.as_ref().ok().and_then(Option::as_ref));
         let (grids, bytes) = grids.fold((0, 0), |(n, bytes), g| (n + 1, bytes + g.bytes()));
         LevelStats {
@@ -245,6 +347,14 @@ impl<S: Space> Drop for LevelGrids<S> {
         self.seen.clear();
         self.end();
     }
+}
+
+/// `key` and `scale` hashed together: what a bake is kept by.
+fn key_of<S: Space>(key: impl Hash, scale: &LevelScale<S>) -> u64 {
+    let mut state = DefaultHasher::new();
+    key.hash(&mut state);
+    scale.hash(&mut state);
+    state.finish()
 }
 
 /// A float's bits, for keys.

@@ -16,6 +16,7 @@ use godot::obj::Inherits;
 use godot::prelude::*;
 use sph_core::{rigid_motion, BodySum, Collider, Shape, Space, MAX_COLLIDERS, MAX_COLLIDER_VERTICES};
 
+use level::LevelGrids;
 pub use level::LevelScale;
 pub use three_d::{body_colliders as body_colliders_3d, placed_shape as placed_shape_3d, SceneColliders3D};
 pub use two_d::{body_colliders as body_colliders_2d, placed_shape as placed_shape_2d, SceneColliders2D};
@@ -234,6 +235,35 @@ impl<S: Space, B: GodotClass + Inherits<Node>> Tracker<S, B> {
                 ),
             ));
         }
+    }
+}
+
+/// Puts the still level field (when there is one) first among `found`'s colliders, ahead of
+/// the shapes the limits may leave out, or says why it cannot be baked.
+fn add_still_field<S: Space, B: GodotClass + Inherits<Node>>(
+    t: &mut Tracker<S, B>,
+    levels: &mut LevelGrids<S>,
+    scale: &LevelScale<S>,
+    found: &mut Gathered<S>,
+) {
+    match levels.still_field(scale) {
+        Ok(Some(grid)) => {
+            let unturned = if S::DIM == 2 {
+                [1.0, 0.0, 0.0, 0.0]
+            } else {
+                [0.0, 0.0, 0.0, 1.0]
+            };
+            let field = Collider::fixed(Shape::Grid { grid }, S::splat(0.0), unturned);
+            if t.fits(&field.shape, 0) {
+                found.colliders.insert(0, field);
+                found.colliders.truncate(MAX_COLLIDERS);
+            }
+        }
+        Ok(None) => {}
+        Err(why) => found.messages.push((
+            Warning::StillLevel,
+            format!("the still level geometry (tile layers, static trimeshes and the like): {why}; it is ignored"),
+        )),
     }
 }
 

@@ -12,8 +12,8 @@ use sph_core::{push_share, BodySum, Collider, Shape, Space3, MAX_PUSH_GRAVITIES,
 
 use crate::sim::driver::Warning;
 
-use super::level::{bits, LevelGrids, LevelScale};
-use super::{in_reach, Gathered, Tracker};
+use super::level::{bits, Keeping, LevelGrids, LevelScale};
+use super::{add_still_field, in_reach, Gathered, Tracker};
 
 /// The colliders of a 3D fluid node's world.
 pub struct SceneColliders3D {
@@ -156,7 +156,12 @@ impl SceneColliders3D {
                 Some(r) if coupling && !r.is_freeze_enabled() => t.push_slot(body.instance_id()),
                 _ => NO_BODY,
             };
-            let moving = !body.is_class("StaticBody3D");
+            let keeping = match body.clone().try_cast::<StaticBody3D>() {
+                Err(_) => Keeping::Moving,
+                Ok(s) if s.get_constant_linear_velocity() != Vector3::ZERO => Keeping::Still,
+                Ok(s) if s.get_constant_angular_velocity() != Vector3::ZERO => Keeping::Still,
+                Ok(_) => Keeping::Merged,
+            };
             let polygons: Vec<Gd<Node3D>> = body
                 .get_children()
                 .iter_shared()
@@ -175,13 +180,13 @@ impl SceneColliders3D {
                         let Some(shape) = s.get_shape() else {
                             continue;
                         };
-                        match level_shape(&mut self.levels, level, (source, &shape), at, moving) {
+                        match level_shape(&mut self.levels, level, (source, &shape), at, keeping) {
                             Some(grid) => grid,
                             None => placed_shape(shape, at).map(Some),
                         }
                     }
                     Err(n) => match n.try_cast::<CollisionPolygon3D>() {
-                        Ok(p) => prism(&mut self.levels, level, &p, at, moving),
+                        Ok(p) => prism(&mut self.levels, level, &p, at, keeping),
                         Err(_) => continue,
                     },
                 };
@@ -235,15 +240,14 @@ impl SceneColliders3D {
                 continue;
             }
             let at = to_fluid * node.get_global_transform();
-            match level_node(&mut self.levels, level, &node, at, mask) {
-                Ok(Some(collider)) if t.fits(&collider.shape, found.colliders.len()) => found.colliders.push(collider),
-                Ok(_) => {}
-                Err(why) => found.messages.push((
+            if let Err(why) = level_node(&mut self.levels, level, &node, at, mask) {
+                found.messages.push((
                     Warning::UnsupportedShape(node.instance_id()),
                     format!("'{}': {why}; it is ignored", node.get_name()),
-                )),
+                ));
             }
         }
+        add_still_field(t, &mut self.levels, level, &mut found);
         self.levels.end();
         found.level = self.levels.stats();
         t.end(&mut found);
@@ -311,16 +315,16 @@ fn triangles(faces: &PackedVector3Array, scale: DVec3) -> Vec<[DVec3; 3]> {
         .collect()
 }
 
-/// A trimesh or a height map (of the shape node `source`) placed by `at` as a distance grid: of the part in the fluid's
-/// reach, baked again when the shape or its place changes; on a `moving` body, of the whole
-/// shape, baked again only when the shape changes (`Ok(None)` when no part is in reach);
-/// `None` for the other shapes.
+/// A trimesh or a height map (of the shape node `source`) placed by `at`, kept as `keeping`
+/// says (a height map joins the still field only standing up: it is solid below it along the
+/// field's y): its own grid as a collider, `Ok(None)` when it joined the still field or no part
+/// of it is in reach; `None` for the other shapes.
 fn level_shape(
     levels: &mut LevelGrids<Space3>,
     scale: &LevelScale<Space3>,
     (source, shape): (InstanceId, &Gd<Shape3D>),
     at: Transform3D,
-    moving: bool,
+    keeping: Keeping,
 ) -> Option<Result<Option<Collider<Space3>>, String>> {
     let concave = shape.clone().try_cast::<ConcavePolygonShape3D>().ok();
     let height = shape.clone().try_cast::<HeightMapShape3D>().ok();
@@ -328,9 +332,9 @@ fn level_shape(
         return None;
     }
     let (size, centre, rotation) = placement(at);
-    let (region, place) = bake_region(at, size, scale, moving);
+    let (region, place) = bake_region(at, size, scale, keeping == Keeping::Moving);
     let key = (levels.changes(shape.clone().upcast()), place);
-    let grid = levels.grid(source, scale, key, region, || {
+    let build = || {
         let mut geometry = LevelGeometry::new();
         if let Some(c) = &concave {
             geometry.add_mesh(&triangles(&c.get_faces(), size), scale.thin);
@@ -338,7 +342,16 @@ fn level_shape(
             geometry.add_height_field(&height_map_triangles(h, size, scale.band + scale.shell));
         }
         Ok(geometry)
-    });
+    };
+    let up = DQuat::from_array(rotation) * DVec3::Y;
+    if keeping == Keeping::Merged && (height.is_none() || up.y > 1.0 - 1e-9) {
+        return Some(
+            levels
+                .add_still(source, scale, key, (centre, rotation), build)
+                .map(|()| None),
+        );
+    }
+    let grid = levels.grid(source, scale, key, region, build);
     Some(grid.map(|g| g.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation))))
 }
 
@@ -380,21 +393,21 @@ fn height_map_triangles(map: &Gd<HeightMapShape3D>, scale: DVec3, skirt: f64) ->
 }
 
 /// A `CollisionPolygon3D` (its outline in the xy plane, extruded `depth` along z about it)
-/// placed by `at` as a distance grid of its closed prism, as [`level_shape`] bakes a trimesh.
+/// placed by `at` as its closed prism, kept as [`level_shape`] keeps a trimesh.
 fn prism(
     levels: &mut LevelGrids<Space3>,
     scale: &LevelScale<Space3>,
     polygon: &Gd<CollisionPolygon3D>,
     at: Transform3D,
-    moving: bool,
+    keeping: Keeping,
 ) -> Result<Option<Collider<Space3>>, String> {
     let (size, centre, rotation) = placement(at);
     let outline = polygon.get_polygon();
     let half = polygon.get_depth() as f64 * 0.5;
-    let (region, place) = bake_region(at, size, scale, moving);
+    let (region, place) = bake_region(at, size, scale, keeping == Keeping::Moving);
     let points: Vec<f32> = outline.as_slice().iter().flat_map(|v| [v.x, v.y]).collect();
     let key = (bits(&points), bits(&[half as f32]), place);
-    let grid = levels.grid(polygon.instance_id(), scale, key, region, || {
+    let build = || {
         let corners = Geometry2D::singleton().triangulate_polygon(&outline);
         if corners.is_empty() {
             return Err("its polygon cannot be triangulated (it crosses itself)".to_owned());
@@ -421,7 +434,14 @@ fn prism(
         let mut geometry = LevelGeometry::new();
         geometry.add_mesh(&triangles, scale.thin);
         Ok(geometry)
-    })?;
+    };
+    let source = polygon.instance_id();
+    if keeping == Keeping::Merged {
+        return levels
+            .add_still(source, scale, key, (centre, rotation), build)
+            .map(|()| None);
+    }
+    let grid = levels.grid(source, scale, key, region, build)?;
     Ok(grid.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation)))
 }
 
@@ -457,27 +477,25 @@ fn transform_bits(at: Transform3D) -> Vec<u32> {
 }
 
 /// A grid map's cells, or a root CSG shape with collision, on a layer of `mask`, placed by
-/// `at`, as a distance grid of the part in the fluid's reach; `None` for a node of neither
-/// kind, or with nothing in reach.
+/// `at`, into the still field (nothing for a node of neither kind).
 fn level_node(
     levels: &mut LevelGrids<Space3>,
     scale: &LevelScale<Space3>,
     node: &Gd<Node3D>,
     at: Transform3D,
     mask: u32,
-) -> Result<Option<Collider<Space3>>, String> {
+) -> Result<(), String> {
     let (size, centre, rotation) = placement(at);
-    let region = region_in(at, scale.reach);
-    let grid = if let Ok(map) = node.clone().try_cast::<GridMap>() {
+    if let Ok(map) = node.clone().try_cast::<GridMap>() {
         let Some(library) = map.get_mesh_library().filter(|_| map.get_collision_layer() & mask != 0) else {
-            return Ok(None);
+            return Ok(());
         };
         let key = (
             levels.changes(map.clone().upcast()),
             levels.changes(library.clone().upcast()),
             transform_bits(at),
         );
-        levels.grid(map.instance_id(), scale, key, region, || {
+        levels.add_still(map.instance_id(), scale, key, (centre, rotation), || {
             let mut geometry = LevelGeometry::new();
             for cell in map.get_used_cells().iter_shared() {
                 let item = map.get_cell_item(cell);
@@ -497,11 +515,11 @@ fn level_node(
         })
     } else if let Ok(csg) = node.clone().try_cast::<CsgShape3D>() {
         if !csg.is_root_shape() || !csg.is_using_collision() || csg.get_collision_layer() & mask == 0 {
-            return Ok(None);
+            return Ok(());
         }
         // A CSG shape's result changes with its children's: its own faces are the key.
         let Some(baked) = csg.clone().bake_collision_shape() else {
-            return Ok(None);
+            return Ok(());
         };
         let faces = baked.get_faces();
         let key = (
@@ -514,15 +532,14 @@ fn level_node(
             ),
             transform_bits(at),
         );
-        levels.grid(csg.instance_id(), scale, key, region, || {
+        levels.add_still(csg.instance_id(), scale, key, (centre, rotation), || {
             let mut geometry = LevelGeometry::new();
             geometry.add_mesh(&triangles(&faces, size), scale.thin);
             Ok(geometry)
         })
     } else {
-        return Ok(None);
-    };
-    Ok(grid?.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation)))
+        Ok(())
+    }
 }
 
 /// One of a grid map item's shapes, placed by `within` (the item's frame to the grid's,

@@ -16,8 +16,8 @@ use std::collections::HashMap;
 
 use crate::sim::driver::Warning;
 
-use super::level::{LevelGrids, LevelScale};
-use super::{in_reach, Gathered, Tracker};
+use super::level::{Keeping, LevelGrids, LevelScale};
+use super::{add_still_field, in_reach, Gathered, Tracker};
 
 /// The colliders of a 2D fluid node's world.
 pub struct SceneColliders2D {
@@ -164,10 +164,15 @@ impl SceneColliders2D {
                 Some(r) if coupling && !r.is_freeze_enabled() => t.push_slot(body.instance_id()),
                 _ => NO_BODY,
             };
-            let moving = !body.is_class("StaticBody2D");
+            let keeping = match body.clone().try_cast::<StaticBody2D>() {
+                Err(_) => Keeping::Moving,
+                Ok(s) if s.get_constant_linear_velocity() != Vector2::ZERO => Keeping::Still,
+                Ok(s) if s.get_constant_angular_velocity() != 0.0 => Keeping::Still,
+                Ok(_) => Keeping::Merged,
+            };
             for (node, shape) in body_shapes(&body) {
                 let placed = place(to_fluid * node.get_global_transform(), shape)
-                    .and_then(|c| large_as_level(&mut self.levels, level, node.instance_id(), c, moving));
+                    .and_then(|c| large_as_level(&mut self.levels, level, node.instance_id(), c, keeping));
                 let mut collider = match placed {
                     Ok(Some(c)) => c,
                     Ok(None) => continue,
@@ -220,15 +225,14 @@ impl SceneColliders2D {
                 continue;
             }
             let at = to_fluid * layer.get_global_transform();
-            match tile_layer_collider(&mut self.levels, level, &layer, at, mask) {
-                Ok(Some(collider)) if t.fits(&collider.shape, found.colliders.len()) => found.colliders.push(collider),
-                Ok(_) => {}
-                Err(why) => found.messages.push((
+            if let Err(why) = tile_layer(&mut self.levels, level, &layer, at, mask) {
+                found.messages.push((
                     Warning::UnsupportedShape(layer.instance_id()),
                     format!("the tiles of '{}': {why}; they are ignored", layer.get_name()),
-                )),
+                ));
             }
         }
+        add_still_field(t, &mut self.levels, level, &mut found);
         self.levels.end();
         found.level = self.levels.stats();
         t.end(&mut found);
@@ -300,23 +304,23 @@ fn place(at: Transform2D, shape: BodyShape) -> Result<Collider<Space2>, String> 
 }
 
 /// The tiles of `layer` (placed by `at`, its frame to the fluid's) on the physics layers that
-/// meet `mask`, within the fluid's reach, as one distance grid (baked again only when the
-/// layer, its tile set or its place changes); `None` when no tile is in reach.
-fn tile_layer_collider(
+/// meet `mask`, within the fluid's reach, into the still field (read again only when the
+/// layer, its tile set or its place changes).
+fn tile_layer(
     levels: &mut LevelGrids<Space2>,
     scale: &LevelScale<Space2>,
     layer: &Gd<TileMapLayer>,
     at: Transform2D,
     mask: u32,
-) -> Result<Option<Collider<Space2>>, String> {
+) -> Result<(), String> {
     let Some(set) = layer.get_tile_set() else {
-        return Ok(None);
+        return Ok(());
     };
     let physics: Vec<i32> = (0..set.get_physics_layers_count())
         .filter(|&i| set.get_physics_layer_collision_layer(i) & mask != 0)
         .collect();
     if physics.is_empty() || !layer.is_collision_enabled() {
-        return Ok(None);
+        return Ok(());
     }
     let (size, centre, rotation) = placement(at);
     // The fluid's reach in the layer's frame (scaled): the box around its corners.
@@ -340,15 +344,14 @@ fn tile_layer_collider(
         super::level::bits(&[at.a.x, at.a.y, at.b.x, at.b.y, at.origin.x, at.origin.y]),
         mask,
     );
-    let grid = levels.grid(layer.instance_id(), scale, key, region, || {
+    levels.add_still(layer.instance_id(), scale, key, (centre, rotation), || {
         let tile = DVec2::new(set.get_tile_size().x as f64, set.get_tile_size().y as f64) * size.abs();
         let reach = tile.length() + scale.band + scale.shell;
         let polygons = tile_polygons(layer, &set, &physics, size, region, reach);
         let mut geometry = LevelGeometry::new();
         geometry.add_polygons(&polygons, scale.thin);
         Ok(geometry)
-    });
-    Ok(grid?.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation)))
+    })
 }
 
 /// The collision polygons of `layer`'s tiles on the `physics` layers whose middles lie within
@@ -450,16 +453,18 @@ fn region_in(centre: DVec2, rotation: [f64; 4], (lo, hi): (DVec2, DVec2)) -> (DV
 /// grid's few reads cost less than walking their edges, and they take no room in the table.
 const LEVEL_ENTRIES: usize = 64;
 
-/// `collider` (of the shape node `source`) as a distance grid when it is a polygon or a set of
-/// segments with more than `LEVEL_ENTRIES` entries: the part in the fluid's reach, or on a
-/// `moving` body the whole shape (`None` when nothing of it is in reach); else itself.
+/// `collider` (of the shape node `source`) as level geometry when it is a polygon or a set of
+/// segments with more than `LEVEL_ENTRIES` entries, kept as `keeping` says: into the still
+/// field, or as a grid of its own of the part in the fluid's reach or, on a moving body, of
+/// the whole shape (`None` when it joined the field or nothing of it is in reach); else itself.
 fn large_as_level(
     levels: &mut LevelGrids<Space2>,
     scale: &LevelScale<Space2>,
     source: InstanceId,
     collider: Collider<Space2>,
-    moving: bool,
+    keeping: Keeping,
 ) -> Result<Option<Collider<Space2>>, String> {
+    let moving = keeping == Keeping::Moving;
     let mut geometry = LevelGeometry::new();
     match &collider.shape {
         Shape::Polygon { vertices } if vertices.len() > LEVEL_ENTRIES => {
@@ -479,6 +484,11 @@ fn large_as_level(
         entries.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>(),
         (!moving).then(|| [centre.x, centre.y, rotation[0], rotation[1]].map(f64::to_bits)),
     );
+    if keeping == Keeping::Merged {
+        return levels
+            .add_still(source, scale, key, (centre, rotation), || Ok(geometry))
+            .map(|()| None);
+    }
     let grid = levels.grid(source, scale, key, region, || Ok(geometry))?;
     Ok(grid.map(|grid| {
         let mut c = collider;
