@@ -13,7 +13,7 @@
 #      16k-budget tank with a hose and a drain against the fixed 16k scene (docs/emitters_2d.json);
 #      bench/level_geometry_2d.gd: the 16k scene on a tile floor against the tank's own, and the
 #      level bakes (docs/level_geometry_2d.json); bench/level_geometry_3d.gd: the 16k 3D scene on
-#      a trimesh floor against the tank's own (docs/level_geometry_3d.json).
+#      a trimesh floor, one body or 300, against the tank's own (docs/level_geometry_3d.json).
 #   4. bench/validate_2d.gd and validate_3d.gd --only=surface: drawing-only FPS at 16k particles
 #      of each render_mode, SURFACE at each resolution scale -> docs/surface_2d.json and
 #      docs/surface_3d.json
