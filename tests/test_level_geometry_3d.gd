@@ -161,6 +161,39 @@ func test_a_floor_of_300_trimesh_bodies_is_one_field() -> void:
 		tile.free()
 
 
+## Two static trimesh boxes at opposite corners of large bounds, with cells so fine that one
+## field over both would pass the 16,777,216 points a grid may have (about 30 million), get a grid
+## each instead, with no warning, and the first holds the water dropped on it.
+func test_sparse_still_sources_in_large_bounds_get_a_grid_each() -> void:
+	var boxes: Array[StaticBody3D] = []
+	for corner in [Vector3(0.1, 0.1, 0.1), Vector3(1.9, 0.1, 1.9)]:
+		var box := _trimesh_box(Vector3(0.2, 0.2, 0.2))
+		box.position = corner
+		add_child(box)
+		boxes.append(box)
+	await get_tree().process_frame
+	var log := WarningLog.new()
+	OS.add_logger(log)
+	var sim := _sim_3d()
+	sim.bounds = AABB(Vector3.ZERO, Vector3(2.0, 0.6, 2.0))
+	sim.level_cell = 0.15
+	var inside := 0
+	for check in 4:
+		sim.step(10)
+		for p in sim.get_positions():
+			if p.x < 0.2 and p.z < 0.2 and p.y < 0.2 - 0.5 * SPACING_3D:
+				inside += 1
+	OS.remove_logger(log)
+	var stats: Dictionary = sim.get_level_stats()
+	assert_eq(stats.grids, 2, "a grid per box")
+	assert_eq(log.joined().find("distance grid of"), -1, "no grid refused")
+	assert_eq(inside, 0, "none inside the first box")
+	print("  %d grids of %d KiB in all" % [stats.grids, stats.bytes / 1024])
+	sim.free()
+	for box in boxes:
+		box.free()
+
+
 ## GridMap cells taken out of the slab under resting water (as a game that digs does), the map's
 ## `changed` emitted after (Godot emits it only when the MeshLibrary changes), are baked again
 ## only near them: under three quarters of the grid's points (the tank is only 2 cells deep, and

@@ -238,31 +238,55 @@ impl<S: Space> LevelGrids<S> {
         Ok(())
     }
 
-    /// The still sources' field, in the fluid's frame: the last one while the same sources
-    /// with the same keys are there, else baked again (where they changed, when it covers the
-    /// same area); `None` when there is no still geometry in reach.
-    pub fn still_field(&mut self, scale: &LevelScale<S>) -> Result<Option<Arc<DistanceGrid<S>>>, String> {
+    /// The still sources' grids, in the fluid's frame: one field for them all (the last one
+    /// while the same sources with the same keys are there, else baked again where they
+    /// changed, when it covers the same area), or, where the field would pass
+    /// `MAX_GRID_POINTS` (sparse sources across large bounds), a grid per source over its own
+    /// part, as before they were merged. Empty when there is no still geometry in reach.
+    pub fn still_grids(&mut self, scale: &LevelScale<S>) -> Vec<Result<Arc<DistanceGrid<S>>, String>> {
         if self.still.is_empty() {
             self.field = None;
-            return Ok(None);
+            return Vec::new();
         }
         let key = key_of(&self.still, scale);
-        if let Some(field) = self.field.as_ref().filter(|f| f.key == key) {
-            return field.grid.clone();
-        }
-        let start = std::time::Instant::now();
-        let mut geometry = LevelGeometry::new();
-        for (source, _) in &self.still {
-            if let Ok(Some(placed)) = &self.placed[source].geometry {
-                geometry.add(placed);
+        if self.field.as_ref().is_none_or(|f| f.key != key) {
+            let start = std::time::Instant::now();
+            let mut geometry = LevelGeometry::new();
+            for (source, _) in &self.still {
+                if let Ok(Some(placed)) = &self.placed[source].geometry {
+                    geometry.add(placed);
+                }
             }
+            let last = self.field.take();
+            let field = self.bake(last, key, geometry, scale, scale.reach);
+            self.last_bake_seconds += start.elapsed().as_secs_f64();
+            self.field = Some(field);
         }
-        let last = self.field.take();
-        let field = self.bake(last, key, geometry, scale, scale.reach);
-        self.last_bake_seconds += start.elapsed().as_secs_f64();
-        let grid = field.grid.clone();
-        self.field = Some(field);
-        grid
+        let field = self.field.as_ref().expect("baked above");
+        if field.grid.is_ok() || self.still.len() == 1 {
+            let grid = field.grid.clone();
+            // Grids of a fallback before are not needed any more.
+            for (source, _) in &self.still {
+                self.baked.remove(source);
+            }
+            return grid.transpose().into_iter().collect();
+        }
+        let mut grids = Vec::new();
+        for (source, key) in self.still.clone() {
+            if self.baked.get(&source).is_none_or(|b| b.key != key) {
+                let start = std::time::Instant::now();
+                let Ok(Some(placed)) = &self.placed[&source].geometry else {
+                    continue;
+                };
+                let geometry = LevelGeometry::clone(placed);
+                let last = self.baked.remove(&source);
+                let baked = self.bake(last, key, geometry, scale, scale.reach);
+                self.last_bake_seconds += start.elapsed().as_secs_f64();
+                self.baked.insert(source, baked);
+            }
+            grids.extend(self.baked[&source].grid.clone().transpose());
+        }
+        grids
     }
 
     /// `geometry` baked over the part of `region` it takes: where it differs from `last`'s

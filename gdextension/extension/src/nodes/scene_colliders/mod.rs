@@ -238,33 +238,37 @@ impl<S: Space, B: GodotClass + Inherits<Node>> Tracker<S, B> {
     }
 }
 
-/// Puts the still level field (when there is one) first among `found`'s colliders, ahead of
-/// the shapes the limits may leave out, or says why it cannot be baked.
-fn add_still_field<S: Space, B: GodotClass + Inherits<Node>>(
+/// Puts the still level geometry's grids (one, unless it would be too large) first among
+/// `found`'s colliders, ahead of the shapes the limits may leave out, or says why one cannot be
+/// baked.
+fn add_still_grids<S: Space, B: GodotClass + Inherits<Node>>(
     t: &mut Tracker<S, B>,
     levels: &mut LevelGrids<S>,
     scale: &LevelScale<S>,
     found: &mut Gathered<S>,
 ) {
-    match levels.still_field(scale) {
-        Ok(Some(grid)) => {
-            let unturned = if S::DIM == 2 {
-                [1.0, 0.0, 0.0, 0.0]
-            } else {
-                [0.0, 0.0, 0.0, 1.0]
-            };
-            let field = Collider::fixed(Shape::Grid { grid }, S::splat(0.0), unturned);
-            if t.fits(&field.shape, 0) {
-                found.colliders.insert(0, field);
-                found.colliders.truncate(MAX_COLLIDERS);
+    let unturned = if S::DIM == 2 {
+        [1.0, 0.0, 0.0, 0.0]
+    } else {
+        [0.0, 0.0, 0.0, 1.0]
+    };
+    let mut first = Vec::new();
+    for grid in levels.still_grids(scale) {
+        match grid {
+            Ok(grid) => {
+                let field = Collider::fixed(Shape::Grid { grid }, S::splat(0.0), unturned);
+                if t.fits(&field.shape, first.len()) {
+                    first.push(field);
+                }
             }
+            Err(why) => found.messages.push((
+                Warning::StillLevel,
+                format!("still level geometry (tile layers, static trimeshes and the like): {why}; it is ignored"),
+            )),
         }
-        Ok(None) => {}
-        Err(why) => found.messages.push((
-            Warning::StillLevel,
-            format!("the still level geometry (tile layers, static trimeshes and the like): {why}; it is ignored"),
-        )),
     }
+    found.colliders.splice(0..0, first);
+    found.colliders.truncate(MAX_COLLIDERS);
 }
 
 /// Whether a collider's bounding sphere comes within the box `reach` (`(min, max)`).

@@ -13,7 +13,7 @@ use sph_core::{push_share, BodySum, Collider, Shape, Space3, MAX_PUSH_GRAVITIES,
 use crate::sim::driver::Warning;
 
 use super::level::{bits, Keeping, LevelGrids, LevelScale};
-use super::{add_still_field, in_reach, Gathered, Tracker};
+use super::{add_still_grids, in_reach, Gathered, Tracker};
 
 /// The colliders of a 3D fluid node's world.
 pub struct SceneColliders3D {
@@ -247,7 +247,7 @@ impl SceneColliders3D {
                 ));
             }
         }
-        add_still_field(t, &mut self.levels, level, &mut found);
+        add_still_grids(t, &mut self.levels, level, &mut found);
         self.levels.end();
         found.level = self.levels.stats();
         t.end(&mut found);

@@ -17,7 +17,7 @@ use std::collections::HashMap;
 use crate::sim::driver::Warning;
 
 use super::level::{Keeping, LevelGrids, LevelScale};
-use super::{add_still_field, in_reach, Gathered, Tracker};
+use super::{add_still_grids, in_reach, Gathered, Tracker};
 
 /// The colliders of a 2D fluid node's world.
 pub struct SceneColliders2D {
@@ -232,7 +232,7 @@ impl SceneColliders2D {
                 ));
             }
         }
-        add_still_field(t, &mut self.levels, level, &mut found);
+        add_still_grids(t, &mut self.levels, level, &mut found);
         self.levels.end();
         found.level = self.levels.stats();
         t.end(&mut found);
