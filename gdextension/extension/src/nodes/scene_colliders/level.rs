@@ -7,7 +7,7 @@
 
 use std::cell::Cell;
 use std::collections::hash_map::DefaultHasher;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::hash::{Hash, Hasher};
 use std::rc::Rc;
 use std::sync::Arc;
@@ -137,7 +137,7 @@ pub struct LevelGrids<S: Space> {
     /// The still sources' field.
     field: Option<Baked<S>>,
     watches: HashMap<InstanceId, Watch>,
-    seen: Vec<InstanceId>,
+    seen: HashSet<InstanceId>,
     /// Seconds the bakes of the last gathering took.
     pub last_bake_seconds: f64,
     /// Grid points the bakes of the last gathering computed.
@@ -156,7 +156,7 @@ impl<S: Space> LevelGrids<S> {
     /// How often `object` emitted `changed` since it was first watched.
     pub fn changes(&mut self, object: Gd<Object>) -> u64 {
         let id = object.instance_id();
-        self.seen.push(id);
+        self.seen.insert(id);
         let watch = self.watches.entry(id).or_insert_with(|| {
             let count = Rc::new(Cell::new(0));
             let counter = count.clone();
@@ -186,7 +186,7 @@ impl<S: Space> LevelGrids<S> {
         region: (S::Vector, S::Vector),
         build: impl FnOnce() -> Result<LevelGeometry<S>, String>,
     ) -> Result<Option<Arc<DistanceGrid<S>>>, String> {
-        self.seen.push(source);
+        self.seen.insert(source);
         let key = key_of(key, scale);
         if let Some(baked) = self.baked.get(&source).filter(|b| b.key == key) {
             return baked.grid.clone();
@@ -218,7 +218,7 @@ impl<S: Space> LevelGrids<S> {
         (centre, rotation): (S::Vector, sph_core::Rotation),
         build: impl FnOnce() -> Result<LevelGeometry<S>, String>,
     ) -> Result<(), String> {
-        self.seen.push(source);
+        self.seen.insert(source);
         let key = key_of(key, scale);
         if self.placed.get(&source).is_none_or(|p| p.key != key) {
             let start = std::time::Instant::now();
