@@ -194,10 +194,10 @@ func test_sparse_still_sources_in_large_bounds_get_a_grid_each() -> void:
 		box.free()
 
 
-## GridMap cells taken out of the slab under resting water (as a game that digs does), the map's
-## `changed` emitted after (Godot emits it only when the MeshLibrary changes), are baked again
-## only near them: under three quarters of the grid's points (the tank is only 2 cells deep, and
-## a cell's box counts within its bounding sphere and the band), and the water runs through.
+## GridMap cells taken out of the slab under resting water (as a game that digs does), with
+## nothing said (Godot's `changed` is the MeshLibrary's), are found and baked again only near
+## them: under three quarters of the grid's points (the tank is only 2 cells deep, and a cell's
+## box counts within its bounding sphere and the band), and the water runs through.
 func test_grid_map_cells_taken_out_are_baked_again_near_them() -> void:
 	var map: GridMap = _slab_3d("gridmap")
 	await get_tree().process_frame
@@ -207,7 +207,6 @@ func test_grid_map_cells_taken_out_are_baked_again_near_them() -> void:
 	assert_eq(sim.get_level_stats().last_bake_points, points, "the first bake is whole")
 	for k in 2:
 		map.set_cell_item(Vector3i(2, 0, k), GridMap.INVALID_CELL_ITEM)
-	map.changed.emit()
 	sim.step(60)
 	var stats: Dictionary = sim.get_level_stats()
 	var through := 0

@@ -126,10 +126,21 @@ struct Placed<S: Space> {
     geometry: Result<Option<Arc<LevelGeometry<S>>>, String>,
 }
 
+/// A value that takes long to read, with the gatherings left until it is read again.
+struct Poll {
+    value: u64,
+    wait: usize,
+}
+
+/// Items a poll reads each gathering at most: one that reads more is read every
+/// `items / POLL_ITEMS` gatherings.
+const POLL_ITEMS: usize = 2048;
+
 /// The baked grids by source, the still field, and the objects whose `changed` makes them
 /// stale.
 #[derive(Default)]
 pub struct LevelGrids<S: Space> {
+    polls: HashMap<InstanceId, Poll>,
     baked: HashMap<InstanceId, Baked<S>>,
     placed: HashMap<InstanceId, Placed<S>>,
     /// This gathering's still sources with geometry in reach, in order, with their keys.
@@ -172,6 +183,26 @@ impl<S: Space> LevelGrids<S> {
             }
         });
         watch.count.get()
+    }
+
+    /// What `read()` gives for `object` (a value and the items it read), read again only
+    /// once the gatherings its last reading's items asked for have passed ([`POLL_ITEMS`] a
+    /// gathering): for what Godot does not signal, such as a grid map's cells.
+    pub fn polled(&mut self, object: InstanceId, read: impl FnOnce() -> (u64, usize)) -> u64 {
+        self.seen.insert(object);
+        if let Some(poll) = self.polls.get_mut(&object).filter(|p| p.wait > 0) {
+            poll.wait -= 1;
+            return poll.value;
+        }
+        let (value, items) = read();
+        self.polls.insert(
+            object,
+            Poll {
+                value,
+                wait: items / POLL_ITEMS,
+            },
+        );
+        value
     }
 
     /// The grid of `source`: the last one while `key` (with `scale`) is the same, else the
@@ -340,6 +371,7 @@ impl<S: Space> LevelGrids<S> {
         let seen = &self.seen;
         self.baked.retain(|id, _| seen.contains(id));
         self.placed.retain(|id, _| seen.contains(id));
+        self.polls.retain(|id, _| seen.contains(id));
         self.watches.retain(|id, watch| {
             let keep = seen.contains(id);
             if !keep && watch.object.is_instance_valid() && watch.object.is_connected("changed", &watch.callable) {

@@ -3,8 +3,8 @@
 use glam::{DQuat, DVec3};
 use godot::classes::{
     BoxShape3D, CapsuleShape3D, CollisionPolygon3D, CollisionShape3D, ConcavePolygonShape3D, ConvexPolygonShape3D,
-    CsgShape3D, CylinderShape3D, Geometry2D, GridMap, HeightMapShape3D, Node3D, PhysicsBody3D, PhysicsServer3D,
-    RigidBody3D, Shape3D, SphereShape3D, StaticBody3D, WorldBoundaryShape3D,
+    CsgShape3D, CylinderShape3D, Geometry2D, GridMap, HeightMapShape3D, MeshLibrary, Node3D, PhysicsBody3D,
+    PhysicsServer3D, RigidBody3D, Shape3D, SphereShape3D, StaticBody3D, WorldBoundaryShape3D,
 };
 use godot::prelude::*;
 use sph_core::collider::LevelGeometry;
@@ -493,6 +493,7 @@ fn level_node(
         let key = (
             levels.changes(map.clone().upcast()),
             levels.changes(library.clone().upcast()),
+            levels.polled(map.instance_id(), || cells_fingerprint(&map, &library)),
             transform_bits(at),
         );
         levels.add_still(map.instance_id(), scale, key, (centre, rotation), || {
@@ -540,6 +541,27 @@ fn level_node(
     } else {
         Ok(())
     }
+}
+
+/// A fingerprint of which item each of `map`'s cells holds, the same in any order, and the
+/// cells read: Godot says nothing when `set_cell_item()` changes a cell (its `changed` is the
+/// mesh library's), so the cells are compared. A cell turned in place keeps it.
+fn cells_fingerprint(map: &Gd<GridMap>, library: &Gd<MeshLibrary>) -> (u64, usize) {
+    let (mut sum, mut cells) = (0u64, 0);
+    for item in library.get_item_list().as_slice() {
+        for cell in map.get_used_cells_by_item(*item).iter_shared() {
+            // FNV-1a over the four numbers, then splitmix64's finish: a sum of well-mixed words.
+            let mut h = 0xcbf2_9ce4_8422_2325u64;
+            for v in [*item, cell.x, cell.y, cell.z] {
+                h = (h ^ v as u32 as u64).wrapping_mul(0x0100_0000_01b3);
+            }
+            h = (h ^ h >> 30).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            h = (h ^ h >> 27).wrapping_mul(0x94d0_49bb_1331_11eb);
+            sum = sum.wrapping_add(h ^ h >> 31);
+            cells += 1;
+        }
+    }
+    (sum, cells)
 }
 
 /// One of a grid map item's shapes, placed by `within` (the item's frame to the grid's,
