@@ -466,12 +466,21 @@ impl<S: Space> LevelGeometry<S> {
         // Each piece's distance, less `offset`, into the points within `reach` of it: the rows
         // (2D) or layers (3D) of points in parallel, each taking the pieces that reach it (a
         // minimum, so the order does not change the result).
+        // A piece is skipped at a point that already has a distance no farther than the
+        // piece's bounding sphere: most of a fine mesh's pieces, once its nearest are in.
         let visit = |pieces: Vec<&Piece>, reach: f64, offset: f64| {
             let mut out = vec![band; wx * wy * wz];
             let (axis, slab) = if S::DIM == 3 { (2, wx * wy) } else { (1, wx) };
+            let spheres: Vec<(DVec3, f64)> = pieces
+                .iter()
+                .map(|p| {
+                    let centre = (p[0] + p[1] + p[2]) / 3.0;
+                    (centre, p.iter().map(|v| (*v - centre).length()).fold(0.0, f64::max))
+                })
+                .collect();
             out.par_chunks_mut(slab.max(1)).enumerate().for_each(|(c, points)| {
                 let c = c + window[axis].start;
-                for p in &pieces {
+                for (p, &(centre, radius)) in pieces.iter().zip(&spheres) {
                     let lo = p[0].min(p[1]).min(p[2]);
                     let hi = p[0].max(p[1]).max(p[2]);
                     if !range(lo, hi, reach, axis).contains(&c) {
@@ -485,6 +494,9 @@ impl<S: Space> LevelGeometry<S> {
                             } else {
                                 (i - window[0].start, at(i, c, 0))
                             };
+                            if (at_point - centre).length() - radius - offset >= points[point] {
+                                continue;
+                            }
                             let d = piece_distance(p, at_point, S::DIM) - offset;
                             points[point] = points[point].min(d);
                         }
