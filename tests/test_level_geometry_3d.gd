@@ -161,6 +161,25 @@ func test_a_floor_of_300_trimesh_bodies_is_one_field() -> void:
 		tile.free()
 
 
+## A static trimesh body with a constant velocity (a conveyor) keeps a grid of its own, which
+## carries that velocity, beside the still field; without the velocity it joins the field.
+func test_a_trimesh_conveyor_keeps_a_grid_of_its_own() -> void:
+	for moving in [false, true]:
+		var slab: StaticBody3D = _slab_3d("trimesh")
+		var belt := _trimesh_box(Vector3(0.1, 0.05, 0.1))
+		belt.position = Vector3(0.3, 0.3, 0.1)
+		if moving:
+			belt.constant_linear_velocity = Vector3(0.2, 0, 0)
+		add_child(belt)
+		await get_tree().process_frame
+		var sim := _sim_3d()
+		sim.step(2)
+		assert_eq(sim.get_level_stats().grids, 2 if moving else 1, "grids, moving: %s" % moving)
+		sim.free()
+		slab.free()
+		belt.free()
+
+
 ## Two static trimesh boxes at opposite corners of large bounds, with cells so fine that one
 ## field over both would pass the 16,777,216 points a grid may have (about 30 million), get a grid
 ## each instead, with no warning, and the first holds the water dropped on it.
