@@ -180,6 +180,39 @@ func test_a_trimesh_conveyor_keeps_a_grid_of_its_own() -> void:
 		belt.free()
 
 
+## A static trimesh body that a script moves every frame counts as moving after two frames: it
+## gets a grid of its own, baked once and moved by its transform, not a bake every frame; once it
+## has rested half a second it joins the still field again.
+func test_a_static_trimesh_moved_each_frame_is_not_baked_each_frame() -> void:
+	var slab: StaticBody3D = _slab_3d("trimesh")
+	var lift := _trimesh_box(Vector3(0.1, 0.05, 0.1))
+	lift.position = Vector3(0.2, 0.3, 0.1)
+	add_child(lift)
+	await get_tree().process_frame
+	var sim := _sim_3d()
+	sim.step(1)
+	var first: int = sim.get_level_stats().bakes
+	for k in 20:
+		lift.position.y += 0.002
+		sim.step(1)
+	var moving: Dictionary = sim.get_level_stats()
+	assert_lt(moving.bakes - first, 5, "a few bakes, not one for each of the 20 frames")
+	assert_eq(moving.grids, 2, "its own grid beside the still field")
+	for k in 35:
+		sim.step(1)
+	var rested: Dictionary = sim.get_level_stats()
+	assert_eq(rested.grids, 1, "at rest it joins the field again")
+	print(
+		(
+			"  %d bakes over 20 frames of motion, %d grids; %d at rest"
+			% [moving.bakes - first, moving.grids, rested.grids]
+		)
+	)
+	sim.free()
+	slab.free()
+	lift.free()
+
+
 ## Two static trimesh boxes at opposite corners of large bounds, with cells so fine that one
 ## field over both would pass the 16,777,216 points a grid may have (about 30 million), get a grid
 ## each instead, with no warning, and the first holds the water dropped on it.

@@ -622,7 +622,8 @@ macro_rules! fluid_node_api {
             /// on the device and in the CPU copy each), `last_bake_ms` (the latest bake's
             /// time; a bake runs when a source or its place changes) and `last_bake_points` (the
             /// grid points it computed: an edit of a source that stays in place is baked again
-            /// only in the columns of points near what changed).
+            /// only in the columns of points near what changed) and `bakes` (how many ran since
+            /// the node entered the tree).
             #[func]
             fn get_level_stats(&self) -> VarDictionary {
                 let level = self.core.level;
@@ -631,6 +632,7 @@ macro_rules! fluid_node_api {
                 stats.set("bytes", level.bytes as i64);
                 stats.set("last_bake_ms", level.bake_seconds * 1000.0);
                 stats.set("last_bake_points", level.bake_points as i64);
+                stats.set("bakes", level.bakes as i64);
                 stats
             }
 

@@ -132,6 +132,21 @@ struct Poll {
     wait: usize,
 }
 
+/// How a still source's place has changed lately.
+struct Placing {
+    place: u64,
+    /// Gatherings in a row it moved in.
+    streak: u32,
+    /// Gatherings since it last moved.
+    rest: u32,
+    moving: bool,
+}
+
+/// Gatherings in a row a still source moves in before it counts as moving, and gatherings at
+/// rest after which it is still again.
+const MOVING_STREAK: u32 = 2;
+const RESTING: u32 = 30;
+
 /// Items a poll reads each gathering at most: one that reads more is read every
 /// `items / POLL_ITEMS` gatherings.
 const POLL_ITEMS: usize = 2048;
@@ -140,7 +155,10 @@ const POLL_ITEMS: usize = 2048;
 /// stale.
 #[derive(Default)]
 pub struct LevelGrids<S: Space> {
+    /// Still sources' grids of their own, where one field for all would be too large.
+    fallback: HashMap<InstanceId, Baked<S>>,
     polls: HashMap<InstanceId, Poll>,
+    placings: HashMap<InstanceId, Placing>,
     baked: HashMap<InstanceId, Baked<S>>,
     placed: HashMap<InstanceId, Placed<S>>,
     /// This gathering's still sources with geometry in reach, in order, with their keys.
@@ -153,6 +171,8 @@ pub struct LevelGrids<S: Space> {
     pub last_bake_seconds: f64,
     /// Grid points the bakes of the last gathering computed.
     pub last_bake_points: usize,
+    /// Bakes (whole or where they changed) since these grids were made.
+    pub bakes: u64,
 }
 
 impl<S: Space> LevelGrids<S> {
@@ -183,6 +203,37 @@ impl<S: Space> LevelGrids<S> {
             }
         });
         watch.count.get()
+    }
+
+    /// How the source `source`, kept as `keeping` says by its body, is kept now that it is
+    /// placed as `place` says: a still one that moved in `MOVING_STREAK` gatherings in a row (a
+    /// static body a script moves each frame) counts as moving until it has rested `RESTING`
+    /// gatherings, so that it is not baked again each frame.
+    pub fn keeping(&mut self, source: InstanceId, keeping: Keeping, place: impl Hash) -> Keeping {
+        if keeping == Keeping::Moving {
+            return keeping;
+        }
+        let mut state = DefaultHasher::new();
+        place.hash(&mut state);
+        let place = state.finish();
+        let p = self.placings.entry(source).or_insert(Placing {
+            place,
+            streak: 0,
+            rest: RESTING,
+            moving: false,
+        });
+        if p.place != place {
+            (p.place, p.streak, p.rest) = (place, p.streak + 1, 0);
+            p.moving |= p.streak >= MOVING_STREAK;
+        } else {
+            (p.streak, p.rest) = (0, p.rest.saturating_add(1));
+            p.moving &= p.rest < RESTING;
+        }
+        if p.moving {
+            Keeping::Moving
+        } else {
+            keeping
+        }
     }
 
     /// What `read()` gives for `object` (a value and the items it read), read again only
@@ -218,6 +269,8 @@ impl<S: Space> LevelGrids<S> {
         build: impl FnOnce() -> Result<LevelGeometry<S>, String>,
     ) -> Result<Option<Arc<DistanceGrid<S>>>, String> {
         self.seen.insert(source);
+        // Its geometry from while it was still is not needed any more.
+        self.placed.remove(&source);
         let key = key_of(key, scale);
         if let Some(baked) = self.baked.get(&source).filter(|b| b.key == key) {
             return baked.grid.clone();
@@ -250,6 +303,8 @@ impl<S: Space> LevelGrids<S> {
         build: impl FnOnce() -> Result<LevelGeometry<S>, String>,
     ) -> Result<(), String> {
         self.seen.insert(source);
+        // A grid of its own from while it moved is not needed any more.
+        self.baked.remove(&source);
         let key = key_of(key, scale);
         if self.placed.get(&source).is_none_or(|p| p.key != key) {
             let start = std::time::Instant::now();
@@ -277,6 +332,7 @@ impl<S: Space> LevelGrids<S> {
     pub fn still_grids(&mut self, scale: &LevelScale<S>) -> Vec<Result<Arc<DistanceGrid<S>>, String>> {
         if self.still.is_empty() {
             self.field = None;
+            self.fallback.clear();
             return Vec::new();
         }
         let key = key_of(&self.still, scale);
@@ -295,27 +351,23 @@ impl<S: Space> LevelGrids<S> {
         }
         let field = self.field.as_ref().expect("baked above");
         if field.grid.is_ok() || self.still.len() == 1 {
-            let grid = field.grid.clone();
-            // Grids of a fallback before are not needed any more.
-            for (source, _) in &self.still {
-                self.baked.remove(source);
-            }
-            return grid.transpose().into_iter().collect();
+            self.fallback.clear();
+            return field.grid.clone().transpose().into_iter().collect();
         }
         let mut grids = Vec::new();
         for (source, key) in self.still.clone() {
-            if self.baked.get(&source).is_none_or(|b| b.key != key) {
+            if self.fallback.get(&source).is_none_or(|b| b.key != key) {
                 let start = std::time::Instant::now();
                 let Ok(Some(placed)) = &self.placed[&source].geometry else {
                     continue;
                 };
                 let geometry = LevelGeometry::clone(placed);
-                let last = self.baked.remove(&source);
+                let last = self.fallback.remove(&source);
                 let baked = self.bake(last, key, geometry, scale, scale.reach);
                 self.last_bake_seconds += start.elapsed().as_secs_f64();
-                self.baked.insert(source, baked);
+                self.fallback.insert(source, baked);
             }
-            grids.extend(self.baked[&source].grid.clone().transpose());
+            grids.extend(self.fallback[&source].grid.clone().transpose());
         }
         grids
     }
@@ -337,6 +389,7 @@ impl<S: Space> LevelGrids<S> {
                 from: None,
             };
         };
+        self.bakes += 1;
         let partial = last.as_ref().and_then(|b| {
             let from = b.from.as_ref()?;
             let old_grid = b.grid.as_ref().ok()?.as_ref()?;
@@ -371,7 +424,9 @@ impl<S: Space> LevelGrids<S> {
         let seen = &self.seen;
         self.baked.retain(|id, _| seen.contains(id));
         self.placed.retain(|id, _| seen.contains(id));
+        self.fallback.retain(|id, _| seen.contains(id));
         self.polls.retain(|id, _| seen.contains(id));
+        self.placings.retain(|id, _| seen.contains(id));
         self.watches.retain(|id, watch| {
             let keep = seen.contains(id);
             if !keep && watch.object.is_instance_valid() && watch.object.is_connected("changed", &watch.callable) {
@@ -386,6 +441,7 @@ impl<S: Space> LevelGrids<S> {
         let grids = self
             .baked
             .values()
+            .chain(self.fallback.values())
             .chain(&self.field)
             .filter_map(|b| b.grid.as_ref().ok().and_then(Option::as_ref));
         let (grids, bytes) = grids.fold((0, 0), |(n, bytes), g| (n + 1, bytes + g.bytes()));
@@ -394,6 +450,7 @@ impl<S: Space> LevelGrids<S> {
             bytes,
             bake_seconds: self.last_bake_seconds,
             bake_points: self.last_bake_points,
+            bakes: self.bakes,
         }
     }
 }

@@ -93,6 +93,8 @@ pub struct LevelStats {
     /// Grid points this gathering's bakes computed (fewer than the grid's for an edit baked
     /// again where it changed).
     pub bake_points: usize,
+    /// Bakes since the grids were made.
+    pub bakes: u64,
 }
 
 /// The bookkeeping of a gathering, the same in both dimensions: the bodies and level geometry

@@ -332,6 +332,7 @@ fn level_shape(
         return None;
     }
     let (size, centre, rotation) = placement(at);
+    let keeping = levels.keeping(source, keeping, transform_bits(at));
     let (region, place) = bake_region(at, size, scale, keeping == Keeping::Moving);
     let key = (levels.changes(shape.clone().upcast()), place);
     let build = || {
@@ -402,6 +403,7 @@ fn prism(
     keeping: Keeping,
 ) -> Result<Option<Collider<Space3>>, String> {
     let (size, centre, rotation) = placement(at);
+    let keeping = levels.keeping(polygon.instance_id(), keeping, transform_bits(at));
     let outline = polygon.get_polygon();
     let half = polygon.get_depth() as f64 * 0.5;
     let (region, place) = bake_region(at, size, scale, keeping == Keeping::Moving);

@@ -464,7 +464,6 @@ fn large_as_level(
     collider: Collider<Space2>,
     keeping: Keeping,
 ) -> Result<Option<Collider<Space2>>, String> {
-    let moving = keeping == Keeping::Moving;
     let mut geometry = LevelGeometry::new();
     match &collider.shape {
         Shape::Polygon { vertices } if vertices.len() > LEVEL_ENTRIES => {
@@ -474,6 +473,9 @@ fn large_as_level(
         _ => return Ok(Some(collider)),
     }
     let (centre, rotation) = (collider.centre, collider.rotation);
+    let place = [centre.x, centre.y, rotation[0], rotation[1]].map(f64::to_bits);
+    let keeping = levels.keeping(source, keeping, place);
+    let moving = keeping == Keeping::Moving;
     let region = if moving {
         (DVec2::NEG_INFINITY, DVec2::INFINITY)
     } else {
@@ -482,7 +484,7 @@ fn large_as_level(
     let entries = collider.shape.table_entries();
     let key = (
         entries.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>(),
-        (!moving).then(|| [centre.x, centre.y, rotation[0], rotation[1]].map(f64::to_bits)),
+        (!moving).then_some(place),
     );
     if keeping == Keeping::Merged {
         return levels
