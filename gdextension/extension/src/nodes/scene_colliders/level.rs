@@ -142,9 +142,9 @@ struct Placing {
     moving: bool,
 }
 
-/// Gatherings in a row a still source moves in before it counts as moving, and gatherings at
-/// rest after which it is still again.
+/// Gatherings in a row a still source moves in before it counts as moving.
 const MOVING_STREAK: u32 = 2;
+/// Gatherings at rest after which a source that counted as moving is still again.
 const RESTING: u32 = 30;
 
 /// Items a poll reads each gathering at most: one that reads more is read every
