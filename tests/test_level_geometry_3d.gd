@@ -47,6 +47,29 @@ func _trimesh_box(size: Vector3) -> StaticBody3D:
 	return body
 
 
+## StaticBody3Ds with a closed trimesh box of `size` each, centred at `centres`, in the tree.
+func _trimesh_boxes(size: Vector3, centres: Array[Vector3]) -> Array[StaticBody3D]:
+	var boxes: Array[StaticBody3D] = []
+	for centre in centres:
+		var box := _trimesh_box(size)
+		box.position = centre
+		add_child(box)
+		boxes.append(box)
+	return boxes
+
+
+## How many of `positions` are below SHELF_3D's bottom (through the slab) and how many deeper
+## than half a spacing inside it.
+func _through_and_deep_3d(positions: PackedVector3Array) -> Vector2i:
+	var counts := Vector2i.ZERO
+	for p in positions:
+		if p.y < SHELF_3D.x:
+			counts.x += 1
+		elif minf(p.y - SHELF_3D.x, SHELF_3D.y - p.y) > 0.5 * SPACING_3D:
+			counts.y += 1
+	return counts
+
+
 ## A slab across the 3D tank from SHELF_3D's bottom to its top, as `node` (a body's trimesh or
 ## CollisionPolygon3D, a CSG box or a grid map).
 func _slab_3d(kind: String) -> Node3D:
@@ -100,19 +123,14 @@ func test_3d_level_geometry_holds_water() -> void:
 		var slab := _slab_3d(kind)
 		await get_tree().process_frame
 		var sim := _sim_3d(kind == "csg")
-		var through := 0
-		var deep := 0
+		var held := Vector2i.ZERO
 		for check in 8:
 			sim.step(10)
-			for p in sim.get_positions():
-				if p.y < SHELF_3D.x:
-					through += 1
-				elif minf(p.y - SHELF_3D.x, SHELF_3D.y - p.y) > 0.5 * SPACING_3D:
-					deep += 1
+			held += _through_and_deep_3d(sim.get_positions())
 		var lowest := INF
 		for p in sim.get_positions():
 			lowest = minf(lowest, p.y)
-		assert_eq(Vector2i(through, deep), Vector2i.ZERO, kind + ": none through or deep in it")
+		assert_eq(held, Vector2i.ZERO, kind + ": none through or deep in it")
 		assert_almost_eq(
 			lowest, SHELF_3D.y + 0.5 * SPACING_3D, 0.5 * SPACING_3D, kind + ": rests on top"
 		)
@@ -127,17 +145,17 @@ func test_3d_level_geometry_holds_water() -> void:
 ## 256 shapes a fluid takes, none left out (no limit warning) and water resting on every part of
 ## it (none through, none deep in it).
 func test_a_floor_of_300_trimesh_bodies_is_one_field() -> void:
-	var tiles: Array[StaticBody3D] = []
 	var size := Vector3(0.5 / 20.0, SHELF_3D.y - SHELF_3D.x, 0.3 / 15.0)
+	var centres: Array[Vector3] = []
 	for k in 300:
-		var tile := _trimesh_box(size)
-		tile.position = Vector3(
-			-0.05 + size.x * (k % 20 + 0.5),
-			(SHELF_3D.x + SHELF_3D.y) * 0.5,
-			-0.05 + size.z * (k / 20 + 0.5)
+		centres.append(
+			Vector3(
+				-0.05 + size.x * (k % 20 + 0.5),
+				(SHELF_3D.x + SHELF_3D.y) * 0.5,
+				-0.05 + size.z * (k / 20 + 0.5)
+			)
 		)
-		add_child(tile)
-		tiles.append(tile)
+	var tiles := _trimesh_boxes(size, centres)
 	await get_tree().process_frame
 	var log := WarningLog.new()
 	OS.add_logger(log)
@@ -145,11 +163,7 @@ func test_a_floor_of_300_trimesh_bodies_is_one_field() -> void:
 	var held := Vector2i.ZERO
 	for check in 6:
 		sim.step(10)
-		for p in sim.get_positions():
-			if p.y < SHELF_3D.x:
-				held.x += 1
-			elif minf(p.y - SHELF_3D.x, SHELF_3D.y - p.y) > 0.5 * SPACING_3D:
-				held.y += 1
+		held += _through_and_deep_3d(sim.get_positions())
 	OS.remove_logger(log)
 	var stats: Dictionary = sim.get_level_stats()
 	assert_eq(stats.grids, 1, "one field for the 300 bodies")
@@ -217,12 +231,8 @@ func test_a_static_trimesh_moved_each_frame_is_not_baked_each_frame() -> void:
 ## field over both would pass the 16,777,216 points a grid may have (about 30 million), get a grid
 ## each instead, with no warning, and the first holds the water dropped on it.
 func test_sparse_still_sources_in_large_bounds_get_a_grid_each() -> void:
-	var boxes: Array[StaticBody3D] = []
-	for corner in [Vector3(0.1, 0.1, 0.1), Vector3(1.9, 0.1, 1.9)]:
-		var box := _trimesh_box(Vector3(0.2, 0.2, 0.2))
-		box.position = corner
-		add_child(box)
-		boxes.append(box)
+	var corners: Array[Vector3] = [Vector3(0.1, 0.1, 0.1), Vector3(1.9, 0.1, 1.9)]
+	var boxes := _trimesh_boxes(Vector3(0.2, 0.2, 0.2), corners)
 	await get_tree().process_frame
 	var log := WarningLog.new()
 	OS.add_logger(log)
@@ -261,10 +271,7 @@ func test_grid_map_cells_taken_out_are_baked_again_near_them() -> void:
 		map.set_cell_item(Vector3i(2, 0, k), GridMap.INVALID_CELL_ITEM)
 	sim.step(60)
 	var stats: Dictionary = sim.get_level_stats()
-	var through := 0
-	for p in sim.get_positions():
-		if p.y < SHELF_3D.x:
-			through += 1
+	var through := _through_and_deep_3d(sim.get_positions()).x
 	assert_lt(stats.last_bake_points, points * 3 / 4, "only the columns near the hole")
 	assert_gt(through, 20, "the water runs through the hole")
 	print(
