@@ -106,17 +106,17 @@ float segment_distance(VEC a, VEC b, VEC q) {
 }
 
 #ifdef DISTANCE_GRIDS
-// A distance grid's value at q (sph_core's DistanceGrid::distance): interpolated between its
-// points, and outside its box that of the box's nearest point plus the way to it.
-float grid_distance(ColliderBlock c, VEC q) {
+// Grid c's field from entry `first` (a value per point, x fastest) interpolated at q clamped
+// to the grid's box; in `outside`, how far q is from the box.
+float grid_value(ColliderBlock c, uint first, VEC q, out float outside) {
     VEC u = (q - c.extents.AXES) / c.extents.w;
     VEC last = VEC(c.grid_size.AXES) - 1.0;
     VEC clamped = clamp(u, VEC(0.0), last);
-    float outside = length(u - clamped) * c.extents.w;
+    outside = length(u - clamped) * c.extents.w;
     VEC base = min(floor(clamped), last - 1.0);
     VEC f = clamped - base;
     uint nx = c.grid_size.x;
-    uint at = c.first_entry + uint(base.x) + nx * uint(base.y);
+    uint at = first + uint(base.x) + nx * uint(base.y);
 #if DIM == 3
     uint layer = nx * c.grid_size.y;
     at += layer * uint(base.z);
@@ -125,11 +125,30 @@ float grid_distance(ColliderBlock c, VEC q) {
     at += layer;
     float high = mix(mix(distance_grids[at], distance_grids[at + 1u], f.x),
                      mix(distance_grids[at + nx], distance_grids[at + nx + 1u], f.x), f.y);
-    return mix(low, high, f.z) + outside;
+    return mix(low, high, f.z);
 #else
     return mix(mix(distance_grids[at], distance_grids[at + 1u], f.x),
-               mix(distance_grids[at + nx], distance_grids[at + nx + 1u], f.x), f.y) + outside;
+               mix(distance_grids[at + nx], distance_grids[at + nx + 1u], f.x), f.y);
 #endif
+}
+
+// A distance grid's value at q (sph_core's DistanceGrid::distance): interpolated between its
+// points, and outside its box that of the box's nearest point plus the way to it.
+float grid_distance(ColliderBlock c, VEC q) {
+    float outside;
+    float inside = grid_value(c, c.first_entry, q, outside);
+    return inside + outside;
+}
+
+// A distance grid's share correction at q (DistanceGrid::share_correction): its values follow
+// the grid's distances.
+float grid_share_correction(ColliderBlock c, VEC q) {
+    uint points = c.grid_size.x * c.grid_size.y;
+#if DIM == 3
+    points *= c.grid_size.z;
+#endif
+    float outside;
+    return grid_value(c, c.first_entry + points, q, outside);
 }
 #endif
 
@@ -378,8 +397,9 @@ vec2 share_beyond(float a) {
 // it would: the share of a full neighbourhood it takes (0 beyond h), and in `gradient` that
 // share's gradient in p. A ball takes its own table; a box the product over its axes of the
 // kernel's share between its two faces (within 2% of the true share at a corner, where the
-// plane through the nearest point counts two to three times too much); other shapes that
-// plane. A particle inside counts as on the surface. As the CPU's `Collider::wall_term`.
+// plane through the nearest point counts two to three times too much); a distance grid that
+// plane and its share correction; other shapes the plane. A particle inside counts as on the
+// surface. As the CPU's `Collider::wall_term`.
 float wall_term(uint k, VEC p, out VEC gradient) {
     gradient = VEC(0.0);
     float h = params.smoothing_radius;
@@ -392,6 +412,23 @@ float wall_term(uint k, VEC p, out VEC gradient) {
     if (distance >= h) {
         return 0.0;
     }
+#ifdef DISTANCE_GRIDS
+    if (c.kind == SHAPE_GRID) {
+        // The gradient by central differences of the whole share: the plane's kinks where two
+        // surfaces are equally near, which its correction evens out only at the grid's points.
+        float step = GRID_SHARE_STEP_FRACTION * h;
+        VEC slopes;
+        for (int axis = 0; axis < DIM; ++axis) {
+            VEC e = VEC(0.0);
+            e[axis] = step;
+            float up = wall_fraction(max(grid_distance(c, q + e), 0.0)).x + grid_share_correction(c, q + e);
+            float down = wall_fraction(max(grid_distance(c, q - e), 0.0)).x + grid_share_correction(c, q - e);
+            slopes[axis] = (up - down) / (2.0 * step);
+        }
+        gradient = rotate_by(c.rotation, slopes, false);
+        return clamp(wall_fraction(max(distance, 0.0)).x + grid_share_correction(c, q), 0.0, 1.0);
+    }
+#endif
     if (c.kind != SHAPE_BOX) {
         float d = max(distance, 0.0);
         vec2 wall = c.kind == SHAPE_BALL ? ball_fraction(d, c.extents.x) : wall_fraction(d);

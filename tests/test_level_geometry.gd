@@ -2,8 +2,9 @@ extends "res://tests/support/fluid_checks.gd"
 ## Level geometry in 2D, baked into distance grids: water rests on a TileMapLayer shelf (no
 ## particle deep inside, none through), a tile one pixel thick holds a falling column, the GPU
 ## follows its CPU twin over tiles, tiles on a layer outside the mask are ignored, and flipped
-## and transposed tiles stand where Godot's physics has them (the checks can fail). The 3D ones
-## are in tests/test_level_geometry_3d.gd.
+## and transposed tiles stand where Godot's physics has them, and water keeps off a tile basin's
+## corners as off a box basin's (the checks can fail). The 3D ones are in
+## tests/test_level_geometry_3d.gd.
 
 const TANK := Rect2(0, 0, 600, 300)
 const TILE := 16
@@ -118,7 +119,7 @@ func test_tiles_dug_out_are_baked_again_where_they_changed() -> void:
 		var shelf := _shelf(0)
 		var sim := _sim([Rect2(100, 40, 300, 140)], cpu)
 		sim.step(60)
-		var points: int = sim.get_level_stats().bytes / 4
+		var points: int = sim.get_level_stats().bytes / 8  # a distance and a share correction per point
 		assert_eq(sim.get_level_stats().last_bake_points, points, "the first bake is whole")
 		var through := _through_and_deep(sim.get_positions(), SHELF_TOP, SHELF_BOTTOM).x
 		assert_eq(through, 0, "none through the shelf before the hole")
@@ -163,7 +164,7 @@ func test_tile_layers_share_one_field() -> void:
 		assert_eq(held, Vector2i.ZERO, "none through the ledge or deep in it")
 	var stats: Dictionary = sim.get_level_stats()
 	assert_eq(stats.grids, 1, "one field for both layers")
-	var points: int = stats.bytes / 4
+	var points: int = stats.bytes / 8  # a distance and a share correction per point
 	ledge.free()
 	await wait_frames(2)
 	sim.step(60)
@@ -272,3 +273,64 @@ func test_flipped_and_transposed_tiles_stand_where_physics_has_them() -> void:
 		print("  %s: physics top %.1f px, lowest particle %.2f px" % [label, top, lowest])
 		sim.free()
 		shelf.free()
+
+
+## A pool resting in a tile basin keeps off its bottom corners as in the same basin made of
+## rectangle shapes (whose density term takes the corner's two walls exactly): the grid's share
+## corrections give the corner its second wall. With the plane through the nearest point alone,
+## the particles nearest the corners sit 2.3 px from them, against 3.3 px with the boxes.
+func test_water_keeps_off_a_tile_basin_corners_as_off_a_box_basin_corners() -> void:
+	var floor_top := 240.0
+	var inner := Vector2(208.0, 400.0)  # the walls' inner faces
+	var nearest := {}
+	for kind in ["boxes", "tiles"]:
+		var basin: Node = _basin_tiles() if kind == "tiles" else _basin_boxes()
+		await get_tree().physics_frame
+		var sum := 0.0
+		for cpu in [false, true]:
+			var sim := _sim([Rect2(inner.x + 2, 100, inner.y - inner.x - 4, 136)], cpu)
+			sim.step(300)
+			for corner in [Vector2(inner.x, floor_top), Vector2(inner.y, floor_top)]:
+				var closest := INF
+				for p in sim.get_positions():
+					closest = minf(closest, p.distance_to(corner))
+				sum += closest
+			assert_eq(await settled_rejected_count(sim), 0, kind + ": nothing rejected")
+			sim.free()
+		nearest[kind] = sum / 4.0
+		basin.free()
+	print(
+		(
+			"  nearest particle to a bottom corner: %.2f px (tiles) against %.2f px (boxes)"
+			% [nearest.tiles, nearest.boxes]
+		)
+	)
+	assert_gt(nearest.tiles, 0.85 * nearest.boxes, "the tiles' corners hold water off as boxes do")
+
+
+## A basin of 16 px tiles: a floor (y 240 to 256) from x 192 to 416 and walls 16 px wide on its
+## ends up to y 80, leaving x 208 to 400 inside.
+func _basin_tiles() -> TileMapLayer:
+	var layer := TileMapLayer.new()
+	layer.tile_set = _tile_set()
+	for column in range(12, 26):
+		layer.set_cell(Vector2i(column, 15), 0, Vector2i(0, 0))
+	for row in range(5, 15):
+		layer.set_cell(Vector2i(12, row), 0, Vector2i(0, 0))
+		layer.set_cell(Vector2i(25, row), 0, Vector2i(0, 0))
+	add_child(layer)
+	return layer
+
+
+## The basin of _basin_tiles as three rectangle shapes of one static body.
+func _basin_boxes() -> StaticBody2D:
+	var body := StaticBody2D.new()
+	for rect in [Rect2(192, 240, 224, 16), Rect2(192, 80, 16, 160), Rect2(400, 80, 16, 160)]:
+		var shape := CollisionShape2D.new()
+		var box := RectangleShape2D.new()
+		box.size = rect.size
+		shape.shape = box
+		shape.position = rect.get_center()
+		body.add_child(shape)
+	add_child(body)
+	return body

@@ -265,7 +265,7 @@ func test_grid_map_cells_taken_out_are_baked_again_near_them() -> void:
 	await get_tree().process_frame
 	var sim := _sim_3d()
 	sim.step(40)
-	var points: int = sim.get_level_stats().bytes / 4
+	var points: int = sim.get_level_stats().bytes / 8  # a distance and a share correction per point
 	assert_eq(sim.get_level_stats().last_bake_points, points, "the first bake is whole")
 	for k in 2:
 		map.set_cell_item(Vector3i(2, 0, k), GridMap.INVALID_CELL_ITEM)

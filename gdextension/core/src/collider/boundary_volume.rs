@@ -2,7 +2,7 @@
 //! neighbourhood it takes, counted as fluid at rest filling it.
 
 use super::shapes::rotate;
-use super::{Collider, Shape, NORMAL_STEP_FRACTION};
+use super::{Collider, Shape, GRID_SHARE_STEP_FRACTION, NORMAL_STEP_FRACTION};
 use crate::kernels::{ball_fraction, wall_fraction, WALL_SAMPLES};
 use crate::space::Space;
 
@@ -14,7 +14,9 @@ impl<S: Space> Collider<S> {
     /// takes the product over its axes of the kernel's share between its two faces, exact for
     /// a separable kernel and within 2% of spiky²'s at a corner, where the plane through the
     /// nearest point counts two to three times too much (and a floating box floats too high);
-    /// other shapes take that plane. A particle inside counts as on the surface.
+    /// a distance grid takes that plane and its share correction
+    /// ([`super::DistanceGrid::with_shares`]); other shapes take the plane. A particle inside
+    /// counts as on the surface.
     pub fn wall_term(
         &self,
         wall: &[f64; WALL_SAMPLES],
@@ -33,6 +35,22 @@ impl<S: Space> Collider<S> {
             Shape::Ball { radius } => {
                 let (share, slope) = ball_fraction(ball, distance.max(0.0), *radius, h);
                 return Some((share, normal() * slope));
+            }
+            Shape::Grid { grid } => {
+                // The gradient by central differences of the whole share: the plane's kinks
+                // where two surfaces are equally near, which its correction evens out only at
+                // the grid's points.
+                let share =
+                    |x: S::Vector| wall_fraction(wall, grid.distance(x).max(0.0), h).0 + grid.share_correction(x);
+                let step = GRID_SHARE_STEP_FRACTION * h;
+                let mut slopes = S::splat(0.0);
+                for axis in 0..S::DIM {
+                    let mut e = S::splat(0.0);
+                    e[axis] = step;
+                    slopes[axis] = (share(q + e) - share(q - e)) / (2.0 * step);
+                }
+                let at = wall_fraction(wall, distance.max(0.0), h).0 + grid.share_correction(q);
+                return Some((at.clamp(0.0, 1.0), rotate::<S>(&self.rotation, slopes, false)));
             }
             _ => {
                 let (share, slope) = wall_fraction(wall, distance.max(0.0), h);
@@ -74,9 +92,12 @@ impl<S: Space> Collider<S> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::collider::distance_grid::tests::cube;
+    use crate::collider::LevelGeometry;
     use crate::collider::TURN_30;
     use crate::space::{Space2, Space3};
     use glam::{DVec2, DVec3};
+    use std::sync::Arc;
 
     /// The kernel's share inside `c` for a particle at `p`, summed over a fine lattice (the
     /// kernel integrates to 1).
@@ -97,6 +118,86 @@ mod tests {
             }
         }
         sum * cell.powi(S::DIM as i32)
+    }
+
+    /// A level grid's share of a neighbourhood, and its gradient, over a flat face, in a
+    /// concave corner and at convex ones, against the kernel summed over the grid's own solid
+    /// (2D and 3D), with the lengths a fluid bakes with (cells of half a spacing). The plane
+    /// through the nearest point alone misses the concave corner's second wall (0.21 against
+    /// 0.32 beside it) and counts the convex corner's missing part (0.17 against 0.07).
+    #[test]
+    fn level_grids_take_their_share_at_corners() {
+        fn check<S: Space>(
+            level: LevelGeometry<S>,
+            region: (S::Vector, S::Vector),
+            spacing: f64,
+            points: &[S::Vector],
+        ) {
+            let unturned = if S::DIM == 2 {
+                [1.0, 0.0, 0.0, 0.0]
+            } else {
+                [0.0, 0.0, 0.0, 1.0]
+            };
+            let (wall, ball) = (
+                crate::kernels::wall_fraction_table::<S>(),
+                crate::kernels::ball_fraction_table::<S>(),
+            );
+            let (h, cell) = (1.0, 0.5 * spacing);
+            let grid = level.bake(region, cell, h + 2.0 * cell, 0.5 * spacing).expect("bakes");
+            let whole = grid.size.map(|n| 0..n as usize);
+            let grid = Arc::new(grid.with_shares(h, &whole));
+            let c = Collider::<S>::fixed(Shape::Grid { grid }, S::splat(0.0), unturned);
+            for &p in points {
+                let (share, gradient) = c.wall_term(&wall, &ball, p, h).expect("within h");
+                let sum = share_by_sum(&c, p, h);
+                assert!((share - sum).abs() < 0.035, "at {p:?}: {share} against {sum}");
+                for axis in 0..S::DIM {
+                    let mut e = S::splat(0.0);
+                    e[axis] = 0.05;
+                    let slope = (share_by_sum(&c, p + e, h) - share_by_sum(&c, p - e, h)) / 0.1;
+                    assert!(
+                        (gradient[axis] - slope).abs() < 0.04 + 0.25 * slope.abs(),
+                        "at {p:?}, axis {axis}: {gradient:?} against {slope}"
+                    );
+                }
+            }
+        }
+        // A floor from x -3 to 3 (y 0 to 1) with a wall on its right end (x 2 to 3, up to y -3).
+        let rect = |x0: f64, y0: f64, x1: f64, y1: f64| {
+            vec![
+                DVec2::new(x0, y0),
+                DVec2::new(x1, y0),
+                DVec2::new(x1, y1),
+                DVec2::new(x0, y1),
+            ]
+        };
+        let mut level = LevelGeometry::<Space2>::new();
+        level.add_polygons(&[rect(-3.0, 0.0, 3.0, 1.0), rect(2.0, -3.0, 3.0, 0.0)], 0.4);
+        let points = [
+            (0.0, -0.3),
+            (1.7, -0.3),
+            (1.8, -0.15),
+            (-3.2, -0.2),
+            (-3.1, 0.5),
+            (1.8, -3.2),
+        ];
+        let region = (DVec2::new(-5.0, -5.0), DVec2::new(5.0, 3.0));
+        check(level, region, 1.0 / 2.5, &points.map(|(x, y)| DVec2::new(x, y)));
+        // The same in 3D, y up, 3 deep in z.
+        let mut level = LevelGeometry::<Space3>::new();
+        let mut mesh = cube(DVec3::new(-3.0, -1.0, -3.0), DVec3::new(3.0, 0.0, 3.0));
+        mesh.extend(cube(DVec3::new(2.0, 0.0, -3.0), DVec3::new(3.0, 3.0, 3.0)));
+        level.add_mesh(&mesh, 0.5);
+        let points = [
+            (0.0, 0.3, 0.0),
+            (1.7, 0.3, 0.0),
+            (1.8, 0.15, 0.1),
+            (-3.2, 0.2, 0.0),
+            (-3.1, -0.5, 0.2),
+            (1.8, 3.2, 0.0),
+        ];
+        let region = (DVec3::new(-4.5, -2.5, -1.5), DVec3::new(4.0, 4.0, 1.5));
+        check(level, region, 1.0 / 2.0, &points.map(|(x, y, z)| DVec3::new(x, y, z)));
     }
 
     /// A turned box's share of a neighbourhood beside a face and at a corner, and a disc's and

@@ -30,12 +30,33 @@ pub struct DistanceGrid<S: Space> {
     pub size: [u32; 3],
     /// The distances, f32 as the GPU reads them.
     pub values: Vec<f32>,
+    /// Per point, what the solid adds to the density constraint's wall share beyond the plane
+    /// through the nearest point ([`Self::with_shares`]); empty for none (0 everywhere). The
+    /// GPU reads them after the distances.
+    pub shares: Vec<f32>,
 }
 
 impl<S: Space> DistanceGrid<S> {
     /// The interpolated distance at `q` (shape frame); outside the grid, that of the nearest
     /// point of its box plus the way to it.
     pub fn distance(&self, q: S::Vector) -> f64 {
+        let (distance, outside) = self.interpolate(&self.values, q);
+        distance + outside
+    }
+
+    /// The interpolated share correction at `q` (shape frame; outside the grid, that of the
+    /// box's nearest point): what the density constraint adds to the share of the plane
+    /// through the nearest point.
+    pub fn share_correction(&self, q: S::Vector) -> f64 {
+        if self.shares.is_empty() {
+            return 0.0;
+        }
+        self.interpolate(&self.shares, q).0
+    }
+
+    /// `field` (a value per point) interpolated at `q` clamped to the box, and how far `q` is
+    /// from the box.
+    fn interpolate(&self, field: &[f32], q: S::Vector) -> (f64, f64) {
         let mut base = [0usize; 3];
         let mut frac = [0.0f64; 3];
         let mut outside = 0.0;
@@ -59,9 +80,95 @@ impl<S: Space> DistanceGrid<S> {
                 index += (base[axis] + bit) * stride;
                 weight *= if bit == 1 { frac[axis] } else { 1.0 - frac[axis] };
             }
-            sum += weight * self.values[index] as f64;
+            sum += weight * field[index] as f64;
         }
-        sum + outside.sqrt()
+        (sum, outside.sqrt())
+    }
+
+    /// This grid with its share corrections set at the points of `window` (index ranges per
+    /// axis) and as far about it as they read (every point: the grid's whole size). At a point
+    /// within `h` of the surface, the correction is the share of a spiky² neighbourhood of
+    /// support `h` that the solid takes less the share that the plane through the nearest
+    /// point takes, both summed over the same samples (grid points about `h / 4` apart, each
+    /// counted solid by its distance over a sample's width), so that it is 0 at a flat
+    /// surface, where the plane's share is exact, and gives concave corners their second wall
+    /// and convex edges their missing part (as a volume map does, Bender et al. 2019).
+    pub fn with_shares(mut self, h: f64, window: &[std::ops::Range<usize>; 3]) -> Self {
+        let points = self.values.len();
+        if self.shares.len() != points {
+            self.shares = vec![0.0; points];
+        }
+        let stride = ((h / (4.0 * self.cell)).floor() as usize).max(1);
+        let width = stride as f64 * self.cell;
+        let steps = (h / width).ceil() as i64;
+        let z_steps = if S::DIM == 3 { steps } else { 0 };
+        let mut samples: Vec<([i64; 3], DVec3, f64)> = Vec::new();
+        for k in -z_steps..=z_steps {
+            for j in -steps..=steps {
+                for i in -steps..=steps {
+                    let offset = DVec3::new(i as f64, j as f64, k as f64) * width;
+                    let r = offset.length();
+                    if r < h {
+                        let s = stride as i64;
+                        samples.push(([i * s, j * s, k * s], offset, (1.0 - r / h).powi(2)));
+                    }
+                }
+            }
+        }
+        let total: f64 = samples.iter().map(|s| s.2).sum();
+        let size = self.size.map(|n| n as i64);
+        let grow = steps as usize * stride + 1;
+        let grown: [std::ops::Range<usize>; 3] = std::array::from_fn(|axis| {
+            window[axis].start.saturating_sub(grow)..(window[axis].end + grow).min(self.size[axis] as usize)
+        });
+        let values = &self.values;
+        let value = |p: [i64; 3]| {
+            let [i, j, k] = std::array::from_fn(|axis| p[axis].clamp(0, size[axis] - 1) as usize);
+            values[(k * size[1] as usize + j) * size[0] as usize + i] as f64
+        };
+        let solid = |d: f64| (0.5 - d / width).clamp(0.0, 1.0);
+        let rows: Vec<(usize, Vec<f32>)> = grown[2]
+            .clone()
+            .flat_map(|k| grown[1].clone().map(move |j| (k, j)))
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|(k, j)| {
+                let row = grown[0]
+                    .clone()
+                    .map(|i| {
+                        let at = [i as i64, j as i64, k as i64];
+                        let d = value(at);
+                        if d.abs() >= h {
+                            return 0.0;
+                        }
+                        let mut normal = DVec3::ZERO;
+                        for axis in 0..S::DIM {
+                            let (mut up, mut down) = (at, at);
+                            up[axis] += 1;
+                            down[axis] -= 1;
+                            normal[axis] = value(up) - value(down);
+                        }
+                        let Some(normal) = normal.try_normalize() else {
+                            return 0.0;
+                        };
+                        let mut sum = 0.0;
+                        for (step, offset, weight) in &samples {
+                            let there = value([at[0] + step[0], at[1] + step[1], at[2] + step[2]]);
+                            sum += weight * (solid(there) - solid(d + normal.dot(*offset)));
+                        }
+                        (sum / total) as f32
+                    })
+                    .collect();
+                (
+                    (k * self.size[1] as usize + j) * self.size[0] as usize + grown[0].start,
+                    row,
+                )
+            })
+            .collect();
+        for (at, row) in rows {
+            self.shares[at..at + row.len()].copy_from_slice(&row);
+        }
+        self
     }
 
     /// The largest distance from the shape's origin to the grid's box.
@@ -74,9 +181,9 @@ impl<S: Space> DistanceGrid<S> {
         far.sqrt()
     }
 
-    /// Bytes the values take.
+    /// Bytes the distances and share corrections take.
     pub fn bytes(&self) -> usize {
-        self.values.len() * 4
+        (self.values.len() + self.shares.len()) * 4
     }
 }
 
@@ -353,6 +460,7 @@ impl<S: Space> LevelGeometry<S> {
             cell,
             size,
             values: self.values(region.0, cell, size, &window, band, shell),
+            shares: Vec::new(),
         })
     }
 
@@ -732,7 +840,7 @@ fn closest_on_triangle(t: &Piece, q: DVec3) -> DVec3 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use crate::space::{Space2, Space3};
     use glam::DVec2;
@@ -974,7 +1082,8 @@ mod tests {
         assert!((grid.distance(DVec2::new(20.0, 4.0)) - 3.0).abs() < 0.1);
     }
 
-    fn cube(lo: DVec3, hi: DVec3) -> Vec<[DVec3; 3]> {
+    /// The twelve triangles of the box `lo`-`hi`, wound outwards.
+    pub(in crate::collider) fn cube(lo: DVec3, hi: DVec3) -> Vec<[DVec3; 3]> {
         let corner = |k: usize| DVec3::new([lo.x, hi.x][k & 1], [lo.y, hi.y][(k >> 1) & 1], [lo.z, hi.z][k >> 2]);
         // Each face as two triangles, wound outwards.
         let faces = [

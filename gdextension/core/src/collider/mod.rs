@@ -36,6 +36,10 @@ pub const MAX_COLLIDER_VERTICES: usize = 8192;
 pub const COLLIDER_MARGIN_FRACTION: f64 = 0.05;
 /// The finite-difference step of a shape's normal, as a fraction of `h`.
 pub const NORMAL_STEP_FRACTION: f64 = 1.0e-3;
+/// The finite-difference step of a distance grid's wall share, as a fraction of `h`: wide
+/// enough to even out the kink of the plane through the nearest point where two surfaces are
+/// equally near.
+pub const GRID_SHARE_STEP_FRACTION: f64 = 0.02;
 
 /// One shape placed in the fluid's frame, with the motion of its body.
 #[derive(Clone, Debug, PartialEq)]

@@ -361,6 +361,7 @@ mod tests {
                     cell: 1.0,
                     size: [2, 2, 2],
                     values: vec![0.0; 8],
+                    shares: Vec::new(),
                 }),
             },
         ];

@@ -26,6 +26,8 @@ pub struct LevelScale<S: Space> {
     pub reach: (S::Vector, S::Vector),
     /// The grid's cell.
     pub cell: f64,
+    /// The kernel's support radius, over which the grid's wall shares are summed.
+    pub support: f64,
     /// How far from the surface the distance is exact.
     pub band: f64,
     /// Half the thickness open and thin geometry is given.
@@ -44,6 +46,7 @@ impl<S: Space> LevelScale<S> {
         LevelScale {
             reach: (params.bounds_min - S::splat(grow), params.bounds_max + S::splat(grow)),
             cell,
+            support: params.smoothing_radius,
             band,
             shell: (0.5 * spacing).max(cell),
             thin: 2.0 * cell,
@@ -56,7 +59,7 @@ impl<S: Space> LevelScale<S> {
             self.reach.0[axis].to_bits().hash(state);
             self.reach.1[axis].to_bits().hash(state);
         }
-        [self.cell, self.band, self.shell, self.thin]
+        [self.cell, self.support, self.band, self.shell, self.thin]
             .map(f64::to_bits)
             .hash(state);
     }
@@ -398,14 +401,14 @@ impl<S: Space> LevelGrids<S> {
             }
             let window = geometry.changed_points(&from.geometry, old_grid, scale.band + scale.shell);
             self.last_bake_points += window.iter().map(|w| w.len()).product::<usize>();
-            Some(Ok(geometry.rebake(old_grid, &window, scale.band, scale.shell)))
+            let grid = geometry.rebake(old_grid, &window, scale.band, scale.shell);
+            Some(Ok(grid.with_shares(scale.support, &window)))
         });
         let grid = partial.unwrap_or_else(|| {
-            let grid = geometry.bake(area, scale.cell, scale.band, scale.shell);
-            if let Ok(g) = &grid {
-                self.last_bake_points += g.values.len();
-            }
-            grid
+            let grid = geometry.bake(area, scale.cell, scale.band, scale.shell)?;
+            self.last_bake_points += grid.values.len();
+            let whole = grid.size.map(|n| 0..n as usize);
+            Ok(grid.with_shares(scale.support, &whole))
         });
         let from = grid.is_ok().then_some(BakedFrom {
             geometry,

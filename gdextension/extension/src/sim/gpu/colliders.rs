@@ -11,7 +11,7 @@ use super::layout::{ColliderBlock, BODY_PUSH_CHANNELS};
 use crate::sim::Dimension;
 
 /// The distance grids in the grid buffer: each grid (by identity) and the index of its first
-/// value.
+/// value; a grid's distances are followed by as many share corrections.
 pub(super) struct GridTable<S: Dimension> {
     grids: Vec<(Arc<DistanceGrid<S>>, u32)>,
 }
@@ -32,7 +32,7 @@ impl<S: Dimension> GridTable<S> {
             if let Shape::Grid { grid } = &c.shape {
                 if table.first_value(grid).is_none() {
                     table.grids.push((grid.clone(), next));
-                    next += grid.values.len() as u32;
+                    next += 2 * grid.values.len() as u32;
                 }
             }
         }
@@ -54,9 +54,18 @@ impl<S: Dimension> GridTable<S> {
         self.grids.iter().find(|(g, _)| Arc::ptr_eq(g, grid)).map(|&(_, at)| at)
     }
 
-    /// Every grid's values, in order.
+    /// Every grid's distances and share corrections (0 where it has none), in order.
     pub(super) fn values(&self) -> Vec<f32> {
-        self.grids.iter().flat_map(|(g, _)| g.values.iter().copied()).collect()
+        let mut values = Vec::new();
+        for (g, _) in &self.grids {
+            values.extend_from_slice(&g.values);
+            if g.shares.len() == g.values.len() {
+                values.extend_from_slice(&g.shares);
+            } else {
+                values.resize(values.len() + g.values.len(), 0.0);
+            }
+        }
+        values
     }
 
     /// How many grids there are.

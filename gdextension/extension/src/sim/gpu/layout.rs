@@ -4,7 +4,7 @@
 //! and a test checks that the Rust field offsets equal GLSL's std430 offsets. The seed's 3D port
 //! broke on exactly such a mismatch.
 
-use sph_core::collider::{COLLIDER_MARGIN_FRACTION, MAX_SWEEP_STEPS, NORMAL_STEP_FRACTION};
+use sph_core::collider::{COLLIDER_MARGIN_FRACTION, GRID_SHARE_STEP_FRACTION, MAX_SWEEP_STEPS, NORMAL_STEP_FRACTION};
 use sph_core::field::{FIELD_CELL_WORDS, FIELD_SHARE_QUANTUM};
 use sph_core::hash::HASH_PRIMES;
 use sph_core::solver::{
@@ -654,6 +654,9 @@ pub fn generated_header() -> String {
         "#define COLLIDER_MARGIN_FRACTION {COLLIDER_MARGIN_FRACTION:e}\n"
     ));
     s.push_str(&format!("#define NORMAL_STEP_FRACTION {NORMAL_STEP_FRACTION:e}\n"));
+    s.push_str(&format!(
+        "#define GRID_SHARE_STEP_FRACTION {GRID_SHARE_STEP_FRACTION:e}\n"
+    ));
     s.push_str(&format!("#define MAX_SWEEP_STEPS {MAX_SWEEP_STEPS}\n"));
     s.push_str(&format!("#define NO_BODY {NO_BODY}u\n"));
     s.push_str(&format!("#define WALL_SAMPLES {WALL_SAMPLES}\n"));
