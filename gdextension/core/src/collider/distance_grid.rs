@@ -101,32 +101,50 @@ impl<S: Space> DistanceGrid<S> {
         let stride = ((h / (4.0 * self.cell)).floor() as usize).max(1);
         let width = stride as f64 * self.cell;
         let steps = (h / width).ceil() as i64;
+        let reach = steps * stride as i64;
         let z_steps = if S::DIM == 3 { steps } else { 0 };
-        let mut samples: Vec<([i64; 3], DVec3, f64)> = Vec::new();
+        let size = self.size.map(|n| n as i64);
+        // The samples: each one's step in points, its index step, its kernel weight, and its
+        // offset by axis (apart, so that the plane's sum runs in vector lanes).
+        let (mut steps_at, mut index_steps, mut weights) = (Vec::new(), Vec::new(), Vec::new());
+        let mut offsets = [Vec::new(), Vec::new(), Vec::new()];
         for k in -z_steps..=z_steps {
             for j in -steps..=steps {
                 for i in -steps..=steps {
                     let offset = DVec3::new(i as f64, j as f64, k as f64) * width;
                     let r = offset.length();
                     if r < h {
-                        let s = stride as i64;
-                        samples.push(([i * s, j * s, k * s], offset, (1.0 - r / h).powi(2)));
+                        let step = [i, j, k].map(|n| n * stride as i64);
+                        let index = (step[2] * size[1] + step[1]) * size[0] + step[0];
+                        steps_at.push(step);
+                        index_steps.push(index);
+                        weights.push((1.0 - r / h).powi(2) as f32);
+                        for axis in 0..3 {
+                            offsets[axis].push(offset[axis] as f32);
+                        }
                     }
                 }
             }
         }
-        let total: f64 = samples.iter().map(|s| s.2).sum();
-        let size = self.size.map(|n| n as i64);
-        let grow = steps as usize * stride + 1;
+        let total: f32 = weights.iter().sum();
+        // The index steps from the lowest sample, so that an inner point's are plain indices.
+        let lowest = -index_steps.iter().copied().min().unwrap_or(0);
+        let index_steps: Vec<usize> = index_steps.iter().map(|&n| (n + lowest) as usize).collect();
+        let lowest = lowest as usize;
+        let grow = reach as usize + 1;
         let grown: [std::ops::Range<usize>; 3] = std::array::from_fn(|axis| {
             window[axis].start.saturating_sub(grow)..(window[axis].end + grow).min(self.size[axis] as usize)
         });
         let values = &self.values;
-        let value = |p: [i64; 3]| {
-            let [i, j, k] = std::array::from_fn(|axis| p[axis].clamp(0, size[axis] - 1) as usize);
-            values[(k * size[1] as usize + j) * size[0] as usize + i] as f64
+        let index = |p: [i64; 3]| {
+            let [i, j, k] = std::array::from_fn(|axis| p[axis].clamp(0, size[axis] - 1));
+            ((k * size[1] + j) * size[0] + i) as usize
         };
-        let solid = |d: f64| (0.5 - d / width).clamp(0.0, 1.0);
+        let per_width = 1.0 / width as f32;
+        let solid = |d: f32| (0.5 - d * per_width).clamp(0.0, 1.0);
+        // Where a particle can be: outside, or inside by less than the interpolation reaches
+        // from the skin.
+        let (deepest, farthest) = (-2.0 * self.cell as f32, h as f32);
         let rows: Vec<(usize, Vec<f32>)> = grown[2]
             .clone()
             .flat_map(|k| grown[1].clone().map(move |j| (k, j)))
@@ -137,26 +155,39 @@ impl<S: Space> DistanceGrid<S> {
                     .clone()
                     .map(|i| {
                         let at = [i as i64, j as i64, k as i64];
-                        let d = value(at);
-                        if d.abs() >= h {
+                        let here = index(at);
+                        let d = values[here];
+                        if d <= deepest || d >= farthest {
                             return 0.0;
                         }
-                        let mut normal = DVec3::ZERO;
-                        for axis in 0..S::DIM {
+                        let mut normal = [0.0f32; 3];
+                        for (axis, n) in normal.iter_mut().enumerate().take(S::DIM) {
                             let (mut up, mut down) = (at, at);
                             up[axis] += 1;
                             down[axis] -= 1;
-                            normal[axis] = value(up) - value(down);
+                            *n = values[index(up)] - values[index(down)];
                         }
-                        let Some(normal) = normal.try_normalize() else {
+                        let Some(normal) = glam::Vec3::from_array(normal).try_normalize() else {
                             return 0.0;
                         };
-                        let mut sum = 0.0;
-                        for (step, offset, weight) in &samples {
-                            let there = value([at[0] + step[0], at[1] + step[1], at[2] + step[2]]);
-                            sum += weight * (solid(there) - solid(d + normal.dot(*offset)));
-                        }
-                        (sum / total) as f32
+                        let [ox, oy, oz] = &offsets;
+                        let plane: f32 = (weights.iter().zip(ox).zip(oy).zip(oz))
+                            .map(|(((w, x), y), z)| w * solid(d + normal.x * x + normal.y * y + normal.z * z))
+                            .sum();
+                        let inner = (0..S::DIM).all(|axis| at[axis] >= reach && at[axis] + reach < size[axis]);
+                        let sum: f32 = if inner {
+                            let base = &values[here - lowest..];
+                            (index_steps.iter().zip(&weights))
+                                .map(|(&step, w)| w * solid(base[step]))
+                                .sum()
+                        } else {
+                            (steps_at.iter().zip(&weights))
+                                .map(|(step, w)| {
+                                    w * solid(values[index([at[0] + step[0], at[1] + step[1], at[2] + step[2]])])
+                                })
+                                .sum()
+                        };
+                        (sum - plane) / total
                     })
                     .collect();
                 (
@@ -1102,7 +1133,8 @@ pub(super) mod tests {
     }
 
     /// A height field with one vertex raised, beside a closed box that stays, baked again only
-    /// near the vertex: bit for bit the whole bake, in fewer than half its points.
+    /// near the vertex: bit for bit the whole bake, in fewer than half its points, share
+    /// corrections included.
     #[test]
     fn an_edited_height_field_is_baked_again_where_it_changed() {
         let surface = |raised: f64| {
@@ -1136,6 +1168,13 @@ pub(super) mod tests {
         );
         assert_ne!(whole, grid, "the edit changes the grid");
         assert_eq!(after.rebake(&grid, &window, 0.06, 0.02), whole, "as a whole bake");
+        // The share corrections too, set again about the window (h 0.04: the band less two
+        // cells).
+        let all = grid.size.map(|n| 0..n as usize);
+        let (grid, whole) = (grid.with_shares(0.04, &all), whole.with_shares(0.04, &all));
+        let rebaked = after.rebake(&grid, &window, 0.06, 0.02).with_shares(0.04, &window);
+        assert!(rebaked.shares != grid.shares, "the edit changes the share corrections");
+        assert_eq!(rebaked, whole, "share corrections as a whole bake's");
     }
 
     /// A closed box mesh: negative inside by the crossings, the distance to its faces outside;
