@@ -334,3 +334,51 @@ func _basin_boxes() -> StaticBody2D:
 		body.add_child(shape)
 	add_child(body)
 	return body
+
+
+## A tile layer that a script moves every frame (a moving platform: a basin of tiles with water
+## in it) counts as moving after two frames: all its tiles get a grid of their own, baked once and
+## moved by its transform, not a bake every frame, and the water stays in it; once the layer has
+## rested half a second it joins the still field again.
+func test_a_tile_layer_moved_each_frame_is_not_baked_each_frame() -> void:
+	var shelf := _shelf(0)
+	var platform := TileMapLayer.new()
+	platform.tile_set = _tile_set()
+	for column in range(13, 23):
+		platform.set_cell(Vector2i(column, 8), 0, Vector2i(0, 0))
+	for row in range(5, 8):
+		platform.set_cell(Vector2i(13, row), 0, Vector2i(0, 0))
+		platform.set_cell(Vector2i(22, row), 0, Vector2i(0, 0))
+	add_child(platform)
+	await get_tree().physics_frame
+	var sim := _sim([Rect2(226, 84, 124, 40)])
+	sim.step(60)
+	var first: int = sim.get_level_stats().bakes
+	var worst := 0
+	for k in 20:
+		platform.position.x += 1.0
+		sim.step(1)
+		# Below the basin's floor top (y 128) by more than half a spacing, within its span.
+		var span := Vector2(208.0, 368.0) + Vector2.ONE * platform.position.x
+		var through := 0
+		for p in sim.get_positions():
+			if p.x > span.x and p.x < span.y and p.y > 128.0 + 0.5 * WATER_SPACING:
+				through += 1
+		worst = maxi(worst, through)
+	var moving: Dictionary = sim.get_level_stats()
+	assert_lt(moving.bakes - first, 5, "a few bakes, not one for each of the 20 frames")
+	assert_eq(moving.grids, 2, "its own grid beside the still field")
+	assert_eq(worst, 0, "the moving basin holds its water")
+	for k in 35:
+		sim.step(1)
+	var rested: Dictionary = sim.get_level_stats()
+	assert_eq(rested.grids, 1, "at rest it joins the field again")
+	print(
+		(
+			"  %d bakes over 20 frames of motion, %d grids; %d at rest; at most %d through"
+			% [moving.bakes - first, moving.grids, rested.grids, worst]
+		)
+	)
+	sim.free()
+	shelf.free()
+	platform.free()

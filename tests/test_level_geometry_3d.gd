@@ -194,37 +194,45 @@ func test_a_trimesh_conveyor_keeps_a_grid_of_its_own() -> void:
 		belt.free()
 
 
-## A static trimesh body that a script moves every frame counts as moving after two frames: it
-## gets a grid of its own, baked once and moved by its transform, not a bake every frame; once it
-## has rested half a second it joins the still field again.
-func test_a_static_trimesh_moved_each_frame_is_not_baked_each_frame() -> void:
+## A static trimesh body, or a CSG box, that a script moves every frame counts as moving after two
+## frames: it gets a grid of its own, baked once and moved by its transform, not a bake every
+## frame; once it has rested half a second it joins the still field again.
+func test_a_trimesh_or_csg_moved_each_frame_is_not_baked_each_frame() -> void:
 	var slab: StaticBody3D = _slab_3d("trimesh")
-	var lift := _trimesh_box(Vector3(0.1, 0.05, 0.1))
-	lift.position = Vector3(0.2, 0.3, 0.1)
-	add_child(lift)
-	await get_tree().process_frame
-	var sim := _sim_3d()
-	sim.step(1)
-	var first: int = sim.get_level_stats().bakes
-	for k in 20:
-		lift.position.y += 0.002
+	for kind in ["trimesh", "csg"]:
+		var lift: Node3D
+		if kind == "trimesh":
+			lift = _trimesh_box(Vector3(0.1, 0.05, 0.1))
+		else:
+			var csg := CSGBox3D.new()
+			csg.size = Vector3(0.1, 0.05, 0.1)
+			csg.use_collision = true
+			lift = csg
+		lift.position = Vector3(0.2, 0.3, 0.1)
+		add_child(lift)
+		await get_tree().process_frame
+		var sim := _sim_3d()
 		sim.step(1)
-	var moving: Dictionary = sim.get_level_stats()
-	assert_lt(moving.bakes - first, 5, "a few bakes, not one for each of the 20 frames")
-	assert_eq(moving.grids, 2, "its own grid beside the still field")
-	for k in 35:
-		sim.step(1)
-	var rested: Dictionary = sim.get_level_stats()
-	assert_eq(rested.grids, 1, "at rest it joins the field again")
-	print(
-		(
-			"  %d bakes over 20 frames of motion, %d grids; %d at rest"
-			% [moving.bakes - first, moving.grids, rested.grids]
+		var first: int = sim.get_level_stats().bakes
+		for k in 20:
+			lift.position.y += 0.002
+			sim.step(1)
+		var moving: Dictionary = sim.get_level_stats()
+		assert_lt(moving.bakes - first, 5, kind + ": a few bakes, not one for each of the 20 frames")
+		assert_eq(moving.grids, 2, kind + ": its own grid beside the still field")
+		for k in 35:
+			sim.step(1)
+		var rested: Dictionary = sim.get_level_stats()
+		assert_eq(rested.grids, 1, kind + ": at rest it joins the field again")
+		print(
+			(
+				"  %s: %d bakes over 20 frames of motion, %d grids; %d at rest"
+				% [kind, moving.bakes - first, moving.grids, rested.grids]
+			)
 		)
-	)
-	sim.free()
+		sim.free()
+		lift.free()
 	slab.free()
-	lift.free()
 
 
 ## Two static trimesh boxes at opposite corners of large bounds, with cells so fine that one

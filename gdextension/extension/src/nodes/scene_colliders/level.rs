@@ -14,7 +14,7 @@ use std::sync::Arc;
 
 use godot::prelude::*;
 use sph_core::collider::{DistanceGrid, LevelGeometry};
-use sph_core::{FluidParams, Space};
+use sph_core::{Collider, FluidParams, Shape, Space};
 
 use super::LevelStats;
 
@@ -325,6 +325,25 @@ impl<S: Space> LevelGrids<S> {
             Err(e) => return Err(e.clone()),
         }
         Ok(())
+    }
+
+    /// `source`'s geometry from `build()` (in its own frame, placed at `place` in the fluid's),
+    /// kept as `keeping` says: into the still field (`Ok(None)`), or as a collider on a grid of
+    /// its own over `region` of its frame (`Ok(None)` when nothing of it is there).
+    pub fn keep(
+        &mut self,
+        (source, keeping): (InstanceId, Keeping),
+        scale: &LevelScale<S>,
+        key: impl Hash,
+        place: (S::Vector, sph_core::Rotation),
+        region: (S::Vector, S::Vector),
+        build: impl FnOnce() -> Result<LevelGeometry<S>, String>,
+    ) -> Result<Option<Collider<S>>, String> {
+        if keeping == Keeping::Merged {
+            return self.add_still(source, scale, key, place, build).map(|()| None);
+        }
+        let grid = self.grid(source, scale, key, region, build)?;
+        Ok(grid.map(|grid| Collider::fixed(Shape::Grid { grid }, place.0, place.1)))
     }
 
     /// The still sources' grids, in the fluid's frame: one field for them all (the last one

@@ -240,6 +240,34 @@ impl<S: Space, B: GodotClass + Inherits<Node>> Tracker<S, B> {
     }
 }
 
+/// What a level node (a tile layer, grid map or CSG shape, not a body) gave: nothing when it
+/// joined the still field, a collider of its own grid when it moves (added when in `reach`
+/// and within the limits, with the velocity of its motion since the last gathering), or why it
+/// is ignored.
+fn add_level_node<S: Space, B: GodotClass + Inherits<Node>>(
+    t: &mut Tracker<S, B>,
+    (node, what): (&Gd<Node>, &str),
+    kept: Result<Option<Collider<S>>, String>,
+    reach: (S::Vector, S::Vector),
+    found: &mut Gathered<S>,
+) {
+    match kept {
+        Ok(Some(mut collider)) => {
+            if in_reach(&collider, reach) && t.fits(&collider.shape, found.colliders.len()) {
+                if let Some((v, w)) = t.motion(node.instance_id(), collider.centre, collider.rotation) {
+                    (collider.linear_velocity, collider.angular_velocity) = (v, w);
+                }
+                found.colliders.push(collider);
+            }
+        }
+        Ok(None) => {}
+        Err(why) => found.messages.push((
+            Warning::UnsupportedShape(node.instance_id()),
+            format!("{what} '{}': {why}; ignored", node.get_name()),
+        )),
+    }
+}
+
 /// Puts the still level geometry's grids (one, unless it would be too large) first among
 /// `found`'s colliders, ahead of the shapes the limits may leave out, or says why one cannot be
 /// baked.

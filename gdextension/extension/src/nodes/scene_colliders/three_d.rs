@@ -13,7 +13,7 @@ use sph_core::{push_share, BodySum, Collider, Shape, Space3, MAX_PUSH_GRAVITIES,
 use crate::sim::driver::Warning;
 
 use super::level::{bits, Keeping, LevelGrids, LevelScale};
-use super::{add_still_grids, in_reach, Gathered, Tracker};
+use super::{add_level_node, add_still_grids, in_reach, Gathered, Tracker};
 
 /// The colliders of a 3D fluid node's world.
 pub struct SceneColliders3D {
@@ -240,12 +240,8 @@ impl SceneColliders3D {
                 continue;
             }
             let at = to_fluid * node.get_global_transform();
-            if let Err(why) = level_node(&mut self.levels, level, &node, at, mask) {
-                found.messages.push((
-                    Warning::UnsupportedShape(node.instance_id()),
-                    format!("'{}': {why}; it is ignored", node.get_name()),
-                ));
-            }
+            let kept = level_node(&mut self.levels, level, &node, at, mask);
+            add_level_node(t, (&node.upcast(), "the level node"), kept, level.reach, &mut found);
         }
         add_still_grids(t, &mut self.levels, level, &mut found);
         self.levels.end();
@@ -344,16 +340,13 @@ fn level_shape(
         }
         Ok(geometry)
     };
-    let up = DQuat::from_array(rotation) * DVec3::Y;
-    if keeping == Keeping::Merged && (height.is_none() || up.y > 1.0 - 1e-9) {
-        return Some(
-            levels
-                .add_still(source, scale, key, (centre, rotation), build)
-                .map(|()| None),
-        );
-    }
-    let grid = levels.grid(source, scale, key, region, build);
-    Some(grid.map(|g| g.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation))))
+    let upright = height.is_none() || (DQuat::from_array(rotation) * DVec3::Y).y > 1.0 - 1e-9;
+    let keeping = if keeping == Keeping::Merged && !upright {
+        Keeping::Still
+    } else {
+        keeping
+    };
+    Some(levels.keep((source, keeping), scale, key, (centre, rotation), region, build))
 }
 
 /// A height map's surface as triangles, two per cell (the map is centred on its origin, one unit
@@ -437,14 +430,14 @@ fn prism(
         geometry.add_mesh(&triangles, scale.thin);
         Ok(geometry)
     };
-    let source = polygon.instance_id();
-    if keeping == Keeping::Merged {
-        return levels
-            .add_still(source, scale, key, (centre, rotation), build)
-            .map(|()| None);
-    }
-    let grid = levels.grid(source, scale, key, region, build)?;
-    Ok(grid.map(|grid| Collider::fixed(Shape::Grid { grid }, centre, rotation)))
+    levels.keep(
+        (polygon.instance_id(), keeping),
+        scale,
+        key,
+        (centre, rotation),
+        region,
+        build,
+    )
 }
 
 /// What a source placed by `at` (scale `size`) is baked over, and the numbers of its place that
@@ -479,26 +472,30 @@ fn transform_bits(at: Transform3D) -> Vec<u32> {
 }
 
 /// A grid map's cells, or a root CSG shape with collision, on a layer of `mask`, placed by
-/// `at`, into the still field (nothing for a node of neither kind).
+/// `at`: into the still field, or on a grid of its own as a collider when a script moves it
+/// (nothing for a node of neither kind).
 fn level_node(
     levels: &mut LevelGrids<Space3>,
     scale: &LevelScale<Space3>,
     node: &Gd<Node3D>,
     at: Transform3D,
     mask: u32,
-) -> Result<(), String> {
+) -> Result<Option<Collider<Space3>>, String> {
     let (size, centre, rotation) = placement(at);
+    let keeping = levels.keeping(node.instance_id(), Keeping::Merged, transform_bits(at));
+    let (region, place) = bake_region(at, size, scale, keeping == Keeping::Moving);
+    let kept = (node.instance_id(), keeping);
     if let Ok(map) = node.clone().try_cast::<GridMap>() {
         let Some(library) = map.get_mesh_library().filter(|_| map.get_collision_layer() & mask != 0) else {
-            return Ok(());
+            return Ok(None);
         };
         let key = (
             levels.changes(map.clone().upcast()),
             levels.changes(library.clone().upcast()),
             levels.polled(map.instance_id(), || cells_fingerprint(&map, &library)),
-            transform_bits(at),
+            place,
         );
-        levels.add_still(map.instance_id(), scale, key, (centre, rotation), || {
+        levels.keep(kept, scale, key, (centre, rotation), region, || {
             let mut geometry = LevelGeometry::new();
             for cell in map.get_used_cells().iter_shared() {
                 let item = map.get_cell_item(cell);
@@ -518,11 +515,11 @@ fn level_node(
         })
     } else if let Ok(csg) = node.clone().try_cast::<CsgShape3D>() {
         if !csg.is_root_shape() || !csg.is_using_collision() || csg.get_collision_layer() & mask == 0 {
-            return Ok(());
+            return Ok(None);
         }
         // A CSG shape's result changes with its children's: its own faces are the key.
         let Some(baked) = csg.clone().bake_collision_shape() else {
-            return Ok(());
+            return Ok(None);
         };
         let faces = baked.get_faces();
         let key = (
@@ -533,15 +530,15 @@ fn level_node(
                     .flat_map(|v| [v.x, v.y, v.z])
                     .collect::<Vec<_>>(),
             ),
-            transform_bits(at),
+            place,
         );
-        levels.add_still(csg.instance_id(), scale, key, (centre, rotation), || {
+        levels.keep(kept, scale, key, (centre, rotation), region, || {
             let mut geometry = LevelGeometry::new();
             geometry.add_mesh(&triangles(&faces, size), scale.thin);
             Ok(geometry)
         })
     } else {
-        Ok(())
+        Ok(None)
     }
 }
 

@@ -17,7 +17,7 @@ use std::collections::HashMap;
 use crate::sim::driver::Warning;
 
 use super::level::{Keeping, LevelGrids, LevelScale};
-use super::{add_still_grids, in_reach, Gathered, Tracker};
+use super::{add_level_node, add_still_grids, in_reach, Gathered, Tracker};
 
 /// The colliders of a 2D fluid node's world.
 pub struct SceneColliders2D {
@@ -225,12 +225,8 @@ impl SceneColliders2D {
                 continue;
             }
             let at = to_fluid * layer.get_global_transform();
-            if let Err(why) = tile_layer(&mut self.levels, level, &layer, at, mask) {
-                found.messages.push((
-                    Warning::UnsupportedShape(layer.instance_id()),
-                    format!("the tiles of '{}': {why}; they are ignored", layer.get_name()),
-                ));
-            }
+            let kept = tile_layer(&mut self.levels, level, &layer, at, mask);
+            add_level_node(t, (&layer.upcast(), "the tiles of"), kept, level.reach, &mut found);
         }
         add_still_grids(t, &mut self.levels, level, &mut found);
         self.levels.end();
@@ -304,54 +300,58 @@ fn place(at: Transform2D, shape: BodyShape) -> Result<Collider<Space2>, String> 
 }
 
 /// The tiles of `layer` (placed by `at`, its frame to the fluid's) on the physics layers that
-/// meet `mask`, within the fluid's reach, into the still field (read again only when the
-/// layer, its tile set or its place changes).
+/// meet `mask`: those within the fluid's reach into the still field (read again only when the
+/// layer, its tile set or its place changes), or all of them on a grid of their own when the
+/// layer moves (a moving platform), as a collider.
 fn tile_layer(
     levels: &mut LevelGrids<Space2>,
     scale: &LevelScale<Space2>,
     layer: &Gd<TileMapLayer>,
     at: Transform2D,
     mask: u32,
-) -> Result<(), String> {
+) -> Result<Option<Collider<Space2>>, String> {
     let Some(set) = layer.get_tile_set() else {
-        return Ok(());
+        return Ok(None);
     };
     let physics: Vec<i32> = (0..set.get_physics_layers_count())
         .filter(|&i| set.get_physics_layer_collision_layer(i) & mask != 0)
         .collect();
     if physics.is_empty() || !layer.is_collision_enabled() {
-        return Ok(());
+        return Ok(None);
     }
     let (size, centre, rotation) = placement(at);
-    // The fluid's reach in the layer's frame (scaled): the box around its corners.
-    let (lo, hi) = scale.reach;
-    let (cos, sin) = (rotation[0], rotation[1]);
-    let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)].map(|c| {
-        let d = c - centre;
-        DVec2::new(cos * d.x + sin * d.y, -sin * d.x + cos * d.y)
-    });
-    let region = corners
-        .iter()
-        .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(a, b), &c| {
-            (a.min(c), b.max(c))
-        });
+    let source = layer.instance_id();
+    let place = super::level::bits(&[at.a.x, at.a.y, at.b.x, at.b.y, at.origin.x, at.origin.y]);
+    let keeping = levels.keeping(source, Keeping::Merged, &place);
+    let moving = keeping == Keeping::Moving;
+    let region = if moving {
+        (DVec2::NEG_INFINITY, DVec2::INFINITY)
+    } else {
+        region_in(centre, rotation, scale.reach)
+    };
     let changes = (
         levels.changes(layer.clone().upcast()),
         levels.changes(set.clone().upcast()),
     );
+    // A moving layer's grid is kept while only its place changes.
     let key = (
         changes,
-        super::level::bits(&[at.a.x, at.a.y, at.b.x, at.b.y, at.origin.x, at.origin.y]),
+        if moving {
+            super::level::bits(&[size.x as f32, size.y as f32])
+        } else {
+            place
+        },
         mask,
     );
-    levels.add_still(layer.instance_id(), scale, key, (centre, rotation), || {
+    let build = || {
         let tile = DVec2::new(set.get_tile_size().x as f64, set.get_tile_size().y as f64) * size.abs();
         let reach = tile.length() + scale.band + scale.shell;
         let polygons = tile_polygons(layer, &set, &physics, size, region, reach);
         let mut geometry = LevelGeometry::new();
         geometry.add_polygons(&polygons, scale.thin);
         Ok(geometry)
-    })
+    };
+    levels.keep((source, keeping), scale, key, (centre, rotation), region, build)
 }
 
 /// The collision polygons of `layer`'s tiles on the `physics` layers whose middles lie within
@@ -486,17 +486,9 @@ fn large_as_level(
         entries.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>(),
         (!moving).then_some(place),
     );
-    if keeping == Keeping::Merged {
-        return levels
-            .add_still(source, scale, key, (centre, rotation), || Ok(geometry))
-            .map(|()| None);
-    }
-    let grid = levels.grid(source, scale, key, region, || Ok(geometry))?;
-    Ok(grid.map(|grid| {
-        let mut c = collider;
-        c.shape = Shape::Grid { grid };
-        c
-    }))
+    levels.keep((source, keeping), scale, key, (centre, rotation), region, || {
+        Ok(geometry)
+    })
 }
 
 /// One shape of a body: a shape resource, or a polygon outline with its build mode.
