@@ -218,7 +218,9 @@ func test_a_trimesh_or_csg_moved_each_frame_is_not_baked_each_frame() -> void:
 			lift.position.y += 0.002
 			sim.step(1)
 		var moving: Dictionary = sim.get_level_stats()
-		assert_lt(moving.bakes - first, 5, kind + ": a few bakes, not one for each of the 20 frames")
+		assert_lt(
+			moving.bakes - first, 5, kind + ": a few bakes, not one for each of the 20 frames"
+		)
 		assert_eq(moving.grids, 2, kind + ": its own grid beside the still field")
 		for k in 35:
 			sim.step(1)
