@@ -382,3 +382,45 @@ func test_a_tile_layer_moved_each_frame_is_not_baked_each_frame() -> void:
 	sim.free()
 	shelf.free()
 	platform.free()
+
+
+## A tile layer too large for a grid of its own (12,500 tiles, 200,000 px wide, with cells of
+## 0.1 spacings: about 40 million points) that a script lowers every frame stays in the still
+## field, baked again where it is now, and keeps holding the water, which follows it down: it is
+## not refused.
+func test_a_large_tile_layer_moved_each_frame_still_holds_water() -> void:
+	var shelf := TileMapLayer.new()
+	shelf.tile_set = _tile_set()
+	for column in range(-6000, 6500):
+		shelf.set_cell(Vector2i(column, SHELF_ROW), 0, Vector2i(0, 0))
+	add_child(shelf)
+	await get_tree().physics_frame
+	var log := WarningLog.new()
+	OS.add_logger(log)
+	var sim := _sim([Rect2(200, 120, 160, 60)])
+	sim.level_cell = 0.1
+	sim.step(30)
+	var worst := Vector2i.ZERO
+	for k in 30:
+		shelf.position.y += 1.0
+		sim.step(1)
+		var top := SHELF_TOP + shelf.position.y
+		worst = worst.max(_through_and_deep(sim.get_positions(), top, top + TILE))
+	sim.step(30)
+	OS.remove_logger(log)
+	var lowest := 0.0
+	for p in sim.get_positions():
+		lowest = maxf(lowest, p.y)
+	var top := SHELF_TOP + shelf.position.y
+	assert_eq(worst, Vector2i.ZERO, "none through the moving shelf or deep in it")
+	assert_almost_eq(lowest, top - GAP, 2.0 * GAP, "the water rests on the shelf where it is now")
+	assert_eq(sim.get_level_stats().grids, 1, "the still field")
+	assert_eq(log.joined().find("distance grid of"), -1, "nothing refused")
+	print(
+		(
+			"  %d bakes; lowest particle %.2f px above the lowered shelf"
+			% [sim.get_level_stats().bakes, top - lowest]
+		)
+	)
+	sim.free()
+	shelf.free()

@@ -143,6 +143,8 @@ struct Placing {
     /// Gatherings since it last moved.
     rest: u32,
     moving: bool,
+    /// Whether its whole grid was refused while it moved (it stays in the field until it rests).
+    refused: bool,
 }
 
 /// Gatherings in a row a still source moves in before it counts as moving.
@@ -224,6 +226,7 @@ impl<S: Space> LevelGrids<S> {
             streak: 0,
             rest: RESTING,
             moving: false,
+            refused: false,
         });
         if p.place != place {
             (p.place, p.streak, p.rest) = (place, p.streak + 1, 0);
@@ -231,6 +234,7 @@ impl<S: Space> LevelGrids<S> {
         } else {
             (p.streak, p.rest) = (0, p.rest.saturating_add(1));
             p.moving &= p.rest < RESTING;
+            p.refused &= p.moving;
         }
         if p.moving {
             Keeping::Moving
@@ -329,21 +333,36 @@ impl<S: Space> LevelGrids<S> {
 
     /// `source`'s geometry from `build()` (in its own frame, placed at `place` in the fluid's),
     /// kept as `keeping` says: into the still field (`Ok(None)`), or as a collider on a grid of
-    /// its own over `region` of its frame (`Ok(None)` when nothing of it is there).
+    /// its own over `region` of its frame (`Ok(None)` when nothing of it is there). A still
+    /// source that counts as moving and whose whole grid would be refused (a large tile layer
+    /// a script scrolls) stays in the field, baked again as it moves.
     pub fn keep(
         &mut self,
         (source, keeping): (InstanceId, Keeping),
         scale: &LevelScale<S>,
-        key: impl Hash,
+        key: impl Hash + Clone,
         place: (S::Vector, sph_core::Rotation),
         region: (S::Vector, S::Vector),
-        build: impl FnOnce() -> Result<LevelGeometry<S>, String>,
+        build: impl Fn() -> Result<LevelGeometry<S>, String>,
     ) -> Result<Option<Collider<S>>, String> {
-        if keeping == Keeping::Merged {
-            return self.add_still(source, scale, key, place, build).map(|()| None);
+        let refused = self.placings.get(&source).is_some_and(|p| p.refused);
+        if keeping != Keeping::Merged && !refused {
+            match (
+                self.grid(source, scale, key.clone(), region, &build),
+                self.placings.get_mut(&source),
+            ) {
+                (Err(_), Some(p)) if p.moving => p.refused = true,
+                (grid, _) => {
+                    return grid.map(|g| g.map(|grid| Collider::fixed(Shape::Grid { grid }, place.0, place.1)))
+                }
+            }
         }
-        let grid = self.grid(source, scale, key, region, build)?;
-        Ok(grid.map(|grid| Collider::fixed(Shape::Grid { grid }, place.0, place.1)))
+        let (centre, rotation) = place;
+        let at: Vec<u64> = (0..S::DIM)
+            .map(|axis| centre[axis].to_bits())
+            .chain(rotation.map(f64::to_bits))
+            .collect();
+        self.add_still(source, scale, (key, at), place, build).map(|()| None)
     }
 
     /// The still sources' grids, in the fluid's frame: one field for them all (the last one

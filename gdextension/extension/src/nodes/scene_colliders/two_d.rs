@@ -487,7 +487,7 @@ fn large_as_level(
         (!moving).then_some(place),
     );
     levels.keep((source, keeping), scale, key, (centre, rotation), region, || {
-        Ok(geometry)
+        Ok(geometry.clone())
     })
 }
 
