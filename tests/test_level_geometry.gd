@@ -43,11 +43,14 @@ func _tile_set(layer := 1) -> TileSet:
 	return tiles
 
 
-## A row of `tile` tiles across the whole tank at SHELF_ROW.
-func _shelf(tile: int, layer := 1) -> TileMapLayer:
+## A row of `tile` tiles at SHELF_ROW, across the whole tank unless `columns` (first, end) says
+## otherwise.
+func _shelf(
+	tile: int, layer := 1, columns := Vector2i(0, int(TANK.size.x / TILE) + 1)
+) -> TileMapLayer:
 	var shelf := TileMapLayer.new()
 	shelf.tile_set = _tile_set(layer)
-	for i in int(TANK.size.x / TILE) + 1:
+	for i in range(columns.x, columns.y):
 		shelf.set_cell(Vector2i(i, SHELF_ROW), 0, Vector2i(tile, 0))
 	add_child(shelf)
 	return shelf
@@ -284,7 +287,9 @@ func test_water_keeps_off_a_tile_basin_corners_as_off_a_box_basin_corners() -> v
 	var inner := Vector2(208.0, 400.0)  # the walls' inner faces
 	var nearest := {}
 	for kind in ["boxes", "tiles"]:
-		var basin: Node = _basin_tiles() if kind == "tiles" else _basin_boxes()
+		var basin: Node = (
+			_basin_tiles(Vector2i(12, 25), 5, 15) if kind == "tiles" else _basin_boxes()
+		)
 		await get_tree().physics_frame
 		var sum := 0.0
 		for cpu in [false, true]:
@@ -308,21 +313,22 @@ func test_water_keeps_off_a_tile_basin_corners_as_off_a_box_basin_corners() -> v
 	assert_gt(nearest.tiles, 0.85 * nearest.boxes, "the tiles' corners hold water off as boxes do")
 
 
-## A basin of 16 px tiles: a floor (y 240 to 256) from x 192 to 416 and walls 16 px wide on its
-## ends up to y 80, leaving x 208 to 400 inside.
-func _basin_tiles() -> TileMapLayer:
+## A basin of full tiles: a floor in `floor_row` from column `columns.x` to `columns.y` and a
+## wall on each of those end columns from `top_row` down to the floor.
+func _basin_tiles(columns: Vector2i, top_row: int, floor_row: int) -> TileMapLayer:
 	var layer := TileMapLayer.new()
 	layer.tile_set = _tile_set()
-	for column in range(12, 26):
-		layer.set_cell(Vector2i(column, 15), 0, Vector2i(0, 0))
-	for row in range(5, 15):
-		layer.set_cell(Vector2i(12, row), 0, Vector2i(0, 0))
-		layer.set_cell(Vector2i(25, row), 0, Vector2i(0, 0))
+	for column in range(columns.x, columns.y + 1):
+		layer.set_cell(Vector2i(column, floor_row), 0, Vector2i(0, 0))
+	for row in range(top_row, floor_row):
+		layer.set_cell(Vector2i(columns.x, row), 0, Vector2i(0, 0))
+		layer.set_cell(Vector2i(columns.y, row), 0, Vector2i(0, 0))
 	add_child(layer)
 	return layer
 
 
-## The basin of _basin_tiles as three rectangle shapes of one static body.
+## The basin of _basin_tiles(Vector2i(12, 25), 5, 15) (a floor at y 240 to 256 from x 192 to 416,
+## walls up to y 80, x 208 to 400 inside) as three rectangle shapes of one static body.
 func _basin_boxes() -> StaticBody2D:
 	var body := StaticBody2D.new()
 	for rect in [Rect2(192, 240, 224, 16), Rect2(192, 80, 16, 160), Rect2(400, 80, 16, 160)]:
@@ -342,14 +348,7 @@ func _basin_boxes() -> StaticBody2D:
 ## rested half a second it joins the still field again.
 func test_a_tile_layer_moved_each_frame_is_not_baked_each_frame() -> void:
 	var shelf := _shelf(0)
-	var platform := TileMapLayer.new()
-	platform.tile_set = _tile_set()
-	for column in range(13, 23):
-		platform.set_cell(Vector2i(column, 8), 0, Vector2i(0, 0))
-	for row in range(5, 8):
-		platform.set_cell(Vector2i(13, row), 0, Vector2i(0, 0))
-		platform.set_cell(Vector2i(22, row), 0, Vector2i(0, 0))
-	add_child(platform)
+	var platform := _basin_tiles(Vector2i(13, 22), 5, 8)
 	await get_tree().physics_frame
 	var sim := _sim([Rect2(226, 84, 124, 40)])
 	sim.step(60)
@@ -389,11 +388,7 @@ func test_a_tile_layer_moved_each_frame_is_not_baked_each_frame() -> void:
 ## field, baked again where it is now, and keeps holding the water, which follows it down: it is
 ## not refused.
 func test_a_large_tile_layer_moved_each_frame_still_holds_water() -> void:
-	var shelf := TileMapLayer.new()
-	shelf.tile_set = _tile_set()
-	for column in range(-6000, 6500):
-		shelf.set_cell(Vector2i(column, SHELF_ROW), 0, Vector2i(0, 0))
-	add_child(shelf)
+	var shelf := _shelf(0, 1, Vector2i(-6000, 6500))
 	await get_tree().physics_frame
 	var log := WarningLog.new()
 	OS.add_logger(log)
