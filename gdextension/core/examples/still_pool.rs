@@ -1,7 +1,9 @@
-//! A still pool of the realtime preset: `depth` layers spawned at rest on the lattice over the
-//! tank's width, and the height of its top layer over the incompressible height (the layers'
-//! height at the spacing whose lattice has the rest density) as it settles; issue 25's measure. `cargo run --release -p sph_core --example
-//! still_pool DIM DEPTH WIDTH SECONDS [key=value ...]` with `DIM` 2 or 3, `WIDTH` the tank's
+//! A still pool of a preset: `depth` layers spawned at rest on the lattice over the tank's
+//! width, and the height of its top layer over the incompressible height (the layers' height at
+//! the spacing whose lattice has the rest density) as it settles; at the end, how many particles
+//! the lowest spacing above the floor holds against a lattice layer's. `cargo run --release -p
+//! sph_core --example still_pool DIM PRESET DEPTH WIDTH SECONDS [key=value ...]` with `DIM` 2 or
+//! 3, `PRESET` a preset's name (`realtime`, `water`, `accurate`, ...), `WIDTH` the tank's
 //! (px in 2D, m in 3D, both horizontal axes in 3D) and keys `iterations relaxation substeps`
 //! (a 60 Hz frame split into that many steps), `error` (the `max_density_error`), `rest` (a
 //! factor on the rest density) and `every` (frames between printed lines). It prints the
@@ -11,6 +13,7 @@
 mod key_values;
 
 use key_values::KeyValues;
+use sph_core::params::SolverPreset;
 use sph_core::{Amount, CpuSolver, FluidParams, Kernels, Region, Space, Space2, Space3, SpawnSpec};
 
 fn run<S: Space>(mut params: FluidParams<S>, depth: usize, width: f64, seconds: f64, args: &KeyValues) {
@@ -100,6 +103,11 @@ fn run<S: Space>(mut params: FluidParams<S>, depth: usize, width: f64, seconds: 
             println!("t {t:5.2} height {ratio:.4} rms speed {speed:.3}");
         }
     }
+    let floor_layer = solver.positions().iter().filter(|p| up(p) < s).count();
+    println!(
+        "the lowest spacing holds {floor_layer} particles, a lattice layer {}",
+        layer.len()
+    );
     println!(
         "from 1 s: {low:.4}..{high:.4} (peak to peak {:.4}); iterations per step {:.2} (most {most}); \
          rejected {}; {:.1} s",
@@ -112,13 +120,16 @@ fn run<S: Space>(mut params: FluidParams<S>, depth: usize, width: f64, seconds: 
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = "usage: still_pool DIM DEPTH WIDTH SECONDS [key=value ...]";
+    let usage = "usage: still_pool DIM PRESET DEPTH WIDTH SECONDS [key=value ...]";
     let number = |i: usize| -> f64 { args.get(i).and_then(|a| a.parse().ok()).expect(usage) };
-    let (dim, depth, width, seconds) = (number(0), number(1) as usize, number(2), number(3));
-    let rest = KeyValues::parse(&args[4..]);
+    let (dim, preset) = (number(0), args.get(1).expect(usage).as_str());
+    let (depth, width, seconds) = (number(2) as usize, number(3), number(4));
+    let rest = KeyValues::parse(&args[5..]);
     if dim == 2.0 {
-        run(FluidParams::<Space2>::realtime(), depth, width, seconds, &rest);
+        let params = FluidParams::<Space2>::named(preset).expect("a 2D preset");
+        run(params, depth, width, seconds, &rest);
     } else {
-        run(FluidParams::<Space3>::realtime(), depth, width, seconds, &rest);
+        let params = FluidParams::<Space3>::named(preset).expect("a 3D preset");
+        run(params, depth, width, seconds, &rest);
     }
 }
