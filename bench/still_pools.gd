@@ -1,13 +1,20 @@
-# Still pools of the 2D realtime preset, by depth: how high each stands and how much it moves from
-# 1 s to 3 s, the constraint iterations its steps ran, and the GPU time per step, with the
-# preset's two fixed iterations and with a max_density_error (the iterations then stop once the
-# mean compression is within it, `iterations` = 100 only a cap). Written as a markdown table to
-# --out. Run by tools/bench.sh, not by CI (its smoke run takes one shallow pool).
+# Still pools of the 2D presets, by depth: how high each stands and how much it moves from 1 s to
+# 3 s, the constraint iterations its steps ran, and the GPU time per step: the realtime preset
+# with its two fixed iterations and with a max_density_error (the iterations then stop once the
+# mean compression is within it, `iterations` = 100 only a cap), and the force solver's water and
+# accurate presets. Written as a markdown table to --out. Run by tools/bench.sh, not by CI (its
+# smoke run takes one shallow pool).
 #   --out=res://docs/still_pools.md  --depths=32,64,128,256  --cpu (the CPU backend)  --smoke
 extends SceneTree
 
 const WIDTH := 400.0
-const SETTINGS := [["realtime (2 iterations)", 0.0, 2], ["max_density_error 1%", 0.01, 100]]
+# Label, preset, max_density_error, iterations (the last two for the position-based solver).
+const SETTINGS := [
+	["realtime (2 iterations)", "realtime", 0.0, 2],
+	["realtime, max_density_error 1%", "realtime", 0.01, 100],
+	["water (force solver)", "water", 0.0, 2],
+	["accurate (force solver)", "accurate", 0.0, 2],
+]
 
 var _args := {
 	"out": "res://docs/still_pools.md", "depths": "32,64,128,256", "cpu": "false", "smoke": "false"
@@ -37,7 +44,7 @@ func _run() -> void:
 	var failed := false
 	for depth in depths:
 		for setting in SETTINGS:
-			var r := await _pool(int(depth), setting[1], setting[2], seconds)
+			var r := await _pool(int(depth), setting[1], setting[2], setting[3], seconds)
 			print("still pool %s deep, %s: %s" % [depth, setting[0], r])
 			(
 				lines
@@ -62,13 +69,14 @@ func _run() -> void:
 	var backend := "CPU" if _args["cpu"] == "true" else RenderingServer.get_video_adapter_name()
 	var text := (
 		(
-			"Still pools of the 2D realtime preset, %s, on %s: %s px wide, spawned at rest on the"
+			"Still pools of the 2D presets, %s, on %s: %s px wide, spawned at rest on the"
 			+ " lattice, measured from 1 s to %.0f s. Height: the mean of the top layer's particles"
 			+ " (the highest 1/depth of them) plus half a spacing, over the spawned height (the 2D"
 			+ " presets' rest density is 1.2%% above the spawn lattice's, so water at exactly rest"
 			+ " density stands at 0.994). Iterations: get_last_iterations() per frame (the most of"
-			+ " its two steps), averaged: each costs about two neighbour passes. ms per step:"
-			+ " get_step_ms(), which on a software device swings with the machine's load.\n\n"
+			+ " its two steps), averaged: each costs about two neighbour passes (the force solver"
+			+ " runs none). ms per step: get_step_ms(), which on a software device swings with the"
+			+ " machine's load; the force solver runs 20 steps a frame, the realtime preset 2.\n\n"
 		)
 		% [Time.get_date_string_from_system(), backend, WIDTH, seconds]
 	)
@@ -80,11 +88,11 @@ func _run() -> void:
 	quit(1 if failed else 0)
 
 
-func _pool(depth: int, error: float, cap: int, seconds: float) -> Dictionary:
+func _pool(depth: int, preset: String, error: float, cap: int, seconds: float) -> Dictionary:
 	var sim := FluidSimulation2D.new()
 	sim.paused = true
 	sim.force_cpu = _args["cpu"] == "true"
-	sim.parameters = FluidParameters2D.preset("realtime")
+	sim.parameters = FluidParameters2D.preset(preset)
 	sim.parameters.max_density_error = error
 	sim.parameters.iterations = cap
 	var s: float = sim.parameters.particle_spacing
